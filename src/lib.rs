@@ -1,0 +1,23 @@
+//! rpod: the cost in Δv of guiding a chaser with the linear Clohessy–Wiltshire model
+//! while the world follows real orbital dynamics.
+//!
+//! The crate is a library with a thin CLI (`src/main.rs`). Modules, each usable on its own:
+//! - [`physics`]: vectors, constants, frames, exact two-body truth, numerical integration, CW guidance.
+//! - [`maneuver`]: what one run flies (NMC, forced circle, intercepts) and how a plan is flown over a truth.
+//! - [`manifest`]: the experiment description (TOML), its validation and its cells.
+//! - [`sweep`]: manifest → cells → runs, seeds, parallel execution, shards, resume.
+//! - [`dataset`]: the Parquet dataset folder (runs in parts, summary, trends).
+//! - [`analysis`]: statistics, summaries, trend fits, regression tests, figures.
+
+pub mod analysis;
+pub mod dataset;
+pub mod error;
+pub mod maneuver;
+pub mod manifest;
+pub mod physics;
+pub mod sweep;
+
+pub use error::{Error, InputError};
+
+/// The engine's version, written into every dataset's `manifest.toml`.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");

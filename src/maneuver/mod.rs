@@ -1,0 +1,90 @@
+//! Maneuvers: what one run flies ([`plan`]), the worlds it is flown in ([`truth`]), the errors it meets
+//! ([`dispersion`]), and [`fly`], which flies a plan burn by burn with CW guidance.
+
+pub mod dispersion;
+pub mod plan;
+pub mod truth;
+
+pub use dispersion::{Dispersed, Nominal, Perturb, Sigmas};
+pub use plan::{Aim, ManeuverKind, Plan};
+pub use truth::{Failure, Linear, Truth, TwoBody};
+
+use crate::physics::cw::CwTransfer;
+use crate::physics::{HillState, Vec3};
+
+/// What a flight cost and how well it arrived.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Flight {
+    pub burns: u32,
+    /// Sum of the executed burns' magnitudes (km/s).
+    pub dv_total_kmps: f64,
+    pub dv_max_kmps: f64,
+    /// True position error at the final waypoint, before the burn there (km).
+    pub miss_km: f64,
+}
+
+/// Reuses the CW targeting inverse while consecutive burns have the same transfer time.
+struct Transfers {
+    n_rad_s: f64,
+    last: Option<CwTransfer>,
+}
+
+impl Transfers {
+    fn get(&mut self, dt_s: f64) -> Result<&CwTransfer, crate::physics::cw::GuidanceError> {
+        match self.last {
+            Some(ref t) if t.dt_s == dt_s => {}
+            _ => self.last = Some(CwTransfer::new(self.n_rad_s, dt_s)?),
+        }
+        Ok(self.last.as_ref().expect("just set"))
+    }
+}
+
+/// Flies `plan` about a target of mean motion `n_rad_s`: the chaser starts at the plan's first point
+/// (plus the initial error), coasts each leg in `truth`, and at each burn CW guidance computes, from
+/// the (navigated) relative state, the velocity that reaches the burn's aim; the burn as executed is
+/// applied to the truth.
+pub fn fly<T: Truth, P: Perturb>(plan: &Plan, n_rad_s: f64, truth: &mut T, perturb: &mut P) -> Result<Flight, Failure> {
+    let mut transfers = Transfers { n_rad_s, last: None };
+    let (p0, departure) = plan.start();
+    let v0 = match departure {
+        Some(Aim::Reach { rho_km, dt_s }) => transfers
+            .get(dt_s)
+            .map_err(|error| Failure::Guidance { burn: 0, error })?
+            .departure_velocity(p0, rho_km),
+        _ => Vec3::ZERO,
+    };
+    let e = perturb.initial_error();
+    truth.reset(HillState::new(p0 + e.rho_km, v0 + e.rhodot_kmps));
+
+    let burns = plan.burn_count();
+    let mut flight = Flight { burns: burns as u32, ..Flight::default() };
+    let mut t_now = 0.0;
+    for j in 0..burns {
+        let (t_s, aim) = plan.burn(j);
+        if t_s > t_now {
+            truth.coast_to(t_s, j)?;
+            t_now = t_s;
+        }
+        let state = truth.hill();
+        if j + 1 == burns {
+            flight.miss_km = (state.rho_km - plan.final_point_km()).norm();
+        }
+        let seen = perturb.navigate(state);
+        let wanted = match aim {
+            Aim::Reach { rho_km, dt_s } => transfers
+                .get(dt_s)
+                .map_err(|error| Failure::Guidance { burn: j, error })?
+                .departure_velocity(seen.rho_km, rho_km),
+            Aim::Stop => Vec3::ZERO,
+        };
+        let dv = perturb.execute(wanted - seen.rhodot_kmps);
+        if !dv.is_finite() {
+            return Err(Failure::NonFinite { burn: j });
+        }
+        truth.apply_dv(dv);
+        let m = dv.norm();
+        flight.dv_total_kmps += m;
+        flight.dv_max_kmps = flight.dv_max_kmps.max(m);
+    }
+    Ok(flight)
+}

@@ -1,0 +1,161 @@
+//! The world a plan is flown in: exact two-body motion of target and chaser, or CW dynamics itself
+//! (which gives the ideal cost of a plan, with no model mismatch).
+
+use crate::physics::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
+use crate::physics::cw::CwStm;
+use crate::physics::frames::CircularTarget;
+use crate::physics::kepler::{self, KeplerError};
+use crate::physics::{HillFrame, HillState, InertialState, Vec3};
+
+/// Why a flight stopped early.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Failure {
+    /// The chaser's conic dips below the Earth's surface on leg `leg` (0-based), to `min_radius_km`.
+    BelowSurface { leg: usize, min_radius_km: f64 },
+    Propagation { leg: usize, error: KeplerError },
+    Guidance { burn: usize, error: crate::physics::cw::GuidanceError },
+    NonFinite { burn: usize },
+}
+
+impl Failure {
+    /// The short status written to the dataset.
+    pub fn status(&self) -> &'static str {
+        match self {
+            Failure::BelowSurface { .. } => "below-surface",
+            Failure::Propagation { .. } => "propagation-failed",
+            Failure::Guidance { .. } => "guidance-singular",
+            Failure::NonFinite { .. } => "non-finite",
+        }
+    }
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Failure::BelowSurface { leg, min_radius_km } => write!(
+                f,
+                "leg {} passes {:.1} km below the surface (radius {:.1} km)",
+                leg + 1,
+                R_EARTH_KM - min_radius_km,
+                min_radius_km
+            ),
+            Failure::Propagation { leg, error } => write!(f, "leg {}: {error}", leg + 1),
+            Failure::Guidance { burn, error } => write!(f, "burn {}: {error}", burn + 1),
+            Failure::NonFinite { burn } => write!(f, "burn {}: non-finite state", burn + 1),
+        }
+    }
+}
+
+/// A world in which the chaser coasts and burns; it reports the true relative state.
+pub trait Truth {
+    /// Places the chaser at `initial` at t = 0.
+    fn reset(&mut self, initial: HillState);
+    /// Coasts both spacecraft to `t_s`, as leg number `leg`.
+    fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), Failure>;
+    fn hill(&self) -> HillState;
+    /// An instantaneous velocity change, given in Hill axes.
+    fn apply_dv(&mut self, dv_hill_kmps: Vec3);
+}
+
+/// Two-body truth: a circular target (closed form) and the chaser propagated exactly by Kepler.
+#[derive(Clone, Debug)]
+pub struct TwoBody {
+    target: CircularTarget,
+    chaser: InertialState,
+    frame: HillFrame,
+    t_s: f64,
+    floor_km: f64,
+}
+
+impl TwoBody {
+    pub fn new(target: CircularTarget) -> Self {
+        TwoBody {
+            target,
+            chaser: target.state_at(0.0),
+            frame: target.frame_at(0.0),
+            t_s: 0.0,
+            floor_km: R_EARTH_KM,
+        }
+    }
+    pub fn chaser(&self) -> InertialState {
+        self.chaser
+    }
+    pub fn frame(&self) -> &HillFrame {
+        &self.frame
+    }
+}
+
+impl Truth for TwoBody {
+    fn reset(&mut self, initial: HillState) {
+        self.t_s = 0.0;
+        self.frame = self.target.frame_at(0.0);
+        self.chaser = self.frame.to_inertial(&initial);
+    }
+
+    fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), Failure> {
+        let dt = t_s - self.t_s;
+        let next = kepler::propagate(MU_EARTH_KM3_S2, &self.chaser, dt)
+            .map_err(|error| Failure::Propagation { leg, error })?;
+        let min_radius_km = kepler::leg_min_radius_km(MU_EARTH_KM3_S2, &self.chaser, dt, &next);
+        if min_radius_km < self.floor_km {
+            return Err(Failure::BelowSurface { leg, min_radius_km });
+        }
+        self.chaser = next;
+        self.t_s = t_s;
+        self.frame = self.target.frame_at(t_s);
+        Ok(())
+    }
+
+    fn hill(&self) -> HillState {
+        self.frame.to_hill(&self.chaser)
+    }
+
+    fn apply_dv(&mut self, dv_hill_kmps: Vec3) {
+        self.chaser.v_kmps += self.frame.vector_to_inertial(dv_hill_kmps);
+    }
+}
+
+/// CW dynamics as the truth: the relative state moves by the CW state-transition matrix.
+#[derive(Clone, Debug)]
+pub struct Linear {
+    n_rad_s: f64,
+    state: HillState,
+    t_s: f64,
+    cached: Option<(f64, CwStm)>,
+}
+
+impl Linear {
+    pub fn new(n_rad_s: f64) -> Self {
+        Linear { n_rad_s, state: HillState::default(), t_s: 0.0, cached: None }
+    }
+}
+
+impl Truth for Linear {
+    fn reset(&mut self, initial: HillState) {
+        self.state = initial;
+        self.t_s = 0.0;
+    }
+
+    fn coast_to(&mut self, t_s: f64, _leg: usize) -> Result<(), Failure> {
+        let dt = t_s - self.t_s;
+        let stm = match self.cached {
+            Some((d, stm)) if d == dt => stm,
+            _ => {
+                let stm = CwStm::new(self.n_rad_s, dt);
+                self.cached = Some((dt, stm));
+                stm
+            }
+        };
+        self.state = stm.propagate(&self.state);
+        self.t_s = t_s;
+        Ok(())
+    }
+
+    fn hill(&self) -> HillState {
+        self.state
+    }
+
+    fn apply_dv(&mut self, dv_hill_kmps: Vec3) {
+        self.state.rhodot_kmps += dv_hill_kmps;
+    }
+}

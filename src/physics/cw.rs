@@ -1,0 +1,112 @@
+//! Clohessy–Wiltshire relative motion: the closed-form state-transition matrix and the targeting solve
+//! v0 = Phi_rv(dt)^-1 (rho_f - Phi_rr(dt) rho0), in 3-D (in-plane 2x2 block and cross-track scalar).
+
+use super::frames::HillState;
+use super::vec3::{Mat3, Vec3};
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GuidanceError {
+    /// Phi_rv is singular for this transfer time (a whole revolution in-plane, half a one cross-track).
+    Singular,
+    /// The transfer time is zero, negative or not finite.
+    BadTransferTime,
+}
+
+impl std::fmt::Display for GuidanceError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            GuidanceError::Singular => write!(f, "CW targeting is singular for this transfer time"),
+            GuidanceError::BadTransferTime => write!(f, "CW targeting needs a positive transfer time"),
+        }
+    }
+}
+
+/// The four 3x3 blocks of the CW state-transition matrix over `t_s` at mean motion `n_rad_s`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CwStm {
+    pub rr: Mat3,
+    pub rv: Mat3,
+    pub vr: Mat3,
+    pub vv: Mat3,
+}
+
+impl CwStm {
+    pub fn new(n_rad_s: f64, t_s: f64) -> Self {
+        let n = n_rad_s;
+        let nt = n * t_s;
+        let (s, c) = nt.sin_cos();
+        CwStm {
+            rr: Mat3([[4.0 - 3.0 * c, 0.0, 0.0], [6.0 * (s - nt), 1.0, 0.0], [0.0, 0.0, c]]),
+            rv: Mat3([
+                [s / n, 2.0 * (1.0 - c) / n, 0.0],
+                [2.0 * (c - 1.0) / n, (4.0 * s - 3.0 * nt) / n, 0.0],
+                [0.0, 0.0, s / n],
+            ]),
+            vr: Mat3([[3.0 * n * s, 0.0, 0.0], [6.0 * n * (c - 1.0), 0.0, 0.0], [0.0, 0.0, -n * s]]),
+            vv: Mat3([[c, 2.0 * s, 0.0], [-2.0 * s, 4.0 * c - 3.0, 0.0], [0.0, 0.0, c]]),
+        }
+    }
+
+    pub fn propagate(&self, s: &HillState) -> HillState {
+        HillState {
+            rho_km: self.rr.mul_vec(s.rho_km) + self.rv.mul_vec(s.rhodot_kmps),
+            rhodot_kmps: self.vr.mul_vec(s.rho_km) + self.vv.mul_vec(s.rhodot_kmps),
+        }
+    }
+}
+
+/// CW propagation of a Hill state over `t_s`.
+pub fn propagate(n_rad_s: f64, s: &HillState, t_s: f64) -> HillState {
+    CwStm::new(n_rad_s, t_s).propagate(s)
+}
+
+/// A CW transfer of fixed duration with its targeting inverse precomputed: legs of equal length
+/// share one, so a run pays the trigonometry once.
+#[derive(Clone, Copy, Debug)]
+pub struct CwTransfer {
+    pub dt_s: f64,
+    pub stm: CwStm,
+    inv_inplane: [[f64; 2]; 2],
+    inv_z: f64,
+}
+
+impl CwTransfer {
+    pub fn new(n_rad_s: f64, dt_s: f64) -> Result<Self, GuidanceError> {
+        if !(dt_s > 0.0 && dt_s.is_finite()) {
+            return Err(GuidanceError::BadTransferTime);
+        }
+        let stm = CwStm::new(n_rad_s, dt_s);
+        let nt = n_rad_s * dt_s;
+        let (s, c) = nt.sin_cos();
+        // det(Phi_rv in-plane) n^2 = 8 - 8c - 3 nt s, which behaves as nt^2 for short transfers.
+        let det_scaled = 8.0 - 8.0 * c - 3.0 * nt * s;
+        if det_scaled.abs() < 1e-10 * nt.powi(2).max(1.0) || s.abs() < 1e-10 {
+            return Err(GuidanceError::Singular);
+        }
+        let m = &stm.rv.0;
+        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        Ok(CwTransfer {
+            dt_s,
+            stm,
+            inv_inplane: [[m[1][1] / det, -m[0][1] / det], [-m[1][0] / det, m[0][0] / det]],
+            inv_z: 1.0 / m[2][2],
+        })
+    }
+
+    /// The velocity needed at `rho0_km` to reach `rhof_km` after this transfer's duration.
+    pub fn departure_velocity(&self, rho0_km: Vec3, rhof_km: Vec3) -> Vec3 {
+        let d = rhof_km - self.stm.rr.mul_vec(rho0_km);
+        let i = &self.inv_inplane;
+        Vec3::new(i[0][0] * d.x + i[0][1] * d.y, i[1][0] * d.x + i[1][1] * d.y, self.inv_z * d.z)
+    }
+
+    /// The CW velocity on arrival for a departure from `rho0_km` with `v0_kmps`.
+    pub fn arrival_velocity(&self, rho0_km: Vec3, v0_kmps: Vec3) -> Vec3 {
+        self.stm.vr.mul_vec(rho0_km) + self.stm.vv.mul_vec(v0_kmps)
+    }
+}
+
+/// The velocity needed at `rho0_km` to reach `rhof_km` after `dt_s` in CW dynamics.
+pub fn target_velocity(n_rad_s: f64, rho0_km: Vec3, rhof_km: Vec3, dt_s: f64) -> Result<Vec3, GuidanceError> {
+    Ok(CwTransfer::new(n_rad_s, dt_s)?.departure_velocity(rho0_km, rhof_km))
+}

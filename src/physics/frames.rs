@@ -1,0 +1,131 @@
+//! Inertial and Hill (LVLH) states as distinct types, and the frame that converts between them.
+//!
+//! Hill frame: x radial (along the target's position), z along the target's orbital angular momentum,
+//! y = z × x (along-track). The relative velocity is the derivative seen in the rotating frame.
+
+use super::consts::MU_EARTH_KM3_S2;
+use super::vec3::Vec3;
+
+/// A spacecraft's position and velocity in the Earth-centred inertial frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct InertialState {
+    pub r_km: Vec3,
+    pub v_kmps: Vec3,
+}
+
+/// A chaser's position and velocity relative to the target, in the target's rotating Hill frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HillState {
+    pub rho_km: Vec3,
+    pub rhodot_kmps: Vec3,
+}
+
+impl InertialState {
+    pub fn new(r_km: Vec3, v_kmps: Vec3) -> Self {
+        InertialState { r_km, v_kmps }
+    }
+    /// Specific orbital energy, km^2/s^2.
+    pub fn energy(&self, mu: f64) -> f64 {
+        0.5 * self.v_kmps.norm2() - mu / self.r_km.norm()
+    }
+    /// Specific angular momentum vector, km^2/s.
+    pub fn angular_momentum(&self) -> Vec3 {
+        self.r_km.cross(self.v_kmps)
+    }
+}
+
+impl HillState {
+    pub fn new(rho_km: Vec3, rhodot_kmps: Vec3) -> Self {
+        HillState { rho_km, rhodot_kmps }
+    }
+}
+
+/// The Hill frame of a target at one instant: its axes in inertial coordinates and its angular velocity.
+#[derive(Clone, Copy, Debug)]
+pub struct HillFrame {
+    target: InertialState,
+    /// Rows: the x, y, z Hill axes expressed in the inertial frame.
+    axes: [Vec3; 3],
+    omega_rad_s: Vec3,
+}
+
+impl HillFrame {
+    /// The Hill frame of any target on a Keplerian orbit (its rotation rate is h / r^2).
+    pub fn of_target(target: InertialState) -> Self {
+        let r = target.r_km;
+        let h = target.angular_momentum();
+        let x = r.unit();
+        let z = h.unit();
+        let y = z.cross(x);
+        HillFrame { target, axes: [x, y, z], omega_rad_s: h / r.norm2() }
+    }
+
+    pub fn target(&self) -> InertialState {
+        self.target
+    }
+
+    fn rotate_in(&self, v: Vec3) -> Vec3 {
+        Vec3::new(self.axes[0].dot(v), self.axes[1].dot(v), self.axes[2].dot(v))
+    }
+
+    /// Hill-frame components of an inertial vector difference (no transport term).
+    pub fn vector_to_hill(&self, v: Vec3) -> Vec3 {
+        self.rotate_in(v)
+    }
+
+    /// Inertial components of a Hill-frame vector (a velocity change, say: no transport term).
+    pub fn vector_to_inertial(&self, v: Vec3) -> Vec3 {
+        self.axes[0] * v.x + self.axes[1] * v.y + self.axes[2] * v.z
+    }
+
+    pub fn to_hill(&self, chaser: &InertialState) -> HillState {
+        let dr = chaser.r_km - self.target.r_km;
+        let dv = chaser.v_kmps - self.target.v_kmps - self.omega_rad_s.cross(dr);
+        HillState { rho_km: self.rotate_in(dr), rhodot_kmps: self.rotate_in(dv) }
+    }
+
+    pub fn to_inertial(&self, hill: &HillState) -> InertialState {
+        let dr = self.vector_to_inertial(hill.rho_km);
+        let dv = self.vector_to_inertial(hill.rhodot_kmps) + self.omega_rad_s.cross(dr);
+        InertialState { r_km: self.target.r_km + dr, v_kmps: self.target.v_kmps + dv }
+    }
+}
+
+/// A target on a circular orbit in the inertial x-y plane, at phase zero at t = 0.
+/// Its state and Hill frame at any time are closed forms: the exact two-body solution.
+#[derive(Clone, Copy, Debug)]
+pub struct CircularTarget {
+    pub radius_km: f64,
+    pub mean_motion_rad_s: f64,
+}
+
+impl CircularTarget {
+    pub fn new(radius_km: f64) -> Self {
+        CircularTarget {
+            radius_km,
+            mean_motion_rad_s: (MU_EARTH_KM3_S2 / radius_km.powi(3)).sqrt(),
+        }
+    }
+
+    pub fn period_s(&self) -> f64 {
+        std::f64::consts::TAU / self.mean_motion_rad_s
+    }
+
+    pub fn state_at(&self, t_s: f64) -> InertialState {
+        let (s, c) = (self.mean_motion_rad_s * t_s).sin_cos();
+        let r = self.radius_km;
+        let v = r * self.mean_motion_rad_s;
+        InertialState::new(Vec3::new(r * c, r * s, 0.0), Vec3::new(-v * s, v * c, 0.0))
+    }
+
+    pub fn frame_at(&self, t_s: f64) -> HillFrame {
+        let (s, c) = (self.mean_motion_rad_s * t_s).sin_cos();
+        let r = self.radius_km;
+        let v = r * self.mean_motion_rad_s;
+        HillFrame {
+            target: InertialState::new(Vec3::new(r * c, r * s, 0.0), Vec3::new(-v * s, v * c, 0.0)),
+            axes: [Vec3::new(c, s, 0.0), Vec3::new(-s, c, 0.0), Vec3::new(0.0, 0.0, 1.0)],
+            omega_rad_s: Vec3::new(0.0, 0.0, self.mean_motion_rad_s),
+        }
+    }
+}
