@@ -1,1 +1,359 @@
-//! todo
+//! The dataset folder: `manifest.toml` (the manifest as run, with the engine's notes), `runs/part-*.parquet`
+//! (one file per chunk of runs, written whole and renamed into place, so a part on disk is always
+//! complete), `summary.parquet`, `trends.parquet`, and `COMPLETE` once every part is there.
+//!
+//! Runs are cut into chunks of [`CHUNK_RUNS`] consecutive global indices. A chunk's file depends only
+//! on the manifest, so whole runs, shards and resumed runs write the same bytes.
+
+use crate::error::{Error, InputError, Result};
+use crate::manifest::{ENGINE_MARKER, Manifest};
+use crate::sweep::run::RunRecord;
+use polars::prelude::*;
+use std::collections::BTreeSet;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+/// Runs per part file (and per row group).
+pub const CHUNK_RUNS: u64 = 8192;
+
+pub fn chunk_count(runs: u64) -> u64 {
+    runs.div_ceil(CHUNK_RUNS)
+}
+
+pub fn chunk_range(chunk: u64, runs: u64) -> std::ops::Range<u64> {
+    chunk * CHUNK_RUNS..((chunk + 1) * CHUNK_RUNS).min(runs)
+}
+
+/// What the engine notes about a dataset in its copy of the manifest.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EngineNotes {
+    pub version: String,
+    pub fingerprint: String,
+    pub runs: u64,
+    pub cells: u64,
+    pub chunk_runs: u64,
+}
+
+#[derive(Clone, Debug)]
+pub struct Dataset {
+    pub root: PathBuf,
+}
+
+impl Dataset {
+    pub fn new(root: impl Into<PathBuf>) -> Self {
+        Dataset { root: root.into() }
+    }
+    pub fn runs_dir(&self) -> PathBuf {
+        self.root.join("runs")
+    }
+    pub fn part_path(&self, chunk: u64) -> PathBuf {
+        self.runs_dir().join(format!("part-{chunk:06}.parquet"))
+    }
+    pub fn manifest_path(&self) -> PathBuf {
+        self.root.join("manifest.toml")
+    }
+    pub fn summary_path(&self) -> PathBuf {
+        self.root.join("summary.parquet")
+    }
+    pub fn trends_path(&self) -> PathBuf {
+        self.root.join("trends.parquet")
+    }
+    pub fn complete_path(&self) -> PathBuf {
+        self.root.join("COMPLETE")
+    }
+    pub fn plots_dir(&self) -> PathBuf {
+        self.root.join("plots")
+    }
+
+    /// Whether the folder holds anything at all.
+    pub fn exists_nonempty(&self) -> bool {
+        fs::read_dir(&self.root)
+            .map(|mut d| d.next().is_some())
+            .unwrap_or(false)
+    }
+
+    pub fn is_complete(&self) -> bool {
+        self.complete_path().exists()
+    }
+
+    /// The chunks whose part files are present (complete by construction).
+    pub fn present_chunks(&self) -> Result<BTreeSet<u64>> {
+        let dir = self.runs_dir();
+        let mut set = BTreeSet::new();
+        let entries = match fs::read_dir(&dir) {
+            Ok(e) => e,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(set),
+            Err(e) => return Err(Error::io(&dir, e)),
+        };
+        for e in entries {
+            let e = e.map_err(|e| Error::io(&dir, e))?;
+            let name = e.file_name();
+            let name = name.to_string_lossy();
+            if let Some(num) = name
+                .strip_prefix("part-")
+                .and_then(|s| s.strip_suffix(".parquet"))
+            {
+                if let Ok(c) = num.parse() {
+                    set.insert(c);
+                }
+            }
+        }
+        Ok(set)
+    }
+
+    /// Removes the leftovers of parts that were being written when a run was killed.
+    pub fn remove_stale_temporaries(&self) -> Result<()> {
+        let dir = self.runs_dir();
+        if let Ok(entries) = fs::read_dir(&dir) {
+            for e in entries.flatten() {
+                if e.file_name().to_string_lossy().starts_with(".tmp-") {
+                    fs::remove_file(e.path()).map_err(|err| Error::io(&e.path(), err))?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads the manifest copy and the engine's notes, if the folder has them.
+    pub fn stored_manifest(&self) -> Result<Option<(Manifest, Option<EngineNotes>)>> {
+        let path = self.manifest_path();
+        if !path.exists() {
+            return Ok(None);
+        }
+        let text = fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+        let m = Manifest::parse(&path, &text)?;
+        let notes = text
+            .find(ENGINE_MARKER)
+            .and_then(|i| parse_notes(&text[i..]));
+        Ok(Some((m, notes)))
+    }
+
+    /// Writes the manifest as run, with the engine's notes, atomically.
+    pub fn write_manifest(&self, m: &Manifest) -> Result<()> {
+        let notes = EngineNotes {
+            version: crate::VERSION.to_string(),
+            fingerprint: m.fingerprint(),
+            runs: m.run_count(),
+            cells: m.cell_count(),
+            chunk_runs: CHUNK_RUNS,
+        };
+        let text = format!(
+            "{}\n{ENGINE_MARKER}\n[engine]\nversion = \"{}\"\nfingerprint = \"{}\"\nruns = {}\ncells = {}\nchunk_runs = {}\n",
+            m.text.trim_end(),
+            notes.version,
+            notes.fingerprint,
+            notes.runs,
+            notes.cells,
+            notes.chunk_runs
+        );
+        write_atomic(&self.manifest_path(), text.as_bytes())
+    }
+
+    /// Writes one chunk's rows as a part file: to a temporary name, then renamed into place.
+    pub fn write_part(&self, chunk: u64, records: &[RunRecord]) -> Result<()> {
+        let mut df = runs_frame(records)?;
+        let path = self.part_path(chunk);
+        let tmp = self
+            .runs_dir()
+            .join(format!(".tmp-{chunk:06}-{}", std::process::id()));
+        let file = fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        ParquetWriter::new(file)
+            .with_compression(ParquetCompression::Zstd(None))
+            .with_row_group_size(Some(CHUNK_RUNS as usize))
+            .finish(&mut df)?;
+        fs::rename(&tmp, &path).map_err(|e| Error::io(&path, e))?;
+        Ok(())
+    }
+
+    /// All runs present, as a lazy frame (ordered by run).
+    pub fn scan_runs(&self) -> Result<LazyFrame> {
+        let chunks = self.present_chunks()?;
+        if chunks.is_empty() {
+            return Err(InputError::new(format!(
+                "{} holds no runs (no runs/part-*.parquet)",
+                self.root.display()
+            ))
+            .into());
+        }
+        let frames = chunks
+            .iter()
+            .map(|c| {
+                let p = self.part_path(*c);
+                LazyFrame::scan_parquet(PlRefPath::try_from_path(&p)?, ScanArgsParquet::default())
+            })
+            .collect::<PolarsResult<Vec<_>>>()?;
+        Ok(concat(frames, UnionArgs::default())?)
+    }
+
+    pub fn read_runs(&self) -> Result<DataFrame> {
+        Ok(self.scan_runs()?.collect()?)
+    }
+}
+
+fn parse_notes(s: &str) -> Option<EngineNotes> {
+    let body = &s[s.find("[engine]")?..];
+    let t: toml::Table = toml::from_str(body).ok()?;
+    let e = t.get("engine")?.as_table()?;
+    Some(EngineNotes {
+        version: e.get("version")?.as_str()?.to_string(),
+        fingerprint: e.get("fingerprint")?.as_str()?.to_string(),
+        runs: e.get("runs")?.as_integer()? as u64,
+        cells: e.get("cells")?.as_integer()? as u64,
+        chunk_runs: e.get("chunk_runs")?.as_integer()? as u64,
+    })
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let tmp = dir.join(format!(
+        ".tmp-{}-{}",
+        path.file_name()
+            .map(|n| n.to_string_lossy().to_string())
+            .unwrap_or_default(),
+        std::process::id()
+    ));
+    fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
+    fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+}
+
+/// Writes a frame as one Parquet file, atomically.
+pub fn write_frame(path: &Path, df: &mut DataFrame) -> Result<()> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let tmp = dir.join(format!(
+        ".tmp-{}-{}",
+        path.file_name().unwrap().to_string_lossy(),
+        std::process::id()
+    ));
+    let file = fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+    ParquetWriter::new(file)
+        .with_compression(ParquetCompression::Zstd(None))
+        .finish(df)?;
+    fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+}
+
+/// The `runs` columns, in order, for a batch of records.
+pub fn runs_frame(records: &[RunRecord]) -> Result<DataFrame> {
+    let n = records.len();
+    let col_f = |name: &str, f: &dyn Fn(&RunRecord) -> Option<f64>| -> Column {
+        Column::new(
+            name.into(),
+            records.iter().map(f).collect::<Vec<Option<f64>>>(),
+        )
+    };
+    let col_u32 = |name: &str, f: &dyn Fn(&RunRecord) -> Option<u32>| -> Column {
+        Column::new(
+            name.into(),
+            records.iter().map(f).collect::<Vec<Option<u32>>>(),
+        )
+    };
+    let col_s = |name: &str, f: &dyn Fn(&RunRecord) -> Option<&str>| -> Column {
+        Column::new(
+            name.into(),
+            records.iter().map(f).collect::<Vec<Option<&str>>>(),
+        )
+    };
+    let spec = |r: &RunRecord| r.spec;
+    let cols = vec![
+        Column::new(
+            "run".into(),
+            records.iter().map(|r| r.run).collect::<Vec<u64>>(),
+        ),
+        Column::new(
+            "cell".into(),
+            records.iter().map(|r| r.cell).collect::<Vec<u32>>(),
+        ),
+        Column::new(
+            "scenario".into(),
+            records.iter().map(|r| r.scenario).collect::<Vec<u32>>(),
+        ),
+        Column::new(
+            "sample".into(),
+            records.iter().map(|r| r.sample).collect::<Vec<u64>>(),
+        ),
+        Column::new(
+            "seed".into(),
+            records.iter().map(|r| r.seed).collect::<Vec<u64>>(),
+        ),
+        col_s("maneuver", &|r| spec(r).map(|s| s.maneuver.name())),
+        col_s("guidance", &|r| spec(r).map(|_| "cw")),
+        col_s("truth", &|r| spec(r).map(|s| s.truth.name())),
+        col_f("altitude_km", &|r| spec(r).map(|s| s.altitude_km)),
+        col_f("size_km", &|r| spec(r).and_then(|s| s.size_km)),
+        col_u32("revolutions", &|r| spec(r).and_then(|s| s.revolutions)),
+        col_f("start_x_km", &|r| {
+            spec(r).and_then(|s| s.start_km).map(|v| v.x)
+        }),
+        col_f("start_y_km", &|r| {
+            spec(r).and_then(|s| s.start_km).map(|v| v.y)
+        }),
+        col_f("start_z_km", &|r| {
+            spec(r).and_then(|s| s.start_km).map(|v| v.z)
+        }),
+        col_f("goal_x_km", &|r| {
+            spec(r).and_then(|s| s.goal_km).map(|v| v.x)
+        }),
+        col_f("goal_y_km", &|r| {
+            spec(r).and_then(|s| s.goal_km).map(|v| v.y)
+        }),
+        col_f("goal_z_km", &|r| {
+            spec(r).and_then(|s| s.goal_km).map(|v| v.z)
+        }),
+        col_f("span_s", &|r| spec(r).and_then(|s| s.span_s)),
+        col_u32("impulses", &|r| spec(r).map(|s| s.impulses)),
+        col_f("initial_position_m", &|r| {
+            spec(r).map(|s| s.sigmas.initial_position_m)
+        }),
+        col_f("initial_velocity_mps", &|r| {
+            spec(r).map(|s| s.sigmas.initial_velocity_mps)
+        }),
+        col_f("burn_magnitude", &|r| {
+            spec(r).map(|s| s.sigmas.burn_magnitude)
+        }),
+        col_f("burn_magnitude_fixed_mps", &|r| {
+            spec(r).map(|s| s.sigmas.burn_magnitude_fixed_mps)
+        }),
+        col_f("burn_pointing_deg", &|r| {
+            spec(r).map(|s| s.sigmas.burn_pointing_deg)
+        }),
+        col_f("burn_pointing_fixed_mps", &|r| {
+            spec(r).map(|s| s.sigmas.burn_pointing_fixed_mps)
+        }),
+        col_f("nav_position_m", &|r| {
+            spec(r).map(|s| s.sigmas.nav_position_m)
+        }),
+        col_f("nav_velocity_mps", &|r| {
+            spec(r).map(|s| s.sigmas.nav_velocity_mps)
+        }),
+        col_f("initial_error_x_m", &|r| {
+            r.initial_error.map(|e| e.rho_km.x)
+        }),
+        col_f("initial_error_y_m", &|r| {
+            r.initial_error.map(|e| e.rho_km.y)
+        }),
+        col_f("initial_error_z_m", &|r| {
+            r.initial_error.map(|e| e.rho_km.z)
+        }),
+        col_f("initial_error_vx_mps", &|r| {
+            r.initial_error.map(|e| e.rhodot_kmps.x)
+        }),
+        col_f("initial_error_vy_mps", &|r| {
+            r.initial_error.map(|e| e.rhodot_kmps.y)
+        }),
+        col_f("initial_error_vz_mps", &|r| {
+            r.initial_error.map(|e| e.rhodot_kmps.z)
+        }),
+        col_u32("burns", &|r| r.burns),
+        col_f("dv_total_mps", &|r| r.dv_total_mps),
+        col_f("dv_max_mps", &|r| r.dv_max_mps),
+        col_f("dv_ideal_mps", &|r| r.dv_ideal_mps),
+        col_f("dv_mismatch_mps", &|r| r.dv_mismatch_mps()),
+        col_f("miss_m", &|r| r.miss_m),
+        col_f("burn_error_mps", &|r| r.burn_error_mps),
+        col_f("nav_error_position_rms_m", &|r| r.nav_position_rms_m),
+        col_f("nav_error_velocity_rms_mps", &|r| r.nav_velocity_rms_mps),
+        col_s("status", &|r| Some(r.status)),
+        col_s("status_detail", &|r| r.status_detail.as_deref()),
+    ];
+    Ok(DataFrame::new(n, cols)?)
+}

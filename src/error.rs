@@ -14,7 +14,12 @@ pub struct InputError {
 
 impl InputError {
     pub fn new(message: impl Into<String>) -> Self {
-        InputError { file: None, line: None, key: None, message: message.into() }
+        InputError {
+            file: None,
+            line: None,
+            key: None,
+            message: message.into(),
+        }
     }
     pub fn in_file(mut self, file: &Path) -> Self {
         self.file = Some(file.to_path_buf());
@@ -54,13 +59,19 @@ pub enum Error {
     Input(InputError),
     /// The run was interrupted (Ctrl-C or a termination signal) and left a resumable dataset.
     Interrupted(String),
-    Io { path: PathBuf, source: std::io::Error },
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     Data(String),
 }
 
 impl Error {
     pub fn io(path: &Path, source: std::io::Error) -> Self {
-        Error::Io { path: path.to_path_buf(), source }
+        Error::Io {
+            path: path.to_path_buf(),
+            source,
+        }
     }
     pub fn exit_code(&self) -> i32 {
         match self {

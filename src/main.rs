@@ -1,1 +1,221 @@
-fn main() {}
+//! The `rpod` command line: a thin layer over the library.
+
+use clap::{Parser, Subcommand};
+use rpod::error::{Error, InputError};
+use rpod::manifest::Manifest;
+use rpod::sweep::{self, RunOptions, Shard};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// The default experiment, built in so that `rpod run` works from any folder.
+const PAPER_TOML: &str = include_str!("../experiments/paper.toml");
+const PAPER_PATH: &str = "experiments/paper.toml";
+
+#[derive(Parser)]
+#[command(
+    name = "rpod",
+    version,
+    about = "What CW guidance under two-body truth costs in Δv: sweeps, datasets, figures, regressions"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run an experiment (default: experiments/paper.toml) and write its dataset.
+    Run {
+        /// The manifest (TOML). With --resume and no manifest, the dataset's own copy.
+        manifest: Option<PathBuf>,
+        /// Dataset folder (default data/runs/<name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Overwrite an existing dataset.
+        #[arg(long)]
+        force: bool,
+        /// No progress bar, no report.
+        #[arg(long)]
+        quiet: bool,
+        /// Worker threads (default: every core).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Run only the I-th of N disjoint slices of the runs (for a job array).
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// Complete an interrupted dataset: run only the parts not yet written.
+        #[arg(long)]
+        resume: bool,
+    },
+    /// Print the per-cell table and (re)build summary.parquet from the parts present.
+    Summarize { dir: PathBuf },
+    /// Validate a manifest; print its cells and run count; run nothing.
+    Check { manifest: PathBuf },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        None => run_command(None, None, false, false, None, None, false),
+        Some(Command::Run {
+            manifest,
+            out,
+            force,
+            quiet,
+            threads,
+            shard,
+            resume,
+        }) => run_command(manifest, out, force, quiet, threads, shard, resume),
+        Some(Command::Summarize { dir }) => summarize(&dir),
+        Some(Command::Check { manifest }) => check(&manifest),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("rpod: {e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}
+
+fn load_manifest(path: Option<&Path>) -> Result<Manifest, Error> {
+    match path {
+        Some(p) => Ok(Manifest::load(p)?),
+        None if Path::new(PAPER_PATH).exists() => Ok(Manifest::load(Path::new(PAPER_PATH))?),
+        None => Ok(Manifest::parse(
+            Path::new("experiments/paper.toml (built in)"),
+            PAPER_TOML,
+        )?),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_command(
+    manifest: Option<PathBuf>,
+    out: Option<PathBuf>,
+    force: bool,
+    quiet: bool,
+    threads: Option<usize>,
+    shard: Option<String>,
+    resume: bool,
+) -> Result<ExitCode, Error> {
+    if resume && force {
+        return Err(InputError::new(
+            "--resume completes a dataset and --force starts it over: choose one",
+        )
+        .into());
+    }
+    if threads == Some(0) {
+        return Err(InputError::new("must be at least 1")
+            .for_key("--threads")
+            .into());
+    }
+    let shard = match shard {
+        Some(s) => Shard::parse(&s)?,
+        None => Shard::WHOLE,
+    };
+    let m = match (&manifest, &out, resume) {
+        (None, Some(dir), true) => match rpod::dataset::Dataset::new(dir).stored_manifest()? {
+            Some((m, _)) => m,
+            None => {
+                return Err(InputError::new(format!(
+                    "{} holds no dataset to resume",
+                    dir.display()
+                ))
+                .for_key("--out")
+                .into());
+            }
+        },
+        _ => load_manifest(manifest.as_deref())?,
+    };
+    let out = out.unwrap_or_else(|| PathBuf::from("data/runs").join(&m.name));
+    let opts = RunOptions {
+        out: out.clone(),
+        force,
+        resume,
+        threads,
+        shard,
+        quiet,
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        let _ = ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                eprintln!("\nrpod: stopped at once; finished parts are kept");
+                std::process::exit(130);
+            }
+            eprintln!("\nrpod: stopping after the part in flight (Ctrl-C again to stop at once)");
+        });
+    }
+    let report = sweep::execute(&m, &opts, &stop)?;
+    if !quiet {
+        let secs = report.elapsed.as_secs_f64();
+        eprintln!(
+            "rpod: {} runs ({} failed) of {} written to {} in {:.2} s ({:.0} runs/s, {:.2} M legs/s){}",
+            report.runs_done,
+            report.failed,
+            report.runs_total,
+            out.display(),
+            secs,
+            report.runs_done as f64 / secs.max(1e-9),
+            report.legs as f64 / secs.max(1e-9) / 1e6,
+            if report.runs_skipped > 0 {
+                format!("; {} already there", report.runs_skipped)
+            } else {
+                String::new()
+            }
+        );
+        if report.complete {
+            eprintln!(
+                "rpod: complete; `rpod summarize {}` prints the per-cell table",
+                out.display()
+            );
+        } else {
+            eprintln!("rpod: this shard is done; the dataset is complete when every shard is");
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn summarize(dir: &Path) -> Result<ExitCode, Error> {
+    let ds = rpod::dataset::Dataset::new(dir);
+    let (m, _) = ds.stored_manifest()?.ok_or_else(|| {
+        InputError::new(format!(
+            "{} is not an rpod dataset (no manifest.toml)",
+            dir.display()
+        ))
+    })?;
+    let present = ds.present_chunks()?.len() as u64;
+    let all = rpod::dataset::chunk_count(m.run_count());
+    let df = rpod::analysis::summary::write_summary(&m, &ds)?;
+    if present == all {
+        rpod::analysis::finalize_if_complete(&m, &ds)?;
+    }
+    rpod::analysis::summary::print_table(&df)?;
+    if present < all {
+        println!("(partial dataset: {present} of {all} parts present)");
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn check(path: &Path) -> Result<ExitCode, Error> {
+    let m = Manifest::load(path)?;
+    println!(
+        "{}: valid; dataset `{}`, seed {}",
+        path.display(),
+        m.name,
+        m.seed
+    );
+    let df = rpod::analysis::summary::cells_frame(&m)?;
+    println!(
+        "{} scenarios, {} cells, {} runs",
+        m.scenarios.len(),
+        m.cell_count(),
+        m.run_count()
+    );
+    rpod::analysis::summary::print_cells(&m, &df)?;
+    Ok(ExitCode::SUCCESS)
+}

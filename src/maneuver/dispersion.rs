@@ -118,7 +118,11 @@ impl<R: Rng> Dispersed<R> {
 
 /// Two unit vectors completing `u` to a right-handed orthonormal basis.
 pub fn perpendiculars(u: Vec3) -> (Vec3, Vec3) {
-    let helper = if u.x.abs() < 0.9 { Vec3::new(1.0, 0.0, 0.0) } else { Vec3::new(0.0, 1.0, 0.0) };
+    let helper = if u.x.abs() < 0.9 {
+        Vec3::new(1.0, 0.0, 0.0)
+    } else {
+        Vec3::new(0.0, 1.0, 0.0)
+    };
     let p1 = u.cross(helper).unit();
     (p1, u.cross(p1))
 }
@@ -155,7 +159,11 @@ impl<R: Rng> Perturb for Dispersed<R> {
             let (p1, p2) = perpendiculars(u);
             (u, p1, p2)
         } else {
-            (Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0), Vec3::new(0.0, 0.0, 1.0))
+            (
+                Vec3::new(1.0, 0.0, 0.0),
+                Vec3::new(0.0, 1.0, 0.0),
+                Vec3::new(0.0, 0.0, 1.0),
+            )
         };
         let s_along = self.mag_fixed_kmps.hypot(self.mag_prop * mag);
         let s_perp = self.point_fixed_kmps.hypot(self.point_prop_rad * mag);

@@ -43,8 +43,16 @@ impl Transfers {
 /// (plus the initial error), coasts each leg in `truth`, and at each burn CW guidance computes, from
 /// the (navigated) relative state, the velocity that reaches the burn's aim; the burn as executed is
 /// applied to the truth.
-pub fn fly<T: Truth, P: Perturb>(plan: &Plan, n_rad_s: f64, truth: &mut T, perturb: &mut P) -> Result<Flight, Failure> {
-    let mut transfers = Transfers { n_rad_s, last: None };
+pub fn fly<T: Truth, P: Perturb>(
+    plan: &Plan,
+    n_rad_s: f64,
+    truth: &mut T,
+    perturb: &mut P,
+) -> Result<Flight, Failure> {
+    let mut transfers = Transfers {
+        n_rad_s,
+        last: None,
+    };
     let (p0, departure) = plan.start();
     let v0 = match departure {
         Some(Aim::Reach { rho_km, dt_s }) => transfers
@@ -57,7 +65,10 @@ pub fn fly<T: Truth, P: Perturb>(plan: &Plan, n_rad_s: f64, truth: &mut T, pertu
     truth.reset(HillState::new(p0 + e.rho_km, v0 + e.rhodot_kmps));
 
     let burns = plan.burn_count();
-    let mut flight = Flight { burns: burns as u32, ..Flight::default() };
+    let mut flight = Flight {
+        burns: burns as u32,
+        ..Flight::default()
+    };
     let mut t_now = 0.0;
     for j in 0..burns {
         let (t_s, aim) = plan.burn(j);

@@ -16,8 +16,12 @@ pub enum ManeuverKind {
 }
 
 impl ManeuverKind {
-    pub const ALL: [ManeuverKind; 4] =
-        [ManeuverKind::Nmc, ManeuverKind::ForcedCircle, ManeuverKind::InterceptCw, ManeuverKind::InterceptLine];
+    pub const ALL: [ManeuverKind; 4] = [
+        ManeuverKind::Nmc,
+        ManeuverKind::ForcedCircle,
+        ManeuverKind::InterceptCw,
+        ManeuverKind::InterceptLine,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -55,8 +59,20 @@ pub enum Aim {
 /// A maneuver with its numbers: enough to give every burn's time and aim without allocating.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Plan {
-    Circle { kind: ManeuverKind, size_km: f64, n_rad_s: f64, impulses: u32, revolutions: u32 },
-    Intercept { kind: ManeuverKind, start_km: Vec3, goal_km: Vec3, span_s: f64, impulses: u32 },
+    Circle {
+        kind: ManeuverKind,
+        size_km: f64,
+        n_rad_s: f64,
+        impulses: u32,
+        revolutions: u32,
+    },
+    Intercept {
+        kind: ManeuverKind,
+        start_km: Vec3,
+        goal_km: Vec3,
+        span_s: f64,
+        impulses: u32,
+    },
 }
 
 impl Plan {
@@ -69,14 +85,22 @@ impl Plan {
     /// Length of one leg (s).
     pub fn leg_s(&self) -> f64 {
         match *self {
-            Plan::Circle { n_rad_s, impulses, .. } => TAU / n_rad_s / impulses as f64,
-            Plan::Intercept { span_s, impulses, .. } => span_s / impulses as f64,
+            Plan::Circle {
+                n_rad_s, impulses, ..
+            } => TAU / n_rad_s / impulses as f64,
+            Plan::Intercept {
+                span_s, impulses, ..
+            } => span_s / impulses as f64,
         }
     }
 
     pub fn burn_count(&self) -> usize {
         match *self {
-            Plan::Circle { impulses, revolutions, .. } => (impulses * revolutions) as usize,
+            Plan::Circle {
+                impulses,
+                revolutions,
+                ..
+            } => (impulses * revolutions) as usize,
             Plan::Intercept { impulses, .. } => impulses as usize + 1,
         }
     }
@@ -84,23 +108,39 @@ impl Plan {
     /// Waypoint k of a circumnavigation (at t_k = k T / N).
     pub fn waypoint_km(&self, k: usize) -> Vec3 {
         match *self {
-            Plan::Circle { kind, size_km, impulses, .. } => {
+            Plan::Circle {
+                kind,
+                size_km,
+                impulses,
+                ..
+            } => {
                 let (s, c) = (TAU * k as f64 / impulses as f64).sin_cos();
-                let along = if kind == ManeuverKind::Nmc { -2.0 } else { -1.0 };
+                let along = if kind == ManeuverKind::Nmc {
+                    -2.0
+                } else {
+                    -1.0
+                };
                 Vec3::new(size_km * c, along * size_km * s, 0.0)
             }
-            Plan::Intercept { start_km, goal_km, impulses, .. } => {
-                start_km + (goal_km - start_km) * (k as f64 / impulses as f64)
-            }
+            Plan::Intercept {
+                start_km,
+                goal_km,
+                impulses,
+                ..
+            } => start_km + (goal_km - start_km) * (k as f64 / impulses as f64),
         }
     }
 
     /// The starting position, and where the initial velocity aims (`None`: at rest in the Hill frame).
     pub fn start(&self) -> (Vec3, Option<Aim>) {
         match *self {
-            Plan::Circle { .. } => {
-                (self.waypoint_km(0), Some(Aim::Reach { rho_km: self.waypoint_km(1), dt_s: self.leg_s() }))
-            }
+            Plan::Circle { .. } => (
+                self.waypoint_km(0),
+                Some(Aim::Reach {
+                    rho_km: self.waypoint_km(1),
+                    dt_s: self.leg_s(),
+                }),
+            ),
             Plan::Intercept { start_km, .. } => (start_km, None),
         }
     }
@@ -111,17 +151,40 @@ impl Plan {
         match *self {
             Plan::Circle { .. } => {
                 let k = j + 1;
-                (k as f64 * leg, Aim::Reach { rho_km: self.waypoint_km(k + 1), dt_s: leg })
+                (
+                    k as f64 * leg,
+                    Aim::Reach {
+                        rho_km: self.waypoint_km(k + 1),
+                        dt_s: leg,
+                    },
+                )
             }
-            Plan::Intercept { kind, goal_km, impulses, .. } => {
+            Plan::Intercept {
+                kind,
+                goal_km,
+                impulses,
+                ..
+            } => {
                 let n = impulses as usize;
                 let t = j as f64 * leg;
                 if j == n {
                     (t, Aim::Stop)
                 } else if kind == ManeuverKind::InterceptCw {
-                    (t, Aim::Reach { rho_km: goal_km, dt_s: (n - j) as f64 * leg })
+                    (
+                        t,
+                        Aim::Reach {
+                            rho_km: goal_km,
+                            dt_s: (n - j) as f64 * leg,
+                        },
+                    )
                 } else {
-                    (t, Aim::Reach { rho_km: self.waypoint_km(j + 1), dt_s: leg })
+                    (
+                        t,
+                        Aim::Reach {
+                            rho_km: self.waypoint_km(j + 1),
+                            dt_s: leg,
+                        },
+                    )
                 }
             }
         }
@@ -130,7 +193,11 @@ impl Plan {
     /// Where the chaser should be at the last burn, before it: the miss is measured against it.
     pub fn final_point_km(&self) -> Vec3 {
         match *self {
-            Plan::Circle { impulses, revolutions, .. } => self.waypoint_km((impulses * revolutions) as usize),
+            Plan::Circle {
+                impulses,
+                revolutions,
+                ..
+            } => self.waypoint_km((impulses * revolutions) as usize),
             Plan::Intercept { goal_km, .. } => goal_km,
         }
     }

@@ -11,10 +11,21 @@ use crate::physics::{HillFrame, HillState, InertialState, Vec3};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Failure {
     /// The chaser's conic dips below the Earth's surface on leg `leg` (0-based), to `min_radius_km`.
-    BelowSurface { leg: usize, min_radius_km: f64 },
-    Propagation { leg: usize, error: KeplerError },
-    Guidance { burn: usize, error: crate::physics::cw::GuidanceError },
-    NonFinite { burn: usize },
+    BelowSurface {
+        leg: usize,
+        min_radius_km: f64,
+    },
+    Propagation {
+        leg: usize,
+        error: KeplerError,
+    },
+    Guidance {
+        burn: usize,
+        error: crate::physics::cw::GuidanceError,
+    },
+    NonFinite {
+        burn: usize,
+    },
 }
 
 impl Failure {
@@ -126,7 +137,12 @@ pub struct Linear {
 
 impl Linear {
     pub fn new(n_rad_s: f64) -> Self {
-        Linear { n_rad_s, state: HillState::default(), t_s: 0.0, cached: None }
+        Linear {
+            n_rad_s,
+            state: HillState::default(),
+            t_s: 0.0,
+            cached: None,
+        }
     }
 }
 

@@ -16,7 +16,9 @@ impl std::fmt::Display for GuidanceError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             GuidanceError::Singular => write!(f, "CW targeting is singular for this transfer time"),
-            GuidanceError::BadTransferTime => write!(f, "CW targeting needs a positive transfer time"),
+            GuidanceError::BadTransferTime => {
+                write!(f, "CW targeting needs a positive transfer time")
+            }
         }
     }
 }
@@ -36,14 +38,26 @@ impl CwStm {
         let nt = n * t_s;
         let (s, c) = nt.sin_cos();
         CwStm {
-            rr: Mat3([[4.0 - 3.0 * c, 0.0, 0.0], [6.0 * (s - nt), 1.0, 0.0], [0.0, 0.0, c]]),
+            rr: Mat3([
+                [4.0 - 3.0 * c, 0.0, 0.0],
+                [6.0 * (s - nt), 1.0, 0.0],
+                [0.0, 0.0, c],
+            ]),
             rv: Mat3([
                 [s / n, 2.0 * (1.0 - c) / n, 0.0],
                 [2.0 * (c - 1.0) / n, (4.0 * s - 3.0 * nt) / n, 0.0],
                 [0.0, 0.0, s / n],
             ]),
-            vr: Mat3([[3.0 * n * s, 0.0, 0.0], [6.0 * n * (c - 1.0), 0.0, 0.0], [0.0, 0.0, -n * s]]),
-            vv: Mat3([[c, 2.0 * s, 0.0], [-2.0 * s, 4.0 * c - 3.0, 0.0], [0.0, 0.0, c]]),
+            vr: Mat3([
+                [3.0 * n * s, 0.0, 0.0],
+                [6.0 * n * (c - 1.0), 0.0, 0.0],
+                [0.0, 0.0, -n * s],
+            ]),
+            vv: Mat3([
+                [c, 2.0 * s, 0.0],
+                [-2.0 * s, 4.0 * c - 3.0, 0.0],
+                [0.0, 0.0, c],
+            ]),
         }
     }
 
@@ -88,7 +102,10 @@ impl CwTransfer {
         Ok(CwTransfer {
             dt_s,
             stm,
-            inv_inplane: [[m[1][1] / det, -m[0][1] / det], [-m[1][0] / det, m[0][0] / det]],
+            inv_inplane: [
+                [m[1][1] / det, -m[0][1] / det],
+                [-m[1][0] / det, m[0][0] / det],
+            ],
             inv_z: 1.0 / m[2][2],
         })
     }
@@ -97,7 +114,11 @@ impl CwTransfer {
     pub fn departure_velocity(&self, rho0_km: Vec3, rhof_km: Vec3) -> Vec3 {
         let d = rhof_km - self.stm.rr.mul_vec(rho0_km);
         let i = &self.inv_inplane;
-        Vec3::new(i[0][0] * d.x + i[0][1] * d.y, i[1][0] * d.x + i[1][1] * d.y, self.inv_z * d.z)
+        Vec3::new(
+            i[0][0] * d.x + i[0][1] * d.y,
+            i[1][0] * d.x + i[1][1] * d.y,
+            self.inv_z * d.z,
+        )
     }
 
     /// The CW velocity on arrival for a departure from `rho0_km` with `v0_kmps`.
@@ -107,6 +128,11 @@ impl CwTransfer {
 }
 
 /// The velocity needed at `rho0_km` to reach `rhof_km` after `dt_s` in CW dynamics.
-pub fn target_velocity(n_rad_s: f64, rho0_km: Vec3, rhof_km: Vec3, dt_s: f64) -> Result<Vec3, GuidanceError> {
+pub fn target_velocity(
+    n_rad_s: f64,
+    rho0_km: Vec3,
+    rhof_km: Vec3,
+    dt_s: f64,
+) -> Result<Vec3, GuidanceError> {
     Ok(CwTransfer::new(n_rad_s, dt_s)?.departure_velocity(rho0_km, rhof_km))
 }

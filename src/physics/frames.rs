@@ -36,7 +36,10 @@ impl InertialState {
 
 impl HillState {
     pub fn new(rho_km: Vec3, rhodot_kmps: Vec3) -> Self {
-        HillState { rho_km, rhodot_kmps }
+        HillState {
+            rho_km,
+            rhodot_kmps,
+        }
     }
 }
 
@@ -57,7 +60,11 @@ impl HillFrame {
         let x = r.unit();
         let z = h.unit();
         let y = z.cross(x);
-        HillFrame { target, axes: [x, y, z], omega_rad_s: h / r.norm2() }
+        HillFrame {
+            target,
+            axes: [x, y, z],
+            omega_rad_s: h / r.norm2(),
+        }
     }
 
     pub fn target(&self) -> InertialState {
@@ -65,7 +72,11 @@ impl HillFrame {
     }
 
     fn rotate_in(&self, v: Vec3) -> Vec3 {
-        Vec3::new(self.axes[0].dot(v), self.axes[1].dot(v), self.axes[2].dot(v))
+        Vec3::new(
+            self.axes[0].dot(v),
+            self.axes[1].dot(v),
+            self.axes[2].dot(v),
+        )
     }
 
     /// Hill-frame components of an inertial vector difference (no transport term).
@@ -81,13 +92,19 @@ impl HillFrame {
     pub fn to_hill(&self, chaser: &InertialState) -> HillState {
         let dr = chaser.r_km - self.target.r_km;
         let dv = chaser.v_kmps - self.target.v_kmps - self.omega_rad_s.cross(dr);
-        HillState { rho_km: self.rotate_in(dr), rhodot_kmps: self.rotate_in(dv) }
+        HillState {
+            rho_km: self.rotate_in(dr),
+            rhodot_kmps: self.rotate_in(dv),
+        }
     }
 
     pub fn to_inertial(&self, hill: &HillState) -> InertialState {
         let dr = self.vector_to_inertial(hill.rho_km);
         let dv = self.vector_to_inertial(hill.rhodot_kmps) + self.omega_rad_s.cross(dr);
-        InertialState { r_km: self.target.r_km + dr, v_kmps: self.target.v_kmps + dv }
+        InertialState {
+            r_km: self.target.r_km + dr,
+            v_kmps: self.target.v_kmps + dv,
+        }
     }
 }
 
@@ -124,7 +141,11 @@ impl CircularTarget {
         let v = r * self.mean_motion_rad_s;
         HillFrame {
             target: InertialState::new(Vec3::new(r * c, r * s, 0.0), Vec3::new(-v * s, v * c, 0.0)),
-            axes: [Vec3::new(c, s, 0.0), Vec3::new(-s, c, 0.0), Vec3::new(0.0, 0.0, 1.0)],
+            axes: [
+                Vec3::new(c, s, 0.0),
+                Vec3::new(-s, c, 0.0),
+                Vec3::new(0.0, 0.0, 1.0),
+            ],
             omega_rad_s: Vec3::new(0.0, 0.0, self.mean_motion_rad_s),
         }
     }

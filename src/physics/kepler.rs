@@ -59,9 +59,13 @@ fn propagate_elliptic(
     let (mut lo, mut hi) = (m - 2.0 * e - 1e-12, m + 2.0 * e + 1e-12);
     let mut x = m;
     let mut converged = false;
-    for _ in 0..40 {
+    for _ in 0..60 {
         let (sx, cx) = x.sin_cos();
         let f = x + esin * (1.0 - cx) - ecos * sx - m;
+        if f == 0.0 {
+            converged = true;
+            break;
+        }
         if f > 0.0 {
             hi = hi.min(x);
         } else {
@@ -69,15 +73,14 @@ fn propagate_elliptic(
         }
         let fp = 1.0 + esin * sx - ecos * cx;
         let fpp = esin * cx + ecos * sx;
-        let mut step = f / (fp - 0.5 * f * fpp / fp);
-        let mut next = x - step;
-        if !(next > lo && next < hi) {
+        let mut next = x - f / (fp - 0.5 * f * fpp / fp);
+        if !(next >= lo && next <= hi) {
             next = 0.5 * (lo + hi);
-            step = x - next;
         }
+        let moved = (next - x).abs();
         x = next;
         // Halley converges cubically: a step this small leaves an error far below rounding.
-        if step.abs() < 1e-7 * (1.0 + x.abs()) || hi - lo < 1e-15 {
+        if moved < 1e-7 * (1.0 + x.abs()) || hi - lo <= 4.0 * f64::EPSILON * (1.0 + x.abs()) {
             converged = true;
             break;
         }
@@ -95,7 +98,13 @@ fn propagate_elliptic(
     finish(s, f, g, fdot, gdot)
 }
 
-fn finish(s: &InertialState, f: f64, g: f64, fdot: f64, gdot: f64) -> Result<InertialState, KeplerError> {
+fn finish(
+    s: &InertialState,
+    f: f64,
+    g: f64,
+    fdot: f64,
+    gdot: f64,
+) -> Result<InertialState, KeplerError> {
     let out = InertialState {
         r_km: s.r_km * f + s.v_kmps * g,
         v_kmps: s.r_km * fdot + s.v_kmps * gdot,
@@ -134,7 +143,11 @@ pub fn stumpff(z: f64) -> (f64, f64) {
 
 /// Kepler's problem by the universal variable with Laguerre–Conway iteration: elliptic, parabolic
 /// and hyperbolic orbits alike.
-pub fn propagate_universal(mu: f64, s: &InertialState, dt_s: f64) -> Result<InertialState, KeplerError> {
+pub fn propagate_universal(
+    mu: f64,
+    s: &InertialState,
+    dt_s: f64,
+) -> Result<InertialState, KeplerError> {
     let sqmu = mu.sqrt();
     let r0 = s.r_km.norm();
     let sigma0 = s.r_km.dot(s.v_kmps) / sqmu;
@@ -153,7 +166,11 @@ pub fn propagate_universal(mu: f64, s: &InertialState, dt_s: f64) -> Result<Iner
         let sgn = dt.signum();
         let arg = (-2.0 * mu * alpha * dt)
             / (s.r_km.dot(s.v_kmps) + sgn * (-mu * a).sqrt() * (1.0 - r0 * alpha));
-        chi = if arg > 0.0 { sgn * (-a).sqrt() * arg.ln() } else { sqmu * dt / r0 };
+        chi = if arg > 0.0 {
+            sgn * (-a).sqrt() * arg.ln()
+        } else {
+            sqmu * dt / r0
+        };
     } else {
         chi = sqmu * dt / r0;
     }
@@ -228,6 +245,8 @@ pub fn leg_min_radius_km(mu: f64, s0: &InertialState, dt_s: f64, s1: &InertialSt
 pub fn circular_state(mu: f64, r_km: f64, theta: f64) -> InertialState {
     let v = (mu / r_km).sqrt();
     let (s, c) = theta.sin_cos();
-    InertialState::new(Vec3::new(r_km * c, r_km * s, 0.0), Vec3::new(-v * s, v * c, 0.0))
+    InertialState::new(
+        Vec3::new(r_km * c, r_km * s, 0.0),
+        Vec3::new(-v * s, v * c, 0.0),
+    )
 }
-

@@ -42,7 +42,11 @@ pub struct Integration<const N: usize> {
 
 impl Default for Dop853 {
     fn default() -> Self {
-        Dop853 { rtol: 1e-12, atol: 1e-12, max_steps: 1_000_000 }
+        Dop853 {
+            rtol: 1e-12,
+            atol: 1e-12,
+            max_steps: 1_000_000,
+        }
     }
 }
 
@@ -104,7 +108,11 @@ const E5: [f64; 12] = [
 
 impl Dop853 {
     pub fn new(rtol: f64, atol: f64) -> Self {
-        Dop853 { rtol, atol, ..Default::default() }
+        Dop853 {
+            rtol,
+            atol,
+            ..Default::default()
+        }
     }
 
     /// Integrates from (t0, y0) to t1 (either direction) and returns the state at t1.
@@ -117,7 +125,11 @@ impl Dop853 {
     ) -> Result<Integration<N>, OdeError> {
         let dir = if t1 >= t0 { 1.0 } else { -1.0 };
         let span = (t1 - t0).abs();
-        let mut out = Integration { y: y0, accepted: 0, rejected: 0 };
+        let mut out = Integration {
+            y: y0,
+            accepted: 0,
+            rejected: 0,
+        };
         if span == 0.0 {
             return Ok(out);
         }
@@ -169,7 +181,11 @@ impl Dop853 {
                 return Err(OdeError::NonFinite);
             }
             let denom = e5n + 0.01 * e3n;
-            let err = if denom > 0.0 { h * e5n / (denom * N as f64).sqrt() } else { 0.0 };
+            let err = if denom > 0.0 {
+                h * e5n / (denom * N as f64).sqrt()
+            } else {
+                0.0
+            };
             if err <= 1.0 {
                 t = if last { t1 } else { t + hs };
                 y = y_new;
@@ -179,7 +195,11 @@ impl Dop853 {
                     out.y = y;
                     return Ok(out);
                 }
-                let factor = if err == 0.0 { 10.0 } else { (0.9 * err.powf(-1.0 / 8.0)).min(10.0) };
+                let factor = if err == 0.0 {
+                    10.0
+                } else {
+                    (0.9 * err.powf(-1.0 / 8.0)).min(10.0)
+                };
                 h *= factor;
             } else {
                 out.rejected += 1;
@@ -198,10 +218,16 @@ impl Dop853 {
         dir: f64,
     ) -> f64 {
         let scale = |i: usize| self.atol + self.rtol * y[i].abs();
-        let rms = |v: &dyn Fn(usize) -> f64| ((0..N).map(|i| v(i).powi(2)).sum::<f64>() / N as f64).sqrt();
+        let rms = |v: &dyn Fn(usize) -> f64| {
+            ((0..N).map(|i| v(i).powi(2)).sum::<f64>() / N as f64).sqrt()
+        };
         let d0 = rms(&|i| y[i] / scale(i));
         let d1 = rms(&|i| f0[i] / scale(i));
-        let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+        let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+            1e-6
+        } else {
+            0.01 * d0 / d1
+        };
         let mut y1 = *y;
         for i in 0..N {
             y1[i] += dir * h0 * f0[i];
@@ -230,7 +256,10 @@ impl Gravity {
         Gravity { mu, j2: None }
     }
     pub fn earth_j2(mu: f64) -> Self {
-        Gravity { mu, j2: Some((J2_EARTH, R_EARTH_KM)) }
+        Gravity {
+            mu,
+            j2: Some((J2_EARTH, R_EARTH_KM)),
+        }
     }
 }
 
@@ -261,6 +290,13 @@ pub struct CwDynamics {
 impl Dynamics<6> for CwDynamics {
     fn rate(&self, _t: f64, y: &[f64; 6]) -> [f64; 6] {
         let n = self.n_rad_s;
-        [y[3], y[4], y[5], 3.0 * n * n * y[0] + 2.0 * n * y[4], -2.0 * n * y[3], -n * n * y[2]]
+        [
+            y[3],
+            y[4],
+            y[5],
+            3.0 * n * n * y[0] + 2.0 * n * y[4],
+            -2.0 * n * y[3],
+            -n * n * y[2],
+        ]
     }
 }

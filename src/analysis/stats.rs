@@ -1,0 +1,118 @@
+//! Statistics the analysis needs: Student-t quantiles, Welch's test, the F test of variances,
+//! Holm's correction, and least-squares fits (by faer) with their confidence intervals.
+
+use statrs::distribution::{ContinuousCDF, FisherSnedecor, Normal, StudentsT};
+
+/// The two-sided (1 - alpha) quantile of Student's t with `dof` degrees of freedom.
+pub fn t_quantile(p: f64, dof: f64) -> f64 {
+    if !(dof > 0.0) {
+        return f64::NAN;
+    }
+    if dof > 1e7 {
+        return Normal::new(0.0, 1.0).expect("unit normal").inverse_cdf(p);
+    }
+    StudentsT::new(0.0, 1.0, dof)
+        .expect("valid t")
+        .inverse_cdf(p)
+}
+
+/// Half-width of the 95 % confidence interval of a mean from `n` samples of standard deviation `std`.
+pub fn mean_ci95(std: f64, n: f64) -> f64 {
+    if n < 2.0 {
+        return f64::NAN;
+    }
+    t_quantile(0.975, n - 1.0) * std / n.sqrt()
+}
+
+/// Welch's two-sample t test on means: (t statistic, two-sided p value).
+pub fn welch(m1: f64, s1: f64, n1: f64, m2: f64, s2: f64, n2: f64) -> (f64, f64) {
+    let v1 = s1 * s1 / n1;
+    let v2 = s2 * s2 / n2;
+    let se = (v1 + v2).sqrt();
+    if !(se > 0.0) || n1 < 2.0 || n2 < 2.0 {
+        return (f64::NAN, f64::NAN);
+    }
+    let t = (m2 - m1) / se;
+    let dof = (v1 + v2).powi(2) / (v1 * v1 / (n1 - 1.0) + v2 * v2 / (n2 - 1.0));
+    let dist = StudentsT::new(0.0, 1.0, dof).expect("valid t");
+    (t, 2.0 * dist.cdf(-t.abs()))
+}
+
+/// Two-sided F test of equal variances: (ratio s2²/s1², p value).
+pub fn f_test(s1: f64, n1: f64, s2: f64, n2: f64) -> (f64, f64) {
+    if n1 < 2.0 || n2 < 2.0 || !(s1 > 0.0) || !(s2 > 0.0) {
+        return (f64::NAN, f64::NAN);
+    }
+    let ratio = (s2 * s2) / (s1 * s1);
+    let dist = FisherSnedecor::new(n2 - 1.0, n1 - 1.0).expect("valid F");
+    let c = dist.cdf(ratio);
+    (ratio, (2.0 * c.min(1.0 - c)).min(1.0))
+}
+
+/// Holm's step-down adjustment of p values (NaN stays NaN and does not count).
+pub fn holm(p: &[f64]) -> Vec<f64> {
+    let mut idx: Vec<usize> = (0..p.len()).filter(|&i| p[i].is_finite()).collect();
+    idx.sort_by(|&a, &b| p[a].total_cmp(&p[b]));
+    let m = idx.len();
+    let mut out = vec![f64::NAN; p.len()];
+    let mut running: f64 = 0.0;
+    for (rank, &i) in idx.iter().enumerate() {
+        running = running.max(((m - rank) as f64 * p[i]).min(1.0));
+        out[i] = running;
+    }
+    out
+}
+
+/// An ordinary least-squares fit y = X beta, with the covariance of beta.
+#[derive(Clone, Debug)]
+pub struct LinearFit {
+    pub beta: Vec<f64>,
+    pub std_err: Vec<f64>,
+    pub dof: f64,
+    pub residual_std: f64,
+}
+
+impl LinearFit {
+    /// The 95 % confidence half-width of coefficient `i`.
+    pub fn ci95(&self, i: usize) -> f64 {
+        if self.dof < 1.0 {
+            return f64::NAN;
+        }
+        t_quantile(0.975, self.dof) * self.std_err[i]
+    }
+}
+
+/// Least squares by a QR decomposition (faer), for any number of predictors. `rows` holds the
+/// predictor rows (include a 1 for an intercept).
+pub fn least_squares(rows: &[Vec<f64>], y: &[f64]) -> Option<LinearFit> {
+    use faer::Mat;
+    use faer::linalg::solvers::{DenseSolveCore, SolveLstsq};
+    let n = y.len();
+    let p = rows.first()?.len();
+    if n < p || p == 0 {
+        return None;
+    }
+    let x = Mat::<f64>::from_fn(n, p, |i, j| rows[i][j]);
+    let yv = Mat::<f64>::from_fn(n, 1, |i, _| y[i]);
+    let qr = x.qr();
+    let beta = qr.solve_lstsq(&yv);
+    let resid: Vec<f64> = (0..n)
+        .map(|i| y[i] - (0..p).map(|j| rows[i][j] * beta[(j, 0)]).sum::<f64>())
+        .collect();
+    let dof = (n - p) as f64;
+    let s2 = if dof > 0.0 {
+        resid.iter().map(|r| r * r).sum::<f64>() / dof
+    } else {
+        f64::NAN
+    };
+    // cov = s2 (X^T X)^-1 = s2 R^-1 R^-T
+    let xtx = x.transpose() * &x;
+    let inv = xtx.partial_piv_lu().inverse();
+    let std_err = (0..p).map(|j| (s2 * inv[(j, j)]).max(0.0).sqrt()).collect();
+    Some(LinearFit {
+        beta: (0..p).map(|j| beta[(j, 0)]).collect(),
+        std_err,
+        dof,
+        residual_std: s2.sqrt(),
+    })
+}

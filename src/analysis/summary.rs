@@ -1,0 +1,328 @@
+//! Per-cell summaries of a dataset: the statistics of the interface, computed with polars, joined
+//! with the cell's grid values from the manifest.
+
+use super::stats::mean_ci95;
+use crate::dataset::{Dataset, write_frame};
+use crate::error::Result;
+use crate::manifest::{Manifest, Param, Value};
+use polars::prelude::*;
+
+/// The cells of a manifest as a frame: one row a cell, its fixed and grid values (drawn ones null),
+/// and `drawn`, the names of the parameters drawn per run.
+pub fn cells_frame(m: &Manifest) -> Result<DataFrame> {
+    let spans = m.spans();
+    let mut cell = Vec::new();
+    let mut scenario = Vec::new();
+    let mut text: Vec<Vec<Option<String>>> = vec![Vec::new(); 3];
+    let mut reals: Vec<Vec<Option<f64>>> = vec![Vec::new(); 4 + 8];
+    let mut vecs: Vec<Vec<Option<f64>>> = vec![Vec::new(); 6];
+    let mut counts: Vec<Vec<Option<u32>>> = vec![Vec::new(); 2];
+    let mut drawn = Vec::new();
+    let text_p = [Param::Maneuver, Param::Guidance, Param::Truth];
+    let real_p = [
+        Param::AltitudeKm,
+        Param::SizeKm,
+        Param::SpanS,
+        Param::InitialPositionM,
+        Param::InitialVelocityMps,
+        Param::BurnMagnitude,
+        Param::BurnMagnitudeFixedMps,
+        Param::BurnPointingDeg,
+        Param::BurnPointingFixedMps,
+        Param::NavPositionM,
+        Param::NavVelocityMps,
+    ];
+    let count_p = [Param::Revolutions, Param::Impulses];
+    for (s, sp) in spans.iter().enumerate() {
+        let sc = &m.scenarios[s];
+        for local in 0..sp.cells {
+            cell.push((sp.first_cell + local) as u32);
+            scenario.push(s as u32);
+            let maneuver = sc
+                .known(Param::Maneuver, local)
+                .and_then(|v| crate::maneuver::ManeuverKind::parse(v.as_text()));
+            let applies = |p: Param| maneuver.map(|k| p.applies_to(k)).unwrap_or(true);
+            let known = |p: Param| sc.known(p, local).filter(|_| applies(p));
+            for (i, p) in text_p.iter().enumerate() {
+                text[i].push(known(*p).map(|v| v.as_text().to_string()));
+            }
+            for (i, p) in real_p.iter().enumerate() {
+                reals[i].push(known(*p).map(Value::as_real));
+            }
+            for (i, p) in count_p.iter().enumerate() {
+                counts[i].push(known(*p).map(|v| v.as_count() as u32));
+            }
+            for (j, p) in [Param::StartKm, Param::GoalKm].iter().enumerate() {
+                let v = known(*p).map(Value::as_vector);
+                vecs[3 * j].push(v.map(|v| v.x));
+                vecs[3 * j + 1].push(v.map(|v| v.y));
+                vecs[3 * j + 2].push(v.map(|v| v.z));
+            }
+            let names: Vec<&str> = Param::ALL
+                .iter()
+                .filter(|p| {
+                    matches!(
+                        sc.value(**p, local),
+                        Some(crate::manifest::CellValue::Drawn(_))
+                    )
+                })
+                .map(|p| p.name())
+                .collect();
+            drawn.push(names.join(","));
+        }
+    }
+    let n = cell.len();
+    let mut cols = vec![
+        Column::new("cell".into(), cell),
+        Column::new("scenario".into(), scenario),
+    ];
+    for (i, p) in text_p.iter().enumerate() {
+        cols.push(Column::new(p.name().into(), std::mem::take(&mut text[i])));
+    }
+    cols.push(Column::new(
+        "altitude_km".into(),
+        std::mem::take(&mut reals[0]),
+    ));
+    cols.push(Column::new("size_km".into(), std::mem::take(&mut reals[1])));
+    cols.push(Column::new(
+        "revolutions".into(),
+        std::mem::take(&mut counts[0]),
+    ));
+    for (j, name) in [
+        "start_x_km",
+        "start_y_km",
+        "start_z_km",
+        "goal_x_km",
+        "goal_y_km",
+        "goal_z_km",
+    ]
+    .iter()
+    .enumerate()
+    {
+        cols.push(Column::new((*name).into(), std::mem::take(&mut vecs[j])));
+    }
+    cols.push(Column::new("span_s".into(), std::mem::take(&mut reals[2])));
+    cols.push(Column::new(
+        "impulses".into(),
+        std::mem::take(&mut counts[1]),
+    ));
+    for (i, p) in real_p.iter().enumerate().skip(3) {
+        cols.push(Column::new(p.name().into(), std::mem::take(&mut reals[i])));
+    }
+    cols.push(Column::new("drawn".into(), drawn));
+    Ok(DataFrame::new(n, cols)?)
+}
+
+/// The per-cell statistics of the runs present in `ds`.
+pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
+    let q =
+        |c: &str, p: f64, name: &str| col(c).quantile(lit(p), QuantileMethod::Linear).alias(name);
+    let stats = ds
+        .scan_runs()?
+        .group_by([col("cell")])
+        .agg([
+            len().cast(DataType::UInt64).alias("n"),
+            col("status")
+                .neq(lit("ok"))
+                .sum()
+                .cast(DataType::UInt64)
+                .alias("n_failed"),
+            col("dv_total_mps")
+                .count()
+                .cast(DataType::UInt64)
+                .alias("n_ok"),
+            col("dv_total_mps").mean().alias("dv_mean_mps"),
+            col("dv_total_mps").std(1).alias("dv_std_mps"),
+            col("dv_total_mps").min().alias("dv_min_mps"),
+            q("dv_total_mps", 0.05, "dv_p05_mps"),
+            q("dv_total_mps", 0.50, "dv_p50_mps"),
+            q("dv_total_mps", 0.95, "dv_p95_mps"),
+            col("dv_total_mps").max().alias("dv_max_mps"),
+            col("dv_ideal_mps").mean().alias("dv_ideal_mean_mps"),
+            col("dv_mismatch_mps").mean().alias("dv_mismatch_mean_mps"),
+            col("dv_mismatch_mps").std(1).alias("dv_mismatch_std_mps"),
+            col("dv_max_mps").max().alias("dv_burn_max_mps"),
+            col("miss_m").mean().alias("miss_mean_m"),
+            col("miss_m").std(1).alias("miss_std_m"),
+            q("miss_m", 0.95, "miss_p95_m"),
+            col("miss_m").max().alias("miss_max_m"),
+            col("status")
+                .filter(col("status").neq(lit("ok")))
+                .first()
+                .alias("first_failure"),
+        ])
+        .collect()?;
+    let cells = cells_frame(m)?;
+    let mut out = cells
+        .lazy()
+        .join(
+            stats.lazy(),
+            [col("cell")],
+            [col("cell")],
+            JoinArgs::new(JoinType::Inner),
+        )
+        .sort(["cell"], Default::default())
+        .collect()?;
+    let n_ok = out.column("n_ok")?.u64()?.clone();
+    let std = out.column("dv_std_mps")?.f64()?.clone();
+    let ci: Vec<Option<f64>> = n_ok
+        .iter()
+        .zip(std.iter())
+        .map(|(n, s)| match (n, s) {
+            (Some(n), Some(s)) if n >= 2 => Some(mean_ci95(s, n as f64)),
+            _ => None,
+        })
+        .collect();
+    let pos = out
+        .get_column_index("dv_max_mps")
+        .map(|i| i + 1)
+        .unwrap_or(out.width());
+    out.insert_column(pos, Column::new("dv_mean_ci95_mps".into(), ci))?;
+    Ok(out)
+}
+
+pub fn write_summary(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
+    let mut df = summary_frame(m, ds)?;
+    write_frame(&ds.summary_path(), &mut df)?;
+    Ok(df)
+}
+
+/// Formats a number for a terminal table: 4 significant digits, no exponent for ordinary sizes.
+pub fn fmt_num(x: f64) -> String {
+    if !x.is_finite() {
+        return "-".into();
+    }
+    let a = x.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if !(1e-3..1e6).contains(&a) {
+        format!("{x:.3e}")
+    } else {
+        let decimals = (3 - a.log10().floor() as i32).clamp(0, 6) as usize;
+        format!("{x:.decimals$}")
+    }
+}
+
+fn cell_text(c: &Column, i: usize) -> String {
+    match c.get(i) {
+        Ok(AnyValue::Null) | Err(_) => "-".into(),
+        Ok(AnyValue::Float64(x)) => fmt_num(x),
+        Ok(AnyValue::String(s)) => s.to_string(),
+        Ok(AnyValue::StringOwned(s)) => s.to_string(),
+        Ok(v) => format!("{v}"),
+    }
+}
+
+/// Prints the named columns of `df` that hold any value, aligned; at most `limit` rows.
+pub fn print_columns(df: &DataFrame, names: &[&str], limit: usize) -> Result<()> {
+    let cols: Vec<&Column> = names
+        .iter()
+        .filter_map(|n| df.column(n).ok())
+        .filter(|c| c.null_count() < c.len())
+        .collect();
+    let rows = df.height().min(limit);
+    let mut cells: Vec<Vec<String>> = vec![cols.iter().map(|c| c.name().to_string()).collect()];
+    for i in 0..rows {
+        cells.push(cols.iter().map(|c| cell_text(c, i)).collect());
+    }
+    let widths: Vec<usize> = (0..cols.len())
+        .map(|j| cells.iter().map(|r| r[j].len()).max().unwrap_or(0))
+        .collect();
+    let mut out = String::new();
+    for r in &cells {
+        let line: Vec<String> = r
+            .iter()
+            .zip(&widths)
+            .map(|(s, w)| format!("{s:>w$}"))
+            .collect();
+        out.push_str(line.join("  ").trim_end());
+        out.push('\n');
+    }
+    print!("{out}");
+    if df.height() > rows {
+        println!("... {} more rows", df.height() - rows);
+    }
+    Ok(())
+}
+
+/// The per-cell table of a summary.
+pub fn print_table(df: &DataFrame) -> Result<()> {
+    print_columns(
+        df,
+        &[
+            "cell",
+            "maneuver",
+            "truth",
+            "altitude_km",
+            "size_km",
+            "start_x_km",
+            "start_y_km",
+            "start_z_km",
+            "impulses",
+            "revolutions",
+            "drawn",
+            "n",
+            "n_failed",
+            "dv_mean_mps",
+            "dv_mean_ci95_mps",
+            "dv_p05_mps",
+            "dv_p50_mps",
+            "dv_p95_mps",
+            "dv_ideal_mean_mps",
+            "dv_mismatch_mean_mps",
+            "miss_mean_m",
+            "miss_p95_m",
+            "first_failure",
+        ],
+        usize::MAX,
+    )
+}
+
+/// The cells of a manifest, for `rpod check`.
+pub fn print_cells(m: &Manifest, cells: &DataFrame) -> Result<()> {
+    for sc in &m.scenarios {
+        let axes = sc.axes();
+        let described: Vec<String> = axes
+            .iter()
+            .map(|(p, n)| format!("{} ({n})", p.name()))
+            .collect();
+        println!(
+            "scenario {} (line {}): {} cells x {} samples; grid axes: {}",
+            sc.index + 1,
+            sc.line,
+            sc.cell_count(),
+            sc.samples,
+            if described.is_empty() {
+                "none".to_string()
+            } else {
+                described.join(" x ")
+            }
+        );
+        for p in Param::ALL {
+            if let Some(crate::manifest::Spec::Drawn(d)) = &sc.specs[p.index()] {
+                println!("  drawn per run: {} ~ {d}", p.name());
+            }
+        }
+    }
+    print_columns(
+        cells,
+        &[
+            "cell",
+            "scenario",
+            "maneuver",
+            "truth",
+            "altitude_km",
+            "size_km",
+            "start_x_km",
+            "start_y_km",
+            "start_z_km",
+            "span_s",
+            "impulses",
+            "revolutions",
+            "burn_magnitude",
+            "nav_position_m",
+            "drawn",
+        ],
+        40,
+    )
+}

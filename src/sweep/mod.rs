@@ -1,0 +1,283 @@
+//! The sweep engine: manifest → cells → runs. Runs are computed chunk by chunk on a rayon pool, each
+//! chunk in parallel and in run order, and handed to a writer thread that writes it as one part file;
+//! memory holds at most a few chunks, however many runs there are.
+
+pub mod run;
+pub mod seeds;
+
+use crate::dataset::{self, Dataset, chunk_count, chunk_range};
+use crate::error::{Error, InputError, Result};
+use crate::manifest::{Manifest, ScenarioSpan};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use run::RunRecord;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// `--shard I/N`: the I-th (1-based) of N disjoint slices. Chunks are dealt round-robin.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    pub index: u64,
+    pub count: u64,
+}
+
+impl Shard {
+    pub const WHOLE: Shard = Shard { index: 1, count: 1 };
+
+    pub fn parse(s: &str) -> std::result::Result<Shard, InputError> {
+        let bad = || {
+            InputError::new(format!("`{s}` is not a shard: write I/N with 1 <= I <= N"))
+                .for_key("--shard")
+        };
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let (index, count): (u64, u64) = (
+            i.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if count == 0 || index == 0 || index > count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+
+    pub fn owns(&self, chunk: u64) -> bool {
+        chunk % self.count == self.index - 1
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    pub out: PathBuf,
+    pub force: bool,
+    pub resume: bool,
+    pub threads: Option<usize>,
+    pub shard: Shard,
+    pub quiet: bool,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Report {
+    pub runs_total: u64,
+    pub runs_done: u64,
+    pub runs_skipped: u64,
+    pub failed: u64,
+    pub legs: u64,
+    pub elapsed: Duration,
+    pub complete: bool,
+}
+
+/// Locates a run: (scenario index, scenario's local cell, global cell, sample).
+pub fn locate(spans: &[ScenarioSpan], run: u64) -> (usize, u64, u64, u64) {
+    let s = spans.partition_point(|sp| sp.first_run <= run) - 1;
+    let sp = &spans[s];
+    let local = (run - sp.first_run) / sp.samples;
+    (
+        s,
+        local,
+        sp.first_cell + local,
+        (run - sp.first_run) % sp.samples,
+    )
+}
+
+/// Computes the rows of runs `range`, in order, on the current rayon pool.
+pub fn compute_runs(
+    m: &Manifest,
+    spans: &[ScenarioSpan],
+    range: std::ops::Range<u64>,
+    pb: &ProgressBar,
+) -> Vec<RunRecord> {
+    (range.start as usize..range.end as usize)
+        .into_par_iter()
+        .with_min_len(64)
+        .map(|r| {
+            let r = r as u64;
+            let (s, local, cell, sample) = locate(spans, r);
+            let rec = run::simulate(
+                &m.scenarios[s],
+                local,
+                (r, cell as u32, s as u32, sample),
+                m.seed,
+            );
+            pb.inc(1);
+            rec
+        })
+        .collect()
+}
+
+/// Checks the output folder against the options before anything is written.
+fn prepare(m: &Manifest, ds: &Dataset, opts: &RunOptions) -> Result<()> {
+    let dir = ds.root.display();
+    if ds.exists_nonempty() {
+        let stored = ds.stored_manifest().map_err(|e| match e {
+            Error::Input(ie) => Error::Input(InputError::new(format!(
+                "{dir} holds a manifest.toml that is not valid ({ie}); choose another --out or remove it"
+            ))),
+            other => other,
+        })?;
+        match stored {
+            None if !opts.force => {
+                return Err(InputError::new(format!(
+                    "{dir} exists and is not an rpod dataset; choose another --out (or --force to write into it)"
+                ))
+                .for_key("--out")
+                .into());
+            }
+            None => {}
+            Some((old, notes)) => {
+                let same = old.fingerprint() == m.fingerprint();
+                let sharded = opts.shard.count > 1;
+                if opts.resume || sharded {
+                    if !same {
+                        return Err(InputError::new(format!(
+                            "{dir} holds a dataset of a different experiment (manifest `{}`); {} needs the same manifest",
+                            old.name,
+                            if opts.resume { "--resume" } else { "--shard" }
+                        ))
+                        .for_key("--out")
+                        .into());
+                    }
+                    if let Some(n) = notes {
+                        if n.version != crate::VERSION || n.chunk_runs != dataset::CHUNK_RUNS {
+                            return Err(InputError::new(format!(
+                                "{dir} was written by rpod {}; this is rpod {}: runs would not match bit for bit (use --force to start over)",
+                                n.version,
+                                crate::VERSION
+                            ))
+                            .for_key("--resume")
+                            .into());
+                        }
+                    }
+                } else if !opts.force {
+                    return Err(InputError::new(format!(
+                        "{dir} already holds a dataset; --force overwrites it, --resume completes it"
+                    ))
+                    .for_key("--out")
+                    .into());
+                }
+                if sharded && !opts.resume && !opts.force {
+                    let present = ds.present_chunks()?;
+                    if let Some(c) = present.iter().find(|c| opts.shard.owns(**c)) {
+                        return Err(InputError::new(format!(
+                            "{dir} already has part {c} of shard {}/{}; --resume skips finished parts, --force rewrites them",
+                            opts.shard.index, opts.shard.count
+                        ))
+                        .for_key("--shard")
+                        .into());
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Runs (this shard's share of) the manifest into `opts.out`. `stop` is raised by Ctrl-C: the chunk in
+/// flight is finished and written, then the run ends, resumable.
+pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Report> {
+    let ds = Dataset::new(&opts.out);
+    prepare(m, &ds, opts)?;
+    let t0 = Instant::now();
+    if opts.force && opts.shard.count == 1 && !opts.resume {
+        for p in [ds.summary_path(), ds.trends_path(), ds.complete_path()] {
+            let _ = std::fs::remove_file(p);
+        }
+        let _ = std::fs::remove_dir_all(ds.runs_dir());
+    }
+    std::fs::create_dir_all(ds.runs_dir()).map_err(|e| Error::io(&ds.runs_dir(), e))?;
+    ds.remove_stale_temporaries()?;
+    let _ = std::fs::remove_file(ds.complete_path());
+    ds.write_manifest(m)?;
+
+    let spans = m.spans();
+    let total = m.run_count();
+    let chunks = chunk_count(total);
+    let present = if opts.resume {
+        ds.present_chunks()?
+    } else {
+        Default::default()
+    };
+    let todo: Vec<u64> = (0..chunks)
+        .filter(|c| opts.shard.owns(*c) && !present.contains(c))
+        .collect();
+    let todo_runs: u64 = todo
+        .iter()
+        .map(|c| chunk_range(*c, total).count() as u64)
+        .sum();
+    let mut report = Report {
+        runs_total: total,
+        ..Default::default()
+    };
+    report.runs_skipped = (0..chunks)
+        .filter(|c| opts.shard.owns(*c) && present.contains(c))
+        .map(|c| chunk_range(c, total).count() as u64)
+        .sum();
+
+    let pb = if opts.quiet {
+        ProgressBar::hidden()
+    } else {
+        let pb = ProgressBar::with_draw_target(Some(todo_runs), ProgressDrawTarget::stderr());
+        pb.set_style(
+            ProgressStyle::with_template(
+                "{spinner} {bar:40} {human_pos}/{human_len} runs  {per_sec}  elapsed {elapsed}  left {eta}",
+            )
+            .expect("valid template"),
+        );
+        pb
+    };
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = opts.threads {
+        builder = builder.num_threads(t);
+    }
+    let pool = builder
+        .build()
+        .map_err(|e| Error::Data(format!("thread pool: {e}")))?;
+
+    let (tx, rx) = std::sync::mpsc::sync_channel::<(u64, Vec<RunRecord>)>(1);
+    let writer_ds = ds.clone();
+    let writer = std::thread::spawn(move || -> Result<(u64, u64, u64)> {
+        let (mut runs, mut failed, mut legs) = (0u64, 0u64, 0u64);
+        for (chunk, records) in rx {
+            writer_ds.write_part(chunk, &records)?;
+            runs += records.len() as u64;
+            failed += records.iter().filter(|r| !r.ok()).count() as u64;
+            legs += records
+                .iter()
+                .filter(|r| r.ok())
+                .map(|r| r.burns.unwrap_or(0) as u64)
+                .sum::<u64>();
+        }
+        Ok((runs, failed, legs))
+    });
+    let mut interrupted = false;
+    for &c in &todo {
+        if stop.load(Ordering::SeqCst) {
+            interrupted = true;
+            break;
+        }
+        let records = pool.install(|| compute_runs(m, &spans, chunk_range(c, total), &pb));
+        if tx.send((c, records)).is_err() {
+            break; // the writer failed; its error is reported below
+        }
+    }
+    drop(tx);
+    let (runs, failed, legs) = writer
+        .join()
+        .map_err(|_| Error::Data("the writer thread panicked".into()))??;
+    pb.finish_and_clear();
+    report.runs_done = runs;
+    report.failed = failed;
+    report.legs = legs;
+    report.elapsed = t0.elapsed();
+    if interrupted {
+        return Err(Error::Interrupted(format!(
+            "{} of this run's {} runs are written in {}; `rpod run --resume --out {}` completes it",
+            runs,
+            todo_runs,
+            ds.root.display(),
+            ds.root.display()
+        )));
+    }
+    report.complete = crate::analysis::finalize_if_complete(m, &ds)?;
+    Ok(report)
+}

@@ -1,0 +1,294 @@
+//! One run: its values resolved from the cell (drawing what is drawn), the plan flown over the truth
+//! and over CW dynamics (the ideal), and the row that records it.
+
+use super::seeds::{self, Stream};
+use crate::maneuver::{self, Dispersed, Linear, ManeuverKind, Nominal, Plan, Sigmas, TwoBody};
+use crate::manifest::{CellValue, Draw, Kind, Param, Scenario, Value};
+use crate::physics::consts::{mean_motion_rad_s, orbit_radius_km};
+use crate::physics::frames::CircularTarget;
+use crate::physics::{HillState, Vec3};
+use rand::RngExt;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TruthModel {
+    TwoBody,
+    Cw,
+}
+
+impl TruthModel {
+    pub fn name(self) -> &'static str {
+        match self {
+            TruthModel::TwoBody => "two-body",
+            TruthModel::Cw => "cw",
+        }
+    }
+}
+
+/// Everything one run flies with, resolved.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunSpec {
+    pub maneuver: ManeuverKind,
+    pub altitude_km: f64,
+    pub size_km: Option<f64>,
+    pub revolutions: Option<u32>,
+    pub start_km: Option<Vec3>,
+    pub goal_km: Option<Vec3>,
+    pub span_s: Option<f64>,
+    pub impulses: u32,
+    pub truth: TruthModel,
+    pub sigmas: Sigmas,
+}
+
+/// One row of `runs`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunRecord {
+    pub run: u64,
+    pub cell: u32,
+    pub scenario: u32,
+    pub sample: u64,
+    pub seed: u64,
+    /// `None` when a drawn value was out of its domain (see `status_detail`).
+    pub spec: Option<RunSpec>,
+    pub initial_error: Option<HillState>,
+    pub burns: Option<u32>,
+    pub dv_total_mps: Option<f64>,
+    pub dv_max_mps: Option<f64>,
+    pub dv_ideal_mps: Option<f64>,
+    pub miss_m: Option<f64>,
+    pub burn_error_mps: Option<f64>,
+    pub nav_position_rms_m: Option<f64>,
+    pub nav_velocity_rms_mps: Option<f64>,
+    pub status: &'static str,
+    pub status_detail: Option<String>,
+}
+
+impl RunRecord {
+    pub fn dv_mismatch_mps(&self) -> Option<f64> {
+        Some(self.dv_total_mps? - self.dv_ideal_mps?)
+    }
+    pub fn ok(&self) -> bool {
+        self.status == "ok"
+    }
+}
+
+fn draw_value(d: &Draw, kind: Kind, rng: &mut ChaCha8Rng) -> Value {
+    let comp = |i: usize, rng: &mut ChaCha8Rng| -> f64 {
+        match d {
+            Draw::Normal { mean, std } => {
+                let z: f64 = StandardNormal.sample(rng);
+                mean[i] + std[i] * z
+            }
+            Draw::Uniform { low, high } => low[i] + (high[i] - low[i]) * rng.random::<f64>(),
+            Draw::LogUniform { low, high } => {
+                (low[i].ln() + (high[i].ln() - low[i].ln()) * rng.random::<f64>()).exp()
+            }
+            Draw::Choice(_) => unreachable!(),
+        }
+    };
+    match (d, kind) {
+        (Draw::Choice(options), _) => options[rng.random_range(0..options.len())].clone(),
+        (Draw::Uniform { low, high }, Kind::Count(_)) => {
+            Value::Count(rng.random_range(low[0] as u64..=high[0] as u64))
+        }
+        (_, Kind::Vector) => {
+            let (x, y, z) = (comp(0, rng), comp(1, rng), comp(2, rng));
+            Value::Vector(Vec3::new(x, y, z))
+        }
+        _ => Value::Real(comp(0, rng)),
+    }
+}
+
+/// The run's values: the cell's known ones, and fresh draws (in parameter order, from the run's own
+/// stream) for the drawn ones. An out-of-domain draw is an error message for the run's status.
+pub fn resolve(sc: &Scenario, local_cell: u64, run_seed: u64) -> Result<RunSpec, String> {
+    let mut rng: Option<ChaCha8Rng> = None;
+    let mut vals: [Option<Value>; Param::COUNT] = Default::default();
+    for p in Param::ALL {
+        vals[p.index()] = match sc.value(p, local_cell) {
+            None => None,
+            Some(CellValue::Known(v)) => Some(v.clone()),
+            Some(CellValue::Drawn(d)) => {
+                let r = rng.get_or_insert_with(|| seeds::stream(run_seed, Stream::Parameters));
+                let v = draw_value(d, p.kind(), r);
+                let bad = match (&v, p.kind()) {
+                    (Value::Real(x), Kind::Real { strict: true }) => !(*x > 0.0),
+                    (Value::Real(x), Kind::Real { strict: false }) => !(*x >= 0.0),
+                    _ => false,
+                };
+                if bad {
+                    return Err(format!("drawn {} = {v} is out of its domain", p.name()));
+                }
+                Some(v)
+            }
+        };
+    }
+    let get = |p: Param| vals[p.index()].as_ref();
+    let maneuver = ManeuverKind::parse(get(Param::Maneuver).map(|v| v.as_text()).unwrap_or(""))
+        .ok_or("no maneuver")?;
+    let applies = |p: Param| p.applies_to(maneuver);
+    let real = |p: Param| get(p).filter(|_| applies(p)).map(|v| v.as_real());
+    let sig = |p: Param| get(p).map(|v| v.as_real()).unwrap_or(0.0);
+    let impulses = get(Param::Impulses).map(|v| v.as_count()).unwrap_or(0);
+    if impulses < maneuver.min_impulses() as u64 || impulses > u32::MAX as u64 {
+        return Err(format!(
+            "impulses = {impulses} is too few for {}",
+            maneuver.name()
+        ));
+    }
+    Ok(RunSpec {
+        maneuver,
+        altitude_km: real(Param::AltitudeKm).ok_or("no altitude")?,
+        size_km: real(Param::SizeKm),
+        revolutions: get(Param::Revolutions)
+            .filter(|_| applies(Param::Revolutions))
+            .map(|v| v.as_count() as u32),
+        start_km: get(Param::StartKm)
+            .filter(|_| applies(Param::StartKm))
+            .map(|v| v.as_vector()),
+        goal_km: get(Param::GoalKm)
+            .filter(|_| applies(Param::GoalKm))
+            .map(|v| v.as_vector()),
+        span_s: real(Param::SpanS),
+        impulses: impulses as u32,
+        truth: match get(Param::Truth).map(|v| v.as_text()) {
+            Some("cw") => TruthModel::Cw,
+            _ => TruthModel::TwoBody,
+        },
+        sigmas: Sigmas {
+            initial_position_m: sig(Param::InitialPositionM),
+            initial_velocity_mps: sig(Param::InitialVelocityMps),
+            burn_magnitude: sig(Param::BurnMagnitude),
+            burn_magnitude_fixed_mps: sig(Param::BurnMagnitudeFixedMps),
+            burn_pointing_deg: sig(Param::BurnPointingDeg),
+            burn_pointing_fixed_mps: sig(Param::BurnPointingFixedMps),
+            nav_position_m: sig(Param::NavPositionM),
+            nav_velocity_mps: sig(Param::NavVelocityMps),
+        },
+    })
+}
+
+impl RunSpec {
+    pub fn plan(&self) -> Plan {
+        let n = mean_motion_rad_s(orbit_radius_km(self.altitude_km));
+        if self.maneuver.is_circumnavigation() {
+            Plan::Circle {
+                kind: self.maneuver,
+                size_km: self.size_km.unwrap_or(f64::NAN),
+                n_rad_s: n,
+                impulses: self.impulses,
+                revolutions: self.revolutions.unwrap_or(1),
+            }
+        } else {
+            Plan::Intercept {
+                kind: self.maneuver,
+                start_km: self.start_km.unwrap_or_default(),
+                goal_km: self.goal_km.unwrap_or_default(),
+                span_s: self.span_s.unwrap_or(f64::NAN),
+                impulses: self.impulses,
+            }
+        }
+    }
+}
+
+fn fly_truth<P: maneuver::Perturb>(
+    spec: &RunSpec,
+    plan: &Plan,
+    n: f64,
+    perturb: &mut P,
+) -> Result<maneuver::Flight, maneuver::Failure> {
+    match spec.truth {
+        TruthModel::TwoBody => {
+            let mut t = TwoBody::new(CircularTarget::new(orbit_radius_km(spec.altitude_km)));
+            maneuver::fly(plan, n, &mut t, perturb)
+        }
+        TruthModel::Cw => maneuver::fly(plan, n, &mut Linear::new(n), perturb),
+    }
+}
+
+/// Flies one run and returns its row.
+pub fn simulate(
+    sc: &Scenario,
+    local_cell: u64,
+    ids: (u64, u32, u32, u64),
+    master_seed: u64,
+) -> RunRecord {
+    let (run, cell, scenario, sample) = ids;
+    let seed = seeds::run_seed(master_seed, run);
+    let mut rec = RunRecord {
+        run,
+        cell,
+        scenario,
+        sample,
+        seed,
+        spec: None,
+        initial_error: None,
+        burns: None,
+        dv_total_mps: None,
+        dv_max_mps: None,
+        dv_ideal_mps: None,
+        miss_m: None,
+        burn_error_mps: None,
+        nav_position_rms_m: None,
+        nav_velocity_rms_mps: None,
+        status: "ok",
+        status_detail: None,
+    };
+    let spec = match resolve(sc, local_cell, seed) {
+        Ok(s) => s,
+        Err(why) => {
+            rec.status = "invalid-draw";
+            rec.status_detail = Some(why);
+            return rec;
+        }
+    };
+    rec.spec = Some(spec);
+    let plan = spec.plan();
+    let n = mean_motion_rad_s(orbit_radius_km(spec.altitude_km));
+    rec.burns = Some(plan.burn_count() as u32);
+    match maneuver::fly(&plan, n, &mut Linear::new(n), &mut Nominal) {
+        Ok(ideal) => rec.dv_ideal_mps = Some(ideal.dv_total_kmps * 1e3),
+        Err(f) => {
+            rec.status = f.status();
+            rec.status_detail = Some(format!("ideal (CW) flight: {f}"));
+            return rec;
+        }
+    }
+    let outcome = if spec.sigmas.any() {
+        let mut d = Dispersed::new(
+            &spec.sigmas,
+            seeds::stream(seed, Stream::Initial),
+            seeds::stream(seed, Stream::Navigation),
+            seeds::stream(seed, Stream::Execution),
+        );
+        let out = fly_truth(&spec, &plan, n, &mut d);
+        if spec.sigmas.any_initial() {
+            let e = d.drawn_initial;
+            rec.initial_error = Some(HillState::new(e.rho_km * 1e3, e.rhodot_kmps * 1e3));
+        }
+        if spec.sigmas.any_execution() {
+            rec.burn_error_mps = Some(d.execution_error_kmps * 1e3);
+        }
+        if spec.sigmas.any_nav() && d.burns_seen > 0 {
+            let k = d.burns_seen as f64;
+            rec.nav_position_rms_m = Some((d.nav_pos_sq_km2 / k).sqrt() * 1e3);
+            rec.nav_velocity_rms_mps = Some((d.nav_vel_sq_km2s2 / k).sqrt() * 1e3);
+        }
+        out
+    } else {
+        fly_truth(&spec, &plan, n, &mut Nominal)
+    };
+    match outcome {
+        Ok(f) => {
+            rec.dv_total_mps = Some(f.dv_total_kmps * 1e3);
+            rec.dv_max_mps = Some(f.dv_max_kmps * 1e3);
+            rec.miss_m = Some(f.miss_km * 1e3);
+        }
+        Err(f) => {
+            rec.status = f.status();
+            rec.status_detail = Some(f.to_string());
+        }
+    }
+    rec
+}
