@@ -57,8 +57,8 @@ pub fn fly<T: Truth, P: Perturb>(
     let v0 = match departure {
         Some(Aim::Reach { rho_km, dt_s }) => transfers
             .get(dt_s)
-            .map_err(|error| Failure::Guidance { burn: 0, error })?
-            .departure_velocity(p0, rho_km),
+            .and_then(|t| t.departure_velocity(p0, rho_km))
+            .map_err(|error| Failure::Guidance { burn: 0, error })?,
         _ => Vec3::ZERO,
     };
     let e = perturb.initial_error();
@@ -84,8 +84,8 @@ pub fn fly<T: Truth, P: Perturb>(
         let wanted = match aim {
             Aim::Reach { rho_km, dt_s } => transfers
                 .get(dt_s)
-                .map_err(|error| Failure::Guidance { burn: j, error })?
-                .departure_velocity(seen.rho_km, rho_km),
+                .and_then(|t| t.departure_velocity(seen.rho_km, rho_km))
+                .map_err(|error| Failure::Guidance { burn: j, error })?,
             Aim::Stop => Vec3::ZERO,
         };
         let dv = perturb.execute(wanted - seen.rhodot_kmps);

@@ -81,7 +81,8 @@ pub struct CwTransfer {
     pub dt_s: f64,
     pub stm: CwStm,
     inv_inplane: [[f64; 2]; 2],
-    inv_z: f64,
+    /// `None` at a half revolution, where cross-track motion cannot be steered (z(dt) = -z0 whatever vz).
+    inv_z: Option<f64>,
 }
 
 impl CwTransfer {
@@ -94,7 +95,7 @@ impl CwTransfer {
         let (s, c) = nt.sin_cos();
         // det(Phi_rv in-plane) n^2 = 8 - 8c - 3 nt s, which behaves as nt^2 for short transfers.
         let det_scaled = 8.0 - 8.0 * c - 3.0 * nt * s;
-        if det_scaled.abs() < 1e-10 * nt.powi(2).max(1.0) || s.abs() < 1e-10 {
+        if det_scaled.abs() < 1e-10 * nt.powi(2).max(1.0) {
             return Err(GuidanceError::Singular);
         }
         let m = &stm.rv.0;
@@ -106,19 +107,30 @@ impl CwTransfer {
                 [m[1][1] / det, -m[0][1] / det],
                 [-m[1][0] / det, m[0][0] / det],
             ],
-            inv_z: 1.0 / m[2][2],
+            inv_z: if s.abs() < 1e-10 {
+                None
+            } else {
+                Some(1.0 / m[2][2])
+            },
         })
     }
 
-    /// The velocity needed at `rho0_km` to reach `rhof_km` after this transfer's duration.
-    pub fn departure_velocity(&self, rho0_km: Vec3, rhof_km: Vec3) -> Vec3 {
+    /// The velocity needed at `rho0_km` to reach `rhof_km` after this transfer's duration. Over half a
+    /// revolution the cross-track velocity is free when the goal is the mirror point (then zero), and
+    /// the transfer is singular otherwise.
+    pub fn departure_velocity(&self, rho0_km: Vec3, rhof_km: Vec3) -> Result<Vec3, GuidanceError> {
         let d = rhof_km - self.stm.rr.mul_vec(rho0_km);
         let i = &self.inv_inplane;
-        Vec3::new(
+        let vz = match self.inv_z {
+            Some(k) => k * d.z,
+            None if d.z.abs() <= 1e-12 * (1.0 + rho0_km.z.abs() + rhof_km.z.abs()) => 0.0,
+            None => return Err(GuidanceError::Singular),
+        };
+        Ok(Vec3::new(
             i[0][0] * d.x + i[0][1] * d.y,
             i[1][0] * d.x + i[1][1] * d.y,
-            self.inv_z * d.z,
-        )
+            vz,
+        ))
     }
 
     /// The CW velocity on arrival for a departure from `rho0_km` with `v0_kmps`.
@@ -134,5 +146,5 @@ pub fn target_velocity(
     rhof_km: Vec3,
     dt_s: f64,
 ) -> Result<Vec3, GuidanceError> {
-    Ok(CwTransfer::new(n_rad_s, dt_s)?.departure_velocity(rho0_km, rhof_km))
+    CwTransfer::new(n_rad_s, dt_s)?.departure_velocity(rho0_km, rhof_km)
 }

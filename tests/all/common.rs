@@ -1,0 +1,73 @@
+#![allow(dead_code)]
+
+use rpod::physics::{InertialState, Vec3};
+
+pub fn assert_close(got: f64, want: f64, tol: f64, what: &str) {
+    assert!(
+        (got - want).abs() <= tol,
+        "{what}: got {got}, want {want} (tolerance {tol}, off by {:e})",
+        (got - want).abs()
+    );
+}
+
+pub fn assert_vec_close(got: Vec3, want: Vec3, tol: f64, what: &str) {
+    for i in 0..3 {
+        assert_close(got[i], want[i], tol, &format!("{what}[{i}]"));
+    }
+}
+
+pub fn state(r: [f64; 3], v: [f64; 3]) -> InertialState {
+    InertialState::new(Vec3::from_array(r), Vec3::from_array(v))
+}
+
+/// The state of a conic from its elements (a km, e, i, raan, argp, true anomaly; radians).
+pub fn from_elements(
+    mu: f64,
+    a: f64,
+    e: f64,
+    i: f64,
+    raan: f64,
+    argp: f64,
+    nu: f64,
+) -> InertialState {
+    let p = a * (1.0 - e * e);
+    let r = p / (1.0 + e * nu.cos());
+    let rp = Vec3::new(r * nu.cos(), r * nu.sin(), 0.0);
+    let vp = Vec3::new(
+        -(mu / p).sqrt() * nu.sin(),
+        (mu / p).sqrt() * (e + nu.cos()),
+        0.0,
+    );
+    let rot = |v: Vec3| {
+        let (so, co) = raan.sin_cos();
+        let (ci, si) = (i.cos(), i.sin());
+        let (cw, sw) = (argp.cos(), argp.sin());
+        let m = [
+            [co * cw - so * sw * ci, -co * sw - so * cw * ci, so * si],
+            [so * cw + co * sw * ci, -so * sw + co * cw * ci, -co * si],
+            [sw * si, cw * si, ci],
+        ];
+        Vec3::new(
+            m[0][0] * v.x + m[0][1] * v.y + m[0][2] * v.z,
+            m[1][0] * v.x + m[1][1] * v.y + m[1][2] * v.z,
+            m[2][0] * v.x + m[2][1] * v.y + m[2][2] * v.z,
+        )
+    };
+    InertialState::new(rot(rp), rot(vp))
+}
+
+/// A small deterministic generator for test inputs (SplitMix64), independent of the engine's.
+pub struct TestRng(pub u64);
+
+impl TestRng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+}

@@ -1,0 +1,7 @@
+//! One integration-test crate (one link), in modules by subject. Every number asserted comes from
+//! outside the code: published cases (../shared/reference-cases.md), closed forms, conservation laws,
+//! scaling laws, or an independent method.
+
+mod common;
+mod maneuvers;
+mod physics;
