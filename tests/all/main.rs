@@ -5,3 +5,4 @@
 mod common;
 mod maneuvers;
 mod physics;
+mod sweep;

@@ -1,0 +1,488 @@
+//! The sweep engine: sampling against known distributions, the Gates model, dispersions reaching the
+//! flown state, and bit-for-bit determinism across threads, shards and resumes.
+
+use crate::common::*;
+use polars::prelude::*;
+use rpod::dataset::Dataset;
+use rpod::maneuver::{self, Dispersed, Linear, ManeuverKind, Perturb, Plan, Sigmas, Truth};
+use rpod::manifest::Manifest;
+use rpod::physics::cw::CwStm;
+use rpod::physics::{HillState, Vec3};
+use rpod::sweep::{self, RunOptions, Shard, seeds};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+pub fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rpod-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+pub fn manifest(text: &str) -> Manifest {
+    Manifest::parse(Path::new("test.toml"), text).unwrap_or_else(|e| panic!("{e}"))
+}
+
+pub fn run_into(
+    m: &Manifest,
+    out: &Path,
+    threads: usize,
+    shard: Shard,
+    resume: bool,
+) -> sweep::Report {
+    let opts = RunOptions {
+        out: out.to_path_buf(),
+        force: false,
+        resume,
+        threads: Some(threads),
+        shard,
+        quiet: true,
+    };
+    sweep::execute(m, &opts, &AtomicBool::new(false)).unwrap()
+}
+
+fn column_f64(df: &DataFrame, name: &str) -> Vec<f64> {
+    df.column(name)
+        .unwrap()
+        .f64()
+        .unwrap()
+        .into_no_null_iter()
+        .collect()
+}
+
+fn mean_std(x: &[f64]) -> (f64, f64) {
+    let n = x.len() as f64;
+    let m = x.iter().sum::<f64>() / n;
+    (
+        m,
+        (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt(),
+    )
+}
+
+/// Kolmogorov–Smirnov distance of a sample from a CDF.
+fn ks(x: &[f64], cdf: impl Fn(f64) -> f64) -> f64 {
+    let mut s = x.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len() as f64;
+    s.iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let c = cdf(*v);
+            (c - i as f64 / n).abs().max(((i + 1) as f64 / n - c).abs())
+        })
+        .fold(0.0, f64::max)
+}
+
+fn normal_cdf(z: f64) -> f64 {
+    use statrs::distribution::{ContinuousCDF, Normal};
+    Normal::new(0.0, 1.0).unwrap().cdf(z)
+}
+
+#[test]
+fn drawn_values_have_their_distributions() {
+    let m = manifest(
+        r#"
+name = "draws"
+seed = 99
+samples = 20000
+[[scenario]]
+maneuver = "intercept-cw"
+start_km = [0, -1, 0]
+impulses = 1
+altitude_km = { dist = "normal", mean = 2000.0, std = 10.0 }
+span_s = { dist = "uniform", low = 1000.0, high = 3000.0 }
+[[scenario]]
+maneuver = "intercept-line"
+start_km = [0, -1, 0]
+impulses = { choice = [1, 2, 4] }
+altitude_km = 800
+span_s = { dist = "loguniform", low = 100.0, high = 10000.0 }
+"#,
+    );
+    let out = tmpdir("draws");
+    run_into(&m, &out, 2, Shard::WHOLE, false);
+    let df = Dataset::new(&out).read_runs().unwrap();
+    let s0 = df
+        .clone()
+        .lazy()
+        .filter(col("scenario").eq(lit(0u32)))
+        .collect()
+        .unwrap();
+    let s1 = df
+        .lazy()
+        .filter(col("scenario").eq(lit(1u32)))
+        .collect()
+        .unwrap();
+    let n = 20000.0f64;
+    // Moments within 4 standard errors, and the KS distance below its 1 % critical value 1.628 / sqrt(n).
+    let crit = 1.628 / n.sqrt();
+    let alt = column_f64(&s0, "altitude_km");
+    let (m_a, s_a) = mean_std(&alt);
+    assert!(
+        (m_a - 2000.0).abs() < 4.0 * 10.0 / n.sqrt(),
+        "normal mean {m_a}"
+    );
+    assert!(
+        (s_a - 10.0).abs() < 4.0 * 10.0 / (2.0 * n).sqrt(),
+        "normal std {s_a}"
+    );
+    assert!(ks(&alt, |x| normal_cdf((x - 2000.0) / 10.0)) < crit);
+    let span = column_f64(&s0, "span_s");
+    let (m_u, s_u) = mean_std(&span);
+    let sd_u = 2000.0 / 12f64.sqrt();
+    assert!(
+        (m_u - 2000.0).abs() < 4.0 * sd_u / n.sqrt(),
+        "uniform mean {m_u}"
+    );
+    assert!((s_u - sd_u).abs() < 0.02 * sd_u, "uniform std {s_u}");
+    assert!(ks(&span, |x| ((x - 1000.0) / 2000.0).clamp(0.0, 1.0)) < crit);
+    let logs: Vec<f64> = column_f64(&s1, "span_s")
+        .iter()
+        .map(|x| x.log10())
+        .collect();
+    let (m_l, _) = mean_std(&logs);
+    assert!(
+        (m_l - 3.0).abs() < 4.0 * (2.0 / 12f64.sqrt()) / n.sqrt(),
+        "loguniform mean of log10 {m_l}"
+    );
+    assert!(ks(&logs, |x| ((x - 2.0) / 2.0).clamp(0.0, 1.0)) < crit);
+    let imp: Vec<u32> = s1
+        .column("impulses")
+        .unwrap()
+        .u32()
+        .unwrap()
+        .into_no_null_iter()
+        .collect();
+    for k in [1, 2, 4] {
+        let share = imp.iter().filter(|&&v| v == k).count() as f64 / n;
+        assert!(
+            (share - 1.0 / 3.0).abs() < 4.0 * (2.0f64 / 9.0 / n).sqrt(),
+            "choice share of {k}: {share}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(out);
+}
+
+#[test]
+fn gates_model_sigmas_along_and_across_the_burn() {
+    let sig = Sigmas {
+        burn_magnitude: 0.01,
+        burn_magnitude_fixed_mps: 0.002,
+        burn_pointing_deg: 0.5,
+        burn_pointing_fixed_mps: 0.001,
+        ..Default::default()
+    };
+    let mut d = Dispersed::new(
+        &sig,
+        seeds::stream(1, seeds::Stream::Initial),
+        seeds::stream(1, seeds::Stream::Navigation),
+        seeds::stream(1, seeds::Stream::Execution),
+    );
+    let cmd = Vec3::new(3e-3, -4e-3, 0.0); // 5 m/s
+    let u = cmd.unit();
+    let n = 40000;
+    let (mut along, mut across) = (Vec::new(), Vec::new());
+    for _ in 0..n {
+        let e = (d.execute(cmd) - cmd) * 1e3;
+        along.push(e.dot(u));
+        across.push((e - u * e.dot(u)).norm2());
+    }
+    let (m, s) = mean_std(&along);
+    let want_along = (0.002f64.powi(2) + (0.01 * 5.0f64).powi(2)).sqrt();
+    let want_perp = (0.001f64.powi(2) + (0.5f64.to_radians() * 5.0).powi(2)).sqrt();
+    assert!(m.abs() < 4.0 * want_along / (n as f64).sqrt());
+    assert!(
+        (s / want_along - 1.0).abs() < 0.03,
+        "along-track sigma {s} vs {want_along}"
+    );
+    // Two perpendicular axes: E|e_perp|^2 = 2 sigma_perp^2.
+    let perp = (across.iter().sum::<f64>() / n as f64 / 2.0).sqrt();
+    assert!(
+        (perp / want_perp - 1.0).abs() < 0.03,
+        "cross sigma {perp} vs {want_perp}"
+    );
+}
+
+#[test]
+fn proportional_magnitude_error_gives_the_predicted_dv_spread() {
+    // One transfer burn and one braking burn in CW truth, proportional magnitude error only.
+    let sigma = 0.02;
+    let m = manifest(&format!(
+        r#"
+name = "gates"
+seed = 5
+samples = 20000
+[[scenario]]
+maneuver = "intercept-cw"
+start_km = [0, -10, 0]
+impulses = 1
+span_s = 1800
+altitude_km = 500
+truth = "cw"
+[scenario.dispersion]
+burn_magnitude = {sigma}
+"#
+    ));
+    let out = tmpdir("gates");
+    run_into(&m, &out, 2, Shard::WHOLE, false);
+    let df = Dataset::new(&out).read_runs().unwrap();
+    let dv = column_f64(&df, "dv_total_mps");
+    let (_, s) = mean_std(&dv);
+    // First order: total = |v1| (1 + e1) + |a + (1 + e1) b| (1 + e2), a = Phi_vr rho0, b = Phi_vv v1.
+    let n = rpod::physics::consts::mean_motion_rad_s(6878.137);
+    let rho0 = Vec3::new(0.0, -10.0, 0.0);
+    let v1 = rpod::physics::cw::target_velocity(n, rho0, Vec3::ZERO, 1800.0).unwrap();
+    let stm = CwStm::new(n, 1800.0);
+    let (a, b) = (stm.vr.mul_vec(rho0), stm.vv.mul_vec(v1));
+    let g1 = v1.norm() + (a + b).dot(b) / (a + b).norm();
+    let g2 = (a + b).norm();
+    let want = sigma * (g1 * g1 + g2 * g2).sqrt() * 1e3;
+    assert!(
+        (s / want - 1.0).abs() < 0.03,
+        "dv spread {s} vs Gates prediction {want}"
+    );
+    let _ = std::fs::remove_dir_all(out);
+}
+
+/// Records the state a flight starts from.
+struct Recorder<T: Truth> {
+    inner: T,
+    initial: Option<HillState>,
+}
+
+impl<T: Truth> Truth for Recorder<T> {
+    fn reset(&mut self, initial: HillState) {
+        self.initial = Some(initial);
+        self.inner.reset(initial);
+    }
+    fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), maneuver::Failure> {
+        self.inner.coast_to(t_s, leg)
+    }
+    fn hill(&self) -> HillState {
+        self.inner.hill()
+    }
+    fn apply_dv(&mut self, dv: Vec3) {
+        self.inner.apply_dv(dv)
+    }
+}
+
+#[test]
+fn drawn_initial_error_reaches_the_flown_state() {
+    let n = 1e-3;
+    let plan = Plan::Circle {
+        kind: ManeuverKind::Nmc,
+        size_km: 2.0,
+        n_rad_s: n,
+        impulses: 8,
+        revolutions: 1,
+    };
+    let sig = Sigmas {
+        initial_position_m: 10.0,
+        initial_velocity_mps: 0.01,
+        ..Default::default()
+    };
+    let mut d = Dispersed::new(
+        &sig,
+        seeds::stream(9, seeds::Stream::Initial),
+        seeds::stream(9, seeds::Stream::Navigation),
+        seeds::stream(9, seeds::Stream::Execution),
+    );
+    let mut t = Recorder {
+        inner: Linear::new(n),
+        initial: None,
+    };
+    maneuver::fly(&plan, n, &mut t, &mut d).unwrap();
+    let flown = t.initial.unwrap();
+    let nominal = HillState::new(
+        Vec3::new(2.0, 0.0, 0.0),
+        Vec3::new(0.0, -2.0 * n * 2.0, 0.0),
+    );
+    let e = d.drawn_initial;
+    assert!(e.rho_km.norm() > 0.0 && e.rhodot_kmps.norm() > 0.0);
+    assert_vec_close(
+        flown.rho_km - nominal.rho_km,
+        e.rho_km,
+        1e-15,
+        "position error",
+    );
+    assert_vec_close(
+        flown.rhodot_kmps - nominal.rhodot_kmps,
+        e.rhodot_kmps,
+        1e-15,
+        "velocity error",
+    );
+    // The same error comes back from the same stream: the recorded value is the flown one.
+    let again = Dispersed::new(
+        &sig,
+        seeds::stream(9, seeds::Stream::Initial),
+        seeds::stream(9, seeds::Stream::Navigation),
+        seeds::stream(9, seeds::Stream::Execution),
+    )
+    .initial_error();
+    assert_eq!(again, e);
+}
+
+pub const DETERMINISM: &str = r#"
+name = "det"
+seed = 424242
+samples = 4000
+[[scenario]]
+maneuver = ["nmc", "forced-circle"]
+size_km = { dist = "loguniform", low = 1.0, high = 300.0 }
+impulses = { choice = [4, 8, 16] }
+altitude_km = { dist = "normal", mean = 1000.0, std = 50.0 }
+[scenario.dispersion]
+initial_position_m = 10.0
+initial_velocity_mps = 0.01
+burn_magnitude = 0.01
+burn_pointing_deg = 0.5
+nav_position_m = 5.0
+nav_velocity_mps = 0.005
+[[scenario]]
+maneuver = "intercept-line"
+start_km = [[0, -10, 0], [-10, 0, 0]]
+impulses = [1, 8]
+span_s = 3600
+altitude_km = 2000
+samples = 1000
+[scenario.dispersion]
+burn_magnitude_fixed_mps = 0.001
+"#;
+
+pub fn part_bytes(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<_> = std::fs::read_dir(dir.join("runs"))
+        .unwrap()
+        .map(|e| e.unwrap())
+        .filter(|e| e.file_name().to_string_lossy().starts_with("part-"))
+        .map(|e| {
+            (
+                e.file_name().to_string_lossy().to_string(),
+                std::fs::read(e.path()).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn same_dataset_bit_for_bit_whatever_threads_or_shards() {
+    let m = manifest(DETERMINISM);
+    assert_eq!(m.run_count(), 12000);
+    let one = tmpdir("det-1");
+    let two = tmpdir("det-2");
+    let sharded = tmpdir("det-shards");
+    let r1 = run_into(&m, &one, 1, Shard::WHOLE, false);
+    assert!(r1.complete);
+    run_into(&m, &two, 2, Shard::WHOLE, false);
+    for i in 1..=3 {
+        let r = run_into(&m, &sharded, 2, Shard { index: i, count: 3 }, false);
+        assert_eq!(
+            r.complete,
+            i >= 2,
+            "the shard that writes the last missing part completes the dataset"
+        );
+    }
+    let base = part_bytes(&one);
+    assert_eq!(base.len(), 2);
+    assert!(base == part_bytes(&two), "1 vs 2 threads");
+    assert!(base == part_bytes(&sharded), "whole vs 3 shards");
+    // The summary is the same too.
+    assert_eq!(
+        std::fs::read(one.join("summary.parquet")).unwrap(),
+        std::fs::read(sharded.join("summary.parquet")).unwrap()
+    );
+    // And the seeds differ run to run: no two runs share one.
+    let df = Dataset::new(&one).read_runs().unwrap();
+    let seeds = df
+        .column("seed")
+        .unwrap()
+        .as_materialized_series()
+        .n_unique()
+        .unwrap();
+    assert_eq!(seeds, 12000);
+    for d in [one, two, sharded] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn a_resumed_dataset_equals_a_whole_one() {
+    let m = manifest(DETERMINISM);
+    let whole = tmpdir("res-whole");
+    let part = tmpdir("res-part");
+    run_into(&m, &whole, 2, Shard::WHOLE, false);
+    // Simulate an interrupted run: only the first of the two parts got written, plus a half-written temp.
+    run_into(&m, &part, 2, Shard { index: 1, count: 2 }, false);
+    std::fs::write(part.join("runs/.tmp-000001-1"), b"half a part").unwrap();
+    assert!(!Dataset::new(&part).is_complete());
+    let r = run_into(&m, &part, 1, Shard::WHOLE, true);
+    assert_eq!(r.runs_skipped, 8192);
+    assert_eq!(r.runs_done, 12000 - 8192);
+    assert!(r.complete);
+    assert!(part_bytes(&whole) == part_bytes(&part));
+    for d in [whole, part] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn failed_runs_are_recorded_and_the_sweep_goes_on() {
+    let m = manifest(
+        r#"
+name = "fail"
+seed = 1
+[[scenario]]
+maneuver = "nmc"
+size_km = [10, 1000]
+impulses = 16
+altitude_km = 500
+"#,
+    );
+    let out = tmpdir("fail");
+    let r = run_into(&m, &out, 2, Shard::WHOLE, false);
+    assert!(r.complete);
+    assert_eq!(r.failed, 1);
+    let df = Dataset::new(&out).read_runs().unwrap();
+    let status: Vec<&str> = df
+        .column("status")
+        .unwrap()
+        .str()
+        .unwrap()
+        .iter()
+        .map(|s| s.unwrap())
+        .collect();
+    assert_eq!(status, ["ok", "below-surface"]);
+    let detail = df
+        .column("status_detail")
+        .unwrap()
+        .str()
+        .unwrap()
+        .get(1)
+        .unwrap()
+        .to_string();
+    assert!(detail.contains("below the surface"), "{detail}");
+    assert!(
+        df.column("dv_total_mps")
+            .unwrap()
+            .f64()
+            .unwrap()
+            .get(1)
+            .is_none()
+    );
+    let summary = polars::prelude::LazyFrame::scan_parquet(
+        PlRefPath::try_from_path(&out.join("summary.parquet")).unwrap(),
+        Default::default(),
+    )
+    .unwrap()
+    .collect()
+    .unwrap();
+    let failed: Vec<u64> = summary
+        .column("n_failed")
+        .unwrap()
+        .u64()
+        .unwrap()
+        .into_no_null_iter()
+        .collect();
+    assert_eq!(failed, [0, 1]);
+    let _ = std::fs::remove_dir_all(out);
+}
