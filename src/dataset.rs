@@ -101,12 +101,18 @@ impl Dataset {
         Ok(set)
     }
 
-    /// Removes the leftovers of parts that were being written when a run was killed.
-    pub fn remove_stale_temporaries(&self) -> Result<()> {
+    /// Removes the leftovers of parts that were being written when a run was killed; only those of
+    /// the chunks `owned` says are ours, so that shards running beside us keep theirs.
+    pub fn remove_stale_temporaries(&self, owned: impl Fn(u64) -> bool) -> Result<()> {
         let dir = self.runs_dir();
         if let Ok(entries) = fs::read_dir(&dir) {
             for e in entries.flatten() {
-                if e.file_name().to_string_lossy().starts_with(".tmp-") {
+                let name = e.file_name().to_string_lossy().to_string();
+                let chunk = name
+                    .strip_prefix(".tmp-")
+                    .and_then(|r| r.split('-').next())
+                    .and_then(|c| c.parse().ok());
+                if chunk.is_some_and(&owned) {
                     fs::remove_file(e.path()).map_err(|err| Error::io(&e.path(), err))?;
                 }
             }

@@ -207,7 +207,9 @@ fn cell_text(c: &Column, i: usize) -> String {
     match c.get(i) {
         Ok(AnyValue::Null) | Err(_) => "-".into(),
         Ok(AnyValue::Float64(x)) => fmt_num(x),
+        Ok(AnyValue::String("")) => "-".into(),
         Ok(AnyValue::String(s)) => s.to_string(),
+        Ok(AnyValue::StringOwned(s)) if s.is_empty() => "-".into(),
         Ok(AnyValue::StringOwned(s)) => s.to_string(),
         Ok(v) => format!("{v}"),
     }

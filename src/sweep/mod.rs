@@ -185,7 +185,7 @@ pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Rep
         let _ = std::fs::remove_dir_all(ds.runs_dir());
     }
     std::fs::create_dir_all(ds.runs_dir()).map_err(|e| Error::io(&ds.runs_dir(), e))?;
-    ds.remove_stale_temporaries()?;
+    ds.remove_stale_temporaries(|c| opts.shard.owns(c))?;
     let _ = std::fs::remove_file(ds.complete_path());
     ds.write_manifest(m)?;
 

@@ -321,32 +321,8 @@ fn drawn_initial_error_reaches_the_flown_state() {
     assert_eq!(again, e);
 }
 
-pub const DETERMINISM: &str = r#"
-name = "det"
-seed = 424242
-samples = 4000
-[[scenario]]
-maneuver = ["nmc", "forced-circle"]
-size_km = { dist = "loguniform", low = 1.0, high = 300.0 }
-impulses = { choice = [4, 8, 16] }
-altitude_km = { dist = "normal", mean = 1000.0, std = 50.0 }
-[scenario.dispersion]
-initial_position_m = 10.0
-initial_velocity_mps = 0.01
-burn_magnitude = 0.01
-burn_pointing_deg = 0.5
-nav_position_m = 5.0
-nav_velocity_mps = 0.005
-[[scenario]]
-maneuver = "intercept-line"
-start_km = [[0, -10, 0], [-10, 0, 0]]
-impulses = [1, 8]
-span_s = 3600
-altitude_km = 2000
-samples = 1000
-[scenario.dispersion]
-burn_magnitude_fixed_mps = 0.001
-"#;
+/// A dispersed experiment of two parts (shared with tests/slurm.sh).
+pub const DETERMINISM: &str = include_str!("../data/sharded.toml");
 
 pub fn part_bytes(dir: &Path) -> Vec<(String, Vec<u8>)> {
     let mut v: Vec<_> = std::fs::read_dir(dir.join("runs"))

@@ -1,0 +1,469 @@
+//! The command line as users meet it: bad input refused with exit status 2 and nothing written,
+//! datasets never overwritten without --force, Ctrl-C and hard kills leaving resumable datasets.
+
+use crate::sweep::{DETERMINISM, part_bytes, tmpdir};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn rpod(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rpod"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+const GOOD: &str = r#"name = "good"
+seed = 1
+[[scenario]]
+maneuver = "nmc"
+size_km = [1, 10]
+impulses = 8
+altitude_km = 2000
+"#;
+
+/// Writes `text` as bad.toml in a fresh folder, runs `rpod run` and `rpod check` on it, and checks
+/// exit status 2, a message naming the file, line and key, and an untouched folder.
+fn refused(name: &str, text: &str, line: Option<usize>, key: &str, what: &str) {
+    let dir = tmpdir(&format!("bad-{name}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("bad.toml"), text).unwrap();
+    for cmd in [
+        vec!["run", "bad.toml", "--out", "out", "--quiet"],
+        vec!["check", "bad.toml"],
+    ] {
+        let o = rpod(&cmd, &dir);
+        let msg = stderr(&o);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{name}: exit status; stderr: {msg}"
+        );
+        let loc = match line {
+            Some(l) => format!("bad.toml:{l}:"),
+            None => "bad.toml".to_string(),
+        };
+        assert!(
+            msg.contains(&loc),
+            "{name}: message names file and line `{loc}`: {msg}"
+        );
+        assert!(
+            msg.contains(key),
+            "{name}: message names key `{key}`: {msg}"
+        );
+        assert!(
+            msg.to_lowercase().contains(what),
+            "{name}: message says `{what}`: {msg}"
+        );
+    }
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(
+        left.len(),
+        1,
+        "{name}: nothing written beside the manifest: {left:?}"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+fn with(line: &str, replacement: &str) -> String {
+    assert!(GOOD.contains(line));
+    GOOD.replace(line, replacement)
+}
+
+#[test]
+fn unknown_keys_and_values() {
+    refused(
+        "unknown-top",
+        &format!("colour = 3\n{GOOD}"),
+        Some(1),
+        "colour",
+        "unknown key",
+    );
+    refused(
+        "unknown-scenario-key",
+        &with("impulses = 8", "impulses = 8\nsiz_km = 3"),
+        Some(7),
+        "scenario[1].siz_km",
+        "unknown key",
+    );
+    refused(
+        "unknown-maneuver",
+        &with("maneuver = \"nmc\"", "maneuver = \"spiral\""),
+        Some(4),
+        "scenario[1].maneuver",
+        "unknown value",
+    );
+    refused(
+        "unknown-dispersion",
+        &format!("{GOOD}[scenario.dispersion]\nburn_magnitud = 0.1\n"),
+        Some(9),
+        "burn_magnitud",
+        "unknown dispersion",
+    );
+    refused(
+        "misplaced-dispersion",
+        &with("impulses = 8", "impulses = 8\nburn_magnitude = 0.1"),
+        Some(7),
+        "burn_magnitude",
+        "scenario.dispersion",
+    );
+}
+
+#[test]
+fn wrong_types_and_values_out_of_domain() {
+    refused(
+        "wrong-type",
+        &with("impulses = 8", "impulses = \"eight\""),
+        Some(6),
+        "scenario[1].impulses",
+        "whole number",
+    );
+    refused(
+        "zero-size",
+        &with("size_km = [1, 10]", "size_km = [1, 0]"),
+        Some(5),
+        "scenario[1].size_km",
+        "greater than zero",
+    );
+    refused(
+        "negative-altitude",
+        &with("altitude_km = 2000", "altitude_km = -5"),
+        Some(7),
+        "altitude_km",
+        "greater than zero",
+    );
+    refused(
+        "nan",
+        &with("altitude_km = 2000", "altitude_km = nan"),
+        Some(7),
+        "altitude_km",
+        "finite",
+    );
+    refused(
+        "inf",
+        &with("size_km = [1, 10]", "size_km = inf"),
+        Some(5),
+        "size_km",
+        "finite",
+    );
+    refused(
+        "negative-sigma",
+        &format!("{GOOD}[scenario.dispersion]\nnav_position_m = -1.0\n"),
+        Some(9),
+        "nav_position_m",
+        "negative",
+    );
+    refused(
+        "negative-seed",
+        &with("seed = 1", "seed = -4"),
+        Some(2),
+        "seed",
+        "positive",
+    );
+    refused(
+        "zero-samples",
+        &with("seed = 1", "seed = 1\nsamples = 0"),
+        Some(3),
+        "samples",
+        "at least 1",
+    );
+}
+
+#[test]
+fn empty_grids_too_few_impulses_and_missing_parts() {
+    refused(
+        "empty-grid",
+        &with("size_km = [1, 10]", "size_km = []"),
+        Some(5),
+        "size_km",
+        "empty",
+    );
+    refused(
+        "too-few-impulses",
+        &with("impulses = 8", "impulses = [2, 8]"),
+        Some(6),
+        "impulses",
+        "too few",
+    );
+    refused(
+        "intercept-without-start",
+        "name = \"x\"\nseed = 1\n[[scenario]]\nmaneuver = \"intercept-cw\"\nimpulses = 4\nspan_s = 3600\naltitude_km = 2000\n",
+        Some(3),
+        "start_km",
+        "start",
+    );
+    refused(
+        "short-vector",
+        "name = \"x\"\nseed = 1\n[[scenario]]\nmaneuver = \"intercept-cw\"\nstart_km = [0, 1]\nimpulses = 4\nspan_s = 3600\naltitude_km = 2000\n",
+        Some(5),
+        "start_km",
+        "3 components",
+    );
+    refused(
+        "not-applicable",
+        &with("impulses = 8", "impulses = 8\nspan_s = 100"),
+        Some(7),
+        "span_s",
+        "does not apply",
+    );
+    refused(
+        "no-scenario",
+        "name = \"x\"\nseed = 1\n",
+        None,
+        "scenario",
+        "missing",
+    );
+    refused(
+        "no-seed",
+        "name = \"x\"\n[[scenario]]\nmaneuver = \"nmc\"\n",
+        None,
+        "seed",
+        "missing",
+    );
+}
+
+#[test]
+fn bad_distributions() {
+    refused(
+        "unknown-dist",
+        &with(
+            "altitude_km = 2000",
+            "altitude_km = { dist = \"gamma\", mean = 1.0 }",
+        ),
+        Some(7),
+        "altitude_km.dist",
+        "unknown distribution",
+    );
+    refused(
+        "negative-std",
+        &with(
+            "altitude_km = 2000",
+            "altitude_km = { dist = \"normal\", mean = 2000.0, std = -1.0 }",
+        ),
+        Some(7),
+        "altitude_km.std",
+        "standard deviation",
+    );
+    refused(
+        "low-above-high",
+        &with(
+            "altitude_km = 2000",
+            "altitude_km = { dist = \"uniform\", low = 3000.0, high = 2000.0 }",
+        ),
+        Some(7),
+        "altitude_km.high",
+        "below low",
+    );
+    refused(
+        "loguniform-zero",
+        &with(
+            "altitude_km = 2000",
+            "altitude_km = { dist = \"loguniform\", low = 0.0, high = 2000.0 }",
+        ),
+        Some(7),
+        "altitude_km.low",
+        "low > 0",
+    );
+    refused(
+        "missing-param",
+        &with(
+            "altitude_km = 2000",
+            "altitude_km = { dist = \"normal\", mean = 2000.0 }",
+        ),
+        Some(7),
+        "altitude_km.std",
+        "missing",
+    );
+    refused(
+        "normal-impulses",
+        &with(
+            "impulses = 8",
+            "impulses = { dist = \"normal\", mean = 8.0, std = 1.0 }",
+        ),
+        Some(6),
+        "impulses",
+        "choice",
+    );
+    refused(
+        "empty-choice",
+        &with("impulses = 8", "impulses = { choice = [] }"),
+        Some(6),
+        "impulses.choice",
+        "non-empty",
+    );
+}
+
+#[test]
+fn syntax_errors_and_missing_files() {
+    refused(
+        "syntax",
+        &with("impulses = 8", "impulses = = 8"),
+        Some(6),
+        "TOML",
+        "syntax",
+    );
+    let dir = tmpdir("missing-file");
+    std::fs::create_dir_all(&dir).unwrap();
+    let o = rpod(&["run", "nowhere.toml", "--out", "out", "--quiet"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("nowhere.toml") && stderr(&o).contains("cannot read"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.join("out").exists());
+    for args in [
+        vec!["run", "--shard", "3/2"],
+        vec!["run", "--threads", "0"],
+        vec!["run", "--shard", "x"],
+        vec!["frobnicate"],
+    ] {
+        let o = rpod(&args, &dir);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+    }
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        0,
+        "usage errors write nothing"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn datasets_are_not_overwritten_without_force() {
+    let dir = tmpdir("overwrite");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("m.toml"), GOOD).unwrap();
+    assert!(
+        rpod(&["run", "m.toml", "--out", "out", "--quiet"], &dir)
+            .status
+            .success()
+    );
+    let before = part_bytes(&dir.join("out"));
+    let manifest_before = std::fs::read(dir.join("out/manifest.toml")).unwrap();
+    let o = rpod(&["run", "m.toml", "--out", "out", "--quiet"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--force"), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(dir.join("out/manifest.toml")).unwrap(),
+        manifest_before
+    );
+    // A different experiment cannot be resumed into it either.
+    std::fs::write(dir.join("other.toml"), GOOD.replace("seed = 1", "seed = 2")).unwrap();
+    let o = rpod(
+        &["run", "other.toml", "--out", "out", "--resume", "--quiet"],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("different experiment"));
+    // --force rewrites it.
+    assert!(
+        rpod(
+            &["run", "m.toml", "--out", "out", "--quiet", "--force"],
+            &dir
+        )
+        .status
+        .success()
+    );
+    assert!(before == part_bytes(&dir.join("out")));
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+fn big_manifest(dir: &Path) -> PathBuf {
+    // About twelve parts of work, long enough to be interrupted part-way.
+    let text = DETERMINISM
+        .replace("samples = 4000", "samples = 20000")
+        .replace("samples = 1000", "samples = 2000");
+    let p = dir.join("big.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn interrupt_and_resume(signal: &str) {
+    let dir = tmpdir(&format!("signal-{signal}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    big_manifest(&dir);
+    assert!(
+        rpod(&["run", "big.toml", "--out", "whole", "--quiet"], &dir)
+            .status
+            .success()
+    );
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rpod"))
+        .args(["run", "big.toml", "--out", "cut", "--quiet"])
+        .current_dir(&dir)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait for the first part, then signal.
+    let first = dir.join("cut/runs/part-000000.parquet");
+    let t0 = std::time::Instant::now();
+    while !first.exists() && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    Command::new("kill")
+        .args([&format!("-{signal}"), &child.id().to_string()])
+        .status()
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    let parts = part_bytes(&dir.join("cut")).len();
+    let whole = part_bytes(&dir.join("whole"));
+    assert!(parts >= 1, "finished parts are kept");
+    if parts < whole.len() {
+        assert!(
+            !dir.join("cut/COMPLETE").exists(),
+            "an interrupted dataset is not marked complete"
+        );
+        if signal == "INT" {
+            assert_eq!(
+                out.status.code(),
+                Some(130),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            assert!(String::from_utf8_lossy(&out.stderr).contains("--resume"));
+        }
+        // Every part present is whole and equals the uninterrupted run's.
+        for (name, bytes) in part_bytes(&dir.join("cut")) {
+            assert!(
+                whole.iter().any(|(n, b)| *n == name && *b == bytes),
+                "part {name} differs"
+            );
+        }
+    }
+    let o = rpod(&["run", "--resume", "--out", "cut", "--quiet"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.join("cut/COMPLETE").exists());
+    assert!(
+        whole == part_bytes(&dir.join("cut")),
+        "resumed equals whole"
+    );
+    let leftovers = std::fs::read_dir(dir.join("cut/runs"))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .starts_with(".tmp")
+        })
+        .count();
+    assert_eq!(leftovers, 0);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn ctrl_c_leaves_a_resumable_dataset() {
+    interrupt_and_resume("INT");
+}
+
+#[test]
+fn a_hard_kill_leaves_a_resumable_dataset() {
+    interrupt_and_resume("KILL");
+}
