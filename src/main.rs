@@ -53,6 +53,8 @@ enum Command {
     Summarize { dir: PathBuf },
     /// Validate a manifest; print its cells and run count; run nothing.
     Check { manifest: PathBuf },
+    /// Figures as PNG and SVG into DIR/plots.
+    Plot { dir: PathBuf },
 }
 
 fn main() -> ExitCode {
@@ -70,6 +72,7 @@ fn main() -> ExitCode {
         }) => run_command(manifest, out, force, quiet, threads, shard, resume),
         Some(Command::Summarize { dir }) => summarize(&dir),
         Some(Command::Check { manifest }) => check(&manifest),
+        Some(Command::Plot { dir }) => plot(&dir),
     };
     match result {
         Ok(code) => code,
@@ -195,8 +198,39 @@ fn summarize(dir: &Path) -> Result<ExitCode, Error> {
         rpod::analysis::finalize_if_complete(&m, &ds)?;
     }
     rpod::analysis::summary::print_table(&df)?;
+    let trends = rpod::analysis::trends::trends(&df)?;
+    rpod::dataset::write_frame(
+        &ds.trends_path(),
+        &mut rpod::analysis::trends::trends_frame(&trends)?,
+    )?;
+    rpod::analysis::trends::print_trends(&trends);
     if present < all {
         println!("(partial dataset: {present} of {all} parts present)");
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn open_dataset(dir: &Path) -> Result<(rpod::dataset::Dataset, Manifest), Error> {
+    let ds = rpod::dataset::Dataset::new(dir);
+    let (m, _) = ds.stored_manifest()?.ok_or_else(|| {
+        InputError::new(format!(
+            "{} is not an rpod dataset (no manifest.toml)",
+            dir.display()
+        ))
+    })?;
+    Ok((ds, m))
+}
+
+fn plot(dir: &Path) -> Result<ExitCode, Error> {
+    let (ds, m) = open_dataset(dir)?;
+    let summary = rpod::analysis::summary::summary_frame(&m, &ds)?;
+    let trends = rpod::analysis::trends::trends(&summary)?;
+    let files = rpod::analysis::plot::plot_dataset(&ds, &summary, &trends)?;
+    for f in &files {
+        println!("{}", f.display());
+    }
+    if files.is_empty() {
+        println!("(no figure applies to this dataset)");
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -1,7 +1,10 @@
 //! Analysis of datasets: per-cell summaries, power-law trends, regression tests, figures.
 
+pub mod plot;
 pub mod stats;
 pub mod summary;
+pub mod table;
+pub mod trends;
 
 use crate::dataset::{Dataset, chunk_count, write_atomic};
 use crate::error::Result;
@@ -15,7 +18,9 @@ pub fn finalize_if_complete(m: &Manifest, ds: &Dataset) -> Result<bool> {
     if (0..all).any(|c| !present.contains(&c)) {
         return Ok(false);
     }
-    summary::write_summary(m, ds)?;
+    let summary = summary::write_summary(m, ds)?;
+    let mut t = trends::trends_frame(&trends::trends(&summary)?)?;
+    crate::dataset::write_frame(&ds.trends_path(), &mut t)?;
     write_atomic(
         &ds.complete_path(),
         format!(

@@ -240,9 +240,11 @@ pub fn print_columns(df: &DataFrame, names: &[&str], limit: usize) -> Result<()>
         out.push_str(line.join("  ").trim_end());
         out.push('\n');
     }
-    print!("{out}");
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    let _ = write!(stdout, "{out}");
     if df.height() > rows {
-        println!("... {} more rows", df.height() - rows);
+        let _ = writeln!(stdout, "... {} more rows", df.height() - rows);
     }
     Ok(())
 }

@@ -1,0 +1,40 @@
+//! Reading frames into plain vectors: the analysis works on rows, polars does the scanning and grouping.
+
+use crate::error::{Error, Result};
+use polars::prelude::*;
+
+/// A column as optional f64s (any numeric type; absent column: all null).
+pub fn f64s(df: &DataFrame, name: &str) -> Result<Vec<Option<f64>>> {
+    match df.column(name) {
+        Ok(c) => Ok(c.cast(&DataType::Float64)?.f64()?.iter().collect()),
+        Err(_) => Ok(vec![None; df.height()]),
+    }
+}
+
+/// A column as optional strings (absent column: all null).
+pub fn strings(df: &DataFrame, name: &str) -> Result<Vec<Option<String>>> {
+    match df.column(name) {
+        Ok(c) => Ok(c
+            .cast(&DataType::String)?
+            .str()?
+            .iter()
+            .map(|s| s.map(str::to_string))
+            .collect()),
+        Err(_) => Ok(vec![None; df.height()]),
+    }
+}
+
+/// A column that must be there, as f64s.
+pub fn required_f64s(df: &DataFrame, name: &str, what: &str) -> Result<Vec<Option<f64>>> {
+    if df.column(name).is_err() {
+        return Err(Error::Data(format!("{what} has no column `{name}`")));
+    }
+    f64s(df, name)
+}
+
+pub fn read_parquet(path: &std::path::Path) -> Result<DataFrame> {
+    Ok(
+        LazyFrame::scan_parquet(PlRefPath::try_from_path(path)?, ScanArgsParquet::default())?
+            .collect()?,
+    )
+}
