@@ -55,6 +55,23 @@ enum Command {
     Check { manifest: PathBuf },
     /// Figures as PNG and SVG into DIR/plots.
     Plot { dir: PathBuf },
+    /// Compare two datasets' statistical Δv trends; exit 1 when something moved.
+    Regress {
+        baseline: PathBuf,
+        candidate: PathBuf,
+        /// Family-wise significance level (Holm-adjusted).
+        #[arg(long, default_value_t = 0.01)]
+        alpha: f64,
+        /// Relative change of a mean Δv or miss that matters.
+        #[arg(long, default_value_t = 0.01)]
+        tolerance: f64,
+        /// Relative change of the Δv spread that matters.
+        #[arg(long, default_value_t = 0.05)]
+        spread_tolerance: f64,
+        /// Change of a power-law exponent that matters.
+        #[arg(long, default_value_t = 0.01)]
+        exponent_tolerance: f64,
+    },
 }
 
 fn main() -> ExitCode {
@@ -73,6 +90,23 @@ fn main() -> ExitCode {
         Some(Command::Summarize { dir }) => summarize(&dir),
         Some(Command::Check { manifest }) => check(&manifest),
         Some(Command::Plot { dir }) => plot(&dir),
+        Some(Command::Regress {
+            baseline,
+            candidate,
+            alpha,
+            tolerance,
+            spread_tolerance,
+            exponent_tolerance,
+        }) => {
+            let tol = rpod::analysis::regress::Tolerances {
+                alpha,
+                mean: tolerance,
+                spread: spread_tolerance,
+                exponent: exponent_tolerance,
+                ..Default::default()
+            };
+            regress(&baseline, &candidate, &tol)
+        }
     };
     match result {
         Ok(code) => code,
@@ -205,7 +239,7 @@ fn summarize(dir: &Path) -> Result<ExitCode, Error> {
     )?;
     rpod::analysis::trends::print_trends(&trends);
     if present < all {
-        println!("(partial dataset: {present} of {all} parts present)");
+        rpod::outln!("(partial dataset: {present} of {all} parts present)");
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -227,24 +261,52 @@ fn plot(dir: &Path) -> Result<ExitCode, Error> {
     let trends = rpod::analysis::trends::trends(&summary)?;
     let files = rpod::analysis::plot::plot_dataset(&ds, &summary, &trends)?;
     for f in &files {
-        println!("{}", f.display());
+        rpod::outln!("{}", f.display());
     }
     if files.is_empty() {
-        println!("(no figure applies to this dataset)");
+        rpod::outln!("(no figure applies to this dataset)");
     }
     Ok(ExitCode::SUCCESS)
 }
 
+fn regress(
+    baseline: &Path,
+    candidate: &Path,
+    tol: &rpod::analysis::regress::Tolerances,
+) -> Result<ExitCode, Error> {
+    for (name, v) in [
+        ("--alpha", tol.alpha),
+        ("--tolerance", tol.mean),
+        ("--spread-tolerance", tol.spread),
+        ("--exponent-tolerance", tol.exponent),
+    ] {
+        if !(v.is_finite() && v >= 0.0) || (name == "--alpha" && !(v > 0.0 && v < 1.0)) {
+            return Err(InputError::new(format!("`{v}` is out of range"))
+                .for_key(name)
+                .into());
+        }
+    }
+    let b = rpod::analysis::regress::load(baseline)?;
+    let c = rpod::analysis::regress::load(candidate)?;
+    let outcome = rpod::analysis::regress::compare(&b, &c, tol)?;
+    rpod::analysis::regress::print(&outcome, tol);
+    Ok(if outcome.findings.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
 fn check(path: &Path) -> Result<ExitCode, Error> {
     let m = Manifest::load(path)?;
-    println!(
+    rpod::outln!(
         "{}: valid; dataset `{}`, seed {}",
         path.display(),
         m.name,
         m.seed
     );
     let df = rpod::analysis::summary::cells_frame(&m)?;
-    println!(
+    rpod::outln!(
         "{} scenarios, {} cells, {} runs",
         m.scenarios.len(),
         m.cell_count(),

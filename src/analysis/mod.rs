@@ -1,6 +1,7 @@
 //! Analysis of datasets: per-cell summaries, power-law trends, regression tests, figures.
 
 pub mod plot;
+pub mod regress;
 pub mod stats;
 pub mod summary;
 pub mod table;

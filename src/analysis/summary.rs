@@ -113,6 +113,14 @@ pub fn cells_frame(m: &Manifest) -> Result<DataFrame> {
     Ok(DataFrame::new(n, cols)?)
 }
 
+/// |x - median(x)| within the group: the Brown–Forsythe measure of spread, robust to skewed Δv.
+fn absdev(c: &str) -> Expr {
+    let d = col(c) - col(c).median();
+    when(d.clone().lt(lit(0.0)))
+        .then(lit(0.0) - d.clone())
+        .otherwise(d)
+}
+
 /// The per-cell statistics of the runs present in `ds`.
 pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
     let q =
@@ -138,6 +146,8 @@ pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
             q("dv_total_mps", 0.50, "dv_p50_mps"),
             q("dv_total_mps", 0.95, "dv_p95_mps"),
             col("dv_total_mps").max().alias("dv_max_mps"),
+            absdev("dv_total_mps").mean().alias("dv_absdev_mean_mps"),
+            absdev("dv_total_mps").std(1).alias("dv_absdev_std_mps"),
             col("dv_ideal_mps").mean().alias("dv_ideal_mean_mps"),
             col("dv_mismatch_mps").mean().alias("dv_mismatch_mean_mps"),
             col("dv_mismatch_mps").std(1).alias("dv_mismatch_std_mps"),
@@ -290,7 +300,7 @@ pub fn print_cells(m: &Manifest, cells: &DataFrame) -> Result<()> {
             .iter()
             .map(|(p, n)| format!("{} ({n})", p.name()))
             .collect();
-        println!(
+        crate::outln!(
             "scenario {} (line {}): {} cells x {} samples; grid axes: {}",
             sc.index + 1,
             sc.line,
@@ -304,7 +314,7 @@ pub fn print_cells(m: &Manifest, cells: &DataFrame) -> Result<()> {
         );
         for p in Param::ALL {
             if let Some(crate::manifest::Spec::Drawn(d)) = &sc.specs[p.index()] {
-                println!("  drawn per run: {} ~ {d}", p.name());
+                crate::outln!("  drawn per run: {} ~ {d}", p.name());
             }
         }
     }

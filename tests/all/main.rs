@@ -2,6 +2,7 @@
 //! outside the code: published cases (../shared/reference-cases.md), closed forms, conservation laws,
 //! scaling laws, or an independent method.
 
+mod analysis;
 mod cli;
 mod common;
 mod maneuvers;

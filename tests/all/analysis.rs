@@ -1,0 +1,287 @@
+//! Summaries, trends, regression tests and figures, against independent computations and known truths.
+
+use crate::sweep::{manifest, run_into, tmpdir};
+use polars::prelude::*;
+use rpod::analysis::regress::{self, Tolerances};
+use rpod::analysis::trends::trends;
+use rpod::dataset::Dataset;
+use rpod::sweep::Shard;
+
+const SMALL: &str = r#"
+name = "small"
+seed = SEED
+samples = 300
+[[scenario]]
+maneuver = ["nmc", "forced-circle"]
+size_km = [1, 10, 100]
+impulses = [4, 16]
+altitude_km = ALT
+[scenario.dispersion]
+initial_position_m = 10.0
+burn_magnitude = BURN
+burn_pointing_deg = 0.5
+nav_position_m = 5.0
+nav_velocity_mps = 0.005
+"#;
+
+fn small(seed: u64, alt: f64, burn: f64, tag: &str) -> std::path::PathBuf {
+    let text = SMALL
+        .replace("SEED", &seed.to_string())
+        .replace("ALT", &format!("{alt:?}"))
+        .replace("BURN", &format!("{burn:?}"));
+    let out = tmpdir(&format!("small-{tag}-{seed}"));
+    run_into(&manifest(&text), &out, 2, Shard::WHOLE, false);
+    out
+}
+
+#[test]
+fn regress_false_alarm_rate_is_within_alpha_and_real_changes_are_found() {
+    let tol = Tolerances::default();
+    let pairs = 20;
+    let mut alarms = 0;
+    let mut tests = 0;
+    let mut dirs = Vec::new();
+    for k in 0..pairs {
+        let a = small(1000 + 2 * k, 2000.0, 0.0067, "fa");
+        let b = small(1001 + 2 * k, 2000.0, 0.0067, "fa");
+        let o = regress::compare(
+            &regress::load(&a).unwrap(),
+            &regress::load(&b).unwrap(),
+            &tol,
+        )
+        .unwrap();
+        tests = o.tests;
+        if !o.findings.is_empty() {
+            alarms += 1;
+        }
+        dirs.extend([a, b]);
+    }
+    // With a family-wise alpha of 0.01 the expected number of alarms in 20 pairs is 0.2; P(>= 2) < 2 %.
+    eprintln!("false alarms: {alarms} of {pairs} seed pairs ({tests} tests a pair)");
+    assert!(alarms <= 1, "{alarms} false alarms in {pairs} seed pairs");
+    let base = dirs[0].clone();
+    let tripled = small(7, 2000.0, 3.0 * 0.0067, "burn");
+    let o = regress::compare(
+        &regress::load(&base).unwrap(),
+        &regress::load(&tripled).unwrap(),
+        &tol,
+    )
+    .unwrap();
+    assert!(
+        o.findings.iter().any(|f| f.metric == "dv_spread_mps"),
+        "tripled burn error found: {:?}",
+        o.findings
+    );
+    let shifted = small(7, 2100.0, 0.0067, "alt");
+    let o = regress::compare(
+        &regress::load(&base).unwrap(),
+        &regress::load(&shifted).unwrap(),
+        &tol,
+    )
+    .unwrap();
+    assert!(
+        o.findings.iter().any(|f| f.metric == "dv_mean_mps"),
+        "altitude shift found: {:?}",
+        o.findings
+    );
+    for d in dirs.into_iter().chain([tripled, shifted]) {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn regress_exit_status_through_the_command_line() {
+    let a = small(1, 2000.0, 0.0067, "cli");
+    let b = small(2, 2000.0, 0.0201, "cli");
+    let bin = env!("CARGO_BIN_EXE_rpod");
+    let run = |x: &std::path::Path, y: &std::path::Path| {
+        std::process::Command::new(bin)
+            .arg("regress")
+            .arg(x)
+            .arg(y)
+            .output()
+            .unwrap()
+    };
+    let same = run(&a, &a);
+    assert_eq!(
+        same.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&same.stdout)
+    );
+    assert!(String::from_utf8_lossy(&same.stdout).contains("consistent"));
+    let moved = run(&a, &b);
+    assert_eq!(moved.status.code(), Some(1));
+    let text = String::from_utf8_lossy(&moved.stdout);
+    assert!(
+        text.contains("regression") && text.contains("dv_spread_mps") && text.contains("p (Holm)"),
+        "{text}"
+    );
+    let missing = run(&a, std::path::Path::new("/nonexistent/rpod"));
+    assert_eq!(missing.status.code(), Some(2));
+    let paper = tmpdir("cli-paper");
+    run_into(
+        &manifest(
+            &std::fs::read_to_string(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/experiments/paper.toml"
+            ))
+            .unwrap(),
+        ),
+        &paper,
+        2,
+        Shard::WHOLE,
+        false,
+    );
+    let grids = run(&a, &paper);
+    assert_eq!(
+        grids.status.code(),
+        Some(2),
+        "different grids are bad input"
+    );
+    for d in [a, b, paper] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+fn frame(rows: &[(&str, f64, u32, f64)]) -> DataFrame {
+    df!(
+        "maneuver" => rows.iter().map(|r| r.0).collect::<Vec<_>>(),
+        "size_km" => rows.iter().map(|r| r.1).collect::<Vec<_>>(),
+        "impulses" => rows.iter().map(|r| r.2).collect::<Vec<_>>(),
+        "altitude_km" => rows.iter().map(|_| 500.0).collect::<Vec<_>>(),
+        "dv_mean_mps" => rows.iter().map(|r| r.3).collect::<Vec<_>>(),
+        "dv_mismatch_mean_mps" => rows.iter().map(|r| r.3).collect::<Vec<_>>(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn power_laws_and_crossovers_of_known_curves() {
+    // NMC Δv = s^2 / 500 and circle Δv = 2 s: the circle is cheaper above s = 1000 km.
+    let sizes = [100.0, 300.0, 900.0, 1100.0, 3000.0];
+    let mut rows = vec![];
+    for s in sizes {
+        rows.push(("nmc", s, 8, s * s / 500.0));
+        rows.push(("forced-circle", s, 8, 2.0 * s));
+    }
+    let t = trends(&frame(&rows)).unwrap();
+    let nmc = t
+        .iter()
+        .find(|x| x.kind == "power-law" && x.maneuver == "nmc" && x.metric == "dv_mean_mps")
+        .unwrap();
+    assert!((nmc.exponent - 2.0).abs() < 1e-12 && nmc.exponent_ci95 < 1e-9);
+    assert!((nmc.coefficient_mps - 1.0 / 500.0).abs() < 1e-12);
+    let circle = t
+        .iter()
+        .find(|x| {
+            x.kind == "power-law" && x.maneuver == "forced-circle" && x.metric == "dv_mean_mps"
+        })
+        .unwrap();
+    assert!((circle.exponent - 1.0).abs() < 1e-12 && (circle.coefficient_mps - 2.0).abs() < 1e-12);
+    let cross = t.iter().find(|x| x.kind == "crossover").unwrap();
+    // ln(ratio) = ln(1000/s) is linear in ln s, so log-log interpolation is exact.
+    assert!(
+        (cross.crossover_size_km.unwrap() - 1000.0).abs() < 1e-9,
+        "{:?}",
+        cross.crossover_size_km
+    );
+    // Noisy data: the interval of the exponent covers the truth and shrinks with more points.
+    let noisy: Vec<_> = (0..40)
+        .map(|i| {
+            let s = 10f64.powf(i as f64 / 13.0);
+            (
+                "nmc",
+                s,
+                4,
+                0.003 * s.powi(2) * (1.0 + 0.05 * ((i * 7919) % 13) as f64 / 13.0 - 0.025),
+            )
+        })
+        .collect();
+    let t = trends(&frame(&noisy)).unwrap();
+    let f = t.iter().find(|x| x.metric == "dv_mean_mps").unwrap();
+    assert!((f.exponent - 2.0).abs() < f.exponent_ci95 + 1e-3 && f.exponent_ci95 < 0.01);
+}
+
+#[test]
+fn summary_statistics_equal_an_independent_computation_from_the_runs() {
+    let dir = small(3, 2000.0, 0.0067, "summary");
+    let ds = Dataset::new(&dir);
+    let runs = ds.read_runs().unwrap();
+    let summary = rpod::analysis::table::read_parquet(&ds.summary_path()).unwrap();
+    let cells: Vec<u32> = runs
+        .column("cell")
+        .unwrap()
+        .u32()
+        .unwrap()
+        .into_no_null_iter()
+        .collect();
+    let dv: Vec<f64> = runs
+        .column("dv_total_mps")
+        .unwrap()
+        .f64()
+        .unwrap()
+        .into_no_null_iter()
+        .collect();
+    let mean = summary
+        .column("dv_mean_mps")
+        .unwrap()
+        .f64()
+        .unwrap()
+        .clone();
+    let std = summary.column("dv_std_mps").unwrap().f64().unwrap().clone();
+    let p95 = summary.column("dv_p95_mps").unwrap().f64().unwrap().clone();
+    let ci = summary
+        .column("dv_mean_ci95_mps")
+        .unwrap()
+        .f64()
+        .unwrap()
+        .clone();
+    for c in 0..summary.height() {
+        let mut x: Vec<f64> = cells
+            .iter()
+            .zip(&dv)
+            .filter(|(k, _)| **k == c as u32)
+            .map(|(_, v)| *v)
+            .collect();
+        let n = x.len() as f64;
+        let m = x.iter().sum::<f64>() / n;
+        let s = (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        x.sort_by(f64::total_cmp);
+        let pos = 0.95 * (n - 1.0);
+        let q = x[pos.floor() as usize]
+            + (x[pos.ceil() as usize] - x[pos.floor() as usize]) * pos.fract();
+        assert!((mean.get(c).unwrap() - m).abs() <= 1e-12 * m.abs());
+        assert!((std.get(c).unwrap() - s).abs() <= 1e-9 * s);
+        assert!((p95.get(c).unwrap() - q).abs() <= 1e-12 * q.abs());
+        // Student t, 299 degrees of freedom: t_0.975 = 1.967929 (tables).
+        assert!((ci.get(c).unwrap() - 1.967929 * s / n.sqrt()).abs() <= 1e-5 * s / n.sqrt());
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn figures_are_written_as_png_and_svg() {
+    let dir = small(4, 2000.0, 0.0067, "plot");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_rpod"))
+        .arg("plot")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for stem in [
+        "fig2-dv-vs-size",
+        "mc-bands",
+        "dv-histograms",
+        "mismatch-power-law",
+    ] {
+        let png = std::fs::read(dir.join("plots").join(format!("{stem}.png"))).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{stem}.png is a PNG");
+        let svg = std::fs::read_to_string(dir.join("plots").join(format!("{stem}.svg"))).unwrap();
+        assert!(
+            svg.contains("<svg") && svg.contains("size (km)") || stem == "dv-histograms",
+            "{stem}.svg has its axis label"
+        );
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
