@@ -10,6 +10,7 @@
 //! - [`analysis`]: statistics, summaries, trend fits, regression tests, figures.
 
 pub mod analysis;
+pub mod bench;
 pub mod dataset;
 pub mod error;
 pub mod maneuver;

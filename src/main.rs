@@ -55,6 +55,12 @@ enum Command {
     Check { manifest: PathBuf },
     /// Figures as PNG and SVG into DIR/plots.
     Plot { dir: PathBuf },
+    /// Micro-benchmarks of the hot paths (build with --release).
+    Bench {
+        /// Seconds per benchmark.
+        #[arg(long, default_value_t = 0.5)]
+        seconds: f64,
+    },
     /// Compare two datasets' statistical Δv trends; exit 1 when something moved.
     Regress {
         baseline: PathBuf,
@@ -90,6 +96,18 @@ fn main() -> ExitCode {
         Some(Command::Summarize { dir }) => summarize(&dir),
         Some(Command::Check { manifest }) => check(&manifest),
         Some(Command::Plot { dir }) => plot(&dir),
+        Some(Command::Bench { seconds }) => {
+            for m in rpod::bench::run_all(seconds.clamp(0.01, 60.0)) {
+                rpod::outln!(
+                    "{:<22} {:>10.1} ns  {:>9.3} M legs/s  {}",
+                    m.name,
+                    m.ns,
+                    1e3 / m.ns * m.legs,
+                    m.unit
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
         Some(Command::Regress {
             baseline,
             candidate,

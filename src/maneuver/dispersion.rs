@@ -165,8 +165,9 @@ impl<R: Rng> Perturb for Dispersed<R> {
                 Vec3::new(0.0, 0.0, 1.0),
             )
         };
-        let s_along = self.mag_fixed_kmps.hypot(self.mag_prop * mag);
-        let s_perp = self.point_fixed_kmps.hypot(self.point_prop_rad * mag);
+        let (a, b) = (self.mag_prop * mag, self.point_prop_rad * mag);
+        let s_along = (self.mag_fixed_kmps * self.mag_fixed_kmps + a * a).sqrt();
+        let s_perp = (self.point_fixed_kmps * self.point_fixed_kmps + b * b).sqrt();
         let err = u * (z.x * s_along) + p1 * (z.y * s_perp) + p2 * (z.z * s_perp);
         self.execution_error_kmps += err.norm();
         commanded_kmps + err

@@ -129,14 +129,14 @@ impl CircularTarget {
     }
 
     pub fn state_at(&self, t_s: f64) -> InertialState {
-        let (s, c) = (self.mean_motion_rad_s * t_s).sin_cos();
+        let (s, c) = libm::sincos(self.mean_motion_rad_s * t_s);
         let r = self.radius_km;
         let v = r * self.mean_motion_rad_s;
         InertialState::new(Vec3::new(r * c, r * s, 0.0), Vec3::new(-v * s, v * c, 0.0))
     }
 
     pub fn frame_at(&self, t_s: f64) -> HillFrame {
-        let (s, c) = (self.mean_motion_rad_s * t_s).sin_cos();
+        let (s, c) = libm::sincos(self.mean_motion_rad_s * t_s);
         let r = self.radius_km;
         let v = r * self.mean_motion_rad_s;
         HillFrame {

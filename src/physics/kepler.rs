@@ -58,9 +58,10 @@ fn propagate_elliptic(
     let e = (ecos * ecos + esin * esin).sqrt();
     let (mut lo, mut hi) = (m - 2.0 * e - 1e-12, m + 2.0 * e + 1e-12);
     let mut x = m;
+    // One libm call; the iterates' sines and cosines follow by angle addition with short series.
+    let (mut sx, mut cx) = libm::sincos(x);
     let mut converged = false;
     for _ in 0..60 {
-        let (sx, cx) = x.sin_cos();
         let f = x + esin * (1.0 - cx) - ecos * sx - m;
         if f == 0.0 {
             converged = true;
@@ -77,10 +78,16 @@ fn propagate_elliptic(
         if !(next >= lo && next <= hi) {
             next = 0.5 * (lo + hi);
         }
-        let moved = (next - x).abs();
+        let delta = next - x;
+        if delta.abs() < 1e-2 {
+            let (sd, cd) = small_sincos(delta);
+            (sx, cx) = (sx * cd + cx * sd, cx * cd - sx * sd);
+        } else {
+            (sx, cx) = libm::sincos(next);
+        }
         x = next;
         // Halley converges cubically: a step this small leaves an error far below rounding.
-        if moved < 1e-7 * (1.0 + x.abs()) || hi - lo <= 4.0 * f64::EPSILON * (1.0 + x.abs()) {
+        if delta.abs() < 1e-7 * (1.0 + x.abs()) || hi - lo <= 4.0 * f64::EPSILON * (1.0 + x.abs()) {
             converged = true;
             break;
         }
@@ -88,8 +95,7 @@ fn propagate_elliptic(
     if !converged {
         return Err(KeplerError::NoConvergence);
     }
-    let (sx, cx) = x.sin_cos();
-    let one_minus_c = 2.0 * (0.5 * x).sin().powi(2);
+    let one_minus_c = 1.0 - cx;
     let r = a * (1.0 + esin * sx - ecos * cx);
     let f = 1.0 - a / r0 * one_minus_c;
     let g = (m - (x - sx)) / n;
@@ -114,6 +120,15 @@ fn finish(
     } else {
         Err(KeplerError::NonFinite)
     }
+}
+
+/// sin and cos of |d| < 1e-2 by their series, exact to rounding (the next terms are below 1e-20).
+#[inline]
+fn small_sincos(d: f64) -> (f64, f64) {
+    let d2 = d * d;
+    let s = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))));
+    let c = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+    (s, c)
 }
 
 /// Stumpff functions C(z) and S(z).

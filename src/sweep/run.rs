@@ -207,6 +207,28 @@ fn fly_truth<P: maneuver::Perturb>(
     }
 }
 
+thread_local! {
+    /// The last ideal flight this thread computed: the runs of a cell share it unless the plan is drawn.
+    static IDEAL: std::cell::Cell<Option<(RunSpec, Result<f64, maneuver::Failure>)>> = const { std::cell::Cell::new(None) };
+}
+
+/// Δv (km/s) of the run's plan flown with CW dynamics as truth and no dispersion.
+fn ideal_dv_kmps(spec: &RunSpec, plan: &Plan, n: f64) -> Result<f64, maneuver::Failure> {
+    let key = RunSpec {
+        sigmas: Sigmas::default(),
+        truth: TruthModel::TwoBody,
+        ..*spec
+    };
+    if let Some((k, v)) = IDEAL.get() {
+        if k == key {
+            return v;
+        }
+    }
+    let v = maneuver::fly(plan, n, &mut Linear::new(n), &mut Nominal).map(|f| f.dv_total_kmps);
+    IDEAL.set(Some((key, v)));
+    v
+}
+
 /// Flies one run and returns its row.
 pub fn simulate(
     sc: &Scenario,
@@ -247,8 +269,8 @@ pub fn simulate(
     let plan = spec.plan();
     let n = mean_motion_rad_s(orbit_radius_km(spec.altitude_km));
     rec.burns = Some(plan.burn_count() as u32);
-    match maneuver::fly(&plan, n, &mut Linear::new(n), &mut Nominal) {
-        Ok(ideal) => rec.dv_ideal_mps = Some(ideal.dv_total_kmps * 1e3),
+    match ideal_dv_kmps(&spec, &plan, n) {
+        Ok(ideal) => rec.dv_ideal_mps = Some(ideal * 1e3),
         Err(f) => {
             rec.status = f.status();
             rec.status_detail = Some(format!("ideal (CW) flight: {f}"));
