@@ -223,6 +223,9 @@ fn run_command(
                 String::new()
             }
         );
+        if let Some(mib) = rpod::bench::peak_rss_mib() {
+            eprintln!("rpod: peak memory {mib:.0} MiB");
+        }
         if report.complete {
             eprintln!(
                 "rpod: complete; `rpod summarize {}` prints the per-cell table",

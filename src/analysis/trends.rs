@@ -168,19 +168,19 @@ pub fn trends(summary: &DataFrame) -> Result<Vec<Trend>> {
             ),
             ("dv_mismatch_mean_mps", |p: &Point| p.dv_mismatch),
         ] {
+            // Failed cells (no value) drop out; a metric not positive everywhere has no power law.
             let data: Vec<(f64, f64, f64)> = pts
                 .iter()
-                .filter_map(|p| {
-                    get(p)
-                        .filter(|v| *v > 0.0 && p.size_km > 0.0)
-                        .map(|v| (p.size_km, v, p.radius_km))
-                })
+                .filter_map(|p| get(p).map(|v| (p.size_km, v, p.radius_km)))
                 .collect();
+            if data.iter().any(|d| !(d.1 > 0.0 && d.0 > 0.0)) {
+                continue;
+            }
             let mut sizes: Vec<f64> = data.iter().map(|d| d.0).collect();
             sizes.sort_by(f64::total_cmp);
             sizes.dedup();
-            if sizes.len() < 3 || data.len() < pts.len() {
-                continue; // too few sizes, or a metric not positive everywhere: no power law
+            if sizes.len() < 3 {
+                continue;
             }
             let Some((f, r2)) = fit(&data, false) else {
                 continue;
@@ -209,6 +209,25 @@ pub fn trends(summary: &DataFrame) -> Result<Vec<Trend>> {
     }
     out.extend(joint_altitude_fits(&families, &family_meta));
     out.extend(crossovers(&families, &family_meta));
+    let rank = |k: &str| {
+        ["power-law", "power-law-size-radius", "crossover"]
+            .iter()
+            .position(|x| *x == k)
+    };
+    out.sort_by(|a, b| {
+        (rank(a.kind), &a.maneuver, &a.direction, a.metric)
+            .cmp(&(rank(b.kind), &b.maneuver, &b.direction, b.metric))
+            .then(
+                a.impulses
+                    .unwrap_or(0.0)
+                    .total_cmp(&b.impulses.unwrap_or(0.0)),
+            )
+            .then(
+                a.altitude_km
+                    .unwrap_or(0.0)
+                    .total_cmp(&b.altitude_km.unwrap_or(0.0)),
+            )
+    });
     Ok(out)
 }
 
@@ -247,13 +266,9 @@ fn joint_altitude_fits(
         }
         let data: Vec<(f64, f64, f64)> = pts
             .iter()
-            .filter_map(|p| {
-                p.dv_mismatch
-                    .filter(|v| *v > 0.0)
-                    .map(|v| (p.size_km, v, p.radius_km))
-            })
+            .filter_map(|p| p.dv_mismatch.map(|v| (p.size_km, v, p.radius_km)))
             .collect();
-        if data.len() < pts.len() || data.len() < 4 {
+        if data.iter().any(|d| !(d.1 > 0.0)) || data.len() < 4 {
             continue;
         }
         let Some((f, r2)) = fit(&data, true) else {

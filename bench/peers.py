@@ -1,0 +1,79 @@
+"""One peer propagating the benchmark leg (a 700 km circular-ish orbit over T/16) in a Python loop.
+
+    python bench/peers.py scipy|pykep|heyoka
+
+Prints one JSON line: legs per second on one core, and the final position (to check that every peer
+computes the same leg as rpod). The state matches rpod::bench::peer_leg_state.
+"""
+import json
+import math
+import sys
+import time
+
+MU = 398600.4418
+R = 6378.137 + 700.0
+V = math.sqrt(MU / R)
+R0 = [R, 0.0, 0.0]
+V0 = [0.0, V * 1.001, 0.01]
+DT = 2.0 * math.pi / math.sqrt(MU / R**3) / 16.0
+
+
+def timed(leg, n):
+    leg()  # warm up
+    t = time.perf_counter()
+    for _ in range(n):
+        out = leg()
+    dt = time.perf_counter() - t
+    return n / dt, out
+
+
+def main(peer):
+    if peer == "scipy":
+        import numpy as np
+        from scipy.integrate import solve_ivp
+
+        def f(_t, y):
+            r3 = (y[0] ** 2 + y[1] ** 2 + y[2] ** 2) ** 1.5
+            return [y[3], y[4], y[5], -MU * y[0] / r3, -MU * y[1] / r3, -MU * y[2] / r3]
+
+        y0 = np.array(R0 + V0)
+
+        def leg():
+            s = solve_ivp(f, (0.0, DT), y0, method="DOP853", rtol=1e-12, atol=1e-12)
+            return list(s.y[:3, -1])
+
+        rate, out = timed(leg, 100)
+        what = "scipy solve_ivp DOP853, rtol 1e-12"
+    elif peer == "pykep":
+        import pykep as pk
+
+        def leg():
+            r, _v = pk.propagate_lagrangian(rv=[R0, V0], tof=DT, mu=MU)
+            return list(r)
+
+        rate, out = timed(leg, 200000)
+        what = "pykep propagate_lagrangian (C++)"
+    elif peer == "heyoka":
+        import heyoka as hy
+
+        x, y, z, vx, vy, vz = hy.make_vars("x", "y", "z", "vx", "vy", "vz")
+        r3 = (x**2 + y**2 + z**2) ** 1.5
+        sys_ = [(x, vx), (y, vy), (z, vz), (vx, -MU * x / r3), (vy, -MU * y / r3), (vz, -MU * z / r3)]
+        state = [float(v) for v in R0 + V0]
+        ta = hy.taylor_adaptive(sys_, state, tol=1e-16)
+
+        def leg():
+            ta.state[:] = state
+            ta.time = 0.0
+            ta.propagate_until(DT)
+            return [float(ta.state[0]), float(ta.state[1]), float(ta.state[2])]
+
+        rate, out = timed(leg, 50000)
+        what = "heyoka taylor_adaptive, tol 1e-16"
+    else:
+        raise SystemExit(f"unknown peer {peer}")
+    print(json.dumps({"peer": peer, "what": what, "legs_per_s": rate, "r_km": out}))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])

@@ -1,0 +1,85 @@
+#!/usr/bin/env bash
+# rpod against its peers, in one run: micro-benchmarks, the same Kepler leg in scipy (DOP853), pykep
+# (C++ Lagrange coefficients) and heyoka (Taylor), end-to-end sweep throughput on 1 and 2 threads with
+# dispersions and Parquet, and peak memory from 1e5 to 1.5e6 runs. Writes bench/results.md.
+#
+#   bash bench/run.sh            (builds --release first; installs the peers into target/bench-venv)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+top=$(pwd)
+cargo build --release --quiet
+rpod=${CARGO_TARGET_DIR:-$top/target}/release/rpod
+work=$(mktemp -d /tmp/rpod-bench.XXXXXX)
+trap 'rm -rf "$work"' EXIT
+out=bench/results.md
+
+echo "## Machine" > "$out"
+{
+  echo
+  echo "$(nproc) cores, $(awk '/model name/ {$1=$2=$3=""; print; exit}' /proc/cpuinfo | sed 's/^ *//'), $(free -g | awk '/Mem:/ {print $2}') GiB; $(rustc --version)"
+  echo
+  echo "## Micro-benchmarks (rpod bench, one core)"
+  echo
+  echo '```'
+  "$rpod" bench --seconds 0.5
+  echo '```'
+} >> "$out"
+
+venv=${CARGO_TARGET_DIR:-$top/target}/bench-venv
+if [[ ! -x $venv/bin/python ]]; then
+  python3 -m venv "$venv"
+fi
+"$venv/bin/pip" install --quiet --disable-pip-version-check numpy scipy pykep heyoka
+# pykep 3.0.1's wheel lacks four JSON files it reads at import.
+site=$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
+tops=$site/pykep/trajopt/gym/tops
+mkdir -p "$tops"
+for f in _tops_cr3bp.json _tops_twobody.json _tops_ss.json _tops_mee.json; do
+  [[ -s $tops/$f ]] || echo '{}' > "$tops/$f"
+done
+
+rpod_ns=$("$rpod" bench --seconds 0.5 | awk '$1 == "kepler_propagate" {print $2}')
+{
+  echo
+  echo "## The same leg, one core (700 km orbit, T/16)"
+  echo
+  echo "| implementation | legs/s | rpod is faster by |"
+  echo "|---|---|---|"
+  printf '| rpod kepler::propagate (Rust) | %.3g | 1 |\n' "$(echo "1e9 / $rpod_ns" | bc -l)"
+} >> "$out"
+for peer in pykep heyoka scipy; do
+  # pykep and heyoka cannot share a process: each peer runs in its own.
+  line=$("$venv/bin/python" bench/peers.py "$peer" 2>/dev/null | tail -n 1) || { echo "| $peer | failed | |" >> "$out"; continue; }
+  rate=$("$venv/bin/python" -c "import json,sys; print(json.loads(sys.argv[1])['legs_per_s'])" "$line")
+  what=$("$venv/bin/python" -c "import json,sys; print(json.loads(sys.argv[1])['what'])" "$line")
+  printf '| %s | %.3g | %.0fx |\n' "$what" "$rate" "$(echo "1e9 / $rpod_ns / $rate" | bc -l)" >> "$out"
+done
+
+e2e() { # manifest threads -> "runs/s legs/s MiB"
+  "$rpod" run "$1" --out "$work/e2e" --force --threads "$2" 2>&1 | awk '
+    /runs \(/ { for (i = 1; i <= NF; i++) { if ($i ~ /^\(/ && $(i+1) == "runs/s,") r = substr($i, 2); if ($(i+1) == "M" && $(i+2) ~ /^legs/) l = $i } }
+    /peak memory/ { m = $(NF-1) }
+    END { print r, l, m }'
+}
+{
+  echo
+  echo "## End to end: experiments/monte-carlo.toml (163 600 dispersed runs, Parquet written)"
+  echo
+  echo "| threads | runs/s | M legs/s | peak MiB |"
+  echo "|---|---|---|---|"
+  for t in 1 2; do
+    read -r r l m < <(e2e experiments/monte-carlo.toml "$t")
+    echo "| $t | $r | $l | $m |"
+  done
+  echo
+  echo "## Memory against sweep size (bench/scale.toml, 2 threads)"
+  echo
+  echo "| runs | runs/s | M legs/s | peak MiB |"
+  echo "|---|---|---|---|"
+  for s in 10000 100000 150000; do
+    sed "s/SAMPLES/$s/" bench/scale.toml > "$work/scale.toml"
+    read -r r l m < <(e2e "$work/scale.toml" 2)
+    echo "| $((s * 10)) | $r | $l | $m |"
+  done
+} >> "$out"
+cat "$out"
