@@ -34,6 +34,8 @@ pub struct Line {
     pub color: usize,
     pub dashed: bool,
     pub markers: bool,
+    /// Markers alone, no line through them.
+    pub no_line: bool,
     pub points: Vec<(f64, f64)>,
 }
 
@@ -201,6 +203,12 @@ where
             .filter_map(|&(x, y)| Some((tx(x, lx)?, tx(y, ly)?)))
             .collect();
         let style = ShapeStyle::from(&c).stroke_width(2);
+        if l.no_line {
+            chart
+                .draw_series(pts.iter().map(|&(x, y)| Circle::new((x, y), 3, c.filled())))
+                .map_err(e)?;
+            continue;
+        }
         let drawn = if l.dashed {
             chart
                 .draw_series(DashedLineSeries::new(pts.clone(), 8, 5, style))
@@ -424,6 +432,7 @@ fn circle_lines(
                 color: burns.iter().position(|b| *b == k).unwrap_or(0),
                 dashed: m != "nmc",
                 markers: pts.len() < 12,
+                no_line: false,
                 points: pts,
             }
         })
@@ -524,6 +533,7 @@ pub fn plot_dataset(ds: &Dataset, summary: &DataFrame, trends: &[Trend]) -> Resu
                         color: burns.iter().position(|b| *b == k).unwrap_or(0),
                         dashed: m != "intercept-cw",
                         markers: true,
+                        no_line: false,
                         points: pts,
                     }
                 })
@@ -547,76 +557,88 @@ pub fn plot_dataset(ds: &Dataset, summary: &DataFrame, trends: &[Trend]) -> Resu
                 2,
             )?);
         }
-        // Mismatch cost against size with the fitted power laws.
-        let mut lines: Vec<Line> = circle_lines(&r, g, (0.0, f64::INFINITY), &r.mismatch)
-            .into_iter()
-            .map(|mut l| {
-                l.points.retain(|p| p.1 > 0.0);
-                l.markers = true;
-                l.dashed = false;
-                l
-            })
-            .filter(|l| l.points.len() >= 2)
-            .collect();
-        let mut fits = Vec::new();
-        for l in &lines {
-            let label = l.label.clone().unwrap_or_default();
-            let (m, k) = label.split_once(' ').unwrap_or(("", ""));
-            let maneuver = if m == "NMC" { "nmc" } else { "forced-circle" };
-            let alt = r
-                .altitude
-                .iter()
-                .zip(&r.group)
-                .find(|(_, gg)| *gg == g)
-                .and_then(|(a, _)| *a);
-            if let Some(t) = trends.iter().find(|t| {
-                t.kind == "power-law"
-                    && t.metric == "dv_mismatch_mean_mps"
-                    && t.maneuver == maneuver
-                    && t.impulses.map(|v| v as u64).map(|v| v.to_string()) == Some(k.to_string())
-                    && t.altitude_km == alt
-            }) {
-                let pts = (0..=20)
-                    .map(|j| {
-                        let s =
-                            t.size_min_km * (t.size_max_km / t.size_min_km).powf(j as f64 / 20.0);
-                        (s, t.coefficient_mps * s.powf(t.exponent))
-                    })
-                    .collect();
-                fits.push(Line {
-                    label: Some(format!("fit ∝ size^{:.3}", t.exponent)),
+        // Mismatch cost against size: the cells as points, the fitted power laws as lines.
+        let alt = r
+            .altitude
+            .iter()
+            .zip(&r.group)
+            .find(|(_, gg)| *gg == g)
+            .and_then(|(a, _)| *a);
+        let mut panels = Vec::new();
+        for (maneuver, title) in [("nmc", "NMC"), ("forced-circle", "Forced circle")] {
+            let mut lines = Vec::new();
+            for l in circle_lines(&r, g, (0.0, f64::INFINITY), &r.mismatch) {
+                let label = l.label.clone().unwrap_or_default();
+                let (m, k) = label.split_once(' ').unwrap_or(("", ""));
+                if (m == "NMC") != (maneuver == "nmc") {
+                    continue;
+                }
+                let points: Vec<(f64, f64)> =
+                    l.points.iter().copied().filter(|p| p.1 > 0.0).collect();
+                if points.len() < 2 {
+                    continue;
+                }
+                let fit = trends.iter().find(|t| {
+                    t.kind == "power-law"
+                        && t.metric == "dv_mismatch_mean_mps"
+                        && t.maneuver == maneuver
+                        && t.impulses.map(|v| (v as u64).to_string()).as_deref() == Some(k)
+                        && t.altitude_km == alt
+                });
+                let label = match fit {
+                    Some(t) => format!("{k} burns: ∝ size^{:.3}", t.exponent),
+                    None => format!("{k} burns (no power law)"),
+                };
+                lines.push(Line {
+                    label: None,
                     color: l.color,
-                    dashed: true,
-                    markers: false,
-                    points: pts,
+                    no_line: true,
+                    points,
+                    ..Default::default()
+                });
+                if let Some(t) = fit {
+                    let pts = (0..=20)
+                        .map(|j| {
+                            let s = t.size_min_km
+                                * (t.size_max_km / t.size_min_km).powf(j as f64 / 20.0);
+                            (s, t.coefficient_mps * s.powf(t.exponent))
+                        })
+                        .collect();
+                    lines.push(Line {
+                        label: Some(label),
+                        color: l.color,
+                        points: pts,
+                        ..Default::default()
+                    });
+                } else {
+                    lines.push(Line {
+                        label: Some(label),
+                        color: l.color,
+                        no_line: true,
+                        points: vec![],
+                        ..Default::default()
+                    });
+                }
+            }
+            if !lines.is_empty() {
+                panels.push(Panel {
+                    title: format!("{title}: cells (points) and fitted power laws"),
+                    x_label: "size (km)".into(),
+                    y_label: "mismatch Δv − Δv(CW ideal) (m/s)".into(),
+                    log_x: true,
+                    log_y: true,
+                    legend_lower_right: true,
+                    lines,
+                    ..Default::default()
                 });
             }
         }
-        for l in &mut lines {
-            l.markers = true;
-            l.points.sort_by(|a, b| a.0.total_cmp(&b.0));
-            l.label = l.label.take().map(|s| format!("{s} (data)"));
-        }
-        // Markers only for the data, dashed lines for the fits.
-        let data_as_points: Vec<Line> = lines.into_iter().collect();
-        if !data_as_points.is_empty() {
-            let mut all = data_as_points;
-            all.extend(fits);
-            let panel = Panel {
-                title: format!("Mismatch cost Δv − Δv(CW ideal) against size, {g}"),
-                x_label: "size (km)".into(),
-                y_label: "mismatch Δv (m/s)".into(),
-                log_x: true,
-                log_y: true,
-                legend_lower_right: true,
-                lines: all,
-                ..Default::default()
-            };
+        if !panels.is_empty() {
             written.extend(save(
                 &dir.join(format!("mismatch-power-law{suffix}")),
-                "",
-                &[panel],
-                1,
+                &format!("Cost of the model mismatch, {g}"),
+                &panels,
+                2,
             )?);
         }
     }
@@ -721,6 +743,7 @@ fn monte_carlo_figures(ds: &Dataset, r: &SummaryRows) -> Result<Vec<PathBuf>> {
                 color: ci,
                 dashed: false,
                 markers: med.len() < 12,
+                no_line: false,
                 points: med,
             });
         }

@@ -214,3 +214,23 @@ fn a_large_nmc_about_a_low_orbit_dips_below_the_surface() {
     // The CW ideal of the same plan knows no Earth and flies.
     assert!(ideal(&p, n) < 1e-6);
 }
+
+#[test]
+fn nmc_mismatch_scales_as_mean_motion_times_size_squared_over_radius() {
+    // Dimensional analysis of the leading nonlinearity: Δv ~ n d^2 / R, i.e. d^2 R^-2.5.
+    let cost = |size: f64, alt: f64| {
+        let (p, n) = circle(ManeuverKind::Nmc, size, 16, alt);
+        two_body(&p, n, alt).unwrap()
+    };
+    let (r1, r2) = (orbit_radius_km(1000.0), orbit_radius_km(20000.0));
+    let radius_exponent = (cost(2.0, 20000.0) / cost(2.0, 1000.0)).ln() / (r2 / r1).ln();
+    assert!(
+        (radius_exponent + 2.5).abs() < 0.01,
+        "radius exponent {radius_exponent}"
+    );
+    let size_exponent = (cost(4.0, 20000.0) / cost(1.0, 20000.0)).ln() / 4f64.ln();
+    assert!(
+        (size_exponent - 2.0).abs() < 0.005,
+        "size exponent {size_exponent}"
+    );
+}
