@@ -55,6 +55,8 @@ enum Command {
     Check { manifest: PathBuf },
     /// Figures as PNG and SVG into DIR/plots.
     Plot { dir: PathBuf },
+    /// Fly one run of a dataset again from its seed and print every burn (its draws included).
+    Replay { dir: PathBuf, run: u64 },
     /// Micro-benchmarks of the hot paths (build with --release).
     Bench {
         /// Seconds per benchmark.
@@ -96,6 +98,7 @@ fn main() -> ExitCode {
         Some(Command::Summarize { dir }) => summarize(&dir),
         Some(Command::Check { manifest }) => check(&manifest),
         Some(Command::Plot { dir }) => plot(&dir),
+        Some(Command::Replay { dir, run }) => replay(&dir, run),
         Some(Command::Bench { seconds }) => {
             for m in rpod::bench::run_all(seconds.clamp(0.01, 60.0)) {
                 rpod::outln!(
@@ -316,6 +319,85 @@ fn regress(
     } else {
         ExitCode::from(1)
     })
+}
+
+fn replay(dir: &Path, run: u64) -> Result<ExitCode, Error> {
+    use polars::prelude::*;
+    let (ds, m) = open_dataset(dir)?;
+    if run >= m.run_count() {
+        return Err(InputError::new(format!(
+            "the dataset has runs 0 to {}",
+            m.run_count().saturating_sub(1)
+        ))
+        .for_key("RUN")
+        .into());
+    }
+    let spans = m.spans();
+    let (s, local, cell, _) = sweep::locate(&spans, run);
+    let (spec, burns, outcome) = sweep::run::replay(&m.scenarios[s], local, run, m.seed)
+        .map_err(|e| Error::Data(format!("run {run}: {e}")))?;
+    rpod::outln!(
+        "run {run}: cell {cell}, scenario {s}, {} {} burns at {} km altitude",
+        spec.maneuver.name(),
+        spec.impulses,
+        spec.altitude_km
+    );
+    rpod::outln!(
+        "{:>5} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12}",
+        "burn",
+        "range_km",
+        "nav_pos_m",
+        "nav_vel_mps",
+        "cmd_mps",
+        "exec_mps",
+        "exec_err_mps",
+        "x_km"
+    );
+    let mut total = 0.0;
+    for (k, b) in burns.iter().enumerate() {
+        let e = b.executed_kmps.norm();
+        total += e;
+        rpod::outln!(
+            "{:>5} {:>12.4} {:>12.4} {:>12.6} {:>12.6} {:>12.6} {:>12.6} {:>12.4}",
+            k + 1,
+            b.truth.rho_km.norm(),
+            (b.estimate.rho_km - b.truth.rho_km).norm() * 1e3,
+            (b.estimate.rhodot_kmps - b.truth.rhodot_kmps).norm() * 1e3,
+            b.commanded_kmps.norm() * 1e3,
+            e * 1e3,
+            (b.executed_kmps - b.commanded_kmps).norm() * 1e3,
+            b.truth.rho_km.x
+        );
+    }
+    match outcome {
+        Ok(f) => rpod::outln!(
+            "dv_total {:.9} m/s, miss {:.6} m",
+            f.dv_total_kmps * 1e3,
+            f.miss_km * 1e3
+        ),
+        Err(f) => rpod::outln!("failed: {} ({f})", f.status()),
+    }
+    let row = ds
+        .scan_runs()?
+        .filter(col("run").eq(lit(run)))
+        .select([col("dv_total_mps")])
+        .collect()?;
+    if let Some(v) = row
+        .column("dv_total_mps")
+        .ok()
+        .and_then(|c| c.f64().ok()?.get(0))
+    {
+        let same = (v - total * 1e3).abs() <= 1e-9 * v.abs().max(1e-12);
+        rpod::outln!(
+            "dataset row: dv_total {v:.9} m/s ({})",
+            if same {
+                "the same flight"
+            } else {
+                "DIFFERENT: was the dataset written by another rpod?"
+            }
+        );
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn check(path: &Path) -> Result<ExitCode, Error> {

@@ -173,3 +173,53 @@ impl<R: Rng> Perturb for Dispersed<R> {
         commanded_kmps + err
     }
 }
+
+/// One burn as a [`Log`] saw it (Hill axes, km and km/s).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BurnLog {
+    pub truth: HillState,
+    pub estimate: HillState,
+    pub commanded_kmps: Vec3,
+    pub executed_kmps: Vec3,
+}
+
+/// Wraps a [`Perturb`] and records every burn's draws: what `rpod replay` prints.
+pub struct Log<P: Perturb> {
+    pub inner: P,
+    pub burns: Vec<BurnLog>,
+    pub initial_error: HillState,
+}
+
+impl<P: Perturb> Log<P> {
+    pub fn new(inner: P) -> Self {
+        Log {
+            inner,
+            burns: Vec::new(),
+            initial_error: HillState::default(),
+        }
+    }
+}
+
+impl<P: Perturb> Perturb for Log<P> {
+    fn initial_error(&mut self) -> HillState {
+        self.initial_error = self.inner.initial_error();
+        self.initial_error
+    }
+    fn navigate(&mut self, truth: HillState) -> HillState {
+        let estimate = self.inner.navigate(truth);
+        self.burns.push(BurnLog {
+            truth,
+            estimate,
+            ..Default::default()
+        });
+        estimate
+    }
+    fn execute(&mut self, commanded_kmps: Vec3) -> Vec3 {
+        let executed = self.inner.execute(commanded_kmps);
+        if let Some(b) = self.burns.last_mut() {
+            b.commanded_kmps = commanded_kmps;
+            b.executed_kmps = executed;
+        }
+        executed
+    }
+}

@@ -5,7 +5,7 @@ pub mod dispersion;
 pub mod plan;
 pub mod truth;
 
-pub use dispersion::{Dispersed, Nominal, Perturb, Sigmas};
+pub use dispersion::{BurnLog, Dispersed, Log, Nominal, Perturb, Sigmas};
 pub use plan::{Aim, ManeuverKind, Plan};
 pub use truth::{Failure, Linear, Truth, TwoBody};
 

@@ -80,6 +80,10 @@ pub fn locate(spans: &[ScenarioSpan], run: u64) -> (usize, u64, u64, u64) {
     )
 }
 
+/// Runs a worker computes at a time: enough to amortize scheduling and the progress bar, few enough
+/// to balance the cores.
+const BATCH: u64 = 128;
+
 /// Computes the rows of runs `range`, in order, on the current rayon pool.
 pub fn compute_runs(
     m: &Manifest,
@@ -87,22 +91,27 @@ pub fn compute_runs(
     range: std::ops::Range<u64>,
     pb: &ProgressBar,
 ) -> Vec<RunRecord> {
-    (range.start as usize..range.end as usize)
+    let starts: Vec<u64> = (range.start..range.end).step_by(BATCH as usize).collect();
+    let batches: Vec<Vec<RunRecord>> = starts
         .into_par_iter()
-        .with_min_len(64)
-        .map(|r| {
-            let r = r as u64;
-            let (s, local, cell, sample) = locate(spans, r);
-            let rec = run::simulate(
-                &m.scenarios[s],
-                local,
-                (r, cell as u32, s as u32, sample),
-                m.seed,
-            );
-            pb.inc(1);
-            rec
+        .map(|first| {
+            let end = (first + BATCH).min(range.end);
+            let batch = (first..end)
+                .map(|r| {
+                    let (s, local, cell, sample) = locate(spans, r);
+                    run::simulate(
+                        &m.scenarios[s],
+                        local,
+                        (r, cell as u32, s as u32, sample),
+                        m.seed,
+                    )
+                })
+                .collect();
+            pb.inc(end - first);
+            batch
         })
-        .collect()
+        .collect();
+    batches.into_iter().flatten().collect()
 }
 
 /// Checks the output folder against the options before anything is written.

@@ -229,6 +229,46 @@ fn ideal_dv_kmps(spec: &RunSpec, plan: &Plan, n: f64) -> Result<f64, maneuver::F
     v
 }
 
+/// The run's errors, each kind on its own stream of the run's seed.
+fn dispersion(spec: &RunSpec, seed: u64) -> Dispersed<ChaCha8Rng> {
+    Dispersed::new(
+        &spec.sigmas,
+        seeds::stream(seed, Stream::Initial),
+        seeds::stream(seed, Stream::Navigation),
+        seeds::stream(seed, Stream::Execution),
+    )
+}
+
+/// Flies a run again from its seed, recording every burn: its true and estimated state and its
+/// commanded and executed Δv. Gives the same flight as [`simulate`], bit for bit.
+pub fn replay(
+    sc: &Scenario,
+    local_cell: u64,
+    run: u64,
+    master_seed: u64,
+) -> Result<
+    (
+        RunSpec,
+        Vec<maneuver::BurnLog>,
+        Result<maneuver::Flight, maneuver::Failure>,
+    ),
+    String,
+> {
+    let seed = seeds::run_seed(master_seed, run);
+    let spec = resolve(sc, local_cell, seed)?;
+    let plan = spec.plan();
+    let n = mean_motion_rad_s(orbit_radius_km(spec.altitude_km));
+    if spec.sigmas.any() {
+        let mut log = maneuver::Log::new(dispersion(&spec, seed));
+        let out = fly_truth(&spec, &plan, n, &mut log);
+        Ok((spec, log.burns, out))
+    } else {
+        let mut log = maneuver::Log::new(Nominal);
+        let out = fly_truth(&spec, &plan, n, &mut log);
+        Ok((spec, log.burns, out))
+    }
+}
+
 /// Flies one run and returns its row.
 pub fn simulate(
     sc: &Scenario,
@@ -278,12 +318,7 @@ pub fn simulate(
         }
     }
     let outcome = if spec.sigmas.any() {
-        let mut d = Dispersed::new(
-            &spec.sigmas,
-            seeds::stream(seed, Stream::Initial),
-            seeds::stream(seed, Stream::Navigation),
-            seeds::stream(seed, Stream::Execution),
-        );
+        let mut d = dispersion(&spec, seed);
         let out = fly_truth(&spec, &plan, n, &mut d);
         if spec.sigmas.any_initial() {
             let e = d.drawn_initial;

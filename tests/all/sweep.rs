@@ -462,3 +462,51 @@ altitude_km = 500
     assert_eq!(failed, [0, 1]);
     let _ = std::fs::remove_dir_all(out);
 }
+
+#[test]
+fn replay_gives_the_recorded_flight_and_its_per_burn_draws() {
+    let m = manifest(DETERMINISM);
+    let out = tmpdir("replay");
+    run_into(&m, &out, 2, Shard::WHOLE, false);
+    let df = Dataset::new(&out).read_runs().unwrap();
+    let spans = m.spans();
+    for run in [0u64, 4321, 11999] {
+        let (s, local, _, _) = sweep::locate(&spans, run);
+        let (_, burns, flight) = sweep::run::replay(&m.scenarios[s], local, run, m.seed).unwrap();
+        let flight = flight.unwrap();
+        let row = df
+            .clone()
+            .lazy()
+            .filter(col("run").eq(lit(run)))
+            .collect()
+            .unwrap();
+        let dv = row
+            .column("dv_total_mps")
+            .unwrap()
+            .f64()
+            .unwrap()
+            .get(0)
+            .unwrap();
+        assert_eq!(
+            dv,
+            flight.dv_total_kmps * 1e3,
+            "run {run}: replay equals the row bit for bit"
+        );
+        let exec: f64 = burns
+            .iter()
+            .map(|b| (b.executed_kmps - b.commanded_kmps).norm())
+            .sum::<f64>()
+            * 1e3;
+        if let Some(recorded) = row.column("burn_error_mps").unwrap().f64().unwrap().get(0) {
+            assert!(
+                (exec - recorded).abs() <= 1e-12 * recorded.max(1e-9),
+                "run {run}: burn errors {exec} vs {recorded}"
+            );
+        }
+        assert_eq!(
+            burns.len() as u32,
+            row.column("burns").unwrap().u32().unwrap().get(0).unwrap()
+        );
+    }
+    let _ = std::fs::remove_dir_all(out);
+}
