@@ -9,6 +9,9 @@
 //! - [`dataset`]: the Parquet dataset folder (runs in parts, summary, trends).
 //! - [`analysis`]: statistics, summaries, trend fits, regression tests, figures.
 
+// `!(x > 0.0)` is how this crate says "not positive, or NaN": the negation is the point.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod analysis;
 pub mod bench;
 pub mod dataset;

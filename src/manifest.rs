@@ -393,9 +393,11 @@ impl Manifest {
                 "scenario" => raw_scenarios = Some(v),
                 "engine" => {} // the engine's own notes in a dataset's copy
                 _ => {
-                    return Err(ctx.err(&span, key, format!(
-                        "unknown key (expected one of: name, description, seed, samples, [[scenario]])"
-                    )));
+                    return Err(ctx.err(
+                        &span,
+                        key,
+                        "unknown key (expected one of: name, description, seed, samples, [[scenario]])",
+                    ));
                 }
             }
         }

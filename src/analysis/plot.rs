@@ -361,10 +361,8 @@ fn rows(summary: &DataFrame) -> Result<SummaryRows> {
             );
             for (c, v) in disp.iter().zip(&extra) {
                 if let Some(x) = v[i].filter(|x| *x != 0.0) {
-                    if *c != "revolutions" || x != 1.0 {
-                        if *c != "span_s" {
-                            s.push_str(&format!(", {c} {x}"));
-                        }
+                    if (*c != "revolutions" || x != 1.0) && *c != "span_s" {
+                        s.push_str(&format!(", {c} {x}"));
                     }
                 }
             }
@@ -399,6 +397,7 @@ fn slug(s: &str) -> String {
     out.trim_matches('-').to_string()
 }
 
+#[allow(clippy::needless_range_loop)] // parallel columns, indexed together
 /// Circles: lines of mean Δv against size, per maneuver and burn count, for each group of cells.
 fn circle_lines(
     r: &SummaryRows,
@@ -677,7 +676,8 @@ fn monte_carlo_figures(ds: &Dataset, r: &SummaryRows) -> Result<Vec<PathBuf>> {
         f64s(&runs, "size_km")?,
         f64s(&runs, "dv_total_mps")?,
     );
-    let mut bins: BTreeMap<(String, u64, i64), (Vec<f64>, Vec<f64>)> = BTreeMap::new();
+    type Bins = BTreeMap<(String, u64, i64), (Vec<f64>, Vec<f64>)>;
+    let mut bins: Bins = BTreeMap::new();
     for i in 0..rdv.len() {
         let (Some(mm), Some(kk), Some(ss), Some(d)) = (&rm[i], rk[i], rs[i], rdv[i]) else {
             continue;

@@ -51,6 +51,12 @@ pub struct Trend {
     pub crossover_size_km: Option<f64>,
 }
 
+/// A family: maneuver, start direction (intercepts), and the other cell values.
+type FamilyKey = (String, Option<String>, String);
+type Families = BTreeMap<FamilyKey, Vec<Point>>;
+/// A family's burn count and altitude.
+type Meta = BTreeMap<FamilyKey, (Option<f64>, Option<f64>)>;
+
 struct Point {
     size_km: f64,
     dv_mean: Option<f64>,
@@ -121,9 +127,8 @@ pub fn trends(summary: &DataFrame) -> Result<Vec<Trend>> {
         .map(|c| f64s(summary, c))
         .collect::<Result<_>>()?;
     // family -> points
-    let mut families: BTreeMap<(String, Option<String>, String), Vec<Point>> = BTreeMap::new();
-    let mut family_meta: BTreeMap<(String, Option<String>, String), (Option<f64>, Option<f64>)> =
-        BTreeMap::new();
+    let mut families: Families = BTreeMap::new();
+    let mut family_meta: Meta = BTreeMap::new();
     for i in 0..summary.height() {
         let Some(m) = maneuver[i].clone() else {
             continue;
@@ -232,10 +237,7 @@ pub fn trends(summary: &DataFrame) -> Result<Vec<Trend>> {
 }
 
 /// Where families differ only in altitude: log Δv_mismatch = a + p log size + q log r.
-fn joint_altitude_fits(
-    families: &BTreeMap<(String, Option<String>, String), Vec<Point>>,
-    meta: &BTreeMap<(String, Option<String>, String), (Option<f64>, Option<f64>)>,
-) -> Vec<Trend> {
+fn joint_altitude_fits(families: &Families, meta: &Meta) -> Vec<Trend> {
     let mut groups: BTreeMap<(String, Option<String>, String), Vec<&Point>> = BTreeMap::new();
     let mut impulses_of = BTreeMap::new();
     for ((m, d, key), pts) in families {
@@ -302,10 +304,7 @@ fn joint_altitude_fits(
 
 /// For each family key that has both an NMC and a forced circle: the sizes where the circle's mean Δv
 /// crosses below the NMC's (log-log interpolation between neighbouring sizes).
-fn crossovers(
-    families: &BTreeMap<(String, Option<String>, String), Vec<Point>>,
-    meta: &BTreeMap<(String, Option<String>, String), (Option<f64>, Option<f64>)>,
-) -> Vec<Trend> {
+fn crossovers(families: &Families, meta: &Meta) -> Vec<Trend> {
     let mut out = Vec::new();
     for ((m, d, key), nmc) in families {
         if m != "nmc" {

@@ -2,6 +2,8 @@
 //! for any first-order system of fixed dimension. Used to cross-check the analytic propagators and
 //! built so that perturbed force models (J2 here; drag later) plug in as another [`Dynamics`].
 
+#![allow(clippy::excessive_precision)] // the tableau keeps its published digits
+
 use super::consts::{J2_EARTH, R_EARTH_KM};
 
 /// A first-order system y' = f(t, y).

@@ -239,6 +239,13 @@ fn dispersion(spec: &RunSpec, seed: u64) -> Dispersed<ChaCha8Rng> {
     )
 }
 
+/// A replayed run: its values, every burn, and how the flight ended.
+pub type Replay = (
+    RunSpec,
+    Vec<maneuver::BurnLog>,
+    Result<maneuver::Flight, maneuver::Failure>,
+);
+
 /// Flies a run again from its seed, recording every burn: its true and estimated state and its
 /// commanded and executed Δv. Gives the same flight as [`simulate`], bit for bit.
 pub fn replay(
@@ -246,14 +253,7 @@ pub fn replay(
     local_cell: u64,
     run: u64,
     master_seed: u64,
-) -> Result<
-    (
-        RunSpec,
-        Vec<maneuver::BurnLog>,
-        Result<maneuver::Flight, maneuver::Failure>,
-    ),
-    String,
-> {
+) -> Result<Replay, String> {
     let seed = seeds::run_seed(master_seed, run);
     let spec = resolve(sc, local_cell, seed)?;
     let plan = spec.plan();

@@ -395,7 +395,7 @@ fn interrupt_and_resume(signal: &str) {
             .status
             .success()
     );
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rpod"))
+    let child = Command::new(env!("CARGO_BIN_EXE_rpod"))
         .args(["run", "big.toml", "--out", "cut", "--quiet"])
         .current_dir(&dir)
         .stderr(std::process::Stdio::piped())

@@ -118,11 +118,8 @@ fn analytic_and_numerical_propagation_agree_over_10_revolutions() {
     let hyper = from_elements(MU, -14000.0, 1.5, 28.5 * d, 0.0, 0.0, -100.0 * d);
     cases.push(("hyperbolic", hyper, 0.4 * 3600.0));
     for (name, s0, period) in cases {
-        let span = if name == "hyperbolic" {
-            period * 10.0
-        } else {
-            10.0 * period
-        };
+        // Ten revolutions; for the hyperbola ten times 0.4 h, two hours either side of periapsis.
+        let span = 10.0 * period;
         let a = kepler::propagate(MU, &s0, span).unwrap();
         let u = kepler::propagate_universal(MU, &s0, span).unwrap();
         let n = from_y(
