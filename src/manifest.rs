@@ -233,6 +233,8 @@ pub struct Scenario {
     pub specs: Vec<Option<Spec>>,
     /// The line of the scenario's header, for messages.
     pub line: usize,
+    /// For each grid axis, how many cells one step along it spans (the last axis varies fastest).
+    pub strides: Vec<u64>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -714,11 +716,20 @@ fn parse_scenario(
             specs[p.index()] = Some(Spec::Fixed(Value::Real(0.0)));
         }
     }
+    let mut strides = vec![0u64; Param::COUNT];
+    let mut stride = 1u64;
+    for p in Param::ALL.into_iter().rev() {
+        if let Some(Spec::Grid(v)) = &specs[p.index()] {
+            strides[p.index()] = stride;
+            stride = stride.saturating_mul(v.len() as u64);
+        }
+    }
     Ok(Scenario {
         index,
         samples,
         specs,
         line: ctx.line_of(span),
+        strides,
     })
 }
 
@@ -1028,15 +1039,7 @@ impl Scenario {
             Spec::Fixed(v) => Some(CellValue::Known(v)),
             Spec::Drawn(d) => Some(CellValue::Drawn(d)),
             Spec::Grid(values) => {
-                let mut stride = 1u64;
-                for q in Param::ALL.into_iter().rev() {
-                    if let Some(Spec::Grid(vq)) = &self.specs[q.index()] {
-                        if q == p {
-                            break;
-                        }
-                        stride *= vq.len() as u64;
-                    }
-                }
+                let stride = self.strides[p.index()];
                 Some(CellValue::Known(
                     &values[((local_cell / stride) % values.len() as u64) as usize],
                 ))

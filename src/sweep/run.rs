@@ -104,11 +104,13 @@ fn draw_value(d: &Draw, kind: Kind, rng: &mut ChaCha8Rng) -> Value {
 /// stream) for the drawn ones. An out-of-domain draw is an error message for the run's status.
 pub fn resolve(sc: &Scenario, local_cell: u64, run_seed: u64) -> Result<RunSpec, String> {
     let mut rng: Option<ChaCha8Rng> = None;
-    let mut vals: [Option<Value>; Param::COUNT] = Default::default();
+    // Known values are borrowed from the manifest: a run allocates nothing unless it draws text.
+    let mut known: [Option<&Value>; Param::COUNT] = [None; Param::COUNT];
+    let mut drawn: [Option<Value>; Param::COUNT] = Default::default();
     for p in Param::ALL {
-        vals[p.index()] = match sc.value(p, local_cell) {
-            None => None,
-            Some(CellValue::Known(v)) => Some(v.clone()),
+        match sc.value(p, local_cell) {
+            None => {}
+            Some(CellValue::Known(v)) => known[p.index()] = Some(v),
             Some(CellValue::Drawn(d)) => {
                 let r = rng.get_or_insert_with(|| seeds::stream(run_seed, Stream::Parameters));
                 let v = draw_value(d, p.kind(), r);
@@ -120,11 +122,11 @@ pub fn resolve(sc: &Scenario, local_cell: u64, run_seed: u64) -> Result<RunSpec,
                 if bad {
                     return Err(format!("drawn {} = {v} is out of its domain", p.name()));
                 }
-                Some(v)
+                drawn[p.index()] = Some(v);
             }
-        };
+        }
     }
-    let get = |p: Param| vals[p.index()].as_ref();
+    let get = |p: Param| known[p.index()].or(drawn[p.index()].as_ref());
     let maneuver = ManeuverKind::parse(get(Param::Maneuver).map(|v| v.as_text()).unwrap_or(""))
         .ok_or("no maneuver")?;
     let applies = |p: Param| p.applies_to(maneuver);
