@@ -116,17 +116,6 @@ impl<R: Rng> Dispersed<R> {
     }
 }
 
-/// Two unit vectors completing `u` to a right-handed orthonormal basis.
-pub fn perpendiculars(u: Vec3) -> (Vec3, Vec3) {
-    let helper = if u.x.abs() < 0.9 {
-        Vec3::new(1.0, 0.0, 0.0)
-    } else {
-        Vec3::new(0.0, 1.0, 0.0)
-    };
-    let p1 = u.cross(helper).unit();
-    (p1, u.cross(p1))
-}
-
 impl<R: Rng> Perturb for Dispersed<R> {
     fn initial_error(&mut self) -> HillState {
         // Position then velocity, always both, so the velocity draws do not depend on the position sigma.
@@ -152,23 +141,20 @@ impl<R: Rng> Perturb for Dispersed<R> {
         if !self.exec {
             return commanded_kmps;
         }
+        // Gates: sigma_along along the burn, sigma_perp on each perpendicular axis. The projections of
+        // one isotropic standard normal give all three independent components without building a basis.
         let z = normal3(&mut self.rng_exec, 1.0);
         let mag = commanded_kmps.norm();
-        let (u, p1, p2) = if mag > 0.0 {
-            let u = commanded_kmps / mag;
-            let (p1, p2) = perpendiculars(u);
-            (u, p1, p2)
-        } else {
-            (
-                Vec3::new(1.0, 0.0, 0.0),
-                Vec3::new(0.0, 1.0, 0.0),
-                Vec3::new(0.0, 0.0, 1.0),
-            )
-        };
         let (a, b) = (self.mag_prop * mag, self.point_prop_rad * mag);
         let s_along = (self.mag_fixed_kmps * self.mag_fixed_kmps + a * a).sqrt();
         let s_perp = (self.point_fixed_kmps * self.point_fixed_kmps + b * b).sqrt();
-        let err = u * (z.x * s_along) + p1 * (z.y * s_perp) + p2 * (z.z * s_perp);
+        let u = if mag > 0.0 {
+            commanded_kmps / mag
+        } else {
+            Vec3::new(1.0, 0.0, 0.0)
+        };
+        let along = z.dot(u);
+        let err = u * (along * s_along) + (z - u * along) * s_perp;
         self.execution_error_kmps += err.norm();
         commanded_kmps + err
     }

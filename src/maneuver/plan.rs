@@ -114,7 +114,7 @@ impl Plan {
                 impulses,
                 ..
             } => {
-                let (s, c) = (TAU * k as f64 / impulses as f64).sin_cos();
+                let (s, c) = libm::sincos(TAU * k as f64 / impulses as f64);
                 let along = if kind == ManeuverKind::Nmc {
                     -2.0
                 } else {

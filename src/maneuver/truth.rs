@@ -4,7 +4,7 @@
 use crate::physics::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
 use crate::physics::cw::CwStm;
 use crate::physics::frames::CircularTarget;
-use crate::physics::kepler::{self, KeplerError};
+use crate::physics::kepler::{self, AngleHint, KeplerError};
 use crate::physics::{HillFrame, HillState, InertialState, Vec3};
 
 /// Why a flight stopped early.
@@ -76,6 +76,11 @@ pub struct TwoBody {
     frame: HillFrame,
     t_s: f64,
     floor_km: f64,
+    /// The target's phase n t, as sine and cosine.
+    phase: (f64, f64),
+    /// The target's phase advance over the last leg length: it steps the phase (by angle addition)
+    /// and gives the chaser's Kepler solve its first guess, so that equal legs cost no libm call.
+    step: Option<(f64, AngleHint)>,
 }
 
 impl TwoBody {
@@ -86,6 +91,8 @@ impl TwoBody {
             frame: target.frame_at(0.0),
             t_s: 0.0,
             floor_km: R_EARTH_KM,
+            phase: (0.0, 1.0),
+            step: None,
         }
     }
     pub fn chaser(&self) -> InertialState {
@@ -99,21 +106,33 @@ impl TwoBody {
 impl Truth for TwoBody {
     fn reset(&mut self, initial: HillState) {
         self.t_s = 0.0;
+        self.phase = (0.0, 1.0);
         self.frame = self.target.frame_at(0.0);
         self.chaser = self.frame.to_inertial(&initial);
     }
 
     fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), Failure> {
         let dt = t_s - self.t_s;
-        let next = kepler::propagate(MU_EARTH_KM3_S2, &self.chaser, dt)
+        let hint = match self.step {
+            Some((d, h)) if d == dt => h,
+            _ => {
+                let h = AngleHint::new(self.target.mean_motion_rad_s * dt);
+                self.step = Some((dt, h));
+                h
+            }
+        };
+        let next = kepler::propagate_hinted(MU_EARTH_KM3_S2, &self.chaser, dt, Some(&hint))
             .map_err(|error| Failure::Propagation { leg, error })?;
-        let min_radius_km = kepler::leg_min_radius_km(MU_EARTH_KM3_S2, &self.chaser, dt, &next);
-        if min_radius_km < self.floor_km {
+        if let Some(min_radius_km) =
+            kepler::leg_dips_below(MU_EARTH_KM3_S2, &self.chaser, dt, &next, self.floor_km)
+        {
             return Err(Failure::BelowSurface { leg, min_radius_km });
         }
         self.chaser = next;
         self.t_s = t_s;
-        self.frame = self.target.frame_at(t_s);
+        let (s, c) = self.phase;
+        self.phase = (s * hint.cos + c * hint.sin, c * hint.cos - s * hint.sin);
+        self.frame = self.target.frame_at_phase(self.phase.0, self.phase.1);
         Ok(())
     }
 

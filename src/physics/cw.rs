@@ -34,9 +34,14 @@ pub struct CwStm {
 
 impl CwStm {
     pub fn new(n_rad_s: f64, t_s: f64) -> Self {
+        let (s, c) = libm::sincos(n_rad_s * t_s);
+        Self::with_sincos(n_rad_s, t_s, s, c)
+    }
+
+    /// The blocks given sin(nt) and cos(nt) already.
+    fn with_sincos(n_rad_s: f64, t_s: f64, s: f64, c: f64) -> Self {
         let n = n_rad_s;
         let nt = n * t_s;
-        let (s, c) = nt.sin_cos();
         CwStm {
             rr: Mat3([
                 [4.0 - 3.0 * c, 0.0, 0.0],
@@ -90,9 +95,9 @@ impl CwTransfer {
         if !(dt_s > 0.0 && dt_s.is_finite()) {
             return Err(GuidanceError::BadTransferTime);
         }
-        let stm = CwStm::new(n_rad_s, dt_s);
         let nt = n_rad_s * dt_s;
-        let (s, c) = nt.sin_cos();
+        let (s, c) = libm::sincos(nt);
+        let stm = CwStm::with_sincos(n_rad_s, dt_s, s, c);
         // det(Phi_rv in-plane) n^2 = 8 - 8c - 3 nt s, which behaves as nt^2 for short transfers.
         let det_scaled = 8.0 - 8.0 * c - 3.0 * nt * s;
         if det_scaled.abs() < 1e-10 * nt.powi(2).max(1.0) {

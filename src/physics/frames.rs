@@ -137,6 +137,11 @@ impl CircularTarget {
 
     pub fn frame_at(&self, t_s: f64) -> HillFrame {
         let (s, c) = libm::sincos(self.mean_motion_rad_s * t_s);
+        self.frame_at_phase(s, c)
+    }
+
+    /// The Hill frame where the target's phase n t has sine `s` and cosine `c`.
+    pub fn frame_at_phase(&self, s: f64, c: f64) -> HillFrame {
         let r = self.radius_km;
         let v = r * self.mean_motion_rad_s;
         HillFrame {

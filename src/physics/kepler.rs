@@ -26,15 +26,42 @@ impl std::fmt::Display for KeplerError {
 /// Eccentricity above which the fast elliptic path hands over to the universal variable.
 const FAST_PATH_MAX_ECC: f64 = 0.95;
 
+/// An angle with its sine and cosine: a nearby orbit's mean-anomaly change over the same span (the
+/// target's, for a chaser close to it), from which the solver's first sine and cosine follow by a short
+/// series instead of a libm call.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AngleHint {
+    pub angle: f64,
+    pub sin: f64,
+    pub cos: f64,
+}
+
+impl AngleHint {
+    pub fn new(angle: f64) -> Self {
+        let (sin, cos) = libm::sincos(angle);
+        AngleHint { angle, sin, cos }
+    }
+}
+
 /// Propagates `s` by `dt_s` seconds under point-mass gravity `mu` (km^3/s^2). Any conic, any span.
 pub fn propagate(mu: f64, s: &InertialState, dt_s: f64) -> Result<InertialState, KeplerError> {
+    propagate_hinted(mu, s, dt_s, None)
+}
+
+/// [`propagate`], with a hint for the first sine and cosine (same result to rounding).
+pub fn propagate_hinted(
+    mu: f64,
+    s: &InertialState,
+    dt_s: f64,
+    hint: Option<&AngleHint>,
+) -> Result<InertialState, KeplerError> {
     let r0 = s.r_km.norm();
     let alpha = 2.0 / r0 - s.v_kmps.norm2() / mu;
     if alpha > 0.0 {
         let ecos = 1.0 - r0 * alpha;
         let esin = s.r_km.dot(s.v_kmps) * (alpha / mu).sqrt();
         if ecos * ecos + esin * esin < FAST_PATH_MAX_ECC * FAST_PATH_MAX_ECC {
-            return propagate_elliptic(mu, s, dt_s, r0, alpha, ecos, esin);
+            return propagate_elliptic(mu, s, dt_s, r0, alpha, ecos, esin, hint);
         }
     }
     propagate_universal(mu, s, dt_s)
@@ -49,17 +76,29 @@ fn propagate_elliptic(
     alpha: f64,
     ecos: f64,
     esin: f64,
+    hint: Option<&AngleHint>,
 ) -> Result<InertialState, KeplerError> {
     let a = 1.0 / alpha;
     let n = (mu * alpha * alpha * alpha).sqrt();
     let m_full = n * dt_s;
-    let m = m_full - TAU * (m_full / TAU).round();
+    // Spans of up to half a revolution need no reduction (the common case: one leg).
+    let m = if m_full.abs() <= std::f64::consts::PI {
+        m_full
+    } else {
+        m_full - TAU * (m_full / TAU).round()
+    };
     // F(x) = x + esin (1 - cos x) - ecos sin x - m, increasing (F' = r / a > 0), root within m ± 2e.
     let e = (ecos * ecos + esin * esin).sqrt();
     let (mut lo, mut hi) = (m - 2.0 * e - 1e-12, m + 2.0 * e + 1e-12);
     let mut x = m;
     // One libm call; the iterates' sines and cosines follow by angle addition with short series.
-    let (mut sx, mut cx) = libm::sincos(x);
+    let (mut sx, mut cx) = match hint {
+        Some(h) if (x - h.angle).abs() < 1e-2 => {
+            let (sd, cd) = small_sincos(x - h.angle);
+            (h.sin * cd + h.cos * sd, h.cos * cd - h.sin * sd)
+        }
+        _ => libm::sincos(x),
+    };
     let mut converged = false;
     for _ in 0..60 {
         let f = x + esin * (1.0 - cx) - ecos * sx - m;
@@ -241,6 +280,39 @@ pub fn leg_min_radius_km(mu: f64, s0: &InertialState, dt_s: f64, s1: &InertialSt
     if rp >= ends {
         return ends;
     }
+    min_radius_passing(mu, s0, dt_s, s1, rp, ends)
+}
+
+/// Whether the leg from `s0` to `s1` (`dt_s` later) comes closer to the centre than `floor_km`, and if so
+/// how close: the cheap test first (a periapsis above the floor clears the whole conic).
+pub fn leg_dips_below(
+    mu: f64,
+    s0: &InertialState,
+    dt_s: f64,
+    s1: &InertialState,
+    floor_km: f64,
+) -> Option<f64> {
+    let rp = periapsis_radius_km(mu, s0);
+    if rp >= floor_km {
+        return None;
+    }
+    let ends = s0.r_km.norm().min(s1.r_km.norm());
+    let min = if rp >= ends {
+        ends
+    } else {
+        min_radius_passing(mu, s0, dt_s, s1, rp, ends)
+    };
+    (min < floor_km).then_some(min)
+}
+
+fn min_radius_passing(
+    mu: f64,
+    s0: &InertialState,
+    dt_s: f64,
+    s1: &InertialState,
+    rp: f64,
+    ends: f64,
+) -> f64 {
     let r0 = s0.r_km.norm();
     let alpha = 2.0 / r0 - s0.v_kmps.norm2() / mu;
     let passes = if alpha > 0.0 {

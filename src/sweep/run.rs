@@ -1,6 +1,7 @@
 //! One run: its values resolved from the cell (drawing what is drawn), the plan flown over the truth
 //! and over CW dynamics (the ideal), and the row that records it.
 
+use super::seeds::RunRng;
 use super::seeds::{self, Stream};
 use crate::maneuver::{self, Dispersed, Linear, ManeuverKind, Nominal, Plan, Sigmas, TwoBody};
 use crate::manifest::{CellValue, Draw, Kind, Param, Scenario, Value};
@@ -8,7 +9,6 @@ use crate::physics::consts::{mean_motion_rad_s, orbit_radius_km};
 use crate::physics::frames::CircularTarget;
 use crate::physics::{HillState, Vec3};
 use rand::RngExt;
-use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -73,8 +73,8 @@ impl RunRecord {
     }
 }
 
-fn draw_value(d: &Draw, kind: Kind, rng: &mut ChaCha8Rng) -> Value {
-    let comp = |i: usize, rng: &mut ChaCha8Rng| -> f64 {
+fn draw_value(d: &Draw, kind: Kind, rng: &mut RunRng) -> Value {
+    let comp = |i: usize, rng: &mut RunRng| -> f64 {
         match d {
             Draw::Normal { mean, std } => {
                 let z: f64 = StandardNormal.sample(rng);
@@ -103,7 +103,7 @@ fn draw_value(d: &Draw, kind: Kind, rng: &mut ChaCha8Rng) -> Value {
 /// The run's values: the cell's known ones, and fresh draws (in parameter order, from the run's own
 /// stream) for the drawn ones. An out-of-domain draw is an error message for the run's status.
 pub fn resolve(sc: &Scenario, local_cell: u64, run_seed: u64) -> Result<RunSpec, String> {
-    let mut rng: Option<ChaCha8Rng> = None;
+    let mut rng: Option<RunRng> = None;
     // Known values are borrowed from the manifest: a run allocates nothing unless it draws text.
     let mut known: [Option<&Value>; Param::COUNT] = [None; Param::COUNT];
     let mut drawn: [Option<Value>; Param::COUNT] = Default::default();
@@ -232,7 +232,7 @@ fn ideal_dv_kmps(spec: &RunSpec, plan: &Plan, n: f64) -> Result<f64, maneuver::F
 }
 
 /// The run's errors, each kind on its own stream of the run's seed.
-fn dispersion(spec: &RunSpec, seed: u64) -> Dispersed<ChaCha8Rng> {
+fn dispersion(spec: &RunSpec, seed: u64) -> Dispersed<RunRng> {
     Dispersed::new(
         &spec.sigmas,
         seeds::stream(seed, Stream::Initial),
