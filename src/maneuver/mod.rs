@@ -70,8 +70,7 @@ pub fn fly<T: Truth, P: Perturb>(
         ..Flight::default()
     };
     let mut t_now = 0.0;
-    for j in 0..burns {
-        let (t_s, aim) = plan.burn(j);
+    for (j, (t_s, aim)) in plan.schedule().enumerate() {
         if t_s > t_now {
             truth.coast_to(t_s, j)?;
             t_now = t_s;

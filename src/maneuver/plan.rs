@@ -202,3 +202,61 @@ impl Plan {
         }
     }
 }
+
+/// The burns of a plan in order, as [`Plan::burn`] gives them, but stepping a circle's waypoint angle
+/// by angle addition instead of a libm call a burn.
+pub struct Schedule<'a> {
+    plan: &'a Plan,
+    j: usize,
+    burns: usize,
+    /// sin and cos of one leg's angle 2 pi / N, and of the next aim's angle.
+    step: (f64, f64),
+    aim: (f64, f64),
+}
+
+impl Plan {
+    pub fn schedule(&self) -> Schedule<'_> {
+        let (step, aim) = match *self {
+            Plan::Circle { impulses, .. } => {
+                let d = TAU / impulses as f64;
+                (libm::sincos(d), libm::sincos(2.0 * d))
+            }
+            Plan::Intercept { .. } => ((0.0, 1.0), (0.0, 1.0)),
+        };
+        Schedule {
+            plan: self,
+            j: 0,
+            burns: self.burn_count(),
+            step,
+            aim,
+        }
+    }
+}
+
+impl Iterator for Schedule<'_> {
+    type Item = (f64, Aim);
+
+    fn next(&mut self) -> Option<(f64, Aim)> {
+        if self.j >= self.burns {
+            return None;
+        }
+        let j = self.j;
+        self.j += 1;
+        match *self.plan {
+            Plan::Circle { kind, size_km, .. } => {
+                let leg = self.plan.leg_s();
+                let (s, c) = self.aim;
+                let along = if kind == ManeuverKind::Nmc {
+                    -2.0
+                } else {
+                    -1.0
+                };
+                let rho_km = Vec3::new(size_km * c, along * size_km * s, 0.0);
+                let (ss, cs) = self.step;
+                self.aim = (s * cs + c * ss, c * cs - s * ss);
+                Some(((j + 1) as f64 * leg, Aim::Reach { rho_km, dt_s: leg }))
+            }
+            Plan::Intercept { .. } => Some(self.plan.burn(j)),
+        }
+    }
+}

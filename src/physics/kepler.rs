@@ -55,6 +55,9 @@ pub fn propagate_hinted(
     dt_s: f64,
     hint: Option<&AngleHint>,
 ) -> Result<InertialState, KeplerError> {
+    if dt_s == 0.0 {
+        return Ok(*s);
+    }
     let r0 = s.r_km.norm();
     let alpha = 2.0 / r0 - s.v_kmps.norm2() / mu;
     if alpha > 0.0 {
@@ -113,7 +116,8 @@ fn propagate_elliptic(
         }
         let fp = 1.0 + esin * sx - ecos * cx;
         let fpp = esin * cx + ecos * sx;
-        let mut next = x - f / (fp - 0.5 * f * fpp / fp);
+        // Halley's step f / (fp - f fpp / (2 fp)), with one division.
+        let mut next = x - 2.0 * f * fp / (2.0 * fp * fp - f * fpp);
         if !(next >= lo && next <= hi) {
             next = 0.5 * (lo + hi);
         }
@@ -135,11 +139,12 @@ fn propagate_elliptic(
         return Err(KeplerError::NoConvergence);
     }
     let one_minus_c = 1.0 - cx;
-    let r = a * (1.0 + esin * sx - ecos * cx);
-    let f = 1.0 - a / r0 * one_minus_c;
-    let g = (m - (x - sx)) / n;
-    let fdot = -(mu * a).sqrt() * sx / (r * r0);
-    let gdot = 1.0 - a / r * one_minus_c;
+    let rho = 1.0 + esin * sx - ecos * cx; // r / a
+    let inv_r0 = 1.0 / r0;
+    let f = 1.0 - a * inv_r0 * one_minus_c;
+    let g = (m - (x - sx)) * (dt_s / m_full);
+    let fdot = -(mu * alpha).sqrt() * sx * inv_r0 / rho;
+    let gdot = 1.0 - one_minus_c / rho;
     finish(s, f, g, fdot, gdot)
 }
 
@@ -164,9 +169,12 @@ fn finish(
 /// sin and cos of |d| < 1e-2 by their series, exact to rounding (the next terms are below 1e-20).
 #[inline]
 fn small_sincos(d: f64) -> (f64, f64) {
+    // Taylor coefficients 1/3!, 1/5!, ... multiplied in: a division by a constant is not folded.
+    const S: [f64; 5] = [1.0, -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0];
+    const C: [f64; 5] = [1.0, -0.5, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0];
     let d2 = d * d;
-    let s = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))));
-    let c = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+    let s = d * (S[0] + d2 * (S[1] + d2 * (S[2] + d2 * (S[3] + d2 * S[4]))));
+    let c = C[0] + d2 * (C[1] + d2 * (C[2] + d2 * (C[3] + d2 * C[4])));
     (s, c)
 }
 

@@ -212,10 +212,40 @@ fn fly_truth<P: maneuver::Perturb>(
 thread_local! {
     /// The last ideal flight this thread computed: the runs of a cell share it unless the plan is drawn.
     static IDEAL: std::cell::Cell<Option<(RunSpec, Result<f64, maneuver::Failure>)>> = const { std::cell::Cell::new(None) };
+    /// A circle's ideal cost in units of n b, by (maneuver, burns, revolutions): CW dynamics are linear
+    /// and scale-free, so the cost of a circle is n b times a number that depends on nothing else.
+    static CIRCLE: std::cell::Cell<Option<((ManeuverKind, u32, u32), Result<f64, maneuver::Failure>)>> = const { std::cell::Cell::new(None) };
 }
 
 /// Δv (km/s) of the run's plan flown with CW dynamics as truth and no dispersion.
 fn ideal_dv_kmps(spec: &RunSpec, plan: &Plan, n: f64) -> Result<f64, maneuver::Failure> {
+    if let Plan::Circle {
+        kind,
+        size_km,
+        impulses,
+        revolutions,
+        ..
+    } = *plan
+    {
+        let key = (kind, impulses, revolutions);
+        let unit = match CIRCLE.get() {
+            Some((k, v)) if k == key => v,
+            _ => {
+                let p = Plan::Circle {
+                    kind,
+                    size_km: 1.0,
+                    n_rad_s: 1.0,
+                    impulses,
+                    revolutions,
+                };
+                let v = maneuver::fly(&p, 1.0, &mut Linear::new(1.0), &mut Nominal)
+                    .map(|f| f.dv_total_kmps);
+                CIRCLE.set(Some((key, v)));
+                v
+            }
+        };
+        return unit.map(|u| u * n * size_km);
+    }
     let key = RunSpec {
         sigmas: Sigmas::default(),
         truth: TruthModel::TwoBody,

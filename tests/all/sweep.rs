@@ -510,3 +510,40 @@ fn replay_gives_the_recorded_flight_and_its_per_burn_draws() {
     }
     let _ = std::fs::remove_dir_all(out);
 }
+
+#[test]
+fn dataset_ideal_cost_of_the_forced_circle_is_its_published_value() {
+    // The engine takes a circle's ideal from CW's scale invariance (n b times a number); the published
+    // values at 500 km, b = 1 km, hold for it, and scale with b.
+    let m = manifest(
+        r#"
+name = "ideal"
+seed = 1
+[[scenario]]
+maneuver = "forced-circle"
+size_km = [1.0, 3.0]
+impulses = [4, 16, 64]
+altitude_km = 500.0
+"#,
+    );
+    let out = tmpdir("ideal");
+    run_into(&m, &out, 1, Shard::WHOLE, false);
+    let df = Dataset::new(&out).read_runs().unwrap();
+    let ideal = column_f64(&df, "dv_ideal_mps");
+    let want = [4.03983, 10.06062, 10.68006];
+    for (i, w) in want.iter().enumerate() {
+        assert!(
+            (ideal[i] - w).abs() < 0.6e-5,
+            "b = 1 km, cell {i}: {} vs {w}",
+            ideal[i]
+        );
+        assert!(
+            (ideal[3 + i] - 3.0 * w).abs() < 2e-5,
+            "b = 3 km, cell {}: {} vs {}",
+            3 + i,
+            ideal[3 + i],
+            3.0 * w
+        );
+    }
+    let _ = std::fs::remove_dir_all(out);
+}
