@@ -59,30 +59,58 @@ pub fn propagate_hinted(
         return Ok(*s);
     }
     let r0 = s.r_km.norm();
+    let inv_r0 = 1.0 / r0;
+    // The same expression as the universal-variable path: over many revolutions of an eccentric orbit
+    // one ulp of energy moves the phase by 1e-12, and the two paths should agree to rounding.
     let alpha = 2.0 / r0 - s.v_kmps.norm2() / mu;
     if alpha > 0.0 {
+        let q = (alpha / mu).sqrt(); // sqrt(alpha / mu) = 1 / sqrt(mu a)
         let ecos = 1.0 - r0 * alpha;
-        let esin = s.r_km.dot(s.v_kmps) * (alpha / mu).sqrt();
+        let esin = s.r_km.dot(s.v_kmps) * q;
         if ecos * ecos + esin * esin < FAST_PATH_MAX_ECC * FAST_PATH_MAX_ECC {
-            return propagate_elliptic(mu, s, dt_s, r0, alpha, ecos, esin, hint);
+            let e = Elements {
+                mu,
+                inv_r0,
+                alpha,
+                q,
+                ecos,
+                esin,
+            };
+            return propagate_elliptic(&e, s, dt_s, hint);
         }
     }
     propagate_universal(mu, s, dt_s)
 }
 
-#[allow(clippy::too_many_arguments)]
-fn propagate_elliptic(
+/// What the elliptic solver needs of the starting state.
+struct Elements {
     mu: f64,
-    s: &InertialState,
-    dt_s: f64,
-    r0: f64,
+    inv_r0: f64,
+    /// 1 / a.
     alpha: f64,
+    /// sqrt(alpha / mu).
+    q: f64,
+    /// e cos E0 and e sin E0.
     ecos: f64,
     esin: f64,
+}
+
+fn propagate_elliptic(
+    el: &Elements,
+    s: &InertialState,
+    dt_s: f64,
     hint: Option<&AngleHint>,
 ) -> Result<InertialState, KeplerError> {
+    let Elements {
+        mu,
+        inv_r0,
+        alpha,
+        q,
+        ecos,
+        esin,
+    } = *el;
     let a = 1.0 / alpha;
-    let n = (mu * alpha * alpha * alpha).sqrt();
+    let n = alpha * mu * q; // sqrt(mu / a^3)
     let m_full = n * dt_s;
     // Spans of up to half a revolution need no reduction (the common case: one leg).
     let m = if m_full.abs() <= std::f64::consts::PI {
@@ -91,17 +119,33 @@ fn propagate_elliptic(
         m_full - TAU * (m_full / TAU).round()
     };
     // F(x) = x + esin (1 - cos x) - ecos sin x - m, increasing (F' = r / a > 0), root within m ± 2e.
-    let e = (ecos * ecos + esin * esin).sqrt();
-    let (mut lo, mut hi) = (m - 2.0 * e - 1e-12, m + 2.0 * e + 1e-12);
-    let mut x = m;
-    // One libm call; the iterates' sines and cosines follow by angle addition with short series.
+    let e_bound = ecos.abs() + esin.abs();
+    let (mut lo, mut hi) = (m - 2.0 * e_bound - 1e-12, m + 2.0 * e_bound + 1e-12);
+    // The first sine and cosine from the hint (or one libm call); the iterates' follow by angle
+    // addition with a short series.
     let (mut sx, mut cx) = match hint {
-        Some(h) if (x - h.angle).abs() < 1e-2 => {
-            let (sd, cd) = small_sincos(x - h.angle);
+        Some(h) if (m - h.angle).abs() < 1e-2 => {
+            let (sd, cd) = small_sincos(m - h.angle);
             (h.sin * cd + h.cos * sd, h.cos * cd - h.sin * sd)
         }
-        _ => libm::sincos(x),
+        _ => libm::sincos(m),
     };
+    let step_to = |x: f64, next: f64, sx: f64, cx: f64| {
+        let d = next - x;
+        if d.abs() < 1e-2 {
+            let (sd, cd) = small_sincos(d);
+            (sx * cd + cx * sd, cx * cd - sx * sd)
+        } else {
+            libm::sincos(next)
+        }
+    };
+    // A first Newton step with F' taken as 1 leaves an error of order e^2, no division needed.
+    let x1 = (m - (esin * (1.0 - cx) - ecos * sx)).clamp(lo, hi);
+    (sx, cx) = step_to(m, x1, sx, cx);
+    let mut x = x1;
+    // Halley converges cubically with a constant of order e: below e = 0.01 a step under 1e-5 leaves
+    // an error under 1e-17; above, a step under 1e-7 does.
+    let enough = if e_bound < 0.01 { 1e-5 } else { 1e-9 };
     let mut converged = false;
     for _ in 0..60 {
         let f = x + esin * (1.0 - cx) - ecos * sx - m;
@@ -121,16 +165,11 @@ fn propagate_elliptic(
         if !(next >= lo && next <= hi) {
             next = 0.5 * (lo + hi);
         }
+        (sx, cx) = step_to(x, next, sx, cx);
         let delta = next - x;
-        if delta.abs() < 1e-2 {
-            let (sd, cd) = small_sincos(delta);
-            (sx, cx) = (sx * cd + cx * sd, cx * cd - sx * sd);
-        } else {
-            (sx, cx) = libm::sincos(next);
-        }
         x = next;
-        // Halley converges cubically: a step this small leaves an error far below rounding.
-        if delta.abs() < 1e-7 * (1.0 + x.abs()) || hi - lo <= 4.0 * f64::EPSILON * (1.0 + x.abs()) {
+        if delta.abs() < enough * (1.0 + x.abs()) || hi - lo <= 4.0 * f64::EPSILON * (1.0 + x.abs())
+        {
             converged = true;
             break;
         }
@@ -139,12 +178,11 @@ fn propagate_elliptic(
         return Err(KeplerError::NoConvergence);
     }
     let one_minus_c = 1.0 - cx;
-    let rho = 1.0 + esin * sx - ecos * cx; // r / a
-    let inv_r0 = 1.0 / r0;
+    let inv_rho = 1.0 / (1.0 + esin * sx - ecos * cx); // a / r
     let f = 1.0 - a * inv_r0 * one_minus_c;
-    let g = (m - (x - sx)) * (dt_s / m_full);
-    let fdot = -(mu * alpha).sqrt() * sx * inv_r0 / rho;
-    let gdot = 1.0 - one_minus_c / rho;
+    let g = (m - (x - sx)) / n;
+    let fdot = -mu * q * sx * inv_r0 * inv_rho;
+    let gdot = 1.0 - one_minus_c * inv_rho;
     finish(s, f, g, fdot, gdot)
 }
 
