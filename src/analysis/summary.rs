@@ -122,46 +122,102 @@ fn absdev(c: &str) -> Expr {
 }
 
 /// The per-cell statistics of the runs present in `ds`.
-pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
+/// The per-cell aggregations of the interface's summary.
+fn cell_stats() -> Vec<Expr> {
     let q =
         |c: &str, p: f64, name: &str| col(c).quantile(lit(p), QuantileMethod::Linear).alias(name);
-    let stats = ds
-        .scan_runs()?
-        .group_by([col("cell")])
-        .agg([
-            len().cast(DataType::UInt64).alias("n"),
-            col("status")
-                .neq(lit("ok"))
-                .sum()
-                .cast(DataType::UInt64)
-                .alias("n_failed"),
-            col("dv_total_mps")
-                .count()
-                .cast(DataType::UInt64)
-                .alias("n_ok"),
-            col("dv_total_mps").mean().alias("dv_mean_mps"),
-            col("dv_total_mps").std(1).alias("dv_std_mps"),
-            col("dv_total_mps").min().alias("dv_min_mps"),
-            q("dv_total_mps", 0.05, "dv_p05_mps"),
-            q("dv_total_mps", 0.50, "dv_p50_mps"),
-            q("dv_total_mps", 0.95, "dv_p95_mps"),
-            col("dv_total_mps").max().alias("dv_max_mps"),
-            absdev("dv_total_mps").mean().alias("dv_absdev_mean_mps"),
-            absdev("dv_total_mps").std(1).alias("dv_absdev_std_mps"),
-            col("dv_ideal_mps").mean().alias("dv_ideal_mean_mps"),
-            col("dv_mismatch_mps").mean().alias("dv_mismatch_mean_mps"),
-            col("dv_mismatch_mps").std(1).alias("dv_mismatch_std_mps"),
-            col("dv_max_mps").max().alias("dv_burn_max_mps"),
-            col("miss_m").mean().alias("miss_mean_m"),
-            col("miss_m").std(1).alias("miss_std_m"),
-            q("miss_m", 0.95, "miss_p95_m"),
-            col("miss_m").max().alias("miss_max_m"),
-            col("status")
-                .filter(col("status").neq(lit("ok")))
-                .first()
-                .alias("first_failure"),
-        ])
-        .collect()?;
+    vec![
+        len().cast(DataType::UInt64).alias("n"),
+        col("status")
+            .neq(lit("ok"))
+            .sum()
+            .cast(DataType::UInt64)
+            .alias("n_failed"),
+        col("dv_total_mps")
+            .count()
+            .cast(DataType::UInt64)
+            .alias("n_ok"),
+        col("dv_total_mps").mean().alias("dv_mean_mps"),
+        col("dv_total_mps").std(1).alias("dv_std_mps"),
+        col("dv_total_mps").min().alias("dv_min_mps"),
+        q("dv_total_mps", 0.05, "dv_p05_mps"),
+        q("dv_total_mps", 0.50, "dv_p50_mps"),
+        q("dv_total_mps", 0.95, "dv_p95_mps"),
+        col("dv_total_mps").max().alias("dv_max_mps"),
+        absdev("dv_total_mps").mean().alias("dv_absdev_mean_mps"),
+        absdev("dv_total_mps").std(1).alias("dv_absdev_std_mps"),
+        col("dv_ideal_mps").mean().alias("dv_ideal_mean_mps"),
+        col("dv_mismatch_mps").mean().alias("dv_mismatch_mean_mps"),
+        col("dv_mismatch_mps").std(1).alias("dv_mismatch_std_mps"),
+        col("dv_max_mps").max().alias("dv_burn_max_mps"),
+        col("miss_m").mean().alias("miss_mean_m"),
+        col("miss_m").std(1).alias("miss_std_m"),
+        q("miss_m", 0.95, "miss_p95_m"),
+        col("miss_m").max().alias("miss_max_m"),
+        col("status")
+            .filter(col("status").neq(lit("ok")))
+            .first()
+            .alias("first_failure"),
+    ]
+}
+
+/// The columns of `runs` the summary reads.
+const SUMMARY_INPUTS: [&str; 7] = [
+    "cell",
+    "status",
+    "dv_total_mps",
+    "dv_ideal_mps",
+    "dv_mismatch_mps",
+    "dv_max_mps",
+    "miss_m",
+];
+
+/// The per-cell statistics of the runs present in `ds`. Parts are read one at a time, in run order:
+/// a cell's runs are consecutive, so only the cell that straddles a part boundary is carried over, and
+/// memory stays at about one part however large the dataset.
+pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
+    let inputs: Vec<Expr> = SUMMARY_INPUTS.iter().map(|c| col(*c)).collect();
+    let chunks: Vec<u64> = ds.present_chunks()?.into_iter().collect();
+    if chunks.is_empty() {
+        return Err(crate::error::InputError::new(format!(
+            "{} holds no runs (no runs/part-*.parquet)",
+            ds.root.display()
+        ))
+        .into());
+    }
+    let mut done: Vec<DataFrame> = Vec::new();
+    let mut carry: Option<DataFrame> = None;
+    for (k, c) in chunks.iter().enumerate() {
+        let part = super::table::read_parquet_columns(&ds.part_path(*c), &inputs)?;
+        let mut rows = match carry.take() {
+            Some(mut prev) => {
+                prev.vstack_mut(&part)?;
+                prev
+            }
+            None => part,
+        };
+        let last = k + 1 == chunks.len();
+        if !last && rows.height() > 0 {
+            // The last cell of this part may go on in the next one.
+            let cells = rows.column("cell")?.u32()?.clone();
+            let tail_cell = cells.get(rows.height() - 1).unwrap_or(0);
+            let split = cells.iter().position(|x| x == Some(tail_cell)).unwrap_or(0);
+            carry = Some(rows.slice(split as i64, rows.height() - split));
+            rows = rows.slice(0, split);
+        }
+        if rows.height() > 0 {
+            done.push(
+                rows.lazy()
+                    .group_by([col("cell")])
+                    .agg(cell_stats())
+                    .collect()?,
+            );
+        }
+    }
+    let mut stats = done.remove(0);
+    for d in &done {
+        stats.vstack_mut(d)?;
+    }
     let cells = cells_frame(m)?;
     let mut out = cells
         .lazy()

@@ -38,3 +38,12 @@ pub fn read_parquet(path: &std::path::Path) -> Result<DataFrame> {
             .collect()?,
     )
 }
+
+/// Some columns of one Parquet file.
+pub fn read_parquet_columns(path: &std::path::Path, columns: &[Expr]) -> Result<DataFrame> {
+    Ok(
+        LazyFrame::scan_parquet(PlRefPath::try_from_path(path)?, ScanArgsParquet::default())?
+            .select(columns.to_vec())
+            .collect()?,
+    )
+}

@@ -367,6 +367,42 @@ fn same_dataset_bit_for_bit_whatever_threads_or_shards() {
         std::fs::read(one.join("summary.parquet")).unwrap(),
         std::fs::read(sharded.join("summary.parquet")).unwrap()
     );
+    // The summary, built part by part, counts and averages a cell that straddles the two parts
+    // (cell 2: runs 8000 to 8999, the boundary at 8192) like one read whole.
+    let summary = rpod::analysis::table::read_parquet(&one.join("summary.parquet")).unwrap();
+    let n: Vec<u64> = summary
+        .column("n")
+        .unwrap()
+        .u64()
+        .unwrap()
+        .into_no_null_iter()
+        .collect();
+    assert_eq!(n, [4000, 4000, 1000, 1000, 1000, 1000]);
+    let runs = Dataset::new(&one).read_runs().unwrap();
+    let cell2: Vec<f64> = runs
+        .clone()
+        .lazy()
+        .filter(col("cell").eq(lit(2u32)))
+        .collect()
+        .unwrap()
+        .column("dv_total_mps")
+        .unwrap()
+        .f64()
+        .unwrap()
+        .into_no_null_iter()
+        .collect();
+    let (m2, _) = mean_std(&cell2);
+    let got = summary
+        .column("dv_mean_mps")
+        .unwrap()
+        .f64()
+        .unwrap()
+        .get(2)
+        .unwrap();
+    assert!(
+        (got - m2).abs() <= 1e-12 * m2,
+        "straddling cell mean {got} vs {m2}"
+    );
     // And the seeds differ run to run: no two runs share one.
     let df = Dataset::new(&one).read_runs().unwrap();
     let seeds = df
