@@ -38,6 +38,7 @@ for f in _tops_cr3bp.json _tops_twobody.json _tops_ss.json _tops_mee.json; do
   [[ -s $tops/$f ]] || echo '{}' > "$tops/$f"
 done
 
+calc() { python3 -c "print($1)"; }
 rpod_ns=$("$rpod" bench --seconds 0.5 | awk '$1 == "kepler_propagate" {print $2}')
 {
   echo
@@ -45,14 +46,14 @@ rpod_ns=$("$rpod" bench --seconds 0.5 | awk '$1 == "kepler_propagate" {print $2}
   echo
   echo "| implementation | legs/s | rpod is faster by |"
   echo "|---|---|---|"
-  printf '| rpod kepler::propagate (Rust) | %.3g | 1 |\n' "$(echo "1e9 / $rpod_ns" | bc -l)"
+  printf '| rpod kepler::propagate (Rust) | %.3g | 1 |\n' "$(calc "1e9 / $rpod_ns")"
 } >> "$out"
 for peer in pykep heyoka scipy; do
   # pykep and heyoka cannot share a process: each peer runs in its own.
   line=$("$venv/bin/python" bench/peers.py "$peer" 2>/dev/null | tail -n 1) || { echo "| $peer | failed | |" >> "$out"; continue; }
   rate=$("$venv/bin/python" -c "import json,sys; print(json.loads(sys.argv[1])['legs_per_s'])" "$line")
   what=$("$venv/bin/python" -c "import json,sys; print(json.loads(sys.argv[1])['what'])" "$line")
-  printf '| %s | %.3g | %.0fx |\n' "$what" "$rate" "$(echo "1e9 / $rpod_ns / $rate" | bc -l)" >> "$out"
+  printf '| %s | %.3g | %.0fx |\n' "$what" "$rate" "$(calc "1e9 / $rpod_ns / $rate")" >> "$out"
 done
 
 e2e() { # manifest threads -> "runs/s legs/s MiB"
