@@ -1,15 +1,15 @@
 //! Random streams. Each run's seed is the first output of ChaCha8 keyed by the master seed on the
 //! stream numbered by the run's global index (a counter-based split: no two runs share a stream, and
 //! no run's numbers depend on the thread, shard or order that computes it). Within a run, each kind of
-//! randomness has its own generator (PCG-64 MCG, fast enough to draw nine normals a burn), seeded by a
+//! randomness has its own generator (xoshiro256++, fast enough to draw nine normals a burn), seeded by a
 //! SplitMix64 hash of the run's seed and the kind.
 
+use rand::rngs::Xoshiro256PlusPlus;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rand_pcg::Pcg64Mcg;
 
 /// The generator of one kind of randomness within a run.
-pub type RunRng = Pcg64Mcg;
+pub type RunRng = Xoshiro256PlusPlus;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stream {
@@ -36,5 +36,5 @@ fn mix(mut z: u64) -> u64 {
 /// The generator of one kind of randomness of the run with seed `run_seed`.
 pub fn stream(run_seed: u64, which: Stream) -> RunRng {
     let key = mix(run_seed ^ mix((which as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)));
-    Pcg64Mcg::seed_from_u64(key)
+    Xoshiro256PlusPlus::seed_from_u64(key)
 }
