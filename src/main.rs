@@ -242,27 +242,13 @@ fn run_command(
 }
 
 fn summarize(dir: &Path) -> Result<ExitCode, Error> {
-    let ds = rpod::dataset::Dataset::new(dir);
-    let (m, _) = ds.stored_manifest()?.ok_or_else(|| {
-        InputError::new(format!(
-            "{} is not an rpod dataset (no manifest.toml)",
-            dir.display()
-        ))
-    })?;
-    let present = ds.present_chunks()?.len() as u64;
-    let all = rpod::dataset::chunk_count(m.run_count());
-    let df = rpod::analysis::summary::write_summary(&m, &ds)?;
-    if present == all {
-        rpod::analysis::finalize_if_complete(&m, &ds)?;
-    }
-    rpod::analysis::summary::print_table(&df)?;
-    let trends = rpod::analysis::trends::trends(&df)?;
-    rpod::dataset::write_frame(
-        &ds.trends_path(),
-        &mut rpod::analysis::trends::trends_frame(&trends)?,
-    )?;
+    let (ds, m) = open_dataset(dir)?;
+    let (summary, trends, complete) = rpod::analysis::finalize(&m, &ds)?;
+    rpod::analysis::summary::print_table(&summary)?;
     rpod::analysis::trends::print_trends(&trends);
-    if present < all {
+    if !complete {
+        let present = ds.present_chunks()?.len();
+        let all = rpod::dataset::chunk_count(m.run_count());
         rpod::outln!("(partial dataset: {present} of {all} parts present)");
     }
     Ok(ExitCode::SUCCESS)

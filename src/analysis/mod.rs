@@ -11,26 +11,38 @@ use crate::dataset::{Dataset, chunk_count, write_atomic};
 use crate::error::Result;
 use crate::manifest::Manifest;
 
-/// When every part of the dataset is present: builds `summary.parquet` and `trends.parquet` and
-/// marks the dataset complete. Returns whether it is complete.
-pub fn finalize_if_complete(m: &Manifest, ds: &Dataset) -> Result<bool> {
+/// Builds `summary.parquet` and `trends.parquet` from the parts present and, when every part is there,
+/// marks the dataset complete. Returns the summary, the trends and whether the dataset is complete.
+pub fn finalize(
+    m: &Manifest,
+    ds: &Dataset,
+) -> Result<(polars::prelude::DataFrame, Vec<trends::Trend>, bool)> {
+    let summary = summary::write_summary(m, ds)?;
+    let t = trends::trends(&summary)?;
+    crate::dataset::write_frame(&ds.trends_path(), &mut trends::trends_frame(&t)?)?;
     let present = ds.present_chunks()?;
     let all = chunk_count(m.run_count());
-    if (0..all).any(|c| !present.contains(&c)) {
+    let complete = (0..all).all(|c| present.contains(&c));
+    if complete {
+        write_atomic(
+            &ds.complete_path(),
+            format!(
+                "runs = {}\nparts = {}\nfingerprint = \"{}\"\n",
+                m.run_count(),
+                all,
+                m.fingerprint()
+            )
+            .as_bytes(),
+        )?;
+    }
+    Ok((summary, t, complete))
+}
+
+/// When every part of the dataset is present: [`finalize`]. Returns whether it is complete.
+pub fn finalize_if_complete(m: &Manifest, ds: &Dataset) -> Result<bool> {
+    let present = ds.present_chunks()?;
+    if (0..chunk_count(m.run_count())).any(|c| !present.contains(&c)) {
         return Ok(false);
     }
-    let summary = summary::write_summary(m, ds)?;
-    let mut t = trends::trends_frame(&trends::trends(&summary)?)?;
-    crate::dataset::write_frame(&ds.trends_path(), &mut t)?;
-    write_atomic(
-        &ds.complete_path(),
-        format!(
-            "runs = {}\nparts = {}\nfingerprint = \"{}\"\n",
-            m.run_count(),
-            all,
-            m.fingerprint()
-        )
-        .as_bytes(),
-    )?;
-    Ok(true)
+    Ok(finalize(m, ds)?.2)
 }
