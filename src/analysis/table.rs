@@ -43,7 +43,7 @@ pub fn read_parquet(path: &std::path::Path) -> Result<DataFrame> {
 pub fn read_parquet_columns(path: &std::path::Path, columns: &[Expr]) -> Result<DataFrame> {
     Ok(
         LazyFrame::scan_parquet(PlRefPath::try_from_path(path)?, ScanArgsParquet::default())?
-            .select(columns.to_vec())
+            .select(columns)
             .collect()?,
     )
 }

@@ -209,12 +209,15 @@ fn fly_truth<P: maneuver::Perturb>(
     }
 }
 
+/// A cached ideal flight: what it was computed for, and its Δv (km/s) or why it failed.
+type Cached<K> = std::cell::Cell<Option<(K, Result<f64, maneuver::Failure>)>>;
+
 thread_local! {
     /// The last ideal flight this thread computed: the runs of a cell share it unless the plan is drawn.
-    static IDEAL: std::cell::Cell<Option<(RunSpec, Result<f64, maneuver::Failure>)>> = const { std::cell::Cell::new(None) };
+    static IDEAL: Cached<RunSpec> = const { std::cell::Cell::new(None) };
     /// A circle's ideal cost in units of n b, by (maneuver, burns, revolutions): CW dynamics are linear
     /// and scale-free, so the cost of a circle is n b times a number that depends on nothing else.
-    static CIRCLE: std::cell::Cell<Option<((ManeuverKind, u32, u32), Result<f64, maneuver::Failure>)>> = const { std::cell::Cell::new(None) };
+    static CIRCLE: Cached<(ManeuverKind, u32, u32)> = const { std::cell::Cell::new(None) };
 }
 
 /// Δv (km/s) of the run's plan flown with CW dynamics as truth and no dispersion.
