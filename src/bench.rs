@@ -7,7 +7,7 @@ use crate::physics::consts::{MU_EARTH_KM3_S2, mean_motion_rad_s, orbit_radius_km
 use crate::physics::cw::CwTransfer;
 use crate::physics::frames::CircularTarget;
 use crate::physics::kepler;
-use crate::physics::{HillState, InertialState, Vec3};
+use crate::physics::{InertialState, Vec3};
 use crate::sweep::{run, seeds};
 use std::hint::black_box;
 use std::time::Instant;
@@ -200,7 +200,6 @@ pub fn run_all(budget_s: f64) -> Vec<Measure> {
             legs,
         });
     }
-    let _ = HillState::default();
     out
 }
 

@@ -457,8 +457,7 @@ impl Manifest {
             scenarios,
             text: own,
         };
-        let runs = m.cells_checked()?;
-        let _ = runs;
+        m.cells_checked()?;
         Ok(m)
     }
 

@@ -316,7 +316,6 @@ struct SummaryRows {
     size: Vec<Option<f64>>,
     impulses: Vec<Option<f64>>,
     altitude: Vec<Option<f64>>,
-    truth: Vec<Option<String>>,
     sx: Vec<Option<f64>>,
     sy: Vec<Option<f64>>,
     sz: Vec<Option<f64>>,
@@ -374,7 +373,6 @@ fn rows(summary: &DataFrame) -> Result<SummaryRows> {
         size: f64s(summary, "size_km")?,
         impulses: f64s(summary, "impulses")?,
         altitude,
-        truth,
         sx: f64s(summary, "start_x_km")?,
         sy: f64s(summary, "start_y_km")?,
         sz: f64s(summary, "start_z_km")?,
@@ -647,7 +645,6 @@ pub fn plot_dataset(ds: &Dataset, summary: &DataFrame, trends: &[Trend]) -> Resu
     if n_max >= 10.0 {
         written.extend(monte_carlo_figures(ds, &r)?);
     }
-    let _ = &r.truth;
     Ok(written)
 }
 

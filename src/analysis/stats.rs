@@ -1,7 +1,7 @@
-//! Statistics the analysis needs: Student-t quantiles, Welch's test, the F test of variances,
-//! Holm's correction, and least-squares fits (by faer) with their confidence intervals.
+//! Statistics the analysis needs: Student-t quantiles, Welch's test, Holm's correction, and
+//! least-squares fits (by faer) with their confidence intervals.
 
-use statrs::distribution::{ContinuousCDF, FisherSnedecor, Normal, StudentsT};
+use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
 
 /// The two-sided (1 - alpha) quantile of Student's t with `dof` degrees of freedom.
 pub fn t_quantile(p: f64, dof: f64) -> f64 {
@@ -36,17 +36,6 @@ pub fn welch(m1: f64, s1: f64, n1: f64, m2: f64, s2: f64, n2: f64) -> (f64, f64)
     let dof = (v1 + v2).powi(2) / (v1 * v1 / (n1 - 1.0) + v2 * v2 / (n2 - 1.0));
     let dist = StudentsT::new(0.0, 1.0, dof).expect("valid t");
     (t, 2.0 * dist.cdf(-t.abs()))
-}
-
-/// Two-sided F test of equal variances: (ratio s2²/s1², p value).
-pub fn f_test(s1: f64, n1: f64, s2: f64, n2: f64) -> (f64, f64) {
-    if n1 < 2.0 || n2 < 2.0 || !(s1 > 0.0) || !(s2 > 0.0) {
-        return (f64::NAN, f64::NAN);
-    }
-    let ratio = (s2 * s2) / (s1 * s1);
-    let dist = FisherSnedecor::new(n2 - 1.0, n1 - 1.0).expect("valid F");
-    let c = dist.cdf(ratio);
-    (ratio, (2.0 * c.min(1.0 - c)).min(1.0))
 }
 
 /// Holm's step-down adjustment of p values (NaN stays NaN and does not count).
