@@ -228,9 +228,12 @@ pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Rep
         let pb = ProgressBar::with_draw_target(Some(todo_runs), ProgressDrawTarget::stderr());
         pb.set_style(
             ProgressStyle::with_template(
-                "{spinner} {bar:40} {human_pos}/{human_len} runs  {per_sec}  elapsed {elapsed}  left {eta}",
+                "{spinner} {bar:30} {human_pos}/{human_len} runs  {rate}  elapsed {elapsed}  left {eta}",
             )
-            .expect("valid template"),
+            .expect("valid template")
+            .with_key("rate", |st: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                let _ = write!(w, "{:.0} runs/s", st.per_sec());
+            }),
         );
         pb
     };
