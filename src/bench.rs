@@ -191,7 +191,7 @@ pub fn run_all(budget_s: f64) -> Vec<Measure> {
         let mut r = 0u64;
         let ns = time(budget_s, || {
             r += 1;
-            black_box(run::simulate(sc, 0, (r, 0, 0, r), 7));
+            black_box(run::simulate(sc, 0, (r, 0, 0, r), 7, false));
         });
         out.push(Measure {
             name,

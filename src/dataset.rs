@@ -360,6 +360,32 @@ pub fn runs_frame(records: &[RunRecord]) -> Result<DataFrame> {
         col_f("nav_error_velocity_rms_mps", &|r| r.nav_velocity_rms_mps),
         col_s("status", &|r| Some(r.status)),
         col_s("status_detail", &|r| r.status_detail.as_deref()),
+        list_col(records, "burn_dv_mps", |l| &l.dv_mps)?,
+        list_col(records, "nav_error_position_m", |l| &l.nav_position_m)?,
+        list_col(records, "nav_error_velocity_mps", |l| &l.nav_velocity_mps)?,
+        list_col(records, "burn_execution_error_mps", |l| {
+            &l.execution_error_mps
+        })?,
     ];
     Ok(DataFrame::new(n, cols)?)
+}
+
+/// A list column of per-burn values (null for runs that did not record their burns).
+fn list_col(
+    records: &[RunRecord],
+    name: &str,
+    f: fn(&crate::sweep::run::BurnLists) -> &Vec<f64>,
+) -> Result<Column> {
+    let lists: ListChunked = records
+        .iter()
+        .map(|r| {
+            r.burn_lists
+                .as_ref()
+                .map(|l| Series::new(PlSmallStr::EMPTY, f(l).as_slice()))
+        })
+        .collect();
+    let s = lists
+        .into_series()
+        .cast(&DataType::List(Box::new(DataType::Float64)))?;
+    Ok(s.with_name(name.into()).into_column())
 }

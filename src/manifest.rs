@@ -244,6 +244,8 @@ pub struct Manifest {
     pub description: Option<String>,
     pub seed: u64,
     pub samples: u64,
+    /// Write every burn's draws (navigation and execution errors) and Δv as list columns.
+    pub record_burns: bool,
     pub scenarios: Vec<Scenario>,
     /// The manifest's own text, without any `[engine]` table a dataset copy carries.
     pub text: String,
@@ -342,6 +344,7 @@ impl Manifest {
         let mut description = None;
         let mut seed = None;
         let mut samples = 1u64;
+        let mut record_burns = false;
         let mut raw_scenarios = None;
         for (k, v) in doc.get_ref().iter() {
             let key = k.get_ref().as_ref();
@@ -392,13 +395,22 @@ impl Manifest {
                     seed = Some(i as u64);
                 }
                 "samples" => samples = parse_samples(&ctx, key, &span, v.get_ref())?,
+                "record_burns" => {
+                    record_burns = v.get_ref().as_bool().ok_or_else(|| {
+                        ctx.err(
+                            &span,
+                            key,
+                            format!("must be true or false, not {}", type_name(v.get_ref())),
+                        )
+                    })?;
+                }
                 "scenario" => raw_scenarios = Some(v),
                 "engine" => {} // the engine's own notes in a dataset's copy
                 _ => {
                     return Err(ctx.err(
                         &span,
                         key,
-                        "unknown key (expected one of: name, description, seed, samples, [[scenario]])",
+                        "unknown key (expected one of: name, description, seed, samples, record_burns, [[scenario]])",
                     ));
                 }
             }
@@ -454,6 +466,7 @@ impl Manifest {
             description,
             seed,
             samples,
+            record_burns,
             scenarios,
             text: own,
         };
@@ -515,6 +528,9 @@ impl Manifest {
     /// A canonical description of everything that decides the dataset: equal for equal experiments.
     pub fn canonical(&self) -> String {
         let mut s = format!("name={}\nseed={}\n", self.name, self.seed);
+        if self.record_burns {
+            s.push_str("record_burns=true\n");
+        }
         for sc in &self.scenarios {
             let _ = writeln!(s, "scenario {} samples={}", sc.index, sc.samples);
             for p in Param::ALL {

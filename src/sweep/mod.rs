@@ -104,6 +104,7 @@ pub fn compute_runs(
                         local,
                         (r, cell as u32, s as u32, sample),
                         m.seed,
+                        m.record_burns,
                     )
                 })
                 .collect();

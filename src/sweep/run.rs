@@ -62,6 +62,33 @@ pub struct RunRecord {
     pub nav_velocity_rms_mps: Option<f64>,
     pub status: &'static str,
     pub status_detail: Option<String>,
+    /// Every burn's Δv and draws, where the manifest asks for them (`record_burns`).
+    pub burn_lists: Option<Box<BurnLists>>,
+}
+
+/// One run's burns as list columns: Δv magnitudes (one a burn) and Hill-axis error vectors (x, y, z a burn).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BurnLists {
+    pub dv_mps: Vec<f64>,
+    pub nav_position_m: Vec<f64>,
+    pub nav_velocity_mps: Vec<f64>,
+    pub execution_error_mps: Vec<f64>,
+}
+
+impl BurnLists {
+    fn from_log(burns: &[maneuver::BurnLog]) -> Box<BurnLists> {
+        let mut l = BurnLists::default();
+        for b in burns {
+            l.dv_mps.push(b.executed_kmps.norm() * 1e3);
+            l.nav_position_m
+                .extend(((b.estimate.rho_km - b.truth.rho_km) * 1e3).to_array());
+            l.nav_velocity_mps
+                .extend(((b.estimate.rhodot_kmps - b.truth.rhodot_kmps) * 1e3).to_array());
+            l.execution_error_mps
+                .extend(((b.executed_kmps - b.commanded_kmps) * 1e3).to_array());
+        }
+        Box::new(l)
+    }
 }
 
 impl RunRecord {
@@ -310,6 +337,7 @@ pub fn simulate(
     local_cell: u64,
     ids: (u64, u32, u32, u64),
     master_seed: u64,
+    record_burns: bool,
 ) -> RunRecord {
     let (run, cell, scenario, sample) = ids;
     let seed = seeds::run_seed(master_seed, run);
@@ -331,6 +359,7 @@ pub fn simulate(
         nav_velocity_rms_mps: None,
         status: "ok",
         status_detail: None,
+        burn_lists: None,
     };
     let spec = match resolve(sc, local_cell, seed) {
         Ok(s) => s,
@@ -353,8 +382,15 @@ pub fn simulate(
         }
     }
     let outcome = if spec.sigmas.any() {
-        let mut d = dispersion(&spec, seed);
-        let out = fly_truth(&spec, &plan, n, &mut d);
+        let (out, d) = if record_burns {
+            let mut log = maneuver::Log::new(dispersion(&spec, seed));
+            let out = fly_truth(&spec, &plan, n, &mut log);
+            rec.burn_lists = Some(BurnLists::from_log(&log.burns));
+            (out, log.inner)
+        } else {
+            let mut d = dispersion(&spec, seed);
+            (fly_truth(&spec, &plan, n, &mut d), d)
+        };
         if spec.sigmas.any_initial() {
             let e = d.drawn_initial;
             rec.initial_error = Some(HillState::new(e.rho_km * 1e3, e.rhodot_kmps * 1e3));
@@ -367,6 +403,11 @@ pub fn simulate(
             rec.nav_position_rms_m = Some((d.nav_pos_sq_km2 / k).sqrt() * 1e3);
             rec.nav_velocity_rms_mps = Some((d.nav_vel_sq_km2s2 / k).sqrt() * 1e3);
         }
+        out
+    } else if record_burns {
+        let mut log = maneuver::Log::new(Nominal);
+        let out = fly_truth(&spec, &plan, n, &mut log);
+        rec.burn_lists = Some(BurnLists::from_log(&log.burns));
         out
     } else {
         fly_truth(&spec, &plan, n, &mut Nominal)

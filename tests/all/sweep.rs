@@ -583,3 +583,88 @@ altitude_km = 500.0
     }
     let _ = std::fs::remove_dir_all(out);
 }
+
+#[test]
+fn recorded_burns_hold_every_draw_and_change_nothing_else() {
+    let text = r#"
+name = "burns"
+seed = 8
+samples = 2000
+[[scenario]]
+maneuver = "nmc"
+size_km = 10
+impulses = 4
+altitude_km = 2000
+[scenario.dispersion]
+nav_position_m = 5.0
+nav_velocity_mps = 0.005
+burn_magnitude = 0.01
+"#;
+    let with = tmpdir("burns-with");
+    let without = tmpdir("burns-without");
+    run_into(
+        &manifest(&format!("record_burns = true\n{text}")),
+        &with,
+        2,
+        Shard::WHOLE,
+        false,
+    );
+    run_into(&manifest(text), &without, 2, Shard::WHOLE, false);
+    let a = Dataset::new(&with).read_runs().unwrap();
+    let b = Dataset::new(&without).read_runs().unwrap();
+    assert_eq!(
+        column_f64(&a, "dv_total_mps"),
+        column_f64(&b, "dv_total_mps"),
+        "recording does not change a flight"
+    );
+    assert!(b.column("burn_dv_mps").unwrap().null_count() == b.height());
+    let dv = column_f64(&a, "dv_total_mps");
+    let exec_total = column_f64(&a, "burn_error_mps");
+    let lists = |name: &str| -> Vec<Vec<f64>> {
+        a.column(name)
+            .unwrap()
+            .list()
+            .unwrap()
+            .amortized_iter()
+            .map(|s| {
+                s.unwrap()
+                    .as_ref()
+                    .f64()
+                    .unwrap()
+                    .into_no_null_iter()
+                    .collect()
+            })
+            .collect()
+    };
+    let (burn_dv, nav_p, nav_v, exec) = (
+        lists("burn_dv_mps"),
+        lists("nav_error_position_m"),
+        lists("nav_error_velocity_mps"),
+        lists("burn_execution_error_mps"),
+    );
+    let mut all_p = Vec::new();
+    let mut all_v = Vec::new();
+    for i in 0..a.height() {
+        assert_eq!(burn_dv[i].len(), 4);
+        assert_eq!(nav_p[i].len(), 12);
+        assert!((burn_dv[i].iter().sum::<f64>() - dv[i]).abs() <= 1e-12 * dv[i]);
+        let e: f64 = exec[i]
+            .chunks(3)
+            .map(|c| (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt())
+            .sum();
+        assert!((e - exec_total[i]).abs() <= 1e-12 * exec_total[i].max(1e-12));
+        all_p.extend(&nav_p[i]);
+        all_v.extend(&nav_v[i]);
+    }
+    // 24 000 draws a quantity: the sample sigma is within 3 % of the manifest's.
+    let (mp, sp) = mean_std(&all_p);
+    let (_, sv) = mean_std(&all_v);
+    assert!(mp.abs() < 4.0 * 5.0 / (all_p.len() as f64).sqrt());
+    assert!(
+        (sp / 5.0 - 1.0).abs() < 0.03 && (sv / 0.005 - 1.0).abs() < 0.03,
+        "nav sigmas {sp} m, {sv} m/s"
+    );
+    for d in [with, without] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
