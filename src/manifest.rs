@@ -131,6 +131,11 @@ impl Param {
         }
     }
 
+    /// The dispersion parameters, in order.
+    pub fn dispersions() -> impl Iterator<Item = Param> {
+        Param::ALL.into_iter().filter(|p| p.is_dispersion())
+    }
+
     pub fn from_name(s: &str, dispersion: bool) -> Option<Param> {
         Param::ALL
             .into_iter()

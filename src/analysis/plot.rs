@@ -327,18 +327,10 @@ struct SummaryRows {
 }
 
 fn rows(summary: &DataFrame) -> Result<SummaryRows> {
-    let disp = [
-        "initial_position_m",
-        "initial_velocity_mps",
-        "burn_magnitude",
-        "burn_magnitude_fixed_mps",
-        "burn_pointing_deg",
-        "burn_pointing_fixed_mps",
-        "nav_position_m",
-        "nav_velocity_mps",
-        "revolutions",
-        "span_s",
-    ];
+    let mut disp: Vec<&str> = crate::manifest::Param::dispersions()
+        .map(|p| p.name())
+        .collect();
+    disp.extend(["revolutions", "span_s"]);
     let extra: Vec<Vec<Option<f64>>> = disp
         .iter()
         .map(|c| f64s(summary, c))

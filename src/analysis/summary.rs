@@ -19,19 +19,10 @@ pub fn cells_frame(m: &Manifest) -> Result<DataFrame> {
     let mut counts: Vec<Vec<Option<u32>>> = vec![Vec::new(); 2];
     let mut drawn = Vec::new();
     let text_p = [Param::Maneuver, Param::Guidance, Param::Truth];
-    let real_p = [
-        Param::AltitudeKm,
-        Param::SizeKm,
-        Param::SpanS,
-        Param::InitialPositionM,
-        Param::InitialVelocityMps,
-        Param::BurnMagnitude,
-        Param::BurnMagnitudeFixedMps,
-        Param::BurnPointingDeg,
-        Param::BurnPointingFixedMps,
-        Param::NavPositionM,
-        Param::NavVelocityMps,
-    ];
+    let real_p: Vec<Param> = [Param::AltitudeKm, Param::SizeKm, Param::SpanS]
+        .into_iter()
+        .chain(Param::dispersions())
+        .collect();
     let count_p = [Param::Revolutions, Param::Impulses];
     for (s, sp) in spans.iter().enumerate() {
         let sc = &m.scenarios[s];

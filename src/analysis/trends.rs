@@ -8,22 +8,13 @@ use crate::error::Result;
 use polars::prelude::*;
 use std::collections::BTreeMap;
 
-/// The cell values that identify a family of cells along the size axis.
-const KEY_COLUMNS: &[&str] = &[
-    "truth",
-    "altitude_km",
-    "revolutions",
-    "span_s",
-    "impulses",
-    "initial_position_m",
-    "initial_velocity_mps",
-    "burn_magnitude",
-    "burn_magnitude_fixed_mps",
-    "burn_pointing_deg",
-    "burn_pointing_fixed_mps",
-    "nav_position_m",
-    "nav_velocity_mps",
-];
+/// The cell values that identify a family of cells along the size axis: truth, altitude, revolutions,
+/// span, burns, and every dispersion.
+fn key_columns() -> Vec<&'static str> {
+    let mut k = vec!["truth", "altitude_km", "revolutions", "span_s", "impulses"];
+    k.extend(crate::manifest::Param::dispersions().map(|p| p.name()));
+    k
+}
 
 /// One fitted trend.
 #[derive(Clone, Debug, PartialEq)]
@@ -32,7 +23,7 @@ pub struct Trend {
     pub maneuver: String,
     /// For intercepts: the start direction ("V-bar", "R-bar", or the unit vector).
     pub direction: Option<String>,
-    /// The family's other cell values, as `name=value` pairs, in KEY_COLUMNS order.
+    /// The family's other cell values, as `name=value` pairs, in [`key_columns`] order.
     pub key: String,
     pub impulses: Option<f64>,
     pub altitude_km: Option<f64>,
@@ -121,7 +112,8 @@ pub fn trends(summary: &DataFrame) -> Result<Vec<Trend>> {
     let dv = f64s(summary, "dv_mean_mps")?;
     let mis = f64s(summary, "dv_mismatch_mean_mps")?;
     let truth = strings(summary, "truth")?;
-    let keys: Vec<Vec<Option<f64>>> = KEY_COLUMNS
+    let key_names = key_columns();
+    let keys: Vec<Vec<Option<f64>>> = key_names
         .iter()
         .skip(1)
         .map(|c| f64s(summary, c))
@@ -149,7 +141,7 @@ pub fn trends(summary: &DataFrame) -> Result<Vec<Trend>> {
             _ => continue,
         };
         let mut key = format!("truth={}", truth[i].clone().unwrap_or_default());
-        for (c, v) in KEY_COLUMNS.iter().skip(1).zip(&keys) {
+        for (c, v) in key_names.iter().skip(1).zip(&keys) {
             key.push_str(&format!(" {c}={}", fmt_key(&v[i])));
         }
         let altitude = keys[0][i];
