@@ -155,20 +155,19 @@ impl Dataset {
         write_atomic(&self.manifest_path(), text.as_bytes())
     }
 
-    /// Writes one chunk's rows as a part file: to a temporary name, then renamed into place.
+    /// Writes one chunk's rows as a part file: to a temporary name, then renamed into place. The
+    /// temporary name carries the chunk, so a resume can tell its own leftovers from a sibling shard's.
     pub fn write_part(&self, chunk: u64, records: &[RunRecord]) -> Result<()> {
         let mut df = runs_frame(records)?;
-        let path = self.part_path(chunk);
         let tmp = self
             .runs_dir()
             .join(format!(".tmp-{chunk:06}-{}", std::process::id()));
-        let file = fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
-        ParquetWriter::new(file)
-            .with_compression(ParquetCompression::Zstd(None))
-            .with_row_group_size(Some(CHUNK_RUNS as usize))
-            .finish(&mut df)?;
-        fs::rename(&tmp, &path).map_err(|e| Error::io(&path, e))?;
-        Ok(())
+        write_parquet(
+            &tmp,
+            &self.part_path(chunk),
+            &mut df,
+            Some(CHUNK_RUNS as usize),
+        )
     }
 
     /// All runs present, as a lazy frame (ordered by run).
@@ -209,33 +208,41 @@ fn parse_notes(s: &str) -> Option<EngineNotes> {
     })
 }
 
+/// A temporary name beside `path`, for writing it whole and renaming it into place.
+fn temporary_beside(path: &Path) -> PathBuf {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
+    dir.join(format!(".tmp-{name}-{}", std::process::id()))
+}
+
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let tmp = dir.join(format!(
-        ".tmp-{}-{}",
-        path.file_name()
-            .map(|n| n.to_string_lossy().to_string())
-            .unwrap_or_default(),
-        std::process::id()
-    ));
+    let tmp = temporary_beside(path);
     fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
     fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
 }
 
 /// Writes a frame as one Parquet file, atomically.
 pub fn write_frame(path: &Path, df: &mut DataFrame) -> Result<()> {
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let tmp = dir.join(format!(
-        ".tmp-{}-{}",
-        path.file_name().unwrap().to_string_lossy(),
-        std::process::id()
-    ));
-    let file = fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+    write_parquet(&temporary_beside(path), path, df, None)
+}
+
+/// Writes `df` (zstd) to `tmp`, then renames it to `path`.
+fn write_parquet(
+    tmp: &Path,
+    path: &Path,
+    df: &mut DataFrame,
+    row_group: Option<usize>,
+) -> Result<()> {
+    let file = fs::File::create(tmp).map_err(|e| Error::io(tmp, e))?;
     ParquetWriter::new(file)
         .with_compression(ParquetCompression::Zstd(None))
+        .with_row_group_size(row_group)
         .finish(df)?;
-    fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    fs::rename(tmp, path).map_err(|e| Error::io(path, e))
 }
 
 /// The `runs` columns, in order, for a batch of records.

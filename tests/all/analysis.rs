@@ -1,6 +1,6 @@
 //! Summaries, trends, regression tests and figures, against independent computations and known truths.
 
-use crate::sweep::{manifest, run_into, tmpdir};
+use crate::sweep::{column_f64, manifest, mean_std, run_into, tmpdir};
 use polars::prelude::*;
 use rpod::analysis::regress::{self, Tolerances};
 use rpod::analysis::trends::trends;
@@ -216,13 +216,7 @@ fn summary_statistics_equal_an_independent_computation_from_the_runs() {
         .unwrap()
         .into_no_null_iter()
         .collect();
-    let dv: Vec<f64> = runs
-        .column("dv_total_mps")
-        .unwrap()
-        .f64()
-        .unwrap()
-        .into_no_null_iter()
-        .collect();
+    let dv = column_f64(&runs, "dv_total_mps");
     let mean = summary
         .column("dv_mean_mps")
         .unwrap()
@@ -245,8 +239,7 @@ fn summary_statistics_equal_an_independent_computation_from_the_runs() {
             .map(|(_, v)| *v)
             .collect();
         let n = x.len() as f64;
-        let m = x.iter().sum::<f64>() / n;
-        let s = (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        let (m, s) = mean_std(&x);
         x.sort_by(f64::total_cmp);
         let pos = 0.95 * (n - 1.0);
         let q = x[pos.floor() as usize]

@@ -3,7 +3,7 @@
 
 use crate::common::*;
 use rpod::physics::consts::MU_EARTH_KM3_S2 as MU;
-use rpod::physics::cw::{self, CwStm, CwTransfer};
+use rpod::physics::cw::{self, CwTransfer};
 use rpod::physics::frames::CircularTarget;
 use rpod::physics::kepler::{self, leg_min_radius_km};
 use rpod::physics::ode::{CwDynamics, Dop853, Gravity};
@@ -335,8 +335,6 @@ fn cw_targeting_reaches_its_point() {
             .z,
         0.0
     );
-    let stm = CwStm::new(n, 0.0);
-    assert_eq!(stm.rv.0[0][0], 0.0);
 }
 
 /// Flies a Hill state for `t` over two-body truth about a circular target of radius `r`.

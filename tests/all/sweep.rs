@@ -40,7 +40,7 @@ pub fn run_into(
     sweep::execute(m, &opts, &AtomicBool::new(false)).unwrap()
 }
 
-fn column_f64(df: &DataFrame, name: &str) -> Vec<f64> {
+pub fn column_f64(df: &DataFrame, name: &str) -> Vec<f64> {
     df.column(name)
         .unwrap()
         .f64()
@@ -49,7 +49,7 @@ fn column_f64(df: &DataFrame, name: &str) -> Vec<f64> {
         .collect()
 }
 
-fn mean_std(x: &[f64]) -> (f64, f64) {
+pub fn mean_std(x: &[f64]) -> (f64, f64) {
     let n = x.len() as f64;
     let m = x.iter().sum::<f64>() / n;
     (
