@@ -157,8 +157,9 @@ impl Dataset {
 
     /// Writes one chunk's rows as a part file: to a temporary name, then renamed into place. The
     /// temporary name carries the chunk, so a resume can tell its own leftovers from a sibling shard's.
-    pub fn write_part(&self, chunk: u64, records: &[RunRecord]) -> Result<()> {
-        let mut df = runs_frame(records)?;
+    /// `lists`: the manifest records every burn (`record_burns`), and the part has the list columns.
+    pub fn write_part(&self, chunk: u64, records: &[RunRecord], lists: bool) -> Result<()> {
+        let mut df = runs_frame(records, lists)?;
         let tmp = self
             .runs_dir()
             .join(format!(".tmp-{chunk:06}-{}", std::process::id()));
@@ -230,7 +231,8 @@ pub fn write_frame(path: &Path, df: &mut DataFrame) -> Result<()> {
     write_parquet(&temporary_beside(path), path, df, None)
 }
 
-/// Writes `df` (zstd) to `tmp`, then renames it to `path`.
+/// Writes `df` (zstd level 1: as small as the default level 3 on these columns, and faster) to
+/// `tmp`, buffered, then renames it to `path`.
 fn write_parquet(
     tmp: &Path,
     path: &Path,
@@ -238,15 +240,19 @@ fn write_parquet(
     row_group: Option<usize>,
 ) -> Result<()> {
     let file = fs::File::create(tmp).map_err(|e| Error::io(tmp, e))?;
-    ParquetWriter::new(file)
-        .with_compression(ParquetCompression::Zstd(None))
+    let level = polars_parquet::write::ZstdLevel::try_new(1).expect("a valid zstd level");
+    let mut buffered = std::io::BufWriter::with_capacity(1 << 20, file);
+    ParquetWriter::new(&mut buffered)
+        .with_compression(ParquetCompression::Zstd(Some(level)))
         .with_row_group_size(row_group)
         .finish(df)?;
+    std::io::Write::flush(&mut buffered).map_err(|e| Error::io(tmp, e))?;
+    drop(buffered);
     fs::rename(tmp, path).map_err(|e| Error::io(path, e))
 }
 
 /// The `runs` columns, in order, for a batch of records.
-pub fn runs_frame(records: &[RunRecord]) -> Result<DataFrame> {
+pub fn runs_frame(records: &[RunRecord], lists: bool) -> Result<DataFrame> {
     let n = records.len();
     let col_f = |name: &str, f: &dyn Fn(&RunRecord) -> Option<f64>| -> Column {
         Column::new(
@@ -267,7 +273,7 @@ pub fn runs_frame(records: &[RunRecord]) -> Result<DataFrame> {
         )
     };
     let spec = |r: &RunRecord| r.spec;
-    let cols = vec![
+    let mut cols = vec![
         Column::new(
             "run".into(),
             records.iter().map(|r| r.run).collect::<Vec<u64>>(),
@@ -367,13 +373,17 @@ pub fn runs_frame(records: &[RunRecord]) -> Result<DataFrame> {
         col_f("nav_error_velocity_rms_mps", &|r| r.nav_velocity_rms_mps),
         col_s("status", &|r| Some(r.status)),
         col_s("status_detail", &|r| r.status_detail.as_deref()),
-        list_col(records, "burn_dv_mps", |l| &l.dv_mps)?,
-        list_col(records, "nav_error_position_m", |l| &l.nav_position_m)?,
-        list_col(records, "nav_error_velocity_mps", |l| &l.nav_velocity_mps)?,
-        list_col(records, "burn_execution_error_mps", |l| {
-            &l.execution_error_mps
-        })?,
     ];
+    if lists {
+        cols.extend([
+            list_col(records, "burn_dv_mps", |l| &l.dv_mps)?,
+            list_col(records, "nav_error_position_m", |l| &l.nav_position_m)?,
+            list_col(records, "nav_error_velocity_mps", |l| &l.nav_velocity_mps)?,
+            list_col(records, "burn_execution_error_mps", |l| {
+                &l.execution_error_mps
+            })?,
+        ]);
+    }
     Ok(DataFrame::new(n, cols)?)
 }
 

@@ -48,6 +48,7 @@ pub trait Perturb {
 }
 
 /// No errors at all.
+#[derive(Clone, Copy, Debug)]
 pub struct Nominal;
 
 impl Perturb for Nominal {

@@ -4,7 +4,7 @@
 use crate::physics::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
 use crate::physics::cw::CwStm;
 use crate::physics::frames::CircularTarget;
-use crate::physics::kepler::{self, AngleHint, KeplerError};
+use crate::physics::kepler::{self, AngleHint, CoastError, KeplerError};
 use crate::physics::{HillFrame, HillState, InertialState, Vec3};
 
 /// Why a flight stopped early.
@@ -101,6 +101,21 @@ impl TwoBody {
     pub fn frame(&self) -> &HillFrame {
         &self.frame
     }
+
+    /// The coast to `t_s`: its length and the target's phase advance over it. A leg within 1e-12 of
+    /// the last one's length (schedules give k T / N, whose differences vary in the last bits) is
+    /// flown as exactly that length, so that it reuses the phase step, and no libm call is made.
+    fn step_to(&mut self, t_s: f64) -> (f64, AngleHint) {
+        let dt = t_s - self.t_s;
+        match self.step {
+            Some((d, h)) if (dt - d).abs() <= 1e-12 * d => (d, h),
+            _ => {
+                let h = AngleHint::new(self.target.mean_motion_rad_s * dt);
+                self.step = Some((dt, h));
+                (dt, h)
+            }
+        }
+    }
 }
 
 impl Truth for TwoBody {
@@ -112,26 +127,17 @@ impl Truth for TwoBody {
     }
 
     fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), Failure> {
-        let dt = t_s - self.t_s;
-        let hint = match self.step {
-            Some((d, h)) if d == dt => h,
-            _ => {
-                let h = AngleHint::new(self.target.mean_motion_rad_s * dt);
-                self.step = Some((dt, h));
-                h
-            }
-        };
-        let next = kepler::propagate_hinted(MU_EARTH_KM3_S2, &self.chaser, dt, Some(&hint))
-            .map_err(|error| Failure::Propagation { leg, error })?;
-        if let Some(min_radius_km) =
-            kepler::leg_dips_below(MU_EARTH_KM3_S2, &self.chaser, dt, &next, self.floor_km)
-        {
-            return Err(Failure::BelowSurface { leg, min_radius_km });
-        }
-        self.chaser = next;
+        let (dt, h) = self.step_to(t_s);
+        self.chaser = kepler::coast(MU_EARTH_KM3_S2, &self.chaser, dt, Some(h), self.floor_km)
+            .map_err(|e| match e {
+                CoastError::Kepler(error) => Failure::Propagation { leg, error },
+                CoastError::BelowFloor { min_radius_km } => {
+                    Failure::BelowSurface { leg, min_radius_km }
+                }
+            })?;
         self.t_s = t_s;
         let (s, c) = self.phase;
-        self.phase = (s * hint.cos + c * hint.sin, c * hint.cos - s * hint.sin);
+        self.phase = (s * h.cos + c * h.sin, c * h.cos - s * h.sin);
         self.frame = self.target.frame_at_phase(self.phase.0, self.phase.1);
         Ok(())
     }

@@ -55,135 +55,249 @@ pub fn propagate_hinted(
     dt_s: f64,
     hint: Option<&AngleHint>,
 ) -> Result<InertialState, KeplerError> {
+    match begin(mu, s, dt_s, hint.copied()) {
+        Begin::Same => Ok(*s),
+        Begin::Fast(mut e) => {
+            e.iterate();
+            e.finish(s)
+        }
+        Begin::Universal => propagate_universal(mu, s, dt_s),
+    }
+}
+
+/// Why a coast has no end state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CoastError {
+    Kepler(KeplerError),
+    /// The conic passes below the floor during the coast, down to this radius (km).
+    BelowFloor {
+        min_radius_km: f64,
+    },
+}
+
+/// Propagates `s` by `dt_s` as [`propagate_hinted`] does, and checks the coast against passing below
+/// `floor_km` as [`leg_dips_below`] does; the elliptic fast path settles the common case (a periapsis
+/// well above the floor) from the elements it already has, with no square root or division.
+pub fn coast(
+    mu: f64,
+    s: &InertialState,
+    dt_s: f64,
+    hint: Option<AngleHint>,
+    floor_km: f64,
+) -> Result<InertialState, CoastError> {
+    let end = match begin(mu, s, dt_s, hint) {
+        Begin::Same => return Ok(*s),
+        Begin::Fast(mut e) => {
+            e.iterate();
+            let end = e.finish(s).map_err(CoastError::Kepler)?;
+            if e.periapsis_clears(floor_km) {
+                return Ok(end);
+            }
+            end
+        }
+        Begin::Universal => propagate_universal(mu, s, dt_s).map_err(CoastError::Kepler)?,
+    };
+    match leg_dips_below(mu, s, dt_s, &end, floor_km) {
+        Some(min_radius_km) => Err(CoastError::BelowFloor { min_radius_km }),
+        None => Ok(end),
+    }
+}
+
+/// How a propagation proceeds: nothing to do, the elliptic fast path (mid-iteration), or the universal
+/// variable.
+#[derive(Clone, Copy, Debug)]
+enum Begin {
+    Same,
+    Fast(Elliptic),
+    Universal,
+}
+
+/// 1/mu without a division where `mu` is a constant (the division folds).
+#[inline(always)]
+fn inv(mu: f64) -> f64 {
+    1.0 / mu
+}
+
+#[inline(always)]
+fn begin(mu: f64, s: &InertialState, dt_s: f64, hint: Option<AngleHint>) -> Begin {
     if dt_s == 0.0 {
-        return Ok(*s);
+        return Begin::Same;
     }
     let r0 = s.r_km.norm();
     let inv_r0 = 1.0 / r0;
     // The same expression as the universal-variable path: over many revolutions of an eccentric orbit
     // one ulp of energy moves the phase by 1e-12, and the two paths should agree to rounding.
-    let alpha = 2.0 / r0 - s.v_kmps.norm2() / mu;
+    let alpha = 2.0 * inv_r0 - s.v_kmps.norm2() * inv(mu);
     if alpha > 0.0 {
-        let q = (alpha / mu).sqrt(); // sqrt(alpha / mu) = 1 / sqrt(mu a)
+        let q = (alpha * inv(mu)).sqrt(); // sqrt(alpha / mu) = 1 / sqrt(mu a)
         let ecos = 1.0 - r0 * alpha;
         let esin = s.r_km.dot(s.v_kmps) * q;
-        if ecos * ecos + esin * esin < FAST_PATH_MAX_ECC * FAST_PATH_MAX_ECC {
-            let e = Elements {
-                mu,
-                inv_r0,
-                alpha,
-                q,
-                ecos,
-                esin,
-            };
-            return propagate_elliptic(&e, s, dt_s, hint);
+        let e2 = ecos * ecos + esin * esin;
+        if e2 < FAST_PATH_MAX_ECC * FAST_PATH_MAX_ECC {
+            return Begin::Fast(Elliptic::start(
+                mu, inv_r0, alpha, q, ecos, esin, e2, dt_s, hint,
+            ));
         }
     }
-    propagate_universal(mu, s, dt_s)
+    Begin::Universal
 }
 
-/// What the elliptic solver needs of the starting state.
-struct Elements {
-    mu: f64,
+/// The elliptic fast path between iterations. The unknown x is the change of eccentric anomaly; with
+/// F(x) = x + esin (1 - cos x) - ecos sin x - m increasing (F' = r / a > 0), the root lies in m ± 2e.
+#[derive(Clone, Copy, Debug)]
+struct Elliptic {
     inv_r0: f64,
     /// 1 / a.
     alpha: f64,
-    /// sqrt(alpha / mu).
-    q: f64,
-    /// e cos E0 and e sin E0.
+    /// e cos E0 and e sin E0, and e^2.
     ecos: f64,
     esin: f64,
+    e2: f64,
+    /// a, 1 / n (n the mean motion), and -mu q / r0: the end's coefficients need no division but one.
+    a: f64,
+    inv_n: f64,
+    fdot_scale: f64,
+    /// The mean-anomaly change (reduced to within pi).
+    m: f64,
+    x: f64,
+    sx: f64,
+    cx: f64,
+    lo: f64,
+    hi: f64,
+    enough: f64,
+    iterations: u32,
+    done: bool,
 }
 
-fn propagate_elliptic(
-    el: &Elements,
-    s: &InertialState,
-    dt_s: f64,
-    hint: Option<&AngleHint>,
-) -> Result<InertialState, KeplerError> {
-    let Elements {
-        mu,
-        inv_r0,
-        alpha,
-        q,
-        ecos,
-        esin,
-    } = *el;
-    let a = 1.0 / alpha;
-    let n = alpha * mu * q; // sqrt(mu / a^3)
-    let m_full = n * dt_s;
-    // Spans of up to half a revolution need no reduction (the common case: one leg).
-    let m = if m_full.abs() <= std::f64::consts::PI {
-        m_full
-    } else {
-        m_full - TAU * (m_full / TAU).round()
-    };
-    // F(x) = x + esin (1 - cos x) - ecos sin x - m, increasing (F' = r / a > 0), root within m ± 2e.
-    let e_bound = ecos.abs() + esin.abs();
-    let (mut lo, mut hi) = (m - 2.0 * e_bound - 1e-12, m + 2.0 * e_bound + 1e-12);
-    // The first sine and cosine from the hint (or one libm call); the iterates' follow by angle
-    // addition with a short series.
-    let (mut sx, mut cx) = match hint {
-        Some(h) if (m - h.angle).abs() < 1e-2 => {
-            let (sd, cd) = small_sincos(m - h.angle);
-            (h.sin * cd + h.cos * sd, h.cos * cd - h.sin * sd)
-        }
-        _ => libm::sincos(m),
-    };
-    let step_to = |x: f64, next: f64, sx: f64, cx: f64| {
-        let d = next - x;
-        if d.abs() < 1e-2 {
-            let (sd, cd) = small_sincos(d);
-            (sx * cd + cx * sd, cx * cd - sx * sd)
+/// Halley iterations allowed (the bracket halves at least every other one).
+const MAX_ITERATIONS: u32 = 60;
+
+impl Elliptic {
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn start(
+        mu: f64,
+        inv_r0: f64,
+        alpha: f64,
+        q: f64,
+        ecos: f64,
+        esin: f64,
+        e2: f64,
+        dt_s: f64,
+        hint: Option<AngleHint>,
+    ) -> Self {
+        let n = alpha * mu * q; // sqrt(mu / a^3)
+        let m_full = n * dt_s;
+        // Spans of up to half a revolution need no reduction (the common case: one leg).
+        let m = if m_full.abs() <= std::f64::consts::PI {
+            m_full
         } else {
-            libm::sincos(next)
+            m_full - TAU * (m_full / TAU).round()
+        };
+        let e_bound = ecos.abs() + esin.abs();
+        let (lo, hi) = (m - 2.0 * e_bound - 1e-12, m + 2.0 * e_bound + 1e-12);
+        // The first sine and cosine from the hint (or one libm call); the iterates' follow by angle
+        // addition with a short series.
+        let (sx, cx) = match hint.and_then(|h| near_sincos(m - h.angle).map(|d| (h, d))) {
+            Some((h, (sd, cd))) => (h.sin * cd + h.cos * sd, h.cos * cd - h.sin * sd),
+            None => libm::sincos(m),
+        };
+        // A first Newton step with F' taken as 1 leaves an error of order e^2, no division needed.
+        let x1 = (m - (esin * (1.0 - cx) - ecos * sx)).clamp(lo, hi);
+        let (sx, cx) = step_sincos(m, x1, sx, cx);
+        Elliptic {
+            inv_r0,
+            alpha,
+            ecos,
+            esin,
+            e2,
+            a: 1.0 / alpha,
+            inv_n: 1.0 / n,
+            fdot_scale: -mu * q * inv_r0,
+            m,
+            x: x1,
+            sx,
+            cx,
+            lo,
+            hi,
+            // Halley converges cubically with a constant of order e: below e = 0.01 a step under 1e-5
+            // leaves an error under 1e-17; above, a step under 1e-7 does.
+            enough: if e_bound < 0.01 { 1e-5 } else { 1e-9 },
+            iterations: 0,
+            done: false,
         }
-    };
-    // A first Newton step with F' taken as 1 leaves an error of order e^2, no division needed.
-    let x1 = (m - (esin * (1.0 - cx) - ecos * sx)).clamp(lo, hi);
-    (sx, cx) = step_to(m, x1, sx, cx);
-    let mut x = x1;
-    // Halley converges cubically with a constant of order e: below e = 0.01 a step under 1e-5 leaves
-    // an error under 1e-17; above, a step under 1e-7 does.
-    let enough = if e_bound < 0.01 { 1e-5 } else { 1e-9 };
-    let mut converged = false;
-    for _ in 0..60 {
-        let f = x + esin * (1.0 - cx) - ecos * sx - m;
+    }
+
+    /// One Halley iteration (none once converged).
+    #[inline(always)]
+    fn step(&mut self) {
+        if self.done || self.iterations >= MAX_ITERATIONS {
+            return;
+        }
+        self.iterations += 1;
+        let (esin, ecos, x) = (self.esin, self.ecos, self.x);
+        let f = x + esin * (1.0 - self.cx) - ecos * self.sx - self.m;
         if f == 0.0 {
-            converged = true;
-            break;
+            self.done = true;
+            return;
         }
         if f > 0.0 {
-            hi = hi.min(x);
+            self.hi = self.hi.min(x);
         } else {
-            lo = lo.max(x);
+            self.lo = self.lo.max(x);
         }
-        let fp = 1.0 + esin * sx - ecos * cx;
-        let fpp = esin * cx + ecos * sx;
+        let fp = 1.0 + esin * self.sx - ecos * self.cx;
+        let fpp = esin * self.cx + ecos * self.sx;
         // Halley's step f / (fp - f fpp / (2 fp)), with one division.
         let mut next = x - 2.0 * f * fp / (2.0 * fp * fp - f * fpp);
-        if !(next >= lo && next <= hi) {
-            next = 0.5 * (lo + hi);
+        if !(next >= self.lo && next <= self.hi) {
+            next = 0.5 * (self.lo + self.hi);
         }
-        (sx, cx) = step_to(x, next, sx, cx);
+        (self.sx, self.cx) = step_sincos(x, next, self.sx, self.cx);
         let delta = next - x;
-        x = next;
-        if delta.abs() < enough * (1.0 + x.abs()) || hi - lo <= 4.0 * f64::EPSILON * (1.0 + x.abs())
-        {
-            converged = true;
-            break;
+        self.x = next;
+        let scale = 1.0 + next.abs();
+        self.done =
+            delta.abs() < self.enough * scale || self.hi - self.lo <= 4.0 * f64::EPSILON * scale;
+    }
+
+    fn iterate(&mut self) {
+        while !self.done && self.iterations < MAX_ITERATIONS {
+            self.step();
         }
     }
-    if !converged {
-        return Err(KeplerError::NoConvergence);
+
+    #[inline(always)]
+    fn finish(&self, s: &InertialState) -> Result<InertialState, KeplerError> {
+        if !self.done {
+            return Err(KeplerError::NoConvergence);
+        }
+        let (sx, cx) = (self.sx, self.cx);
+        let one_minus_c = 1.0 - cx;
+        let inv_rho = 1.0 / (1.0 + self.esin * sx - self.ecos * cx); // a / r
+        let f = 1.0 - self.a * self.inv_r0 * one_minus_c;
+        let g = (self.m - (self.x - sx)) * self.inv_n;
+        let fdot = self.fdot_scale * sx * inv_rho;
+        let gdot = 1.0 - one_minus_c * inv_rho;
+        finish(s, f, g, fdot, gdot)
     }
-    let one_minus_c = 1.0 - cx;
-    let inv_rho = 1.0 / (1.0 + esin * sx - ecos * cx); // a / r
-    let f = 1.0 - a * inv_r0 * one_minus_c;
-    let g = (m - (x - sx)) / n;
-    let fdot = -mu * q * sx * inv_r0 * inv_rho;
-    let gdot = 1.0 - one_minus_c * inv_rho;
-    finish(s, f, g, fdot, gdot)
+
+    /// Whether the periapsis radius a (1 - e) is certainly at or above `floor_km`: e <= 1 - floor / a,
+    /// squared, with a margin far above rounding (no square root, no division).
+    #[inline(always)]
+    fn periapsis_clears(&self, floor_km: f64) -> bool {
+        let k = 1.0 - floor_km * self.alpha;
+        k > 0.0 && self.e2 <= k * k * (1.0 - 1e-12)
+    }
+}
+
+/// sin and cos of x_next from those of x, by angle addition when the step is short.
+#[inline(always)]
+fn step_sincos(x: f64, next: f64, sx: f64, cx: f64) -> (f64, f64) {
+    match near_sincos(next - x) {
+        Some((sd, cd)) => (sx * cd + cx * sd, cx * cd - sx * sd),
+        None => libm::sincos(next),
+    }
 }
 
 fn finish(
@@ -204,16 +318,43 @@ fn finish(
     }
 }
 
-/// sin and cos of |d| < 1e-2 by their series, exact to rounding (the next terms are below 1e-20).
-#[inline]
-fn small_sincos(d: f64) -> (f64, f64) {
+/// sin and cos of a short angle by their series, exact to rounding (the next terms are below 1e-20
+/// of the result): five terms below 1e-2, eight below 0.25, else `None` (a libm call is cheaper).
+#[inline(always)]
+fn near_sincos(d: f64) -> Option<(f64, f64)> {
     // Taylor coefficients 1/3!, 1/5!, ... multiplied in: a division by a constant is not folded.
-    const S: [f64; 5] = [1.0, -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0];
-    const C: [f64; 5] = [1.0, -0.5, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0];
+    const S: [f64; 8] = [
+        1.0,
+        -1.0 / 6.0,
+        1.0 / 120.0,
+        -1.0 / 5040.0,
+        1.0 / 362880.0,
+        -1.0 / 39916800.0,
+        1.0 / 6227020800.0,
+        -1.0 / 1307674368000.0,
+    ];
+    const C: [f64; 8] = [
+        1.0,
+        -0.5,
+        1.0 / 24.0,
+        -1.0 / 720.0,
+        1.0 / 40320.0,
+        -1.0 / 3628800.0,
+        1.0 / 479001600.0,
+        -1.0 / 87178291200.0,
+    ];
     let d2 = d * d;
-    let s = d * (S[0] + d2 * (S[1] + d2 * (S[2] + d2 * (S[3] + d2 * S[4]))));
-    let c = C[0] + d2 * (C[1] + d2 * (C[2] + d2 * (C[3] + d2 * C[4])));
-    (s, c)
+    if d.abs() < 1e-2 {
+        let s = d * (S[0] + d2 * (S[1] + d2 * (S[2] + d2 * (S[3] + d2 * S[4]))));
+        let c = C[0] + d2 * (C[1] + d2 * (C[2] + d2 * (C[3] + d2 * C[4])));
+        Some((s, c))
+    } else if d.abs() < 0.25 {
+        let s = S.iter().rev().fold(0.0, |acc, k| acc * d2 + k) * d;
+        let c = C.iter().rev().fold(0.0, |acc, k| acc * d2 + k);
+        Some((s, c))
+    } else {
+        None
+    }
 }
 
 /// Stumpff functions C(z) and S(z).
@@ -251,7 +392,7 @@ pub fn propagate_universal(
     let sqmu = mu.sqrt();
     let r0 = s.r_km.norm();
     let sigma0 = s.r_km.dot(s.v_kmps) / sqmu;
-    let alpha = 2.0 / r0 - s.v_kmps.norm2() / mu;
+    let alpha = 2.0 * (1.0 / r0) - s.v_kmps.norm2() * inv(mu);
     if !(r0 > 0.0 && alpha.is_finite() && sigma0.is_finite() && dt_s.is_finite()) {
         return Err(KeplerError::NonFinite);
     }

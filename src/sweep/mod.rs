@@ -96,18 +96,14 @@ pub fn compute_runs(
         .into_par_iter()
         .map(|first| {
             let end = (first + BATCH).min(range.end);
-            let batch = (first..end)
-                .map(|r| {
+            let batch = run::simulate_many(
+                (first..end).map(|r| {
                     let (s, local, cell, sample) = locate(spans, r);
-                    run::simulate(
-                        &m.scenarios[s],
-                        local,
-                        (r, cell as u32, s as u32, sample),
-                        m.seed,
-                        m.record_burns,
-                    )
-                })
-                .collect();
+                    (&m.scenarios[s], local, (r, cell as u32, s as u32, sample))
+                }),
+                m.seed,
+                m.record_burns,
+            );
             pb.inc(end - first);
             batch
         })
@@ -248,10 +244,11 @@ pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Rep
 
     let (tx, rx) = std::sync::mpsc::sync_channel::<(u64, Vec<RunRecord>)>(1);
     let writer_ds = ds.clone();
+    let lists = m.record_burns;
     let writer = std::thread::spawn(move || -> Result<(u64, u64, u64)> {
         let (mut runs, mut failed, mut legs) = (0u64, 0u64, 0u64);
         for (chunk, records) in rx {
-            writer_ds.write_part(chunk, &records)?;
+            writer_ds.write_part(chunk, &records, lists)?;
             runs += records.len() as u64;
             failed += records.iter().filter(|r| !r.ok()).count() as u64;
             legs += records

@@ -331,17 +331,19 @@ pub fn replay(
     }
 }
 
-/// Flies one run and returns its row.
-pub fn simulate(
-    sc: &Scenario,
-    local_cell: u64,
-    ids: (u64, u32, u32, u64),
-    master_seed: u64,
-    record_burns: bool,
-) -> RunRecord {
+/// A run resolved and its ideal flown: what its flight in the truth needs.
+#[derive(Clone, Copy, Debug)]
+struct Ready {
+    spec: RunSpec,
+    plan: Plan,
+    n: f64,
+    seed: u64,
+}
+
+/// A row with only its identity filled in.
+fn blank_record(ids: (u64, u32, u32, u64), seed: u64) -> RunRecord {
     let (run, cell, scenario, sample) = ids;
-    let seed = seeds::run_seed(master_seed, run);
-    let mut rec = RunRecord {
+    RunRecord {
         run,
         cell,
         scenario,
@@ -360,13 +362,18 @@ pub fn simulate(
         status: "ok",
         status_detail: None,
         burn_lists: None,
-    };
-    let spec = match resolve(sc, local_cell, seed) {
+    }
+}
+
+/// Resolves the run of `rec` and flies its ideal, filling in the row; `None` when the run ends there
+/// (an invalid draw, a failed ideal).
+fn prepare(rec: &mut RunRecord, sc: &Scenario, local_cell: u64) -> Option<Ready> {
+    let spec = match resolve(sc, local_cell, rec.seed) {
         Ok(s) => s,
         Err(why) => {
             rec.status = "invalid-draw";
             rec.status_detail = Some(why);
-            return rec;
+            return None;
         }
     };
     rec.spec = Some(spec);
@@ -378,40 +385,35 @@ pub fn simulate(
         Err(f) => {
             rec.status = f.status();
             rec.status_detail = Some(format!("ideal (CW) flight: {f}"));
-            return rec;
+            return None;
         }
     }
-    let outcome = if spec.sigmas.any() {
-        let (out, d) = if record_burns {
-            let mut log = maneuver::Log::new(dispersion(&spec, seed));
-            let out = fly_truth(&spec, &plan, n, &mut log);
-            rec.burn_lists = Some(BurnLists::from_log(&log.burns));
-            (out, log.inner)
-        } else {
-            let mut d = dispersion(&spec, seed);
-            (fly_truth(&spec, &plan, n, &mut d), d)
-        };
-        if spec.sigmas.any_initial() {
-            let e = d.drawn_initial;
-            rec.initial_error = Some(HillState::new(e.rho_km * 1e3, e.rhodot_kmps * 1e3));
-        }
-        if spec.sigmas.any_execution() {
-            rec.burn_error_mps = Some(d.execution_error_kmps * 1e3);
-        }
-        if spec.sigmas.any_nav() && d.burns_seen > 0 {
-            let k = d.burns_seen as f64;
-            rec.nav_position_rms_m = Some((d.nav_pos_sq_km2 / k).sqrt() * 1e3);
-            rec.nav_velocity_rms_mps = Some((d.nav_vel_sq_km2s2 / k).sqrt() * 1e3);
-        }
-        out
-    } else if record_burns {
-        let mut log = maneuver::Log::new(Nominal);
-        let out = fly_truth(&spec, &plan, n, &mut log);
-        rec.burn_lists = Some(BurnLists::from_log(&log.burns));
-        out
-    } else {
-        fly_truth(&spec, &plan, n, &mut Nominal)
-    };
+    Some(Ready {
+        spec,
+        plan,
+        n,
+        seed: rec.seed,
+    })
+}
+
+/// The row's dispersion tallies.
+fn record_dispersion(rec: &mut RunRecord, spec: &RunSpec, d: &Dispersed<RunRng>) {
+    if spec.sigmas.any_initial() {
+        let e = d.drawn_initial;
+        rec.initial_error = Some(HillState::new(e.rho_km * 1e3, e.rhodot_kmps * 1e3));
+    }
+    if spec.sigmas.any_execution() {
+        rec.burn_error_mps = Some(d.execution_error_kmps * 1e3);
+    }
+    if spec.sigmas.any_nav() && d.burns_seen > 0 {
+        let k = d.burns_seen as f64;
+        rec.nav_position_rms_m = Some((d.nav_pos_sq_km2 / k).sqrt() * 1e3);
+        rec.nav_velocity_rms_mps = Some((d.nav_vel_sq_km2s2 / k).sqrt() * 1e3);
+    }
+}
+
+/// The row's results.
+fn record_outcome(rec: &mut RunRecord, outcome: Result<maneuver::Flight, maneuver::Failure>) {
     match outcome {
         Ok(f) => {
             rec.dv_total_mps = Some(f.dv_total_kmps * 1e3);
@@ -423,5 +425,68 @@ pub fn simulate(
             rec.status_detail = Some(f.to_string());
         }
     }
+}
+
+/// Flies a ready run alone.
+fn fly_ready(rec: &mut RunRecord, r: &Ready, record_burns: bool) {
+    let Ready {
+        spec,
+        plan,
+        n,
+        seed,
+    } = *r;
+    let outcome = if spec.sigmas.any() {
+        let (out, d) = if record_burns {
+            let mut log = maneuver::Log::new(dispersion(&spec, seed));
+            let out = fly_truth(&spec, &plan, n, &mut log);
+            rec.burn_lists = Some(BurnLists::from_log(&log.burns));
+            (out, log.inner)
+        } else {
+            let mut d = dispersion(&spec, seed);
+            (fly_truth(&spec, &plan, n, &mut d), d)
+        };
+        record_dispersion(rec, &spec, &d);
+        out
+    } else if record_burns {
+        let mut log = maneuver::Log::new(Nominal);
+        let out = fly_truth(&spec, &plan, n, &mut log);
+        rec.burn_lists = Some(BurnLists::from_log(&log.burns));
+        out
+    } else {
+        fly_truth(&spec, &plan, n, &mut Nominal)
+    };
+    record_outcome(rec, outcome);
+}
+
+/// Flies one run and returns its row.
+pub fn simulate(
+    sc: &Scenario,
+    local_cell: u64,
+    ids: (u64, u32, u32, u64),
+    master_seed: u64,
+    record_burns: bool,
+) -> RunRecord {
+    let mut rec = blank_record(ids, seeds::run_seed(master_seed, ids.0));
+    if let Some(r) = prepare(&mut rec, sc, local_cell) {
+        fly_ready(&mut rec, &r, record_burns);
+    }
     rec
+}
+
+/// The rows of several runs, in order, as [`simulate`] gives each: each row is built in place.
+pub fn simulate_many<'a>(
+    runs: impl IntoIterator<Item = (&'a Scenario, u64, (u64, u32, u32, u64))>,
+    master_seed: u64,
+    record_burns: bool,
+) -> Vec<RunRecord> {
+    let runs = runs.into_iter();
+    let mut rows: Vec<RunRecord> = Vec::with_capacity(runs.size_hint().0);
+    for (sc, local, ids) in runs {
+        rows.push(blank_record(ids, seeds::run_seed(master_seed, ids.0)));
+        let rec = rows.last_mut().expect("just pushed");
+        if let Some(r) = prepare(rec, sc, local) {
+            fly_ready(rec, &r, record_burns);
+        }
+    }
+    rows
 }

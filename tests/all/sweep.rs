@@ -617,7 +617,10 @@ burn_magnitude = 0.01
         column_f64(&b, "dv_total_mps"),
         "recording does not change a flight"
     );
-    assert!(b.column("burn_dv_mps").unwrap().null_count() == b.height());
+    assert!(
+        b.column("burn_dv_mps").is_err(),
+        "without record_burns there are no list columns"
+    );
     let dv = column_f64(&a, "dv_total_mps");
     let exec_total = column_f64(&a, "burn_error_mps");
     let lists = |name: &str| -> Vec<Vec<f64>> {
