@@ -3,9 +3,9 @@
 
 use crate::physics::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
 use crate::physics::cw::CwStm;
-use crate::physics::frames::CircularTarget;
+use crate::physics::frames::{CircularFrame, CircularTarget};
 use crate::physics::kepler::{self, AngleHint, CoastError, KeplerError};
-use crate::physics::{HillFrame, HillState, InertialState, Vec3};
+use crate::physics::{HillState, InertialState, Vec3};
 
 /// Why a flight stopped early.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -73,7 +73,7 @@ pub trait Truth {
 pub struct TwoBody {
     target: CircularTarget,
     chaser: InertialState,
-    frame: HillFrame,
+    frame: CircularFrame,
     t_s: f64,
     floor_km: f64,
     /// The target's phase n t, as sine and cosine.
@@ -88,7 +88,7 @@ impl TwoBody {
         TwoBody {
             target,
             chaser: target.state_at(0.0),
-            frame: target.frame_at(0.0),
+            frame: target.circular_frame(0.0, 1.0),
             t_s: 0.0,
             floor_km: R_EARTH_KM,
             phase: (0.0, 1.0),
@@ -98,7 +98,7 @@ impl TwoBody {
     pub fn chaser(&self) -> InertialState {
         self.chaser
     }
-    pub fn frame(&self) -> &HillFrame {
+    pub fn frame(&self) -> &CircularFrame {
         &self.frame
     }
 
@@ -122,7 +122,7 @@ impl Truth for TwoBody {
     fn reset(&mut self, initial: HillState) {
         self.t_s = 0.0;
         self.phase = (0.0, 1.0);
-        self.frame = self.target.frame_at(0.0);
+        self.frame = self.target.circular_frame(0.0, 1.0);
         self.chaser = self.frame.to_inertial(&initial);
     }
 
@@ -138,7 +138,7 @@ impl Truth for TwoBody {
         self.t_s = t_s;
         let (s, c) = self.phase;
         self.phase = (s * h.cos + c * h.sin, c * h.cos - s * h.sin);
-        self.frame = self.target.frame_at_phase(self.phase.0, self.phase.1);
+        self.frame = self.target.circular_frame(self.phase.0, self.phase.1);
         Ok(())
     }
 

@@ -124,7 +124,14 @@ impl CwTransfer {
     /// revolution the cross-track velocity is free when the goal is the mirror point (then zero), and
     /// the transfer is singular otherwise.
     pub fn departure_velocity(&self, rho0_km: Vec3, rhof_km: Vec3) -> Result<Vec3, GuidanceError> {
-        let d = rhof_km - self.stm.rr.mul_vec(rho0_km);
+        // Phi_rr = [[4 - 3c, 0, 0], [6 (s - nt), 1, 0], [0, 0, c]]: its product without the zeros.
+        let rr = &self.stm.rr.0;
+        let d = rhof_km
+            - Vec3::new(
+                rr[0][0] * rho0_km.x,
+                rr[1][0] * rho0_km.x + rho0_km.y,
+                rr[2][2] * rho0_km.z,
+            );
         let i = &self.inv_inplane;
         let vz = match self.inv_z {
             Some(k) => k * d.z,

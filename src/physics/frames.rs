@@ -140,6 +140,17 @@ impl CircularTarget {
         self.frame_at_phase(s, c)
     }
 
+    /// The Hill frame where the target's phase n t has sine `s` and cosine `c`, in closed form.
+    pub fn circular_frame(&self, s: f64, c: f64) -> CircularFrame {
+        CircularFrame {
+            sin: s,
+            cos: c,
+            radius_km: self.radius_km,
+            speed_kmps: self.radius_km * self.mean_motion_rad_s,
+            n_rad_s: self.mean_motion_rad_s,
+        }
+    }
+
     /// The Hill frame where the target's phase n t has sine `s` and cosine `c`.
     pub fn frame_at_phase(&self, s: f64, c: f64) -> HillFrame {
         let r = self.radius_km;
@@ -152,6 +163,54 @@ impl CircularTarget {
                 Vec3::new(0.0, 0.0, 1.0),
             ],
             omega_rad_s: Vec3::new(0.0, 0.0, self.mean_motion_rad_s),
+        }
+    }
+}
+
+/// The Hill frame of a [`CircularTarget`] at one phase: the axes are the inertial ones turned about z
+/// by the phase and the rate is the constant n about z, so each conversion is a plane rotation (what
+/// [`HillFrame`] gives, without its products with zeros).
+#[derive(Clone, Copy, Debug)]
+pub struct CircularFrame {
+    sin: f64,
+    cos: f64,
+    radius_km: f64,
+    speed_kmps: f64,
+    n_rad_s: f64,
+}
+
+impl CircularFrame {
+    pub fn to_hill(&self, chaser: &InertialState) -> HillState {
+        let (s, c, n) = (self.sin, self.cos, self.n_rad_s);
+        let (r, v) = (chaser.r_km, chaser.v_kmps);
+        let dx = r.x - self.radius_km * c;
+        let dy = r.y - self.radius_km * s;
+        // Velocity relative to the target, less the frame's rotation n z x dr.
+        let ux = v.x + self.speed_kmps * s + n * dy;
+        let uy = v.y - self.speed_kmps * c - n * dx;
+        HillState {
+            rho_km: Vec3::new(c * dx + s * dy, c * dy - s * dx, r.z),
+            rhodot_kmps: Vec3::new(c * ux + s * uy, c * uy - s * ux, v.z),
+        }
+    }
+
+    /// Inertial components of a Hill-frame vector (no transport term).
+    pub fn vector_to_inertial(&self, h: Vec3) -> Vec3 {
+        let (s, c) = (self.sin, self.cos);
+        Vec3::new(c * h.x - s * h.y, s * h.x + c * h.y, h.z)
+    }
+
+    pub fn to_inertial(&self, hill: &HillState) -> InertialState {
+        let (s, c, n) = (self.sin, self.cos, self.n_rad_s);
+        let dr = self.vector_to_inertial(hill.rho_km);
+        let u = self.vector_to_inertial(hill.rhodot_kmps);
+        InertialState {
+            r_km: Vec3::new(self.radius_km * c + dr.x, self.radius_km * s + dr.y, dr.z),
+            v_kmps: Vec3::new(
+                -self.speed_kmps * s + (u.x - n * dr.y),
+                self.speed_kmps * c + (u.y + n * dr.x),
+                u.z,
+            ),
         }
     }
 }

@@ -248,6 +248,36 @@ fn hill_frame_round_trip_and_phase_offset() {
 }
 
 #[test]
+fn closed_form_circular_frame_equals_the_general_hill_frame() {
+    // The general frame builds its axes from the target's r and h; the closed form turns by the phase.
+    let target = CircularTarget::new(8378.0);
+    for (k, t) in [0.0, 17.0, 1234.5, 5000.0, 9999.0].into_iter().enumerate() {
+        let (s, c) = (target.mean_motion_rad_s * t).sin_cos();
+        let fast = target.circular_frame(s, c);
+        let general = HillFrame::of_target(target.state_at(t));
+        let kf = k as f64;
+        let hill = HillState::new(
+            Vec3::new(1.5 - kf, 300.0 * kf - 400.0, 0.7 * kf),
+            Vec3::new(1e-3 * kf, -2e-3, 5e-4 - 1e-4 * kf),
+        );
+        let (a, b) = (fast.to_inertial(&hill), general.to_inertial(&hill));
+        assert_vec_close(a.r_km, b.r_km, 1e-9, "position to inertial");
+        assert_vec_close(a.v_kmps, b.v_kmps, 1e-12, "velocity to inertial");
+        let (a, b) = (fast.to_hill(&b), general.to_hill(&b));
+        assert_vec_close(a.rho_km, b.rho_km, 1e-9, "position to Hill");
+        assert_vec_close(a.rhodot_kmps, b.rhodot_kmps, 1e-12, "velocity to Hill");
+        assert_vec_close(a.rho_km, hill.rho_km, 1e-9, "round trip");
+        let dv = Vec3::new(0.3, -0.2, 0.1);
+        assert_vec_close(
+            fast.vector_to_inertial(dv),
+            general.vector_to_inertial(dv),
+            1e-15,
+            "a burn's axes",
+        );
+    }
+}
+
+#[test]
 fn cw_closed_form_equals_integrated_equations() {
     let n = 1.1e-3;
     let ode = Dop853::new(1e-13, 1e-15);
