@@ -87,6 +87,7 @@ pub struct Dispersed<R: Rng> {
     pub burns_seen: u32,
 }
 
+#[inline(always)]
 fn normal3<R: Rng>(rng: &mut R, sigma: f64) -> Vec3 {
     let mut d = || -> f64 { StandardNormal.sample(rng) };
     let v = Vec3::new(d(), d(), d());
@@ -126,6 +127,7 @@ impl<R: Rng> Perturb for Dispersed<R> {
         self.drawn_initial
     }
 
+    #[inline(always)]
     fn navigate(&mut self, truth: HillState) -> HillState {
         self.burns_seen += 1;
         if self.nav_pos_km == 0.0 && self.nav_vel_kmps == 0.0 {
@@ -138,6 +140,7 @@ impl<R: Rng> Perturb for Dispersed<R> {
         HillState::new(truth.rho_km + dp, truth.rhodot_kmps + dv)
     }
 
+    #[inline(always)]
     fn execute(&mut self, commanded_kmps: Vec3) -> Vec3 {
         if !self.exec {
             return commanded_kmps;

@@ -30,6 +30,7 @@ struct Transfers {
 }
 
 impl Transfers {
+    #[inline(always)]
     fn get(&mut self, dt_s: f64) -> Result<&CwTransfer, crate::physics::cw::GuidanceError> {
         match self.last {
             Some(ref t) if t.dt_s == dt_s => {}
@@ -43,6 +44,7 @@ impl Transfers {
 /// (plus the initial error), coasts each leg in `truth`, and at each burn CW guidance computes, from
 /// the (navigated) relative state, the velocity that reaches the burn's aim; the burn as executed is
 /// applied to the truth.
+#[inline(always)]
 pub fn fly<T: Truth, P: Perturb>(
     plan: &Plan,
     n_rad_s: f64,

@@ -236,6 +236,7 @@ impl Plan {
 impl Iterator for Schedule<'_> {
     type Item = (f64, Aim);
 
+    #[inline(always)]
     fn next(&mut self) -> Option<(f64, Aim)> {
         if self.j >= self.burns {
             return None;

@@ -105,6 +105,7 @@ impl TwoBody {
     /// The coast to `t_s`: its length and the target's phase advance over it. A leg within 1e-12 of
     /// the last one's length (schedules give k T / N, whose differences vary in the last bits) is
     /// flown as exactly that length, so that it reuses the phase step, and no libm call is made.
+    #[inline(always)]
     fn step_to(&mut self, t_s: f64) -> (f64, AngleHint) {
         let dt = t_s - self.t_s;
         match self.step {
@@ -126,6 +127,7 @@ impl Truth for TwoBody {
         self.chaser = self.frame.to_inertial(&initial);
     }
 
+    #[inline(always)]
     fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), Failure> {
         let (dt, h) = self.step_to(t_s);
         self.chaser = kepler::coast(MU_EARTH_KM3_S2, &self.chaser, dt, Some(h), self.floor_km)
@@ -142,10 +144,12 @@ impl Truth for TwoBody {
         Ok(())
     }
 
+    #[inline(always)]
     fn hill(&self) -> HillState {
         self.frame.to_hill(&self.chaser)
     }
 
+    #[inline(always)]
     fn apply_dv(&mut self, dv_hill_kmps: Vec3) {
         self.chaser.v_kmps += self.frame.vector_to_inertial(dv_hill_kmps);
     }

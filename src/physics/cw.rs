@@ -39,6 +39,7 @@ impl CwStm {
     }
 
     /// The blocks given sin(nt) and cos(nt) already.
+    #[inline(always)]
     fn with_sincos(n_rad_s: f64, t_s: f64, s: f64, c: f64) -> Self {
         let n = n_rad_s;
         let nt = n * t_s;
@@ -91,6 +92,7 @@ pub struct CwTransfer {
 }
 
 impl CwTransfer {
+    #[inline(always)]
     pub fn new(n_rad_s: f64, dt_s: f64) -> Result<Self, GuidanceError> {
         if !(dt_s > 0.0 && dt_s.is_finite()) {
             return Err(GuidanceError::BadTransferTime);
@@ -123,6 +125,7 @@ impl CwTransfer {
     /// The velocity needed at `rho0_km` to reach `rhof_km` after this transfer's duration. Over half a
     /// revolution the cross-track velocity is free when the goal is the mirror point (then zero), and
     /// the transfer is singular otherwise.
+    #[inline(always)]
     pub fn departure_velocity(&self, rho0_km: Vec3, rhof_km: Vec3) -> Result<Vec3, GuidanceError> {
         // Phi_rr = [[4 - 3c, 0, 0], [6 (s - nt), 1, 0], [0, 0, c]]: its product without the zeros.
         let rr = &self.stm.rr.0;

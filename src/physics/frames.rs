@@ -180,6 +180,7 @@ pub struct CircularFrame {
 }
 
 impl CircularFrame {
+    #[inline(always)]
     pub fn to_hill(&self, chaser: &InertialState) -> HillState {
         let (s, c, n) = (self.sin, self.cos, self.n_rad_s);
         let (r, v) = (chaser.r_km, chaser.v_kmps);
@@ -195,6 +196,7 @@ impl CircularFrame {
     }
 
     /// Inertial components of a Hill-frame vector (no transport term).
+    #[inline(always)]
     pub fn vector_to_inertial(&self, h: Vec3) -> Vec3 {
         let (s, c) = (self.sin, self.cos);
         Vec3::new(c * h.x - s * h.y, s * h.x + c * h.y, h.z)

@@ -78,6 +78,7 @@ pub enum CoastError {
 /// Propagates `s` by `dt_s` as [`propagate_hinted`] does, and checks the coast against passing below
 /// `floor_km` as [`leg_dips_below`] does; the elliptic fast path settles the common case (a periapsis
 /// well above the floor) from the elements it already has, with no square root or division.
+#[inline(always)]
 pub fn coast(
     mu: f64,
     s: &InertialState,
@@ -261,6 +262,7 @@ impl Elliptic {
             delta.abs() < self.enough * scale || self.hi - self.lo <= 4.0 * f64::EPSILON * scale;
     }
 
+    #[inline(always)]
     fn iterate(&mut self) {
         while !self.done && self.iterations < MAX_ITERATIONS {
             self.step();
@@ -300,6 +302,7 @@ fn step_sincos(x: f64, next: f64, sx: f64, cx: f64) -> (f64, f64) {
     }
 }
 
+#[inline(always)]
 fn finish(
     s: &InertialState,
     f: f64,

@@ -96,14 +96,13 @@ pub fn compute_runs(
         .into_par_iter()
         .map(|first| {
             let end = (first + BATCH).min(range.end);
-            let batch = run::simulate_many(
-                (first..end).map(|r| {
+            let runs: Vec<_> = (first..end)
+                .map(|r| {
                     let (s, local, cell, sample) = locate(spans, r);
                     (&m.scenarios[s], local, (r, cell as u32, s as u32, sample))
-                }),
-                m.seed,
-                m.record_burns,
-            );
+                })
+                .collect();
+            let batch = run::simulate_many(&runs, m.seed, m.record_burns);
             pb.inc(end - first);
             batch
         })

@@ -221,6 +221,7 @@ impl RunSpec {
     }
 }
 
+#[inline(always)]
 fn fly_truth<P: maneuver::Perturb>(
     spec: &RunSpec,
     plan: &Plan,
@@ -248,6 +249,7 @@ thread_local! {
 }
 
 /// Δv (km/s) of the run's plan flown with CW dynamics as truth and no dispersion.
+#[inline(always)]
 fn ideal_dv_kmps(spec: &RunSpec, plan: &Plan, n: f64) -> Result<f64, maneuver::Failure> {
     if let Plan::Circle {
         kind,
@@ -292,6 +294,7 @@ fn ideal_dv_kmps(spec: &RunSpec, plan: &Plan, n: f64) -> Result<f64, maneuver::F
 }
 
 /// The run's errors, each kind on its own stream of the run's seed.
+#[inline(always)]
 fn dispersion(spec: &RunSpec, seed: u64) -> Dispersed<RunRng> {
     Dispersed::new(
         &spec.sigmas,
@@ -367,6 +370,7 @@ fn blank_record(ids: (u64, u32, u32, u64), seed: u64) -> RunRecord {
 
 /// Resolves the run of `rec` and flies its ideal, filling in the row; `None` when the run ends there
 /// (an invalid draw, a failed ideal).
+#[inline(always)]
 fn prepare(rec: &mut RunRecord, sc: &Scenario, local_cell: u64) -> Option<Ready> {
     let spec = match resolve(sc, local_cell, rec.seed) {
         Ok(s) => s,
@@ -428,6 +432,7 @@ fn record_outcome(rec: &mut RunRecord, outcome: Result<maneuver::Flight, maneuve
 }
 
 /// Flies a ready run alone.
+#[inline(always)]
 fn fly_ready(rec: &mut RunRecord, r: &Ready, record_burns: bool) {
     let Ready {
         spec,
@@ -473,15 +478,35 @@ pub fn simulate(
     rec
 }
 
-/// The rows of several runs, in order, as [`simulate`] gives each: each row is built in place.
-pub fn simulate_many<'a>(
-    runs: impl IntoIterator<Item = (&'a Scenario, u64, (u64, u32, u32, u64))>,
+/// A run to compute: its scenario, the scenario's local cell, and its ids (run, cell, scenario, sample).
+pub type RunJob<'a> = (&'a Scenario, u64, (u64, u32, u32, u64));
+
+/// The rows of several runs, in order, as [`simulate`] gives each: each row is built in place. On
+/// x86-64 cores with AVX2 and FMA the flights are compiled for them (VEX encoding, no fused
+/// multiply-adds: the arithmetic, and so every bit, is the same as the portable build's).
+pub fn simulate_many(runs: &[RunJob<'_>], master_seed: u64, record_burns: bool) -> Vec<RunRecord> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the features are present on this core.
+        return unsafe { simulate_many_avx2(runs, master_seed, record_burns) };
+    }
+    simulate_many_portable(runs, master_seed, record_burns)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+fn simulate_many_avx2(runs: &[RunJob<'_>], master_seed: u64, record_burns: bool) -> Vec<RunRecord> {
+    simulate_many_portable(runs, master_seed, record_burns)
+}
+
+#[inline(always)]
+fn simulate_many_portable(
+    runs: &[RunJob<'_>],
     master_seed: u64,
     record_burns: bool,
 ) -> Vec<RunRecord> {
-    let runs = runs.into_iter();
-    let mut rows: Vec<RunRecord> = Vec::with_capacity(runs.size_hint().0);
-    for (sc, local, ids) in runs {
+    let mut rows: Vec<RunRecord> = Vec::with_capacity(runs.len());
+    for &(sc, local, ids) in runs {
         rows.push(blank_record(ids, seeds::run_seed(master_seed, ids.0)));
         let rec = rows.last_mut().expect("just pushed");
         if let Some(r) = prepare(rec, sc, local) {

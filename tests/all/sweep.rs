@@ -500,6 +500,61 @@ altitude_km = 500
 }
 
 #[test]
+fn dispatched_flights_equal_portable_flights_bit_for_bit() {
+    // simulate_many runs the flights compiled for AVX2 and FMA where the core has them; simulate is
+    // the portable build. Dispersed and nominal runs, circles that dip below the surface at 500 km,
+    // intercepts with drawn starts, and CW truth: every row is the same.
+    let m = manifest(
+        r#"
+name = "dispatch"
+seed = 5
+samples = 7
+[[scenario]]
+maneuver = ["nmc", "forced-circle"]
+size_km = [3, 1000]
+impulses = [4, 13]
+altitude_km = { dist = "uniform", low = 400.0, high = 2500.0 }
+[scenario.dispersion]
+nav_position_m = 5.0
+burn_magnitude = 0.01
+[[scenario]]
+maneuver = ["intercept-cw", "intercept-line"]
+start_km = { dist = "normal", mean = [0, -20, 0], std = [5, 5, 1] }
+impulses = [1, 5]
+span_s = 3600
+altitude_km = 2000
+[[scenario]]
+maneuver = "nmc"
+size_km = 10
+impulses = 8
+altitude_km = 2000
+truth = "cw"
+"#,
+    );
+    let spans = m.spans();
+    let runs: Vec<_> = (0..m.run_count())
+        .map(|r| {
+            let (s, local, cell, sample) = sweep::locate(&spans, r);
+            (&m.scenarios[s], local, (r, cell as u32, s as u32, sample))
+        })
+        .collect();
+    let many = sweep::run::simulate_many(&runs, m.seed, false);
+    let solo: Vec<_> = runs
+        .iter()
+        .map(|&(sc, local, ids)| sweep::run::simulate(sc, local, ids, m.seed, false))
+        .collect();
+    assert_eq!(many.len(), solo.len());
+    let below = solo.iter().filter(|r| r.status == "below-surface").count();
+    assert!(
+        below > 0 && below < solo.len(),
+        "{below} runs below the surface"
+    );
+    for (a, b) in many.iter().zip(&solo) {
+        assert_eq!(a, b, "run {}", b.run);
+    }
+}
+
+#[test]
 fn replay_gives_the_recorded_flight_and_its_per_burn_draws() {
     let m = manifest(DETERMINISM);
     let out = tmpdir("replay");
