@@ -240,12 +240,19 @@ fn fly_truth<P: maneuver::Perturb>(
 /// A cached ideal flight: what it was computed for, and its Δv (km/s) or why it failed.
 type Cached<K> = std::cell::Cell<Option<(K, Result<f64, maneuver::Failure>)>>;
 
+/// A circle's ideal cost per unit n b: (maneuver, burns, revolutions) and the cost or the failure.
+type CircleCost = ((ManeuverKind, u32, u32), Result<f64, maneuver::Failure>);
+
+/// Circle costs a thread keeps (a sweep has a few impulse counts; past this many, start afresh).
+const CIRCLES_KEPT: usize = 64;
+
 thread_local! {
     /// The last ideal flight this thread computed: the runs of a cell share it unless the plan is drawn.
     static IDEAL: Cached<RunSpec> = const { std::cell::Cell::new(None) };
-    /// A circle's ideal cost in units of n b, by (maneuver, burns, revolutions): CW dynamics are linear
+    /// Circles' ideal costs in units of n b, by (maneuver, burns, revolutions): CW dynamics are linear
     /// and scale-free, so the cost of a circle is n b times a number that depends on nothing else.
-    static CIRCLE: Cached<(ManeuverKind, u32, u32)> = const { std::cell::Cell::new(None) };
+    /// Several are kept, for sweeps that draw the impulse count run by run.
+    static CIRCLES: std::cell::RefCell<Vec<CircleCost>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// Δv (km/s) of the run's plan flown with CW dynamics as truth and no dispersion.
@@ -260,9 +267,10 @@ fn ideal_dv_kmps(spec: &RunSpec, plan: &Plan, n: f64) -> Result<f64, maneuver::F
     } = *plan
     {
         let key = (kind, impulses, revolutions);
-        let unit = match CIRCLE.get() {
-            Some((k, v)) if k == key => v,
-            _ => {
+        let known = CIRCLES.with_borrow(|c| c.iter().find(|(k, _)| *k == key).map(|(_, v)| *v));
+        let unit = match known {
+            Some(v) => v,
+            None => {
                 let p = Plan::Circle {
                     kind,
                     size_km: 1.0,
@@ -272,7 +280,12 @@ fn ideal_dv_kmps(spec: &RunSpec, plan: &Plan, n: f64) -> Result<f64, maneuver::F
                 };
                 let v = maneuver::fly(&p, 1.0, &mut Linear::new(1.0), &mut Nominal)
                     .map(|f| f.dv_total_kmps);
-                CIRCLE.set(Some((key, v)));
+                CIRCLES.with_borrow_mut(|c| {
+                    if c.len() == CIRCLES_KEPT {
+                        c.clear();
+                    }
+                    c.push((key, v));
+                });
                 v
             }
         };
