@@ -183,13 +183,10 @@ impl Truth for Linear {
 
     fn coast_to(&mut self, t_s: f64, _leg: usize) -> Result<(), Failure> {
         let dt = t_s - self.t_s;
-        let stm = match self.cached {
-            Some((d, stm)) if d == dt => stm,
-            _ => {
-                let stm = CwStm::new(self.n_rad_s, dt);
-                self.cached = Some((dt, stm));
-                stm
-            }
+        // Borrowed, not copied: the matrix is 36 numbers.
+        let stm = match &self.cached {
+            Some((d, stm)) if *d == dt => stm,
+            _ => &self.cached.insert((dt, CwStm::new(self.n_rad_s, dt))).1,
         };
         self.state = stm.propagate(&self.state);
         self.t_s = t_s;

@@ -107,7 +107,12 @@ pub fn compute_runs(
             batch
         })
         .collect();
-    batches.into_iter().flatten().collect()
+    // Appended batch by batch (one copy of each batch), not row by row.
+    let mut rows = Vec::with_capacity(range.end.saturating_sub(range.start) as usize);
+    for b in batches {
+        rows.extend(b);
+    }
+    rows
 }
 
 /// Checks the output folder against the options before anything is written.
