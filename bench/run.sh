@@ -56,8 +56,10 @@ for peer in pykep heyoka scipy; do
   printf '| %s | %.3g | %.0fx |\n' "$what" "$rate" "$(calc "1e9 / $rpod_ns / $rate")" >> "$out"
 done
 
-e2e() { # manifest threads -> "runs/s legs/s MiB"
-  "$rpod" run "$1" --out "$work/e2e" --force --threads "$2" 2>&1 | awk '
+e2e() { # manifest threads [pin] -> "runs/s legs/s MiB"; pin: run on core 0 alone (writer included)
+  local pin=()
+  [[ ${3:-} == pin ]] && pin=(taskset -c 0)
+  "${pin[@]}" "$rpod" run "$1" --out "$work/e2e" --force --threads "$2" 2>&1 | awk '
     /runs \(/ { for (i = 1; i <= NF; i++) { if ($i ~ /^\(/ && $(i+1) == "runs/s,") r = substr($i, 2); if ($(i+1) == "M" && $(i+2) ~ /^legs/) l = $i } }
     /peak memory/ { m = $(NF-1) }
     END { print r, l, m }'
@@ -68,6 +70,8 @@ e2e() { # manifest threads -> "runs/s legs/s MiB"
   echo
   echo "| threads | runs/s | M legs/s | peak MiB |"
   echo "|---|---|---|---|"
+  read -r r l m < <(e2e experiments/monte-carlo.toml 1 pin)
+  echo "| 1, pinned to one core with the writer | $r | $l | $m |"
   for t in 1 2; do
     read -r r l m < <(e2e experiments/monte-carlo.toml "$t")
     echo "| $t | $r | $l | $m |"

@@ -191,12 +191,12 @@ pub fn run_all(budget_s: f64) -> Vec<Measure> {
         let mut r = 0u64;
         let ns = time(budget_s, || {
             r += 1;
-            black_box(run::simulate(sc, 0, (r, 0, 0, r), 7, false));
+            black_box(run::simulate_many(&[(sc, 0, (r, 0, 0, r))], 7, false));
         });
         out.push(Measure {
             name,
             ns,
-            unit: "one dispersed run, 16 burns, ideal included",
+            unit: "one dispersed run, 16 burns, ideal included (as sweeps fly it)",
             legs,
         });
     }
