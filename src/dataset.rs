@@ -254,17 +254,24 @@ fn write_parquet(
 /// The `runs` columns, in order, for a batch of records.
 pub fn runs_frame(records: &[RunRecord], lists: bool) -> Result<DataFrame> {
     let n = records.len();
+    // Most columns of a part have no nulls: those go in as plain values, without a validity pass.
     let col_f = |name: &str, f: &dyn Fn(&RunRecord) -> Option<f64>| -> Column {
-        Column::new(
-            name.into(),
-            records.iter().map(f).collect::<Vec<Option<f64>>>(),
-        )
+        match records.iter().map(f).collect::<Option<Vec<f64>>>() {
+            Some(v) => Float64Chunked::from_vec(name.into(), v).into_column(),
+            None => Column::new(
+                name.into(),
+                records.iter().map(f).collect::<Vec<Option<f64>>>(),
+            ),
+        }
     };
     let col_u32 = |name: &str, f: &dyn Fn(&RunRecord) -> Option<u32>| -> Column {
-        Column::new(
-            name.into(),
-            records.iter().map(f).collect::<Vec<Option<u32>>>(),
-        )
+        match records.iter().map(f).collect::<Option<Vec<u32>>>() {
+            Some(v) => UInt32Chunked::from_vec(name.into(), v).into_column(),
+            None => Column::new(
+                name.into(),
+                records.iter().map(f).collect::<Vec<Option<u32>>>(),
+            ),
+        }
     };
     let col_s = |name: &str, f: &dyn Fn(&RunRecord) -> Option<&str>| -> Column {
         Column::new(

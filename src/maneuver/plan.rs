@@ -114,6 +114,8 @@ impl Plan {
                 impulses,
                 ..
             } => {
+                // The angle of waypoint k modulo a revolution: the last one is exactly the first.
+                let k = k % impulses as usize;
                 let (s, c) = libm::sincos(TAU * k as f64 / impulses as f64);
                 let along = if kind == ManeuverKind::Nmc {
                     -2.0
