@@ -66,9 +66,14 @@ impl Dataset {
     }
 
     /// Whether the folder holds anything at all.
+    /// Whether the folder holds anything but rpod's files in flight (`.tmp-*`: a sibling shard may be
+    /// writing the manifest this instant).
     pub fn exists_nonempty(&self) -> bool {
         fs::read_dir(&self.root)
-            .map(|mut d| d.next().is_some())
+            .map(|d| {
+                d.flatten()
+                    .any(|e| !e.file_name().to_string_lossy().starts_with(".tmp-"))
+            })
             .unwrap_or(false)
     }
 
@@ -216,7 +221,11 @@ fn temporary_beside(path: &Path) -> PathBuf {
         .file_name()
         .map(|n| n.to_string_lossy().to_string())
         .unwrap_or_default();
-    dir.join(format!(".tmp-{name}-{}", std::process::id()))
+    // Process and a per-process count: threads of one process (a library caller) may write the same
+    // file at once, as sibling shards' processes may.
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    dir.join(format!(".tmp-{name}-{}-{k}", std::process::id()))
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename.

@@ -62,10 +62,12 @@ sinfo
 sed -e 's/samples = 4000/samples = 14000/' "$top/tests/data/sharded.toml" > "$work/m.toml"
 "$rpod" run "$work/m.toml" --out "$work/whole" --quiet
 cd "$work"
-sbatch --wait --array=1-4 "$top/scripts/slurm/rpod-array.sbatch" "$work/m.toml" "$work/array" "$rpod"
-cat rpod-*.log || true
-
 status=0
+# A failed task makes sbatch --wait fail: its log is what tells why, so go on to print the logs.
+sbatch --wait --array=1-4 "$top/scripts/slurm/rpod-array.sbatch" "$work/m.toml" "$work/array" "$rpod" ||
+  { echo "FAIL: a task of the array failed"; status=1; }
+for f in rpod-*.log; do [[ -s $f ]] && { echo "--- $f"; cat "$f"; }; done
+
 [[ -f array/COMPLETE ]] || { echo "FAIL: the array did not complete the dataset"; status=1; }
 n=$(ls whole/runs | wc -l)
 [[ $n -ge 4 ]] || { echo "FAIL: expected at least 4 parts, got $n"; status=1; }

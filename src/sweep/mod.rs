@@ -194,10 +194,13 @@ pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Rep
         }
         let _ = std::fs::remove_dir_all(ds.runs_dir());
     }
-    std::fs::create_dir_all(ds.runs_dir()).map_err(|e| Error::io(&ds.runs_dir(), e))?;
-    ds.remove_stale_temporaries(|c| opts.shard.owns(c))?;
+    // The manifest first: a sibling shard starting at the same moment then finds a folder that holds
+    // either nothing of ours yet or this experiment's manifest, never runs/ without one.
+    std::fs::create_dir_all(&ds.root).map_err(|e| Error::io(&ds.root, e))?;
     let _ = std::fs::remove_file(ds.complete_path());
     ds.write_manifest(m)?;
+    std::fs::create_dir_all(ds.runs_dir()).map_err(|e| Error::io(&ds.runs_dir(), e))?;
+    ds.remove_stale_temporaries(|c| opts.shard.owns(c))?;
 
     let spans = m.spans();
     let total = m.run_count();

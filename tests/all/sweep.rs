@@ -418,6 +418,46 @@ fn same_dataset_bit_for_bit_whatever_threads_or_shards() {
 }
 
 #[test]
+fn shards_started_at_the_same_moment_all_succeed() {
+    // A job array starts its tasks together into one folder: none may take a sibling's half-made
+    // folder for a foreign one.
+    let m = manifest(
+        "name = \"race\"\nseed = 2\nsamples = 40\n[[scenario]]\nmaneuver = \"nmc\"\nsize_km = 1\nimpulses = 4\naltitude_km = 2000\n",
+    );
+    for round in 0..25 {
+        let out = tmpdir(&format!("race-{round}"));
+        let start = std::sync::Barrier::new(4);
+        let results: Vec<_> = std::thread::scope(|s| {
+            let tasks: Vec<_> = (1..=4)
+                .map(|index| {
+                    let (m, out, start) = (&m, &out, &start);
+                    s.spawn(move || {
+                        let opts = RunOptions {
+                            out: out.clone(),
+                            force: false,
+                            resume: true,
+                            threads: Some(1),
+                            shard: Shard { index, count: 4 },
+                            quiet: true,
+                        };
+                        start.wait();
+                        sweep::execute(m, &opts, &AtomicBool::new(false)).map(|_| ())
+                    })
+                })
+                .collect();
+            tasks.into_iter().map(|t| t.join().unwrap()).collect()
+        });
+        for (i, r) in results.iter().enumerate() {
+            if let Err(e) = r {
+                panic!("round {round}, shard {}/4: {e}", i + 1);
+            }
+        }
+        assert!(Dataset::new(&out).is_complete());
+        let _ = std::fs::remove_dir_all(out);
+    }
+}
+
+#[test]
 fn a_resumed_dataset_equals_a_whole_one() {
     let m = manifest(DETERMINISM);
     let whole = tmpdir("res-whole");
