@@ -8,6 +8,7 @@ use super::trends::Trend;
 use crate::dataset::Dataset;
 use crate::error::{Error, Result};
 use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use polars::prelude::*;
 use std::collections::BTreeMap;
@@ -221,18 +222,15 @@ where
         if let Some(label) = &l.label {
             any_label = true;
             let dashed = l.dashed;
+            // The legend's sample drawn as its curve is: dashes for dashed curves.
             drawn.label(label).legend(move |(x, y)| {
-                if dashed {
-                    PathElement::new(
-                        vec![(x, y), (x + 6, y), (x + 10, y), (x + 16, y)],
-                        ShapeStyle::from(&c).stroke_width(1),
-                    )
-                } else {
-                    PathElement::new(
-                        vec![(x, y), (x + 16, y)],
-                        ShapeStyle::from(&c).stroke_width(2),
-                    )
-                }
+                let (dash, gap) = if dashed { (5, 3) } else { (18, 0) };
+                DashedPathElement::new(
+                    vec![(x, y), (x + 18, y)],
+                    dash,
+                    gap,
+                    ShapeStyle::from(&c).stroke_width(2),
+                )
             });
         }
         if l.markers {
