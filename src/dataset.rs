@@ -65,7 +65,6 @@ impl Dataset {
         self.root.join("plots")
     }
 
-    /// Whether the folder holds anything at all.
     /// Whether the folder holds anything but rpod's files in flight (`.tmp-*`: a sibling shard may be
     /// writing the manifest this instant).
     pub fn exists_nonempty(&self) -> bool {
@@ -263,24 +262,11 @@ fn write_parquet(
 /// The `runs` columns, in order, for a batch of records.
 pub fn runs_frame(records: &[RunRecord], lists: bool) -> Result<DataFrame> {
     let n = records.len();
-    // Most columns of a part have no nulls: those go in as plain values, without a validity pass.
-    let col_f = |name: &str, f: &dyn Fn(&RunRecord) -> Option<f64>| -> Column {
-        match records.iter().map(f).collect::<Option<Vec<f64>>>() {
-            Some(v) => Float64Chunked::from_vec(name.into(), v).into_column(),
-            None => Column::new(
-                name.into(),
-                records.iter().map(f).collect::<Vec<Option<f64>>>(),
-            ),
-        }
+    let col_f = |name: &str, f: &dyn Fn(&RunRecord) -> Option<f64>| {
+        numeric_col::<Float64Type>(records, name, f)
     };
-    let col_u32 = |name: &str, f: &dyn Fn(&RunRecord) -> Option<u32>| -> Column {
-        match records.iter().map(f).collect::<Option<Vec<u32>>>() {
-            Some(v) => UInt32Chunked::from_vec(name.into(), v).into_column(),
-            None => Column::new(
-                name.into(),
-                records.iter().map(f).collect::<Vec<Option<u32>>>(),
-            ),
-        }
+    let col_u32 = |name: &str, f: &dyn Fn(&RunRecord) -> Option<u32>| {
+        numeric_col::<UInt32Type>(records, name, f)
     };
     let col_s = |name: &str, f: &dyn Fn(&RunRecord) -> Option<&str>| -> Column {
         Column::new(
@@ -403,7 +389,22 @@ pub fn runs_frame(records: &[RunRecord], lists: bool) -> Result<DataFrame> {
     Ok(DataFrame::new(n, cols)?)
 }
 
-/// A list column of per-burn values (null for runs that did not record their burns).
+/// A numeric column. Most columns of a part have no nulls: those go in as plain values, without a
+/// validity pass.
+fn numeric_col<T: PolarsNumericType>(
+    records: &[RunRecord],
+    name: &str,
+    f: &dyn Fn(&RunRecord) -> Option<T::Native>,
+) -> Column {
+    match records.iter().map(f).collect::<Option<Vec<_>>>() {
+        Some(v) => ChunkedArray::<T>::from_vec(name.into(), v).into_column(),
+        None => {
+            ChunkedArray::<T>::from_iter_options(name.into(), records.iter().map(f)).into_column()
+        }
+    }
+}
+
+/// A list column of per-burn values (null for runs that ended before their flight).
 fn list_col(
     records: &[RunRecord],
     name: &str,

@@ -76,8 +76,6 @@ pub struct TwoBody {
     frame: CircularFrame,
     t_s: f64,
     floor_km: f64,
-    /// The target's phase n t, as sine and cosine.
-    phase: (f64, f64),
     /// The target's phase advance over the last leg length: it steps the phase (by angle addition)
     /// and gives the chaser's Kepler solve its first guess, so that equal legs cost no libm call.
     step: Option<(f64, AngleHint)>,
@@ -91,7 +89,6 @@ impl TwoBody {
             frame: target.circular_frame(0.0, 1.0),
             t_s: 0.0,
             floor_km: R_EARTH_KM,
-            phase: (0.0, 1.0),
             step: None,
         }
     }
@@ -122,7 +119,6 @@ impl TwoBody {
 impl Truth for TwoBody {
     fn reset(&mut self, initial: HillState) {
         self.t_s = 0.0;
-        self.phase = (0.0, 1.0);
         self.frame = self.target.circular_frame(0.0, 1.0);
         self.chaser = self.frame.to_inertial(&initial);
     }
@@ -138,9 +134,7 @@ impl Truth for TwoBody {
                 }
             })?;
         self.t_s = t_s;
-        let (s, c) = self.phase;
-        self.phase = (s * h.cos + c * h.sin, c * h.cos - s * h.sin);
-        self.frame = self.target.circular_frame(self.phase.0, self.phase.1);
+        self.frame = self.frame.advanced(h.sin, h.cos);
         Ok(())
     }
 

@@ -137,22 +137,6 @@ impl CircularTarget {
 
     pub fn frame_at(&self, t_s: f64) -> HillFrame {
         let (s, c) = libm::sincos(self.mean_motion_rad_s * t_s);
-        self.frame_at_phase(s, c)
-    }
-
-    /// The Hill frame where the target's phase n t has sine `s` and cosine `c`, in closed form.
-    pub fn circular_frame(&self, s: f64, c: f64) -> CircularFrame {
-        CircularFrame {
-            sin: s,
-            cos: c,
-            radius_km: self.radius_km,
-            speed_kmps: self.radius_km * self.mean_motion_rad_s,
-            n_rad_s: self.mean_motion_rad_s,
-        }
-    }
-
-    /// The Hill frame where the target's phase n t has sine `s` and cosine `c`.
-    pub fn frame_at_phase(&self, s: f64, c: f64) -> HillFrame {
         let r = self.radius_km;
         let v = r * self.mean_motion_rad_s;
         HillFrame {
@@ -163,6 +147,17 @@ impl CircularTarget {
                 Vec3::new(0.0, 0.0, 1.0),
             ],
             omega_rad_s: Vec3::new(0.0, 0.0, self.mean_motion_rad_s),
+        }
+    }
+
+    /// The Hill frame where the target's phase n t has sine `s` and cosine `c`, in closed form.
+    pub fn circular_frame(&self, s: f64, c: f64) -> CircularFrame {
+        CircularFrame {
+            sin: s,
+            cos: c,
+            radius_km: self.radius_km,
+            speed_kmps: self.radius_km * self.mean_motion_rad_s,
+            n_rad_s: self.mean_motion_rad_s,
         }
     }
 }
@@ -180,6 +175,18 @@ pub struct CircularFrame {
 }
 
 impl CircularFrame {
+    /// The frame after the target's phase advances by an angle of sine `ds` and cosine `dc` (angle
+    /// addition: no libm call).
+    #[inline(always)]
+    pub fn advanced(&self, ds: f64, dc: f64) -> CircularFrame {
+        let (s, c) = (self.sin, self.cos);
+        CircularFrame {
+            sin: s * dc + c * ds,
+            cos: c * dc - s * ds,
+            ..*self
+        }
+    }
+
     #[inline(always)]
     pub fn to_hill(&self, chaser: &InertialState) -> HillState {
         let (s, c, n) = (self.sin, self.cos, self.n_rad_s);

@@ -45,17 +45,7 @@ impl AngleHint {
 
 /// Propagates `s` by `dt_s` seconds under point-mass gravity `mu` (km^3/s^2). Any conic, any span.
 pub fn propagate(mu: f64, s: &InertialState, dt_s: f64) -> Result<InertialState, KeplerError> {
-    propagate_hinted(mu, s, dt_s, None)
-}
-
-/// [`propagate`], with a hint for the first sine and cosine (same result to rounding).
-pub fn propagate_hinted(
-    mu: f64,
-    s: &InertialState,
-    dt_s: f64,
-    hint: Option<&AngleHint>,
-) -> Result<InertialState, KeplerError> {
-    match begin(mu, s, dt_s, hint.copied()) {
+    match begin(mu, s, dt_s, None) {
         Begin::Same => Ok(*s),
         Begin::Fast(mut e) => {
             e.iterate();
@@ -75,7 +65,8 @@ pub enum CoastError {
     },
 }
 
-/// Propagates `s` by `dt_s` as [`propagate_hinted`] does, and checks the coast against passing below
+/// Propagates `s` by `dt_s` as [`propagate`] does (`hint`: the first sine and cosine, the same result
+/// to rounding), and checks the coast against passing below
 /// `floor_km` as [`leg_dips_below`] does; the elliptic fast path settles the common case (a periapsis
 /// well above the floor) from the elements it already has, with no square root or division.
 #[inline(always)]

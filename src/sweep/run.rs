@@ -353,7 +353,6 @@ struct Ready {
     spec: RunSpec,
     plan: Plan,
     n: f64,
-    seed: u64,
 }
 
 /// A row with only its identity filled in.
@@ -405,12 +404,7 @@ fn prepare(rec: &mut RunRecord, sc: &Scenario, local_cell: u64) -> Option<Ready>
             return None;
         }
     }
-    Some(Ready {
-        spec,
-        plan,
-        n,
-        seed: rec.seed,
-    })
+    Some(Ready { spec, plan, n })
 }
 
 /// The row's dispersion tallies.
@@ -447,12 +441,8 @@ fn record_outcome(rec: &mut RunRecord, outcome: Result<maneuver::Flight, maneuve
 /// Flies a ready run alone.
 #[inline(always)]
 fn fly_ready(rec: &mut RunRecord, r: &Ready, record_burns: bool) {
-    let Ready {
-        spec,
-        plan,
-        n,
-        seed,
-    } = *r;
+    let Ready { spec, plan, n } = *r;
+    let seed = rec.seed;
     let outcome = if spec.sigmas.any() {
         let (out, d) = if record_burns {
             let mut log = maneuver::Log::new(dispersion(&spec, seed));
@@ -477,6 +467,7 @@ fn fly_ready(rec: &mut RunRecord, r: &Ready, record_burns: bool) {
 }
 
 /// Flies one run and returns its row.
+#[inline(always)]
 pub fn simulate(
     sc: &Scenario,
     local_cell: u64,
@@ -494,7 +485,7 @@ pub fn simulate(
 /// A run to compute: its scenario, the scenario's local cell, and its ids (run, cell, scenario, sample).
 pub type RunJob<'a> = (&'a Scenario, u64, (u64, u32, u32, u64));
 
-/// The rows of several runs, in order, as [`simulate`] gives each: each row is built in place. On
+/// The rows of several runs, in order, as [`simulate`] gives each. On
 /// x86-64 cores with AVX2 and FMA the flights are compiled for them (VEX encoding, no fused
 /// multiply-adds: the arithmetic, and so every bit, is the same as the portable build's).
 pub fn simulate_many(runs: &[RunJob<'_>], master_seed: u64, record_burns: bool) -> Vec<RunRecord> {
@@ -518,13 +509,7 @@ fn simulate_many_portable(
     master_seed: u64,
     record_burns: bool,
 ) -> Vec<RunRecord> {
-    let mut rows: Vec<RunRecord> = Vec::with_capacity(runs.len());
-    for &(sc, local, ids) in runs {
-        rows.push(blank_record(ids, seeds::run_seed(master_seed, ids.0)));
-        let rec = rows.last_mut().expect("just pushed");
-        if let Some(r) = prepare(rec, sc, local) {
-            fly_ready(rec, &r, record_burns);
-        }
-    }
-    rows
+    runs.iter()
+        .map(|&(sc, local, ids)| simulate(sc, local, ids, master_seed, record_burns))
+        .collect()
 }
