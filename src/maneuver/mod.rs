@@ -2,6 +2,7 @@
 //! ([`dispersion`]), and [`fly`], which flies a plan burn by burn with CW guidance.
 
 pub mod dispersion;
+pub mod lanes;
 pub mod plan;
 pub mod truth;
 

@@ -40,6 +40,18 @@ impl Failure {
     }
 }
 
+impl Failure {
+    /// The failure of leg `leg` whose coast failed so.
+    pub(crate) fn of_coast(e: CoastError, leg: usize) -> Failure {
+        match e {
+            CoastError::Kepler(error) => Failure::Propagation { leg, error },
+            CoastError::BelowFloor { min_radius_km } => {
+                Failure::BelowSurface { leg, min_radius_km }
+            }
+        }
+    }
+}
+
 impl std::fmt::Display for Failure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
@@ -74,11 +86,36 @@ pub struct TwoBody {
     target: CircularTarget,
     chaser: InertialState,
     frame: CircularFrame,
-    t_s: f64,
+    clock: LegClock,
     floor_km: f64,
-    /// The target's phase advance over the last leg length: it steps the phase (by angle addition)
-    /// and gives the chaser's Kepler solve its first guess, so that equal legs cost no libm call.
+}
+
+/// The time a two-body flight has reached, and the target's phase advance over the last leg length:
+/// it steps the phase (by angle addition) and gives the chaser's Kepler solve its first guess, so that
+/// equal legs cost no libm call.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct LegClock {
+    pub t_s: f64,
     step: Option<(f64, AngleHint)>,
+}
+
+impl LegClock {
+    /// The coast to `t_s` at mean motion `n_rad_s`: its length and the target's phase advance over it.
+    /// A leg within 1e-12 of the last one's length (schedules give k T / N, whose differences vary in
+    /// the last bits) is flown as exactly that length, so that it reuses the phase step, and no libm
+    /// call is made.
+    #[inline(always)]
+    pub fn step_to(&mut self, t_s: f64, n_rad_s: f64) -> (f64, AngleHint) {
+        let dt = t_s - self.t_s;
+        match self.step {
+            Some((d, h)) if (dt - d).abs() <= 1e-12 * d => (d, h),
+            _ => {
+                let h = AngleHint::new(n_rad_s * dt);
+                self.step = Some((dt, h));
+                (dt, h)
+            }
+        }
+    }
 }
 
 impl TwoBody {
@@ -87,9 +124,8 @@ impl TwoBody {
             target,
             chaser: target.state_at(0.0),
             frame: target.circular_frame(0.0, 1.0),
-            t_s: 0.0,
+            clock: LegClock::default(),
             floor_km: R_EARTH_KM,
-            step: None,
         }
     }
     pub fn chaser(&self) -> InertialState {
@@ -98,42 +134,21 @@ impl TwoBody {
     pub fn frame(&self) -> &CircularFrame {
         &self.frame
     }
-
-    /// The coast to `t_s`: its length and the target's phase advance over it. A leg within 1e-12 of
-    /// the last one's length (schedules give k T / N, whose differences vary in the last bits) is
-    /// flown as exactly that length, so that it reuses the phase step, and no libm call is made.
-    #[inline(always)]
-    fn step_to(&mut self, t_s: f64) -> (f64, AngleHint) {
-        let dt = t_s - self.t_s;
-        match self.step {
-            Some((d, h)) if (dt - d).abs() <= 1e-12 * d => (d, h),
-            _ => {
-                let h = AngleHint::new(self.target.mean_motion_rad_s * dt);
-                self.step = Some((dt, h));
-                (dt, h)
-            }
-        }
-    }
 }
 
 impl Truth for TwoBody {
     fn reset(&mut self, initial: HillState) {
-        self.t_s = 0.0;
+        self.clock.t_s = 0.0;
         self.frame = self.target.circular_frame(0.0, 1.0);
         self.chaser = self.frame.to_inertial(&initial);
     }
 
     #[inline(always)]
     fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), Failure> {
-        let (dt, h) = self.step_to(t_s);
+        let (dt, h) = self.clock.step_to(t_s, self.target.mean_motion_rad_s);
         self.chaser = kepler::coast(MU_EARTH_KM3_S2, &self.chaser, dt, Some(h), self.floor_km)
-            .map_err(|e| match e {
-                CoastError::Kepler(error) => Failure::Propagation { leg, error },
-                CoastError::BelowFloor { min_radius_km } => {
-                    Failure::BelowSurface { leg, min_radius_km }
-                }
-            })?;
-        self.t_s = t_s;
+            .map_err(|e| Failure::of_coast(e, leg))?;
+        self.clock.t_s = t_s;
         self.frame = self.frame.advanced(h.sin, h.cos);
         Ok(())
     }

@@ -169,6 +169,82 @@ fn fast_elliptic_path_matches_universal_variable_on_random_conics() {
 }
 
 #[test]
+fn side_by_side_coasts_equal_single_coasts_bit_for_bit() {
+    // kepler::coast_lanes against kepler::coast, lane by lane: near-circular chasers with a close hint
+    // (the fast path), eccentric and hyperbolic conics, spans past half a revolution, hints far off,
+    // periapses below the floor, and lanes left out.
+    let mut rng = TestRng(11);
+    let (mut fast, mut below) = (0, 0);
+    for round in 0..3000 {
+        let mut s = kepler::StateLanes::default();
+        let mut singles = [InertialState::default(); kepler::LANES];
+        let mut dt = [0.0; kepler::LANES];
+        let mut hint = [kepler::AngleHint::new(0.0); kepler::LANES];
+        let mut active = [true; kepler::LANES];
+        for l in 0..kepler::LANES {
+            let near = round % 3 != 0;
+            let a = if near {
+                rng.uniform(6700.0, 9000.0)
+            } else {
+                rng.uniform(6600.0, 40000.0)
+            };
+            let e = if near {
+                rng.uniform(0.0, 0.1).powi(2)
+            } else {
+                rng.uniform(0.0, 1.2).powi(2)
+            };
+            let a = if e >= 1.0 { -a } else { a };
+            let s0 = from_elements(
+                MU,
+                a,
+                e,
+                rng.uniform(0.0, PI),
+                rng.uniform(0.0, TAU),
+                rng.uniform(0.0, TAU),
+                if e >= 1.0 {
+                    rng.uniform(-1.0, 1.0)
+                } else {
+                    rng.uniform(0.0, TAU)
+                },
+            );
+            let n = (MU / a.abs().powi(3)).sqrt();
+            dt[l] = rng.uniform(0.01, if near { 0.3 } else { 4.0 }) * TAU / n;
+            let off = if rng.uniform(0.0, 1.0) < 0.8 {
+                1e-3
+            } else {
+                0.5
+            };
+            hint[l] = kepler::AngleHint::new(n * dt[l] * (1.0 + rng.uniform(-off, off)));
+            active[l] = rng.uniform(0.0, 1.0) < 0.9;
+            s.set(l, &s0);
+            singles[l] = s0;
+        }
+        let floor = 6378.0;
+        let before = s;
+        let out = kepler::coast_lanes(MU, &mut s, &dt, &hint, floor, active);
+        for l in 0..kepler::LANES {
+            if !active[l] {
+                assert_eq!(s.get(l), before.get(l));
+                continue;
+            }
+            let one = kepler::coast(MU, &singles[l], dt[l], Some(hint[l]), floor);
+            assert_eq!(out[l], one.map(|_| ()), "round {round} lane {l}");
+            match one {
+                Ok(end) => {
+                    assert_eq!(s.get(l), end, "round {round} lane {l}");
+                    fast += 1;
+                }
+                Err(_) => below += 1,
+            }
+        }
+    }
+    assert!(
+        fast > 5000 && below > 100,
+        "{fast} coasts, {below} failures"
+    );
+}
+
+#[test]
 fn leg_closest_approach_finds_a_periapsis_between_burns() {
     // An ellipse with periapsis 6000 km (below the surface) and apoapsis 8000 km, starting at apoapsis.
     let (rp, ra) = (6000.0, 8000.0);

@@ -541,9 +541,11 @@ altitude_km = 500
 
 #[test]
 fn dispatched_flights_equal_portable_flights_bit_for_bit() {
-    // simulate_many runs the flights compiled for AVX2 and FMA where the core has them; simulate is
-    // the portable build. Dispersed and nominal runs, circles that dip below the surface at 500 km,
-    // intercepts with drawn starts, and CW truth: every row is the same.
+    // simulate_many runs the flights compiled for AVX2 and FMA where the core has them, and flies
+    // dispersed two-body runs side by side (groups of four that straddle cells of different burn
+    // counts); simulate flies each run alone, portable. Dispersed and nominal runs, circles that dip
+    // below the surface at 500 km, intercepts with drawn starts (no coast before the first burn, long
+    // legs), and CW truth: every row is the same.
     let m = manifest(
         r#"
 name = "dispatch"
@@ -561,6 +563,16 @@ burn_magnitude = 0.01
 maneuver = ["intercept-cw", "intercept-line"]
 start_km = { dist = "normal", mean = [0, -20, 0], std = [5, 5, 1] }
 impulses = [1, 5]
+span_s = 3600
+altitude_km = 2000
+[scenario.dispersion]
+initial_position_m = 10.0
+nav_velocity_mps = 0.005
+burn_pointing_deg = 0.5
+[[scenario]]
+maneuver = ["intercept-cw", "intercept-line"]
+start_km = [[0, -20, 0]]
+impulses = 2
 span_s = 3600
 altitude_km = 2000
 [[scenario]]

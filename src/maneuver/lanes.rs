@@ -1,0 +1,154 @@
+//! Several runs flown side by side in two-body truth: [`fly`](super::fly) with its chasers' Kepler
+//! solves computed together ([`kepler::coast_lanes`]), one vector lane a run. Each lane gives the
+//! same bits as its run flown alone; a lane that fails stops, the others go on.
+
+use super::truth::LegClock;
+use super::{Aim, Failure, Flight, Perturb, Plan, Transfers};
+use crate::physics::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
+use crate::physics::frames::{CircularFrame, CircularTarget};
+use crate::physics::kepler::{self, AngleHint, LANES, StateLanes};
+use crate::physics::{HillState, Vec3};
+
+/// One run of a side-by-side flight: its plan, the mean motion its guidance uses, its target, and
+/// its errors.
+pub struct Lane<'a, P: Perturb> {
+    pub plan: &'a Plan,
+    pub n_rad_s: f64,
+    pub target: CircularTarget,
+    pub perturb: &'a mut P,
+}
+
+/// Flies up to [`LANES`] plans of one burn count, as [`super::fly`] flies each over
+/// [`super::TwoBody`]; gives each lane's outcome, in order (`None` past `lanes.len()`).
+#[inline(always)]
+pub fn fly_two_body<P: Perturb>(
+    lanes: &mut [Lane<'_, P>],
+) -> [Option<Result<Flight, Failure>>; LANES] {
+    let k = lanes.len();
+    assert!((1..=LANES).contains(&k), "1 to {LANES} lanes");
+    let burns = lanes[0].plan.burn_count();
+    assert!(lanes.iter().all(|l| l.plan.burn_count() == burns));
+    let mut out: [Option<Result<Flight, Failure>>; LANES] = [None; LANES];
+    let mut live = [false; LANES];
+    let mut transfers: [Transfers; LANES] = std::array::from_fn(|l| Transfers {
+        n_rad_s: lanes[l.min(k - 1)].n_rad_s,
+        last: None,
+    });
+    let mut schedules: [_; LANES] = std::array::from_fn(|l| lanes[l.min(k - 1)].plan.schedule());
+    let mut frames: [CircularFrame; LANES] =
+        std::array::from_fn(|l| lanes[l.min(k - 1)].target.circular_frame(0.0, 1.0));
+    let mut clocks = [LegClock::default(); LANES];
+    let mut flights = [Flight::default(); LANES];
+    let mut states = StateLanes::default();
+    for l in 0..k {
+        let lane = &mut lanes[l];
+        let (p0, departure) = lane.plan.start();
+        let v0 = match departure {
+            Some(Aim::Reach { rho_km, dt_s }) => transfers[l]
+                .get(dt_s)
+                .and_then(|t| t.departure_velocity(p0, rho_km))
+                .map_err(|error| Failure::Guidance { burn: 0, error }),
+            _ => Ok(Vec3::ZERO),
+        };
+        let v0 = match v0 {
+            Ok(v) => v,
+            Err(f) => {
+                out[l] = Some(Err(f));
+                continue;
+            }
+        };
+        let e = lane.perturb.initial_error();
+        let initial = HillState::new(p0 + e.rho_km, v0 + e.rhodot_kmps);
+        states.set(l, &frames[l].to_inertial(&initial));
+        flights[l].burns = burns as u32;
+        live[l] = true;
+    }
+    let mut t_now = [0.0; LANES];
+    for j in 0..burns {
+        if !live.iter().any(|l| *l) {
+            break;
+        }
+        let mut aims = [Aim::Stop; LANES];
+        let mut coasting = [false; LANES];
+        let mut t_next = [0.0; LANES];
+        let mut dt = [0.0; LANES];
+        let mut hints = [AngleHint {
+            angle: 0.0,
+            sin: 0.0,
+            cos: 1.0,
+        }; LANES];
+        for l in (0..k).filter(|l| live[*l]) {
+            let (t_s, aim) = schedules[l].next().expect("one entry a burn");
+            aims[l] = aim;
+            if t_s > t_now[l] {
+                (dt[l], hints[l]) = clocks[l].step_to(t_s, lanes[l].target.mean_motion_rad_s);
+                coasting[l] = true;
+                t_next[l] = t_s;
+            }
+        }
+        if coasting.iter().any(|c| *c) {
+            let ends = kepler::coast_lanes(
+                MU_EARTH_KM3_S2,
+                &mut states,
+                &dt,
+                &hints,
+                R_EARTH_KM,
+                coasting,
+            );
+            for l in (0..k).filter(|l| coasting[*l]) {
+                match ends[l] {
+                    Ok(()) => {
+                        clocks[l].t_s = t_next[l];
+                        t_now[l] = t_next[l];
+                        frames[l] = frames[l].advanced(hints[l].sin, hints[l].cos);
+                    }
+                    Err(e) => {
+                        out[l] = Some(Err(Failure::of_coast(e, j)));
+                        live[l] = false;
+                    }
+                }
+            }
+        }
+        for l in 0..k {
+            if !live[l] {
+                continue;
+            }
+            let lane = &mut lanes[l];
+            let state = frames[l].to_hill(&states.get(l));
+            if j + 1 == burns {
+                flights[l].miss_km = (state.rho_km - lane.plan.final_point_km()).norm();
+            }
+            let seen = lane.perturb.navigate(state);
+            let wanted = match aims[l] {
+                Aim::Reach { rho_km, dt_s } => transfers[l]
+                    .get(dt_s)
+                    .and_then(|t| t.departure_velocity(seen.rho_km, rho_km))
+                    .map_err(|error| Failure::Guidance { burn: j, error }),
+                Aim::Stop => Ok(Vec3::ZERO),
+            };
+            let dv = match wanted {
+                Ok(w) => lane.perturb.execute(w - seen.rhodot_kmps),
+                Err(f) => {
+                    out[l] = Some(Err(f));
+                    live[l] = false;
+                    continue;
+                }
+            };
+            if !dv.is_finite() {
+                out[l] = Some(Err(Failure::NonFinite { burn: j }));
+                live[l] = false;
+                continue;
+            }
+            let mut s = states.get(l);
+            s.v_kmps += frames[l].vector_to_inertial(dv);
+            states.set(l, &s);
+            let m = dv.norm();
+            flights[l].dv_total_kmps += m;
+            flights[l].dv_max_kmps = flights[l].dv_max_kmps.max(m);
+        }
+    }
+    for l in (0..k).filter(|l| live[*l]) {
+        out[l] = Some(Ok(flights[l]));
+    }
+    out
+}
