@@ -7,6 +7,7 @@ use crate::physics::consts::{MU_EARTH_KM3_S2, mean_motion_rad_s, orbit_radius_km
 use crate::physics::cw::CwTransfer;
 use crate::physics::frames::CircularTarget;
 use crate::physics::kepler;
+use crate::physics::kepler::LANES;
 use crate::physics::{InertialState, Vec3};
 use crate::sweep::{run, seeds};
 use std::hint::black_box;
@@ -188,15 +189,20 @@ pub fn run_all(budget_s: f64) -> Vec<Measure> {
         let legs = spec.plan().burn_count() as f64;
         let manifest = bench_manifest(&spec);
         let sc = &manifest.scenarios[0];
+        // Sweeps fly dispersed runs side by side: time a full set of lanes, and count per run.
         let mut r = 0u64;
         let ns = time(budget_s, || {
-            r += 1;
-            black_box(run::simulate_many(&[(sc, 0, (r, 0, 0, r))], 7, false));
-        });
+            let jobs: [run::RunJob<'_>; LANES] = std::array::from_fn(|i| {
+                let id = r + i as u64;
+                (sc, 0, (id, 0, 0, id))
+            });
+            r += LANES as u64;
+            black_box(run::simulate_many(&jobs, 7, false));
+        }) / LANES as f64;
         out.push(Measure {
             name,
             ns,
-            unit: "one dispersed run, 16 burns, ideal included (as sweeps fly it)",
+            unit: "one dispersed run, 16 burns, ideal included (as sweeps fly it, 4 side by side)",
             legs,
         });
     }

@@ -505,9 +505,9 @@ fn simulate_many_avx2(runs: &[RunJob<'_>], master_seed: u64, record_burns: bool)
     simulate_many_portable(runs, master_seed, record_burns)
 }
 
-/// Runs that can fly side by side ([`maneuver::lanes`]) do, [`kepler::LANES`] at a time: dispersed
-/// two-body runs of one burn count, without burn lists. A plain loop, not an iterator closure: a
-/// closure would be compiled once, outside the caller's target features.
+/// Runs that can fly side by side ([`maneuver::lanes`]) do, [`LANES`] at a time: dispersed two-body
+/// runs without burn lists, grouped by burn count. A plain loop, not an iterator closure: a closure
+/// would be compiled once, outside the caller's target features.
 #[inline(always)]
 fn simulate_many_portable(
     runs: &[RunJob<'_>],
@@ -515,63 +515,50 @@ fn simulate_many_portable(
     record_burns: bool,
 ) -> Vec<RunRecord> {
     let mut rows = Vec::with_capacity(runs.len());
-    for group in runs.chunks(LANES) {
-        let first = rows.len();
-        let mut ready: [Option<Ready>; LANES] = [None; LANES];
-        for (l, &(sc, local, ids)) in group.iter().enumerate() {
-            let mut rec = blank_record(ids, seeds::run_seed(master_seed, ids.0));
-            ready[l] = prepare(&mut rec, sc, local);
-            rows.push(rec);
-        }
-        let recs = &mut rows[first..];
-        let side_by_side = |r: &Option<Ready>| {
-            r.is_some_and(|r| {
-                !record_burns && r.spec.truth == TruthModel::TwoBody && r.spec.sigmas.any()
-            })
-        };
-        let burns = ready
-            .iter()
-            .find(|r| side_by_side(r))
-            .map(|r| r.expect("ready").plan.burn_count());
-        let mut together = [false; LANES];
-        for l in 0..group.len() {
-            together[l] = side_by_side(&ready[l])
-                && Some(ready[l].expect("ready").plan.burn_count()) == burns;
-            if let (Some(r), false) = (&ready[l], together[l]) {
-                fly_ready(&mut recs[l], r, record_burns);
+    let mut waiting: Vec<(usize, Ready)> = Vec::new();
+    for &(sc, local, ids) in runs {
+        let mut rec = blank_record(ids, seeds::run_seed(master_seed, ids.0));
+        if let Some(r) = prepare(&mut rec, sc, local) {
+            if !record_burns && r.spec.truth == TruthModel::TwoBody && r.spec.sigmas.any() {
+                waiting.push((rows.len(), r));
+            } else {
+                fly_ready(&mut rec, &r, record_burns);
             }
         }
-        let chosen: Vec<usize> = (0..group.len()).filter(|l| together[*l]).collect();
-        if chosen.is_empty() {
-            continue;
-        }
-        let mut draws: [Option<Dispersed<RunRng>>; LANES] = Default::default();
-        for &l in &chosen {
-            let r = ready[l].as_ref().expect("ready");
-            draws[l] = Some(dispersion(&r.spec, recs[l].seed));
-        }
-        let mut draws_iter = draws.iter_mut().flatten();
-        let plans: [Option<&Ready>; LANES] = std::array::from_fn(|l| ready[l].as_ref());
-        let mut lanes: Vec<Lane<'_, Dispersed<RunRng>>> = chosen
-            .iter()
-            .map(|&l| {
-                let r = plans[l].expect("ready");
-                Lane {
-                    plan: &r.plan,
-                    n_rad_s: r.n,
-                    target: CircularTarget::new(orbit_radius_km(r.spec.altitude_km)),
-                    perturb: draws_iter.next().expect("one a lane"),
-                }
-            })
-            .collect();
-        let outcomes = maneuver::lanes::fly_two_body(&mut lanes);
-        drop(lanes);
-        for (i, &l) in chosen.iter().enumerate() {
-            let d = draws[l].as_ref().expect("drawn");
-            let spec = ready[l].expect("ready").spec;
-            record_dispersion(&mut recs[l], &spec, d);
-            record_outcome(&mut recs[l], outcomes[i].expect("flown"));
+        rows.push(rec);
+    }
+    // Stable: within a burn count, run order (each lane's flight is its own, whatever its group).
+    waiting.sort_by_key(|(_, r)| r.plan.burn_count());
+    for same in waiting.chunk_by(|a, b| a.1.plan.burn_count() == b.1.plan.burn_count()) {
+        for group in same.chunks(LANES) {
+            fly_side_by_side(&mut rows, group);
         }
     }
     rows
+}
+
+/// Flies up to [`LANES`] ready runs of one burn count side by side into their rows.
+#[inline(always)]
+fn fly_side_by_side(rows: &mut [RunRecord], group: &[(usize, Ready)]) {
+    let mut draws: [Option<Dispersed<RunRng>>; LANES] = Default::default();
+    for (d, (i, r)) in draws.iter_mut().zip(group) {
+        *d = Some(dispersion(&r.spec, rows[*i].seed));
+    }
+    let mut lanes: Vec<Lane<'_, Dispersed<RunRng>>> = group
+        .iter()
+        .zip(draws.iter_mut().flatten())
+        .map(|((_, r), d)| Lane {
+            plan: &r.plan,
+            n_rad_s: r.n,
+            target: CircularTarget::new(orbit_radius_km(r.spec.altitude_km)),
+            perturb: d,
+        })
+        .collect();
+    let outcomes = maneuver::lanes::fly_two_body(&mut lanes);
+    drop(lanes);
+    for (l, (i, r)) in group.iter().enumerate() {
+        let rec = &mut rows[*i];
+        record_dispersion(rec, &r.spec, draws[l].as_ref().expect("drawn"));
+        record_outcome(rec, outcomes[l].expect("flown"));
+    }
 }
