@@ -622,22 +622,8 @@ pub fn coast_lanes(
 ) -> [Result<(), CoastError>; LANES] {
     let (r, v) = (s.r_km, s.v_kmps);
     let mut common = active;
-    let (mut inv_r0, mut alpha, mut q, mut ecos, mut esin, mut e2) = (
-        [0.0; LANES],
-        [0.0; LANES],
-        [0.0; LANES],
-        [0.0; LANES],
-        [0.0; LANES],
-        [0.0; LANES],
-    );
-    let (mut n, mut m, mut lo, mut hi, mut e_bound, mut d) = (
-        [0.0; LANES],
-        [0.0; LANES],
-        [0.0; LANES],
-        [0.0; LANES],
-        [0.0; LANES],
-        [0.0; LANES],
-    );
+    let [mut inv_r0, mut alpha, mut q, mut ecos, mut esin, mut e2] = [[0.0; LANES]; 6];
+    let [mut n, mut m, mut lo, mut hi, mut e_bound, mut d] = [[0.0; LANES]; 6];
     for l in 0..LANES {
         // `begin`, `Elliptic::start`: the same expressions in the same order.
         let r0 = (r[0][l] * r[0][l] + r[1][l] * r[1][l] + r[2][l] * r[2][l]).sqrt();
