@@ -4,12 +4,13 @@
 //! randomness has its own generator (xoshiro256++, fast enough to draw nine normals a burn), seeded by a
 //! SplitMix64 hash of the run's seed and the kind.
 
-use rand::rngs::Xoshiro256PlusPlus;
+use crate::random::Xoshiro256pp;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// The generator of one kind of randomness within a run.
-pub type RunRng = Xoshiro256PlusPlus;
+/// The generator of one kind of randomness within a run (`rand`'s xoshiro256++ stream, with its
+/// state in reach for side-by-side flights).
+pub type RunRng = Xoshiro256pp;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stream {
@@ -36,5 +37,5 @@ fn mix(mut z: u64) -> u64 {
 /// The generator of one kind of randomness of the run with seed `run_seed`.
 pub fn stream(run_seed: u64, which: Stream) -> RunRng {
     let key = mix(run_seed ^ mix((which as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)));
-    Xoshiro256PlusPlus::seed_from_u64(key)
+    Xoshiro256pp::seed_from_u64(key)
 }

@@ -778,3 +778,51 @@ burn_magnitude = 0.01
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+#[test]
+fn run_generator_is_rands_xoshiro256plusplus_and_lane_normals_are_rand_distrs() {
+    use rand::{Rng, SeedableRng};
+    use rand_distr::{Distribution, StandardNormal};
+    use rpod::physics::kepler::LANES;
+    use rpod::random::{LaneStreams, Xoshiro256pp};
+    // The run streams against rand's own generator, seed by seed (rand's published reference words
+    // are checked by rand itself).
+    for key in [0u64, 1, 7, 0x9e37_79b9_7f4a_7c15, u64::MAX] {
+        let mut ours = Xoshiro256pp::seed_from_u64(key);
+        let mut theirs = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(key);
+        for _ in 0..1000 {
+            assert_eq!(ours.next_u64(), theirs.next_u64(), "key {key}");
+        }
+        for _ in 0..1000 {
+            let (a, b): (f64, f64) = (
+                StandardNormal.sample(&mut ours),
+                StandardNormal.sample(&mut theirs),
+            );
+            assert_eq!(a.to_bits(), b.to_bits(), "key {key}");
+        }
+    }
+    // Side-by-side normals against StandardNormal on each lane's own stream, with lanes left out;
+    // 40 000 draws reach the ziggurat's slow paths (about 1 % of draws) hundreds of times.
+    let mut lanes = LaneStreams::default();
+    let mut solo: Vec<Xoshiro256pp> = (0..LANES as u64)
+        .map(|l| Xoshiro256pp::seed_from_u64(l + 40))
+        .collect();
+    for (l, g) in solo.iter().enumerate() {
+        lanes.set(l, g);
+    }
+    let mut pick = Xoshiro256pp::seed_from_u64(3);
+    let mut far = 0;
+    for _ in 0..40_000 / LANES {
+        let draw: [bool; LANES] = std::array::from_fn(|_| pick.next_u64() % 8 != 0);
+        let z = lanes.standard_normals(draw);
+        for l in 0..LANES {
+            if draw[l] {
+                let want: f64 = StandardNormal.sample(&mut solo[l]);
+                assert_eq!(z[l].to_bits(), want.to_bits());
+                far += (want.abs() > 2.5) as u32;
+            }
+            assert_eq!(lanes.get(l), solo[l]);
+        }
+    }
+    assert!(far > 200, "{far} draws past 2.5 sigma");
+}
