@@ -19,7 +19,6 @@ pub mod error;
 pub mod maneuver;
 pub mod manifest;
 pub mod physics;
-pub mod random;
 pub mod sweep;
 
 pub use error::{Error, InputError};

@@ -1,29 +1,29 @@
-//! Several dispersed runs flown side by side in two-body truth: [`fly`](super::fly) with the
-//! chasers' Kepler solves ([`kepler::coast_lanes`]) and the errors' normal deviates
-//! ([`LaneStreams`]) computed together, one vector lane a run. Each lane gives the same bits as its
-//! run flown alone; a lane that fails stops, the others go on.
+//! Several runs flown side by side in two-body truth: [`fly`](super::fly) with its chasers' Kepler
+//! solves computed together ([`kepler::coast_lanes`]), one vector lane a run. Each lane gives the
+//! same bits as its run flown alone; a lane that fails stops, the others go on.
 
 use super::truth::LegClock;
-use super::{Aim, Dispersed, Failure, Flight, Perturb, Plan, Transfers};
+use super::{Aim, Failure, Flight, Perturb, Plan, Transfers};
 use crate::physics::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
 use crate::physics::frames::{CircularFrame, CircularTarget};
 use crate::physics::kepler::{self, AngleHint, LANES, StateLanes};
 use crate::physics::{HillState, Vec3};
-use crate::random::{LaneStreams, Xoshiro256pp};
 
 /// One run of a side-by-side flight: its plan, the mean motion its guidance uses, its target, and
 /// its errors.
-pub struct Lane<'a> {
+pub struct Lane<'a, P: Perturb> {
     pub plan: &'a Plan,
     pub n_rad_s: f64,
     pub target: CircularTarget,
-    pub perturb: &'a mut Dispersed<Xoshiro256pp>,
+    pub perturb: &'a mut P,
 }
 
 /// Flies up to [`LANES`] plans of one burn count, as [`super::fly`] flies each over
 /// [`super::TwoBody`]; gives each lane's outcome, in order (`None` past `lanes.len()`).
 #[inline(always)]
-pub fn fly_two_body(lanes: &mut [Lane<'_>]) -> [Option<Result<Flight, Failure>>; LANES] {
+pub fn fly_two_body<P: Perturb>(
+    lanes: &mut [Lane<'_, P>],
+) -> [Option<Result<Flight, Failure>>; LANES] {
     let k = lanes.len();
     assert!((1..=LANES).contains(&k), "1 to {LANES} lanes");
     let burns = lanes[0].plan.burn_count();
@@ -63,35 +63,10 @@ pub fn fly_two_body(lanes: &mut [Lane<'_>]) -> [Option<Result<Flight, Failure>>;
         flights[l].burns = burns as u32;
         live[l] = true;
     }
-    // The lanes' navigation and execution streams, drawn side by side and handed back at the end.
-    let (mut nav, mut exec) = (LaneStreams::default(), LaneStreams::default());
-    let mut draws_nav = [false; LANES];
-    let mut draws_exec = [false; LANES];
-    for l in 0..k {
-        let d = &mut *lanes[l].perturb;
-        (draws_nav[l], draws_exec[l]) = (d.draws_nav(), d.draws_exec());
-        let (n, e) = d.streams();
-        nav.set(l, n);
-        exec.set(l, e);
-    }
     let mut t_now = [0.0; LANES];
     for j in 0..burns {
         if !live.iter().any(|l| *l) {
             break;
-        }
-        let mut z_nav = [[0.0; LANES]; 6];
-        let mut z_exec = [[0.0; LANES]; 3];
-        let nav_now: [bool; LANES] = std::array::from_fn(|l| live[l] && draws_nav[l]);
-        if nav_now.iter().any(|d| *d) {
-            for z in &mut z_nav {
-                *z = nav.standard_normals(nav_now);
-            }
-        }
-        let exec_now: [bool; LANES] = std::array::from_fn(|l| live[l] && draws_exec[l]);
-        if exec_now.iter().any(|d| *d) {
-            for z in &mut z_exec {
-                *z = exec.standard_normals(exec_now);
-            }
         }
         let mut aims = [Aim::Stop; LANES];
         let mut coasting = [false; LANES];
@@ -143,12 +118,7 @@ pub fn fly_two_body(lanes: &mut [Lane<'_>]) -> [Option<Result<Flight, Failure>>;
             if j + 1 == burns {
                 flights[l].miss_km = (state.rho_km - lane.plan.final_point_km()).norm();
             }
-            let seen = if draws_nav[l] {
-                lane.perturb
-                    .navigate_drawn(state, std::array::from_fn(|i| z_nav[i][l]))
-            } else {
-                lane.perturb.navigate(state)
-            };
+            let seen = lane.perturb.navigate(state);
             let wanted = match aims[l] {
                 Aim::Reach { rho_km, dt_s } => transfers[l]
                     .get(dt_s)
@@ -157,10 +127,6 @@ pub fn fly_two_body(lanes: &mut [Lane<'_>]) -> [Option<Result<Flight, Failure>>;
                 Aim::Stop => Ok(Vec3::ZERO),
             };
             let dv = match wanted {
-                Ok(w) if draws_exec[l] => lane.perturb.execute_drawn(
-                    w - seen.rhodot_kmps,
-                    Vec3::new(z_exec[0][l], z_exec[1][l], z_exec[2][l]),
-                ),
                 Ok(w) => lane.perturb.execute(w - seen.rhodot_kmps),
                 Err(f) => {
                     out[l] = Some(Err(f));
@@ -181,12 +147,8 @@ pub fn fly_two_body(lanes: &mut [Lane<'_>]) -> [Option<Result<Flight, Failure>>;
             flights[l].dv_max_kmps = flights[l].dv_max_kmps.max(m);
         }
     }
-    for l in 0..k {
-        let (n, e) = lanes[l].perturb.streams();
-        (*n, *e) = (nav.get(l), exec.get(l));
-        if live[l] {
-            out[l] = Some(Ok(flights[l]));
-        }
+    for l in (0..k).filter(|l| live[*l]) {
+        out[l] = Some(Ok(flights[l]));
     }
     out
 }

@@ -4,13 +4,12 @@
 //! randomness has its own generator (xoshiro256++, fast enough to draw nine normals a burn), seeded by a
 //! SplitMix64 hash of the run's seed and the kind.
 
-use crate::random::Xoshiro256pp;
+use rand::rngs::Xoshiro256PlusPlus;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// The generator of one kind of randomness within a run (`rand`'s xoshiro256++ stream, with its
-/// state in reach for side-by-side flights).
-pub type RunRng = Xoshiro256pp;
+/// The generator of one kind of randomness within a run.
+pub type RunRng = Xoshiro256PlusPlus;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stream {
@@ -37,5 +36,5 @@ fn mix(mut z: u64) -> u64 {
 /// The generator of one kind of randomness of the run with seed `run_seed`.
 pub fn stream(run_seed: u64, which: Stream) -> RunRng {
     let key = mix(run_seed ^ mix((which as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)));
-    Xoshiro256pp::seed_from_u64(key)
+    Xoshiro256PlusPlus::seed_from_u64(key)
 }
