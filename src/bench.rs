@@ -202,7 +202,7 @@ pub fn run_all(budget_s: f64) -> Vec<Measure> {
         out.push(Measure {
             name,
             ns,
-            unit: "one dispersed run, 16 burns, ideal included (as sweeps fly it, 4 side by side)",
+            unit: "one dispersed run, 16 burns, ideal included (as sweeps fly it, 8 side by side)",
             legs,
         });
     }

@@ -522,7 +522,7 @@ pub fn circular_state(mu: f64, r_km: f64, theta: f64) -> InertialState {
 }
 
 /// Runs flown side by side: [`coast_lanes`] propagates this many chasers at once.
-pub const LANES: usize = 4;
+pub const LANES: usize = 8;
 /// One number of each lane.
 pub type Lanes = [f64; LANES];
 

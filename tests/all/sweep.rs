@@ -542,7 +542,7 @@ altitude_km = 500
 #[test]
 fn dispatched_flights_equal_portable_flights_bit_for_bit() {
     // simulate_many runs the flights compiled for AVX2 and FMA where the core has them, and flies
-    // dispersed two-body runs side by side (groups of four that straddle cells of different burn
+    // dispersed two-body runs side by side (grouped by burn count across cells of different burn
     // counts); simulate flies each run alone, portable. Dispersed and nominal runs, circles that dip
     // below the surface at 500 km, intercepts with drawn starts (no coast before the first burn, long
     // legs), and CW truth: every row is the same.
