@@ -6,7 +6,7 @@
 //! on the manifest, so whole runs, shards and resumed runs write the same bytes.
 
 use crate::error::{Error, InputError, Result};
-use crate::manifest::{ENGINE_MARKER, Manifest};
+use crate::manifest::{Compression, ENGINE_MARKER, Manifest};
 use crate::sweep::run::RunRecord;
 use polars::prelude::*;
 use std::collections::BTreeSet;
@@ -162,7 +162,13 @@ impl Dataset {
     /// Writes one chunk's rows as a part file: to a temporary name, then renamed into place. The
     /// temporary name carries the chunk, so a resume can tell its own leftovers from a sibling shard's.
     /// `lists`: the manifest records every burn (`record_burns`), and the part has the list columns.
-    pub fn write_part(&self, chunk: u64, records: &[RunRecord], lists: bool) -> Result<()> {
+    pub fn write_part(
+        &self,
+        chunk: u64,
+        records: &[RunRecord],
+        lists: bool,
+        compression: Compression,
+    ) -> Result<()> {
         let mut df = runs_frame(records, lists)?;
         let tmp = self
             .runs_dir()
@@ -172,6 +178,7 @@ impl Dataset {
             &self.part_path(chunk),
             &mut df,
             Some(CHUNK_RUNS as usize),
+            compression,
         )
     }
 
@@ -236,22 +243,34 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 
 /// Writes a frame as one Parquet file, atomically.
 pub fn write_frame(path: &Path, df: &mut DataFrame) -> Result<()> {
-    write_parquet(&temporary_beside(path), path, df, None)
+    write_parquet(
+        &temporary_beside(path),
+        path,
+        df,
+        None,
+        Compression::default(),
+    )
 }
 
-/// Writes `df` (zstd level 1: as small as the default level 3 on these columns, and faster) to
-/// `tmp`, buffered, then renames it to `path`.
+/// Writes `df` to `tmp`, buffered, then renames it to `path`.
 fn write_parquet(
     tmp: &Path,
     path: &Path,
     df: &mut DataFrame,
     row_group: Option<usize>,
+    compression: Compression,
 ) -> Result<()> {
     let file = fs::File::create(tmp).map_err(|e| Error::io(tmp, e))?;
+    // zstd at level 1: as small as the default level 3 on these columns, and faster.
     let level = polars_parquet::write::ZstdLevel::try_new(1).expect("a valid zstd level");
     let mut buffered = std::io::BufWriter::with_capacity(1 << 20, file);
     ParquetWriter::new(&mut buffered)
-        .with_compression(ParquetCompression::Zstd(Some(level)))
+        .with_compression(match compression {
+            Compression::Snappy => ParquetCompression::Snappy,
+            Compression::Zstd => ParquetCompression::Zstd(Some(level)),
+            Compression::Lz4 => ParquetCompression::Lz4Raw,
+            Compression::None => ParquetCompression::Uncompressed,
+        })
         .with_row_group_size(row_group)
         .finish(df)?;
     std::io::Write::flush(&mut buffered).map_err(|e| Error::io(tmp, e))?;

@@ -251,9 +251,39 @@ pub struct Manifest {
     pub samples: u64,
     /// Write every burn's draws (navigation and execution errors) and Δv as list columns.
     pub record_burns: bool,
+    /// The part files' compression.
+    pub compression: Compression,
     pub scenarios: Vec<Scenario>,
     /// The manifest's own text, without any `[engine]` table a dataset copy carries.
     pub text: String,
+}
+
+/// How the part files are compressed (`compression`). Snappy by default: on these columns zstd
+/// level 1 is a tenth smaller and costs a sweep about 4 % of its speed on one core, 10 % on two.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Compression {
+    #[default]
+    Snappy,
+    Zstd,
+    Lz4,
+    None,
+}
+
+impl Compression {
+    pub const ALL: [Compression; 4] = [
+        Compression::Snappy,
+        Compression::Zstd,
+        Compression::Lz4,
+        Compression::None,
+    ];
+    pub fn name(self) -> &'static str {
+        match self {
+            Compression::Snappy => "snappy",
+            Compression::Zstd => "zstd",
+            Compression::Lz4 => "lz4",
+            Compression::None => "none",
+        }
+    }
 }
 
 /// Where a scenario's cells and runs sit among the manifest's.
@@ -350,6 +380,7 @@ impl Manifest {
         let mut seed = None;
         let mut samples = 1u64;
         let mut record_burns = false;
+        let mut compression = Compression::default();
         let mut raw_scenarios = None;
         for (k, v) in doc.get_ref().iter() {
             let key = k.get_ref().as_ref();
@@ -409,13 +440,26 @@ impl Manifest {
                         )
                     })?;
                 }
+                "compression" => {
+                    let s = v.get_ref().as_str();
+                    compression = Compression::ALL
+                        .into_iter()
+                        .find(|c| Some(c.name()) == s)
+                        .ok_or_else(|| {
+                            ctx.err(
+                                &span,
+                                key,
+                                "must be one of \"snappy\", \"zstd\", \"lz4\", \"none\"",
+                            )
+                        })?;
+                }
                 "scenario" => raw_scenarios = Some(v),
                 "engine" => {} // the engine's own notes in a dataset's copy
                 _ => {
                     return Err(ctx.err(
                         &span,
                         key,
-                        "unknown key (expected one of: name, description, seed, samples, record_burns, [[scenario]])",
+                        "unknown key (expected one of: name, description, seed, samples, record_burns, compression, [[scenario]])",
                     ));
                 }
             }
@@ -472,6 +516,7 @@ impl Manifest {
             seed,
             samples,
             record_burns,
+            compression,
             scenarios,
             text: own,
         };
@@ -535,6 +580,9 @@ impl Manifest {
         let mut s = format!("name={}\nseed={}\n", self.name, self.seed);
         if self.record_burns {
             s.push_str("record_burns=true\n");
+        }
+        if self.compression != Compression::default() {
+            let _ = writeln!(s, "compression={}", self.compression.name());
         }
         for sc in &self.scenarios {
             let _ = writeln!(s, "scenario {} samples={}", sc.index, sc.samples);

@@ -251,11 +251,11 @@ pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Rep
 
     let (tx, rx) = std::sync::mpsc::sync_channel::<(u64, Vec<RunRecord>)>(1);
     let writer_ds = ds.clone();
-    let lists = m.record_burns;
+    let (lists, compression) = (m.record_burns, m.compression);
     let writer = std::thread::spawn(move || -> Result<(u64, u64, u64)> {
         let (mut runs, mut failed, mut legs) = (0u64, 0u64, 0u64);
         for (chunk, records) in rx {
-            writer_ds.write_part(chunk, &records, lists)?;
+            writer_ds.write_part(chunk, &records, lists, compression)?;
             runs += records.len() as u64;
             failed += records.iter().filter(|r| !r.ok()).count() as u64;
             legs += records

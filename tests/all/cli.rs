@@ -94,6 +94,13 @@ fn unknown_keys_and_values() {
         "unknown key",
     );
     refused(
+        "unknown-compression",
+        &format!("compression = \"gzip\"\n{GOOD}"),
+        Some(1),
+        "compression",
+        "one of \"snappy\"",
+    );
+    refused(
         "unknown-maneuver",
         &with("maneuver = \"nmc\"", "maneuver = \"spiral\""),
         Some(4),

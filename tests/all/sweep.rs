@@ -778,3 +778,23 @@ burn_magnitude = 0.01
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+#[test]
+fn every_compression_reads_back_the_same_rows() {
+    // The codec changes the bytes on disk, never a value: each dataset reads back equal to the
+    // default (snappy) one, nulls, strings and all.
+    let base = tmpdir("codec-snappy");
+    run_into(&manifest(DETERMINISM), &base, 2, Shard::WHOLE, false);
+    let want = Dataset::new(&base).read_runs().unwrap();
+    assert!(want.height() > 100);
+    for codec in ["zstd", "lz4", "none"] {
+        let out = tmpdir(&format!("codec-{codec}"));
+        let m = manifest(&format!("compression = \"{codec}\"\n{DETERMINISM}"));
+        run_into(&m, &out, 2, Shard::WHOLE, false);
+        let got = Dataset::new(&out).read_runs().unwrap();
+        assert!(got.equals_missing(&want), "{codec}: rows differ");
+        let part = std::fs::read(Dataset::new(&out).part_path(0)).unwrap();
+        let snappy = std::fs::read(Dataset::new(&base).part_path(0)).unwrap();
+        assert_ne!(part, snappy, "{codec}: the same bytes as snappy");
+    }
+}
