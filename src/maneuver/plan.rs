@@ -116,7 +116,11 @@ impl Plan {
             } => {
                 // The angle of waypoint k modulo a revolution: the last one is exactly the first.
                 let k = k % impulses as usize;
-                let (s, c) = libm::sincos(TAU * k as f64 / impulses as f64);
+                let (s, c) = match k {
+                    0 => (0.0, 1.0), // libm's sincos(0), without the call
+                    1 => circle_steps(impulses)[0],
+                    _ => libm::sincos(TAU * k as f64 / impulses as f64),
+                };
                 let along = if kind == ManeuverKind::Nmc {
                     -2.0
                 } else {
@@ -205,6 +209,26 @@ impl Plan {
     }
 }
 
+thread_local! {
+    /// The last impulse count's [`circle_steps`]: a sweep's runs come cell by cell.
+    static STEPS: std::cell::Cell<Option<(u32, [(f64, f64); 2])>> = const { std::cell::Cell::new(None) };
+}
+
+/// sin and cos of 2π/N and 2·2π/N, the angles of a circle's first two waypoints (libm's, computed
+/// once for each impulse count in a row).
+#[inline(always)]
+fn circle_steps(impulses: u32) -> [(f64, f64); 2] {
+    if let Some((n, v)) = STEPS.get() {
+        if n == impulses {
+            return v;
+        }
+    }
+    let d = TAU / impulses as f64;
+    let v = [libm::sincos(d), libm::sincos(2.0 * d)];
+    STEPS.set(Some((impulses, v)));
+    v
+}
+
 /// The burns of a plan in order, as [`Plan::burn`] gives them, but stepping a circle's waypoint angle
 /// by angle addition instead of a libm call a burn.
 pub struct Schedule<'a> {
@@ -220,8 +244,8 @@ impl Plan {
     pub fn schedule(&self) -> Schedule<'_> {
         let (step, aim) = match *self {
             Plan::Circle { impulses, .. } => {
-                let d = TAU / impulses as f64;
-                (libm::sincos(d), libm::sincos(2.0 * d))
+                let [step, aim] = circle_steps(impulses);
+                (step, aim)
             }
             Plan::Intercept { .. } => ((0.0, 1.0), (0.0, 1.0)),
         };
