@@ -209,9 +209,12 @@ impl Plan {
     }
 }
 
+/// An impulse count and its [`circle_steps`].
+type Steps = Option<(u32, [(f64, f64); 2])>;
+
 thread_local! {
     /// The last impulse count's [`circle_steps`]: a sweep's runs come cell by cell.
-    static STEPS: std::cell::Cell<Option<(u32, [(f64, f64); 2])>> = const { std::cell::Cell::new(None) };
+    static STEPS: std::cell::Cell<Steps> = const { std::cell::Cell::new(None) };
 }
 
 /// sin and cos of 2π/N and 2·2π/N, the angles of a circle's first two waypoints (libm's, computed
