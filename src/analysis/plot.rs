@@ -148,7 +148,7 @@ where
         y0 = 0.0;
     }
     let mut chart = ChartBuilder::on(area)
-        .caption(&p.title, ("sans-serif", 18))
+        .caption(&p.title, ("sans-serif", fitted(area, &p.title, 18.0)))
         .margin(10)
         .x_label_area_size(42)
         .y_label_area_size(62)
@@ -256,6 +256,16 @@ where
     Ok(())
 }
 
+/// The font size, at most `size`, at which `text` fits the width of `area` (a title is one line, and
+/// plotters clips it at the edges).
+fn fitted<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, text: &str, size: f64) -> f64 {
+    let width = area.dim_in_pixel().0 as f64 - 16.0;
+    match area.estimate_text_size(text, &TextStyle::from(("sans-serif", size).into_font())) {
+        Ok((w, _)) if w as f64 > width => (size * width / w as f64).max(10.0),
+        _ => size,
+    }
+}
+
 fn render<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     title: &str,
@@ -269,7 +279,8 @@ where
     let root = if title.is_empty() {
         root
     } else {
-        root.titled(title, ("sans-serif", 22))
+        let size = fitted(&root, title, 22.0);
+        root.titled(title, ("sans-serif", size))
             .map_err(|e| e.to_string())?
     };
     let rows = panels.len().div_ceil(cols);
@@ -322,6 +333,19 @@ struct SummaryRows {
     n: Vec<Option<f64>>,
     cell: Vec<Option<f64>>,
     group: Vec<String>,
+    /// Each row's group as a title shows it.
+    label: Vec<String>,
+}
+
+impl SummaryRows {
+    /// The title text of group `g`.
+    fn label<'a>(&'a self, g: &'a str) -> &'a str {
+        self.group
+            .iter()
+            .position(|x| x == g)
+            .map(|i| self.label[i].as_str())
+            .unwrap_or(g)
+    }
 }
 
 fn rows(summary: &DataFrame) -> Result<SummaryRows> {
@@ -339,25 +363,38 @@ fn rows(summary: &DataFrame) -> Result<SummaryRows> {
     let group = (0..summary.height())
         .map(|i| {
             let mut s = format!(
-                "{} km altitude{}",
+                "{} altitude{}",
                 altitude[i]
-                    .map(|a| format!("{a}"))
+                    .map(|a| format!("{a} km"))
                     .unwrap_or("drawn".into()),
                 match truth[i].as_deref() {
                     Some("two-body") | None => String::new(),
                     Some(t) => format!(", {t} truth"),
                 }
             );
+            let mut label = s.clone();
+            let mut dispersed = false;
             for (c, v) in disp.iter().zip(&extra) {
                 if let Some(x) = v[i].filter(|x| *x != 0.0) {
                     if (*c != "revolutions" || x != 1.0) && *c != "span_s" {
                         s.push_str(&format!(", {c} {x}"));
+                        if *c == "revolutions" {
+                            label.push_str(&format!(", {x} revolutions"));
+                        } else {
+                            dispersed = true;
+                        }
                     }
                 }
             }
-            s
+            // Titles name the dispersions only as such: eight sigmas do not fit a title's line
+            // (the manifest and the file name tell them apart).
+            if dispersed {
+                label.push_str(", dispersed");
+            }
+            (s, label)
         })
-        .collect();
+        .collect::<Vec<_>>();
+    let (group, label) = group.into_iter().unzip();
     Ok(SummaryRows {
         maneuver: strings(summary, "maneuver")?,
         size: f64s(summary, "size_km")?,
@@ -371,6 +408,7 @@ fn rows(summary: &DataFrame) -> Result<SummaryRows> {
         n: f64s(summary, "n_ok")?,
         cell: f64s(summary, "cell")?,
         group,
+        label,
     })
 }
 
@@ -444,7 +482,10 @@ pub fn plot_dataset(ds: &Dataset, summary: &DataFrame, trends: &[Trend]) -> Resu
         let lines = circle_lines(&r, g, (0.0, f64::INFINITY), &r.dv);
         if !lines.is_empty() {
             let panel = Panel {
-                title: format!("Total Δv, NMC (solid) and forced circle (dashed), {g}"),
+                title: format!(
+                    "Total Δv, NMC (solid) and forced circle (dashed), {}",
+                    r.label(g)
+                ),
                 x_label: "size (km)".into(),
                 y_label: "total Δv (m/s)".into(),
                 log_x: true,
@@ -463,7 +504,10 @@ pub fn plot_dataset(ds: &Dataset, summary: &DataFrame, trends: &[Trend]) -> Resu
             if lines.iter().any(|l| l.points.len() >= 2) {
                 let panel = Panel {
                     // As long as Figure 2's title at most: a longer one is clipped at 560 px.
-                    title: format!("Δv, 500–1000 km: NMC (solid), forced circle (dashed), {g}"),
+                    title: format!(
+                        "Δv, 500–1000 km: NMC (solid), forced circle (dashed), {}",
+                        r.label(g)
+                    ),
                     x_label: "size (km)".into(),
                     y_label: "total Δv (m/s)".into(),
                     lines,
@@ -540,7 +584,7 @@ pub fn plot_dataset(ds: &Dataset, summary: &DataFrame, trends: &[Trend]) -> Resu
         if !panels.is_empty() {
             written.extend(save(
                 &dir.join(format!("fig4-intercepts{suffix}")),
-                &format!("Intercept Δv, {g}"),
+                &format!("Intercept Δv, {}", r.label(g)),
                 &panels,
                 2,
             )?);
@@ -624,7 +668,7 @@ pub fn plot_dataset(ds: &Dataset, summary: &DataFrame, trends: &[Trend]) -> Resu
         if !panels.is_empty() {
             written.extend(save(
                 &dir.join(format!("mismatch-power-law{suffix}")),
-                &format!("Cost of the model mismatch, {g}"),
+                &format!("Cost of the model mismatch, {}", r.label(g)),
                 &panels,
                 2,
             )?);
