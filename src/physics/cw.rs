@@ -148,17 +148,6 @@ impl CwTransfer {
         ))
     }
 
-    /// The numbers [`Self::departure_velocity`] multiplies by, where cross-track motion can be
-    /// steered: Φrr's (0,0), (1,0) and (2,2), the in-plane inverse by rows, and the cross-track one.
-    #[inline(always)]
-    pub fn targeting_coefficients(&self) -> Option<[f64; 8]> {
-        let (rr, i) = (&self.stm.rr.0, &self.inv_inplane);
-        let kz = self.inv_z?;
-        Some([
-            rr[0][0], rr[1][0], rr[2][2], i[0][0], i[0][1], i[1][0], i[1][1], kz,
-        ])
-    }
-
     /// The CW velocity on arrival for a departure from `rho0_km` with `v0_kmps`.
     pub fn arrival_velocity(&self, rho0_km: Vec3, v0_kmps: Vec3) -> Vec3 {
         self.stm.vr.mul_vec(rho0_km) + self.stm.vv.mul_vec(v0_kmps)

@@ -4,7 +4,6 @@
 //! y = z × x (along-track). The relative velocity is the derivative seen in the rotating frame.
 
 use super::consts::MU_EARTH_KM3_S2;
-use super::kepler::{LANES, Lanes, StateLanes};
 use super::vec3::Vec3;
 
 /// A spacecraft's position and velocity in the Earth-centred inertial frame.
@@ -222,70 +221,5 @@ impl CircularFrame {
                 u.z,
             ),
         }
-    }
-}
-
-/// [`CircularFrame`]s of [`LANES`] targets, component by component: the same conversions for every
-/// lane at once.
-#[derive(Clone, Copy, Debug)]
-pub struct CircularFrameLanes {
-    sin: Lanes,
-    cos: Lanes,
-    radius_km: Lanes,
-    speed_kmps: Lanes,
-    n_rad_s: Lanes,
-}
-
-impl CircularFrameLanes {
-    pub fn new(frames: &[CircularFrame; LANES]) -> Self {
-        CircularFrameLanes {
-            sin: std::array::from_fn(|l| frames[l].sin),
-            cos: std::array::from_fn(|l| frames[l].cos),
-            radius_km: std::array::from_fn(|l| frames[l].radius_km),
-            speed_kmps: std::array::from_fn(|l| frames[l].speed_kmps),
-            n_rad_s: std::array::from_fn(|l| frames[l].n_rad_s),
-        }
-    }
-
-    /// Lane `l`'s frame, advanced as [`CircularFrame::advanced`] does.
-    #[inline(always)]
-    pub fn advance(&mut self, l: usize, ds: f64, dc: f64) {
-        let (s, c) = (self.sin[l], self.cos[l]);
-        self.sin[l] = s * dc + c * ds;
-        self.cos[l] = c * dc - s * ds;
-    }
-
-    /// [`CircularFrame::to_hill`] of every lane: position and velocity, each by axis.
-    #[inline(always)]
-    pub fn to_hill(&self, chaser: &StateLanes) -> ([Lanes; 3], [Lanes; 3]) {
-        let (r, v) = (&chaser.r_km, &chaser.v_kmps);
-        let (mut rho, mut rhodot) = ([[0.0; LANES]; 3], [[0.0; LANES]; 3]);
-        for l in 0..LANES {
-            let (s, c, n) = (self.sin[l], self.cos[l], self.n_rad_s[l]);
-            let dx = r[0][l] - self.radius_km[l] * c;
-            let dy = r[1][l] - self.radius_km[l] * s;
-            let ux = v[0][l] + self.speed_kmps[l] * s + n * dy;
-            let uy = v[1][l] - self.speed_kmps[l] * c - n * dx;
-            rho[0][l] = c * dx + s * dy;
-            rho[1][l] = c * dy - s * dx;
-            rho[2][l] = r[2][l];
-            rhodot[0][l] = c * ux + s * uy;
-            rhodot[1][l] = c * uy - s * ux;
-            rhodot[2][l] = v[2][l];
-        }
-        (rho, rhodot)
-    }
-
-    /// [`CircularFrame::vector_to_inertial`] of every lane.
-    #[inline(always)]
-    pub fn vector_to_inertial(&self, h: &[Lanes; 3]) -> [Lanes; 3] {
-        let mut out = [[0.0; LANES]; 3];
-        for l in 0..LANES {
-            let (s, c) = (self.sin[l], self.cos[l]);
-            out[0][l] = c * h[0][l] - s * h[1][l];
-            out[1][l] = s * h[0][l] + c * h[1][l];
-            out[2][l] = h[2][l];
-        }
-        out
     }
 }

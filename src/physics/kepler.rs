@@ -558,29 +558,15 @@ impl StateLanes {
     }
 }
 
-/// The short-angle sine and cosine of [`near_sincos`] for every lane, as `(sin, cos, in range)`: the
-/// five-term series below 1e-2 and the eight-term one below 0.25, chosen lane by lane.
+/// [`near_sincos`] of every lane, as `(sin, cos, in range)`; out of range (where `near_sincos` gives
+/// `None`) the sine and cosine are zero.
 #[inline(always)]
 fn near_sincos_lanes(d: &Lanes) -> (Lanes, Lanes, [bool; LANES]) {
     let (mut s, mut c, mut ok) = ([0.0; LANES], [0.0; LANES], [false; LANES]);
-    // Every lane takes both series and the choice is a select, which vectorizes; the arithmetic is
-    // `near_sincos`'s, term for term.
     for l in 0..LANES {
-        let d = d[l];
-        let d2 = d * d;
-        let s5 = d * (S[0] + d2 * (S[1] + d2 * (S[2] + d2 * (S[3] + d2 * S[4]))));
-        let c5 = C[0] + d2 * (C[1] + d2 * (C[2] + d2 * (C[3] + d2 * C[4])));
-        let mut s8 = 0.0;
-        let mut c8 = 0.0;
-        for k in (0..8).rev() {
-            s8 = s8 * d2 + S[k];
-            c8 = c8 * d2 + C[k];
+        if let Some((sl, cl)) = near_sincos(d[l]) {
+            (s[l], c[l], ok[l]) = (sl, cl, true);
         }
-        s8 *= d;
-        let small = d.abs() < 1e-2;
-        s[l] = if small { s5 } else { s8 };
-        c[l] = if small { c5 } else { c8 };
-        ok[l] = d.abs() < 0.25;
     }
     (s, c, ok)
 }
