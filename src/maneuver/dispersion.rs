@@ -129,13 +129,15 @@ impl<R: Rng> Perturb for Dispersed<R> {
 
     #[inline(always)]
     fn navigate(&mut self, truth: HillState) -> HillState {
-        if !self.draws_nav() {
-            self.burns_seen += 1;
+        self.burns_seen += 1;
+        if self.nav_pos_km == 0.0 && self.nav_vel_kmps == 0.0 {
             return truth;
         }
-        let p = normal3(&mut self.rng_nav, 1.0);
-        let v = normal3(&mut self.rng_nav, 1.0);
-        self.navigate_drawn(truth, [p.x, p.y, p.z, v.x, v.y, v.z])
+        let dp = normal3(&mut self.rng_nav, self.nav_pos_km);
+        let dv = normal3(&mut self.rng_nav, self.nav_vel_kmps);
+        self.nav_pos_sq_km2 += dp.norm2();
+        self.nav_vel_sq_km2s2 += dv.norm2();
+        HillState::new(truth.rho_km + dp, truth.rhodot_kmps + dv)
     }
 
     #[inline(always)]
@@ -143,40 +145,9 @@ impl<R: Rng> Perturb for Dispersed<R> {
         if !self.exec {
             return commanded_kmps;
         }
-        let z = normal3(&mut self.rng_exec, 1.0);
-        self.execute_drawn(commanded_kmps, z)
-    }
-}
-
-impl<R: Rng> Dispersed<R> {
-    /// Whether navigation draws (six standard normals a burn, from the navigation stream).
-    pub(crate) fn draws_nav(&self) -> bool {
-        !(self.nav_pos_km == 0.0 && self.nav_vel_kmps == 0.0)
-    }
-    /// Whether execution draws (three standard normals a burn, from the execution stream).
-    pub(crate) fn draws_exec(&self) -> bool {
-        self.exec
-    }
-    pub(crate) fn streams(&mut self) -> (&mut R, &mut R) {
-        (&mut self.rng_nav, &mut self.rng_exec)
-    }
-
-    /// [`Perturb::navigate`] given its six standard normals (position, then velocity).
-    #[inline(always)]
-    pub(crate) fn navigate_drawn(&mut self, truth: HillState, z: [f64; 6]) -> HillState {
-        self.burns_seen += 1;
-        let dp = Vec3::new(z[0], z[1], z[2]) * self.nav_pos_km;
-        let dv = Vec3::new(z[3], z[4], z[5]) * self.nav_vel_kmps;
-        self.nav_pos_sq_km2 += dp.norm2();
-        self.nav_vel_sq_km2s2 += dv.norm2();
-        HillState::new(truth.rho_km + dp, truth.rhodot_kmps + dv)
-    }
-
-    /// [`Perturb::execute`] given its isotropic standard normal `z`.
-    #[inline(always)]
-    pub(crate) fn execute_drawn(&mut self, commanded_kmps: Vec3, z: Vec3) -> Vec3 {
         // Gates: sigma_along along the burn, sigma_perp on each perpendicular axis. The projections of
         // one isotropic standard normal give all three independent components without building a basis.
+        let z = normal3(&mut self.rng_exec, 1.0);
         let mag = commanded_kmps.norm();
         let (a, b) = (self.mag_prop * mag, self.point_prop_rad * mag);
         let s_along = (self.mag_fixed_kmps * self.mag_fixed_kmps + a * a).sqrt();

@@ -4,27 +4,27 @@
 //! run flown alone; a lane that fails stops, the others go on.
 
 use super::truth::LegClock;
-use super::{Aim, Dispersed, Failure, Flight, Perturb, Plan, Transfers};
+use super::{Aim, Failure, Flight, Perturb, Plan, Transfers};
 use crate::physics::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
 use crate::physics::frames::{CircularFrame, CircularTarget};
 use crate::physics::kepler::{self, AngleHint, LANES, StateLanes};
 use crate::physics::{HillState, Vec3};
-use rand::Rng;
-use rand_distr::{Distribution, StandardNormal};
 
 /// One run of a side-by-side flight: its plan, the mean motion its guidance uses, its target, and
 /// its errors.
-pub struct Lane<'a, R: Rng> {
+pub struct Lane<'a, P: Perturb> {
     pub plan: &'a Plan,
     pub n_rad_s: f64,
     pub target: CircularTarget,
-    pub perturb: &'a mut Dispersed<R>,
+    pub perturb: &'a mut P,
 }
 
 /// Flies up to [`LANES`] plans of one burn count, as [`super::fly`] flies each over
 /// [`super::TwoBody`]; gives each lane's outcome, in order (`None` past `lanes.len()`).
 #[inline(always)]
-pub fn fly_two_body<R: Rng>(lanes: &mut [Lane<'_, R>]) -> [Option<Result<Flight, Failure>>; LANES] {
+pub fn fly_two_body<P: Perturb>(
+    lanes: &mut [Lane<'_, P>],
+) -> [Option<Result<Flight, Failure>>; LANES] {
     let k = lanes.len();
     assert!((1..=LANES).contains(&k), "1 to {LANES} lanes");
     let burns = lanes[0].plan.burn_count();
@@ -64,36 +64,10 @@ pub fn fly_two_body<R: Rng>(lanes: &mut [Lane<'_, R>]) -> [Option<Result<Flight,
         flights[l].burns = burns as u32;
         live[l] = true;
     }
-    let mut draws_nav = [false; LANES];
-    let mut draws_exec = [false; LANES];
-    for l in 0..k {
-        let d = &*lanes[l].perturb;
-        (draws_nav[l], draws_exec[l]) = (d.draws_nav(), d.draws_exec());
-    }
     let mut t_now = [0.0; LANES];
     for j in 0..burns {
         if !live.iter().any(|l| *l) {
             break;
-        }
-        let mut z_nav = [[0.0; LANES]; 6];
-        let mut z_exec = [[0.0; LANES]; 3];
-        // Each lane's normals from its own streams (they do not depend on the state, so the core
-        // overlaps them with the flight's chains).
-        for l in 0..k {
-            if !live[l] {
-                continue;
-            }
-            let (nav, exec) = lanes[l].perturb.streams();
-            if draws_nav[l] {
-                for z in &mut z_nav {
-                    z[l] = StandardNormal.sample(&mut *nav);
-                }
-            }
-            if draws_exec[l] {
-                for z in &mut z_exec {
-                    z[l] = StandardNormal.sample(&mut *exec);
-                }
-            }
         }
         let mut aims = [Aim::Stop; LANES];
         let mut coasting = [false; LANES];
@@ -145,12 +119,7 @@ pub fn fly_two_body<R: Rng>(lanes: &mut [Lane<'_, R>]) -> [Option<Result<Flight,
             if j + 1 == burns {
                 flights[l].miss_km = (state.rho_km - lanes[l].plan.final_point_km()).norm();
             }
-            let d = &mut *lanes[l].perturb;
-            seen[l] = if draws_nav[l] {
-                d.navigate_drawn(state, std::array::from_fn(|i| z_nav[i][l]))
-            } else {
-                d.navigate(state)
-            };
+            seen[l] = lanes[l].perturb.navigate(state);
         }
         let mut wanted = [Vec3::ZERO; LANES];
         for l in 0..k {
@@ -172,13 +141,7 @@ pub fn fly_two_body<R: Rng>(lanes: &mut [Lane<'_, R>]) -> [Option<Result<Flight,
         }
         let mut dv = [Vec3::ZERO; LANES];
         for l in (0..k).filter(|l| live[*l]) {
-            let d = &mut *lanes[l].perturb;
-            let cmd = wanted[l] - seen[l].rhodot_kmps;
-            dv[l] = if draws_exec[l] {
-                d.execute_drawn(cmd, Vec3::new(z_exec[0][l], z_exec[1][l], z_exec[2][l]))
-            } else {
-                d.execute(cmd)
-            };
+            dv[l] = lanes[l].perturb.execute(wanted[l] - seen[l].rhodot_kmps);
         }
         for l in 0..k {
             if !live[l] {

@@ -544,7 +544,7 @@ fn fly_side_by_side(rows: &mut [RunRecord], group: &[(usize, Ready)]) {
     for (d, (i, r)) in draws.iter_mut().zip(group) {
         *d = Some(dispersion(&r.spec, rows[*i].seed));
     }
-    let mut lanes: Vec<Lane<'_, RunRng>> = group
+    let mut lanes: Vec<Lane<'_, Dispersed<RunRng>>> = group
         .iter()
         .zip(draws.iter_mut().flatten())
         .map(|((_, r), d)| Lane {
