@@ -64,7 +64,6 @@ pub fn fly_two_body<P: Perturb>(
         flights[l].burns = burns as u32;
         live[l] = true;
     }
-    let mut t_now = [0.0; LANES];
     for j in 0..burns {
         if !live.iter().any(|l| *l) {
             break;
@@ -81,7 +80,7 @@ pub fn fly_two_body<P: Perturb>(
         for l in (0..k).filter(|l| live[*l]) {
             let (t_s, aim) = schedules[l].next().expect("one entry a burn");
             aims[l] = aim;
-            if t_s > t_now[l] {
+            if t_s > clocks[l].t_s {
                 (dt[l], hints[l]) = clocks[l].step_to(t_s, lanes[l].target.mean_motion_rad_s);
                 coasting[l] = true;
                 t_next[l] = t_s;
@@ -100,7 +99,6 @@ pub fn fly_two_body<P: Perturb>(
                 match ends[l] {
                     Ok(()) => {
                         clocks[l].t_s = t_next[l];
-                        t_now[l] = t_next[l];
                         frames[l] = frames[l].advanced(hints[l].sin, hints[l].cos);
                     }
                     Err(e) => {
