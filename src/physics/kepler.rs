@@ -312,33 +312,31 @@ fn finish(
     }
 }
 
-// Taylor coefficients of sin x / x and cos x in x^2 (1/3!, 1/5!, ... multiplied in: a division by a
-// constant is not folded).
-const S: [f64; 8] = [
-    1.0,
-    -1.0 / 6.0,
-    1.0 / 120.0,
-    -1.0 / 5040.0,
-    1.0 / 362880.0,
-    -1.0 / 39916800.0,
-    1.0 / 6227020800.0,
-    -1.0 / 1307674368000.0,
-];
-const C: [f64; 8] = [
-    1.0,
-    -0.5,
-    1.0 / 24.0,
-    -1.0 / 720.0,
-    1.0 / 40320.0,
-    -1.0 / 3628800.0,
-    1.0 / 479001600.0,
-    -1.0 / 87178291200.0,
-];
-
 /// sin and cos of a short angle by their series, exact to rounding (the next terms are below 1e-20
 /// of the result): five terms below 1e-2, eight below 0.25, else `None` (a libm call is cheaper).
 #[inline(always)]
 fn near_sincos(d: f64) -> Option<(f64, f64)> {
+    // Taylor coefficients 1/3!, 1/5!, ... multiplied in: a division by a constant is not folded.
+    const S: [f64; 8] = [
+        1.0,
+        -1.0 / 6.0,
+        1.0 / 120.0,
+        -1.0 / 5040.0,
+        1.0 / 362880.0,
+        -1.0 / 39916800.0,
+        1.0 / 6227020800.0,
+        -1.0 / 1307674368000.0,
+    ];
+    const C: [f64; 8] = [
+        1.0,
+        -0.5,
+        1.0 / 24.0,
+        -1.0 / 720.0,
+        1.0 / 40320.0,
+        -1.0 / 3628800.0,
+        1.0 / 479001600.0,
+        -1.0 / 87178291200.0,
+    ];
     let d2 = d * d;
     if d.abs() < 1e-2 {
         let s = d * (S[0] + d2 * (S[1] + d2 * (S[2] + d2 * (S[3] + d2 * S[4]))));
@@ -526,8 +524,8 @@ pub const LANES: usize = 8;
 /// One number of each lane.
 pub type Lanes = [f64; LANES];
 
-/// Inertial states of [`LANES`] spacecraft, component by component (so that one vector instruction
-/// works on every lane).
+/// Inertial states of [`LANES`] spacecraft, component by component (each lane's arithmetic beside
+/// the others', which the core overlaps).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StateLanes {
     pub r_km: [Lanes; 3],
