@@ -38,9 +38,7 @@ impl Failure {
             Failure::NonFinite { .. } => "non-finite",
         }
     }
-}
 
-impl Failure {
     /// The failure of leg `leg` whose coast failed so.
     pub(crate) fn of_coast(e: CoastError, leg: usize) -> Failure {
         match e {
