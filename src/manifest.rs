@@ -446,11 +446,8 @@ impl Manifest {
                         .into_iter()
                         .find(|c| Some(c.name()) == s)
                         .ok_or_else(|| {
-                            ctx.err(
-                                &span,
-                                key,
-                                "must be one of \"snappy\", \"zstd\", \"lz4\", \"none\"",
-                            )
+                            let names = Compression::ALL.map(|c| format!("\"{}\"", c.name()));
+                            ctx.err(&span, key, format!("must be one of {}", names.join(", ")))
                         })?;
                 }
                 "scenario" => raw_scenarios = Some(v),

@@ -503,7 +503,6 @@ pub fn plot_dataset(ds: &Dataset, summary: &DataFrame, trends: &[Trend]) -> Resu
             let lines = circle_lines(&r, g, (500.0, 1000.0), &r.dv);
             if lines.iter().any(|l| l.points.len() >= 2) {
                 let panel = Panel {
-                    // As long as Figure 2's title at most: a longer one is clipped at 560 px.
                     title: format!(
                         "Δv, 500–1000 km: NMC (solid), forced circle (dashed), {}",
                         r.label(g)
