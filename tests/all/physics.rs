@@ -177,7 +177,6 @@ fn side_by_side_coasts_equal_single_coasts_bit_for_bit() {
     let (mut fast, mut below) = (0, 0);
     for round in 0..3000 {
         let mut s = kepler::StateLanes::default();
-        let mut singles = [InertialState::default(); kepler::LANES];
         let mut dt = [0.0; kepler::LANES];
         let mut hint = [kepler::AngleHint::new(0.0); kepler::LANES];
         let mut active = [true; kepler::LANES];
@@ -217,7 +216,6 @@ fn side_by_side_coasts_equal_single_coasts_bit_for_bit() {
             hint[l] = kepler::AngleHint::new(n * dt[l] * (1.0 + rng.uniform(-off, off)));
             active[l] = rng.uniform(0.0, 1.0) < 0.9;
             s.set(l, &s0);
-            singles[l] = s0;
         }
         let floor = 6378.0;
         let before = s;
@@ -227,7 +225,7 @@ fn side_by_side_coasts_equal_single_coasts_bit_for_bit() {
                 assert_eq!(s.get(l), before.get(l));
                 continue;
             }
-            let one = kepler::coast(MU, &singles[l], dt[l], Some(hint[l]), floor);
+            let one = kepler::coast(MU, &before.get(l), dt[l], Some(hint[l]), floor);
             assert_eq!(out[l], one.map(|_| ()), "round {round} lane {l}");
             match one {
                 Ok(end) => {
