@@ -13,6 +13,8 @@ use std::collections::BTreeSet;
 use std::fs;
 use std::path::{Path, PathBuf};
 
+mod part;
+
 /// Runs per part file (and per row group).
 pub const CHUNK_RUNS: u64 = 8192;
 
@@ -169,17 +171,17 @@ impl Dataset {
         lists: bool,
         compression: Compression,
     ) -> Result<()> {
-        let mut df = runs_frame(records, lists)?;
+        let df = runs_frame(records, lists)?;
         let tmp = self
             .runs_dir()
             .join(format!(".tmp-{chunk:06}-{}", std::process::id()));
-        write_parquet(
-            &tmp,
-            &self.part_path(chunk),
-            &mut df,
-            Some(CHUNK_RUNS as usize),
-            compression,
-        )
+        let path = self.part_path(chunk);
+        let file = fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        let mut buffered = std::io::BufWriter::with_capacity(1 << 20, file);
+        part::write(&mut buffered, &df, parquet_compression(compression).into())?;
+        std::io::Write::flush(&mut buffered).map_err(|e| Error::io(&tmp, e))?;
+        drop(buffered);
+        fs::rename(&tmp, &path).map_err(|e| Error::io(&path, e))
     }
 
     /// All runs present, as a lazy frame (ordered by run).
@@ -243,39 +245,26 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 
 /// Writes a frame as one Parquet file, atomically.
 pub fn write_frame(path: &Path, df: &mut DataFrame) -> Result<()> {
-    write_parquet(
-        &temporary_beside(path),
-        path,
-        df,
-        None,
-        Compression::default(),
-    )
-}
-
-/// Writes `df` to `tmp`, buffered, then renames it to `path`.
-fn write_parquet(
-    tmp: &Path,
-    path: &Path,
-    df: &mut DataFrame,
-    row_group: Option<usize>,
-    compression: Compression,
-) -> Result<()> {
-    let file = fs::File::create(tmp).map_err(|e| Error::io(tmp, e))?;
-    // zstd at level 1: as small as the default level 3 on these columns, and faster.
-    let level = polars_parquet::write::ZstdLevel::try_new(1).expect("a valid zstd level");
+    let tmp = temporary_beside(path);
+    let file = fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
     let mut buffered = std::io::BufWriter::with_capacity(1 << 20, file);
     ParquetWriter::new(&mut buffered)
-        .with_compression(match compression {
-            Compression::Snappy => ParquetCompression::Snappy,
-            Compression::Zstd => ParquetCompression::Zstd(Some(level)),
-            Compression::Lz4 => ParquetCompression::Lz4Raw,
-            Compression::None => ParquetCompression::Uncompressed,
-        })
-        .with_row_group_size(row_group)
+        .with_compression(parquet_compression(Compression::default()))
         .finish(df)?;
-    std::io::Write::flush(&mut buffered).map_err(|e| Error::io(tmp, e))?;
+    std::io::Write::flush(&mut buffered).map_err(|e| Error::io(&tmp, e))?;
     drop(buffered);
-    fs::rename(tmp, path).map_err(|e| Error::io(path, e))
+    fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+}
+
+fn parquet_compression(compression: Compression) -> ParquetCompression {
+    // zstd at level 1: as small as the default level 3 on these columns, and faster.
+    let level = polars_parquet::write::ZstdLevel::try_new(1).expect("a valid zstd level");
+    match compression {
+        Compression::Snappy => ParquetCompression::Snappy,
+        Compression::Zstd => ParquetCompression::Zstd(Some(level)),
+        Compression::Lz4 => ParquetCompression::Lz4Raw,
+        Compression::None => ParquetCompression::Uncompressed,
+    }
 }
 
 /// The `runs` columns, in order, for a batch of records.

@@ -798,3 +798,81 @@ fn every_compression_reads_back_the_same_rows() {
         assert_ne!(part, snappy, "{codec}: the same bytes as snappy");
     }
 }
+
+#[test]
+fn parts_read_back_the_rows_polars_own_writer_writes() {
+    // Parts choose each column's encoding themselves (dictionary for few values, plain for many);
+    // polars' writer, which decides by estimating cardinality, is the independent reference. The
+    // sweep has nulls (intercepts have no size), failed runs (text detail, null results), drawn
+    // values (all distinct), a grid of 70 sizes (past the dictionary's 64 values) and one of 20.
+    let grid = |n: usize, step: f64| {
+        let v: Vec<String> = (1..=n).map(|i| format!("{}", i as f64 * step)).collect();
+        format!("[{}]", v.join(", "))
+    };
+    let m = manifest(&format!(
+        r#"
+name = "encodings"
+seed = 5
+samples = 3
+[[scenario]]
+maneuver = "nmc"
+size_km = {{ dist = "loguniform", low = 1.0, high = 300.0 }}
+impulses = 8
+altitude_km = {{ dist = "normal", mean = 1000.0, std = 50.0 }}
+[scenario.dispersion]
+nav_position_m = 5.0
+[[scenario]]
+maneuver = "forced-circle"
+size_km = {}
+impulses = 4
+altitude_km = 700
+[[scenario]]
+maneuver = "nmc"
+size_km = {}
+impulses = 16
+altitude_km = 500
+[[scenario]]
+maneuver = "intercept-line"
+start_km = [[0, -10, 0], [-10, 0, 0]]
+impulses = [1, 8]
+span_s = 3600
+altitude_km = 2000
+"#,
+        grid(70, 1.0),
+        grid(20, 100.0)
+    ));
+    let spans = m.spans();
+    let records = sweep::compute_runs(
+        &m,
+        &spans,
+        0..m.run_count(),
+        &indicatif::ProgressBar::hidden(),
+    );
+    assert!(records.iter().any(|r| !r.ok()), "the sweep has failed runs");
+    let dir = tmpdir("encodings");
+    let ds = Dataset::new(&dir);
+    std::fs::create_dir_all(ds.runs_dir()).unwrap();
+    ds.write_part(0, &records, false, rpod::manifest::Compression::Snappy)
+        .unwrap();
+    let reference = dir.join("reference.parquet");
+    rpod::dataset::write_frame(
+        &reference,
+        &mut rpod::dataset::runs_frame(&records, false).unwrap(),
+    )
+    .unwrap();
+    let read = |p: &Path| {
+        LazyFrame::scan_parquet(PlRefPath::try_from_path(p).unwrap(), Default::default())
+            .unwrap()
+            .collect()
+            .unwrap()
+    };
+    let got = read(&ds.part_path(0));
+    let want = read(&reference);
+    assert_eq!(got.height(), m.run_count() as usize);
+    assert_eq!(got.schema(), want.schema());
+    assert!(
+        got.equals_missing(&want),
+        "rows differ from polars' own writer"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
