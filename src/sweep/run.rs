@@ -516,8 +516,9 @@ fn simulate_many_portable(
 ) -> Vec<RunRecord> {
     let mut rows = Vec::with_capacity(runs.len());
     let mut waiting: Vec<(usize, Ready)> = Vec::new();
+    let run_seeds = seeds::RunSeeds::new(master_seed);
     for &(sc, local, ids) in runs {
-        let mut rec = blank_record(ids, seeds::run_seed(master_seed, ids.0));
+        let mut rec = blank_record(ids, run_seeds.seed(ids.0));
         if let Some(r) = prepare(&mut rec, sc, local) {
             if !record_burns && r.spec.truth == TruthModel::TwoBody && r.spec.sigmas.any() {
                 waiting.push((rows.len(), r));

@@ -876,3 +876,25 @@ altitude_km = 2000
     );
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn run_seeds_are_rand_chachas_chacha8_first_outputs() {
+    // Run seeds are one block of ChaCha8 computed in place; rand_chacha's ChaCha8Rng (keyed by the
+    // master seed, on the run's stream, first output) is the reference, across the stream's high
+    // word and the whole key space the masters reach.
+    use rand::{Rng, SeedableRng};
+    let mut pick = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(3);
+    let masters: Vec<u64> = (0..20).map(|_| pick.next_u64()).collect();
+    for master in [0, 1, 77, 424_242, u64::MAX].into_iter().chain(masters) {
+        let seeds = seeds::RunSeeds::new(master);
+        let drawn: Vec<u64> = (0..50).map(|_| pick.next_u64()).collect();
+        for run in [0, 1, 2, 1 << 32, (1 << 32) + 5, u64::MAX]
+            .into_iter()
+            .chain(drawn)
+        {
+            let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(master);
+            g.set_stream(run);
+            assert_eq!(seeds.seed(run), g.next_u64(), "master {master}, run {run}");
+        }
+    }
+}
