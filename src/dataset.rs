@@ -171,14 +171,18 @@ impl Dataset {
         lists: bool,
         compression: Compression,
     ) -> Result<()> {
-        let df = runs_frame(records, lists)?;
         let tmp = self
             .runs_dir()
             .join(format!(".tmp-{chunk:06}-{}", std::process::id()));
         let path = self.part_path(chunk);
         let file = fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
         let mut buffered = std::io::BufWriter::with_capacity(1 << 20, file);
-        part::write(&mut buffered, &df, parquet_compression(compression).into())?;
+        part::write(
+            &mut buffered,
+            records,
+            lists,
+            parquet_compression(compression).into(),
+        )?;
         std::io::Write::flush(&mut buffered).map_err(|e| Error::io(&tmp, e))?;
         drop(buffered);
         fs::rename(&tmp, &path).map_err(|e| Error::io(&path, e))
@@ -267,149 +271,135 @@ fn parquet_compression(compression: Compression) -> ParquetCompression {
     }
 }
 
-/// The `runs` columns, in order, for a batch of records.
-pub fn runs_frame(records: &[RunRecord], lists: bool) -> Result<DataFrame> {
-    let n = records.len();
-    let col_f = |name: &str, f: &dyn Fn(&RunRecord) -> Option<f64>| {
-        numeric_col::<Float64Type>(records, name, f)
-    };
-    let col_u32 = |name: &str, f: &dyn Fn(&RunRecord) -> Option<u32>| {
-        numeric_col::<UInt32Type>(records, name, f)
-    };
-    let col_s = |name: &str, f: &dyn Fn(&RunRecord) -> Option<&str>| -> Column {
-        Column::new(
-            name.into(),
-            records.iter().map(f).collect::<Vec<Option<&str>>>(),
-        )
-    };
-    let spec = |r: &RunRecord| r.spec;
-    let mut cols = vec![
-        Column::new(
-            "run".into(),
-            records.iter().map(|r| r.run).collect::<Vec<u64>>(),
-        ),
-        Column::new(
-            "cell".into(),
-            records.iter().map(|r| r.cell).collect::<Vec<u32>>(),
-        ),
-        Column::new(
-            "scenario".into(),
-            records.iter().map(|r| r.scenario).collect::<Vec<u32>>(),
-        ),
-        Column::new(
-            "sample".into(),
-            records.iter().map(|r| r.sample).collect::<Vec<u64>>(),
-        ),
-        Column::new(
-            "seed".into(),
-            records.iter().map(|r| r.seed).collect::<Vec<u64>>(),
-        ),
-        col_s("maneuver", &|r| spec(r).map(|s| s.maneuver.name())),
-        col_s("guidance", &|r| spec(r).map(|_| "cw")),
-        col_s("truth", &|r| spec(r).map(|s| s.truth.name())),
-        col_f("altitude_km", &|r| spec(r).map(|s| s.altitude_km)),
-        col_f("size_km", &|r| spec(r).and_then(|s| s.size_km)),
-        col_u32("revolutions", &|r| spec(r).and_then(|s| s.revolutions)),
-        col_f("start_x_km", &|r| {
-            spec(r).and_then(|s| s.start_km).map(|v| v.x)
-        }),
-        col_f("start_y_km", &|r| {
-            spec(r).and_then(|s| s.start_km).map(|v| v.y)
-        }),
-        col_f("start_z_km", &|r| {
-            spec(r).and_then(|s| s.start_km).map(|v| v.z)
-        }),
-        col_f("goal_x_km", &|r| {
-            spec(r).and_then(|s| s.goal_km).map(|v| v.x)
-        }),
-        col_f("goal_y_km", &|r| {
-            spec(r).and_then(|s| s.goal_km).map(|v| v.y)
-        }),
-        col_f("goal_z_km", &|r| {
-            spec(r).and_then(|s| s.goal_km).map(|v| v.z)
-        }),
-        col_f("span_s", &|r| spec(r).and_then(|s| s.span_s)),
-        col_u32("impulses", &|r| spec(r).map(|s| s.impulses)),
-        col_f("initial_position_m", &|r| {
-            spec(r).map(|s| s.sigmas.initial_position_m)
-        }),
-        col_f("initial_velocity_mps", &|r| {
-            spec(r).map(|s| s.sigmas.initial_velocity_mps)
-        }),
-        col_f("burn_magnitude", &|r| {
-            spec(r).map(|s| s.sigmas.burn_magnitude)
-        }),
-        col_f("burn_magnitude_fixed_mps", &|r| {
-            spec(r).map(|s| s.sigmas.burn_magnitude_fixed_mps)
-        }),
-        col_f("burn_pointing_deg", &|r| {
-            spec(r).map(|s| s.sigmas.burn_pointing_deg)
-        }),
-        col_f("burn_pointing_fixed_mps", &|r| {
-            spec(r).map(|s| s.sigmas.burn_pointing_fixed_mps)
-        }),
-        col_f("nav_position_m", &|r| {
-            spec(r).map(|s| s.sigmas.nav_position_m)
-        }),
-        col_f("nav_velocity_mps", &|r| {
-            spec(r).map(|s| s.sigmas.nav_velocity_mps)
-        }),
-        col_f("initial_error_x_m", &|r| {
-            r.initial_error.map(|e| e.rho_km.x)
-        }),
-        col_f("initial_error_y_m", &|r| {
-            r.initial_error.map(|e| e.rho_km.y)
-        }),
-        col_f("initial_error_z_m", &|r| {
-            r.initial_error.map(|e| e.rho_km.z)
-        }),
-        col_f("initial_error_vx_mps", &|r| {
-            r.initial_error.map(|e| e.rhodot_kmps.x)
-        }),
-        col_f("initial_error_vy_mps", &|r| {
-            r.initial_error.map(|e| e.rhodot_kmps.y)
-        }),
-        col_f("initial_error_vz_mps", &|r| {
-            r.initial_error.map(|e| e.rhodot_kmps.z)
-        }),
-        col_u32("burns", &|r| r.burns),
-        col_f("dv_total_mps", &|r| r.dv_total_mps),
-        col_f("dv_max_mps", &|r| r.dv_max_mps),
-        col_f("dv_ideal_mps", &|r| r.dv_ideal_mps),
-        col_f("dv_mismatch_mps", &|r| r.dv_mismatch_mps()),
-        col_f("miss_m", &|r| r.miss_m),
-        col_f("burn_error_mps", &|r| r.burn_error_mps),
-        col_f("nav_error_position_rms_m", &|r| r.nav_position_rms_m),
-        col_f("nav_error_velocity_rms_mps", &|r| r.nav_velocity_rms_mps),
-        col_s("status", &|r| Some(r.status)),
-        col_s("status_detail", &|r| r.status_detail.as_deref()),
-    ];
-    if lists {
-        cols.extend([
-            list_col(records, "burn_dv_mps", |l| &l.dv_mps)?,
-            list_col(records, "nav_error_position_m", |l| &l.nav_position_m)?,
-            list_col(records, "nav_error_velocity_mps", |l| &l.nav_velocity_mps)?,
-            list_col(records, "burn_execution_error_mps", |l| {
-                &l.execution_error_mps
-            })?,
-        ]);
-    }
-    Ok(DataFrame::new(n, cols)?)
+/// One column of `runs` as gathered from a batch of records, before it is a polars or Arrow column.
+pub enum Values<'a> {
+    U64(Vec<u64>),
+    U32(Vec<Option<u32>>),
+    F64(Vec<Option<f64>>),
+    Text(Vec<Option<&'a str>>),
 }
 
-/// A numeric column. Most columns of a part have no nulls: those go in as plain values, without a
-/// validity pass.
-fn numeric_col<T: PolarsNumericType>(
-    records: &[RunRecord],
-    name: &str,
-    f: &dyn Fn(&RunRecord) -> Option<T::Native>,
-) -> Column {
-    match records.iter().map(f).collect::<Option<Vec<_>>>() {
-        Some(v) => ChunkedArray::<T>::from_vec(name.into(), v).into_column(),
-        None => {
-            ChunkedArray::<T>::from_iter_options(name.into(), records.iter().map(f)).into_column()
-        }
+/// The `runs` columns without the per-burn lists, in order, for a batch of records.
+pub fn runs_columns(records: &[RunRecord]) -> Vec<(&'static str, Values<'_>)> {
+    use Values::*;
+    let f = |g: &dyn Fn(&RunRecord) -> Option<f64>| F64(records.iter().map(g).collect());
+    let u = |g: &dyn Fn(&RunRecord) -> Option<u32>| U32(records.iter().map(g).collect());
+    let t = |g: &dyn for<'r> Fn(&'r RunRecord) -> Option<&'r str>| {
+        Text(records.iter().map(g).collect())
+    };
+    let spec = |r: &RunRecord| r.spec;
+    let start = |r: &RunRecord| spec(r).and_then(|s| s.start_km);
+    let goal = |r: &RunRecord| spec(r).and_then(|s| s.goal_km);
+    let sigmas = |r: &RunRecord| spec(r).map(|s| s.sigmas);
+    let error = |r: &RunRecord| r.initial_error;
+    vec![
+        ("run", U64(records.iter().map(|r| r.run).collect())),
+        ("cell", u(&|r| Some(r.cell))),
+        ("scenario", u(&|r| Some(r.scenario))),
+        ("sample", U64(records.iter().map(|r| r.sample).collect())),
+        ("seed", U64(records.iter().map(|r| r.seed).collect())),
+        ("maneuver", t(&|r| spec(r).map(|s| s.maneuver.name()))),
+        ("guidance", t(&|r| spec(r).map(|_| "cw"))),
+        ("truth", t(&|r| spec(r).map(|s| s.truth.name()))),
+        ("altitude_km", f(&|r| spec(r).map(|s| s.altitude_km))),
+        ("size_km", f(&|r| spec(r).and_then(|s| s.size_km))),
+        ("revolutions", u(&|r| spec(r).and_then(|s| s.revolutions))),
+        ("start_x_km", f(&|r| start(r).map(|v| v.x))),
+        ("start_y_km", f(&|r| start(r).map(|v| v.y))),
+        ("start_z_km", f(&|r| start(r).map(|v| v.z))),
+        ("goal_x_km", f(&|r| goal(r).map(|v| v.x))),
+        ("goal_y_km", f(&|r| goal(r).map(|v| v.y))),
+        ("goal_z_km", f(&|r| goal(r).map(|v| v.z))),
+        ("span_s", f(&|r| spec(r).and_then(|s| s.span_s))),
+        ("impulses", u(&|r| spec(r).map(|s| s.impulses))),
+        (
+            "initial_position_m",
+            f(&|r| sigmas(r).map(|s| s.initial_position_m)),
+        ),
+        (
+            "initial_velocity_mps",
+            f(&|r| sigmas(r).map(|s| s.initial_velocity_mps)),
+        ),
+        (
+            "burn_magnitude",
+            f(&|r| sigmas(r).map(|s| s.burn_magnitude)),
+        ),
+        (
+            "burn_magnitude_fixed_mps",
+            f(&|r| sigmas(r).map(|s| s.burn_magnitude_fixed_mps)),
+        ),
+        (
+            "burn_pointing_deg",
+            f(&|r| sigmas(r).map(|s| s.burn_pointing_deg)),
+        ),
+        (
+            "burn_pointing_fixed_mps",
+            f(&|r| sigmas(r).map(|s| s.burn_pointing_fixed_mps)),
+        ),
+        (
+            "nav_position_m",
+            f(&|r| sigmas(r).map(|s| s.nav_position_m)),
+        ),
+        (
+            "nav_velocity_mps",
+            f(&|r| sigmas(r).map(|s| s.nav_velocity_mps)),
+        ),
+        ("initial_error_x_m", f(&|r| error(r).map(|e| e.rho_km.x))),
+        ("initial_error_y_m", f(&|r| error(r).map(|e| e.rho_km.y))),
+        ("initial_error_z_m", f(&|r| error(r).map(|e| e.rho_km.z))),
+        (
+            "initial_error_vx_mps",
+            f(&|r| error(r).map(|e| e.rhodot_kmps.x)),
+        ),
+        (
+            "initial_error_vy_mps",
+            f(&|r| error(r).map(|e| e.rhodot_kmps.y)),
+        ),
+        (
+            "initial_error_vz_mps",
+            f(&|r| error(r).map(|e| e.rhodot_kmps.z)),
+        ),
+        ("burns", u(&|r| r.burns)),
+        ("dv_total_mps", f(&|r| r.dv_total_mps)),
+        ("dv_max_mps", f(&|r| r.dv_max_mps)),
+        ("dv_ideal_mps", f(&|r| r.dv_ideal_mps)),
+        ("dv_mismatch_mps", f(&|r| r.dv_mismatch_mps())),
+        ("miss_m", f(&|r| r.miss_m)),
+        ("burn_error_mps", f(&|r| r.burn_error_mps)),
+        ("nav_error_position_rms_m", f(&|r| r.nav_position_rms_m)),
+        ("nav_error_velocity_rms_mps", f(&|r| r.nav_velocity_rms_mps)),
+        ("status", t(&|r| Some(r.status))),
+        ("status_detail", t(&|r| r.status_detail.as_deref())),
+    ]
+}
+
+/// The per-burn list columns (`record_burns`), after the others.
+fn list_columns(records: &[RunRecord]) -> Result<Vec<Column>> {
+    Ok(vec![
+        list_col(records, "burn_dv_mps", |l| &l.dv_mps)?,
+        list_col(records, "nav_error_position_m", |l| &l.nav_position_m)?,
+        list_col(records, "nav_error_velocity_mps", |l| &l.nav_velocity_mps)?,
+        list_col(records, "burn_execution_error_mps", |l| {
+            &l.execution_error_mps
+        })?,
+    ])
+}
+
+/// The `runs` columns, in order, for a batch of records.
+pub fn runs_frame(records: &[RunRecord], lists: bool) -> Result<DataFrame> {
+    let mut cols: Vec<Column> = runs_columns(records)
+        .into_iter()
+        .map(|(name, values)| match values {
+            Values::U64(v) => Column::new(name.into(), v),
+            Values::U32(v) => Column::new(name.into(), v),
+            Values::F64(v) => Column::new(name.into(), v),
+            Values::Text(v) => Column::new(name.into(), v),
+        })
+        .collect();
+    if lists {
+        cols.extend(list_columns(records)?);
     }
+    Ok(DataFrame::new(records.len(), cols)?)
 }
 
 /// A list column of per-burn values (null for runs that ended before their flight).

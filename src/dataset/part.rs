@@ -5,10 +5,14 @@
 //! The file is the one polars would write: the same schema (with its Arrow schema in the metadata),
 //! dictionary pages for few-valued columns and plain pages for the rest, one row group.
 
+use super::{Values, list_columns, runs_columns};
 use crate::error::{Error, Result};
-use polars::prelude::{ArrowSchema, CompatLevel, DataFrame, PolarsError, SchemaExt};
+use crate::sweep::run::RunRecord;
+use polars::prelude::{ArrowField, ArrowSchema, CompatLevel, PolarsError};
 use polars_arrow::array::{Array, DictionaryArray, PrimitiveArray, Utf8ViewArray};
-use polars_arrow::datatypes::{ArrowDataType, IntegerType, PhysicalType};
+use polars_arrow::bitmap::Bitmap;
+use polars_arrow::datatypes::{ArrowDataType, IntegerType};
+use polars_arrow::types::NativeType;
 use polars_parquet::read::ParquetError;
 use polars_parquet::write::{
     CompressionOptions, Compressor, DynIter, DynStreamingIterator, Encoding,
@@ -20,30 +24,54 @@ use std::io::Write;
 /// A column with at most this many distinct values is dictionary-encoded.
 const DICTIONARY_MAX: usize = 64;
 
-/// Writes `df` as one row group.
-pub fn write<W: Write>(out: W, df: &DataFrame, compression: CompressionOptions) -> Result<()> {
-    let schema: ArrowSchema = df.schema().to_arrow(CompatLevel::newest());
+/// Writes a part's records as one row group; `lists`: with the per-burn list columns.
+pub fn write<W: Write>(
+    out: W,
+    records: &[RunRecord],
+    lists: bool,
+    compression: CompressionOptions,
+) -> Result<()> {
+    let mut fields = Vec::new();
+    let mut arrays: Vec<(Box<dyn Array>, Option<Encoding>)> = Vec::new();
+    for (name, values) in runs_columns(records) {
+        let (dtype, array) = match values {
+            Values::U64(v) => (ArrowDataType::UInt64, PrimitiveArray::from_vec(v).boxed()),
+            Values::U32(v) => (ArrowDataType::UInt32, numbers(&v)),
+            Values::F64(v) => (ArrowDataType::Float64, numbers(&v)),
+            Values::Text(v) => (ArrowDataType::Utf8View, text(&v)),
+        };
+        fields.push(ArrowField::new(name.into(), dtype, true));
+        let encoding = match array.dtype() {
+            ArrowDataType::Dictionary(..) => Some(Encoding::RleDictionary),
+            ArrowDataType::Float64 | ArrowDataType::Utf8View => Some(Encoding::Plain),
+            // Integers: polars' own choice, by their range (cheap).
+            _ => None,
+        };
+        arrays.push((array, encoding));
+    }
+    if lists {
+        for column in list_columns(records)? {
+            let series = column.as_materialized_series().rechunk();
+            fields.push(series.field().to_arrow(CompatLevel::newest()));
+            arrays.push((series.to_arrow(0, CompatLevel::newest()), None));
+        }
+    }
+    let schema: ArrowSchema = fields.into_iter().map(|f| (f.name.clone(), f)).collect();
     let options = WriteOptions {
         statistics: StatisticsOptions::default(),
         compression,
         version: Version::V1,
         data_page_size: None,
     };
-    let encodings: Vec<Vec<Encoding>> = schema
+    let defaults: Vec<Vec<Encoding>> = schema
         .iter_values()
         .map(|f| get_dtype_encoding(&f.dtype))
         .collect();
     let mut writer = FileWriter::try_new(out, schema, options).map_err(polars_error)?;
     let types = writer.parquet_schema().fields().to_vec();
     let mut columns = Vec::new();
-    for ((column, type_), encoding) in df.columns().iter().zip(types).zip(&encodings) {
-        let series = column.as_materialized_series().rechunk();
-        let array = series.to_arrow(0, CompatLevel::newest());
-        let (array, encoding) = match few_values(array.as_ref()) {
-            Some(dictionary) => (dictionary, vec![Encoding::RleDictionary]),
-            None if wants_plain(array.as_ref()) => (array, vec![Encoding::Plain]),
-            None => (array, encoding.clone()),
-        };
+    for (((array, encoding), type_), default) in arrays.into_iter().zip(types).zip(defaults) {
+        let encoding = encoding.map(|e| vec![e]).unwrap_or(default);
         for pages in array_to_columns(array, type_, options, &encoding).map_err(polars_error)? {
             let pages = pages.map(|page| {
                 page.map_err(|e| ParquetError::FeatureNotSupported(format!("polars: {e}")))
@@ -54,81 +82,99 @@ pub fn write<W: Write>(out: W, df: &DataFrame, compression: CompressionOptions) 
         }
     }
     writer
-        .write(df.height() as u64, DynIter::new(columns.into_iter()))
+        .write(records.len() as u64, DynIter::new(columns.into_iter()))
         .map_err(polars_error)?;
     writer.end(None).map_err(polars_error)?;
     Ok(())
+}
+
+/// A numeric column: a dictionary when it has few values (floats; integers go to polars' choice),
+/// without a validity mask when it has no nulls.
+fn numbers<T: NativeType + Bits>(v: &[Option<T>]) -> Box<dyn Array> {
+    if T::FEW_VALUES {
+        if let Some((keys, distinct)) = dictionary_keys(v.len(), |i| v[i].map(|x| x.bits())) {
+            let values: Vec<T> = distinct.into_iter().map(T::from_bits).collect();
+            return dictionary(keys, v, PrimitiveArray::from_vec(values).boxed());
+        }
+    }
+    if v.iter().all(Option::is_some) {
+        PrimitiveArray::from_vec(v.iter().flatten().copied().collect()).boxed()
+    } else {
+        PrimitiveArray::<T>::from(v).boxed()
+    }
+}
+
+fn text(v: &[Option<&str>]) -> Box<dyn Array> {
+    match dictionary_keys(v.len(), |i| v[i]) {
+        Some((keys, distinct)) => {
+            dictionary(keys, v, Utf8ViewArray::from_slice_values(distinct).boxed())
+        }
+        None => Utf8ViewArray::from_slice(v).boxed(),
+    }
+}
+
+/// A value's identity for the dictionary: its bits (so NaN is one value and 0.0 and -0.0 two).
+trait Bits: Copy {
+    type B: PartialEq + Copy;
+    const FEW_VALUES: bool;
+    fn bits(self) -> Self::B;
+    fn from_bits(b: Self::B) -> Self;
+}
+
+impl Bits for f64 {
+    type B = u64;
+    const FEW_VALUES: bool = true;
+    fn bits(self) -> u64 {
+        self.to_bits()
+    }
+    fn from_bits(b: u64) -> f64 {
+        f64::from_bits(b)
+    }
+}
+
+impl Bits for u32 {
+    type B = u32;
+    const FEW_VALUES: bool = false;
+    fn bits(self) -> u32 {
+        self
+    }
+    fn from_bits(b: u32) -> u32 {
+        b
+    }
 }
 
 fn polars_error(e: PolarsError) -> Error {
     Error::from(e)
 }
 
-/// Floats and text that are not few-valued go plain: a dictionary attempt would only cost a pass.
-fn wants_plain(array: &dyn Array) -> bool {
-    matches!(
-        array.dtype().to_physical_type(),
-        PhysicalType::Primitive(polars_arrow::types::PrimitiveType::Float64)
-            | PhysicalType::Utf8View
-    )
-}
-
-/// The column as a dictionary array, when it is float or text with few distinct values (ignoring
-/// nulls) in its first-seen order, as polars would build it; `None` otherwise.
-fn few_values(array: &dyn Array) -> Option<Box<dyn Array>> {
-    if array.null_count() == array.len() {
-        return None;
-    }
-    match array.dtype() {
-        ArrowDataType::Float64 => {
-            let a = array.as_any().downcast_ref::<PrimitiveArray<f64>>()?;
-            let (keys, distinct) =
-                dictionary_keys(a.len(), |i| a.is_valid(i), |i| a.value(i).to_bits())?;
-            let values: Vec<f64> = distinct.into_iter().map(f64::from_bits).collect();
-            dictionary(array, keys, PrimitiveArray::from_vec(values).boxed())
-        }
-        ArrowDataType::Utf8View => {
-            let a = array.as_any().downcast_ref::<Utf8ViewArray>()?;
-            let (keys, distinct) = dictionary_keys(a.len(), |i| a.is_valid(i), |i| a.value(i))?;
-            dictionary(
-                array,
-                keys,
-                Utf8ViewArray::from_slice_values(distinct).boxed(),
-            )
-        }
-        _ => None,
-    }
-}
-
-fn dictionary(array: &dyn Array, keys: Vec<u32>, values: Box<dyn Array>) -> Option<Box<dyn Array>> {
+/// The dictionary array of `keys` into `values`, null where `v` is.
+fn dictionary<T>(keys: Vec<u32>, v: &[Option<T>], values: Box<dyn Array>) -> Box<dyn Array> {
     let dtype =
-        ArrowDataType::Dictionary(IntegerType::UInt32, Box::new(array.dtype().clone()), false);
-    let keys = PrimitiveArray::new(
-        ArrowDataType::UInt32,
-        keys.into(),
-        array.validity().cloned(),
-    );
+        ArrowDataType::Dictionary(IntegerType::UInt32, Box::new(values.dtype().clone()), false);
+    let validity = v
+        .iter()
+        .any(Option::is_none)
+        .then(|| Bitmap::from_iter(v.iter().map(Option::is_some)));
+    let keys = PrimitiveArray::new(ArrowDataType::UInt32, keys.into(), validity);
     DictionaryArray::try_new(dtype, keys, values)
-        .ok()
-        .map(|d| d.boxed())
+        .expect("keys index the distinct values")
+        .boxed()
 }
 
 /// Keys into the distinct values (first seen first), or `None` past [`DICTIONARY_MAX`] of them.
 /// Rows come in cell order, so most rows repeat the row before: that is checked first.
 fn dictionary_keys<T: PartialEq + Copy>(
     len: usize,
-    valid: impl Fn(usize) -> bool,
-    value: impl Fn(usize) -> T,
+    value: impl Fn(usize) -> Option<T>,
 ) -> Option<(Vec<u32>, Vec<T>)> {
     let mut keys = Vec::with_capacity(len);
     let mut distinct: Vec<T> = Vec::new();
     let mut last: Option<(T, u32)> = None;
     for i in 0..len {
-        if !valid(i) {
+        let Some(v) = value(i) else {
             keys.push(0);
             continue;
-        }
-        let v = value(i);
+        };
         let key = match last {
             Some((w, k)) if w == v => k,
             _ => {
@@ -146,5 +192,6 @@ fn dictionary_keys<T: PartialEq + Copy>(
         };
         keys.push(key);
     }
-    Some((keys, distinct))
+    // A column of nulls only is no dictionary: plain pages hold it in its definition levels.
+    (!distinct.is_empty()).then_some((keys, distinct))
 }

@@ -809,7 +809,7 @@ fn parts_read_back_the_rows_polars_own_writer_writes() {
         let v: Vec<String> = (1..=n).map(|i| format!("{}", i as f64 * step)).collect();
         format!("[{}]", v.join(", "))
     };
-    let m = manifest(&format!(
+    let text = format!(
         r#"
 name = "encodings"
 seed = 5
@@ -840,24 +840,32 @@ altitude_km = 2000
 "#,
         grid(70, 1.0),
         grid(20, 100.0)
-    ));
+    );
+    // With and without the per-burn list columns.
+    for lists in [false, true] {
+        let m = manifest(&format!("record_burns = {lists}\n{text}"));
+        same_rows_as_polars_writer(&m, lists);
+    }
+}
+
+fn same_rows_as_polars_writer(m: &Manifest, lists: bool) {
     let spans = m.spans();
     let records = sweep::compute_runs(
-        &m,
+        m,
         &spans,
         0..m.run_count(),
         &indicatif::ProgressBar::hidden(),
     );
     assert!(records.iter().any(|r| !r.ok()), "the sweep has failed runs");
-    let dir = tmpdir("encodings");
+    let dir = tmpdir(&format!("encodings-{lists}"));
     let ds = Dataset::new(&dir);
     std::fs::create_dir_all(ds.runs_dir()).unwrap();
-    ds.write_part(0, &records, false, rpod::manifest::Compression::Snappy)
+    ds.write_part(0, &records, lists, rpod::manifest::Compression::Snappy)
         .unwrap();
     let reference = dir.join("reference.parquet");
     rpod::dataset::write_frame(
         &reference,
-        &mut rpod::dataset::runs_frame(&records, false).unwrap(),
+        &mut rpod::dataset::runs_frame(&records, lists).unwrap(),
     )
     .unwrap();
     let read = |p: &Path| {
@@ -870,9 +878,10 @@ altitude_km = 2000
     let want = read(&reference);
     assert_eq!(got.height(), m.run_count() as usize);
     assert_eq!(got.schema(), want.schema());
+    assert_eq!(got.width(), if lists { 48 } else { 44 });
     assert!(
         got.equals_missing(&want),
-        "rows differ from polars' own writer"
+        "rows differ from polars' own writer (lists: {lists})"
     );
     let _ = std::fs::remove_dir_all(dir);
 }
