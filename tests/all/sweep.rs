@@ -907,3 +907,49 @@ fn run_seeds_are_rand_chachas_chacha8_first_outputs() {
         }
     }
 }
+
+#[test]
+fn dispersion_draws_are_rand_distrs_standard_normals_bit_for_bit() {
+    // Dispersions take the ziggurat's fast path three draws at a time and fall back to rand_distr's
+    // StandardNormal; StandardNormal drawing from a copy of the same stream is the reference. Sigmas
+    // of 1000 m and 1000 m/s are 1 km and 1 km/s: the draws come out unscaled. 600 000 draws leave the
+    // fast path some 7 000 times (the tail and the wedges).
+    use rand_distr::{Distribution, StandardNormal};
+    let sig = Sigmas {
+        initial_position_m: 1000.0,
+        initial_velocity_mps: 1000.0,
+        nav_position_m: 1000.0,
+        nav_velocity_mps: 1000.0,
+        ..Default::default()
+    };
+    let (mut slow, mut tails) = (0, 0);
+    for seed in 0..50_000u64 {
+        let mut d = Dispersed::new(
+            &sig,
+            seeds::stream(seed, seeds::Stream::Initial),
+            seeds::stream(seed, seeds::Stream::Navigation),
+            seeds::stream(seed, seeds::Stream::Execution),
+        );
+        let mut initial = seeds::stream(seed, seeds::Stream::Initial);
+        let mut nav = seeds::stream(seed, seeds::Stream::Navigation);
+        let mut want = |rng: &mut seeds::RunRng| -> Vec3 {
+            let z: [f64; 3] = std::array::from_fn(|_| StandardNormal.sample(&mut *rng));
+            slow += z.iter().any(|x| x.abs() > 2.2) as u32;
+            tails += z.iter().any(|x| x.abs() > 3.65) as u32;
+            Vec3::new(z[0], z[1], z[2])
+        };
+        let e = d.initial_error();
+        assert_eq!(e.rho_km, want(&mut initial), "seed {seed}");
+        assert_eq!(e.rhodot_kmps, want(&mut initial), "seed {seed}");
+        for _ in 0..4 {
+            let n = d.navigate(HillState::default());
+            assert_eq!(n.rho_km, want(&mut nav), "seed {seed}");
+            assert_eq!(n.rhodot_kmps, want(&mut nav), "seed {seed}");
+        }
+    }
+    // Draws past 2.2 reach the outer layers, where the wedges are; past 3.65, the tail.
+    assert!(
+        slow > 1000 && tails > 10,
+        "{slow} outer, {tails} tail draws"
+    );
+}
