@@ -279,98 +279,149 @@ pub enum Values<'a> {
     Text(Vec<Option<&'a str>>),
 }
 
-/// The `runs` columns without the per-burn lists, in order, for a batch of records.
-pub fn runs_columns(records: &[RunRecord]) -> Vec<(&'static str, Values<'_>)> {
-    use Values::*;
-    let f = |g: &dyn Fn(&RunRecord) -> Option<f64>| F64(records.iter().map(g).collect());
-    let u = |g: &dyn Fn(&RunRecord) -> Option<u32>| U32(records.iter().map(g).collect());
-    let t = |g: &dyn for<'r> Fn(&'r RunRecord) -> Option<&'r str>| {
-        Text(records.iter().map(g).collect())
-    };
-    let spec = |r: &RunRecord| r.spec;
-    let start = |r: &RunRecord| spec(r).and_then(|s| s.start_km);
-    let goal = |r: &RunRecord| spec(r).and_then(|s| s.goal_km);
-    let sigmas = |r: &RunRecord| spec(r).map(|s| s.sigmas);
-    let error = |r: &RunRecord| r.initial_error;
-    vec![
-        ("run", U64(records.iter().map(|r| r.run).collect())),
-        ("cell", u(&|r| Some(r.cell))),
-        ("scenario", u(&|r| Some(r.scenario))),
-        ("sample", U64(records.iter().map(|r| r.sample).collect())),
-        ("seed", U64(records.iter().map(|r| r.seed).collect())),
-        ("maneuver", t(&|r| spec(r).map(|s| s.maneuver.name()))),
-        ("guidance", t(&|r| spec(r).map(|_| "cw"))),
-        ("truth", t(&|r| spec(r).map(|s| s.truth.name()))),
-        ("altitude_km", f(&|r| spec(r).map(|s| s.altitude_km))),
-        ("size_km", f(&|r| spec(r).and_then(|s| s.size_km))),
-        ("revolutions", u(&|r| spec(r).and_then(|s| s.revolutions))),
-        ("start_x_km", f(&|r| start(r).map(|v| v.x))),
-        ("start_y_km", f(&|r| start(r).map(|v| v.y))),
-        ("start_z_km", f(&|r| start(r).map(|v| v.z))),
-        ("goal_x_km", f(&|r| goal(r).map(|v| v.x))),
-        ("goal_y_km", f(&|r| goal(r).map(|v| v.y))),
-        ("goal_z_km", f(&|r| goal(r).map(|v| v.z))),
-        ("span_s", f(&|r| spec(r).and_then(|s| s.span_s))),
-        ("impulses", u(&|r| spec(r).map(|s| s.impulses))),
+/// How one column of `runs` is read off a record.
+#[derive(Clone, Copy)]
+enum Getter {
+    U64(fn(&RunRecord) -> u64),
+    U32(fn(&RunRecord) -> Option<u32>),
+    F64(fn(&RunRecord) -> Option<f64>),
+    Text(for<'r> fn(&'r RunRecord) -> Option<&'r str>),
+}
+
+fn spec(r: &RunRecord) -> Option<&crate::sweep::run::RunSpec> {
+    r.spec.as_ref()
+}
+fn start(r: &RunRecord) -> Option<crate::physics::Vec3> {
+    spec(r).and_then(|s| s.start_km)
+}
+fn goal(r: &RunRecord) -> Option<crate::physics::Vec3> {
+    spec(r).and_then(|s| s.goal_km)
+}
+fn sigmas(r: &RunRecord) -> Option<crate::maneuver::Sigmas> {
+    spec(r).map(|s| s.sigmas)
+}
+fn error(r: &RunRecord) -> Option<crate::physics::HillState> {
+    r.initial_error
+}
+
+/// The `runs` columns without the per-burn lists, in order.
+const RUN_COLUMNS: [(&str, Getter); 44] = {
+    use Getter::*;
+    [
+        ("run", U64(|r| r.run)),
+        ("cell", U32(|r| Some(r.cell))),
+        ("scenario", U32(|r| Some(r.scenario))),
+        ("sample", U64(|r| r.sample)),
+        ("seed", U64(|r| r.seed)),
+        ("maneuver", Text(|r| spec(r).map(|s| s.maneuver.name()))),
+        ("guidance", Text(|r| spec(r).map(|_| "cw"))),
+        ("truth", Text(|r| spec(r).map(|s| s.truth.name()))),
+        ("altitude_km", F64(|r| spec(r).map(|s| s.altitude_km))),
+        ("size_km", F64(|r| spec(r).and_then(|s| s.size_km))),
+        ("revolutions", U32(|r| spec(r).and_then(|s| s.revolutions))),
+        ("start_x_km", F64(|r| start(r).map(|v| v.x))),
+        ("start_y_km", F64(|r| start(r).map(|v| v.y))),
+        ("start_z_km", F64(|r| start(r).map(|v| v.z))),
+        ("goal_x_km", F64(|r| goal(r).map(|v| v.x))),
+        ("goal_y_km", F64(|r| goal(r).map(|v| v.y))),
+        ("goal_z_km", F64(|r| goal(r).map(|v| v.z))),
+        ("span_s", F64(|r| spec(r).and_then(|s| s.span_s))),
+        ("impulses", U32(|r| spec(r).map(|s| s.impulses))),
         (
             "initial_position_m",
-            f(&|r| sigmas(r).map(|s| s.initial_position_m)),
+            F64(|r| sigmas(r).map(|s| s.initial_position_m)),
         ),
         (
             "initial_velocity_mps",
-            f(&|r| sigmas(r).map(|s| s.initial_velocity_mps)),
+            F64(|r| sigmas(r).map(|s| s.initial_velocity_mps)),
         ),
         (
             "burn_magnitude",
-            f(&|r| sigmas(r).map(|s| s.burn_magnitude)),
+            F64(|r| sigmas(r).map(|s| s.burn_magnitude)),
         ),
         (
             "burn_magnitude_fixed_mps",
-            f(&|r| sigmas(r).map(|s| s.burn_magnitude_fixed_mps)),
+            F64(|r| sigmas(r).map(|s| s.burn_magnitude_fixed_mps)),
         ),
         (
             "burn_pointing_deg",
-            f(&|r| sigmas(r).map(|s| s.burn_pointing_deg)),
+            F64(|r| sigmas(r).map(|s| s.burn_pointing_deg)),
         ),
         (
             "burn_pointing_fixed_mps",
-            f(&|r| sigmas(r).map(|s| s.burn_pointing_fixed_mps)),
+            F64(|r| sigmas(r).map(|s| s.burn_pointing_fixed_mps)),
         ),
         (
             "nav_position_m",
-            f(&|r| sigmas(r).map(|s| s.nav_position_m)),
+            F64(|r| sigmas(r).map(|s| s.nav_position_m)),
         ),
         (
             "nav_velocity_mps",
-            f(&|r| sigmas(r).map(|s| s.nav_velocity_mps)),
+            F64(|r| sigmas(r).map(|s| s.nav_velocity_mps)),
         ),
-        ("initial_error_x_m", f(&|r| error(r).map(|e| e.rho_km.x))),
-        ("initial_error_y_m", f(&|r| error(r).map(|e| e.rho_km.y))),
-        ("initial_error_z_m", f(&|r| error(r).map(|e| e.rho_km.z))),
+        ("initial_error_x_m", F64(|r| error(r).map(|e| e.rho_km.x))),
+        ("initial_error_y_m", F64(|r| error(r).map(|e| e.rho_km.y))),
+        ("initial_error_z_m", F64(|r| error(r).map(|e| e.rho_km.z))),
         (
             "initial_error_vx_mps",
-            f(&|r| error(r).map(|e| e.rhodot_kmps.x)),
+            F64(|r| error(r).map(|e| e.rhodot_kmps.x)),
         ),
         (
             "initial_error_vy_mps",
-            f(&|r| error(r).map(|e| e.rhodot_kmps.y)),
+            F64(|r| error(r).map(|e| e.rhodot_kmps.y)),
         ),
         (
             "initial_error_vz_mps",
-            f(&|r| error(r).map(|e| e.rhodot_kmps.z)),
+            F64(|r| error(r).map(|e| e.rhodot_kmps.z)),
         ),
-        ("burns", u(&|r| r.burns)),
-        ("dv_total_mps", f(&|r| r.dv_total_mps)),
-        ("dv_max_mps", f(&|r| r.dv_max_mps)),
-        ("dv_ideal_mps", f(&|r| r.dv_ideal_mps)),
-        ("dv_mismatch_mps", f(&|r| r.dv_mismatch_mps())),
-        ("miss_m", f(&|r| r.miss_m)),
-        ("burn_error_mps", f(&|r| r.burn_error_mps)),
-        ("nav_error_position_rms_m", f(&|r| r.nav_position_rms_m)),
-        ("nav_error_velocity_rms_mps", f(&|r| r.nav_velocity_rms_mps)),
-        ("status", t(&|r| Some(r.status))),
-        ("status_detail", t(&|r| r.status_detail.as_deref())),
+        ("burns", U32(|r| r.burns)),
+        ("dv_total_mps", F64(|r| r.dv_total_mps)),
+        ("dv_max_mps", F64(|r| r.dv_max_mps)),
+        ("dv_ideal_mps", F64(|r| r.dv_ideal_mps)),
+        ("dv_mismatch_mps", F64(|r| r.dv_mismatch_mps())),
+        ("miss_m", F64(|r| r.miss_m)),
+        ("burn_error_mps", F64(|r| r.burn_error_mps)),
+        ("nav_error_position_rms_m", F64(|r| r.nav_position_rms_m)),
+        (
+            "nav_error_velocity_rms_mps",
+            F64(|r| r.nav_velocity_rms_mps),
+        ),
+        ("status", Text(|r| Some(r.status))),
+        ("status_detail", Text(|r| r.status_detail.as_deref())),
     ]
+};
+
+/// Records gathered at a time: a block stays in the core's cache while every column reads it (a
+/// part's records are a few MB; read column by column whole, they came from memory 44 times).
+const GATHER_BLOCK: usize = 256;
+
+/// The `runs` columns without the per-burn lists, in order, for a batch of records.
+pub fn runs_columns(records: &[RunRecord]) -> Vec<(&'static str, Values<'_>)> {
+    let n = records.len();
+    let mut columns: Vec<(&'static str, Values<'_>)> = RUN_COLUMNS
+        .iter()
+        .map(|(name, get)| {
+            let values = match get {
+                Getter::U64(_) => Values::U64(Vec::with_capacity(n)),
+                Getter::U32(_) => Values::U32(Vec::with_capacity(n)),
+                Getter::F64(_) => Values::F64(Vec::with_capacity(n)),
+                Getter::Text(_) => Values::Text(Vec::with_capacity(n)),
+            };
+            (*name, values)
+        })
+        .collect();
+    for block in records.chunks(GATHER_BLOCK) {
+        for ((_, values), (_, get)) in columns.iter_mut().zip(&RUN_COLUMNS) {
+            match (values, *get) {
+                (Values::U64(v), Getter::U64(g)) => v.extend(block.iter().map(g)),
+                (Values::U32(v), Getter::U32(g)) => v.extend(block.iter().map(g)),
+                (Values::F64(v), Getter::F64(g)) => v.extend(block.iter().map(g)),
+                (Values::Text(v), Getter::Text(g)) => v.extend(block.iter().map(g)),
+                _ => unreachable!("a column's values are of its getter's type"),
+            }
+        }
+    }
+    columns
 }
 
 /// The per-burn list columns (`record_burns`), after the others.
