@@ -6,7 +6,7 @@
 //! dictionary pages for few-valued columns and plain pages for the rest, one row group.
 
 use super::{Values, list_columns, runs_columns};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::sweep::run::RunRecord;
 use polars::prelude::{ArrowField, ArrowSchema, CompatLevel, PolarsError};
 use polars_arrow::array::{Array, DictionaryArray, PrimitiveArray, Utf8ViewArray};
@@ -67,12 +67,12 @@ pub fn write<W: Write>(
         .iter_values()
         .map(|f| get_dtype_encoding(&f.dtype))
         .collect();
-    let mut writer = FileWriter::try_new(out, schema, options).map_err(polars_error)?;
+    let mut writer = FileWriter::try_new(out, schema, options)?;
     let types = writer.parquet_schema().fields().to_vec();
     let mut columns = Vec::new();
     for (((array, encoding), type_), default) in arrays.into_iter().zip(types).zip(defaults) {
         let encoding = encoding.map(|e| vec![e]).unwrap_or(default);
-        for pages in array_to_columns(array, type_, options, &encoding).map_err(polars_error)? {
+        for pages in array_to_columns(array, type_, options, &encoding)? {
             let pages = pages.map(|page| {
                 page.map_err(|e| ParquetError::FeatureNotSupported(format!("polars: {e}")))
             });
@@ -81,10 +81,8 @@ pub fn write<W: Write>(
             columns.push(Ok(DynStreamingIterator::new(compressed)));
         }
     }
-    writer
-        .write(records.len() as u64, DynIter::new(columns.into_iter()))
-        .map_err(polars_error)?;
-    writer.end(None).map_err(polars_error)?;
+    writer.write(records.len() as u64, DynIter::new(columns.into_iter()))?;
+    writer.end(None)?;
     Ok(())
 }
 
@@ -141,10 +139,6 @@ impl Bits for u32 {
     fn from_bits(b: u32) -> u32 {
         b
     }
-}
-
-fn polars_error(e: PolarsError) -> Error {
-    Error::from(e)
 }
 
 /// The dictionary array of `keys` into `values`, null where `v` is.
