@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # rpod against its peers, in one run: micro-benchmarks, the same Kepler leg in scipy (DOP853), pykep
-# (C++ Lagrange coefficients) and heyoka (Taylor), end-to-end sweep throughput on 1 and 2 threads with
-# dispersions and Parquet, and peak memory from 1e5 to 1.5e6 runs. Writes bench/results.md.
+# (C++ Lagrange coefficients) and heyoka (Taylor), end-to-end sweep throughput on 1 and 2 threads and
+# the default (two a core) with dispersions and Parquet, and peak memory from 1e5 to 1.5e6 runs.
+# Writes bench/results.md.
 #
 #   bash bench/run.sh            (builds --release first; installs the peers into target/bench-venv)
 set -euo pipefail
@@ -56,10 +57,11 @@ for peer in pykep heyoka scipy; do
   printf '| %s | %.3g | %.0fx |\n' "$what" "$rate" "$(calc "1e9 / $rpod_ns / $rate")" >> "$out"
 done
 
-e2e() { # manifest threads [pin] -> "runs/s legs/s MiB"; pin: run on core 0 alone (writer included)
-  local pin=()
+e2e() { # manifest threads|default [pin] -> "runs/s legs/s MiB"; pin: run on core 0 alone (writer included)
+  local pin=() threads=(--threads "$2")
   [[ ${3:-} == pin ]] && pin=(taskset -c 0)
-  "${pin[@]}" "$rpod" run "$1" --out "$work/e2e" --force --threads "$2" 2>&1 | awk '
+  [[ $2 == default ]] && threads=()
+  "${pin[@]}" "$rpod" run "$1" --out "$work/e2e" --force "${threads[@]}" 2>&1 | awk '
     /runs \(/ { for (i = 1; i <= NF; i++) { if ($i ~ /^\(/ && $(i+1) == "runs/s,") r = substr($i, 2); if ($(i+1) == "M" && $(i+2) ~ /^legs/) l = $i } }
     /peak memory/ { m = $(NF-1) }
     END { print r, l, m }'
@@ -76,14 +78,16 @@ e2e() { # manifest threads [pin] -> "runs/s legs/s MiB"; pin: run on core 0 alon
     read -r r l m < <(e2e experiments/monte-carlo.toml "$t")
     echo "| $t | $r | $l | $m |"
   done
+  read -r r l m < <(e2e experiments/monte-carlo.toml default)
+  echo "| the default: two a core ($(( $(nproc) > 1 ? 2 * $(nproc) : 1 )) on $(nproc) cores) | $r | $l | $m |"
   echo
-  echo "## Memory against sweep size (bench/scale.toml, 2 threads)"
+  echo "## Memory against sweep size (bench/scale.toml, the default threads)"
   echo
   echo "| runs | runs/s | M legs/s | peak MiB |"
   echo "|---|---|---|---|"
   for s in 10000 100000 150000; do
     sed "s/SAMPLES/$s/" bench/scale.toml > "$work/scale.toml"
-    read -r r l m < <(e2e "$work/scale.toml" 2)
+    read -r r l m < <(e2e "$work/scale.toml" default)
     echo "| $((s * 10)) | $r | $l | $m |"
   done
 } >> "$out"

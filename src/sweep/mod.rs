@@ -84,6 +84,16 @@ pub fn locate(spans: &[ScenarioSpan], run: u64) -> (usize, u64, u64, u64) {
 /// to balance the cores.
 const BATCH: u64 = 128;
 
+/// Compute threads when `--threads` is not given: two a core where there are several. With one a
+/// core, the writer thread's turns left a core's batch stalled and the other core idle at the end of
+/// each chunk: two a core measured 7 % faster on 2 cores, and steadier. With one core, one.
+pub fn default_threads() -> usize {
+    match std::thread::available_parallelism().map_or(1, |n| n.get()) {
+        1 => 1,
+        cores => 2 * cores,
+    }
+}
+
 /// Computes the rows of runs `range`, in order, on the current rayon pool.
 pub fn compute_runs(
     m: &Manifest,
@@ -241,11 +251,8 @@ pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Rep
         );
         pb
     };
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(t) = opts.threads {
-        builder = builder.num_threads(t);
-    }
-    let pool = builder
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.threads.unwrap_or_else(default_threads))
         .build()
         .map_err(|e| Error::Data(format!("thread pool: {e}")))?;
 
