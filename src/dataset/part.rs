@@ -2,8 +2,9 @@
 //! writer decides per column by estimating its cardinality (a HyperLogLog pass over every float and
 //! text column) and then grouping by hash; a part already tells: the values a cell fixes change only
 //! between cells, and a run's results are all distinct. That decision was a third of the writer's work.
-//! The file is the one polars would write: the same schema (with its Arrow schema in the metadata),
-//! dictionary pages for few-valued columns and plain pages for the rest, one row group.
+//! The file reads back as the one polars would write (same schema, with its Arrow schema in the
+//! metadata; same rows): dictionary pages for few-valued columns, plain pages for the rest, one row
+//! group, min and max statistics for every column.
 
 use super::{Values, list_columns, runs_columns};
 use crate::error::Result;
