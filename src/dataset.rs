@@ -174,18 +174,9 @@ impl Dataset {
         let tmp = self
             .runs_dir()
             .join(format!(".tmp-{chunk:06}-{}", std::process::id()));
-        let path = self.part_path(chunk);
-        let file = fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
-        let mut buffered = std::io::BufWriter::with_capacity(1 << 20, file);
-        part::write(
-            &mut buffered,
-            records,
-            lists,
-            parquet_compression(compression).into(),
-        )?;
-        std::io::Write::flush(&mut buffered).map_err(|e| Error::io(&tmp, e))?;
-        drop(buffered);
-        fs::rename(&tmp, &path).map_err(|e| Error::io(&path, e))
+        write_through(&tmp, &self.part_path(chunk), |out| {
+            part::write(out, records, lists, parquet_compression(compression).into())
+        })
     }
 
     /// All runs present, as a lazy frame (ordered by run).
@@ -249,15 +240,26 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 
 /// Writes a frame as one Parquet file, atomically.
 pub fn write_frame(path: &Path, df: &mut DataFrame) -> Result<()> {
-    let tmp = temporary_beside(path);
-    let file = fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+    write_through(&temporary_beside(path), path, |out| {
+        ParquetWriter::new(out)
+            .with_compression(parquet_compression(Compression::default()))
+            .finish(df)?;
+        Ok(())
+    })
+}
+
+/// Writes a file through `write`, buffered, to `tmp`, then renames it to `path`.
+fn write_through(
+    tmp: &Path,
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<fs::File>) -> Result<()>,
+) -> Result<()> {
+    let file = fs::File::create(tmp).map_err(|e| Error::io(tmp, e))?;
     let mut buffered = std::io::BufWriter::with_capacity(1 << 20, file);
-    ParquetWriter::new(&mut buffered)
-        .with_compression(parquet_compression(Compression::default()))
-        .finish(df)?;
-    std::io::Write::flush(&mut buffered).map_err(|e| Error::io(&tmp, e))?;
+    write(&mut buffered)?;
+    std::io::Write::flush(&mut buffered).map_err(|e| Error::io(tmp, e))?;
     drop(buffered);
-    fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    fs::rename(tmp, path).map_err(|e| Error::io(path, e))
 }
 
 fn parquet_compression(compression: Compression) -> ParquetCompression {

@@ -259,7 +259,7 @@ pub struct Manifest {
 }
 
 /// How the part files are compressed (`compression`). Snappy by default: on these columns zstd
-/// level 1 is a tenth smaller and costs a sweep about 4 % of its speed on one core, 10 % on two.
+/// level 1 is 8 % smaller and costs a sweep about 4 % of its speed on one core.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Compression {
     #[default]

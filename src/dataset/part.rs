@@ -37,8 +37,8 @@ pub fn write<W: Write>(
     for (name, values) in runs_columns(records) {
         let (dtype, array) = match values {
             Values::U64(v) => (ArrowDataType::UInt64, PrimitiveArray::from_vec(v).boxed()),
-            Values::U32(v) => (ArrowDataType::UInt32, numbers(&v)),
-            Values::F64(v) => (ArrowDataType::Float64, numbers(&v)),
+            Values::U32(v) => (ArrowDataType::UInt32, plain(&v)),
+            Values::F64(v) => (ArrowDataType::Float64, floats(&v)),
             Values::Text(v) => (ArrowDataType::Utf8View, text(&v)),
         };
         fields.push(ArrowField::new(name.into(), dtype, true));
@@ -64,15 +64,14 @@ pub fn write<W: Write>(
         version: Version::V1,
         data_page_size: None,
     };
-    let defaults: Vec<Vec<Encoding>> = schema
-        .iter_values()
-        .map(|f| get_dtype_encoding(&f.dtype))
-        .collect();
     let mut writer = FileWriter::try_new(out, schema, options)?;
     let types = writer.parquet_schema().fields().to_vec();
     let mut columns = Vec::new();
-    for (((array, encoding), type_), default) in arrays.into_iter().zip(types).zip(defaults) {
-        let encoding = encoding.map(|e| vec![e]).unwrap_or(default);
+    for ((array, encoding), type_) in arrays.into_iter().zip(types) {
+        let encoding = match encoding {
+            Some(e) => vec![e],
+            None => get_dtype_encoding(array.dtype()),
+        };
         for pages in array_to_columns(array, type_, options, &encoding)? {
             let pages = pages.map(|page| {
                 page.map_err(|e| ParquetError::FeatureNotSupported(format!("polars: {e}")))
@@ -87,15 +86,20 @@ pub fn write<W: Write>(
     Ok(())
 }
 
-/// A numeric column: a dictionary when it has few values (floats; integers go to polars' choice),
-/// without a validity mask when it has no nulls.
-fn numbers<T: NativeType + Bits>(v: &[Option<T>]) -> Box<dyn Array> {
-    if T::FEW_VALUES {
-        if let Some((keys, distinct)) = dictionary_keys(v.len(), |i| v[i].map(|x| x.bits())) {
-            let values: Vec<T> = distinct.into_iter().map(T::from_bits).collect();
-            return dictionary(keys, v, PrimitiveArray::from_vec(values).boxed());
+/// A float column: a dictionary when it has few values (by their bits, so NaN is one value and 0.0
+/// and -0.0 two), else plain.
+fn floats(v: &[Option<f64>]) -> Box<dyn Array> {
+    match dictionary_keys(v.len(), |i| v[i].map(f64::to_bits)) {
+        Some((keys, distinct)) => {
+            let values: Vec<f64> = distinct.into_iter().map(f64::from_bits).collect();
+            dictionary(keys, v, PrimitiveArray::from_vec(values).boxed())
         }
+        None => plain(v),
     }
+}
+
+/// A numeric column as it is, without a validity mask when it has no nulls.
+fn plain<T: NativeType>(v: &[Option<T>]) -> Box<dyn Array> {
     if v.iter().all(Option::is_some) {
         PrimitiveArray::from_vec(v.iter().flatten().copied().collect()).boxed()
     } else {
@@ -109,36 +113,6 @@ fn text(v: &[Option<&str>]) -> Box<dyn Array> {
             dictionary(keys, v, Utf8ViewArray::from_slice_values(distinct).boxed())
         }
         None => Utf8ViewArray::from_slice(v).boxed(),
-    }
-}
-
-/// A value's identity for the dictionary: its bits (so NaN is one value and 0.0 and -0.0 two).
-trait Bits: Copy {
-    type B: PartialEq + Copy;
-    const FEW_VALUES: bool;
-    fn bits(self) -> Self::B;
-    fn from_bits(b: Self::B) -> Self;
-}
-
-impl Bits for f64 {
-    type B = u64;
-    const FEW_VALUES: bool = true;
-    fn bits(self) -> u64 {
-        self.to_bits()
-    }
-    fn from_bits(b: u64) -> f64 {
-        f64::from_bits(b)
-    }
-}
-
-impl Bits for u32 {
-    type B = u32;
-    const FEW_VALUES: bool = false;
-    fn bits(self) -> u32 {
-        self
-    }
-    fn from_bits(b: u32) -> u32 {
-        b
     }
 }
 

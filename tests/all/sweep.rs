@@ -18,6 +18,16 @@ pub fn tmpdir(name: &str) -> PathBuf {
     d
 }
 
+/// A run's errors as the sweep draws them for the run of seed `seed`.
+fn dispersed(sig: &Sigmas, seed: u64) -> Dispersed<seeds::RunRng> {
+    Dispersed::new(
+        sig,
+        seeds::stream(seed, seeds::Stream::Initial),
+        seeds::stream(seed, seeds::Stream::Navigation),
+        seeds::stream(seed, seeds::Stream::Execution),
+    )
+}
+
 pub fn manifest(text: &str) -> Manifest {
     Manifest::parse(Path::new("test.toml"), text).unwrap_or_else(|e| panic!("{e}"))
 }
@@ -171,12 +181,7 @@ fn gates_model_sigmas_along_and_across_the_burn() {
         burn_pointing_fixed_mps: 0.001,
         ..Default::default()
     };
-    let mut d = Dispersed::new(
-        &sig,
-        seeds::stream(1, seeds::Stream::Initial),
-        seeds::stream(1, seeds::Stream::Navigation),
-        seeds::stream(1, seeds::Stream::Execution),
-    );
+    let mut d = dispersed(&sig, 1);
     let cmd = Vec3::new(3e-3, -4e-3, 0.0); // 5 m/s
     let u = cmd.unit();
     let n = 40000;
@@ -280,12 +285,7 @@ fn drawn_initial_error_reaches_the_flown_state() {
         initial_velocity_mps: 0.01,
         ..Default::default()
     };
-    let mut d = Dispersed::new(
-        &sig,
-        seeds::stream(9, seeds::Stream::Initial),
-        seeds::stream(9, seeds::Stream::Navigation),
-        seeds::stream(9, seeds::Stream::Execution),
-    );
+    let mut d = dispersed(&sig, 9);
     let mut t = Recorder {
         inner: Linear::new(n),
         initial: None,
@@ -311,13 +311,7 @@ fn drawn_initial_error_reaches_the_flown_state() {
         "velocity error",
     );
     // The same error comes back from the same stream: the recorded value is the flown one.
-    let again = Dispersed::new(
-        &sig,
-        seeds::stream(9, seeds::Stream::Initial),
-        seeds::stream(9, seeds::Stream::Navigation),
-        seeds::stream(9, seeds::Stream::Execution),
-    )
-    .initial_error();
+    let again = dispersed(&sig, 9).initial_error();
     assert_eq!(again, e);
 }
 
@@ -924,12 +918,7 @@ fn dispersion_draws_are_rand_distrs_standard_normals_bit_for_bit() {
     };
     let (mut slow, mut tails) = (0, 0);
     for seed in 0..50_000u64 {
-        let mut d = Dispersed::new(
-            &sig,
-            seeds::stream(seed, seeds::Stream::Initial),
-            seeds::stream(seed, seeds::Stream::Navigation),
-            seeds::stream(seed, seeds::Stream::Execution),
-        );
+        let mut d = dispersed(&sig, seed);
         let mut initial = seeds::stream(seed, seeds::Stream::Initial);
         let mut nav = seeds::stream(seed, seeds::Stream::Navigation);
         let mut want = |rng: &mut seeds::RunRng| -> Vec3 {
