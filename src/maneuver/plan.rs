@@ -153,7 +153,12 @@ impl Plan {
 
     /// Burn j (0-based): its time and aim.
     pub fn burn(&self, j: usize) -> (f64, Aim) {
-        let leg = self.leg_s();
+        self.burn_with_leg(j, self.leg_s())
+    }
+
+    /// [`Plan::burn`] given the plan's [`Plan::leg_s`].
+    #[inline(always)]
+    fn burn_with_leg(&self, j: usize, leg: f64) -> (f64, Aim) {
         match *self {
             Plan::Circle { .. } => {
                 let k = j + 1;
@@ -238,6 +243,8 @@ pub struct Schedule<'a> {
     plan: &'a Plan,
     j: usize,
     burns: usize,
+    /// The plan's [`Plan::leg_s`], computed once (two divisions a burn were a stall).
+    leg: f64,
     /// sin and cos of one leg's angle 2 pi / N, and of the next aim's angle.
     step: (f64, f64),
     aim: (f64, f64),
@@ -256,6 +263,7 @@ impl Plan {
             plan: self,
             j: 0,
             burns: self.burn_count(),
+            leg: self.leg_s(),
             step,
             aim,
         }
@@ -274,7 +282,7 @@ impl Iterator for Schedule<'_> {
         self.j += 1;
         match *self.plan {
             Plan::Circle { kind, size_km, .. } => {
-                let leg = self.plan.leg_s();
+                let leg = self.leg;
                 let (s, c) = self.aim;
                 let along = if kind == ManeuverKind::Nmc {
                     -2.0
@@ -286,7 +294,7 @@ impl Iterator for Schedule<'_> {
                 self.aim = (s * cs + c * ss, c * cs - s * ss);
                 Some(((j + 1) as f64 * leg, Aim::Reach { rho_km, dt_s: leg }))
             }
-            Plan::Intercept { .. } => Some(self.plan.burn(j)),
+            Plan::Intercept { .. } => Some(self.plan.burn_with_leg(j, self.leg)),
         }
     }
 }
