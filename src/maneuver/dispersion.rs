@@ -90,15 +90,17 @@ pub struct Dispersed<R: Rng> {
 /// Three standard normal deviates times `sigma`: the three `rand_distr`'s `StandardNormal` draws one
 /// after another, bit for bit. The ziggurat's fast path (about 99 % of draws: one number, a
 /// multiplication and a comparison) is taken for all three as straight-line code; when any of the
-/// three leaves it (about 3.5 % of the time), the generator is set back and `StandardNormal` draws
-/// the three. One branch for three draws rather than one for each: 3 % faster end to end (six at a
+/// three leaves it (about 3.5 % of the time), `StandardNormal` draws the three from where the
+/// generator was. One branch for three draws rather than one for each: 3 % faster end to end (six at a
 /// time, for navigation, measured slower again).
 #[inline(always)]
 fn normal3<R: Rng + Clone>(rng: &mut R, sigma: f64) -> Vec3 {
-    let saved = rng.clone();
+    // Drawn from a copy, kept only if all three stay on the fast path: the copy can live in
+    // registers, where a saved state to set back went through memory.
+    let mut r = rng.clone();
     let mut fast = true;
     let mut d = || {
-        let bits = rng.next_u64();
+        let bits = r.next_u64();
         let i = (bits & 0xff) as usize;
         // rand_distr: the upper 52 bits as a float in [2, 4), less 3: a uniform in [-1, 1).
         let u = f64::from_bits((bits >> 12) | (1024u64 << 52)) - 3.0;
@@ -108,16 +110,16 @@ fn normal3<R: Rng + Clone>(rng: &mut R, sigma: f64) -> Vec3 {
     };
     let v = Vec3::new(d(), d(), d());
     if fast {
+        *rng = r;
         v * sigma
     } else {
-        off_the_fast_path(rng, saved) * sigma
+        off_the_fast_path(rng) * sigma
     }
 }
 
 #[cold]
 #[inline(never)]
-fn off_the_fast_path<R: Rng>(rng: &mut R, saved: R) -> Vec3 {
-    *rng = saved;
+fn off_the_fast_path<R: Rng>(rng: &mut R) -> Vec3 {
     let mut d = || -> f64 { StandardNormal.sample(rng) };
     Vec3::new(d(), d(), d())
 }
