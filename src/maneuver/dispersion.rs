@@ -176,19 +176,24 @@ impl<R: Rng + Clone> Perturb for Dispersed<R> {
             return commanded_kmps;
         }
         // Gates: sigma_along along the burn, sigma_perp on each perpendicular axis. The projections of
-        // one isotropic standard normal give all three independent components without building a basis.
+        // one isotropic standard normal z give all three independent components without building a
+        // basis: err = u (z.u) s_along + (z - u (z.u)) s_perp = z s_perp + c (z.c / c.c) (s_along - s_perp),
+        // for the commanded burn c and its unit vector u. Written with c.c, it takes no |c| and one
+        // division: square roots and divisions were what a burn waited on (3 % end to end).
         let z = normal3(&mut self.rng_exec, 1.0);
-        let mag = commanded_kmps.norm();
-        let (a, b) = (self.mag_prop * mag, self.point_prop_rad * mag);
-        let s_along = (self.mag_fixed_kmps * self.mag_fixed_kmps + a * a).sqrt();
-        let s_perp = (self.point_fixed_kmps * self.point_fixed_kmps + b * b).sqrt();
-        let u = if mag > 0.0 {
-            commanded_kmps / mag
+        let c2 = commanded_kmps.norm2();
+        let s_along =
+            (self.mag_fixed_kmps * self.mag_fixed_kmps + self.mag_prop * self.mag_prop * c2).sqrt();
+        let s_perp = (self.point_fixed_kmps * self.point_fixed_kmps
+            + self.point_prop_rad * self.point_prop_rad * c2)
+            .sqrt();
+        // A zero burn has no direction of its own: any axis is its axis.
+        let (c, along) = if c2 > 0.0 {
+            (commanded_kmps, z.dot(commanded_kmps) / c2)
         } else {
-            Vec3::new(1.0, 0.0, 0.0)
+            (Vec3::new(1.0, 0.0, 0.0), z.x)
         };
-        let along = z.dot(u);
-        let err = u * (along * s_along) + (z - u * along) * s_perp;
+        let err = z * s_perp + c * (along * (s_along - s_perp));
         self.execution_error_kmps += err.norm();
         commanded_kmps + err
     }
