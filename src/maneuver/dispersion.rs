@@ -79,8 +79,11 @@ pub struct Dispersed<R: Rng> {
     rng_nav: R,
     rng_exec: R,
     pub drawn_initial: HillState,
-    /// Sum over burns of |executed - commanded| (km/s).
-    pub execution_error_kmps: f64,
+    /// Sum over burns of |executed - commanded| (km/s), but for the last burn's (see
+    /// [`Dispersed::execution_error_kmps`]).
+    execution_error_sum_kmps: f64,
+    /// The last burn's |executed - commanded|^2, not yet in the sum.
+    last_error_norm2: f64,
     /// Sums over burns of the squared navigation errors (km^2, km^2/s^2).
     pub nav_pos_sq_km2: f64,
     pub nav_vel_sq_km2s2: f64,
@@ -140,11 +143,19 @@ impl<R: Rng + Clone> Dispersed<R> {
             rng_nav,
             rng_exec,
             drawn_initial: HillState::default(),
-            execution_error_kmps: 0.0,
+            execution_error_sum_kmps: 0.0,
+            last_error_norm2: 0.0,
             nav_pos_sq_km2: 0.0,
             nav_vel_sq_km2s2: 0.0,
             burns_seen: 0,
         }
+    }
+}
+
+impl<R: Rng> Dispersed<R> {
+    /// Sum over burns of |executed - commanded| (km/s).
+    pub fn execution_error_kmps(&self) -> f64 {
+        self.execution_error_sum_kmps + self.last_error_norm2.sqrt()
     }
 }
 
@@ -194,7 +205,11 @@ impl<R: Rng + Clone> Perturb for Dispersed<R> {
             (Vec3::new(1.0, 0.0, 0.0), z.x)
         };
         let err = z * s_perp + c * (along * (s_along - s_perp));
-        self.execution_error_kmps += err.norm();
+        // The square root of the last burn's error, not this one's: it has long been computed, and
+        // its root no longer waits at the end of this burn's chain (3 % end to end). The sum is the
+        // same, in the same order.
+        self.execution_error_sum_kmps += self.last_error_norm2.sqrt();
+        self.last_error_norm2 = err.norm2();
         commanded_kmps + err
     }
 }

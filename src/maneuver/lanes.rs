@@ -40,6 +40,7 @@ pub fn fly_two_body<P: Perturb>(
         std::array::from_fn(|l| lanes[l.min(k - 1)].target.circular_frame(0.0, 1.0));
     let mut clocks = [LegClock::default(); LANES];
     let mut flights = [Flight::default(); LANES];
+    let mut last_dv_norm2 = [0.0; LANES];
     let mut states = StateLanes::default();
     for l in 0..k {
         let lane = &mut lanes[l];
@@ -153,13 +154,23 @@ pub fn fly_two_body<P: Perturb>(
             let mut s = states.get(l);
             s.v_kmps += frames[l].vector_to_inertial(dv[l]);
             states.set(l, &s);
-            let m = dv[l].norm();
-            flights[l].dv_total_kmps += m;
-            flights[l].dv_max_kmps = flights[l].dv_max_kmps.max(m);
+            // The last burn's magnitude, not this one's, as `Dispersed` tallies its errors: its
+            // square root does not wait at the end of this burn's chain.
+            tally(&mut flights[l], last_dv_norm2[l]);
+            last_dv_norm2[l] = dv[l].norm2();
         }
     }
     for l in (0..k).filter(|l| live[*l]) {
+        tally(&mut flights[l], last_dv_norm2[l]);
         out[l] = Some(Ok(flights[l]));
     }
     out
+}
+
+/// Adds a burn of magnitude squared `dv_norm2` to a flight's totals (a zero one changes nothing).
+#[inline(always)]
+fn tally(flight: &mut Flight, dv_norm2: f64) {
+    let m = dv_norm2.sqrt();
+    flight.dv_total_kmps += m;
+    flight.dv_max_kmps = flight.dv_max_kmps.max(m);
 }

@@ -416,7 +416,7 @@ fn record_dispersion(rec: &mut RunRecord, spec: &RunSpec, d: &Dispersed<RunRng>)
         rec.initial_error = Some(HillState::new(e.rho_km * 1e3, e.rhodot_kmps * 1e3));
     }
     if spec.sigmas.any_execution() {
-        rec.burn_error_mps = Some(d.execution_error_kmps * 1e3);
+        rec.burn_error_mps = Some(d.execution_error_kmps() * 1e3);
     }
     if spec.sigmas.any_nav() && d.burns_seen > 0 {
         let k = d.burns_seen as f64;
