@@ -83,6 +83,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    keep_freed_memory();
     let cli = Cli::parse();
     let result = match cli.command {
         None => run_command(None, None, false, false, None, None, false),
@@ -403,4 +404,17 @@ fn check(path: &Path) -> Result<ExitCode, Error> {
     );
     rpod::analysis::summary::print_cells(&m, &df)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// glibc hands large blocks to the system and back (mmap, and trimming the heap) past thresholds that
+/// start low and rise only once such a block is freed; until they do, or when they fall, each
+/// part's rows and columns come from fresh pages, faulted in one by one. Keeping freed memory for
+/// reuse measured 2 to 4 % faster end to end, for about 10 MiB more at the peak.
+fn keep_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets the allocator's parameters, here before any other thread starts.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 256 << 20);
+    }
 }

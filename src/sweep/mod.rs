@@ -101,6 +101,17 @@ pub fn compute_runs(
     range: std::ops::Range<u64>,
     pb: &ProgressBar,
 ) -> Vec<RunRecord> {
+    compute_runs_into(Vec::new(), m, spans, range, pb)
+}
+
+/// [`compute_runs`] into `rows` (emptied first): a sweep reuses one chunk's rows for a later chunk.
+fn compute_runs_into(
+    mut rows: Vec<RunRecord>,
+    m: &Manifest,
+    spans: &[ScenarioSpan],
+    range: std::ops::Range<u64>,
+    pb: &ProgressBar,
+) -> Vec<RunRecord> {
     let starts: Vec<u64> = (range.start..range.end).step_by(BATCH as usize).collect();
     let batches: Vec<Vec<RunRecord>> = starts
         .into_par_iter()
@@ -118,7 +129,8 @@ pub fn compute_runs(
         })
         .collect();
     // Appended batch by batch (one copy of each batch), not row by row.
-    let mut rows = Vec::with_capacity(range.end.saturating_sub(range.start) as usize);
+    rows.clear();
+    rows.reserve(range.end.saturating_sub(range.start) as usize);
     for b in batches {
         rows.extend(b);
     }
@@ -259,9 +271,11 @@ pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Rep
     let (tx, rx) = std::sync::mpsc::sync_channel::<(u64, Vec<RunRecord>)>(1);
     let writer_ds = ds.clone();
     let (lists, compression) = (m.record_burns, m.compression);
+    // The writer hands each chunk's rows back, emptied, for a later chunk to fill.
+    let (back_tx, back_rx) = std::sync::mpsc::channel::<Vec<RunRecord>>();
     let writer = std::thread::spawn(move || -> Result<(u64, u64, u64)> {
         let (mut runs, mut failed, mut legs) = (0u64, 0u64, 0u64);
-        for (chunk, records) in rx {
+        for (chunk, mut records) in rx {
             writer_ds.write_part(chunk, &records, lists, compression)?;
             runs += records.len() as u64;
             failed += records.iter().filter(|r| !r.ok()).count() as u64;
@@ -270,6 +284,8 @@ pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Rep
                 .filter(|r| r.ok())
                 .map(|r| r.burns.unwrap_or(0) as u64)
                 .sum::<u64>();
+            records.clear();
+            let _ = back_tx.send(records);
         }
         Ok((runs, failed, legs))
     });
@@ -279,7 +295,9 @@ pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Rep
             interrupted = true;
             break;
         }
-        let records = pool.install(|| compute_runs(m, &spans, chunk_range(c, total), &pb));
+        let rows = back_rx.try_recv().unwrap_or_default();
+        let records =
+            pool.install(|| compute_runs_into(rows, m, &spans, chunk_range(c, total), &pb));
         if tx.send((c, records)).is_err() {
             break; // the writer failed; its error is reported below
         }
