@@ -101,3 +101,59 @@ pub fn fly<T: Truth, P: Perturb>(
     }
     Ok(flight)
 }
+
+/// The Δv (km/s) an intercept costs flown in CW dynamics with CW guidance and no errors, in closed
+/// form: what [`fly`] gives over [`Linear`] with [`Nominal`], to rounding, without the flight.
+///
+/// - `intercept-line`: one transfer of one leg's length; each waypoint's burn is the next leg's
+///   departure velocity less the last leg's arrival velocity, the last one stops.
+/// - `intercept-cw`: in CW dynamics the first burn's transfer arrives on time, so every later
+///   re-targeting finds the velocity it wants (a burn of zero, to rounding) and the cost is the
+///   departure and the stop. The flight also checks every remaining time's transfer, which this
+///   cannot without its trigonometry; so `None` unless every remaining time lies in (0.01, π − 0.01)
+///   rad of phase, where no transfer is near singular (in-plane only at whole revolutions; cross-track
+///   at half ones): then fly it.
+///
+/// `None` for circles too (their ideal is CW's scale invariance, see the sweep).
+pub fn intercept_ideal_kmps(plan: &Plan, n_rad_s: f64) -> Option<Result<f64, Failure>> {
+    let Plan::Intercept {
+        kind,
+        start_km,
+        goal_km,
+        span_s,
+        impulses,
+    } = *plan
+    else {
+        return None;
+    };
+    let guidance = |burn: usize| move |error| Failure::Guidance { burn, error };
+    match kind {
+        ManeuverKind::InterceptCw => {
+            let phase = (n_rad_s * plan.leg_s(), n_rad_s * span_s);
+            if !(phase.0 >= 0.01 && phase.1 <= std::f64::consts::PI - 0.01) {
+                return None;
+            }
+            Some((|| {
+                let t = CwTransfer::new(n_rad_s, span_s).map_err(guidance(0))?;
+                let v0 = t
+                    .departure_velocity(start_km, goal_km)
+                    .map_err(guidance(0))?;
+                Ok(v0.norm() + t.arrival_velocity(start_km, v0).norm())
+            })())
+        }
+        _ => Some((|| {
+            let t = CwTransfer::new(n_rad_s, plan.leg_s()).map_err(guidance(0))?;
+            let mut total = 0.0;
+            let mut arriving = Vec3::ZERO;
+            for k in 0..impulses as usize {
+                let rho = plan.waypoint_km(k);
+                let leaving = t
+                    .departure_velocity(rho, plan.waypoint_km(k + 1))
+                    .map_err(guidance(k))?;
+                total += (leaving - arriving).norm();
+                arriving = t.arrival_velocity(rho, leaving);
+            }
+            Ok(total + arriving.norm())
+        })()),
+    }
+}

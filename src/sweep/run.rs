@@ -293,6 +293,9 @@ fn ideal_dv_kmps(spec: &RunSpec, plan: &Plan, n: f64) -> Result<f64, maneuver::F
         };
         return unit.map(|u| u * n * size_km);
     }
+    if let Some(v) = maneuver::intercept_ideal_kmps(plan, n) {
+        return v;
+    }
     let key = RunSpec {
         sigmas: Sigmas::default(),
         truth: TruthModel::TwoBody,

@@ -234,3 +234,79 @@ fn nmc_mismatch_scales_as_mean_motion_times_size_squared_over_radius() {
         "size exponent {size_exponent}"
     );
 }
+
+#[test]
+fn intercepts_ideal_in_closed_form_is_the_cw_flight() {
+    // The closed form against the flight it stands for (CW truth, CW guidance, no errors), over
+    // starts along and across the track, out of plane, burn counts and altitudes; and its refusals.
+    let flown = |p: &Plan, n: f64| maneuver::fly(p, n, &mut Linear::new(n), &mut Nominal);
+    let mut compared = 0;
+    for kind in [ManeuverKind::InterceptCw, ManeuverKind::InterceptLine] {
+        for start in [
+            Vec3::new(0.0, -10.0, 0.0),
+            Vec3::new(-100.0, 0.0, 0.0),
+            Vec3::new(3.0, -500.0, 2.0),
+        ] {
+            for impulses in [1, 2, 7, 64] {
+                for (altitude_km, span_s) in [(400.0, 600.0), (2000.0, 3600.0), (35786.0, 40000.0)]
+                {
+                    let n = mean_motion_rad_s(orbit_radius_km(altitude_km));
+                    let p = Plan::Intercept {
+                        kind,
+                        start_km: start,
+                        goal_km: Vec3::ZERO,
+                        span_s,
+                        impulses,
+                    };
+                    let want = flown(&p, n).unwrap().dv_total_kmps;
+                    let got = maneuver::intercept_ideal_kmps(&p, n)
+                        .expect("a closed form")
+                        .unwrap();
+                    assert!(
+                        (got - want).abs() <= 1e-12 * want,
+                        "{kind:?} from {start:?}, {impulses} burns, {altitude_km} km: {got} vs {want}"
+                    );
+                    compared += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(compared, 72);
+    let n = mean_motion_rad_s(orbit_radius_km(2000.0));
+    let half = std::f64::consts::PI / n;
+    let plan = |kind, start_km, span_s, impulses| Plan::Intercept {
+        kind,
+        start_km,
+        goal_km: Vec3::ZERO,
+        span_s,
+        impulses,
+    };
+    // A CW intercept whose remaining times come within 0.01 rad of half a revolution (here 0.005),
+    // or of none, is flown, not closed.
+    for span_s in [(std::f64::consts::PI - 0.005) / n, 1.5 * half, 0.005 / n] {
+        let near = plan(
+            ManeuverKind::InterceptCw,
+            Vec3::new(0.0, -10.0, 0.0),
+            span_s,
+            1,
+        );
+        assert!(
+            maneuver::intercept_ideal_kmps(&near, n).is_none(),
+            "{span_s} s"
+        );
+        assert!(flown(&near, n).is_ok());
+    }
+    // Legs of half a revolution cannot steer out of plane: both fail the same way, at the first burn.
+    let stuck = plan(
+        ManeuverKind::InterceptLine,
+        Vec3::new(0.0, -10.0, 1.0),
+        2.0 * half,
+        2,
+    );
+    let closed = maneuver::intercept_ideal_kmps(&stuck, n).expect("a closed form");
+    assert_eq!(closed.unwrap_err(), flown(&stuck, n).unwrap_err());
+    assert!(matches!(closed, Err(Failure::Guidance { burn: 0, .. })));
+    // Circles are not intercepts.
+    let (c, n) = circle(ManeuverKind::Nmc, 1.0, 8, 2000.0);
+    assert!(maneuver::intercept_ideal_kmps(&c, n).is_none());
+}
