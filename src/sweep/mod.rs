@@ -101,40 +101,133 @@ pub fn compute_runs(
     range: std::ops::Range<u64>,
     pb: &ProgressBar,
 ) -> Vec<RunRecord> {
-    compute_runs_into(Vec::new(), m, spans, range, pb)
+    let starts: Vec<u64> = (range.start..range.end).step_by(BATCH as usize).collect();
+    let batches: Vec<Vec<RunRecord>> = starts
+        .into_par_iter()
+        .map(|first| compute_batch(m, spans, first..(first + BATCH).min(range.end), pb))
+        .collect();
+    concat_into(Vec::new(), batches)
 }
 
-/// [`compute_runs`] into `rows` (emptied first): a sweep reuses one chunk's rows for a later chunk.
-fn compute_runs_into(
-    mut rows: Vec<RunRecord>,
+/// The rows of one batch of runs, in order.
+fn compute_batch(
     m: &Manifest,
     spans: &[ScenarioSpan],
     range: std::ops::Range<u64>,
     pb: &ProgressBar,
 ) -> Vec<RunRecord> {
-    let starts: Vec<u64> = (range.start..range.end).step_by(BATCH as usize).collect();
-    let batches: Vec<Vec<RunRecord>> = starts
-        .into_par_iter()
-        .map(|first| {
-            let end = (first + BATCH).min(range.end);
-            let runs: Vec<_> = (first..end)
-                .map(|r| {
-                    let (s, local, cell, sample) = locate(spans, r);
-                    (&m.scenarios[s], local, (r, cell as u32, s as u32, sample))
-                })
-                .collect();
-            let batch = run::simulate_many(&runs, m.seed, m.record_burns);
-            pb.inc(end - first);
-            batch
+    let n = range.end - range.start;
+    let runs: Vec<_> = range
+        .map(|r| {
+            let (s, local, cell, sample) = locate(spans, r);
+            (&m.scenarios[s], local, (r, cell as u32, s as u32, sample))
         })
         .collect();
-    // Appended batch by batch (one copy of each batch), not row by row.
+    let batch = run::simulate_many(&runs, m.seed, m.record_burns);
+    pb.inc(n);
+    batch
+}
+
+/// `batches` appended to `rows` (emptied first) one by one (one copy of each), not row by row.
+fn concat_into(mut rows: Vec<RunRecord>, batches: Vec<Vec<RunRecord>>) -> Vec<RunRecord> {
     rows.clear();
-    rows.reserve(range.end.saturating_sub(range.start) as usize);
+    rows.reserve(batches.iter().map(Vec::len).sum());
     for b in batches {
         rows.extend(b);
     }
     rows
+}
+
+/// Chunks computed at once at most: the next chunk's batches are queued while a chunk's last ones
+/// are computed, so that no thread of the pool waits at a chunk's end, and a chunk's rows are put
+/// together off the pool.
+const CHUNKS_IN_FLIGHT: usize = 2;
+
+/// One chunk's batches as they are computed.
+struct ChunkInFlight {
+    batches: Vec<std::sync::Mutex<Option<std::thread::Result<Vec<RunRecord>>>>>,
+    missing: std::sync::atomic::AtomicUsize,
+}
+
+/// Computes the chunks `todo` (of a sweep of `total` runs) on `pool`, and hands each to `deliver`
+/// in order, as its batches in order, on the calling thread. Stops queuing chunks when `stop` is
+/// raised or `deliver` returns false; the chunks in flight are finished and delivered. Returns
+/// whether `stop` ended it before every chunk was queued.
+#[allow(clippy::too_many_arguments)]
+fn compute_chunks(
+    pool: &rayon::ThreadPool,
+    m: &Manifest,
+    spans: &[ScenarioSpan],
+    todo: &[u64],
+    total: u64,
+    pb: &ProgressBar,
+    stop: &AtomicBool,
+    mut deliver: impl FnMut(u64, Vec<Vec<RunRecord>>) -> bool,
+) -> bool {
+    use std::sync::Arc;
+    // The batch that completes a chunk says so: one message a chunk, not one a batch.
+    let (done_tx, done_rx) = std::sync::mpsc::channel::<usize>();
+    let mut interrupted = false;
+    pool.in_place_scope(|scope| {
+        let mut flying: std::collections::VecDeque<(usize, Arc<ChunkInFlight>)> =
+            Default::default();
+        let mut done = vec![false; todo.len()];
+        let (mut next, mut go_on) = (0, true);
+        loop {
+            while go_on && next < todo.len() && flying.len() < CHUNKS_IN_FLIGHT {
+                if stop.load(Ordering::SeqCst) {
+                    (interrupted, go_on) = (true, false);
+                    break;
+                }
+                let range = chunk_range(todo[next], total);
+                let starts: Vec<u64> = range.clone().step_by(BATCH as usize).collect();
+                let chunk = Arc::new(ChunkInFlight {
+                    batches: starts.iter().map(|_| Default::default()).collect(),
+                    missing: starts.len().into(),
+                });
+                for (b, first) in starts.into_iter().enumerate() {
+                    let (chunk, done_tx, k) = (chunk.clone(), done_tx.clone(), next);
+                    let runs = first..(first + BATCH).min(range.end);
+                    scope.spawn(move |_| {
+                        // A panic is carried to the loop below, which would otherwise wait for
+                        // this batch forever.
+                        let rows = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                            compute_batch(m, spans, runs, pb)
+                        }));
+                        *chunk.batches[b].lock().unwrap_or_else(|e| e.into_inner()) = Some(rows);
+                        if chunk.missing.fetch_sub(1, Ordering::AcqRel) == 1 {
+                            let _ = done_tx.send(k);
+                        }
+                    });
+                }
+                flying.push_back((next, chunk));
+                next += 1;
+            }
+            let Some((k, _)) = flying.front() else {
+                break;
+            };
+            if !done[*k] {
+                let d = done_rx.recv().expect("the chunks in flight report");
+                done[d] = true;
+                continue;
+            }
+            let (k, chunk) = flying.pop_front().expect("a chunk in flight");
+            // The last batch's job may not have let go of the chunk yet: its rows are taken out.
+            let batches = chunk
+                .batches
+                .iter()
+                .map(|b| {
+                    b.lock()
+                        .unwrap_or_else(|e| e.into_inner())
+                        .take()
+                        .expect("every batch set")
+                        .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+                })
+                .collect();
+            go_on &= deliver(todo[k], batches);
+        }
+    });
+    interrupted
 }
 
 /// Checks the output folder against the options before anything is written.
@@ -289,19 +382,11 @@ pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Rep
         }
         Ok((runs, failed, legs))
     });
-    let mut interrupted = false;
-    for &c in &todo {
-        if stop.load(Ordering::SeqCst) {
-            interrupted = true;
-            break;
-        }
-        let rows = back_rx.try_recv().unwrap_or_default();
-        let records =
-            pool.install(|| compute_runs_into(rows, m, &spans, chunk_range(c, total), &pb));
-        if tx.send((c, records)).is_err() {
-            break; // the writer failed; its error is reported below
-        }
-    }
+    let interrupted = compute_chunks(&pool, m, &spans, &todo, total, &pb, stop, |c, batches| {
+        let rows = concat_into(back_rx.try_recv().unwrap_or_default(), batches);
+        // A send fails only when the writer failed; its error is reported below.
+        tx.send((c, rows)).is_ok()
+    });
     drop(tx);
     let (runs, failed, legs) = writer
         .join()
