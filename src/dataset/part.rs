@@ -33,7 +33,7 @@ pub fn write<W: Write>(
     compression: CompressionOptions,
 ) -> Result<()> {
     let mut fields = Vec::new();
-    let mut arrays: Vec<(Box<dyn Array>, Option<Encoding>)> = Vec::new();
+    let mut arrays: Vec<(Box<dyn Array>, Option<Encoding>, CompressionOptions)> = Vec::new();
     for (name, values) in runs_columns(records) {
         let (dtype, array) = match values {
             Values::U64(v) => (ArrowDataType::UInt64, PrimitiveArray::from_vec(v).boxed()),
@@ -48,13 +48,23 @@ pub fn write<W: Write>(
             // Integers: polars' own choice, by their range (cheap).
             _ => None,
         };
-        arrays.push((array, encoding));
+        // Snappy finds nothing to shorten in a run's own numbers (every float of a plain page
+        // distinct, the seeds random: 1.000 of their size, measured), only time to spend on them;
+        // those pages are stored as they are. zstd does shorten them (by about 8 %).
+        let incompressible = (array.dtype() == &ArrowDataType::Float64 || name == "seed")
+            && matches!(compression, CompressionOptions::Snappy);
+        let compression = if incompressible {
+            CompressionOptions::Uncompressed
+        } else {
+            compression
+        };
+        arrays.push((array, encoding, compression));
     }
     if lists {
         for column in list_columns(records)? {
             let series = column.as_materialized_series().rechunk();
             fields.push(series.field().to_arrow(CompatLevel::newest()));
-            arrays.push((series.to_arrow(0, CompatLevel::newest()), None));
+            arrays.push((series.to_arrow(0, CompatLevel::newest()), None, compression));
         }
     }
     let schema: ArrowSchema = fields.into_iter().map(|f| (f.name.clone(), f)).collect();
@@ -67,7 +77,7 @@ pub fn write<W: Write>(
     let mut writer = FileWriter::try_new(out, schema, options)?;
     let types = writer.parquet_schema().fields().to_vec();
     let mut columns = Vec::new();
-    for ((array, encoding), type_) in arrays.into_iter().zip(types) {
+    for ((array, encoding, compression), type_) in arrays.into_iter().zip(types) {
         let encoding = match encoding {
             Some(e) => vec![e],
             None => get_dtype_encoding(array.dtype()),
@@ -76,8 +86,8 @@ pub fn write<W: Write>(
             let pages = pages.map(|page| {
                 page.map_err(|e| ParquetError::FeatureNotSupported(format!("polars: {e}")))
             });
-            let compressed = Compressor::new_from_vec(pages, options.compression, vec![])
-                .map_err(PolarsError::from);
+            let compressed =
+                Compressor::new_from_vec(pages, compression, vec![]).map_err(PolarsError::from);
             columns.push(Ok(DynStreamingIterator::new(compressed)));
         }
     }
