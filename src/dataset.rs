@@ -412,18 +412,28 @@ pub fn runs_columns(records: &[RunRecord]) -> Vec<(&'static str, Values<'_>)> {
             (*name, values)
         })
         .collect();
+    // Column by column with the column's index a constant, so that its getter is inlined (through
+    // the table's function pointer, a call a value).
+    macro_rules! each_column {
+        ($block:ident: $($i:literal)*) => { $( gather::<$i>($block, &mut columns[$i].1); )* };
+    }
     for block in records.chunks(GATHER_BLOCK) {
-        for ((_, values), (_, get)) in columns.iter_mut().zip(&RUN_COLUMNS) {
-            match (values, *get) {
-                (Values::U64(v), Getter::U64(g)) => v.extend(block.iter().map(g)),
-                (Values::U32(v), Getter::U32(g)) => v.extend(block.iter().map(g)),
-                (Values::F64(v), Getter::F64(g)) => v.extend(block.iter().map(g)),
-                (Values::Text(v), Getter::Text(g)) => v.extend(block.iter().map(g)),
-                _ => unreachable!("a column's values are of its getter's type"),
-            }
-        }
+        each_column!(block: 0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28
+            29 30 31 32 33 34 35 36 37 38 39 40 41 42 43);
     }
     columns
+}
+
+/// Column `I`'s values of `block`, appended.
+#[inline(always)]
+fn gather<'a, const I: usize>(block: &'a [RunRecord], values: &mut Values<'a>) {
+    match (values, RUN_COLUMNS[I].1) {
+        (Values::U64(v), Getter::U64(g)) => v.extend(block.iter().map(g)),
+        (Values::U32(v), Getter::U32(g)) => v.extend(block.iter().map(g)),
+        (Values::F64(v), Getter::F64(g)) => v.extend(block.iter().map(g)),
+        (Values::Text(v), Getter::Text(g)) => v.extend(block.iter().map(g)),
+        _ => unreachable!("a column's values are of its getter's type"),
+    }
 }
 
 /// The per-burn list columns (`record_burns`), after the others.
