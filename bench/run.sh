@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # rpod against its peers, in one run: micro-benchmarks, the same Kepler leg in scipy (DOP853), pykep
 # (C++ Lagrange coefficients) and heyoka (Taylor), end-to-end sweep throughput on 1 and 2 threads and
-# the default (two a core) with dispersions and Parquet, and peak memory from 1e5 to 1.5e6 runs.
+# the default (one a core and one more) with dispersions and Parquet, and peak memory from 1e5 to 1.5e6 runs.
 # Writes bench/results.md.
 #
 #   bash bench/run.sh            (builds --release first; installs the peers into target/bench-venv)
@@ -79,7 +79,7 @@ e2e() { # manifest threads|default [pin] -> "runs/s legs/s MiB"; pin: run on cor
     echo "| $t | $r | $l | $m |"
   done
   read -r r l m < <(e2e experiments/monte-carlo.toml default)
-  echo "| the default: two a core ($(( $(nproc) > 1 ? 2 * $(nproc) : 1 )) on $(nproc) cores) | $r | $l | $m |"
+  echo "| the default: one a core and one more ($(( $(nproc) > 1 ? $(nproc) + 1 : 1 )) on $(nproc) cores) | $r | $l | $m |"
   echo
   echo "## Memory against sweep size (bench/scale.toml, the default threads)"
   echo

@@ -39,7 +39,7 @@ enum Command {
         /// No progress bar, no report.
         #[arg(long)]
         quiet: bool,
-        /// Compute threads (default: two a core where there are several, one on a single core).
+        /// Compute threads (default: one a core and one more where there are several, one on a single core).
         #[arg(long)]
         threads: Option<usize>,
         /// Run only the I-th of N disjoint slices of the runs (for a job array).

@@ -84,13 +84,14 @@ pub fn locate(spans: &[ScenarioSpan], run: u64) -> (usize, u64, u64, u64) {
 /// to balance the cores.
 const BATCH: u64 = 128;
 
-/// Compute threads when `--threads` is not given: two a core where there are several. With one a
-/// core, the writer thread's turns left a core's batch stalled and the other core idle at the end of
-/// each chunk: two a core measured 7 % faster on 2 cores, and steadier. With one core, one.
+/// Compute threads when `--threads` is not given: one a core and one more where there are several,
+/// so that a core whose thread the writer thread has taken a turn from still has work. Over eight
+/// alternated sweeps on 2 cores: one a core a median 9.82 M legs/s, one more 9.94, two a core 9.86.
+/// With one core, one.
 pub fn default_threads() -> usize {
     match std::thread::available_parallelism().map_or(1, |n| n.get()) {
         1 => 1,
-        cores => 2 * cores,
+        cores => cores + 1,
     }
 }
 
