@@ -144,14 +144,13 @@ pub fn intercept_ideal_kmps(plan: &Plan, n_rad_s: f64) -> Option<Result<f64, Fai
         _ => Some((|| {
             let t = CwTransfer::new(n_rad_s, plan.leg_s()).map_err(guidance(0))?;
             let mut total = 0.0;
-            let mut arriving = Vec3::ZERO;
+            let (mut arriving, mut rho) = (Vec3::ZERO, plan.waypoint_km(0));
             for k in 0..impulses as usize {
-                let rho = plan.waypoint_km(k);
-                let leaving = t
-                    .departure_velocity(rho, plan.waypoint_km(k + 1))
-                    .map_err(guidance(k))?;
+                let next = plan.waypoint_km(k + 1);
+                let leaving = t.departure_velocity(rho, next).map_err(guidance(k))?;
                 total += (leaving - arriving).norm();
                 arriving = t.arrival_velocity(rho, leaving);
+                rho = next;
             }
             Ok(total + arriving.norm())
         })()),
