@@ -521,15 +521,17 @@ fn simulate_many_portable(
     let mut waiting: Vec<(usize, Ready)> = Vec::new();
     let run_seeds = seeds::RunSeeds::new(master_seed);
     for &(sc, local, ids) in runs {
-        let mut rec = blank_record(ids, run_seeds.seed(ids.0));
-        if let Some(r) = prepare(&mut rec, sc, local) {
+        // Built where it stays, not built and then moved in.
+        rows.push(blank_record(ids, run_seeds.seed(ids.0)));
+        let i = rows.len() - 1;
+        let rec = &mut rows[i];
+        if let Some(r) = prepare(rec, sc, local) {
             if !record_burns && r.spec.truth == TruthModel::TwoBody && r.spec.sigmas.any() {
-                waiting.push((rows.len(), r));
+                waiting.push((i, r));
             } else {
-                fly_ready(&mut rec, &r, record_burns);
+                fly_ready(rec, &r, record_burns);
             }
         }
-        rows.push(rec);
     }
     // Stable: within a burn count, run order (each lane's flight is its own, whatever its group).
     waiting.sort_by_key(|(_, r)| r.plan.burn_count());
