@@ -80,9 +80,11 @@ pub fn locate(spans: &[ScenarioSpan], run: u64) -> (usize, u64, u64, u64) {
     )
 }
 
-/// Runs a worker computes at a time: enough to amortize scheduling and the progress bar, few enough
-/// to balance the cores.
-const BATCH: u64 = 128;
+/// Runs a worker computes at a time. A batch's dispersed runs fly side by side in groups of one burn
+/// count, so when the burn count is drawn run by run a batch has a partly filled group for each:
+/// 512 runs leave few of those (3 % faster than 128 on bench/scale.toml, the same on
+/// monte-carlo.toml), and with chunks pipelined (16 batches a chunk) the cores still balance.
+const BATCH: u64 = 512;
 
 /// Compute threads when `--threads` is not given: one a core and one more where there are several,
 /// so that a core whose thread the writer thread has taken a turn from still has work. Over eight
