@@ -206,8 +206,8 @@ impl<R: Rng + Clone> Perturb for Dispersed<R> {
         };
         let err = z * s_perp + c * (along * (s_along - s_perp));
         // The square root of the last burn's error, not this one's: it has long been computed, and
-        // its root no longer waits at the end of this burn's chain (3 % end to end). The sum is the
-        // same, in the same order.
+        // its root no longer waits at the end of this burn's chain (with the flights' |Δv| likewise,
+        // 1 to 2 % end to end). The sum is the same, in the same order.
         self.execution_error_sum_kmps += self.last_error_norm2.sqrt();
         self.last_error_norm2 = err.norm2();
         commanded_kmps + err

@@ -104,12 +104,19 @@ pub fn compute_runs(
     range: std::ops::Range<u64>,
     pb: &ProgressBar,
 ) -> Vec<RunRecord> {
-    let starts: Vec<u64> = (range.start..range.end).step_by(BATCH as usize).collect();
-    let batches: Vec<Vec<RunRecord>> = starts
+    let batches: Vec<Vec<RunRecord>> = batch_ranges(range)
         .into_par_iter()
-        .map(|first| compute_batch(m, spans, first..(first + BATCH).min(range.end), pb))
+        .map(|runs| compute_batch(m, spans, runs, pb))
         .collect();
     concat_into(Vec::new(), batches)
+}
+
+/// The runs `range` cut into batches of [`BATCH`].
+fn batch_ranges(range: std::ops::Range<u64>) -> Vec<std::ops::Range<u64>> {
+    (range.start..range.end)
+        .step_by(BATCH as usize)
+        .map(|first| first..(first + BATCH).min(range.end))
+        .collect()
 }
 
 /// The rows of one batch of runs, in order.
@@ -169,12 +176,11 @@ fn compute_chunks(
 ) -> bool {
     use std::sync::Arc;
     // The batch that completes a chunk says so: one message a chunk, not one a batch.
-    let (done_tx, done_rx) = std::sync::mpsc::channel::<usize>();
+    let (done_tx, done_rx) = std::sync::mpsc::channel::<()>();
     let mut interrupted = false;
     pool.in_place_scope(|scope| {
         let mut flying: std::collections::VecDeque<(usize, Arc<ChunkInFlight>)> =
             Default::default();
-        let mut done = vec![false; todo.len()];
         let (mut next, mut go_on) = (0, true);
         loop {
             while go_on && next < todo.len() && flying.len() < CHUNKS_IN_FLIGHT {
@@ -182,15 +188,13 @@ fn compute_chunks(
                     (interrupted, go_on) = (true, false);
                     break;
                 }
-                let range = chunk_range(todo[next], total);
-                let starts: Vec<u64> = range.clone().step_by(BATCH as usize).collect();
+                let batches = batch_ranges(chunk_range(todo[next], total));
                 let chunk = Arc::new(ChunkInFlight {
-                    batches: starts.iter().map(|_| Default::default()).collect(),
-                    missing: starts.len().into(),
+                    batches: batches.iter().map(|_| Default::default()).collect(),
+                    missing: batches.len().into(),
                 });
-                for (b, first) in starts.into_iter().enumerate() {
-                    let (chunk, done_tx, k) = (chunk.clone(), done_tx.clone(), next);
-                    let runs = first..(first + BATCH).min(range.end);
+                for (b, runs) in batches.into_iter().enumerate() {
+                    let (chunk, done_tx) = (chunk.clone(), done_tx.clone());
                     scope.spawn(move |_| {
                         // A panic is carried to the loop below, which would otherwise wait for
                         // this batch forever.
@@ -199,19 +203,19 @@ fn compute_chunks(
                         }));
                         *chunk.batches[b].lock().unwrap_or_else(|e| e.into_inner()) = Some(rows);
                         if chunk.missing.fetch_sub(1, Ordering::AcqRel) == 1 {
-                            let _ = done_tx.send(k);
+                            let _ = done_tx.send(());
                         }
                     });
                 }
                 flying.push_back((next, chunk));
                 next += 1;
             }
-            let Some((k, _)) = flying.front() else {
+            let Some((_, front)) = flying.front() else {
                 break;
             };
-            if !done[*k] {
-                let d = done_rx.recv().expect("the chunks in flight report");
-                done[d] = true;
+            if front.missing.load(Ordering::Acquire) > 0 {
+                // Some chunk in flight is complete, maybe a later one: look again.
+                done_rx.recv().expect("the chunks in flight report");
                 continue;
             }
             let (k, chunk) = flying.pop_front().expect("a chunk in flight");

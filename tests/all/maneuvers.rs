@@ -240,6 +240,13 @@ fn intercepts_ideal_in_closed_form_is_the_cw_flight() {
     // The closed form against the flight it stands for (CW truth, CW guidance, no errors), over
     // starts along and across the track, out of plane, burn counts and altitudes; and its refusals.
     let flown = |p: &Plan, n: f64| maneuver::fly(p, n, &mut Linear::new(n), &mut Nominal);
+    let plan = |kind, start_km, span_s, impulses| Plan::Intercept {
+        kind,
+        start_km,
+        goal_km: Vec3::ZERO,
+        span_s,
+        impulses,
+    };
     let mut compared = 0;
     for kind in [ManeuverKind::InterceptCw, ManeuverKind::InterceptLine] {
         for start in [
@@ -251,13 +258,7 @@ fn intercepts_ideal_in_closed_form_is_the_cw_flight() {
                 for (altitude_km, span_s) in [(400.0, 600.0), (2000.0, 3600.0), (35786.0, 40000.0)]
                 {
                     let n = mean_motion_rad_s(orbit_radius_km(altitude_km));
-                    let p = Plan::Intercept {
-                        kind,
-                        start_km: start,
-                        goal_km: Vec3::ZERO,
-                        span_s,
-                        impulses,
-                    };
+                    let p = plan(kind, start, span_s, impulses);
                     let want = flown(&p, n).unwrap().dv_total_kmps;
                     let got = maneuver::intercept_ideal_kmps(&p, n)
                         .expect("a closed form")
@@ -274,13 +275,6 @@ fn intercepts_ideal_in_closed_form_is_the_cw_flight() {
     assert_eq!(compared, 72);
     let n = mean_motion_rad_s(orbit_radius_km(2000.0));
     let half = std::f64::consts::PI / n;
-    let plan = |kind, start_km, span_s, impulses| Plan::Intercept {
-        kind,
-        start_km,
-        goal_km: Vec3::ZERO,
-        span_s,
-        impulses,
-    };
     // A CW intercept whose remaining times come within 0.01 rad of half a revolution (here 0.005),
     // or of none, is flown, not closed.
     for span_s in [(std::f64::consts::PI - 0.005) / n, 1.5 * half, 0.005 / n] {
