@@ -9,6 +9,7 @@ use crate::physics::frames::CircularTarget;
 use crate::physics::kepler;
 use crate::physics::kepler::LANES;
 use crate::physics::{InertialState, Vec3};
+use crate::record::{RunIds, RunSpec, TruthModel};
 use crate::sweep::{run, seeds};
 use std::hint::black_box;
 use std::time::Instant;
@@ -60,9 +61,9 @@ pub fn peer_leg_state() -> (InertialState, f64) {
     (s, period / 16.0)
 }
 
-fn run_spec(maneuver: ManeuverKind, dispersed: bool) -> run::RunSpec {
+fn run_spec(maneuver: ManeuverKind, dispersed: bool) -> RunSpec {
     let circle = maneuver.is_circumnavigation();
-    run::RunSpec {
+    RunSpec {
         maneuver,
         altitude_km: 2000.0,
         size_km: circle.then_some(10.0),
@@ -71,7 +72,7 @@ fn run_spec(maneuver: ManeuverKind, dispersed: bool) -> run::RunSpec {
         goal_km: (!circle).then_some(Vec3::ZERO),
         span_s: (!circle).then_some(3600.0),
         impulses: 16,
-        truth: run::TruthModel::TwoBody,
+        truth: TruthModel::TwoBody,
         sigmas: if dispersed {
             realistic()
         } else {
@@ -194,7 +195,16 @@ pub fn run_all(budget_s: f64) -> Vec<Measure> {
         let ns = time(budget_s, || {
             let jobs: [run::RunJob<'_>; LANES] = std::array::from_fn(|i| {
                 let id = r + i as u64;
-                (sc, 0, (id, 0, 0, id))
+                run::RunJob {
+                    scenario: sc,
+                    local_cell: 0,
+                    ids: RunIds {
+                        run: id,
+                        cell: 0,
+                        scenario: 0,
+                        sample: id,
+                    },
+                }
             });
             r += LANES as u64;
             black_box(run::simulate_many(&jobs, 7, false));
@@ -209,7 +219,7 @@ pub fn run_all(budget_s: f64) -> Vec<Measure> {
     out
 }
 
-fn bench_manifest(spec: &run::RunSpec) -> Manifest {
+fn bench_manifest(spec: &RunSpec) -> Manifest {
     let m = spec.maneuver.name();
     let s = realistic();
     let shape = if spec.maneuver.is_circumnavigation() {
@@ -229,12 +239,4 @@ fn bench_manifest(spec: &run::RunSpec) -> Manifest {
         s.nav_velocity_mps
     );
     Manifest::parse(std::path::Path::new("bench.toml"), &text).expect("valid bench manifest")
-}
-
-/// Peak resident memory of this process so far (MiB), from /proc (Linux).
-pub fn peak_rss_mib() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb / 1024.0)
 }

@@ -7,7 +7,7 @@
 
 use crate::error::{Error, InputError, Result};
 use crate::manifest::{Compression, ENGINE_MARKER, Manifest};
-use crate::sweep::run::RunRecord;
+use crate::record::{BurnLists, RunRecord, RunSpec};
 use polars::prelude::*;
 use std::collections::BTreeSet;
 use std::fs;
@@ -290,7 +290,7 @@ enum Getter {
     Text(for<'r> fn(&'r RunRecord) -> Option<&'r str>),
 }
 
-fn spec(r: &RunRecord) -> Option<&crate::sweep::run::RunSpec> {
+fn spec(r: &RunRecord) -> Option<&RunSpec> {
     r.spec.as_ref()
 }
 fn start(r: &RunRecord) -> Option<crate::physics::Vec3> {
@@ -302,6 +302,7 @@ fn goal(r: &RunRecord) -> Option<crate::physics::Vec3> {
 fn sigmas(r: &RunRecord) -> Option<crate::maneuver::Sigmas> {
     spec(r).map(|s| s.sigmas)
 }
+/// The drawn initial error, km and km/s (its columns are in m and m/s).
 fn error(r: &RunRecord) -> Option<crate::physics::HillState> {
     r.initial_error
 }
@@ -310,10 +311,10 @@ fn error(r: &RunRecord) -> Option<crate::physics::HillState> {
 const RUN_COLUMNS: [(&str, Getter); 44] = {
     use Getter::*;
     [
-        ("run", U64(|r| r.run)),
-        ("cell", U32(|r| Some(r.cell))),
-        ("scenario", U32(|r| Some(r.scenario))),
-        ("sample", U64(|r| r.sample)),
+        ("run", U64(|r| r.ids.run)),
+        ("cell", U32(|r| Some(r.ids.cell))),
+        ("scenario", U32(|r| Some(r.ids.scenario))),
+        ("sample", U64(|r| r.ids.sample)),
         ("seed", U64(|r| r.seed)),
         ("maneuver", Text(|r| spec(r).map(|s| s.maneuver.name()))),
         ("guidance", Text(|r| spec(r).map(|_| "cw"))),
@@ -361,20 +362,29 @@ const RUN_COLUMNS: [(&str, Getter); 44] = {
             "nav_velocity_mps",
             F64(|r| sigmas(r).map(|s| s.nav_velocity_mps)),
         ),
-        ("initial_error_x_m", F64(|r| error(r).map(|e| e.rho_km.x))),
-        ("initial_error_y_m", F64(|r| error(r).map(|e| e.rho_km.y))),
-        ("initial_error_z_m", F64(|r| error(r).map(|e| e.rho_km.z))),
+        (
+            "initial_error_x_m",
+            F64(|r| error(r).map(|e| e.rho_km.x * 1e3)),
+        ),
+        (
+            "initial_error_y_m",
+            F64(|r| error(r).map(|e| e.rho_km.y * 1e3)),
+        ),
+        (
+            "initial_error_z_m",
+            F64(|r| error(r).map(|e| e.rho_km.z * 1e3)),
+        ),
         (
             "initial_error_vx_mps",
-            F64(|r| error(r).map(|e| e.rhodot_kmps.x)),
+            F64(|r| error(r).map(|e| e.rhodot_kmps.x * 1e3)),
         ),
         (
             "initial_error_vy_mps",
-            F64(|r| error(r).map(|e| e.rhodot_kmps.y)),
+            F64(|r| error(r).map(|e| e.rhodot_kmps.y * 1e3)),
         ),
         (
             "initial_error_vz_mps",
-            F64(|r| error(r).map(|e| e.rhodot_kmps.z)),
+            F64(|r| error(r).map(|e| e.rhodot_kmps.z * 1e3)),
         ),
         ("burns", U32(|r| r.burns)),
         ("dv_total_mps", F64(|r| r.dv_total_mps)),
@@ -388,7 +398,7 @@ const RUN_COLUMNS: [(&str, Getter); 44] = {
             "nav_error_velocity_rms_mps",
             F64(|r| r.nav_velocity_rms_mps),
         ),
-        ("status", Text(|r| Some(r.status))),
+        ("status", Text(|r| Some(r.status.as_str()))),
         ("status_detail", Text(|r| r.status_detail.as_deref())),
     ]
 };
@@ -466,11 +476,7 @@ pub fn runs_frame(records: &[RunRecord], lists: bool) -> Result<DataFrame> {
 }
 
 /// A list column of per-burn values (null for runs that ended before their flight).
-fn list_col(
-    records: &[RunRecord],
-    name: &str,
-    f: fn(&crate::sweep::run::BurnLists) -> &Vec<f64>,
-) -> Result<Column> {
+fn list_col(records: &[RunRecord], name: &str, f: fn(&BurnLists) -> &Vec<f64>) -> Result<Column> {
     let lists: ListChunked = records
         .iter()
         .map(|r| {

@@ -1,9 +1,11 @@
 //! The `rpod` command line: a thin layer over the library.
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 use rpod::error::{Error, InputError};
 use rpod::manifest::Manifest;
-use rpod::sweep::{self, RunOptions, Shard};
+use rpod::record::Status;
+use rpod::sweep::run::Replay;
+use rpod::sweep::{Report, RunOptions, Shard};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -27,36 +29,29 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run an experiment (default: experiments/paper.toml) and write its dataset.
-    Run {
-        /// The manifest (TOML). With --resume and no manifest, the dataset's own copy.
-        manifest: Option<PathBuf>,
-        /// Dataset folder (default data/runs/<name>).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Overwrite an existing dataset.
-        #[arg(long)]
-        force: bool,
-        /// No progress bar, no report.
-        #[arg(long)]
-        quiet: bool,
-        /// Compute threads (default: one a core and one more where there are several, one on a single core).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Run only the I-th of N disjoint slices of the runs (for a job array).
-        #[arg(long, value_name = "I/N")]
-        shard: Option<String>,
-        /// Complete an interrupted dataset: run only the parts not yet written.
-        #[arg(long)]
-        resume: bool,
-    },
+    Run(RunArgs),
     /// Print the per-cell table and (re)build summary.parquet from the parts present.
-    Summarize { dir: PathBuf },
+    Summarize {
+        /// The dataset folder.
+        dir: PathBuf,
+    },
     /// Validate a manifest; print its cells and run count; run nothing.
-    Check { manifest: PathBuf },
+    Check {
+        /// The manifest (TOML).
+        manifest: PathBuf,
+    },
     /// Figures as PNG and SVG into DIR/plots.
-    Plot { dir: PathBuf },
+    Plot {
+        /// The dataset folder.
+        dir: PathBuf,
+    },
     /// Fly one run of a dataset again from its seed and print every burn (its draws included).
-    Replay { dir: PathBuf, run: u64 },
+    Replay {
+        /// The dataset folder.
+        dir: PathBuf,
+        /// The run's global index (the `run` column).
+        run: u64,
+    },
     /// Micro-benchmarks of the hot paths (build with --release).
     Bench {
         /// Seconds per benchmark.
@@ -64,71 +59,65 @@ enum Command {
         seconds: f64,
     },
     /// Compare two datasets' statistical Δv trends; exit 1 when something moved.
-    Regress {
-        baseline: PathBuf,
-        candidate: PathBuf,
-        /// Family-wise significance level (Holm-adjusted).
-        #[arg(long, default_value_t = 0.01)]
-        alpha: f64,
-        /// Relative change of a mean Δv or miss that matters.
-        #[arg(long, default_value_t = 0.01)]
-        tolerance: f64,
-        /// Relative change of the Δv spread that matters.
-        #[arg(long, default_value_t = 0.05)]
-        spread_tolerance: f64,
-        /// Change of a power-law exponent that matters.
-        #[arg(long, default_value_t = 0.01)]
-        exponent_tolerance: f64,
-    },
+    Regress(RegressArgs),
+}
+
+#[derive(Args, Default)]
+struct RunArgs {
+    /// The manifest (TOML). With --resume and no manifest, the dataset's own copy.
+    manifest: Option<PathBuf>,
+    /// Dataset folder (default data/runs/<name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Overwrite an existing dataset.
+    #[arg(long)]
+    force: bool,
+    /// No progress bar, no report.
+    #[arg(long)]
+    quiet: bool,
+    /// Compute threads (default: one a core and one more where there are several, one on a single core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Run only the I-th of N disjoint slices of the runs (for a job array).
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
+    /// Complete an interrupted dataset: run only the parts not yet written.
+    #[arg(long)]
+    resume: bool,
+}
+
+#[derive(Args)]
+struct RegressArgs {
+    /// The dataset compared against.
+    baseline: PathBuf,
+    /// The dataset that may have moved.
+    candidate: PathBuf,
+    /// Family-wise significance level (Holm-adjusted).
+    #[arg(long, default_value_t = 0.01)]
+    alpha: f64,
+    /// Relative change of a mean Δv or miss that matters.
+    #[arg(long, default_value_t = 0.01)]
+    tolerance: f64,
+    /// Relative change of the Δv spread that matters.
+    #[arg(long, default_value_t = 0.05)]
+    spread_tolerance: f64,
+    /// Change of a power-law exponent that matters.
+    #[arg(long, default_value_t = 0.01)]
+    exponent_tolerance: f64,
 }
 
 fn main() -> ExitCode {
     keep_freed_memory();
     let cli = Cli::parse();
     let result = match cli.command {
-        None => run_command(None, None, false, false, None, None, false),
-        Some(Command::Run {
-            manifest,
-            out,
-            force,
-            quiet,
-            threads,
-            shard,
-            resume,
-        }) => run_command(manifest, out, force, quiet, threads, shard, resume),
+        None => run_command(RunArgs::default()),
+        Some(Command::Run(args)) => run_command(args),
         Some(Command::Summarize { dir }) => summarize(&dir),
         Some(Command::Check { manifest }) => check(&manifest),
         Some(Command::Plot { dir }) => plot(&dir),
         Some(Command::Replay { dir, run }) => replay(&dir, run),
-        Some(Command::Bench { seconds }) => {
-            for m in rpod::bench::run_all(seconds.clamp(0.01, 60.0)) {
-                rpod::outln!(
-                    "{:<22} {:>10.1} ns  {:>9.3} M legs/s  {}",
-                    m.name,
-                    m.ns,
-                    1e3 / m.ns * m.legs,
-                    m.unit
-                );
-            }
-            Ok(ExitCode::SUCCESS)
-        }
-        Some(Command::Regress {
-            baseline,
-            candidate,
-            alpha,
-            tolerance,
-            spread_tolerance,
-            exponent_tolerance,
-        }) => {
-            let tol = rpod::analysis::regress::Tolerances {
-                alpha,
-                mean: tolerance,
-                spread: spread_tolerance,
-                exponent: exponent_tolerance,
-                ..Default::default()
-            };
-            regress(&baseline, &candidate, &tol)
-        }
+        Some(Command::Bench { seconds }) => bench(seconds),
+        Some(Command::Regress(args)) => regress(&args),
     };
     match result {
         Ok(code) => code,
@@ -137,6 +126,19 @@ fn main() -> ExitCode {
             ExitCode::from(e.exit_code() as u8)
         }
     }
+}
+
+fn bench(seconds: f64) -> Result<ExitCode, Error> {
+    for m in rpod::bench::run_all(seconds.clamp(0.01, 60.0)) {
+        rpod::outln!(
+            "{:<22} {:>10.1} ns  {:>9.3} M legs/s  {}",
+            m.name,
+            m.ns,
+            1e3 / m.ns * m.legs,
+            m.unit
+        );
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn load_manifest(path: Option<&Path>) -> Result<Manifest, Error> {
@@ -150,32 +152,23 @@ fn load_manifest(path: Option<&Path>) -> Result<Manifest, Error> {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn run_command(
-    manifest: Option<PathBuf>,
-    out: Option<PathBuf>,
-    force: bool,
-    quiet: bool,
-    threads: Option<usize>,
-    shard: Option<String>,
-    resume: bool,
-) -> Result<ExitCode, Error> {
-    if resume && force {
+fn run_command(args: RunArgs) -> Result<ExitCode, Error> {
+    if args.resume && args.force {
         return Err(InputError::new(
             "--resume completes a dataset and --force starts it over: choose one",
         )
         .into());
     }
-    if threads == Some(0) {
+    if args.threads == Some(0) {
         return Err(InputError::new("must be at least 1")
             .for_key("--threads")
             .into());
     }
-    let shard = match shard {
-        Some(s) => Shard::parse(&s)?,
+    let shard = match &args.shard {
+        Some(s) => Shard::parse(s)?,
         None => Shard::WHOLE,
     };
-    let m = match (&manifest, &out, resume) {
+    let m = match (&args.manifest, &args.out, args.resume) {
         (None, Some(dir), true) => match rpod::dataset::Dataset::new(dir).stored_manifest()? {
             Some((m, _)) => m,
             None => {
@@ -187,16 +180,17 @@ fn run_command(
                 .into());
             }
         },
-        _ => load_manifest(manifest.as_deref())?,
+        _ => load_manifest(args.manifest.as_deref())?,
     };
-    let out = out.unwrap_or_else(|| PathBuf::from("data/runs").join(&m.name));
     let opts = RunOptions {
-        out: out.clone(),
-        force,
-        resume,
-        threads,
+        out: args
+            .out
+            .unwrap_or_else(|| PathBuf::from("data/runs").join(&m.name)),
+        force: args.force,
+        resume: args.resume,
+        threads: args.threads,
         shard,
-        quiet,
+        quiet: args.quiet,
     };
     let stop = Arc::new(AtomicBool::new(false));
     {
@@ -209,37 +203,41 @@ fn run_command(
             eprintln!("\nrpod: stopping after the part in flight (Ctrl-C again to stop at once)");
         });
     }
-    let report = sweep::execute(&m, &opts, &stop)?;
-    if !quiet {
-        let secs = report.elapsed.as_secs_f64();
-        eprintln!(
-            "rpod: {} runs ({} failed) of {} written to {} in {:.2} s ({:.0} runs/s, {:.2} M legs/s){}",
-            report.runs_done,
-            report.failed,
-            report.runs_total,
-            out.display(),
-            secs,
-            report.runs_done as f64 / secs.max(1e-9),
-            report.legs as f64 / secs.max(1e-9) / 1e6,
-            if report.runs_skipped > 0 {
-                format!("; {} already there", report.runs_skipped)
-            } else {
-                String::new()
-            }
-        );
-        if let Some(mib) = rpod::bench::peak_rss_mib() {
-            eprintln!("rpod: peak memory {mib:.0} MiB");
-        }
-        if report.complete {
-            eprintln!(
-                "rpod: complete; `rpod summarize {}` prints the per-cell table",
-                out.display()
-            );
-        } else {
-            eprintln!("rpod: this shard is done; the dataset is complete when every shard is");
-        }
+    let report = rpod::pipeline::run(&m, &opts, &stop)?;
+    if !opts.quiet {
+        print_report(&report, &opts.out);
     }
     Ok(ExitCode::SUCCESS)
+}
+
+fn print_report(report: &Report, out: &Path) {
+    let secs = report.elapsed.as_secs_f64();
+    eprintln!(
+        "rpod: {} runs ({} failed) of {} written to {} in {:.2} s ({:.0} runs/s, {:.2} M legs/s){}",
+        report.runs_done,
+        report.failed,
+        report.runs_total,
+        out.display(),
+        secs,
+        report.runs_done as f64 / secs.max(1e-9),
+        report.legs as f64 / secs.max(1e-9) / 1e6,
+        if report.runs_skipped > 0 {
+            format!("; {} already there", report.runs_skipped)
+        } else {
+            String::new()
+        }
+    );
+    if let Some(mib) = peak_rss_mib() {
+        eprintln!("rpod: peak memory {mib:.0} MiB");
+    }
+    if report.complete {
+        eprintln!(
+            "rpod: complete; `rpod summarize {}` prints the per-cell table",
+            out.display()
+        );
+    } else {
+        eprintln!("rpod: this shard is done; the dataset is complete when every shard is");
+    }
 }
 
 fn summarize(dir: &Path) -> Result<ExitCode, Error> {
@@ -280,11 +278,14 @@ fn plot(dir: &Path) -> Result<ExitCode, Error> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn regress(
-    baseline: &Path,
-    candidate: &Path,
-    tol: &rpod::analysis::regress::Tolerances,
-) -> Result<ExitCode, Error> {
+fn regress(args: &RegressArgs) -> Result<ExitCode, Error> {
+    let tol = &rpod::analysis::regress::Tolerances {
+        alpha: args.alpha,
+        mean: args.tolerance,
+        spread: args.spread_tolerance,
+        exponent: args.exponent_tolerance,
+        ..Default::default()
+    };
     for (name, v) in [
         ("--alpha", tol.alpha),
         ("--tolerance", tol.mean),
@@ -297,8 +298,8 @@ fn regress(
                 .into());
         }
     }
-    let b = rpod::analysis::regress::load(baseline)?;
-    let c = rpod::analysis::regress::load(candidate)?;
+    let b = rpod::analysis::regress::load(&args.baseline)?;
+    let c = rpod::analysis::regress::load(&args.candidate)?;
     let outcome = rpod::analysis::regress::compare(&b, &c, tol)?;
     rpod::analysis::regress::print(&outcome, tol);
     Ok(if outcome.findings.is_empty() {
@@ -319,12 +320,17 @@ fn replay(dir: &Path, run: u64) -> Result<ExitCode, Error> {
         .for_key("RUN")
         .into());
     }
-    let spans = m.spans();
-    let (s, local, cell, _) = sweep::locate(&spans, run);
-    let (spec, burns, outcome) = sweep::run::replay(&m.scenarios[s], local, run, m.seed)
+    let at = m.locate(run);
+    let Replay {
+        spec,
+        burns,
+        outcome,
+    } = rpod::sweep::run::replay(&m.scenarios[at.scenario], at.local_cell, run, m.seed)
         .map_err(|e| Error::Data(format!("run {run}: {e}")))?;
     rpod::outln!(
-        "run {run}: cell {cell}, scenario {s}, {} {} burns at {} km altitude",
+        "run {run}: cell {}, scenario {}, {} {} burns at {} km altitude",
+        at.cell,
+        at.scenario,
         spec.maneuver.name(),
         spec.impulses,
         spec.altitude_km
@@ -362,7 +368,7 @@ fn replay(dir: &Path, run: u64) -> Result<ExitCode, Error> {
             f.dv_total_kmps * 1e3,
             f.miss_km * 1e3
         ),
-        Err(f) => rpod::outln!("failed: {} ({f})", f.status()),
+        Err(f) => rpod::outln!("failed: {} ({f})", Status::of(&f)),
     }
     let row = ds
         .scan_runs()?
@@ -417,4 +423,12 @@ fn keep_freed_memory() {
         libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
         libc::mallopt(libc::M_TRIM_THRESHOLD, 256 << 20);
     }
+}
+
+/// Peak resident memory of this process so far (MiB), from /proc (Linux).
+fn peak_rss_mib() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
 }

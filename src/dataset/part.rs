@@ -8,7 +8,7 @@
 
 use super::{Values, list_columns, runs_columns};
 use crate::error::Result;
-use crate::sweep::run::RunRecord;
+use crate::record::RunRecord;
 use polars::prelude::{ArrowField, ArrowSchema, CompatLevel, PolarsError};
 use polars_arrow::array::{Array, DictionaryArray, PrimitiveArray, Utf8ViewArray};
 use polars_arrow::bitmap::Bitmap;

@@ -29,16 +29,6 @@ pub enum Failure {
 }
 
 impl Failure {
-    /// The short status written to the dataset.
-    pub fn status(&self) -> &'static str {
-        match self {
-            Failure::BelowSurface { .. } => "below-surface",
-            Failure::Propagation { .. } => "propagation-failed",
-            Failure::Guidance { .. } => "guidance-singular",
-            Failure::NonFinite { .. } => "non-finite",
-        }
-    }
-
     /// The failure of leg `leg` whose coast failed so.
     pub(crate) fn of_coast(e: CoastError, leg: usize) -> Failure {
         match e {

@@ -1,16 +1,18 @@
 //! The sweep engine: manifest → cells → runs. Runs are computed chunk by chunk on a rayon pool, each
 //! chunk in parallel and in run order, and handed to a writer thread that writes it as one part file;
-//! memory holds at most a few chunks, however many runs there are.
+//! memory holds at most a few chunks, however many runs there are. The summary is not built here:
+//! [`crate::pipeline`] finalizes a complete dataset after the sweep.
 
 pub mod run;
 pub mod seeds;
 
 use crate::dataset::{self, Dataset, chunk_count, chunk_range};
 use crate::error::{Error, InputError, Result};
-use crate::manifest::{Manifest, ScenarioSpan};
+use crate::manifest::{Manifest, RunLocation, ScenarioSpan};
+use crate::record::RunRecord;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
-use run::RunRecord;
+use run::RunJob;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -64,20 +66,8 @@ pub struct Report {
     pub failed: u64,
     pub legs: u64,
     pub elapsed: Duration,
+    /// Whether every part of the dataset is now present (this shard's and the others').
     pub complete: bool,
-}
-
-/// Locates a run: (scenario index, scenario's local cell, global cell, sample).
-pub fn locate(spans: &[ScenarioSpan], run: u64) -> (usize, u64, u64, u64) {
-    let s = spans.partition_point(|sp| sp.first_run <= run) - 1;
-    let sp = &spans[s];
-    let local = (run - sp.first_run) / sp.samples;
-    (
-        s,
-        local,
-        sp.first_cell + local,
-        (run - sp.first_run) % sp.samples,
-    )
 }
 
 /// Runs a worker computes at a time. A batch's dispersed runs fly side by side in groups of one burn
@@ -127,10 +117,14 @@ fn compute_batch(
     pb: &ProgressBar,
 ) -> Vec<RunRecord> {
     let n = range.end - range.start;
-    let runs: Vec<_> = range
+    let runs: Vec<RunJob<'_>> = range
         .map(|r| {
-            let (s, local, cell, sample) = locate(spans, r);
-            (&m.scenarios[s], local, (r, cell as u32, s as u32, sample))
+            let at = RunLocation::of(spans, r);
+            RunJob {
+                scenario: &m.scenarios[at.scenario],
+                local_cell: at.local_cell,
+                ids: at.ids(r),
+            }
         })
         .collect();
     let batch = run::simulate_many(&runs, m.seed, m.record_burns);
@@ -412,6 +406,7 @@ pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Rep
             ds.root.display()
         )));
     }
-    report.complete = crate::analysis::finalize_if_complete(m, &ds)?;
+    let present = ds.present_chunks()?;
+    report.complete = (0..chunks).all(|c| present.contains(&c));
     Ok(report)
 }

@@ -6,101 +6,13 @@ use super::seeds::{self, Stream};
 use crate::maneuver::lanes::Lane;
 use crate::maneuver::{self, Dispersed, Linear, ManeuverKind, Nominal, Plan, Sigmas, TwoBody};
 use crate::manifest::{CellValue, Draw, Kind, Param, Scenario, Value};
-use crate::physics::consts::{mean_motion_rad_s, orbit_radius_km};
+use crate::physics::Vec3;
+use crate::physics::consts::orbit_radius_km;
 use crate::physics::frames::CircularTarget;
 use crate::physics::kepler::LANES;
-use crate::physics::{HillState, Vec3};
+use crate::record::{BurnLists, RunIds, RunRecord, RunSpec, Status, TruthModel};
 use rand::RngExt;
 use rand_distr::{Distribution, StandardNormal};
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum TruthModel {
-    TwoBody,
-    Cw,
-}
-
-impl TruthModel {
-    pub fn name(self) -> &'static str {
-        match self {
-            TruthModel::TwoBody => "two-body",
-            TruthModel::Cw => "cw",
-        }
-    }
-}
-
-/// Everything one run flies with, resolved.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RunSpec {
-    pub maneuver: ManeuverKind,
-    pub altitude_km: f64,
-    pub size_km: Option<f64>,
-    pub revolutions: Option<u32>,
-    pub start_km: Option<Vec3>,
-    pub goal_km: Option<Vec3>,
-    pub span_s: Option<f64>,
-    pub impulses: u32,
-    pub truth: TruthModel,
-    pub sigmas: Sigmas,
-}
-
-/// One row of `runs`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RunRecord {
-    pub run: u64,
-    pub cell: u32,
-    pub scenario: u32,
-    pub sample: u64,
-    pub seed: u64,
-    /// `None` when a drawn value was out of its domain (see `status_detail`).
-    pub spec: Option<RunSpec>,
-    pub initial_error: Option<HillState>,
-    pub burns: Option<u32>,
-    pub dv_total_mps: Option<f64>,
-    pub dv_max_mps: Option<f64>,
-    pub dv_ideal_mps: Option<f64>,
-    pub miss_m: Option<f64>,
-    pub burn_error_mps: Option<f64>,
-    pub nav_position_rms_m: Option<f64>,
-    pub nav_velocity_rms_mps: Option<f64>,
-    pub status: &'static str,
-    pub status_detail: Option<String>,
-    /// Every burn's Δv and draws, where the manifest asks for them (`record_burns`).
-    pub burn_lists: Option<Box<BurnLists>>,
-}
-
-/// One run's burns as list columns: Δv magnitudes (one a burn) and Hill-axis error vectors (x, y, z a burn).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct BurnLists {
-    pub dv_mps: Vec<f64>,
-    pub nav_position_m: Vec<f64>,
-    pub nav_velocity_mps: Vec<f64>,
-    pub execution_error_mps: Vec<f64>,
-}
-
-impl BurnLists {
-    fn from_log(burns: &[maneuver::BurnLog]) -> Box<BurnLists> {
-        let mut l = BurnLists::default();
-        for b in burns {
-            l.dv_mps.push(b.executed_kmps.norm() * 1e3);
-            l.nav_position_m
-                .extend(((b.estimate.rho_km - b.truth.rho_km) * 1e3).to_array());
-            l.nav_velocity_mps
-                .extend(((b.estimate.rhodot_kmps - b.truth.rhodot_kmps) * 1e3).to_array());
-            l.execution_error_mps
-                .extend(((b.executed_kmps - b.commanded_kmps) * 1e3).to_array());
-        }
-        Box::new(l)
-    }
-}
-
-impl RunRecord {
-    pub fn dv_mismatch_mps(&self) -> Option<f64> {
-        Some(self.dv_total_mps? - self.dv_ideal_mps?)
-    }
-    pub fn ok(&self) -> bool {
-        self.status == "ok"
-    }
-}
 
 fn draw_value(d: &Draw, kind: Kind, rng: &mut RunRng) -> Value {
     let comp = |i: usize, rng: &mut RunRng| -> f64 {
@@ -198,29 +110,6 @@ pub fn resolve(sc: &Scenario, local_cell: u64, run_seed: u64) -> Result<RunSpec,
             nav_velocity_mps: sig(Param::NavVelocityMps),
         },
     })
-}
-
-impl RunSpec {
-    pub fn plan(&self) -> Plan {
-        let n = mean_motion_rad_s(orbit_radius_km(self.altitude_km));
-        if self.maneuver.is_circumnavigation() {
-            Plan::Circle {
-                kind: self.maneuver,
-                size_km: self.size_km.unwrap_or(f64::NAN),
-                n_rad_s: n,
-                impulses: self.impulses,
-                revolutions: self.revolutions.unwrap_or(1),
-            }
-        } else {
-            Plan::Intercept {
-                kind: self.maneuver,
-                start_km: self.start_km.unwrap_or_default(),
-                goal_km: self.goal_km.unwrap_or_default(),
-                span_s: self.span_s.unwrap_or(f64::NAN),
-                impulses: self.impulses,
-            }
-        }
-    }
 }
 
 #[inline(always)]
@@ -323,11 +212,15 @@ fn dispersion(spec: &RunSpec, seed: u64) -> Dispersed<RunRng> {
 }
 
 /// A replayed run: its values, every burn, and how the flight ended.
-pub type Replay = (
-    RunSpec,
-    Vec<maneuver::BurnLog>,
-    Result<maneuver::Flight, maneuver::Failure>,
-);
+#[derive(Clone, Debug)]
+pub struct Replay {
+    /// The values the run flew with.
+    pub spec: RunSpec,
+    /// Every burn: true and estimated state, commanded and executed Δv.
+    pub burns: Vec<maneuver::BurnLog>,
+    /// The flight, or why it stopped.
+    pub outcome: Result<maneuver::Flight, maneuver::Failure>,
+}
 
 /// Flies a run again from its seed, recording every burn: its true and estimated state and its
 /// commanded and executed Δv. Gives the same flight as [`simulate`], bit for bit.
@@ -340,15 +233,23 @@ pub fn replay(
     let seed = seeds::run_seed(master_seed, run);
     let spec = resolve(sc, local_cell, seed)?;
     let plan = spec.plan();
-    let n = mean_motion_rad_s(orbit_radius_km(spec.altitude_km));
+    let n = spec.mean_motion_rad_s();
     if spec.sigmas.any() {
         let mut log = maneuver::Log::new(dispersion(&spec, seed));
-        let out = fly_truth(&spec, &plan, n, &mut log);
-        Ok((spec, log.burns, out))
+        let outcome = fly_truth(&spec, &plan, n, &mut log);
+        Ok(Replay {
+            spec,
+            burns: log.burns,
+            outcome,
+        })
     } else {
         let mut log = maneuver::Log::new(Nominal);
-        let out = fly_truth(&spec, &plan, n, &mut log);
-        Ok((spec, log.burns, out))
+        let outcome = fly_truth(&spec, &plan, n, &mut log);
+        Ok(Replay {
+            spec,
+            burns: log.burns,
+            outcome,
+        })
     }
 }
 
@@ -360,31 +261,6 @@ struct Ready {
     n: f64,
 }
 
-/// A row with only its identity filled in.
-fn blank_record(ids: (u64, u32, u32, u64), seed: u64) -> RunRecord {
-    let (run, cell, scenario, sample) = ids;
-    RunRecord {
-        run,
-        cell,
-        scenario,
-        sample,
-        seed,
-        spec: None,
-        initial_error: None,
-        burns: None,
-        dv_total_mps: None,
-        dv_max_mps: None,
-        dv_ideal_mps: None,
-        miss_m: None,
-        burn_error_mps: None,
-        nav_position_rms_m: None,
-        nav_velocity_rms_mps: None,
-        status: "ok",
-        status_detail: None,
-        burn_lists: None,
-    }
-}
-
 /// Resolves the run of `rec` and flies its ideal, filling in the row; `None` when the run ends there
 /// (an invalid draw, a failed ideal).
 #[inline(always)]
@@ -392,19 +268,19 @@ fn prepare(rec: &mut RunRecord, sc: &Scenario, local_cell: u64) -> Option<Ready>
     let spec = match resolve(sc, local_cell, rec.seed) {
         Ok(s) => s,
         Err(why) => {
-            rec.status = "invalid-draw";
+            rec.status = Status::InvalidDraw;
             rec.status_detail = Some(why);
             return None;
         }
     };
     rec.spec = Some(spec);
     let plan = spec.plan();
-    let n = mean_motion_rad_s(orbit_radius_km(spec.altitude_km));
+    let n = spec.mean_motion_rad_s();
     rec.burns = Some(plan.burn_count() as u32);
     match ideal_dv_kmps(&spec, &plan, n) {
         Ok(ideal) => rec.dv_ideal_mps = Some(ideal * 1e3),
         Err(f) => {
-            rec.status = f.status();
+            rec.status = Status::of(&f);
             rec.status_detail = Some(format!("ideal (CW) flight: {f}"));
             return None;
         }
@@ -415,8 +291,7 @@ fn prepare(rec: &mut RunRecord, sc: &Scenario, local_cell: u64) -> Option<Ready>
 /// The row's dispersion tallies.
 fn record_dispersion(rec: &mut RunRecord, spec: &RunSpec, d: &Dispersed<RunRng>) {
     if spec.sigmas.any_initial() {
-        let e = d.drawn_initial;
-        rec.initial_error = Some(HillState::new(e.rho_km * 1e3, e.rhodot_kmps * 1e3));
+        rec.initial_error = Some(d.drawn_initial);
     }
     if spec.sigmas.any_execution() {
         rec.burn_error_mps = Some(d.execution_error_kmps() * 1e3);
@@ -437,7 +312,7 @@ fn record_outcome(rec: &mut RunRecord, outcome: Result<maneuver::Flight, maneuve
             rec.miss_m = Some(f.miss_km * 1e3);
         }
         Err(f) => {
-            rec.status = f.status();
+            rec.status = Status::of(&f);
             rec.status_detail = Some(f.to_string());
         }
     }
@@ -476,19 +351,27 @@ fn fly_ready(rec: &mut RunRecord, r: &Ready, record_burns: bool) {
 pub fn simulate(
     sc: &Scenario,
     local_cell: u64,
-    ids: (u64, u32, u32, u64),
+    ids: RunIds,
     master_seed: u64,
     record_burns: bool,
 ) -> RunRecord {
-    let mut rec = blank_record(ids, seeds::run_seed(master_seed, ids.0));
+    let mut rec = RunRecord::blank(ids, seeds::run_seed(master_seed, ids.run));
     if let Some(r) = prepare(&mut rec, sc, local_cell) {
         fly_ready(&mut rec, &r, record_burns);
     }
     rec
 }
 
-/// A run to compute: its scenario, the scenario's local cell, and its ids (run, cell, scenario, sample).
-pub type RunJob<'a> = (&'a Scenario, u64, (u64, u32, u32, u64));
+/// A run to compute: its scenario, the scenario's local cell, and its ids.
+#[derive(Clone, Copy, Debug)]
+pub struct RunJob<'a> {
+    /// The run's scenario.
+    pub scenario: &'a Scenario,
+    /// The run's cell, counted within its scenario.
+    pub local_cell: u64,
+    /// Where the run sits in the sweep.
+    pub ids: RunIds,
+}
 
 /// The rows of several runs, in order, as [`simulate`] gives each. On
 /// x86-64 cores with AVX2 and FMA the flights are compiled for them (VEX encoding, no fused
@@ -520,12 +403,12 @@ fn simulate_many_portable(
     let mut rows = Vec::with_capacity(runs.len());
     let mut waiting: Vec<(usize, Ready)> = Vec::new();
     let run_seeds = seeds::RunSeeds::new(master_seed);
-    for &(sc, local, ids) in runs {
+    for job in runs {
         // Built where it stays, not built and then moved in.
-        rows.push(blank_record(ids, run_seeds.seed(ids.0)));
+        rows.push(RunRecord::blank(job.ids, run_seeds.seed(job.ids.run)));
         let i = rows.len() - 1;
         let rec = &mut rows[i];
-        if let Some(r) = prepare(rec, sc, local) {
+        if let Some(r) = prepare(rec, job.scenario, job.local_cell) {
             if !record_burns && r.spec.truth == TruthModel::TwoBody && r.spec.sigmas.any() {
                 waiting.push((i, r));
             } else {

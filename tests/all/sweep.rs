@@ -8,6 +8,7 @@ use rpod::maneuver::{self, Dispersed, Linear, ManeuverKind, Perturb, Plan, Sigma
 use rpod::manifest::Manifest;
 use rpod::physics::cw::CwStm;
 use rpod::physics::{HillState, Vec3};
+use rpod::record::Status;
 use rpod::sweep::{self, RunOptions, Shard, seeds};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -47,7 +48,7 @@ pub fn run_into(
         shard,
         quiet: true,
     };
-    sweep::execute(m, &opts, &AtomicBool::new(false)).unwrap()
+    rpod::pipeline::run(m, &opts, &AtomicBool::new(false)).unwrap()
 }
 
 pub fn column_f64(df: &DataFrame, name: &str) -> Vec<f64> {
@@ -435,7 +436,7 @@ fn shards_started_at_the_same_moment_all_succeed() {
                             quiet: true,
                         };
                         start.wait();
-                        sweep::execute(m, &opts, &AtomicBool::new(false)).map(|_| ())
+                        rpod::pipeline::run(m, &opts, &AtomicBool::new(false)).map(|_| ())
                     })
                 })
                 .collect();
@@ -577,26 +578,32 @@ altitude_km = 2000
 truth = "cw"
 "#,
     );
-    let spans = m.spans();
     let runs: Vec<_> = (0..m.run_count())
         .map(|r| {
-            let (s, local, cell, sample) = sweep::locate(&spans, r);
-            (&m.scenarios[s], local, (r, cell as u32, s as u32, sample))
+            let at = m.locate(r);
+            sweep::run::RunJob {
+                scenario: &m.scenarios[at.scenario],
+                local_cell: at.local_cell,
+                ids: at.ids(r),
+            }
         })
         .collect();
     let many = sweep::run::simulate_many(&runs, m.seed, false);
     let solo: Vec<_> = runs
         .iter()
-        .map(|&(sc, local, ids)| sweep::run::simulate(sc, local, ids, m.seed, false))
+        .map(|j| sweep::run::simulate(j.scenario, j.local_cell, j.ids, m.seed, false))
         .collect();
     assert_eq!(many.len(), solo.len());
-    let below = solo.iter().filter(|r| r.status == "below-surface").count();
+    let below = solo
+        .iter()
+        .filter(|r| r.status == Status::BelowSurface)
+        .count();
     assert!(
         below > 0 && below < solo.len(),
         "{below} runs below the surface"
     );
     for (a, b) in many.iter().zip(&solo) {
-        assert_eq!(a, b, "run {}", b.run);
+        assert_eq!(a, b, "run {}", b.ids.run);
     }
 }
 
@@ -606,11 +613,11 @@ fn replay_gives_the_recorded_flight_and_its_per_burn_draws() {
     let out = tmpdir("replay");
     run_into(&m, &out, 2, Shard::WHOLE, false);
     let df = Dataset::new(&out).read_runs().unwrap();
-    let spans = m.spans();
     for run in [0u64, 4321, 11999] {
-        let (s, local, _, _) = sweep::locate(&spans, run);
-        let (_, burns, flight) = sweep::run::replay(&m.scenarios[s], local, run, m.seed).unwrap();
-        let flight = flight.unwrap();
+        let at = m.locate(run);
+        let replay = sweep::run::replay(&m.scenarios[at.scenario], at.local_cell, run, m.seed);
+        let sweep::run::Replay { burns, outcome, .. } = replay.unwrap();
+        let flight = outcome.unwrap();
         let row = df
             .clone()
             .lazy()

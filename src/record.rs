@@ -1,0 +1,250 @@
+//! What one run is and what it produced: the values it flew with ([`RunSpec`]), its place in the
+//! sweep ([`RunIds`]), how it ended ([`Status`]) and its row of `runs` ([`RunRecord`]).
+//!
+//! This is the layer the sweep fills in and the dataset writes out; it imports only the physics,
+//! the maneuvers and the manifest below it.
+
+use crate::maneuver::{self, ManeuverKind, Plan, Sigmas};
+use crate::physics::consts::{mean_motion_rad_s, orbit_radius_km};
+use crate::physics::{HillState, Vec3};
+
+/// The world a run's plan is flown in (`truth`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TruthModel {
+    /// Point-mass gravity on target and chaser, each propagated exactly (Kepler).
+    TwoBody,
+    /// CW dynamics themselves: the control with no model mismatch.
+    Cw,
+}
+
+impl TruthModel {
+    /// The manifest's and the dataset's name of the model.
+    pub fn name(self) -> &'static str {
+        match self {
+            TruthModel::TwoBody => "two-body",
+            TruthModel::Cw => "cw",
+        }
+    }
+}
+
+/// Everything one run flies with, resolved from its cell and its draws.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunSpec {
+    /// What the run flies.
+    pub maneuver: ManeuverKind,
+    /// The target's circular-orbit altitude.
+    pub altitude_km: f64,
+    /// A circumnavigation's size (its radial semi-axis); `None` for intercepts.
+    pub size_km: Option<f64>,
+    /// A circumnavigation's revolutions; `None` for intercepts.
+    pub revolutions: Option<u32>,
+    /// An intercept's start in the Hill frame; `None` for circumnavigations.
+    pub start_km: Option<Vec3>,
+    /// An intercept's goal in the Hill frame; `None` for circumnavigations.
+    pub goal_km: Option<Vec3>,
+    /// An intercept's duration; `None` for circumnavigations.
+    pub span_s: Option<f64>,
+    /// Burns a revolution (circles) or re-targeting burns (intercepts).
+    pub impulses: u32,
+    /// The world the plan is flown in.
+    pub truth: TruthModel,
+    /// The 1-sigma errors drawn in flight.
+    pub sigmas: Sigmas,
+}
+
+impl RunSpec {
+    /// The target's mean motion, rad/s.
+    pub fn mean_motion_rad_s(&self) -> f64 {
+        mean_motion_rad_s(orbit_radius_km(self.altitude_km))
+    }
+
+    /// The plan the run flies (the CW waypoints and burn times).
+    pub fn plan(&self) -> Plan {
+        let n = self.mean_motion_rad_s();
+        if self.maneuver.is_circumnavigation() {
+            Plan::Circle {
+                kind: self.maneuver,
+                size_km: self.size_km.unwrap_or(f64::NAN),
+                n_rad_s: n,
+                impulses: self.impulses,
+                revolutions: self.revolutions.unwrap_or(1),
+            }
+        } else {
+            Plan::Intercept {
+                kind: self.maneuver,
+                start_km: self.start_km.unwrap_or_default(),
+                goal_km: self.goal_km.unwrap_or_default(),
+                span_s: self.span_s.unwrap_or(f64::NAN),
+                impulses: self.impulses,
+            }
+        }
+    }
+}
+
+/// Where a run sits in the sweep: its global index, its cell and scenario, and its sample in the cell.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RunIds {
+    /// The global run index (the `run` column).
+    pub run: u64,
+    /// The global cell index.
+    pub cell: u32,
+    /// The scenario's index in the manifest.
+    pub scenario: u32,
+    /// The run's sample number within its cell.
+    pub sample: u64,
+}
+
+/// How a run ended: the dataset's `status` column.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Status {
+    /// Flown to the end.
+    Ok,
+    /// A drawn value fell outside its parameter's domain; nothing was flown.
+    InvalidDraw,
+    /// The chaser passed below the Earth's surface.
+    BelowSurface,
+    /// The truth's propagation failed.
+    PropagationFailed,
+    /// The guidance model had no solution (a singular transfer).
+    GuidanceSingular,
+    /// A burn or state was not finite.
+    NonFinite,
+}
+
+impl Status {
+    /// Every status, in the order the docs list them.
+    pub const ALL: [Status; 6] = [
+        Status::Ok,
+        Status::InvalidDraw,
+        Status::BelowSurface,
+        Status::PropagationFailed,
+        Status::GuidanceSingular,
+        Status::NonFinite,
+    ];
+
+    /// The text written to the dataset.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::InvalidDraw => "invalid-draw",
+            Status::BelowSurface => "below-surface",
+            Status::PropagationFailed => "propagation-failed",
+            Status::GuidanceSingular => "guidance-singular",
+            Status::NonFinite => "non-finite",
+        }
+    }
+
+    /// The status of a flight that stopped so.
+    pub fn of(failure: &maneuver::Failure) -> Status {
+        match failure {
+            maneuver::Failure::BelowSurface { .. } => Status::BelowSurface,
+            maneuver::Failure::Propagation { .. } => Status::PropagationFailed,
+            maneuver::Failure::Guidance { .. } => Status::GuidanceSingular,
+            maneuver::Failure::NonFinite { .. } => Status::NonFinite,
+        }
+    }
+}
+
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// One row of `runs`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunRecord {
+    /// Where the run sits in the sweep.
+    pub ids: RunIds,
+    /// The run's own seed (from the master seed and its index).
+    pub seed: u64,
+    /// `None` when a drawn value was out of its domain (see `status_detail`).
+    pub spec: Option<RunSpec>,
+    /// The drawn initial state error, in the Hill frame (km, km/s), where initial errors are dispersed.
+    pub initial_error: Option<HillState>,
+    /// Burns the plan makes.
+    pub burns: Option<u32>,
+    /// Sum of the executed burns' magnitudes.
+    pub dv_total_mps: Option<f64>,
+    /// The largest executed burn.
+    pub dv_max_mps: Option<f64>,
+    /// The plan flown in CW dynamics without dispersion.
+    pub dv_ideal_mps: Option<f64>,
+    /// The true position error at the final waypoint.
+    pub miss_m: Option<f64>,
+    /// Sum over the burns of |executed − commanded|, where execution errors are dispersed.
+    pub burn_error_mps: Option<f64>,
+    /// RMS over the burns of the navigation position error.
+    pub nav_position_rms_m: Option<f64>,
+    /// RMS over the burns of the navigation velocity error.
+    pub nav_velocity_rms_mps: Option<f64>,
+    /// How the run ended.
+    pub status: Status,
+    /// Why it failed, in words.
+    pub status_detail: Option<String>,
+    /// Every burn's Δv and draws, where the manifest asks for them (`record_burns`).
+    pub burn_lists: Option<Box<BurnLists>>,
+}
+
+/// One run's burns as list columns: Δv magnitudes (one a burn) and Hill-axis error vectors (x, y, z a burn).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BurnLists {
+    /// Each executed burn's magnitude.
+    pub dv_mps: Vec<f64>,
+    /// Each burn's navigation position error (estimate − truth), x, y, z.
+    pub nav_position_m: Vec<f64>,
+    /// Each burn's navigation velocity error (estimate − truth), x, y, z.
+    pub nav_velocity_mps: Vec<f64>,
+    /// Each burn's execution error (executed − commanded), x, y, z.
+    pub execution_error_mps: Vec<f64>,
+}
+
+impl BurnLists {
+    /// The lists of a flight's burn log.
+    pub fn from_log(burns: &[maneuver::BurnLog]) -> Box<BurnLists> {
+        let mut l = BurnLists::default();
+        for b in burns {
+            l.dv_mps.push(b.executed_kmps.norm() * 1e3);
+            l.nav_position_m
+                .extend(((b.estimate.rho_km - b.truth.rho_km) * 1e3).to_array());
+            l.nav_velocity_mps
+                .extend(((b.estimate.rhodot_kmps - b.truth.rhodot_kmps) * 1e3).to_array());
+            l.execution_error_mps
+                .extend(((b.executed_kmps - b.commanded_kmps) * 1e3).to_array());
+        }
+        Box::new(l)
+    }
+}
+
+impl RunRecord {
+    /// A row with only its identity filled in, `ok` until something says otherwise.
+    pub fn blank(ids: RunIds, seed: u64) -> RunRecord {
+        RunRecord {
+            ids,
+            seed,
+            spec: None,
+            initial_error: None,
+            burns: None,
+            dv_total_mps: None,
+            dv_max_mps: None,
+            dv_ideal_mps: None,
+            miss_m: None,
+            burn_error_mps: None,
+            nav_position_rms_m: None,
+            nav_velocity_rms_mps: None,
+            status: Status::Ok,
+            status_detail: None,
+            burn_lists: None,
+        }
+    }
+
+    /// `dv_total_mps − dv_ideal_mps`: what the model mismatch cost.
+    pub fn dv_mismatch_mps(&self) -> Option<f64> {
+        Some(self.dv_total_mps? - self.dv_ideal_mps?)
+    }
+
+    /// Whether the run was flown to the end.
+    pub fn ok(&self) -> bool {
+        self.status == Status::Ok
+    }
+}
