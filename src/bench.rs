@@ -14,8 +14,10 @@ use crate::sweep::{run, seeds};
 use std::hint::black_box;
 use std::time::Instant;
 
+/// One micro-benchmark's result.
 #[derive(Clone, Debug)]
 pub struct Measure {
+    /// The benchmark's name.
     pub name: &'static str,
     /// Nanoseconds per operation (median of the batches).
     pub ns: f64,
@@ -81,6 +83,7 @@ fn run_spec(maneuver: ManeuverKind, dispersed: bool) -> RunSpec {
     }
 }
 
+/// The dispersions of `experiments/monte-carlo.toml`: realistic errors for the benchmarks.
 pub fn realistic() -> Sigmas {
     Sigmas {
         initial_position_m: 10.0,

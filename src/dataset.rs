@@ -18,10 +18,12 @@ mod part;
 /// Runs per part file (and per row group).
 pub const CHUNK_RUNS: u64 = 8192;
 
+/// Parts a dataset of `runs` runs has.
 pub fn chunk_count(runs: u64) -> u64 {
     runs.div_ceil(CHUNK_RUNS)
 }
 
+/// The runs of part `chunk` of a dataset of `runs` runs.
 pub fn chunk_range(chunk: u64, runs: u64) -> std::ops::Range<u64> {
     chunk * CHUNK_RUNS..((chunk + 1) * CHUNK_RUNS).min(runs)
 }
@@ -29,40 +31,55 @@ pub fn chunk_range(chunk: u64, runs: u64) -> std::ops::Range<u64> {
 /// What the engine notes about a dataset in its copy of the manifest.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EngineNotes {
+    /// The engine version that wrote the dataset.
     pub version: String,
+    /// The manifest's fingerprint ([`Manifest::fingerprint`]).
     pub fingerprint: String,
+    /// Runs in the dataset.
     pub runs: u64,
+    /// Cells in the dataset.
     pub cells: u64,
+    /// Runs a part ([`CHUNK_RUNS`] when it was written).
     pub chunk_runs: u64,
 }
 
+/// A dataset folder.
 #[derive(Clone, Debug)]
 pub struct Dataset {
+    /// The folder.
     pub root: PathBuf,
 }
 
 impl Dataset {
+    /// The dataset at `root` (nothing is read or written yet).
     pub fn new(root: impl Into<PathBuf>) -> Self {
         Dataset { root: root.into() }
     }
+    /// The folder of the part files.
     pub fn runs_dir(&self) -> PathBuf {
         self.root.join("runs")
     }
+    /// Part `chunk`'s file.
     pub fn part_path(&self, chunk: u64) -> PathBuf {
         self.runs_dir().join(format!("part-{chunk:06}.parquet"))
     }
+    /// The manifest as run.
     pub fn manifest_path(&self) -> PathBuf {
         self.root.join("manifest.toml")
     }
+    /// The per-cell summary.
     pub fn summary_path(&self) -> PathBuf {
         self.root.join("summary.parquet")
     }
+    /// The fitted trends.
     pub fn trends_path(&self) -> PathBuf {
         self.root.join("trends.parquet")
     }
+    /// The marker written once every part is present.
     pub fn complete_path(&self) -> PathBuf {
         self.root.join("COMPLETE")
     }
+    /// The figures' folder.
     pub fn plots_dir(&self) -> PathBuf {
         self.root.join("plots")
     }
@@ -78,6 +95,7 @@ impl Dataset {
             .unwrap_or(false)
     }
 
+    /// Whether every part is present and the summary built.
     pub fn is_complete(&self) -> bool {
         self.complete_path().exists()
     }
@@ -199,6 +217,7 @@ impl Dataset {
         Ok(concat(frames, UnionArgs::default())?)
     }
 
+    /// Every run, read whole (for tests and small datasets; queries should scan).
     pub fn read_runs(&self) -> Result<DataFrame> {
         Ok(self.scan_runs()?.collect()?)
     }
@@ -275,9 +294,13 @@ fn parquet_compression(compression: Compression) -> ParquetCompression {
 
 /// One column of `runs` as gathered from a batch of records, before it is a polars or Arrow column.
 pub enum Values<'a> {
+    /// A u64 column.
     U64(Vec<u64>),
+    /// A u32 column with nulls.
     U32(Vec<Option<u32>>),
+    /// An f64 column with nulls.
     F64(Vec<Option<f64>>),
+    /// A text column with nulls.
     Text(Vec<Option<&'a str>>),
 }
 

@@ -6,13 +6,18 @@ use std::path::{Path, PathBuf};
 /// A mistake in what the user gave: a manifest, a flag, a dataset folder.
 #[derive(Clone, Debug, PartialEq)]
 pub struct InputError {
+    /// The file at fault.
     pub file: Option<PathBuf>,
+    /// The line at fault, 1-based.
     pub line: Option<usize>,
+    /// The key (or option) at fault.
     pub key: Option<String>,
+    /// What is wrong.
     pub message: String,
 }
 
 impl InputError {
+    /// An error saying `message`.
     pub fn new(message: impl Into<String>) -> Self {
         InputError {
             file: None,
@@ -21,14 +26,17 @@ impl InputError {
             message: message.into(),
         }
     }
+    /// Names the file.
     pub fn in_file(mut self, file: &Path) -> Self {
         self.file = Some(file.to_path_buf());
         self
     }
+    /// Names the line, where known.
     pub fn at_line(mut self, line: Option<usize>) -> Self {
         self.line = line;
         self
     }
+    /// Names the key.
     pub fn for_key(mut self, key: impl Into<String>) -> Self {
         self.key = Some(key.into());
         self
@@ -53,26 +61,33 @@ impl fmt::Display for InputError {
 
 impl std::error::Error for InputError {}
 
+/// Why a command failed.
 #[derive(Debug)]
 pub enum Error {
     /// Bad input or usage: exit status 2.
     Input(InputError),
     /// The run was interrupted (Ctrl-C or a termination signal) and left a resumable dataset.
     Interrupted(String),
+    /// A file could not be read or written.
     Io {
+        /// The file.
         path: PathBuf,
+        /// What the system said.
         source: std::io::Error,
     },
+    /// A dataset or computation is not as it should be.
     Data(String),
 }
 
 impl Error {
+    /// An I/O error on `path`.
     pub fn io(path: &Path, source: std::io::Error) -> Self {
         Error::Io {
             path: path.to_path_buf(),
             source,
         }
     }
+    /// The process exit status for this error: 2 for bad input, 130 when interrupted, 1 otherwise.
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::Input(_) => 2,
@@ -107,4 +122,5 @@ impl From<polars::error::PolarsError> for Error {
     }
 }
 
+/// rpod's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -17,6 +17,8 @@
 
 // `!(x > 0.0)` is how this crate says "not positive, or NaN": the negation is the point.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
+#![warn(missing_docs)]
+#![warn(clippy::too_many_lines)]
 
 pub mod analysis;
 pub mod bench;

@@ -1,5 +1,7 @@
 //! The `rpod` command line: a thin layer over the library.
 
+#![warn(clippy::too_many_lines)]
+
 use clap::{Args, Parser, Subcommand};
 use rpod::error::{Error, InputError};
 use rpod::manifest::Manifest;

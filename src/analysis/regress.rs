@@ -16,6 +16,7 @@ use crate::error::{InputError, Result};
 use polars::prelude::*;
 use statrs::distribution::{ContinuousCDF, Normal};
 
+/// How large and how significant a change must be to count as a regression.
 #[derive(Clone, Copy, Debug)]
 pub struct Tolerances {
     /// Family-wise significance level after Holm's correction.
@@ -42,11 +43,16 @@ impl Default for Tolerances {
     }
 }
 
+/// A change beyond tolerance.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Finding {
+    /// Which cell or trend moved.
     pub scope: String,
+    /// What moved (a summary or trend column).
     pub metric: &'static str,
+    /// The baseline's value.
     pub baseline: f64,
+    /// The candidate's value.
     pub candidate: f64,
     /// Relative change (absolute for exponents and rates).
     pub change: f64,
@@ -54,11 +60,16 @@ pub struct Finding {
     pub p_adjusted: Option<f64>,
 }
 
+/// What a comparison found.
 #[derive(Clone, Debug, Default)]
 pub struct Outcome {
+    /// Cells compared.
     pub cells: usize,
+    /// Tests made, cells' and trends'.
     pub tests: usize,
+    /// The changes beyond tolerance.
     pub findings: Vec<Finding>,
+    /// What could not be compared.
     pub notes: Vec<String>,
 }
 
@@ -80,11 +91,12 @@ pub fn load(dir: &std::path::Path) -> Result<(DataFrame, Vec<Trend>)> {
     Ok((summary, trends))
 }
 
-struct Cand {
+/// One test before Holm's adjustment.
+struct Candidate {
     scope: String,
     metric: &'static str,
-    b: f64,
-    c: f64,
+    baseline: f64,
+    candidate: f64,
     change: f64,
     p: f64,
     matters: bool,
@@ -94,6 +106,176 @@ fn rel(b: f64, c: f64, floor: f64) -> f64 {
     (c - b) / b.abs().max(floor)
 }
 
+/// A mean with its standard deviation.
+#[derive(Clone, Copy, Debug)]
+struct Moment {
+    mean: Option<f64>,
+    std: Option<f64>,
+}
+
+/// What regress reads of one cell of a summary.
+#[derive(Clone, Debug)]
+struct CellStats {
+    maneuver: Option<String>,
+    size_km: Option<f64>,
+    impulses: Option<f64>,
+    /// Runs flown to the end.
+    n_ok: f64,
+    /// All runs, and those that failed.
+    n: Option<f64>,
+    n_failed: Option<f64>,
+    dv: Moment,
+    /// The absolute deviations of Δv from the cell's median (Brown–Forsythe).
+    dv_absdev: Moment,
+    miss: Moment,
+}
+
+impl CellStats {
+    /// Every cell of a summary, in order.
+    fn read(df: &DataFrame) -> Result<Vec<CellStats>> {
+        let g = |c: &str| f64s(df, c);
+        let moment = |m: &str, s: &str| -> Result<Vec<Moment>> {
+            let (mean, std) = (g(m)?, g(s)?);
+            Ok(mean
+                .into_iter()
+                .zip(std)
+                .map(|(mean, std)| Moment { mean, std })
+                .collect())
+        };
+        let maneuver = strings(df, "maneuver")?;
+        let (size, impulses, n_ok) = (g("size_km")?, g("impulses")?, g("n_ok")?);
+        let (n, n_failed) = (g("n")?, g("n_failed")?);
+        let dv = moment("dv_mean_mps", "dv_std_mps")?;
+        let absdev = moment("dv_absdev_mean_mps", "dv_absdev_std_mps")?;
+        let miss = moment("miss_mean_m", "miss_std_m")?;
+        Ok((0..df.height())
+            .map(|i| CellStats {
+                maneuver: maneuver[i].clone(),
+                size_km: size[i],
+                impulses: impulses[i],
+                n_ok: n_ok[i].unwrap_or(0.0),
+                n: n[i],
+                n_failed: n_failed[i],
+                dv: dv[i],
+                dv_absdev: absdev[i],
+                miss: miss[i],
+            })
+            .collect())
+    }
+
+    /// How findings name the cell.
+    fn scope(&self, i: usize) -> String {
+        format!(
+            "cell {i} {}{}{}",
+            self.maneuver.clone().unwrap_or_default(),
+            self.size_km
+                .map(|s| format!(" {} km", fmt_num(s)))
+                .unwrap_or_default(),
+            self.impulses
+                .map(|k| format!(" {k} burns"))
+                .unwrap_or_default()
+        )
+    }
+}
+
+/// Welch's test of two cells' means of one metric (by the tolerance alone where a cell is one
+/// deterministic run); `None` where either has no value.
+fn compare_moments(
+    scope: &str,
+    metric: &'static str,
+    (b, nb): (Moment, f64),
+    (c, nc): (Moment, f64),
+    tol_rel: f64,
+    floor: f64,
+) -> Option<Candidate> {
+    let (bm, cm) = (b.mean?, c.mean?);
+    let change = rel(bm, cm, floor);
+    let (s1, s2) = (b.std.unwrap_or(0.0), c.std.unwrap_or(0.0));
+    let p = if nb >= 2.0 && nc >= 2.0 && (s1 > 0.0 || s2 > 0.0) {
+        welch(bm, s1, nb, cm, s2, nc).1
+    } else if bm == cm {
+        1.0
+    } else {
+        0.0 // deterministic cells: any difference is real; the tolerance decides
+    };
+    Some(Candidate {
+        scope: scope.to_string(),
+        metric,
+        baseline: bm,
+        candidate: cm,
+        change,
+        p,
+        matters: change.abs() > tol_rel,
+    })
+}
+
+/// The two-proportion test of the cells' failure rates.
+fn compare_failures(
+    scope: &str,
+    b: &CellStats,
+    c: &CellStats,
+    tol: &Tolerances,
+) -> Option<Candidate> {
+    let (na, nb, fa, fb) = (b.n?, c.n?, b.n_failed?, c.n_failed?);
+    let (ra, rb) = (fa / na, fb / nb);
+    let pooled = (fa + fb) / (na + nb);
+    let se = (pooled * (1.0 - pooled) * (1.0 / na + 1.0 / nb)).sqrt();
+    let unit = Normal::new(0.0, 1.0).expect("unit normal");
+    let p = if se > 0.0 {
+        2.0 * unit.cdf(-((rb - ra) / se).abs())
+    } else if ra == rb {
+        1.0
+    } else {
+        0.0
+    };
+    Some(Candidate {
+        scope: scope.to_string(),
+        metric: "failure_rate",
+        baseline: ra,
+        candidate: rb,
+        change: rb - ra,
+        p,
+        matters: (rb - ra).abs() > tol.failure_rate,
+    })
+}
+
+/// The tests of one cell: mean Δv, its spread (where both cells have several runs), mean miss and
+/// failure rate.
+fn cell_tests(i: usize, b: &CellStats, c: &CellStats, tol: &Tolerances) -> Vec<Candidate> {
+    let scope = b.scope(i);
+    let (nb, nc) = (b.n_ok, c.n_ok);
+    let mut out = Vec::new();
+    out.extend(compare_moments(
+        &scope,
+        "dv_mean_mps",
+        (b.dv, nb),
+        (c.dv, nc),
+        tol.mean,
+        1e-9,
+    ));
+    if nb >= 2.0 && nc >= 2.0 {
+        out.extend(compare_moments(
+            &scope,
+            "dv_spread_mps",
+            (b.dv_absdev, nb),
+            (c.dv_absdev, nc),
+            tol.spread,
+            1e-9,
+        ));
+    }
+    out.extend(compare_moments(
+        &scope,
+        "miss_mean_m",
+        (b.miss, nb),
+        (c.miss, nc),
+        tol.mean,
+        1e-3,
+    ));
+    out.extend(compare_failures(&scope, b, c, tol));
+    out
+}
+
+/// Compares a candidate dataset's summary and trends with a baseline's.
 pub fn compare(
     base: &(DataFrame, Vec<Trend>),
     cand: &(DataFrame, Vec<Trend>),
@@ -109,136 +291,47 @@ pub fn compare(
         ))
         .into());
     }
-    let (bm, cm) = (strings(bs, "maneuver")?, strings(cs, "maneuver")?);
-    if let Some(i) = (0..bm.len()).find(|&i| bm[i] != cm[i]) {
+    let (bcells, ccells) = (CellStats::read(bs)?, CellStats::read(cs)?);
+    if let Some(i) = (0..bcells.len()).find(|&i| bcells[i].maneuver != ccells[i].maneuver) {
         return Err(InputError::new(format!(
             "cell {i} is {} in the baseline and {} in the candidate: the grids differ",
-            bm[i].clone().unwrap_or_default(),
-            cm[i].clone().unwrap_or_default()
+            bcells[i].maneuver.clone().unwrap_or_default(),
+            ccells[i].maneuver.clone().unwrap_or_default()
         ))
         .into());
     }
-    let g = |df: &DataFrame, c: &str| f64s(df, c);
-    let (bn, cn) = (g(bs, "n_ok")?, g(cs, "n_ok")?);
-    let (bmean, cmean) = (g(bs, "dv_mean_mps")?, g(cs, "dv_mean_mps")?);
-    let (bstd, cstd) = (g(bs, "dv_std_mps")?, g(cs, "dv_std_mps")?);
-    let (bad, cad) = (g(bs, "dv_absdev_mean_mps")?, g(cs, "dv_absdev_mean_mps")?);
-    let (bads, cads) = (g(bs, "dv_absdev_std_mps")?, g(cs, "dv_absdev_std_mps")?);
-    let (bmiss, cmiss) = (g(bs, "miss_mean_m")?, g(cs, "miss_mean_m")?);
-    let (bmisss, cmisss) = (g(bs, "miss_std_m")?, g(cs, "miss_std_m")?);
-    let (bnall, cnall) = (g(bs, "n")?, g(cs, "n")?);
-    let (bfail, cfail) = (g(bs, "n_failed")?, g(cs, "n_failed")?);
-    let sizes = g(bs, "size_km")?;
-    let imp = g(bs, "impulses")?;
-    let mut cands: Vec<Cand> = Vec::new();
-    let unit = Normal::new(0.0, 1.0).expect("unit normal");
-    for i in 0..bs.height() {
-        let scope = format!(
-            "cell {i} {}{}{}",
-            bm[i].clone().unwrap_or_default(),
-            sizes[i]
-                .map(|s| format!(" {} km", fmt_num(s)))
-                .unwrap_or_default(),
-            imp[i].map(|k| format!(" {k} burns")).unwrap_or_default()
-        );
-        let (n1, n2) = (bn[i].unwrap_or(0.0), cn[i].unwrap_or(0.0));
-        let mut push = |metric,
-                        b: Option<f64>,
-                        s1: Option<f64>,
-                        c: Option<f64>,
-                        s2: Option<f64>,
-                        tol_rel: f64,
-                        floor: f64| {
-            let (Some(b), Some(c)) = (b, c) else { return };
-            let change = rel(b, c, floor);
-            let (s1, s2) = (s1.unwrap_or(0.0), s2.unwrap_or(0.0));
-            let p = if n1 >= 2.0 && n2 >= 2.0 && (s1 > 0.0 || s2 > 0.0) {
-                welch(b, s1, n1, c, s2, n2).1
-            } else if b == c {
-                1.0
-            } else {
-                0.0 // deterministic cells: any difference is real; the tolerance decides
-            };
-            cands.push(Cand {
-                scope: scope.clone(),
-                metric,
-                b,
-                c,
-                change,
-                p,
-                matters: change.abs() > tol_rel,
-            });
-        };
-        push(
-            "dv_mean_mps",
-            bmean[i],
-            bstd[i],
-            cmean[i],
-            cstd[i],
-            tol.mean,
-            1e-9,
-        );
-        if n1 >= 2.0 && n2 >= 2.0 {
-            push(
-                "dv_spread_mps",
-                bad[i],
-                bads[i],
-                cad[i],
-                cads[i],
-                tol.spread,
-                1e-9,
-            );
-        }
-        push(
-            "miss_mean_m",
-            bmiss[i],
-            bmisss[i],
-            cmiss[i],
-            cmisss[i],
-            tol.mean,
-            1e-3,
-        );
-        if let (Some(na), Some(nb), Some(fa), Some(fb)) = (bnall[i], cnall[i], bfail[i], cfail[i]) {
-            let (ra, rb) = (fa / na, fb / nb);
-            let pooled = (fa + fb) / (na + nb);
-            let se = (pooled * (1.0 - pooled) * (1.0 / na + 1.0 / nb)).sqrt();
-            let p = if se > 0.0 {
-                2.0 * unit.cdf(-((rb - ra) / se).abs())
-            } else if ra == rb {
-                1.0
-            } else {
-                0.0
-            };
-            cands.push(Cand {
-                scope: scope.clone(),
-                metric: "failure_rate",
-                b: ra,
-                c: rb,
-                change: rb - ra,
-                p,
-                matters: (rb - ra).abs() > tol.failure_rate,
-            });
-        }
-    }
-    let adjusted = holm(&cands.iter().map(|c| c.p).collect::<Vec<_>>());
+    let tests: Vec<Candidate> = bcells
+        .iter()
+        .zip(&ccells)
+        .enumerate()
+        .flat_map(|(i, (b, c))| cell_tests(i, b, c, tol))
+        .collect();
+    let adjusted = holm(&tests.iter().map(|c| c.p).collect::<Vec<_>>());
     let mut out = Outcome {
         cells: bs.height(),
-        tests: cands.len(),
+        tests: tests.len(),
         ..Default::default()
     };
-    for (c, p) in cands.iter().zip(&adjusted) {
+    for (c, p) in tests.iter().zip(&adjusted) {
         if c.matters && *p < tol.alpha {
             out.findings.push(Finding {
                 scope: c.scope.clone(),
                 metric: c.metric,
-                baseline: c.b,
-                candidate: c.c,
+                baseline: c.baseline,
+                candidate: c.candidate,
                 change: c.change,
                 p_adjusted: Some(*p),
             });
         }
     }
-    // Trends: matched by kind, maneuver, direction, burns and metric, in order of appearance.
+    compare_trends(bt, ct, tol, &mut out);
+    Ok(out)
+}
+
+/// Trends matched by kind, maneuver, direction, burns and metric, in order of appearance: an
+/// exponent that moved beyond the combined 95 % intervals and the tolerance, or a crossover size
+/// that appeared, vanished or moved.
+fn compare_trends(bt: &[Trend], ct: &[Trend], tol: &Tolerances, out: &mut Outcome) {
     let key = |t: &Trend| {
         (
             t.kind,
@@ -272,7 +365,8 @@ pub fn compare(
         );
         out.tests += 1;
         if b.kind == "crossover" {
-            let moved = match (b.crossover_size_km, c.crossover_size_km) {
+            let (x, y) = (b.crossover_size_km, c.crossover_size_km);
+            let moved = match (x, y) {
                 (Some(x), Some(y)) => (y / x).ln().abs() > 5.0 * tol.mean,
                 (None, None) => false,
                 _ => true,
@@ -281,9 +375,9 @@ pub fn compare(
                 out.findings.push(Finding {
                     scope,
                     metric: "crossover_size_km",
-                    baseline: b.crossover_size_km.unwrap_or(f64::NAN),
-                    candidate: c.crossover_size_km.unwrap_or(f64::NAN),
-                    change: match (b.crossover_size_km, c.crossover_size_km) {
+                    baseline: x.unwrap_or(f64::NAN),
+                    candidate: y.unwrap_or(f64::NAN),
+                    change: match (x, y) {
                         (Some(x), Some(y)) => y / x - 1.0,
                         _ => f64::NAN,
                     },
@@ -305,9 +399,9 @@ pub fn compare(
             });
         }
     }
-    Ok(out)
 }
 
+/// Prints the outcome: one line when consistent, else a table of what moved.
 pub fn print(o: &Outcome, tol: &Tolerances) {
     use std::io::Write;
     let mut w = std::io::stdout().lock();

@@ -55,9 +55,13 @@ pub fn holm(p: &[f64]) -> Vec<f64> {
 /// An ordinary least-squares fit y = X beta, with the covariance of beta.
 #[derive(Clone, Debug)]
 pub struct LinearFit {
+    /// The coefficients.
     pub beta: Vec<f64>,
+    /// Their standard errors.
     pub std_err: Vec<f64>,
+    /// Degrees of freedom of the residuals.
     pub dof: f64,
+    /// The residuals' standard deviation.
     pub residual_std: f64,
 }
 

@@ -238,6 +238,7 @@ pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
     Ok(out)
 }
 
+/// Builds the summary from the parts present and writes `summary.parquet`.
 pub fn write_summary(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
     let mut df = summary_frame(m, ds)?;
     write_frame(&ds.summary_path(), &mut df)?;

@@ -32,6 +32,7 @@ pub fn required_f64s(df: &DataFrame, name: &str, what: &str) -> Result<Vec<Optio
     f64s(df, name)
 }
 
+/// Reads a whole Parquet file.
 pub fn read_parquet(path: &std::path::Path) -> Result<DataFrame> {
     Ok(
         LazyFrame::scan_parquet(PlRefPath::try_from_path(path)?, ScanArgsParquet::default())?

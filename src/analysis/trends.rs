@@ -19,26 +19,41 @@ fn key_columns() -> Vec<&'static str> {
 /// One fitted trend.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Trend {
+    /// `power-law`, `power-law-size-radius` or `crossover`.
     pub kind: &'static str,
+    /// The maneuver fitted (for a crossover, the pair).
     pub maneuver: String,
     /// For intercepts: the start direction ("V-bar", "R-bar", or the unit vector).
     pub direction: Option<String>,
     /// The family's other cell values, as `name=value` pairs, in [`key_columns`] order.
     pub key: String,
+    /// The burn count of the family, where it is one.
     pub impulses: Option<f64>,
+    /// The altitude of the family, where it is one.
     pub altitude_km: Option<f64>,
+    /// The summary column fitted.
     pub metric: &'static str,
+    /// Cells in the fit.
     pub n_points: usize,
+    /// The smallest size fitted.
     pub size_min_km: f64,
+    /// The largest size fitted.
     pub size_max_km: f64,
+    /// The power of size.
     pub exponent: f64,
+    /// The 95 % half-width of the exponent.
     pub exponent_ci95: f64,
     /// Δv at 1 km (m/s), and the 95 % interval of its log10.
     pub coefficient_mps: f64,
+    /// The 95 % half-width of log10 of the coefficient.
     pub log10_coefficient_ci95: f64,
+    /// The power of the orbit radius, in a joint fit over altitudes.
     pub altitude_exponent: Option<f64>,
+    /// Its 95 % half-width.
     pub altitude_exponent_ci95: Option<f64>,
+    /// The fit's coefficient of determination (in log-log).
     pub r2: f64,
+    /// For a crossover: the size above which the forced circle is cheaper than the NMC.
     pub crossover_size_km: Option<f64>,
 }
 
@@ -93,6 +108,61 @@ fn fit(points: &[(f64, f64, f64)], with_radius: bool) -> Option<(super::stats::L
         .sum();
     let r2 = if tot > 0.0 { 1.0 - res / tot } else { 1.0 };
     Some((f, r2))
+}
+
+/// Each family's power laws of mean Δv and of the mean mismatch against size, where the metric is
+/// positive at three sizes or more.
+fn power_laws(families: &Families, family_meta: &Meta) -> Vec<Trend> {
+    let mut out = Vec::new();
+    for ((m, direction, key), pts) in families {
+        let (impulses, altitude) = family_meta[&(m.clone(), direction.clone(), key.clone())];
+        for (metric, get) in [
+            (
+                "dv_mean_mps",
+                (|p: &Point| p.dv_mean) as fn(&Point) -> Option<f64>,
+            ),
+            ("dv_mismatch_mean_mps", |p: &Point| p.dv_mismatch),
+        ] {
+            // Failed cells (no value) drop out; a metric not positive everywhere has no power law.
+            let data: Vec<(f64, f64, f64)> = pts
+                .iter()
+                .filter_map(|p| get(p).map(|v| (p.size_km, v, p.radius_km)))
+                .collect();
+            if data.iter().any(|d| !(d.1 > 0.0 && d.0 > 0.0)) {
+                continue;
+            }
+            let mut sizes: Vec<f64> = data.iter().map(|d| d.0).collect();
+            sizes.sort_by(f64::total_cmp);
+            sizes.dedup();
+            if sizes.len() < 3 {
+                continue;
+            }
+            let Some((f, r2)) = fit(&data, false) else {
+                continue;
+            };
+            out.push(Trend {
+                kind: "power-law",
+                maneuver: m.clone(),
+                direction: direction.clone(),
+                key: key.clone(),
+                impulses,
+                altitude_km: altitude,
+                metric,
+                n_points: data.len(),
+                size_min_km: sizes[0],
+                size_max_km: *sizes.last().unwrap(),
+                exponent: f.beta[1],
+                exponent_ci95: f.ci95(1),
+                coefficient_mps: f.beta[0].exp(),
+                log10_coefficient_ci95: f.ci95(0) / std::f64::consts::LN_10,
+                altitude_exponent: None,
+                altitude_exponent_ci95: None,
+                r2,
+                crossover_size_km: None,
+            });
+        }
+    }
+    out
 }
 
 /// Fits every family of a summary frame.
@@ -155,55 +225,7 @@ pub fn trends(summary: &DataFrame) -> Result<Vec<Trend>> {
             radius_km: 6378.137 + altitude.unwrap_or(f64::NAN),
         });
     }
-    let mut out = Vec::new();
-    for ((m, direction, key), pts) in &families {
-        let (impulses, altitude) = family_meta[&(m.clone(), direction.clone(), key.clone())];
-        for (metric, get) in [
-            (
-                "dv_mean_mps",
-                (|p: &Point| p.dv_mean) as fn(&Point) -> Option<f64>,
-            ),
-            ("dv_mismatch_mean_mps", |p: &Point| p.dv_mismatch),
-        ] {
-            // Failed cells (no value) drop out; a metric not positive everywhere has no power law.
-            let data: Vec<(f64, f64, f64)> = pts
-                .iter()
-                .filter_map(|p| get(p).map(|v| (p.size_km, v, p.radius_km)))
-                .collect();
-            if data.iter().any(|d| !(d.1 > 0.0 && d.0 > 0.0)) {
-                continue;
-            }
-            let mut sizes: Vec<f64> = data.iter().map(|d| d.0).collect();
-            sizes.sort_by(f64::total_cmp);
-            sizes.dedup();
-            if sizes.len() < 3 {
-                continue;
-            }
-            let Some((f, r2)) = fit(&data, false) else {
-                continue;
-            };
-            out.push(Trend {
-                kind: "power-law",
-                maneuver: m.clone(),
-                direction: direction.clone(),
-                key: key.clone(),
-                impulses,
-                altitude_km: altitude,
-                metric,
-                n_points: data.len(),
-                size_min_km: sizes[0],
-                size_max_km: *sizes.last().unwrap(),
-                exponent: f.beta[1],
-                exponent_ci95: f.ci95(1),
-                coefficient_mps: f.beta[0].exp(),
-                log10_coefficient_ci95: f.ci95(0) / std::f64::consts::LN_10,
-                altitude_exponent: None,
-                altitude_exponent_ci95: None,
-                r2,
-                crossover_size_km: None,
-            });
-        }
-    }
+    let mut out = power_laws(&families, &family_meta);
     out.extend(joint_altitude_fits(&families, &family_meta));
     out.extend(crossovers(&families, &family_meta));
     let rank = |k: &str| {

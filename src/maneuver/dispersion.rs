@@ -9,29 +9,41 @@ use rand_distr::{Distribution, StandardNormal};
 /// 1-sigma dispersions in the manifest's units (m, m/s, fraction, deg).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Sigmas {
+    /// Initial position error, per Hill axis (m).
     pub initial_position_m: f64,
+    /// Initial velocity error, per Hill axis (m/s).
     pub initial_velocity_mps: f64,
+    /// Gates: proportional magnitude error (a fraction of the burn).
     pub burn_magnitude: f64,
+    /// Gates: fixed magnitude error (m/s).
     pub burn_magnitude_fixed_mps: f64,
+    /// Gates: proportional pointing error (an angle).
     pub burn_pointing_deg: f64,
+    /// Gates: fixed pointing error, per perpendicular axis (m/s).
     pub burn_pointing_fixed_mps: f64,
+    /// Navigation position error at each burn, per Hill axis (m).
     pub nav_position_m: f64,
+    /// Navigation velocity error at each burn, per Hill axis (m/s).
     pub nav_velocity_mps: f64,
 }
 
 impl Sigmas {
+    /// Whether the initial state is dispersed.
     pub fn any_initial(&self) -> bool {
         self.initial_position_m > 0.0 || self.initial_velocity_mps > 0.0
     }
+    /// Whether navigation is dispersed.
     pub fn any_nav(&self) -> bool {
         self.nav_position_m > 0.0 || self.nav_velocity_mps > 0.0
     }
+    /// Whether burns are executed with errors.
     pub fn any_execution(&self) -> bool {
         self.burn_magnitude > 0.0
             || self.burn_magnitude_fixed_mps > 0.0
             || self.burn_pointing_deg > 0.0
             || self.burn_pointing_fixed_mps > 0.0
     }
+    /// Whether anything is dispersed.
     pub fn any(&self) -> bool {
         self.any_initial() || self.any_nav() || self.any_execution()
     }
@@ -78,15 +90,18 @@ pub struct Dispersed<R: Rng> {
     rng_initial: R,
     rng_nav: R,
     rng_exec: R,
+    /// The initial state error drawn (km, km/s).
     pub drawn_initial: HillState,
     /// Sum over burns of |executed - commanded| (km/s), but for the last burn's (see
     /// [`Dispersed::execution_error_kmps`]).
     execution_error_sum_kmps: f64,
     /// The last burn's |executed - commanded|^2, not yet in the sum.
     last_error_norm2: f64,
-    /// Sums over burns of the squared navigation errors (km^2, km^2/s^2).
+    /// Sum over burns of the squared navigation position error (km^2).
     pub nav_pos_sq_km2: f64,
+    /// Sum over burns of the squared navigation velocity error (km^2/s^2).
     pub nav_vel_sq_km2s2: f64,
+    /// Burns seen so far.
     pub burns_seen: u32,
 }
 
@@ -128,6 +143,7 @@ fn off_the_fast_path<R: Rng>(rng: &mut R) -> Vec3 {
 }
 
 impl<R: Rng + Clone> Dispersed<R> {
+    /// The errors of `s`, each kind drawn from its own stream.
     pub fn new(s: &Sigmas, rng_initial: R, rng_nav: R, rng_exec: R) -> Self {
         Dispersed {
             init_pos_km: s.initial_position_m * 1e-3,
@@ -217,20 +233,28 @@ impl<R: Rng + Clone> Perturb for Dispersed<R> {
 /// One burn as a [`Log`] saw it (Hill axes, km and km/s).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BurnLog {
+    /// The true relative state at the burn.
     pub truth: HillState,
+    /// The navigated (estimated) relative state.
     pub estimate: HillState,
+    /// The Δv guidance commanded.
     pub commanded_kmps: Vec3,
+    /// The Δv executed.
     pub executed_kmps: Vec3,
 }
 
 /// Wraps a [`Perturb`] and records every burn's draws: what `rpod replay` prints.
 pub struct Log<P: Perturb> {
+    /// The perturbation logged.
     pub inner: P,
+    /// Every burn, in order.
     pub burns: Vec<BurnLog>,
+    /// The initial state error drawn.
     pub initial_error: HillState,
 }
 
 impl<P: Perturb> Log<P> {
+    /// Logs `inner`'s draws.
     pub fn new(inner: P) -> Self {
         Log {
             inner,

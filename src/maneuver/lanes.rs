@@ -13,9 +13,13 @@ use crate::physics::{HillState, Vec3};
 /// One run of a side-by-side flight: its plan, the mean motion its guidance uses, its target, and
 /// its errors.
 pub struct Lane<'a, P: Perturb> {
+    /// The lane's plan.
     pub plan: &'a Plan,
+    /// The target's mean motion.
     pub n_rad_s: f64,
+    /// The lane's target orbit.
     pub target: CircularTarget,
+    /// The lane's own errors.
     pub perturb: &'a mut P,
 }
 
@@ -45,13 +49,9 @@ pub fn fly_two_body<P: Perturb>(
     for l in 0..k {
         let lane = &mut lanes[l];
         let (p0, departure) = lane.plan.start();
-        let v0 = match departure {
-            Some(Aim::Reach { rho_km, dt_s }) => transfers[l]
-                .get(dt_s)
-                .and_then(|t| t.departure_velocity(p0, rho_km))
-                .map_err(|error| Failure::Guidance { burn: 0, error }),
-            _ => Ok(Vec3::ZERO),
-        };
+        let v0 = departure.map_or(Ok(Vec3::ZERO), |aim| {
+            aim_velocity(aim, &mut transfers[l], p0, 0)
+        });
         let v0 = match v0 {
             Ok(v) => v,
             Err(f) => {
@@ -73,11 +73,7 @@ pub fn fly_two_body<P: Perturb>(
         let mut coasting = [false; LANES];
         let mut t_next = [0.0; LANES];
         let mut dt = [0.0; LANES];
-        let mut hints = [AngleHint {
-            angle: 0.0,
-            sin: 0.0,
-            cos: 1.0,
-        }; LANES];
+        let mut hints = [AngleHint::ZERO; LANES];
         for l in (0..k).filter(|l| live[*l]) {
             let (t_s, aim) = schedules[l].next().expect("one entry a burn");
             aims[l] = aim;
@@ -125,16 +121,11 @@ pub fn fly_two_body<P: Perturb>(
             if !live[l] {
                 continue;
             }
-            if let Aim::Reach { rho_km, dt_s } = aims[l] {
-                match transfers[l]
-                    .get(dt_s)
-                    .and_then(|t| t.departure_velocity(seen[l].rho_km, rho_km))
-                {
-                    Ok(w) => wanted[l] = w,
-                    Err(error) => {
-                        out[l] = Some(Err(Failure::Guidance { burn: j, error }));
-                        live[l] = false;
-                    }
+            match aim_velocity(aims[l], &mut transfers[l], seen[l].rho_km, j) {
+                Ok(w) => wanted[l] = w,
+                Err(f) => {
+                    out[l] = Some(Err(f));
+                    live[l] = false;
                 }
             }
         }
@@ -151,9 +142,7 @@ pub fn fly_two_body<P: Perturb>(
                 live[l] = false;
                 continue;
             }
-            let mut s = states.get(l);
-            s.v_kmps += frames[l].vector_to_inertial(dv[l]);
-            states.set(l, &s);
+            states.add_velocity(l, frames[l].vector_to_inertial(dv[l]));
             // The last burn's magnitude, not this one's, as `Dispersed` tallies its errors: its
             // square root does not wait at the end of this burn's chain.
             tally(&mut flights[l], last_dv_norm2[l]);
@@ -165,6 +154,23 @@ pub fn fly_two_body<P: Perturb>(
         out[l] = Some(Ok(flights[l]));
     }
     out
+}
+
+/// The velocity a burn wants in CW dynamics to go from `from_km` to its aim (zero for a stop).
+#[inline(always)]
+fn aim_velocity(
+    aim: Aim,
+    transfers: &mut Transfers,
+    from_km: Vec3,
+    burn: usize,
+) -> Result<Vec3, Failure> {
+    match aim {
+        Aim::Reach { rho_km, dt_s } => transfers
+            .get(dt_s)
+            .and_then(|t| t.departure_velocity(from_km, rho_km))
+            .map_err(|error| Failure::Guidance { burn, error }),
+        Aim::Stop => Ok(Vec3::ZERO),
+    }
 }
 
 /// Adds a burn of magnitude squared `dv_norm2` to a flight's totals (a zero one changes nothing).

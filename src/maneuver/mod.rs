@@ -16,9 +16,11 @@ use crate::physics::{HillState, Vec3};
 /// What a flight cost and how well it arrived.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Flight {
+    /// Burns made.
     pub burns: u32,
     /// Sum of the executed burns' magnitudes (km/s).
     pub dv_total_kmps: f64,
+    /// The largest executed burn (km/s).
     pub dv_max_kmps: f64,
     /// True position error at the final waypoint, before the burn there (km).
     pub miss_km: f64,

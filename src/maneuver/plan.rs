@@ -3,6 +3,7 @@
 use crate::physics::Vec3;
 use std::f64::consts::TAU;
 
+/// What a run flies.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum ManeuverKind {
     /// Natural motion circumnavigation rho(t) = b (cos nt, -2 sin nt, 0).
@@ -16,6 +17,7 @@ pub enum ManeuverKind {
 }
 
 impl ManeuverKind {
+    /// Every maneuver.
     pub const ALL: [ManeuverKind; 4] = [
         ManeuverKind::Nmc,
         ManeuverKind::ForcedCircle,
@@ -23,6 +25,7 @@ impl ManeuverKind {
         ManeuverKind::InterceptLine,
     ];
 
+    /// The manifest's name of the maneuver.
     pub fn name(self) -> &'static str {
         match self {
             ManeuverKind::Nmc => "nmc",
@@ -32,10 +35,12 @@ impl ManeuverKind {
         }
     }
 
+    /// The maneuver of that name.
     pub fn parse(s: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|k| k.name() == s)
     }
 
+    /// Whether it circles the target (NMC or forced circle) rather than intercepting a point.
     pub fn is_circumnavigation(self) -> bool {
         matches!(self, ManeuverKind::Nmc | ManeuverKind::ForcedCircle)
     }
@@ -51,7 +56,12 @@ impl ManeuverKind {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Aim {
     /// Reach `rho_km` after `dt_s` (CW targeting).
-    Reach { rho_km: Vec3, dt_s: f64 },
+    Reach {
+        /// The point aimed at, Hill axes.
+        rho_km: Vec3,
+        /// The time to reach it.
+        dt_s: f64,
+    },
     /// Null the relative velocity.
     Stop,
 }
@@ -59,23 +69,36 @@ pub enum Aim {
 /// A maneuver with its numbers: enough to give every burn's time and aim without allocating.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Plan {
+    /// An NMC or forced circle: N waypoints a revolution over R revolutions.
     Circle {
+        /// NMC or forced circle.
         kind: ManeuverKind,
+        /// The radial semi-axis b.
         size_km: f64,
+        /// The target's mean motion.
         n_rad_s: f64,
+        /// Waypoints (burns) a revolution.
         impulses: u32,
+        /// Revolutions flown.
         revolutions: u32,
     },
+    /// A CW or straight-line intercept of `goal_km` from `start_km` over `span_s`.
     Intercept {
+        /// CW transfer or forced line.
         kind: ManeuverKind,
+        /// The start, at rest in the Hill frame.
         start_km: Vec3,
+        /// The goal.
         goal_km: Vec3,
+        /// The time to reach it.
         span_s: f64,
+        /// Re-targeting burns (one braking burn follows).
         impulses: u32,
     },
 }
 
 impl Plan {
+    /// The maneuver planned.
     pub fn kind(&self) -> ManeuverKind {
         match *self {
             Plan::Circle { kind, .. } | Plan::Intercept { kind, .. } => kind,
@@ -94,6 +117,7 @@ impl Plan {
         }
     }
 
+    /// Burns the plan makes: N·R for circles, N + 1 for intercepts.
     pub fn burn_count(&self) -> usize {
         match *self {
             Plan::Circle {
@@ -251,6 +275,7 @@ pub struct Schedule<'a> {
 }
 
 impl Plan {
+    /// The plan's burns in order, with their times and aims.
     pub fn schedule(&self) -> Schedule<'_> {
         let (step, aim) = match *self {
             Plan::Circle { impulses, .. } => {

@@ -12,18 +12,28 @@ use crate::physics::{HillState, InertialState, Vec3};
 pub enum Failure {
     /// The chaser's conic dips below the Earth's surface on leg `leg` (0-based), to `min_radius_km`.
     BelowSurface {
+        /// The leg (0-based).
         leg: usize,
+        /// The lowest radius reached (km).
         min_radius_km: f64,
     },
+    /// The propagation of leg `leg` failed.
     Propagation {
+        /// The leg (0-based).
         leg: usize,
+        /// Why.
         error: KeplerError,
     },
+    /// Guidance had no solution at burn `burn`.
     Guidance {
+        /// The burn (0-based).
         burn: usize,
+        /// Why.
         error: crate::physics::cw::GuidanceError,
     },
+    /// A burn or state was not finite at burn `burn`.
     NonFinite {
+        /// The burn (0-based).
         burn: usize,
     },
 }
@@ -63,6 +73,7 @@ pub trait Truth {
     fn reset(&mut self, initial: HillState);
     /// Coasts both spacecraft to `t_s`, as leg number `leg`.
     fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), Failure>;
+    /// The chaser's true state relative to the target, in the Hill frame.
     fn hill(&self) -> HillState;
     /// An instantaneous velocity change, given in Hill axes.
     fn apply_dv(&mut self, dv_hill_kmps: Vec3);
@@ -107,6 +118,7 @@ impl LegClock {
 }
 
 impl TwoBody {
+    /// Two-body truth about a target on `target`'s circle.
     pub fn new(target: CircularTarget) -> Self {
         TwoBody {
             target,
@@ -116,9 +128,11 @@ impl TwoBody {
             floor_km: R_EARTH_KM,
         }
     }
+    /// The chaser's inertial state.
     pub fn chaser(&self) -> InertialState {
         self.chaser
     }
+    /// The target's Hill frame now.
     pub fn frame(&self) -> &CircularFrame {
         &self.frame
     }
@@ -162,6 +176,7 @@ pub struct Linear {
 }
 
 impl Linear {
+    /// CW dynamics of mean motion `n_rad_s`.
     pub fn new(n_rad_s: f64) -> Self {
         Linear {
             n_rad_s,

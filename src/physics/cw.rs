@@ -4,6 +4,7 @@
 use super::frames::HillState;
 use super::vec3::{Mat3, Vec3};
 
+/// Why CW targeting has no answer.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum GuidanceError {
     /// Phi_rv is singular for this transfer time (a whole revolution in-plane, half a one cross-track).
@@ -26,13 +27,18 @@ impl std::fmt::Display for GuidanceError {
 /// The four 3x3 blocks of the CW state-transition matrix over `t_s` at mean motion `n_rad_s`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CwStm {
+    /// Position from position.
     pub rr: Mat3,
+    /// Position from velocity.
     pub rv: Mat3,
+    /// Velocity from position.
     pub vr: Mat3,
+    /// Velocity from velocity.
     pub vv: Mat3,
 }
 
 impl CwStm {
+    /// The matrix over `t_s` at mean motion `n_rad_s`.
     pub fn new(n_rad_s: f64, t_s: f64) -> Self {
         let (s, c) = libm::sincos(n_rad_s * t_s);
         Self::with_sincos(n_rad_s, t_s, s, c)
@@ -67,6 +73,7 @@ impl CwStm {
         }
     }
 
+    /// The state after the matrix's time.
     pub fn propagate(&self, s: &HillState) -> HillState {
         HillState {
             rho_km: self.rr.mul_vec(s.rho_km) + self.rv.mul_vec(s.rhodot_kmps),
@@ -84,7 +91,9 @@ pub fn propagate(n_rad_s: f64, s: &HillState, t_s: f64) -> HillState {
 /// share one, so a run pays the trigonometry once.
 #[derive(Clone, Copy, Debug)]
 pub struct CwTransfer {
+    /// The transfer time.
     pub dt_s: f64,
+    /// Its state-transition matrix.
     pub stm: CwStm,
     inv_inplane: [[f64; 2]; 2],
     /// `None` at a half revolution, where cross-track motion cannot be steered (z(dt) = -z0 whatever vz).
@@ -92,6 +101,7 @@ pub struct CwTransfer {
 }
 
 impl CwTransfer {
+    /// The transfer over `dt_s`, refused where Φrv is singular.
     #[inline(always)]
     pub fn new(n_rad_s: f64, dt_s: f64) -> Result<Self, GuidanceError> {
         if !(dt_s > 0.0 && dt_s.is_finite()) {

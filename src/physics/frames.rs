@@ -9,18 +9,23 @@ use super::vec3::Vec3;
 /// A spacecraft's position and velocity in the Earth-centred inertial frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct InertialState {
+    /// Position (km).
     pub r_km: Vec3,
+    /// Velocity (km/s).
     pub v_kmps: Vec3,
 }
 
 /// A chaser's position and velocity relative to the target, in the target's rotating Hill frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct HillState {
+    /// Position relative to the target, Hill axes (km).
     pub rho_km: Vec3,
+    /// Velocity relative to the target as seen in the rotating frame (km/s).
     pub rhodot_kmps: Vec3,
 }
 
 impl InertialState {
+    /// The state of position `r_km` and velocity `v_kmps`.
     pub fn new(r_km: Vec3, v_kmps: Vec3) -> Self {
         InertialState { r_km, v_kmps }
     }
@@ -35,6 +40,7 @@ impl InertialState {
 }
 
 impl HillState {
+    /// The relative state of position `rho_km` and velocity `rhodot_kmps`.
     pub fn new(rho_km: Vec3, rhodot_kmps: Vec3) -> Self {
         HillState {
             rho_km,
@@ -67,6 +73,7 @@ impl HillFrame {
         }
     }
 
+    /// The target's inertial state.
     pub fn target(&self) -> InertialState {
         self.target
     }
@@ -89,6 +96,7 @@ impl HillFrame {
         self.axes[0] * v.x + self.axes[1] * v.y + self.axes[2] * v.z
     }
 
+    /// A chaser's inertial state as a relative state in this frame.
     pub fn to_hill(&self, chaser: &InertialState) -> HillState {
         let dr = chaser.r_km - self.target.r_km;
         let dv = chaser.v_kmps - self.target.v_kmps - self.omega_rad_s.cross(dr);
@@ -98,6 +106,7 @@ impl HillFrame {
         }
     }
 
+    /// A relative state in this frame as the chaser's inertial state.
     pub fn to_inertial(&self, hill: &HillState) -> InertialState {
         let dr = self.vector_to_inertial(hill.rho_km);
         let dv = self.vector_to_inertial(hill.rhodot_kmps) + self.omega_rad_s.cross(dr);
@@ -112,11 +121,14 @@ impl HillFrame {
 /// Its state and Hill frame at any time are closed forms: the exact two-body solution.
 #[derive(Clone, Copy, Debug)]
 pub struct CircularTarget {
+    /// The orbit's radius.
     pub radius_km: f64,
+    /// Its mean motion.
     pub mean_motion_rad_s: f64,
 }
 
 impl CircularTarget {
+    /// The circular orbit of radius `radius_km` about the Earth.
     pub fn new(radius_km: f64) -> Self {
         CircularTarget {
             radius_km,
@@ -124,10 +136,12 @@ impl CircularTarget {
         }
     }
 
+    /// The orbit's period.
     pub fn period_s(&self) -> f64 {
         std::f64::consts::TAU / self.mean_motion_rad_s
     }
 
+    /// The target's inertial state at `t_s`.
     pub fn state_at(&self, t_s: f64) -> InertialState {
         let (s, c) = libm::sincos(self.mean_motion_rad_s * t_s);
         let r = self.radius_km;
@@ -135,6 +149,7 @@ impl CircularTarget {
         InertialState::new(Vec3::new(r * c, r * s, 0.0), Vec3::new(-v * s, v * c, 0.0))
     }
 
+    /// The target's Hill frame at `t_s`.
     pub fn frame_at(&self, t_s: f64) -> HillFrame {
         let (s, c) = libm::sincos(self.mean_motion_rad_s * t_s);
         let r = self.radius_km;
@@ -187,6 +202,7 @@ impl CircularFrame {
         }
     }
 
+    /// A chaser's inertial state as a relative state in this frame.
     #[inline(always)]
     pub fn to_hill(&self, chaser: &InertialState) -> HillState {
         let (s, c, n) = (self.sin, self.cos, self.n_rad_s);
@@ -209,6 +225,7 @@ impl CircularFrame {
         Vec3::new(c * h.x - s * h.y, s * h.x + c * h.y, h.z)
     }
 
+    /// A relative state in this frame as the chaser's inertial state.
     pub fn to_inertial(&self, hill: &HillState) -> InertialState {
         let (s, c, n) = (self.sin, self.cos, self.n_rad_s);
         let dr = self.vector_to_inertial(hill.rho_km);

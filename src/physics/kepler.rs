@@ -6,6 +6,7 @@ use super::frames::InertialState;
 use super::vec3::Vec3;
 use std::f64::consts::TAU;
 
+/// Why a Kepler propagation failed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum KeplerError {
     /// The iteration did not converge within its budget.
@@ -31,12 +32,22 @@ const FAST_PATH_MAX_ECC: f64 = 0.95;
 /// series instead of a libm call.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AngleHint {
+    /// The angle (rad).
     pub angle: f64,
+    /// Its sine.
     pub sin: f64,
+    /// Its cosine.
     pub cos: f64,
 }
 
 impl AngleHint {
+    /// The hint of angle zero.
+    pub const ZERO: AngleHint = AngleHint {
+        angle: 0.0,
+        sin: 0.0,
+        cos: 1.0,
+    };
+    /// The hint of `angle`, its sine and cosine computed.
     pub fn new(angle: f64) -> Self {
         let (sin, cos) = libm::sincos(angle);
         AngleHint { angle, sin, cos }
@@ -58,9 +69,11 @@ pub fn propagate(mu: f64, s: &InertialState, dt_s: f64) -> Result<InertialState,
 /// Why a coast has no end state.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CoastError {
+    /// The solver failed.
     Kepler(KeplerError),
     /// The conic passes below the floor during the coast, down to this radius (km).
     BelowFloor {
+        /// The lowest radius reached.
         min_radius_km: f64,
     },
 }
@@ -528,11 +541,14 @@ pub type Lanes = [f64; LANES];
 /// the others', which the core overlaps).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StateLanes {
+    /// Positions, component by component (km).
     pub r_km: [Lanes; 3],
+    /// Velocities, component by component (km/s).
     pub v_kmps: [Lanes; 3],
 }
 
 impl StateLanes {
+    /// Lane `l`'s state.
     #[inline(always)]
     pub fn get(&self, l: usize) -> InertialState {
         let (r, v) = (&self.r_km, &self.v_kmps);
@@ -541,6 +557,15 @@ impl StateLanes {
             v_kmps: Vec3::new(v[0][l], v[1][l], v[2][l]),
         }
     }
+    /// Adds `dv_kmps` to lane `l`'s velocity (an impulsive burn, inertial axes).
+    #[inline(always)]
+    pub fn add_velocity(&mut self, l: usize, dv_kmps: Vec3) {
+        let dv = dv_kmps.to_array();
+        for (k, d) in dv.iter().enumerate() {
+            self.v_kmps[k][l] += d;
+        }
+    }
+    /// Sets lane `l`'s state.
     #[inline(always)]
     pub fn set(&mut self, l: usize, s: &InertialState) {
         for (k, (r, v)) in s
@@ -720,15 +745,51 @@ pub fn coast_lanes(
         let clears = k > 0.0 && e2[l] <= k * k * (1.0 - 1e-12);
         common[l] &= finite && clears;
     }
-    for l in 0..LANES {
-        if common[l] {
-            for k in 0..3 {
-                s.r_km[k][l] = end.r_km[k][l];
-                s.v_kmps[k][l] = end.v_kmps[k][l];
+    let fallback = Fallback {
+        mu,
+        dt_s,
+        hint,
+        floor_km,
+    };
+    fallback.settle(s, &end, common, active, &mut out);
+    out
+}
+
+/// What a lane off the common path is coasted with by [`coast`].
+struct Fallback<'a> {
+    mu: f64,
+    dt_s: &'a Lanes,
+    hint: &'a [AngleHint; LANES],
+    floor_km: f64,
+}
+
+impl Fallback<'_> {
+    /// The lanes computed in common take their `end`; the other active lanes are coasted alone.
+    #[inline(always)]
+    fn settle(
+        &self,
+        s: &mut StateLanes,
+        end: &StateLanes,
+        common: [bool; LANES],
+        active: [bool; LANES],
+        out: &mut [Result<(), CoastError>; LANES],
+    ) {
+        for l in 0..LANES {
+            if common[l] {
+                for k in 0..3 {
+                    s.r_km[k][l] = end.r_km[k][l];
+                    s.v_kmps[k][l] = end.v_kmps[k][l];
+                }
+            } else if active[l] {
+                let e = coast(
+                    self.mu,
+                    &s.get(l),
+                    self.dt_s[l],
+                    Some(self.hint[l]),
+                    self.floor_km,
+                );
+                out[l] = e.map(|e| s.set(l, &e));
             }
-        } else if active[l] {
-            out[l] = coast(mu, &s.get(l), dt_s[l], Some(hint[l]), floor_km).map(|e| s.set(l, &e));
         }
     }
-    out
 }

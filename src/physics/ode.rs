@@ -8,13 +8,18 @@ use super::consts::{J2_EARTH, R_EARTH_KM};
 
 /// A first-order system y' = f(t, y).
 pub trait Dynamics<const N: usize> {
+    /// The rate y' at (t, y).
     fn rate(&self, t: f64, y: &[f64; N]) -> [f64; N];
 }
 
+/// Why an integration failed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum OdeError {
+    /// More steps than `max_steps`.
     StepBudgetExceeded,
+    /// The step size underflowed.
     StepTooSmall,
+    /// The state became non-finite.
     NonFinite,
 }
 
@@ -28,17 +33,25 @@ impl std::fmt::Display for OdeError {
     }
 }
 
+/// Dormand–Prince 8(5,3) with step-size control.
 #[derive(Clone, Copy, Debug)]
 pub struct Dop853 {
+    /// Relative tolerance.
     pub rtol: f64,
+    /// Absolute tolerance.
     pub atol: f64,
+    /// The step budget.
     pub max_steps: usize,
 }
 
+/// The end of an integration.
 #[derive(Clone, Copy, Debug)]
 pub struct Integration<const N: usize> {
+    /// The final state.
     pub y: [f64; N],
+    /// Steps accepted.
     pub accepted: usize,
+    /// Steps rejected.
     pub rejected: usize,
 }
 
@@ -109,6 +122,7 @@ const E5: [f64; 12] = [
 ];
 
 impl Dop853 {
+    /// The integrator at these tolerances.
     pub fn new(rtol: f64, atol: f64) -> Self {
         Dop853 {
             rtol,
@@ -248,15 +262,18 @@ impl Dop853 {
 /// Gravity of a point mass, optionally with the J2 zonal term of an oblate Earth.
 #[derive(Clone, Copy, Debug)]
 pub struct Gravity {
+    /// Gravitational parameter (km³/s²).
     pub mu: f64,
     /// (J2, equatorial radius km), when the oblateness is modelled.
     pub j2: Option<(f64, f64)>,
 }
 
 impl Gravity {
+    /// Point-mass gravity.
     pub fn point_mass(mu: f64) -> Self {
         Gravity { mu, j2: None }
     }
+    /// Point mass and the Earth's J2.
     pub fn earth_j2(mu: f64) -> Self {
         Gravity {
             mu,
@@ -286,6 +303,7 @@ impl Dynamics<6> for Gravity {
 /// The Clohessy–Wiltshire equations as a first-order system: x'' = 3n²x + 2n y', y'' = -2n x', z'' = -n² z.
 #[derive(Clone, Copy, Debug)]
 pub struct CwDynamics {
+    /// The target's mean motion.
     pub n_rad_s: f64,
 }
 

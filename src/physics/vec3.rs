@@ -2,32 +2,42 @@
 
 use std::ops::{Add, AddAssign, Div, Index, Mul, Neg, Sub, SubAssign};
 
+/// A 3-vector of f64.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Vec3 {
+    /// First component.
     pub x: f64,
+    /// Second component.
     pub y: f64,
+    /// Third component.
     pub z: f64,
 }
 
 impl Vec3 {
+    /// The zero vector.
     pub const ZERO: Vec3 = Vec3 {
         x: 0.0,
         y: 0.0,
         z: 0.0,
     };
 
+    /// The vector (x, y, z).
     pub const fn new(x: f64, y: f64, z: f64) -> Self {
         Vec3 { x, y, z }
     }
+    /// The vector of an array.
     pub fn from_array(a: [f64; 3]) -> Self {
         Vec3::new(a[0], a[1], a[2])
     }
+    /// The vector as an array.
     pub fn to_array(self) -> [f64; 3] {
         [self.x, self.y, self.z]
     }
+    /// Dot product.
     pub fn dot(self, o: Vec3) -> f64 {
         self.x * o.x + self.y * o.y + self.z * o.z
     }
+    /// Cross product.
     pub fn cross(self, o: Vec3) -> Vec3 {
         Vec3::new(
             self.y * o.z - self.z * o.y,
@@ -35,18 +45,23 @@ impl Vec3 {
             self.x * o.y - self.y * o.x,
         )
     }
+    /// Squared length.
     pub fn norm2(self) -> f64 {
         self.dot(self)
     }
+    /// Length.
     pub fn norm(self) -> f64 {
         self.norm2().sqrt()
     }
+    /// The unit vector along it.
     pub fn unit(self) -> Vec3 {
         self / self.norm()
     }
+    /// Whether every component is finite.
     pub fn is_finite(self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.z.is_finite()
     }
+    /// The largest absolute component.
     pub fn max_abs(self) -> f64 {
         self.x.abs().max(self.y.abs()).max(self.z.abs())
     }
@@ -115,6 +130,7 @@ impl Index<usize> for Vec3 {
 pub struct Mat3(pub [[f64; 3]; 3]);
 
 impl Mat3 {
+    /// The matrix times `v`.
     pub fn mul_vec(&self, v: Vec3) -> Vec3 {
         let m = &self.0;
         Vec3::new(

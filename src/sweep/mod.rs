@@ -20,13 +20,17 @@ use std::time::{Duration, Instant};
 /// `--shard I/N`: the I-th (1-based) of N disjoint slices. Chunks are dealt round-robin.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Shard {
+    /// I, 1-based.
     pub index: u64,
+    /// N.
     pub count: u64,
 }
 
 impl Shard {
+    /// The whole sweep as one shard.
     pub const WHOLE: Shard = Shard { index: 1, count: 1 };
 
+    /// Reads `I/N`.
     pub fn parse(s: &str) -> std::result::Result<Shard, InputError> {
         let bad = || {
             InputError::new(format!("`{s}` is not a shard: write I/N with 1 <= I <= N"))
@@ -43,28 +47,43 @@ impl Shard {
         Ok(Shard { index, count })
     }
 
+    /// Whether part `chunk` is this shard's.
     pub fn owns(&self, chunk: u64) -> bool {
         chunk % self.count == self.index - 1
     }
 }
 
+/// How `rpod run` runs a sweep.
 #[derive(Clone, Debug)]
 pub struct RunOptions {
+    /// The dataset folder.
     pub out: PathBuf,
+    /// Overwrite an existing dataset.
     pub force: bool,
+    /// Complete an interrupted dataset.
     pub resume: bool,
+    /// Compute threads ([`default_threads`] when `None`).
     pub threads: Option<usize>,
+    /// The slice of the runs to run.
     pub shard: Shard,
+    /// No progress bar.
     pub quiet: bool,
 }
 
+/// What a sweep did.
 #[derive(Clone, Debug, Default)]
 pub struct Report {
+    /// Runs in the experiment.
     pub runs_total: u64,
+    /// Runs this call wrote.
     pub runs_done: u64,
+    /// Runs already there (resumed).
     pub runs_skipped: u64,
+    /// Runs written that failed.
     pub failed: u64,
+    /// Legs (burns) of the runs that were flown to the end.
     pub legs: u64,
+    /// Wall time.
     pub elapsed: Duration,
     /// Whether every part of the dataset is now present (this shard's and the others').
     pub complete: bool,

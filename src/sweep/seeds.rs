@@ -11,11 +11,16 @@ use rand_chacha::ChaCha8Rng;
 /// The generator of one kind of randomness within a run.
 pub type RunRng = Xoshiro256PlusPlus;
 
+/// The kinds of randomness in a run, each on its own stream.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stream {
+    /// Drawn scenario values.
     Parameters = 1,
+    /// Initial state errors.
     Initial = 2,
+    /// Navigation errors.
     Navigation = 3,
+    /// Burn execution errors.
     Execution = 4,
 }
 
@@ -33,6 +38,7 @@ pub struct RunSeeds {
 }
 
 impl RunSeeds {
+    /// The run seeds under master seed `master`.
     pub fn new(master: u64) -> Self {
         let seed = ChaCha8Rng::seed_from_u64(master).get_seed();
         RunSeeds {
