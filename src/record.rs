@@ -5,6 +5,7 @@
 //! the maneuvers and the manifest below it.
 
 use crate::maneuver::{self, ManeuverKind, Plan, Sigmas};
+use crate::manifest::RunLocation;
 use crate::physics::consts::{mean_motion_rad_s, orbit_radius_km};
 use crate::physics::{HillState, Vec3};
 
@@ -92,6 +93,18 @@ pub struct RunIds {
     pub scenario: u32,
     /// The run's sample number within its cell.
     pub sample: u64,
+}
+
+impl RunIds {
+    /// The ids of global run `run`, located at `at`.
+    pub fn at(at: &RunLocation, run: u64) -> RunIds {
+        RunIds {
+            run,
+            cell: at.cell as u32,
+            scenario: at.scenario as u32,
+            sample: at.sample,
+        }
+    }
 }
 
 /// How a run ended: the dataset's `status` column.

@@ -12,7 +12,7 @@ import polars as pl
 root = sys.argv[1] if len(sys.argv) > 1 else "data/runs/paper"
 runs = pl.scan_parquet(f"{root}/runs/*.parquet")
 
-# The schema users script against (interface.md).
+# The schema users script against (docs/conventions.md, "The dataset").
 schema = runs.collect_schema()
 for name in ["run", "cell", "scenario", "maneuver", "size_km", "impulses", "altitude_km", "seed",
              "burns", "dv_total_mps", "dv_ideal_mps", "dv_mismatch_mps", "miss_m", "status"]:

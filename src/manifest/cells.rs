@@ -5,7 +5,6 @@
 
 use super::{CellValue, Manifest, Param, Scenario, Spec, Value};
 use crate::error::InputError;
-use crate::record::RunIds;
 
 /// Where a scenario's cells and runs sit among the manifest's.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -44,16 +43,6 @@ impl RunLocation {
             local_cell,
             cell: sp.first_cell + local_cell,
             sample: (run - sp.first_run) % sp.samples,
-        }
-    }
-
-    /// The ids of run `run`, located here.
-    pub fn ids(&self, run: u64) -> RunIds {
-        RunIds {
-            run,
-            cell: self.cell as u32,
-            scenario: self.scenario as u32,
-            sample: self.sample,
         }
     }
 }

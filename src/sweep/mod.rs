@@ -1,7 +1,7 @@
 //! The sweep engine: manifest → cells → runs. Runs are computed chunk by chunk on a rayon pool, each
 //! chunk in parallel and in run order, and handed to a writer thread that writes it as one part file;
 //! memory holds at most a few chunks, however many runs there are. The summary is not built here:
-//! [`crate::pipeline`] finalizes a complete dataset after the sweep.
+//! the pipeline (`pipeline::run`) finalizes a complete dataset after the sweep.
 
 pub mod run;
 pub mod seeds;
@@ -9,7 +9,7 @@ pub mod seeds;
 use crate::dataset::{self, Dataset, chunk_count, chunk_range};
 use crate::error::{Error, InputError, Result};
 use crate::manifest::{Manifest, RunLocation, ScenarioSpan};
-use crate::record::RunRecord;
+use crate::record::{RunIds, RunRecord};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use run::RunJob;
@@ -142,7 +142,7 @@ fn compute_batch(
             RunJob {
                 scenario: &m.scenarios[at.scenario],
                 local_cell: at.local_cell,
-                ids: at.ids(r),
+                ids: RunIds::at(&at, r),
             }
         })
         .collect();

@@ -1,5 +1,5 @@
 //! One integration-test crate (one link), in modules by subject. Every number asserted comes from
-//! outside the code: published cases (../shared/reference-cases.md), closed forms, conservation laws,
+//! outside the code: published cases (docs/reference-cases.md), closed forms, conservation laws,
 //! scaling laws, or an independent method.
 
 mod analysis;

@@ -45,7 +45,7 @@ fn in_cw_dynamics_the_nmc_is_free_and_the_circle_costs_its_closed_form() {
             );
         }
     }
-    // reference-cases.md, 500 km altitude, b = 1 km.
+    // docs/reference-cases.md, "The forced circle in CW dynamics": 500 km altitude, b = 1 km.
     for (n_imp, want) in [
         (4, 4.03983),
         (16, 10.06062),

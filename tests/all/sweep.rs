@@ -8,7 +8,7 @@ use rpod::maneuver::{self, Dispersed, Linear, ManeuverKind, Perturb, Plan, Sigma
 use rpod::manifest::Manifest;
 use rpod::physics::cw::CwStm;
 use rpod::physics::{HillState, Vec3};
-use rpod::record::Status;
+use rpod::record::{RunIds, Status};
 use rpod::sweep::{self, RunOptions, Shard, seeds};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -584,7 +584,7 @@ truth = "cw"
             sweep::run::RunJob {
                 scenario: &m.scenarios[at.scenario],
                 local_cell: at.local_cell,
-                ids: at.ids(r),
+                ids: RunIds::at(&at, r),
             }
         })
         .collect();
@@ -947,5 +947,42 @@ fn dispersion_draws_are_rand_distrs_standard_normals_bit_for_bit() {
     assert!(
         slow > 1000 && tails > 10,
         "{slow} outer, {tails} tail draws"
+    );
+}
+
+#[test]
+fn the_default_experiment_is_the_committed_baseline_byte_for_byte() {
+    // data/baselines/paper holds the default experiment as an earlier build wrote it. A change that
+    // moves any bit of a dataset must bump the engine's version and refresh this copy on purpose
+    // (docs/fast-paths.md, rule 7); anything else that moves a bit is a defect.
+    let top = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let m = Manifest::load(&top.join("experiments/paper.toml")).unwrap();
+    let out = tmpdir("paper-baseline");
+    run_into(&m, &out, 2, Shard::WHOLE, false);
+    let baseline = top.join("data/baselines/paper");
+    for file in [
+        "runs/part-000000.parquet",
+        "summary.parquet",
+        "trends.parquet",
+    ] {
+        let want = std::fs::read(baseline.join(file)).unwrap();
+        let got = std::fs::read(out.join(file)).unwrap();
+        assert!(
+            got == want,
+            "{file} differs from data/baselines/paper ({} bytes against {})",
+            got.len(),
+            want.len()
+        );
+    }
+    let stored = Dataset::new(&baseline).stored_manifest().unwrap().unwrap();
+    assert_eq!(
+        stored.0.fingerprint(),
+        m.fingerprint(),
+        "the baseline is of paper.toml"
+    );
+    assert_eq!(
+        stored.1.unwrap().version,
+        rpod::VERSION,
+        "the baseline was written by this engine version"
     );
 }
