@@ -5,6 +5,7 @@ use super::stats::mean_ci95;
 use crate::dataset::{Dataset, write_frame};
 use crate::error::Result;
 use crate::manifest::{Manifest, Param, Value};
+use crate::record::Status;
 use polars::prelude::*;
 
 /// The cells of a manifest as a frame: one row a cell, its fixed and grid values (drawn ones null),
@@ -120,7 +121,7 @@ fn cell_stats() -> Vec<Expr> {
     vec![
         len().cast(DataType::UInt64).alias("n"),
         col("status")
-            .neq(lit("ok"))
+            .neq(lit(Status::Ok.as_str()))
             .sum()
             .cast(DataType::UInt64)
             .alias("n_failed"),
@@ -146,7 +147,7 @@ fn cell_stats() -> Vec<Expr> {
         q("miss_m", 0.95, "miss_p95_m"),
         col("miss_m").max().alias("miss_max_m"),
         col("status")
-            .filter(col("status").neq(lit("ok")))
+            .filter(col("status").neq(lit(Status::Ok.as_str())))
             .first()
             .alias("first_failure"),
     ]

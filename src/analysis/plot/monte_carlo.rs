@@ -5,6 +5,7 @@ use super::{Band, Cell, Line, Panel, save};
 use crate::analysis::table::{f64s, strings};
 use crate::dataset::Dataset;
 use crate::error::Result;
+use crate::record::Status;
 use polars::prelude::*;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -36,7 +37,7 @@ fn size_bins(ds: &Dataset) -> Result<Vec<BinStats>> {
         .scan_runs()?
         .filter(
             col("status")
-                .eq(lit("ok"))
+                .eq(lit(Status::Ok.as_str()))
                 .and(col("size_km").is_not_null()),
         )
         .select([
@@ -169,7 +170,7 @@ pub(super) fn histograms(ds: &Dataset, cells: &[Cell]) -> Result<Vec<PathBuf>> {
     );
     let runs = ds
         .scan_runs()?
-        .filter(col("status").eq(lit("ok")))
+        .filter(col("status").eq(lit(Status::Ok.as_str())))
         .filter(
             col("cell")
                 .gt_eq(lit(lo_id))
