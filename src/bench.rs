@@ -9,7 +9,7 @@ use crate::physics::frames::CircularTarget;
 use crate::physics::kepler;
 use crate::physics::kepler::LANES;
 use crate::physics::{InertialState, Vec3};
-use crate::record::{RunIds, RunSpec, TruthModel};
+use crate::record::{RunIds, RunSpec, TargetOrbit, TruthModel};
 use crate::sweep::{run, seeds};
 use std::hint::black_box;
 use std::time::Instant;
@@ -67,7 +67,7 @@ fn run_spec(maneuver: ManeuverKind, dispersed: bool) -> RunSpec {
     let circle = maneuver.is_circumnavigation();
     RunSpec {
         maneuver,
-        altitude_km: 2000.0,
+        orbit: TargetOrbit::circular(2000.0),
         size_km: circle.then_some(10.0),
         revolutions: circle.then_some(1),
         start_km: (!circle).then_some(Vec3::new(0.0, -10.0, 0.0)),
@@ -75,6 +75,8 @@ fn run_spec(maneuver: ManeuverKind, dispersed: bool) -> RunSpec {
         span_s: (!circle).then_some(3600.0),
         impulses: 16,
         truth: TruthModel::TwoBody,
+        ballistic_chaser_m2_kg: 0.01,
+        ballistic_target_m2_kg: 0.01,
         sigmas: if dispersed {
             realistic()
         } else {

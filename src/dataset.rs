@@ -316,6 +316,9 @@ enum Getter {
 fn spec(r: &RunRecord) -> Option<&RunSpec> {
     r.spec.as_ref()
 }
+fn orbit(r: &RunRecord) -> Option<crate::record::TargetOrbit> {
+    spec(r).map(|s| s.orbit)
+}
 fn start(r: &RunRecord) -> Option<crate::physics::Vec3> {
     spec(r).and_then(|s| s.start_km)
 }
@@ -331,7 +334,7 @@ fn error(r: &RunRecord) -> Option<crate::physics::HillState> {
 }
 
 /// The `runs` columns without the per-burn lists, in order.
-const RUN_COLUMNS: [(&str, Getter); 44] = {
+const RUN_COLUMNS: [(&str, Getter); 51] = {
     use Getter::*;
     [
         ("run", U64(|r| r.ids.run)),
@@ -342,7 +345,29 @@ const RUN_COLUMNS: [(&str, Getter); 44] = {
         ("maneuver", Text(|r| spec(r).map(|s| s.maneuver.name()))),
         ("guidance", Text(|r| spec(r).map(|_| "cw"))),
         ("truth", Text(|r| spec(r).map(|s| s.truth.name()))),
-        ("altitude_km", F64(|r| spec(r).map(|s| s.altitude_km))),
+        ("altitude_km", F64(|r| orbit(r).map(|o| o.altitude_km))),
+        ("eccentricity", F64(|r| orbit(r).map(|o| o.eccentricity))),
+        (
+            "inclination_deg",
+            F64(|r| orbit(r).map(|o| o.inclination_deg)),
+        ),
+        ("raan_deg", F64(|r| orbit(r).map(|o| o.raan_deg))),
+        (
+            "arg_periapsis_deg",
+            F64(|r| orbit(r).map(|o| o.arg_periapsis_deg)),
+        ),
+        (
+            "arg_latitude_deg",
+            F64(|r| orbit(r).map(|o| o.arg_latitude_deg)),
+        ),
+        (
+            "ballistic_chaser_m2_kg",
+            F64(|r| spec(r).map(|s| s.ballistic_chaser_m2_kg)),
+        ),
+        (
+            "ballistic_target_m2_kg",
+            F64(|r| spec(r).map(|s| s.ballistic_target_m2_kg)),
+        ),
         ("size_km", F64(|r| spec(r).and_then(|s| s.size_km))),
         ("revolutions", U32(|r| spec(r).and_then(|s| s.revolutions))),
         ("start_x_km", F64(|r| start(r).map(|v| v.x))),
@@ -452,7 +477,7 @@ pub fn runs_columns(records: &[RunRecord]) -> Vec<(&'static str, Values<'_>)> {
     }
     for block in records.chunks(GATHER_BLOCK) {
         each_column!(block: 0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28
-            29 30 31 32 33 34 35 36 37 38 39 40 41 42 43);
+            29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50);
     }
     columns
 }

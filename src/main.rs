@@ -335,7 +335,7 @@ fn replay(dir: &Path, run: u64) -> Result<ExitCode, Error> {
         at.scenario,
         spec.maneuver.name(),
         spec.impulses,
-        spec.altitude_km
+        spec.orbit.altitude_km
     );
     rpod::outln!(
         "{:>5} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12}",

@@ -6,8 +6,10 @@
 
 use crate::maneuver::{self, ManeuverKind, Plan, Sigmas};
 use crate::manifest::RunLocation;
-use crate::physics::consts::{mean_motion_rad_s, orbit_radius_km};
-use crate::physics::{HillState, Vec3};
+use crate::physics::consts::{MU_EARTH_KM3_S2, mean_motion_rad_s, orbit_radius_km};
+use crate::physics::elements::Elements;
+use crate::physics::forces::GravityModel;
+use crate::physics::{HillState, InertialState, Vec3};
 
 /// The world a run's plan is flown in (`truth`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -16,6 +18,13 @@ pub enum TruthModel {
     TwoBody,
     /// CW dynamics themselves: the control with no model mismatch.
     Cw,
+    /// Target and chaser integrated numerically through a force model.
+    Numerical {
+        /// The gravity field.
+        gravity: GravityModel,
+        /// Whether drag acts.
+        drag: bool,
+    },
 }
 
 impl TruthModel {
@@ -24,7 +33,101 @@ impl TruthModel {
         match self {
             TruthModel::TwoBody => "two-body",
             TruthModel::Cw => "cw",
+            TruthModel::Numerical { gravity, drag } => match (gravity, drag) {
+                (GravityModel::PointMass, false) => "two-body",
+                (GravityModel::PointMass, true) => "two-body+drag",
+                (GravityModel::J2, false) => "j2",
+                (GravityModel::J2, true) => "j2+drag",
+                (GravityModel::Zonal, false) => "zonal",
+                (GravityModel::Zonal, true) => "zonal+drag",
+            },
         }
+    }
+
+    /// The model of that name (`two-body` is the exact Kepler truth).
+    pub fn parse(name: &str) -> Option<TruthModel> {
+        let (gravity, drag) = match name.strip_suffix("+drag") {
+            Some(g) => (g, true),
+            None => (name, false),
+        };
+        let gravity = match gravity {
+            "cw" if !drag => return Some(TruthModel::Cw),
+            "two-body" if !drag => return Some(TruthModel::TwoBody),
+            "two-body" => GravityModel::PointMass,
+            "j2" => GravityModel::J2,
+            "zonal" => GravityModel::Zonal,
+            _ => return None,
+        };
+        Some(TruthModel::Numerical { gravity, drag })
+    }
+}
+
+/// The target's orbit at t = 0: osculating elements in the Earth-centred inertial frame whose z axis
+/// is the Earth's rotation axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TargetOrbit {
+    /// The altitude of periapsis (for a circle, its altitude).
+    pub altitude_km: f64,
+    /// Eccentricity, 0 ≤ e < 1.
+    pub eccentricity: f64,
+    /// Inclination.
+    pub inclination_deg: f64,
+    /// Right ascension of the ascending node.
+    pub raan_deg: f64,
+    /// Argument of periapsis.
+    pub arg_periapsis_deg: f64,
+    /// Argument of latitude u = ω + ν.
+    pub arg_latitude_deg: f64,
+}
+
+impl TargetOrbit {
+    /// The circular equatorial orbit at `altitude_km`, at phase zero.
+    pub fn circular(altitude_km: f64) -> TargetOrbit {
+        TargetOrbit {
+            altitude_km,
+            eccentricity: 0.0,
+            inclination_deg: 0.0,
+            raan_deg: 0.0,
+            arg_periapsis_deg: 0.0,
+            arg_latitude_deg: 0.0,
+        }
+    }
+
+    /// a = (R + altitude) / (1 − e).
+    pub fn semi_major_axis_km(&self) -> f64 {
+        orbit_radius_km(self.altitude_km) / (1.0 - self.eccentricity)
+    }
+
+    /// n = sqrt(μ / a³): the mean motion every plan and guidance model uses.
+    pub fn mean_motion_rad_s(&self) -> f64 {
+        mean_motion_rad_s(self.semi_major_axis_km())
+    }
+
+    /// Whether it is the circular equatorial orbit at phase zero, which two-body truth flies in
+    /// closed form.
+    pub fn is_circular_equatorial(&self) -> bool {
+        self.eccentricity == 0.0
+            && self.inclination_deg == 0.0
+            && self.raan_deg == 0.0
+            && self.arg_latitude_deg == 0.0
+    }
+
+    /// The osculating elements.
+    pub fn elements(&self) -> Elements {
+        let rad = |d: f64| d.to_radians();
+        Elements {
+            a_km: self.semi_major_axis_km(),
+            e: self.eccentricity,
+            i_rad: rad(self.inclination_deg),
+            raan_rad: rad(self.raan_deg),
+            arg_periapsis_rad: rad(self.arg_periapsis_deg),
+            true_anomaly_rad: rad(self.arg_latitude_deg - self.arg_periapsis_deg),
+        }
+    }
+
+    /// The target's inertial state at t = 0.
+    pub fn initial_state(&self) -> InertialState {
+        self.elements().state(MU_EARTH_KM3_S2)
     }
 }
 
@@ -33,8 +136,8 @@ impl TruthModel {
 pub struct RunSpec {
     /// What the run flies.
     pub maneuver: ManeuverKind,
-    /// The target's circular-orbit altitude.
-    pub altitude_km: f64,
+    /// The target's orbit.
+    pub orbit: TargetOrbit,
     /// A circumnavigation's size (its radial semi-axis); `None` for intercepts.
     pub size_km: Option<f64>,
     /// A circumnavigation's revolutions; `None` for intercepts.
@@ -49,6 +152,10 @@ pub struct RunSpec {
     pub impulses: u32,
     /// The world the plan is flown in.
     pub truth: TruthModel,
+    /// The chaser's ballistic coefficient (m²/kg), where drag acts.
+    pub ballistic_chaser_m2_kg: f64,
+    /// The target's ballistic coefficient (m²/kg), where drag acts.
+    pub ballistic_target_m2_kg: f64,
     /// The 1-sigma errors drawn in flight.
     pub sigmas: Sigmas,
 }
@@ -56,7 +163,13 @@ pub struct RunSpec {
 impl RunSpec {
     /// The target's mean motion, rad/s.
     pub fn mean_motion_rad_s(&self) -> f64 {
-        mean_motion_rad_s(orbit_radius_km(self.altitude_km))
+        self.orbit.mean_motion_rad_s()
+    }
+
+    /// Whether the run is two-body truth about the circular equatorial target, which is flown in
+    /// closed form (and, dispersed, side by side).
+    pub fn is_closed_form_two_body(&self) -> bool {
+        self.truth == TruthModel::TwoBody && self.orbit.is_circular_equatorial()
     }
 
     /// The plan the run flies (the CW waypoints and burn times).
@@ -154,6 +267,7 @@ impl Status {
             maneuver::Failure::Propagation { .. } => Status::PropagationFailed,
             maneuver::Failure::Guidance { .. } => Status::GuidanceSingular,
             maneuver::Failure::NonFinite { .. } => Status::NonFinite,
+            maneuver::Failure::Integration { .. } => Status::PropagationFailed,
         }
     }
 }

@@ -15,15 +15,27 @@ pub fn cells_frame(m: &Manifest) -> Result<DataFrame> {
     let mut cell = Vec::new();
     let mut scenario = Vec::new();
     let mut text: Vec<Vec<Option<String>>> = vec![Vec::new(); 3];
-    let mut reals: Vec<Vec<Option<f64>>> = vec![Vec::new(); 4 + 8];
+
     let mut vecs: Vec<Vec<Option<f64>>> = vec![Vec::new(); 6];
     let mut counts: Vec<Vec<Option<u32>>> = vec![Vec::new(); 2];
     let mut drawn = Vec::new();
     let text_p = [Param::Maneuver, Param::Guidance, Param::Truth];
+    // Altitude, size and span first (they have places of their own), then the target's orbit and
+    // ballistic coefficients, then the dispersions.
     let real_p: Vec<Param> = [Param::AltitudeKm, Param::SizeKm, Param::SpanS]
         .into_iter()
+        .chain([
+            Param::Eccentricity,
+            Param::InclinationDeg,
+            Param::RaanDeg,
+            Param::ArgPeriapsisDeg,
+            Param::ArgLatitudeDeg,
+            Param::BallisticChaserM2Kg,
+            Param::BallisticTargetM2Kg,
+        ])
         .chain(Param::dispersions())
         .collect();
+    let mut reals: Vec<Vec<Option<f64>>> = vec![Vec::new(); real_p.len()];
     let count_p = [Param::Revolutions, Param::Impulses];
     for (s, sp) in spans.iter().enumerate() {
         let sc = &m.scenarios[s];

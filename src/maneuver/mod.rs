@@ -8,7 +8,7 @@ pub mod truth;
 
 pub use dispersion::{BurnLog, Dispersed, Log, Nominal, Perturb, Sigmas};
 pub use plan::{Aim, ManeuverKind, Plan};
-pub use truth::{Failure, Linear, Truth, TwoBody};
+pub use truth::{Failure, Kepler, Linear, Perturbed, Truth, TwoBody};
 
 use crate::physics::cw::CwTransfer;
 use crate::physics::{HillState, Vec3};

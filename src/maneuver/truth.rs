@@ -1,11 +1,15 @@
-//! The world a plan is flown in: exact two-body motion of target and chaser, or CW dynamics itself
-//! (which gives the ideal cost of a plan, with no model mismatch).
+//! The world a plan is flown in: exact two-body motion of target and chaser (about a circular
+//! equatorial target in closed form, [`TwoBody`], or about any target orbit, [`Kepler`]), target and
+//! chaser integrated through a force model ([`Perturbed`]: J2, zonal harmonics, drag), or CW
+//! dynamics itself ([`Linear`], which gives the ideal cost of a plan, with no model mismatch).
 
 use crate::physics::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
 use crate::physics::cw::CwStm;
 use crate::physics::frames::{CircularFrame, CircularTarget};
 use crate::physics::kepler::{self, AngleHint, CoastError, KeplerError};
-use crate::physics::{HillState, InertialState, Vec3};
+use crate::physics::ode::OdeError;
+use crate::physics::pair::{Pair, PairError, PairState};
+use crate::physics::{HillFrame, HillState, InertialState, Vec3};
 
 /// Why a flight stopped early.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -36,6 +40,13 @@ pub enum Failure {
         /// The burn (0-based).
         burn: usize,
     },
+    /// The numerical integration of leg `leg` failed.
+    Integration {
+        /// The leg (0-based).
+        leg: usize,
+        /// Why.
+        error: OdeError,
+    },
 }
 
 impl Failure {
@@ -63,6 +74,7 @@ impl std::fmt::Display for Failure {
             Failure::Propagation { leg, error } => write!(f, "leg {}: {error}", leg + 1),
             Failure::Guidance { burn, error } => write!(f, "burn {}: {error}", burn + 1),
             Failure::NonFinite { burn } => write!(f, "burn {}: non-finite state", burn + 1),
+            Failure::Integration { leg, error } => write!(f, "leg {}: {error}", leg + 1),
         }
     }
 }
@@ -211,5 +223,129 @@ impl Truth for Linear {
 
     fn apply_dv(&mut self, dv_hill_kmps: Vec3) {
         self.state.rhodot_kmps += dv_hill_kmps;
+    }
+}
+
+/// Two-body truth about any target orbit: target and chaser each propagated exactly by Kepler's
+/// equation, the relative state formed from the two at every burn in the target's Hill frame.
+#[derive(Clone, Debug)]
+pub struct Kepler {
+    target0: InertialState,
+    target: InertialState,
+    chaser: InertialState,
+    t_s: f64,
+    floor_km: f64,
+}
+
+impl Kepler {
+    /// Two-body truth about a target in state `target0` at t = 0.
+    pub fn new(target0: InertialState) -> Self {
+        Kepler {
+            target0,
+            target: target0,
+            chaser: target0,
+            t_s: 0.0,
+            floor_km: R_EARTH_KM,
+        }
+    }
+}
+
+impl Truth for Kepler {
+    fn reset(&mut self, initial: HillState) {
+        self.t_s = 0.0;
+        self.target = self.target0;
+        self.chaser = HillFrame::of_target(self.target0).to_inertial(&initial);
+    }
+
+    fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), Failure> {
+        let dt = t_s - self.t_s;
+        self.chaser = kepler::coast(MU_EARTH_KM3_S2, &self.chaser, dt, None, self.floor_km)
+            .map_err(|e| Failure::of_coast(e, leg))?;
+        // From t = 0 each time, so that the target's errors do not add up leg by leg.
+        self.target = kepler::propagate(MU_EARTH_KM3_S2, &self.target0, t_s)
+            .map_err(|error| Failure::Propagation { leg, error })?;
+        self.t_s = t_s;
+        Ok(())
+    }
+
+    fn hill(&self) -> HillState {
+        HillFrame::of_target(self.target).to_hill(&self.chaser)
+    }
+
+    fn apply_dv(&mut self, dv_hill_kmps: Vec3) {
+        self.chaser.v_kmps += HillFrame::of_target(self.target).vector_to_inertial(dv_hill_kmps);
+    }
+}
+
+/// Target and chaser integrated together through a force model ([`Pair`]): the Hill frame at every
+/// burn is the target's true one, turning at the rate its true acceleration gives.
+#[derive(Clone, Debug)]
+pub struct Perturbed {
+    pair: Pair,
+    target0: InertialState,
+    state: PairState,
+    t_s: f64,
+}
+
+impl Perturbed {
+    /// The world of `pair` about a target in state `target0` at t = 0.
+    pub fn new(pair: Pair, target0: InertialState) -> Self {
+        Perturbed {
+            pair,
+            target0,
+            state: PairState {
+                target: target0,
+                ..Default::default()
+            },
+            t_s: 0.0,
+        }
+    }
+
+    /// The target's Hill frame now.
+    pub fn frame(&self) -> HillFrame {
+        HillFrame::of_accelerated_target(
+            self.state.target,
+            self.pair.target_acceleration(&self.state),
+        )
+    }
+
+    /// Both spacecraft now.
+    pub fn state(&self) -> &PairState {
+        &self.state
+    }
+}
+
+impl Truth for Perturbed {
+    fn reset(&mut self, initial: HillState) {
+        self.t_s = 0.0;
+        self.state = PairState {
+            target: self.target0,
+            ..Default::default()
+        };
+        (self.state.offset_r_km, self.state.offset_v_kmps) = self.frame().hill_to_offset(&initial);
+    }
+
+    fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), Failure> {
+        self.state = self
+            .pair
+            .propagate(&self.state, t_s - self.t_s)
+            .map_err(|e| match e {
+                PairError::BelowFloor { radius_km } => Failure::BelowSurface {
+                    leg,
+                    min_radius_km: radius_km,
+                },
+                PairError::Integration(error) => Failure::Integration { leg, error },
+            })?;
+        self.t_s = t_s;
+        Ok(())
+    }
+
+    fn hill(&self) -> HillState {
+        self.frame()
+            .offset_to_hill(self.state.offset_r_km, self.state.offset_v_kmps)
+    }
+
+    fn apply_dv(&mut self, dv_hill_kmps: Vec3) {
+        self.state.offset_v_kmps += self.frame().vector_to_inertial(dv_hill_kmps);
     }
 }

@@ -10,7 +10,7 @@ mod param;
 mod parse;
 
 pub use cells::{RunLocation, ScenarioSpan, spec_values};
-pub use param::{GUIDANCES, Kind, MANEUVERS, Param, TRUTHS};
+pub use param::{GRAVITY_TERMS, GUIDANCES, Kind, MANEUVERS, Param, TRUTHS};
 
 use crate::error::InputError;
 use crate::physics::Vec3;

@@ -10,6 +10,13 @@ pub enum Param {
     Guidance,
     Truth,
     AltitudeKm,
+    Eccentricity,
+    InclinationDeg,
+    RaanDeg,
+    ArgPeriapsisDeg,
+    ArgLatitudeDeg,
+    BallisticChaserM2Kg,
+    BallisticTargetM2Kg,
     SizeKm,
     Revolutions,
     StartKm,
@@ -40,6 +47,8 @@ pub enum Kind {
     },
     /// A real number of any sign.
     AnyReal,
+    /// A real number in [0, 1).
+    UnitInterval,
     /// Three real numbers [x, y, z].
     Vector,
 }
@@ -48,18 +57,35 @@ pub enum Kind {
 pub const MANEUVERS: &[&str] = &["nmc", "forced-circle", "intercept-cw", "intercept-line"];
 /// The guidance models (`guidance`).
 pub const GUIDANCES: &[&str] = &["cw"];
-/// The truth models (`truth`).
-pub const TRUTHS: &[&str] = &["two-body", "cw"];
+/// The truth models (`truth`): a gravity term, optionally with `+drag`, or CW dynamics.
+pub const TRUTHS: &[&str] = &[
+    "two-body",
+    "two-body+drag",
+    "j2",
+    "j2+drag",
+    "zonal",
+    "zonal+drag",
+    "cw",
+];
+/// The gravity terms a truth starts with.
+pub const GRAVITY_TERMS: &[&str] = &["two-body", "j2", "zonal"];
 
 impl Param {
     /// How many parameters there are.
-    pub const COUNT: usize = 18;
+    pub const COUNT: usize = 25;
     /// Every parameter, in the canonical order.
     pub const ALL: [Param; Param::COUNT] = [
         Param::Maneuver,
         Param::Guidance,
         Param::Truth,
         Param::AltitudeKm,
+        Param::Eccentricity,
+        Param::InclinationDeg,
+        Param::RaanDeg,
+        Param::ArgPeriapsisDeg,
+        Param::ArgLatitudeDeg,
+        Param::BallisticChaserM2Kg,
+        Param::BallisticTargetM2Kg,
         Param::SizeKm,
         Param::Revolutions,
         Param::StartKm,
@@ -83,6 +109,13 @@ impl Param {
             Param::Guidance => "guidance",
             Param::Truth => "truth",
             Param::AltitudeKm => "altitude_km",
+            Param::Eccentricity => "eccentricity",
+            Param::InclinationDeg => "inclination_deg",
+            Param::RaanDeg => "raan_deg",
+            Param::ArgPeriapsisDeg => "arg_periapsis_deg",
+            Param::ArgLatitudeDeg => "arg_latitude_deg",
+            Param::BallisticChaserM2Kg => "ballistic_chaser_m2_kg",
+            Param::BallisticTargetM2Kg => "ballistic_target_m2_kg",
             Param::SizeKm => "size_km",
             Param::Revolutions => "revolutions",
             Param::StartKm => "start_km",
@@ -115,6 +148,11 @@ impl Param {
             Param::Revolutions => Kind::Count(1),
             Param::Impulses => Kind::Count(1),
             Param::StartKm | Param::GoalKm => Kind::Vector,
+            Param::Eccentricity => Kind::UnitInterval,
+            Param::InclinationDeg
+            | Param::RaanDeg
+            | Param::ArgPeriapsisDeg
+            | Param::ArgLatitudeDeg => Kind::AnyReal,
             _ => Kind::Real { strict: false },
         }
     }
@@ -162,6 +200,7 @@ impl Param {
             Kind::Real { strict: true } => "a number greater than zero".into(),
             Kind::Real { strict: false } => "a number, zero or more".into(),
             Kind::AnyReal => "a number".into(),
+            Kind::UnitInterval => "a number from 0 up to (not including) 1".into(),
             Kind::Vector => "a vector [x, y, z] of numbers".into(),
         }
     }

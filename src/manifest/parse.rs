@@ -453,6 +453,13 @@ fn fill_defaults(specs: &mut [Option<Spec>], maneuvers: &[ManeuverKind]) {
     let defaults = [
         (Param::Guidance, Value::Text("cw".into())),
         (Param::Truth, Value::Text("two-body".into())),
+        (Param::Eccentricity, Value::Real(0.0)),
+        (Param::InclinationDeg, Value::Real(0.0)),
+        (Param::RaanDeg, Value::Real(0.0)),
+        (Param::ArgPeriapsisDeg, Value::Real(0.0)),
+        (Param::ArgLatitudeDeg, Value::Real(0.0)),
+        (Param::BallisticChaserM2Kg, Value::Real(0.01)),
+        (Param::BallisticTargetM2Kg, Value::Real(0.01)),
         (Param::Revolutions, Value::Count(1)),
         (Param::GoalKm, Value::Vector(Vec3::ZERO)),
     ];
@@ -491,6 +498,9 @@ fn parse_scalar(ctx: &Ctx, key: &str, p: Param, v: &Spanned<DeValue>) -> Result<
                 .get_ref()
                 .as_str()
                 .ok_or_else(|| ctx.wrong_type(&span, key, &want, v.get_ref()))?;
+            if p == Param::Truth && !options.contains(&s) {
+                return Err(bad(unknown_truth(s)));
+            }
             if !options.contains(&s) {
                 return Err(bad(format!("unknown value `{s}` (expected {want})")));
             }
@@ -506,6 +516,11 @@ fn parse_scalar(ctx: &Ctx, key: &str, p: Param, v: &Spanned<DeValue>) -> Result<
         }
         Kind::Real { strict } => {
             let x = real(ctx, key, v)?;
+            if p == Param::AltitudeKm && x <= 0.0 {
+                return Err(bad(format!(
+                    "must be greater than zero (got {x}): it is the target's periapsis altitude, and the periapsis would be at or below the surface"
+                )));
+            }
             if strict && x <= 0.0 {
                 return Err(bad(format!("must be greater than zero (got {x})")));
             }
@@ -515,7 +530,33 @@ fn parse_scalar(ctx: &Ctx, key: &str, p: Param, v: &Spanned<DeValue>) -> Result<
             Ok(Value::Real(x))
         }
         Kind::AnyReal => Ok(Value::Real(real(ctx, key, v)?)),
+        Kind::UnitInterval => {
+            let x = real(ctx, key, v)?;
+            if !(0.0..1.0).contains(&x) {
+                return Err(bad(format!(
+                    "must be at least 0 and below 1 (got {x}): rpod flies closed orbits"
+                )));
+            }
+            Ok(Value::Real(x))
+        }
         Kind::Vector => Ok(Value::Vector(vector(ctx, key, v)?)),
+    }
+}
+
+/// Why `s` is not a truth model: which term is unknown.
+fn unknown_truth(s: &str) -> String {
+    let expected = format!(
+        "a gravity term ({}), optionally followed by +drag, or cw",
+        super::GRAVITY_TERMS.join(", ")
+    );
+    let mut terms = s.split('+');
+    let gravity = terms.next().unwrap_or("");
+    if !super::GRAVITY_TERMS.contains(&gravity) {
+        return format!("unknown truth term `{gravity}` in `{s}` (a truth is {expected})");
+    }
+    match terms.find(|t| *t != "drag") {
+        Some(t) => format!("unknown truth term `{t}` in `{s}` (a truth is {expected})"),
+        None => format!("`{s}` is not a truth model (a truth is {expected})"),
     }
 }
 

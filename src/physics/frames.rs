@@ -73,6 +73,43 @@ impl HillFrame {
         }
     }
 
+    /// The Hill frame of a target whose total acceleration is `accel_kmps2`: the frame turns at
+    /// ω = (|r| (a · z) / |h|) x + (|h| / |r|²) z, where the first term is zero for a central force.
+    pub fn of_accelerated_target(target: InertialState, accel_kmps2: Vec3) -> Self {
+        let r = target.r_km;
+        let h = target.angular_momentum();
+        let (rn, hn) = (r.norm(), h.norm());
+        let x = r / rn;
+        let z = h / hn;
+        let y = z.cross(x);
+        let omega = x * (rn * accel_kmps2.dot(z) / hn) + z * (hn / (rn * rn));
+        HillFrame {
+            target,
+            axes: [x, y, z],
+            omega_rad_s: omega,
+        }
+    }
+
+    /// The frame's angular velocity (inertial axes, rad/s).
+    pub fn omega_rad_s(&self) -> Vec3 {
+        self.omega_rad_s
+    }
+
+    /// The relative state of a chaser offset from the target by (`dr_km`, `dv_kmps`), inertial axes.
+    pub fn offset_to_hill(&self, dr_km: Vec3, dv_kmps: Vec3) -> HillState {
+        HillState {
+            rho_km: self.rotate_in(dr_km),
+            rhodot_kmps: self.rotate_in(dv_kmps - self.omega_rad_s.cross(dr_km)),
+        }
+    }
+
+    /// The chaser's offset from the target (position, velocity; inertial axes) of a relative state.
+    pub fn hill_to_offset(&self, hill: &HillState) -> (Vec3, Vec3) {
+        let dr = self.vector_to_inertial(hill.rho_km);
+        let dv = self.vector_to_inertial(hill.rhodot_kmps) + self.omega_rad_s.cross(dr);
+        (dr, dv)
+    }
+
     /// The target's inertial state.
     pub fn target(&self) -> InertialState {
         self.target

@@ -1,10 +1,14 @@
-//! Physics: vectors, constants, frames, exact two-body propagation, a numerical integrator and CW guidance.
+//! Physics: vectors, constants, frames, orbital elements, exact two-body propagation, force models, a
+//! numerical integrator (and a target and chaser propagated through it), and CW guidance.
 
 pub mod consts;
 pub mod cw;
+pub mod elements;
+pub mod forces;
 pub mod frames;
 pub mod kepler;
 pub mod ode;
+pub mod pair;
 pub mod vec3;
 
 pub use frames::{HillFrame, HillState, InertialState};

@@ -10,6 +10,13 @@ use super::consts::{J2_EARTH, R_EARTH_KM};
 pub trait Dynamics<const N: usize> {
     /// The rate y' at (t, y).
     fn rate(&self, t: f64, y: &[f64; N]) -> [f64; N];
+    /// The size that component `i`'s error is measured against (its own magnitude; a system of
+    /// vectors may give each component its vector's length, so that a component crossing zero does
+    /// not shrink the steps).
+    #[inline(always)]
+    fn magnitude(&self, i: usize, y: &[f64; N]) -> f64 {
+        y[i].abs()
+    }
 }
 
 /// Why an integration failed.
@@ -21,6 +28,8 @@ pub enum OdeError {
     StepTooSmall,
     /// The state became non-finite.
     NonFinite,
+    /// The observer stopped it.
+    Stopped,
 }
 
 impl std::fmt::Display for OdeError {
@@ -29,6 +38,7 @@ impl std::fmt::Display for OdeError {
             OdeError::StepBudgetExceeded => write!(f, "integrator exceeded its step budget"),
             OdeError::StepTooSmall => write!(f, "integrator step size underflow"),
             OdeError::NonFinite => write!(f, "integrator produced a non-finite state"),
+            OdeError::Stopped => write!(f, "integration stopped by its observer"),
         }
     }
 }
@@ -139,6 +149,19 @@ impl Dop853 {
         y0: [f64; N],
         t1: f64,
     ) -> Result<Integration<N>, OdeError> {
+        self.integrate_observed(f, t0, y0, t1, |_, _| true)
+    }
+
+    /// [`Dop853::integrate`], showing every accepted step's (t, y) to `observe`, which stops the
+    /// integration (with [`OdeError::Stopped`]) by returning false.
+    pub fn integrate_observed<const N: usize, D: Dynamics<N>>(
+        &self,
+        f: &D,
+        t0: f64,
+        y0: [f64; N],
+        t1: f64,
+        mut observe: impl FnMut(f64, &[f64; N]) -> bool,
+    ) -> Result<Integration<N>, OdeError> {
         let dir = if t1 >= t0 { 1.0 } else { -1.0 };
         let span = (t1 - t0).abs();
         let mut out = Integration {
@@ -189,7 +212,8 @@ impl Dop853 {
                     acc3 += E3[j] * k[j][i];
                 }
                 y_new[i] += hs * acc;
-                let scale = self.atol + self.rtol * y[i].abs().max(y_new[i].abs());
+                let size = f.magnitude(i, &y).max(f.magnitude(i, &y_new));
+                let scale = self.atol + self.rtol * size;
                 e5n += (acc5 / scale).powi(2);
                 e3n += (acc3 / scale).powi(2);
             }
@@ -205,8 +229,11 @@ impl Dop853 {
             if err <= 1.0 {
                 t = if last { t1 } else { t + hs };
                 y = y_new;
-                k0 = f.rate(t, &y);
                 out.accepted += 1;
+                if !observe(t, &y) {
+                    return Err(OdeError::Stopped);
+                }
+                k0 = f.rate(t, &y);
                 if last {
                     out.y = y;
                     return Ok(out);

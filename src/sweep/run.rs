@@ -4,13 +4,17 @@
 use super::seeds::RunRng;
 use super::seeds::{self, Stream};
 use crate::maneuver::lanes::Lane;
-use crate::maneuver::{self, Dispersed, Linear, ManeuverKind, Nominal, Plan, Sigmas, TwoBody};
+use crate::maneuver::{
+    self, Dispersed, Kepler, Linear, ManeuverKind, Nominal, Perturbed, Plan, Sigmas, TwoBody,
+};
 use crate::manifest::{CellValue, Draw, Kind, Param, Scenario, Value};
 use crate::physics::Vec3;
 use crate::physics::consts::orbit_radius_km;
+use crate::physics::forces::{Body, ForceModel};
 use crate::physics::frames::CircularTarget;
 use crate::physics::kepler::LANES;
-use crate::record::{BurnLists, RunIds, RunRecord, RunSpec, Status, TruthModel};
+use crate::physics::pair::Pair;
+use crate::record::{BurnLists, RunIds, RunRecord, RunSpec, Status, TargetOrbit, TruthModel};
 use rand::RngExt;
 use rand_distr::{Distribution, StandardNormal};
 
@@ -58,6 +62,7 @@ pub fn resolve(sc: &Scenario, local_cell: u64, run_seed: u64) -> Result<RunSpec,
                 let bad = match (&v, p.kind()) {
                     (Value::Real(x), Kind::Real { strict: true }) => !(*x > 0.0),
                     (Value::Real(x), Kind::Real { strict: false }) => !(*x >= 0.0),
+                    (Value::Real(x), Kind::UnitInterval) => !(0.0..1.0).contains(x),
                     _ => false,
                 };
                 if bad {
@@ -80,9 +85,18 @@ pub fn resolve(sc: &Scenario, local_cell: u64, run_seed: u64) -> Result<RunSpec,
             maneuver.name()
         ));
     }
+    let angle = |p: Param| get(p).map(|v| v.as_real()).unwrap_or(0.0);
+    let orbit = TargetOrbit {
+        altitude_km: real(Param::AltitudeKm).ok_or("no altitude")?,
+        eccentricity: angle(Param::Eccentricity),
+        inclination_deg: angle(Param::InclinationDeg),
+        raan_deg: angle(Param::RaanDeg),
+        arg_periapsis_deg: angle(Param::ArgPeriapsisDeg),
+        arg_latitude_deg: angle(Param::ArgLatitudeDeg),
+    };
     Ok(RunSpec {
         maneuver,
-        altitude_km: real(Param::AltitudeKm).ok_or("no altitude")?,
+        orbit,
         size_km: real(Param::SizeKm),
         revolutions: get(Param::Revolutions)
             .filter(|_| applies(Param::Revolutions))
@@ -95,10 +109,11 @@ pub fn resolve(sc: &Scenario, local_cell: u64, run_seed: u64) -> Result<RunSpec,
             .map(|v| v.as_vector()),
         span_s: real(Param::SpanS),
         impulses: impulses as u32,
-        truth: match get(Param::Truth).map(|v| v.as_text()) {
-            Some("cw") => TruthModel::Cw,
-            _ => TruthModel::TwoBody,
-        },
+        truth: get(Param::Truth)
+            .and_then(|v| TruthModel::parse(v.as_text()))
+            .unwrap_or(TruthModel::TwoBody),
+        ballistic_chaser_m2_kg: sig(Param::BallisticChaserM2Kg),
+        ballistic_target_m2_kg: sig(Param::BallisticTargetM2Kg),
         sigmas: Sigmas {
             initial_position_m: sig(Param::InitialPositionM),
             initial_velocity_mps: sig(Param::InitialVelocityMps),
@@ -120,8 +135,25 @@ fn fly_truth<P: maneuver::Perturb>(
     perturb: &mut P,
 ) -> Result<maneuver::Flight, maneuver::Failure> {
     match spec.truth {
+        TruthModel::TwoBody if spec.orbit.is_circular_equatorial() => {
+            let r = orbit_radius_km(spec.orbit.altitude_km);
+            maneuver::fly(plan, n, &mut TwoBody::new(CircularTarget::new(r)), perturb)
+        }
         TruthModel::TwoBody => {
-            let mut t = TwoBody::new(CircularTarget::new(orbit_radius_km(spec.altitude_km)));
+            let mut t = Kepler::new(spec.orbit.initial_state());
+            maneuver::fly(plan, n, &mut t, perturb)
+        }
+        TruthModel::Numerical { gravity, drag } => {
+            let pair = Pair::earth(
+                ForceModel::earth(gravity, drag),
+                Body {
+                    ballistic_m2_kg: spec.ballistic_target_m2_kg,
+                },
+                Body {
+                    ballistic_m2_kg: spec.ballistic_chaser_m2_kg,
+                },
+            );
+            let mut t = Perturbed::new(pair, spec.orbit.initial_state());
             maneuver::fly(plan, n, &mut t, perturb)
         }
         TruthModel::Cw => maneuver::fly(plan, n, &mut Linear::new(n), perturb),
@@ -409,7 +441,7 @@ fn simulate_many_portable(
         let i = rows.len() - 1;
         let rec = &mut rows[i];
         if let Some(r) = prepare(rec, job.scenario, job.local_cell) {
-            if !record_burns && r.spec.truth == TruthModel::TwoBody && r.spec.sigmas.any() {
+            if !record_burns && r.spec.is_closed_form_two_body() && r.spec.sigmas.any() {
                 waiting.push((i, r));
             } else {
                 fly_ready(rec, &r, record_burns);
@@ -439,7 +471,7 @@ fn fly_side_by_side(rows: &mut [RunRecord], group: &[(usize, Ready)]) {
         .map(|((_, r), d)| Lane {
             plan: &r.plan,
             n_rad_s: r.n,
-            target: CircularTarget::new(orbit_radius_km(r.spec.altitude_km)),
+            target: CircularTarget::new(orbit_radius_km(r.spec.orbit.altitude_km)),
             perturb: d,
         })
         .collect();

@@ -1,0 +1,270 @@
+//! The forces of the truth models, each a small term: point-mass gravity, the zonal harmonics J2 … J6
+//! of an axisymmetric Earth, and drag in an exponential atmosphere that co-rotates with the Earth.
+//! [`ForceModel`] sums the terms a truth asks for; the propagator sees only it, so a further term
+//! (a third body, solar pressure) joins here without touching the propagator.
+//!
+//! Inertial frame: Earth-centred, z along the Earth's rotation axis. km, s, km/s.
+
+use super::Vec3;
+use super::consts::{MU_EARTH_KM3_S2, OMEGA_EARTH_RAD_S, R_EARTH_KM, ZONAL_EARTH};
+
+/// What the forces need to know of the body they act on.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Body {
+    /// Ballistic coefficient B = Cd A / m (m²/kg).
+    pub ballistic_m2_kg: f64,
+}
+
+/// One force term: an acceleration at a position and velocity.
+pub trait ForceTerm {
+    /// The acceleration (km/s²) of `body` at position `r_km` and inertial velocity `v_kmps`.
+    fn acceleration(&self, r_km: Vec3, v_kmps: Vec3, body: &Body) -> Vec3;
+}
+
+/// Point-mass gravity.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointMass {
+    /// Gravitational parameter (km³/s²).
+    pub mu: f64,
+}
+
+impl ForceTerm for PointMass {
+    #[inline(always)]
+    fn acceleration(&self, r: Vec3, _v: Vec3, _body: &Body) -> Vec3 {
+        let r2 = r.norm2();
+        r * (-self.mu / (r2 * r2.sqrt()))
+    }
+}
+
+/// The zonal harmonics J2 … J`degree` of the potential U = (μ / r) [1 − Σ J_k (R / r)^k P_k(z / r)]:
+/// the term gives the acceleration of the sum, without the point mass.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Zonal {
+    /// Gravitational parameter (km³/s²).
+    pub mu: f64,
+    /// The reference (equatorial) radius R (km).
+    pub radius_km: f64,
+    /// J_k by degree k (0 and 1 unused).
+    pub j: [f64; 7],
+    /// The highest degree included (2 … 6).
+    pub degree: usize,
+}
+
+impl Zonal {
+    /// The Earth's J2 alone.
+    pub fn earth_j2() -> Zonal {
+        Zonal {
+            mu: MU_EARTH_KM3_S2,
+            radius_km: R_EARTH_KM,
+            j: ZONAL_EARTH,
+            degree: 2,
+        }
+    }
+
+    /// The Earth's J2 … J6.
+    pub fn earth_j2_j6() -> Zonal {
+        Zonal {
+            degree: 6,
+            ..Zonal::earth_j2()
+        }
+    }
+
+    /// The zonal part of the potential, −μ Σ J_k R^k P_k(z / r) / r^(k+1) (km²/s²): the potential of
+    /// the whole field is μ / r plus this.
+    pub fn potential(&self, r: Vec3) -> f64 {
+        let rn = r.norm();
+        let (p, _) = legendre(r.z / rn, self.degree);
+        let q = self.radius_km / rn;
+        let mut qk = q;
+        let mut sum = 0.0;
+        for k in 2..=self.degree {
+            qk *= q;
+            sum += self.j[k] * qk * p[k];
+        }
+        -self.mu / rn * sum
+    }
+}
+
+/// Legendre polynomials P_0 … P_degree at `s` and their derivatives.
+#[inline(always)]
+fn legendre(s: f64, degree: usize) -> ([f64; 7], [f64; 7]) {
+    let (mut p, mut dp) = ([0.0; 7], [0.0; 7]);
+    p[0] = 1.0;
+    p[1] = s;
+    dp[1] = 1.0;
+    for n in 1..degree {
+        let nf = n as f64;
+        p[n + 1] = ((2.0 * nf + 1.0) * s * p[n] - nf * p[n - 1]) / (nf + 1.0);
+        dp[n + 1] = dp[n - 1] + (2.0 * nf + 1.0) * p[n];
+    }
+    (p, dp)
+}
+
+impl ForceTerm for Zonal {
+    /// a = Σ μ J_k R^k / r^(k+2) [((k+1) P_k + s P_k') r̂ − P_k' ẑ], s = z / r.
+    #[inline(always)]
+    fn acceleration(&self, r: Vec3, _v: Vec3, _body: &Body) -> Vec3 {
+        let r2 = r.norm2();
+        let rn = r2.sqrt();
+        let inv_r = 1.0 / rn;
+        let s = r.z * inv_r;
+        let (p, dp) = legendre(s, self.degree);
+        let q = self.radius_km * inv_r;
+        let mut qk = q;
+        let (mut radial, mut axial) = (0.0, 0.0);
+        for k in 2..=self.degree {
+            qk *= q;
+            let c = self.j[k] * qk;
+            radial += c * ((k as f64 + 1.0) * p[k] + s * dp[k]);
+            axial += c * dp[k];
+        }
+        let scale = self.mu / r2;
+        let mut a = r * (scale * radial * inv_r);
+        a.z -= scale * axial;
+        a
+    }
+}
+
+/// Vallado's exponential atmosphere (Table 8-4): base altitude (km), density there (kg/m³) and scale
+/// height (km), for the layers from the surface to 1000 km; the 1000 km layer goes on above it.
+const ATMOSPHERE: [(f64, f64, f64); 28] = [
+    (0.0, 1.225, 7.249),
+    (25.0, 3.899e-2, 6.349),
+    (30.0, 1.774e-2, 6.682),
+    (40.0, 3.972e-3, 7.554),
+    (50.0, 1.057e-3, 8.382),
+    (60.0, 3.206e-4, 7.714),
+    (70.0, 8.770e-5, 6.549),
+    (80.0, 1.905e-5, 5.799),
+    (90.0, 3.396e-6, 5.382),
+    (100.0, 5.297e-7, 5.877),
+    (110.0, 9.661e-8, 7.263),
+    (120.0, 2.438e-8, 9.473),
+    (130.0, 8.484e-9, 12.636),
+    (140.0, 3.845e-9, 16.149),
+    (150.0, 2.070e-9, 22.523),
+    (180.0, 5.464e-10, 29.740),
+    (200.0, 2.789e-10, 37.105),
+    (250.0, 7.248e-11, 45.546),
+    (300.0, 2.418e-11, 53.628),
+    (350.0, 9.518e-12, 53.298),
+    (400.0, 3.725e-12, 58.515),
+    (450.0, 1.585e-12, 60.828),
+    (500.0, 6.967e-13, 63.822),
+    (600.0, 1.454e-13, 71.835),
+    (700.0, 3.614e-14, 88.667),
+    (800.0, 1.170e-14, 124.64),
+    (900.0, 5.245e-15, 181.05),
+    (1000.0, 3.019e-15, 268.00),
+];
+
+/// The exponential atmosphere's density (kg/m³) at altitude `h_km` (the surface's below it).
+pub fn density_kg_m3(h_km: f64) -> f64 {
+    let h = h_km.max(0.0);
+    let i = ATMOSPHERE.partition_point(|l| l.0 <= h).max(1) - 1;
+    let (h0, rho0, scale) = ATMOSPHERE[i];
+    rho0 * (-(h - h0) / scale).exp()
+}
+
+/// Drag in the exponential atmosphere, which co-rotates with the Earth:
+/// a = −½ ρ(h) B |v_rel| v_rel, v_rel = v − ω_E × r, h = |r| − R.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Drag {
+    /// The Earth's rotation rate about z (rad/s).
+    pub omega_rad_s: f64,
+    /// The radius altitude is measured from (km).
+    pub radius_km: f64,
+}
+
+impl Drag {
+    /// The Earth's atmosphere.
+    pub fn earth() -> Drag {
+        Drag {
+            omega_rad_s: OMEGA_EARTH_RAD_S,
+            radius_km: R_EARTH_KM,
+        }
+    }
+
+    /// The velocity relative to the atmosphere at `r`.
+    pub fn relative_velocity(&self, r: Vec3, v: Vec3) -> Vec3 {
+        Vec3::new(
+            v.x + self.omega_rad_s * r.y,
+            v.y - self.omega_rad_s * r.x,
+            v.z,
+        )
+    }
+}
+
+impl ForceTerm for Drag {
+    #[inline(always)]
+    fn acceleration(&self, r: Vec3, v: Vec3, body: &Body) -> Vec3 {
+        if body.ballistic_m2_kg == 0.0 {
+            return Vec3::ZERO;
+        }
+        let vr = self.relative_velocity(r, v);
+        let rho = density_kg_m3(r.norm() - self.radius_km);
+        // ρ B is per metre; per km it is a thousand times that.
+        vr * (-0.5 * rho * body.ballistic_m2_kg * 1e3 * vr.norm())
+    }
+}
+
+/// The gravity of a truth model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum GravityModel {
+    /// The point mass alone.
+    PointMass,
+    /// The point mass and J2.
+    J2,
+    /// The point mass and J2 … J6.
+    Zonal,
+}
+
+/// The forces of a truth model: point-mass gravity, and the zonal and drag terms it includes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ForceModel {
+    /// Point-mass gravity.
+    pub point_mass: PointMass,
+    /// The zonal harmonics, where modelled.
+    pub zonal: Option<Zonal>,
+    /// Drag, where modelled.
+    pub drag: Option<Drag>,
+}
+
+impl ForceModel {
+    /// The Earth's forces for `gravity`, with drag where `drag`.
+    pub fn earth(gravity: GravityModel, drag: bool) -> ForceModel {
+        ForceModel {
+            point_mass: PointMass {
+                mu: MU_EARTH_KM3_S2,
+            },
+            zonal: match gravity {
+                GravityModel::PointMass => None,
+                GravityModel::J2 => Some(Zonal::earth_j2()),
+                GravityModel::Zonal => Some(Zonal::earth_j2_j6()),
+            },
+            drag: drag.then(Drag::earth),
+        }
+    }
+
+    /// The gravitational part of the acceleration (conservative: point mass and zonal terms).
+    #[inline(always)]
+    pub fn gravity(&self, r: Vec3) -> Vec3 {
+        let none = Body::default();
+        let mut a = self.point_mass.acceleration(r, Vec3::ZERO, &none);
+        if let Some(z) = &self.zonal {
+            a += z.acceleration(r, Vec3::ZERO, &none);
+        }
+        a
+    }
+}
+
+impl ForceTerm for ForceModel {
+    #[inline(always)]
+    fn acceleration(&self, r: Vec3, v: Vec3, body: &Body) -> Vec3 {
+        let mut a = self.gravity(r);
+        if let Some(d) = &self.drag {
+            a += d.acceleration(r, v, body);
+        }
+        a
+    }
+}
