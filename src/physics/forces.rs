@@ -77,9 +77,9 @@ impl Zonal {
         let q = self.radius_km / rn;
         let mut qk = q;
         let mut sum = 0.0;
-        for k in 2..=self.degree {
+        for (j, pk) in self.j.iter().zip(&p).take(self.degree + 1).skip(2) {
             qk *= q;
-            sum += self.j[k] * qk * p[k];
+            sum += j * qk * pk;
         }
         -self.mu / rn * sum
     }
