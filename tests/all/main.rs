@@ -5,6 +5,7 @@
 mod analysis;
 mod cli;
 mod common;
+mod forces;
 mod maneuvers;
 mod physics;
 mod sweep;
