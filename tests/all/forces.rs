@@ -6,9 +6,7 @@
 use crate::common::*;
 use rpod::maneuver::{Perturbed, Truth};
 use rpod::physics::consts::{J2_EARTH, MU_EARTH_KM3_S2 as MU, OMEGA_EARTH_RAD_S, R_EARTH_KM};
-use rpod::physics::forces::{
-    Body, Drag, ForceModel, ForceTerm, GravityModel, Zonal, density_kg_m3,
-};
+use rpod::physics::forces::{Body, Drag, ForceModel, ForceTerm, GravityModel, density_kg_m3};
 use rpod::physics::ode::{Dop853, Dynamics};
 use rpod::physics::pair::{Pair, PairState};
 use rpod::physics::{HillState, InertialState, Vec3, kepler};
@@ -423,11 +421,12 @@ fn least_squares(rows: &[[f64; 6]], ys: &[f64]) -> [f64; 6] {
             .max_by(|a, b| m[*a][c].abs().total_cmp(&m[*b][c].abs()))
             .unwrap();
         m.swap(c, p);
-        for r in 0..6 {
+        let pivot = m[c];
+        for (r, row) in m.iter_mut().enumerate() {
             if r != c {
-                let f = m[r][c] / m[c][c];
-                for k in c..7 {
-                    m[r][k] -= f * m[c][k];
+                let f = row[c] / pivot[c];
+                for (x, p) in row.iter_mut().zip(&pivot).skip(c) {
+                    *x -= f * p;
                 }
             }
         }
