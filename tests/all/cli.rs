@@ -474,3 +474,63 @@ fn ctrl_c_leaves_a_resumable_dataset() {
 fn a_hard_kill_leaves_a_resumable_dataset() {
     interrupt_and_resume("KILL");
 }
+
+#[test]
+fn bad_target_orbits_and_truths() {
+    refused(
+        "unknown-truth-term",
+        &with("altitude_km = 2000", "altitude_km = 2000\ntruth = \"j3\""),
+        Some(8),
+        "scenario[1].truth",
+        "unknown truth term `j3`",
+    );
+    refused(
+        "unknown-truth-extra",
+        &with(
+            "altitude_km = 2000",
+            "altitude_km = 2000\ntruth = \"j2+wind\"",
+        ),
+        Some(8),
+        "scenario[1].truth",
+        "unknown truth term `wind`",
+    );
+    refused(
+        "negative-ballistic",
+        &with(
+            "altitude_km = 2000",
+            "altitude_km = 2000\nballistic_chaser_m2_kg = -0.01",
+        ),
+        Some(8),
+        "scenario[1].ballistic_chaser_m2_kg",
+        "must not be negative",
+    );
+    for e in ["1.0", "-0.1", "[0.1, 1.5]"] {
+        refused(
+            &format!("eccentricity-{e}"),
+            &with(
+                "altitude_km = 2000",
+                &format!("altitude_km = 2000\neccentricity = {e}"),
+            ),
+            Some(8),
+            "scenario[1].eccentricity",
+            "below 1",
+        );
+    }
+    refused(
+        "periapsis-below-surface",
+        &with("altitude_km = 2000", "altitude_km = -50"),
+        Some(7),
+        "scenario[1].altitude_km",
+        "periapsis",
+    );
+    refused(
+        "drawn-eccentricity-normal",
+        &with(
+            "altitude_km = 2000",
+            "altitude_km = 2000\nballistic_target_m2_kg = { dist = \"normal\", mean = 0.01, std = -1 }",
+        ),
+        Some(8),
+        "ballistic_target_m2_kg.std",
+        "must not be negative",
+    );
+}

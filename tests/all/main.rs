@@ -9,3 +9,4 @@ mod forces;
 mod maneuvers;
 mod physics;
 mod sweep;
+mod truths;

@@ -1,0 +1,279 @@
+//! Every maneuver under every truth, over any target orbit: orientation does not matter under
+//! two-body truth, the numerical truths meet their accuracy, every new parameter reaches the flown
+//! state, and a chaser that meets the Earth fails its run while the sweep goes on.
+
+use crate::sweep::{manifest, run_into, tmpdir};
+use polars::prelude::*;
+use rpod::dataset::Dataset;
+use rpod::maneuver::{self, ManeuverKind, Nominal, Perturbed, Plan};
+use rpod::physics::Vec3;
+use rpod::physics::forces::{Body, ForceModel, GravityModel};
+use rpod::physics::ode::Dop853;
+use rpod::physics::pair::Pair;
+use rpod::record::TargetOrbit;
+use rpod::sweep::Shard;
+
+fn runs(text: &str, name: &str) -> DataFrame {
+    let m = manifest(text);
+    let out = tmpdir(name);
+    run_into(&m, &out, 2, Shard::WHOLE, false);
+    let df = Dataset::new(&out).read_runs().unwrap();
+    let _ = std::fs::remove_dir_all(out);
+    df
+}
+
+fn f64s(df: &DataFrame, c: &str) -> Vec<Option<f64>> {
+    df.column(c).unwrap().f64().unwrap().iter().collect()
+}
+
+fn texts(df: &DataFrame, c: &str) -> Vec<String> {
+    df.column(c)
+        .unwrap()
+        .str()
+        .unwrap()
+        .iter()
+        .map(|s| s.unwrap_or("").to_string())
+        .collect()
+}
+
+#[test]
+fn under_two_body_truth_the_orientation_of_the_orbit_changes_nothing() {
+    // The equatorial orbit at phase zero is flown in closed form, the others by Kepler about the
+    // inclined target: the same numbers to 1e-9, or to 1e-10 m/s where a 1 km NMC's few mm/s meet
+    // the rounding of inertial velocities of 7.5 km/s.
+    let df = runs(
+        r#"
+name = "orientation"
+seed = 3
+[[scenario]]
+maneuver = ["nmc", "forced-circle"]
+size_km = [1, 100]
+impulses = 16
+altitude_km = 700
+inclination_deg = [0, 30, 98]
+raan_deg = [0, 45]
+arg_latitude_deg = [0, 77]
+[[scenario]]
+maneuver = ["intercept-cw", "intercept-line"]
+start_km = [0, -10, 2]
+span_s = 3000
+impulses = 8
+altitude_km = 700
+inclination_deg = [0, 51.6]
+raan_deg = [0, 200]
+arg_latitude_deg = [0, -33]
+"#,
+        "orientation",
+    );
+    let (m, dv, miss) = (
+        texts(&df, "maneuver"),
+        f64s(&df, "dv_total_mps"),
+        f64s(&df, "miss_m"),
+    );
+    let size = f64s(&df, "size_km");
+    for i in 0..df.height() {
+        let reference = (0..df.height())
+            .find(|&j| m[j] == m[i] && size[j] == size[i])
+            .unwrap();
+        let (a, b) = (dv[i].unwrap(), dv[reference].unwrap());
+        assert!(
+            (a - b).abs() <= (1e-9 * b).max(1e-10),
+            "run {i} ({}): {a} against {b}",
+            m[i]
+        );
+        let (a, b) = (miss[i].unwrap(), miss[reference].unwrap());
+        // Misses to 1e-9, or to 10 nm: the rounding of inertial positions of 7000 km.
+        assert!(
+            (a - b).abs() <= (1e-9 * b).max(1e-8),
+            "miss {a} against {b}"
+        );
+    }
+}
+
+/// A plan flown under `gravity` (and drag) about a 400 km target at 51.6°, at the truth's own
+/// tolerance and at 1e-12.
+fn flown(plan: &Plan, gravity: GravityModel, drag: bool, tight: bool) -> f64 {
+    let orbit = TargetOrbit {
+        inclination_deg: 51.6,
+        arg_latitude_deg: 20.0,
+        eccentricity: 0.001,
+        ..TargetOrbit::circular(400.0)
+    };
+    let body = Body {
+        ballistic_m2_kg: 0.01,
+    };
+    let mut pair = Pair::earth(
+        ForceModel::earth(gravity, drag),
+        body,
+        Body {
+            ballistic_m2_kg: 0.012,
+        },
+    );
+    if tight {
+        pair.integrator = Dop853::new(1e-12, 1e-15);
+    }
+    let mut truth = Perturbed::new(pair, orbit.initial_state());
+    maneuver::fly(plan, orbit.mean_motion_rad_s(), &mut truth, &mut Nominal)
+        .unwrap()
+        .dv_total_kmps
+        * 1e3
+}
+
+#[test]
+fn numerical_truths_give_every_dv_to_1e_4_of_the_world_integrated_at_1e_12() {
+    let n = TargetOrbit {
+        eccentricity: 0.001,
+        ..TargetOrbit::circular(400.0)
+    }
+    .mean_motion_rad_s();
+    let mut plans = Vec::new();
+    for kind in [ManeuverKind::Nmc, ManeuverKind::ForcedCircle] {
+        for size_km in [1.0, 10.0, 100.0] {
+            plans.push(Plan::Circle {
+                kind,
+                size_km,
+                n_rad_s: n,
+                impulses: 16,
+                revolutions: 1,
+            });
+        }
+    }
+    for kind in [ManeuverKind::InterceptCw, ManeuverKind::InterceptLine] {
+        plans.push(Plan::Intercept {
+            kind,
+            start_km: Vec3::new(-1.0, -20.0, 0.5),
+            goal_km: Vec3::ZERO,
+            span_s: 3600.0,
+            impulses: 8,
+        });
+    }
+    for (gravity, drag) in [
+        (GravityModel::PointMass, true),
+        (GravityModel::J2, false),
+        (GravityModel::J2, true),
+        (GravityModel::Zonal, true),
+    ] {
+        for p in &plans {
+            let (got, want) = (
+                flown(p, gravity, drag, false),
+                flown(p, gravity, drag, true),
+            );
+            assert!(
+                (got - want).abs() <= (1e-4 * want).max(1e-6),
+                "{gravity:?}{}, {:?} {:?}: {got} against {want} m/s",
+                if drag { "+drag" } else { "" },
+                p.kind(),
+                p
+            );
+        }
+    }
+}
+
+const BASE: &str = r#"
+name = "reach"
+seed = 9
+[[scenario]]
+maneuver = "nmc"
+size_km = 5
+impulses = 16
+altitude_km = 450
+truth = "j2+drag"
+eccentricity = 0.01
+inclination_deg = 51.6
+raan_deg = 10
+arg_periapsis_deg = 30
+arg_latitude_deg = 40
+ballistic_chaser_m2_kg = 0.02
+ballistic_target_m2_kg = 0.01
+"#;
+
+#[test]
+fn every_new_parameter_and_truth_term_reaches_the_flown_state() {
+    let base = runs(BASE, "reach-base");
+    let dv0 = f64s(&base, "dv_total_mps")[0].unwrap();
+    let changes = [
+        ("eccentricity = 0.01", "eccentricity = 0.02"),
+        ("inclination_deg = 51.6", "inclination_deg = 60"),
+        ("arg_periapsis_deg = 30", "arg_periapsis_deg = 50"),
+        ("arg_latitude_deg = 40", "arg_latitude_deg = 70"),
+        (
+            "ballistic_chaser_m2_kg = 0.02",
+            "ballistic_chaser_m2_kg = 0.03",
+        ),
+        (
+            "ballistic_target_m2_kg = 0.01",
+            "ballistic_target_m2_kg = 0.02",
+        ),
+        ("truth = \"j2+drag\"", "truth = \"j2\""),
+        ("truth = \"j2+drag\"", "truth = \"zonal+drag\""),
+        ("truth = \"j2+drag\"", "truth = \"two-body+drag\""),
+    ];
+    for (i, (from, to)) in changes.iter().enumerate() {
+        let df = runs(&BASE.replace(from, to), &format!("reach-{i}"));
+        let dv = f64s(&df, "dv_total_mps")[0].unwrap();
+        assert!(
+            (dv - dv0).abs() > 1e-6 * dv0,
+            "{to}: the run did not change ({dv} against {dv0})"
+        );
+        // Nothing else moved: every input column but the one changed is as it was.
+        let key = to.split(' ').next().unwrap();
+        for c in base.columns() {
+            let name = c.name().as_str();
+            let is_result = name.starts_with("dv_")
+                || name.starts_with("miss")
+                || name == key
+                || name == "status_detail";
+            if !is_result {
+                assert!(
+                    df.column(name)
+                        .unwrap()
+                        .as_materialized_series()
+                        .equals_missing(c.as_materialized_series()),
+                    "{to}: column {name} changed"
+                );
+            }
+        }
+    }
+    // The node: the Earth's field and atmosphere are axisymmetric about its axis, so turning the
+    // orbit about that axis moves the target (its initial state) but no result, to rounding.
+    let turned = runs(
+        &BASE.replace("raan_deg = 10", "raan_deg = 130"),
+        "reach-raan",
+    );
+    let dv = f64s(&turned, "dv_total_mps")[0].unwrap();
+    assert!((dv - dv0).abs() <= 1e-8 * dv0, "raan: {dv} against {dv0}");
+    let orbit = |raan_deg: f64| {
+        TargetOrbit {
+            raan_deg,
+            inclination_deg: 51.6,
+            ..TargetOrbit::circular(450.0)
+        }
+        .initial_state()
+        .r_km
+    };
+    assert!((orbit(10.0) - orbit(130.0)).norm() > 1000.0);
+}
+
+#[test]
+fn a_chaser_that_meets_the_earth_fails_its_run_and_the_sweep_goes_on() {
+    let df = runs(
+        r#"
+name = "below"
+seed = 4
+[[scenario]]
+maneuver = "nmc"
+size_km = [10, 1000]
+impulses = 8
+altitude_km = 400
+truth = "j2"
+inclination_deg = 51.6
+"#,
+        "below",
+    );
+    let status = texts(&df, "status");
+    assert_eq!(status[0], "ok");
+    assert_eq!(
+        status[1], "below-surface",
+        "a 1000 km NMC about a 400 km orbit"
+    );
+}
