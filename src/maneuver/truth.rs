@@ -285,6 +285,8 @@ pub struct Perturbed {
     target0: InertialState,
     state: PairState,
     t_s: f64,
+    /// Where the next leg's integration starts: the last one's proposed step.
+    step_s: Option<f64>,
 }
 
 impl Perturbed {
@@ -298,6 +300,7 @@ impl Perturbed {
                 ..Default::default()
             },
             t_s: 0.0,
+            step_s: None,
         }
     }
 
@@ -318,6 +321,7 @@ impl Perturbed {
 impl Truth for Perturbed {
     fn reset(&mut self, initial: HillState) {
         self.t_s = 0.0;
+        self.step_s = None;
         self.state = PairState {
             target: self.target0,
             ..Default::default()
@@ -326,9 +330,10 @@ impl Truth for Perturbed {
     }
 
     fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), Failure> {
-        self.state = self
+        let step;
+        (self.state, step) = self
             .pair
-            .propagate(&self.state, t_s - self.t_s)
+            .propagate_from(&self.state, t_s - self.t_s, self.step_s)
             .map_err(|e| match e {
                 PairError::BelowFloor { radius_km } => Failure::BelowSurface {
                     leg,
@@ -336,6 +341,7 @@ impl Truth for Perturbed {
                 },
                 PairError::Integration(error) => Failure::Integration { leg, error },
             })?;
+        self.step_s = Some(step);
         self.t_s = t_s;
         Ok(())
     }

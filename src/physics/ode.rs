@@ -10,12 +10,12 @@ use super::consts::{J2_EARTH, R_EARTH_KM};
 pub trait Dynamics<const N: usize> {
     /// The rate y' at (t, y).
     fn rate(&self, t: f64, y: &[f64; N]) -> [f64; N];
-    /// The size that component `i`'s error is measured against (its own magnitude; a system of
+    /// The sizes each component's error is measured against (its own magnitude; a system of
     /// vectors may give each component its vector's length, so that a component crossing zero does
     /// not shrink the steps).
     #[inline(always)]
-    fn magnitude(&self, i: usize, y: &[f64; N]) -> f64 {
-        y[i].abs()
+    fn magnitudes(&self, y: &[f64; N]) -> [f64; N] {
+        y.map(f64::abs)
     }
 }
 
@@ -63,6 +63,9 @@ pub struct Integration<const N: usize> {
     pub accepted: usize,
     /// Steps rejected.
     pub rejected: usize,
+    /// The step size the controller proposed after the last accepted step (before any clipping
+    /// to the end): where a following integration of the same system may start.
+    pub next_step: f64,
 }
 
 impl Default for Dop853 {
@@ -149,17 +152,20 @@ impl Dop853 {
         y0: [f64; N],
         t1: f64,
     ) -> Result<Integration<N>, OdeError> {
-        self.integrate_observed(f, t0, y0, t1, |_, _| true)
+        self.integrate_observed(f, t0, y0, t1, None, |_, _| true)
     }
 
-    /// [`Dop853::integrate`], showing every accepted step's (t, y) to `observe`, which stops the
-    /// integration (with [`OdeError::Stopped`]) by returning false.
+    /// [`Dop853::integrate`] from a first step of `first_step` (Hairer's estimate where `None`: a
+    /// following leg of the same system starts from the last one's [`Integration::next_step`]),
+    /// showing every accepted step's (t, y) to `observe`, which stops the integration (with
+    /// [`OdeError::Stopped`]) by returning false.
     pub fn integrate_observed<const N: usize, D: Dynamics<N>>(
         &self,
         f: &D,
         t0: f64,
         y0: [f64; N],
         t1: f64,
+        first_step: Option<f64>,
         mut observe: impl FnMut(f64, &[f64; N]) -> bool,
     ) -> Result<Integration<N>, OdeError> {
         let dir = if t1 >= t0 { 1.0 } else { -1.0 };
@@ -168,6 +174,7 @@ impl Dop853 {
             y: y0,
             accepted: 0,
             rejected: 0,
+            next_step: 0.0,
         };
         if span == 0.0 {
             return Ok(out);
@@ -175,14 +182,20 @@ impl Dop853 {
         let mut t = t0;
         let mut y = y0;
         let mut k0 = f.rate(t, &y);
-        let mut h = self.initial_step(f, t, &y, &k0, dir).min(span);
+        let mut h = match first_step {
+            Some(h) if h > 0.0 => h,
+            _ => self.initial_step(f, t, &y, &k0, dir),
+        }
+        .min(span);
         let mut k = [[0.0; N]; 12];
         loop {
             if out.accepted + out.rejected >= self.max_steps {
                 return Err(OdeError::StepBudgetExceeded);
             }
             let remaining = (t1 - t).abs();
-            let last = h >= remaining;
+            let proposed = h;
+            // A step within a hair of the end goes to the end: it leaves no sliver of a step behind.
+            let last = h >= remaining * (1.0 - 1e-9);
             if last {
                 h = remaining;
             }
@@ -203,7 +216,7 @@ impl Dop853 {
                 k[s] = f.rate(t + C[s] * hs, &ys);
             }
             let mut y_new = y;
-            let (mut e5n, mut e3n) = (0.0, 0.0);
+            let (mut d5, mut d3) = ([0.0; N], [0.0; N]);
             for i in 0..N {
                 let (mut acc, mut acc5, mut acc3) = (0.0, 0.0, 0.0);
                 for j in 0..12 {
@@ -212,10 +225,14 @@ impl Dop853 {
                     acc3 += E3[j] * k[j][i];
                 }
                 y_new[i] += hs * acc;
-                let size = f.magnitude(i, &y).max(f.magnitude(i, &y_new));
-                let scale = self.atol + self.rtol * size;
-                e5n += (acc5 / scale).powi(2);
-                e3n += (acc3 / scale).powi(2);
+                (d5[i], d3[i]) = (acc5, acc3);
+            }
+            let (size0, size1) = (f.magnitudes(&y), f.magnitudes(&y_new));
+            let (mut e5n, mut e3n) = (0.0, 0.0);
+            for i in 0..N {
+                let scale = self.atol + self.rtol * size0[i].max(size1[i]);
+                e5n += (d5[i] / scale).powi(2);
+                e3n += (d3[i] / scale).powi(2);
             }
             if !y_new.iter().all(|v| v.is_finite()) {
                 return Err(OdeError::NonFinite);
@@ -227,6 +244,17 @@ impl Dop853 {
                 0.0
             };
             if err <= 1.0 {
+                let factor = if err == 0.0 {
+                    10.0
+                } else {
+                    (0.9 * err.powf(-1.0 / 8.0)).min(10.0)
+                };
+                // After a last step clipped to the end, the step the controller had proposed.
+                out.next_step = if last {
+                    proposed.max(h * factor)
+                } else {
+                    h * factor
+                };
                 t = if last { t1 } else { t + hs };
                 y = y_new;
                 out.accepted += 1;
@@ -238,11 +266,6 @@ impl Dop853 {
                     out.y = y;
                     return Ok(out);
                 }
-                let factor = if err == 0.0 {
-                    10.0
-                } else {
-                    (0.9 * err.powf(-1.0 / 8.0)).min(10.0)
-                };
                 h *= factor;
             } else {
                 out.rejected += 1;
