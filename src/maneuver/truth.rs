@@ -284,6 +284,8 @@ pub struct Perturbed {
     pair: Pair,
     target0: InertialState,
     state: PairState,
+    /// The target's Hill frame now (a burn changes only the chaser).
+    frame: HillFrame,
     t_s: f64,
     /// Where the next leg's integration starts: the last one's proposed step.
     step_s: Option<f64>,
@@ -292,24 +294,27 @@ pub struct Perturbed {
 impl Perturbed {
     /// The world of `pair` about a target in state `target0` at t = 0.
     pub fn new(pair: Pair, target0: InertialState) -> Self {
+        let state = PairState {
+            target: target0,
+            ..Default::default()
+        };
         Perturbed {
             pair,
             target0,
-            state: PairState {
-                target: target0,
-                ..Default::default()
-            },
+            state,
+            frame: Self::frame_of(&pair, &state),
             t_s: 0.0,
             step_s: None,
         }
     }
 
+    fn frame_of(pair: &Pair, s: &PairState) -> HillFrame {
+        HillFrame::of_accelerated_target(s.target, pair.target_acceleration(s))
+    }
+
     /// The target's Hill frame now.
     pub fn frame(&self) -> HillFrame {
-        HillFrame::of_accelerated_target(
-            self.state.target,
-            self.pair.target_acceleration(&self.state),
-        )
+        self.frame
     }
 
     /// Both spacecraft now.
@@ -326,9 +331,11 @@ impl Truth for Perturbed {
             target: self.target0,
             ..Default::default()
         };
-        (self.state.offset_r_km, self.state.offset_v_kmps) = self.frame().hill_to_offset(&initial);
+        self.frame = Self::frame_of(&self.pair, &self.state);
+        (self.state.offset_r_km, self.state.offset_v_kmps) = self.frame.hill_to_offset(&initial);
     }
 
+    #[inline(always)]
     fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), Failure> {
         let step;
         (self.state, step) = self
@@ -342,16 +349,17 @@ impl Truth for Perturbed {
                 PairError::Integration(error) => Failure::Integration { leg, error },
             })?;
         self.step_s = Some(step);
+        self.frame = Self::frame_of(&self.pair, &self.state);
         self.t_s = t_s;
         Ok(())
     }
 
     fn hill(&self) -> HillState {
-        self.frame()
+        self.frame
             .offset_to_hill(self.state.offset_r_km, self.state.offset_v_kmps)
     }
 
     fn apply_dv(&mut self, dv_hill_kmps: Vec3) {
-        self.state.offset_v_kmps += self.frame().vector_to_inertial(dv_hill_kmps);
+        self.state.offset_v_kmps += self.frame.vector_to_inertial(dv_hill_kmps);
     }
 }

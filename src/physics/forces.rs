@@ -92,21 +92,30 @@ fn legendre(s: f64, degree: usize) -> ([f64; 7], [f64; 7]) {
     p[0] = 1.0;
     p[1] = s;
     dp[1] = 1.0;
+    // 1 / (n + 1), so that the recurrence takes no division.
+    const INV: [f64; 7] = [1.0, 0.5, 1.0 / 3.0, 0.25, 0.2, 1.0 / 6.0, 1.0 / 7.0];
     for n in 1..degree {
         let nf = n as f64;
-        p[n + 1] = ((2.0 * nf + 1.0) * s * p[n] - nf * p[n - 1]) / (nf + 1.0);
+        p[n + 1] = ((2.0 * nf + 1.0) * s * p[n] - nf * p[n - 1]) * INV[n];
         dp[n + 1] = dp[n - 1] + (2.0 * nf + 1.0) * p[n];
     }
     (p, dp)
 }
 
 impl ForceTerm for Zonal {
-    /// a = Σ μ J_k R^k / r^(k+2) [((k+1) P_k + s P_k') r̂ − P_k' ẑ], s = z / r.
     #[inline(always)]
     fn acceleration(&self, r: Vec3, _v: Vec3, _body: &Body) -> Vec3 {
-        let r2 = r.norm2();
-        let rn = r2.sqrt();
-        let inv_r = 1.0 / rn;
+        self.acceleration_at(r, 1.0 / r.norm())
+    }
+}
+
+impl Zonal {
+    /// a = Σ μ J_k R^k / r^(k+2) [((k+1) P_k + s P_k') r̂ − P_k' ẑ], s = z / r, given 1 / |r|.
+    #[inline(always)]
+    pub fn acceleration_at(&self, r: Vec3, inv_r: f64) -> Vec3 {
+        if self.degree == 2 {
+            return self.j2_acceleration_at(r, inv_r);
+        }
         let s = r.z * inv_r;
         let (p, dp) = legendre(s, self.degree);
         let q = self.radius_km * inv_r;
@@ -118,10 +127,28 @@ impl ForceTerm for Zonal {
             radial += c * ((k as f64 + 1.0) * p[k] + s * dp[k]);
             axial += c * dp[k];
         }
-        let scale = self.mu / r2;
+        let scale = self.mu * inv_r * inv_r;
         let mut a = r * (scale * radial * inv_r);
         a.z -= scale * axial;
         a
+    }
+}
+
+impl Zonal {
+    /// J2 alone in closed form: a = −(3/2) J2 μ R² / r⁵ [x (1 − 5s²), y (1 − 5s²), z (3 − 5s²)], the
+    /// general sum's k = 2 term (tested against it).
+    #[inline(always)]
+    pub fn j2_acceleration_at(&self, r: Vec3, inv_r: f64) -> Vec3 {
+        let inv_r2 = inv_r * inv_r;
+        let s2 = r.z * r.z * inv_r2;
+        let q = self.radius_km * self.radius_km * inv_r2;
+        let k = -1.5 * self.j[2] * self.mu * q * inv_r2 * inv_r;
+        let w = 5.0 * s2;
+        Vec3::new(
+            k * r.x * (1.0 - w),
+            k * r.y * (1.0 - w),
+            k * r.z * (3.0 - w),
+        )
     }
 }
 
@@ -246,13 +273,14 @@ impl ForceModel {
         }
     }
 
-    /// The gravitational part of the acceleration (conservative: point mass and zonal terms).
+    /// The gravitational part of the acceleration (conservative: point mass and zonal terms), the
+    /// terms sharing one square root and one division.
     #[inline(always)]
     pub fn gravity(&self, r: Vec3) -> Vec3 {
-        let none = Body::default();
-        let mut a = self.point_mass.acceleration(r, Vec3::ZERO, &none);
+        let inv_r = 1.0 / r.norm();
+        let mut a = r * (-self.point_mass.mu * inv_r * inv_r * inv_r);
         if let Some(z) = &self.zonal {
-            a += z.acceleration(r, Vec3::ZERO, &none);
+            a += z.acceleration_at(r, inv_r);
         }
         a
     }

@@ -134,6 +134,15 @@ const E5: [f64; 12] = [
     0.3341791187130174790297318841, 0.8192320648511571246570742613e-1, -0.2235530786388629525884427845e-1,
 ];
 
+/// x^(−1/8), by three square roots (a fraction of `powf`'s cost; the step controller needs no more).
+#[inline(always)]
+fn inv_eighth_root(x: f64) -> f64 {
+    1.0 / x.sqrt().sqrt().sqrt()
+}
+
+/// The stages the weights and error estimators use (B, E5 and E3 are zero at 1 … 4).
+const WEIGHT_TERMS: [usize; 8] = [0, 5, 6, 7, 8, 9, 10, 11];
+
 impl Dop853 {
     /// The integrator at these tolerances.
     pub fn new(rtol: f64, atol: f64) -> Self {
@@ -159,6 +168,7 @@ impl Dop853 {
     /// following leg of the same system starts from the last one's [`Integration::next_step`]),
     /// showing every accepted step's (t, y) to `observe`, which stops the integration (with
     /// [`OdeError::Stopped`]) by returning false.
+    #[inline(always)]
     pub fn integrate_observed<const N: usize, D: Dynamics<N>>(
         &self,
         f: &D,
@@ -204,28 +214,29 @@ impl Dop853 {
             }
             let hs = h * dir;
             k[0] = k0;
+            // Stage by stage, each earlier stage's rates added across the whole state at once (a
+            // loop over the components, which the compiler vectorizes).
             for s in 1..12 {
                 let mut ys = y;
-                for (i, v) in ys.iter_mut().enumerate() {
-                    let mut acc = 0.0;
-                    for j in 0..s {
-                        acc += A[s][j] * k[j][i];
+                for j in 0..s {
+                    let a = hs * A[s][j];
+                    if a != 0.0 {
+                        for (v, kj) in ys.iter_mut().zip(&k[j]) {
+                            *v += a * kj;
+                        }
                     }
-                    *v += hs * acc;
                 }
                 k[s] = f.rate(t + C[s] * hs, &ys);
             }
             let mut y_new = y;
             let (mut d5, mut d3) = ([0.0; N], [0.0; N]);
-            for i in 0..N {
-                let (mut acc, mut acc5, mut acc3) = (0.0, 0.0, 0.0);
-                for j in 0..12 {
-                    acc += B[j] * k[j][i];
-                    acc5 += E5[j] * k[j][i];
-                    acc3 += E3[j] * k[j][i];
+            for j in WEIGHT_TERMS {
+                let (b, e5, e3) = (hs * B[j], E5[j], E3[j]);
+                for i in 0..N {
+                    y_new[i] += b * k[j][i];
+                    d5[i] += e5 * k[j][i];
+                    d3[i] += e3 * k[j][i];
                 }
-                y_new[i] += hs * acc;
-                (d5[i], d3[i]) = (acc5, acc3);
             }
             let (size0, size1) = (f.magnitudes(&y), f.magnitudes(&y_new));
             let (mut e5n, mut e3n) = (0.0, 0.0);
@@ -247,7 +258,7 @@ impl Dop853 {
                 let factor = if err == 0.0 {
                     10.0
                 } else {
-                    (0.9 * err.powf(-1.0 / 8.0)).min(10.0)
+                    (0.9 * inv_eighth_root(err)).min(10.0)
                 };
                 // After a last step clipped to the end, the step the controller had proposed.
                 out.next_step = if last {
@@ -269,7 +280,7 @@ impl Dop853 {
                 h *= factor;
             } else {
                 out.rejected += 1;
-                h *= (0.9 * err.powf(-1.0 / 8.0)).max(0.2);
+                h *= (0.9 * inv_eighth_root(err)).max(0.2);
             }
         }
     }

@@ -109,10 +109,11 @@ impl Dynamics<12> for Pair {
 }
 
 /// The relative tolerance truths integrate at. Every Δv comes out within 1e-4 relative (or 1 µm/s) of
-/// the same world integrated at 1e-12 (tested); measured on NMCs and forced circles of 1 to 100 km
-/// with 4 to 64 burns under J2 and drag, 1e-8 keeps the worst error at 1.3 % of that allowance
-/// (1e-7: 11 %), in 1.8 times fewer steps than 1e-10.
-pub const RTOL: f64 = 1e-8;
+/// the same world integrated at 1e-12 (tested over circles and intercepts, 4 to 64 burns, 1 to 300 km,
+/// J2, zonal and drag, circular and eccentric targets). On NMCs and forced circles of 1 to 100 km
+/// with 4 to 64 burns under J2 and drag, 1e-7 keeps the worst error at a tenth of that allowance
+/// (1e-8: 1.3 %), and a leg of a sixteenth of a revolution takes one step rather than two.
+pub const RTOL: f64 = 1e-7;
 /// The absolute tolerance (km, km/s): a micrometre, a micrometre a second.
 pub const ATOL: f64 = 1e-12;
 
@@ -140,7 +141,8 @@ impl Pair {
     }
 
     /// [`Pair::propagate`] from a first step of `first_step` (the last leg's proposal, say), giving
-    /// the step the next leg may start from.
+    /// the step the next leg may start from. Inlined, so that the sweep's AVX2 build reaches it.
+    #[inline(always)]
     pub fn propagate_from(
         &self,
         s: &PairState,
@@ -149,16 +151,21 @@ impl Pair {
     ) -> Result<(PairState, f64), PairError> {
         let floor2 = self.floor_km * self.floor_km;
         let mut low = None;
-        let end = self
-            .integrator
-            .integrate_observed(self, 0.0, s.to_array(), dt_s, first_step, |_, y| {
+        let end = self.integrator.integrate_observed(
+            self,
+            0.0,
+            s.to_array(),
+            dt_s,
+            first_step,
+            |_, y| {
                 let c = Vec3::new(y[0] + y[6], y[1] + y[7], y[2] + y[8]);
                 let below = c.norm2() < floor2;
                 if below {
                     low = Some(c.norm());
                 }
                 !below
-            });
+            },
+        );
         match (end, low) {
             (_, Some(radius_km)) => Err(PairError::BelowFloor { radius_km }),
             (Ok(i), None) => Ok((PairState::from_array(&i.y), i.next_step)),

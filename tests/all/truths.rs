@@ -90,15 +90,9 @@ arg_latitude_deg = [0, -33]
     }
 }
 
-/// A plan flown under `gravity` (and drag) about a 400 km target at 51.6°, at the truth's own
-/// tolerance and at 1e-12.
-fn flown(plan: &Plan, gravity: GravityModel, drag: bool, tight: bool) -> f64 {
-    let orbit = TargetOrbit {
-        inclination_deg: 51.6,
-        arg_latitude_deg: 20.0,
-        eccentricity: 0.001,
-        ..TargetOrbit::circular(400.0)
-    };
+/// A plan flown under `gravity` (and drag) about the target on `orbit`, at the truth's own tolerance
+/// and at 1e-12.
+fn flown(plan: &Plan, orbit: &TargetOrbit, gravity: GravityModel, drag: bool, tight: bool) -> f64 {
     let body = Body {
         ballistic_m2_kg: 0.01,
     };
@@ -121,50 +115,59 @@ fn flown(plan: &Plan, gravity: GravityModel, drag: bool, tight: bool) -> f64 {
 
 #[test]
 fn numerical_truths_give_every_dv_to_1e_4_of_the_world_integrated_at_1e_12() {
-    let n = TargetOrbit {
-        eccentricity: 0.001,
-        ..TargetOrbit::circular(400.0)
-    }
-    .mean_motion_rad_s();
-    let mut plans = Vec::new();
-    for kind in [ManeuverKind::Nmc, ManeuverKind::ForcedCircle] {
-        for size_km in [1.0, 10.0, 100.0] {
-            plans.push(Plan::Circle {
+    let orbits = [
+        TargetOrbit {
+            inclination_deg: 51.6,
+            arg_latitude_deg: 20.0,
+            eccentricity: 0.001,
+            ..TargetOrbit::circular(400.0)
+        },
+        TargetOrbit {
+            inclination_deg: 98.0,
+            eccentricity: 0.1,
+            arg_periapsis_deg: 40.0,
+            arg_latitude_deg: 10.0,
+            ..TargetOrbit::circular(2000.0)
+        },
+    ];
+    for orbit in &orbits {
+        let n = orbit.mean_motion_rad_s();
+        let mut plans = Vec::new();
+        for kind in [ManeuverKind::Nmc, ManeuverKind::ForcedCircle] {
+            for (size_km, impulses) in [(1.0, 16), (10.0, 4), (10.0, 64), (100.0, 16), (300.0, 8)] {
+                plans.push(Plan::Circle {
+                    kind,
+                    size_km,
+                    n_rad_s: n,
+                    impulses,
+                    revolutions: 1,
+                });
+            }
+        }
+        for kind in [ManeuverKind::InterceptCw, ManeuverKind::InterceptLine] {
+            plans.push(Plan::Intercept {
                 kind,
-                size_km,
-                n_rad_s: n,
-                impulses: 16,
-                revolutions: 1,
+                start_km: Vec3::new(-1.0, -20.0, 0.5),
+                goal_km: Vec3::ZERO,
+                span_s: 3600.0,
+                impulses: 8,
             });
         }
-    }
-    for kind in [ManeuverKind::InterceptCw, ManeuverKind::InterceptLine] {
-        plans.push(Plan::Intercept {
-            kind,
-            start_km: Vec3::new(-1.0, -20.0, 0.5),
-            goal_km: Vec3::ZERO,
-            span_s: 3600.0,
-            impulses: 8,
-        });
-    }
-    for (gravity, drag) in [
-        (GravityModel::PointMass, true),
-        (GravityModel::J2, false),
-        (GravityModel::J2, true),
-        (GravityModel::Zonal, true),
-    ] {
-        for p in &plans {
-            let (got, want) = (
-                flown(p, gravity, drag, false),
-                flown(p, gravity, drag, true),
-            );
-            assert!(
-                (got - want).abs() <= (1e-4 * want).max(1e-6),
-                "{gravity:?}{}, {:?} {:?}: {got} against {want} m/s",
-                if drag { "+drag" } else { "" },
-                p.kind(),
-                p
-            );
+        for (gravity, drag) in [
+            (GravityModel::PointMass, true),
+            (GravityModel::J2, false),
+            (GravityModel::J2, true),
+            (GravityModel::Zonal, true),
+        ] {
+            for p in &plans {
+                let got = flown(p, orbit, gravity, drag, false);
+                let want = flown(p, orbit, gravity, drag, true);
+                assert!(
+                    (got - want).abs() <= (1e-4 * want).max(1e-6),
+                    "{gravity:?}{} about {orbit:?}, {p:?}: {got} against {want} m/s",
+                    if drag { "+drag" } else { "" },
+                );
+            }
         }
     }
 }
@@ -276,90 +279,4 @@ inclination_deg = 51.6
         status[1], "below-surface",
         "a 1000 km NMC about a 400 km orbit"
     );
-}
-
-#[test]
-#[ignore]
-fn scratch_steps_per_leg() {
-    use rpod::physics::pair::PairState;
-    let orbit = TargetOrbit {
-        inclination_deg: 51.6,
-        ..TargetOrbit::circular(700.0)
-    };
-    let pair = Pair::earth(
-        ForceModel::earth(GravityModel::J2, false),
-        Body::default(),
-        Body::default(),
-    );
-    let n = orbit.mean_motion_rad_s();
-    let period = std::f64::consts::TAU / n;
-    let t0 = orbit.initial_state();
-    let s = PairState {
-        target: t0,
-        offset_r_km: Vec3::new(10.0, 0.0, 0.0),
-        offset_v_kmps: Vec3::new(0.0, -2e-2, 0.0),
-    };
-    let mut step = None;
-    let mut st = s;
-    for leg in 0..4 {
-        let f = pair.forces;
-        let _ = f;
-        let y = pair
-            .integrator
-            .integrate_observed(&pair, 0.0, to_arr(&st), period / 16.0, step, |_, _| true)
-            .unwrap();
-        eprintln!("leg {leg}: accepted {} rejected {} next {}", y.accepted, y.rejected, y.next_step);
-        step = Some(y.next_step);
-        st = from_arr(&y.y);
-    }
-    fn to_arr(s: &PairState) -> [f64; 12] {
-        let mut y = [0.0; 12];
-        for (k, v) in [s.target.r_km, s.target.v_kmps, s.offset_r_km, s.offset_v_kmps].iter().enumerate() {
-            y[3 * k..3 * k + 3].copy_from_slice(&v.to_array());
-        }
-        y
-    }
-    fn from_arr(y: &[f64; 12]) -> PairState {
-        let v = |k: usize| Vec3::new(y[3 * k], y[3 * k + 1], y[3 * k + 2]);
-        PairState {
-            target: rpod::physics::InertialState::new(v(0), v(1)),
-            offset_r_km: v(2),
-            offset_v_kmps: v(3),
-        }
-    }
-}
-
-#[test]
-#[ignore]
-fn scratch_tolerance_sweep() {
-    let n = TargetOrbit {
-        eccentricity: 0.001,
-        ..TargetOrbit::circular(400.0)
-    }
-    .mean_motion_rad_s();
-    let mut plans = Vec::new();
-    for kind in [ManeuverKind::Nmc, ManeuverKind::ForcedCircle] {
-        for size_km in [1.0, 10.0, 100.0] {
-            for impulses in [4, 16, 64] {
-                plans.push(Plan::Circle { kind, size_km, n_rad_s: n, impulses, revolutions: 1 });
-            }
-        }
-    }
-    let orbit = TargetOrbit { inclination_deg: 51.6, arg_latitude_deg: 20.0, eccentricity: 0.001, ..TargetOrbit::circular(400.0) };
-    let fly = |p: &Plan, rtol: f64, atol: f64| {
-        let mut pair = Pair::earth(ForceModel::earth(GravityModel::J2, true), Body { ballistic_m2_kg: 0.01 }, Body { ballistic_m2_kg: 0.012 });
-        pair.integrator = Dop853::new(rtol, atol);
-        let mut truth = Perturbed::new(pair, orbit.initial_state());
-        maneuver::fly(p, orbit.mean_motion_rad_s(), &mut truth, &mut Nominal).unwrap().dv_total_kmps * 1e3
-    };
-    let want: Vec<f64> = plans.iter().map(|p| fly(p, 1e-12, 1e-15)).collect();
-    for rtol in [1e-7, 1e-8, 1e-9, 1e-10] {
-        for atol in [1e-9, 1e-10, 1e-12] {
-            let worst = plans.iter().zip(&want).map(|(p, w)| {
-                let g = fly(p, rtol, atol);
-                (g - w).abs() / (1e-4 * w).max(1e-6)
-            }).fold(0.0, f64::max);
-            eprintln!("rtol {rtol:e} atol {atol:e}: worst error / allowed = {worst:.3}");
-        }
-    }
 }
