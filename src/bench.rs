@@ -1,13 +1,17 @@
 //! Micro-benchmarks of the hot paths, shared by `cargo bench` and `rpod bench` (so that the peer
 //! comparison script can run them from the release binary). Each reports the median over batches.
 
-use crate::maneuver::{self, Dispersed, Linear, ManeuverKind, Nominal, Plan, Sigmas, TwoBody};
+use crate::maneuver::{
+    self, Dispersed, Linear, ManeuverKind, Nominal, Perturbed, Plan, Sigmas, TwoBody,
+};
 use crate::manifest::Manifest;
 use crate::physics::consts::{MU_EARTH_KM3_S2, mean_motion_rad_s, orbit_radius_km};
 use crate::physics::cw::CwTransfer;
+use crate::physics::forces::{Body, ForceModel, GravityModel};
 use crate::physics::frames::CircularTarget;
 use crate::physics::kepler;
 use crate::physics::kepler::LANES;
+use crate::physics::pair::{Pair, PairState};
 use crate::physics::{InertialState, Vec3};
 use crate::record::{RunIds, RunSpec, TargetOrbit, TruthModel};
 use crate::sweep::{run, seeds};
@@ -137,6 +141,7 @@ pub fn run_all(budget_s: f64) -> Vec<Measure> {
         unit: "one CW targeting solve (transfer matrix and inverse)",
         legs: 1.0,
     });
+    out.extend(numerical_legs(budget_s));
     // One leg as flown: coast both spacecraft, form the Hill state, target, burn (over a 64-burn NMC).
     let plan = Plan::Circle {
         kind: ManeuverKind::Nmc,
@@ -244,4 +249,69 @@ fn bench_manifest(spec: &RunSpec) -> Manifest {
         s.nav_velocity_mps
     );
     Manifest::parse(std::path::Path::new("bench.toml"), &text).expect("valid bench manifest")
+}
+
+/// The numerical truths' legs: target and chaser 10 km apart integrated together over T/16 of the
+/// peers' 700 km orbit (as a sweep does, each leg starting from the last one's step), under J2 and
+/// under J2 and drag; and a whole 16-burn NMC flown under J2, per leg.
+fn numerical_legs(budget_s: f64) -> Vec<Measure> {
+    let (s0, dt) = peer_leg_state();
+    let state = PairState {
+        target: s0,
+        offset_r_km: Vec3::new(10.0, 0.0, 0.0),
+        offset_v_kmps: Vec3::new(0.0, -0.02, 0.0),
+    };
+    let body = Body {
+        ballistic_m2_kg: 0.01,
+    };
+    let mut out = Vec::new();
+    for (name, drag, unit) in [
+        (
+            "pair_leg_j2",
+            false,
+            "one leg of target and chaser under J2 (700 km, T/16, tolerance 1e-7)",
+        ),
+        ("pair_leg_j2_drag", true, "the same under J2 and drag"),
+    ] {
+        let pair = Pair::earth(ForceModel::earth(GravityModel::J2, drag), body, body);
+        let step = pair.propagate_from(&state, dt, None).map(|(_, h)| h).ok();
+        out.push(Measure {
+            name,
+            ns: time(budget_s, || {
+                black_box(pair.propagate_from(black_box(&state), dt, step).ok());
+            }),
+            unit,
+            legs: 1.0,
+        });
+    }
+    let orbit = TargetOrbit {
+        inclination_deg: 51.6,
+        ..TargetOrbit::circular(700.0)
+    };
+    let plan = Plan::Circle {
+        kind: ManeuverKind::Nmc,
+        size_km: 10.0,
+        n_rad_s: orbit.mean_motion_rad_s(),
+        impulses: 16,
+        revolutions: 1,
+    };
+    let pair = Pair::earth(ForceModel::earth(GravityModel::J2, false), body, body);
+    let ns = time(budget_s, || {
+        let mut t = Perturbed::new(pair, orbit.initial_state());
+        black_box(maneuver::fly(black_box(&plan), plan_n(&plan), &mut t, &mut Nominal).ok());
+    });
+    out.push(Measure {
+        name: "leg_j2",
+        ns: ns / 16.0,
+        unit: "one leg of a 16-burn NMC flown under J2 (700 km, 51.6°): coast, Hill frame, CW target, burn",
+        legs: 1.0,
+    });
+    out
+}
+
+fn plan_n(plan: &Plan) -> f64 {
+    match plan {
+        Plan::Circle { n_rad_s, .. } => *n_rad_s,
+        Plan::Intercept { .. } => f64::NAN,
+    }
 }

@@ -287,8 +287,10 @@ pub struct Perturbed {
     /// The target's Hill frame now (a burn changes only the chaser).
     frame: HillFrame,
     t_s: f64,
-    /// Where the next leg's integration starts: the last one's proposed step.
+    /// Where the next leg's integration starts: the last one's proposed step (a twentieth of the
+    /// target's period for the first leg, about what the tolerance allows).
     step_s: Option<f64>,
+    first_step_s: f64,
 }
 
 impl Perturbed {
@@ -298,13 +300,21 @@ impl Perturbed {
             target: target0,
             ..Default::default()
         };
+        let a = -pair.forces.point_mass.mu / (2.0 * target0.energy(pair.forces.point_mass.mu));
+        let period = std::f64::consts::TAU * (a * a * a / pair.forces.point_mass.mu).sqrt();
+        let first_step_s = if period.is_finite() {
+            period / 20.0
+        } else {
+            60.0
+        };
         Perturbed {
             pair,
             target0,
             state,
             frame: Self::frame_of(&pair, &state),
             t_s: 0.0,
-            step_s: None,
+            step_s: Some(first_step_s),
+            first_step_s,
         }
     }
 
@@ -326,7 +336,7 @@ impl Perturbed {
 impl Truth for Perturbed {
     fn reset(&mut self, initial: HillState) {
         self.t_s = 0.0;
-        self.step_s = None;
+        self.step_s = Some(self.first_step_s);
         self.state = PairState {
             target: self.target0,
             ..Default::default()
