@@ -185,13 +185,45 @@ const ATMOSPHERE: [(f64, f64, f64); 28] = [
     (1000.0, 3.019e-15, 268.00),
 ];
 
-/// The exponential atmosphere's density (kg/m³) at altitude `h_km` (the surface's below it).
+/// The layer of each 10 km band of altitude from 0 to 1000 km (the bands' edges are the table's).
+const LAYER_OF_BAND: [u8; 100] = {
+    let mut bands = [0u8; 100];
+    let mut b = 0;
+    while b < 100 {
+        let h = (b * 10) as f64;
+        let mut i = 0;
+        while i + 1 < ATMOSPHERE.len() && ATMOSPHERE[i + 1].0 <= h {
+            i += 1;
+        }
+        bands[b] = i as u8;
+        b += 1;
+    }
+    bands
+};
+
+/// The exponential atmosphere's density (kg/m³) at altitude `h_km` (the surface's below it, the
+/// 1000 km layer's above it).
+#[inline(always)]
 pub fn density_kg_m3(h_km: f64) -> f64 {
     let h = h_km.max(0.0);
-    let i = ATMOSPHERE.partition_point(|l| l.0 <= h).max(1) - 1;
-    let (h0, rho0, scale) = ATMOSPHERE[i];
-    rho0 * (-(h - h0) / scale).exp()
+    let i = match (h * 0.1) as usize {
+        band if band < LAYER_OF_BAND.len() => LAYER_OF_BAND[band] as usize,
+        _ => ATMOSPHERE.len() - 1,
+    };
+    let (h0, rho0, _) = ATMOSPHERE[i];
+    rho0 * ((h0 - h) * INV_SCALE_HEIGHT[i]).exp()
 }
+
+/// 1 / scale height of each layer, so that a density takes no division.
+const INV_SCALE_HEIGHT: [f64; 28] = {
+    let mut inv = [0.0; 28];
+    let mut i = 0;
+    while i < 28 {
+        inv[i] = 1.0 / ATMOSPHERE[i].2;
+        i += 1;
+    }
+    inv
+};
 
 /// Drag in the exponential atmosphere, which co-rotates with the Earth:
 /// a = −½ ρ(h) B |v_rel| v_rel, v_rel = v − ω_E × r, h = |r| − R.
@@ -225,11 +257,19 @@ impl Drag {
 impl ForceTerm for Drag {
     #[inline(always)]
     fn acceleration(&self, r: Vec3, v: Vec3, body: &Body) -> Vec3 {
+        self.acceleration_at(r, r.norm(), v, body)
+    }
+}
+
+impl Drag {
+    /// The acceleration, given |r|.
+    #[inline(always)]
+    pub fn acceleration_at(&self, r: Vec3, r_km: f64, v: Vec3, body: &Body) -> Vec3 {
         if body.ballistic_m2_kg == 0.0 {
             return Vec3::ZERO;
         }
         let vr = self.relative_velocity(r, v);
-        let rho = density_kg_m3(r.norm() - self.radius_km);
+        let rho = density_kg_m3(r_km - self.radius_km);
         // ρ B is per metre; per km it is a thousand times that.
         vr * (-0.5 * rho * body.ballistic_m2_kg * 1e3 * vr.norm())
     }
@@ -277,7 +317,11 @@ impl ForceModel {
     /// terms sharing one square root and one division.
     #[inline(always)]
     pub fn gravity(&self, r: Vec3) -> Vec3 {
-        let inv_r = 1.0 / r.norm();
+        self.gravity_at(r, 1.0 / r.norm())
+    }
+
+    #[inline(always)]
+    fn gravity_at(&self, r: Vec3, inv_r: f64) -> Vec3 {
         let mut a = r * (-self.point_mass.mu * inv_r * inv_r * inv_r);
         if let Some(z) = &self.zonal {
             a += z.acceleration_at(r, inv_r);
@@ -287,11 +331,13 @@ impl ForceModel {
 }
 
 impl ForceTerm for ForceModel {
+    /// The terms' sum, sharing |r| and its inverse.
     #[inline(always)]
     fn acceleration(&self, r: Vec3, v: Vec3, body: &Body) -> Vec3 {
-        let mut a = self.gravity(r);
+        let rn = r.norm();
+        let mut a = self.gravity_at(r, 1.0 / rn);
         if let Some(d) = &self.drag {
-            a += d.acceleration(r, v, body);
+            a += d.acceleration_at(r, rn, v, body);
         }
         a
     }
