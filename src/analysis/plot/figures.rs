@@ -227,3 +227,94 @@ fn fit_line(fit: Option<&Trend>, k: &str, color: usize) -> Line {
         },
     }
 }
+
+/// The mismatch cost against size by truth: for each target orbit flown under several truths, the NMC
+/// and the forced circle at one burn count (16 where flown), a line a truth.
+pub(super) fn mismatch_by_truth(cells: &[Cell], dir: &std::path::Path) -> Result<Vec<PathBuf>> {
+    let mut worlds: Vec<&str> = cells.iter().map(|c| c.world.as_str()).collect();
+    worlds.sort();
+    worlds.dedup();
+    let mut written = Vec::new();
+    for w in &worlds {
+        let mine: Vec<&Cell> = cells
+            .iter()
+            .filter(|c| c.world == *w && c.size_km.is_some())
+            .collect();
+        let mut truths: Vec<&str> = mine.iter().filter_map(|c| c.truth.as_deref()).collect();
+        truths.sort();
+        truths.dedup();
+        if truths.len() < 2 {
+            continue;
+        }
+        let mut burns: Vec<u64> = mine
+            .iter()
+            .filter_map(|c| c.impulses.map(|k| k as u64))
+            .collect();
+        burns.sort();
+        burns.dedup();
+        let Some(k) = burns.iter().find(|k| **k == 16).or(burns.first()).copied() else {
+            continue;
+        };
+        let mut panels = Vec::new();
+        for (maneuver, name) in [("nmc", "NMC"), ("forced-circle", "Forced circle")] {
+            let lines: Vec<Line> = truths
+                .iter()
+                .enumerate()
+                .filter_map(|(ci, t)| {
+                    let mut pts: Vec<(f64, f64)> = mine
+                        .iter()
+                        .filter(|c| {
+                            c.maneuver.as_deref() == Some(maneuver)
+                                && c.truth.as_deref() == Some(*t)
+                                && c.impulses.map(|v| v as u64) == Some(k)
+                        })
+                        .filter_map(|c| Some((c.size_km?, c.dv_mismatch_mean_mps?)))
+                        .collect();
+                    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                    (!pts.is_empty()).then(|| Line {
+                        label: Some((*t).to_string()),
+                        color: ci,
+                        dashed: t.ends_with("+drag"),
+                        markers: pts.len() < 12,
+                        points: pts,
+                        ..Default::default()
+                    })
+                })
+                .collect();
+            if !lines.is_empty() {
+                panels.push(Panel {
+                    title: format!("{name}, {k} burns: mismatch by truth"),
+                    x_label: "size (km)".into(),
+                    y_label: "mismatch Δv − Δv(CW ideal) (m/s)".into(),
+                    log_x: true,
+                    log_y: true,
+                    legend_lower_right: true,
+                    lines,
+                    ..Default::default()
+                });
+            }
+        }
+        if panels.is_empty() {
+            continue;
+        }
+        let suffix = if worlds.len() > 1 {
+            format!("-{}", super::slug(w))
+        } else {
+            String::new()
+        };
+        let label = mine.first().map(|c| c.label.as_str()).unwrap_or(w);
+        // The label names a truth other than two-body; the figure is of all of them.
+        let label = label
+            .split(", ")
+            .filter(|p| !p.ends_with(" truth"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        written.extend(save(
+            &dir.join(format!("mismatch-by-truth{suffix}")),
+            &format!("The model mismatch by truth, {label}"),
+            &panels,
+            2,
+        )?);
+    }
+    Ok(written)
+}

@@ -34,6 +34,10 @@ pub(crate) struct Cell {
     group: String,
     /// The group as a title shows it.
     label: String,
+    /// The truth it was flown in.
+    truth: Option<String>,
+    /// Its group but for the truth: the cells one figure compares across truths.
+    world: String,
 }
 
 /// The summary's cells, in order.
@@ -52,9 +56,8 @@ fn cells(summary: &DataFrame) -> Result<Vec<Cell>> {
         column("dv_mismatch_mean_mps")?,
         column("n_ok")?,
     );
-    let mut extra: Vec<&str> = crate::manifest::Param::dispersions()
-        .map(|p| p.name())
-        .collect();
+    let mut extra: Vec<&str> = ORBIT.iter().map(|(c, _)| *c).collect();
+    extra.extend(crate::manifest::Param::dispersions().map(|p| p.name()));
     extra.extend(["revolutions", "span_s"]);
     let extra_values: Vec<Vec<Option<f64>>> =
         extra.iter().map(|c| column(c)).collect::<Result<_>>()?;
@@ -66,6 +69,7 @@ fn cells(summary: &DataFrame) -> Result<Vec<Cell>> {
                 .map(|(c, v)| (*c, v[i]))
                 .collect();
             let (group, label) = group_of(altitude[i], truth[i].as_deref(), &values);
+            let (world, _) = group_of(altitude[i], Some("two-body"), &values);
             Cell {
                 id: id[i],
                 maneuver: maneuver[i].clone(),
@@ -78,10 +82,24 @@ fn cells(summary: &DataFrame) -> Result<Vec<Cell>> {
                 n_ok: n[i],
                 group,
                 label,
+                truth: truth[i].clone(),
+                world,
             }
         })
         .collect())
 }
+
+/// The target's orbit and the ballistic coefficients, as titles name them, and the value a title
+/// leaves unsaid.
+const ORBIT: [(&str, (&str, &str, f64)); 7] = [
+    ("eccentricity", ("e ", "", 0.0)),
+    ("inclination_deg", ("i ", "°", 0.0)),
+    ("raan_deg", ("node ", "°", 0.0)),
+    ("arg_periapsis_deg", ("ω ", "°", 0.0)),
+    ("arg_latitude_deg", ("u0 ", "°", 0.0)),
+    ("ballistic_chaser_m2_kg", ("chaser B ", " m²/kg", 0.01)),
+    ("ballistic_target_m2_kg", ("target B ", " m²/kg", 0.01)),
+];
 
 /// A cell's group and its title text, from its altitude, truth, dispersions and revolutions.
 fn group_of(
@@ -102,8 +120,23 @@ fn group_of(
     let mut label = group.clone();
     let mut dispersed = false;
     for (c, v) in extra {
+        if let Some((_, (name, unit, unsaid))) = ORBIT.iter().find(|(o, _)| o == c) {
+            if let Some(x) = v.filter(|x| x != unsaid) {
+                group.push_str(&format!(", {c} {x}"));
+                label.push_str(&format!(", {name}{x}{unit}"));
+            }
+            continue;
+        }
+        if *c == "span_s" {
+            // Intercepts of different spans draw into figures of their own.
+            if let Some(x) = v {
+                group.push_str(&format!(", {c} {x}"));
+                label.push_str(&format!(", {} min", x / 60.0));
+            }
+            continue;
+        }
         if let Some(x) = v.filter(|x| *x != 0.0) {
-            if (*c != "revolutions" || x != 1.0) && *c != "span_s" {
+            if *c != "revolutions" || x != 1.0 {
                 group.push_str(&format!(", {c} {x}"));
                 if *c == "revolutions" {
                     label.push_str(&format!(", {x} revolutions"));
@@ -165,6 +198,7 @@ pub fn plot_dataset(ds: &Dataset, summary: &DataFrame, trends: &[Trend]) -> Resu
             &in_group, label, trends, &stem,
         )?);
     }
+    written.extend(figures::mismatch_by_truth(&cells, &dir)?);
     let n_max = cells.iter().filter_map(|c| c.n_ok).fold(0.0, f64::max);
     if n_max >= 10.0 {
         written.extend(monte_carlo::bands(ds)?);
