@@ -1,9 +1,11 @@
 """One peer propagating the benchmark leg (a 700 km circular-ish orbit over T/16) in a Python loop.
 
-    python bench/peers.py scipy|pykep|heyoka
+    python bench/peers.py scipy|pykep|heyoka|scipy-j2|heyoka-j2
 
 Prints one JSON line: legs per second on one core, and the final position (to check that every peer
-computes the same leg as rpod). The state matches rpod::bench::peer_leg_state.
+computes the same leg as rpod). The state matches rpod::bench::peer_leg_state. The -j2 peers propagate
+the same leg in the same J2 field (one body, at a relative tolerance of 1e-8; rpod integrates target
+and chaser together at 1e-7, which gives every Δv to 1e-4 of the same world at 1e-12).
 """
 import json
 import math
@@ -16,6 +18,8 @@ V = math.sqrt(MU / R)
 R0 = [R, 0.0, 0.0]
 V0 = [0.0, V * 1.001, 0.01]
 DT = 2.0 * math.pi / math.sqrt(MU / R**3) / 16.0
+J2 = 1.08262668e-3
+RE = 6378.137
 
 
 def timed(leg, n):
@@ -70,6 +74,48 @@ def main(peer):
 
         rate, out = timed(leg, 50000)
         what = "heyoka taylor_adaptive, tol 1e-16"
+    elif peer == "scipy-j2":
+        import numpy as np
+        from scipy.integrate import solve_ivp
+
+        def f(_t, y):
+            r2 = y[0] ** 2 + y[1] ** 2 + y[2] ** 2
+            r = math.sqrt(r2)
+            k = -MU / (r2 * r)
+            q = -1.5 * J2 * MU * RE * RE / (r2 * r2 * r)
+            w = 5.0 * y[2] ** 2 / r2
+            return [y[3], y[4], y[5], k * y[0] + q * y[0] * (1 - w), k * y[1] + q * y[1] * (1 - w),
+                    k * y[2] + q * y[2] * (3 - w)]
+
+        y0 = np.array(R0 + V0)
+
+        def leg():
+            s = solve_ivp(f, (0.0, DT), y0, method="DOP853", rtol=1e-8, atol=1e-12)
+            return list(s.y[:3, -1])
+
+        rate, out = timed(leg, 300)
+        what = "scipy solve_ivp DOP853, J2, rtol 1e-8 (one body)"
+    elif peer == "heyoka-j2":
+        import heyoka as hy
+
+        x, y, z, vx, vy, vz = hy.make_vars("x", "y", "z", "vx", "vy", "vz")
+        r2 = x**2 + y**2 + z**2
+        r3 = r2**1.5
+        q = -1.5 * J2 * MU * RE * RE / (r2 * r2 * r2**0.5)
+        w = 5.0 * z**2 / r2
+        sys_ = [(x, vx), (y, vy), (z, vz), (vx, -MU * x / r3 + q * x * (1 - w)),
+                (vy, -MU * y / r3 + q * y * (1 - w)), (vz, -MU * z / r3 + q * z * (3 - w))]
+        state = [float(v) for v in R0 + V0]
+        ta = hy.taylor_adaptive(sys_, state, tol=1e-8)
+
+        def leg():
+            ta.state[:] = state
+            ta.time = 0.0
+            ta.propagate_until(DT)
+            return [float(ta.state[0]), float(ta.state[1]), float(ta.state[2])]
+
+        rate, out = timed(leg, 50000)
+        what = "heyoka taylor_adaptive, J2, tol 1e-8 (one body)"
     else:
         raise SystemExit(f"unknown peer {peer}")
     print(json.dumps({"peer": peer, "what": what, "legs_per_s": rate, "r_km": out}))

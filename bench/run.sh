@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # rpod against its peers, in one run: micro-benchmarks, the same Kepler leg in scipy (DOP853), pykep
-# (C++ Lagrange coefficients) and heyoka (Taylor), end-to-end sweep throughput on 1 and 2 threads and
-# the default (one a core and one more) with dispersions and Parquet, and peak memory from 1e5 to 1.5e6 runs.
+# (C++ Lagrange coefficients) and heyoka (Taylor), the same leg in the J2 field in heyoka and scipy,
+# end-to-end sweep throughput on 1 and 2 threads and the default (one a core and one more) with
+# dispersions and Parquet, under two-body truth and under J2 and J2+drag, and peak memory from 1e5 to
+# 1.5e6 runs.
 # Writes bench/results.md.
 #
 #   bash bench/run.sh            (builds --release first; installs the peers into target/bench-venv)
@@ -57,6 +59,25 @@ for peer in pykep heyoka scipy; do
   printf '| %s | %.3g | %.0fx |\n' "$what" "$rate" "$(calc "1e9 / $rpod_ns / $rate")" >> "$out"
 done
 
+rpod_j2_ns=$("$rpod" bench --seconds 0.5 | awk '$1 == "pair_leg_j2" {print $2}')
+{
+  echo
+  echo "## The same leg in the J2 field, one core (700 km orbit, T/16)"
+  echo
+  echo "rpod integrates target and chaser together (two bodies) at its truths' tolerance, 1e-7; the peers"
+  echo "propagate one body at 1e-8."
+  echo
+  echo "| implementation | legs/s | rpod is faster by |"
+  echo "|---|---|---|"
+  printf '| rpod Pair::propagate_from, target and chaser (Rust) | %.3g | 1 |\n' "$(calc "1e9 / $rpod_j2_ns")"
+} >> "$out"
+for peer in heyoka-j2 scipy-j2; do
+  line=$("$venv/bin/python" bench/peers.py "$peer" 2>/dev/null | tail -n 1) || { echo "| $peer | failed | |" >> "$out"; continue; }
+  rate=$("$venv/bin/python" -c "import json,sys; print(json.loads(sys.argv[1])['legs_per_s'])" "$line")
+  what=$("$venv/bin/python" -c "import json,sys; print(json.loads(sys.argv[1])['what'])" "$line")
+  printf '| %s | %.3g | %.0fx |\n' "$what" "$rate" "$(calc "1e9 / $rpod_j2_ns / $rate")" >> "$out"
+done
+
 e2e() { # manifest threads|default [pin] -> "runs/s legs/s MiB"; pin: run on core 0 alone (writer included)
   local pin=() threads=(--threads "$2")
   [[ ${3:-} == pin ]] && pin=(taskset -c 0)
@@ -80,6 +101,16 @@ e2e() { # manifest threads|default [pin] -> "runs/s legs/s MiB"; pin: run on cor
   done
   read -r r l m < <(e2e experiments/monte-carlo.toml default)
   echo "| the default: one a core and one more ($(( $(nproc) > 1 ? $(nproc) + 1 : 1 )) on $(nproc) cores) | $r | $l | $m |"
+  echo
+  echo "## End to end under J2 and drag: bench/j2.toml (60 000 dispersed NMC runs, drawn altitude and inclination)"
+  echo
+  echo "| truth | runs/s | M legs/s | peak MiB |"
+  echo "|---|---|---|---|"
+  read -r r l m < <(e2e bench/j2.toml default)
+  echo "| j2 | $r | $l | $m |"
+  sed 's/truth = "j2"/truth = "j2+drag"/' bench/j2.toml > "$work/j2drag.toml"
+  read -r r l m < <(e2e "$work/j2drag.toml" default)
+  echo "| j2+drag | $r | $l | $m |"
   echo
   echo "## Memory against sweep size (bench/scale.toml, the default threads)"
   echo
