@@ -24,15 +24,7 @@ pub fn cells_frame(m: &Manifest) -> Result<DataFrame> {
     // ballistic coefficients, then the dispersions.
     let real_p: Vec<Param> = [Param::AltitudeKm, Param::SizeKm, Param::SpanS]
         .into_iter()
-        .chain([
-            Param::Eccentricity,
-            Param::InclinationDeg,
-            Param::RaanDeg,
-            Param::ArgPeriapsisDeg,
-            Param::ArgLatitudeDeg,
-            Param::BallisticChaserM2Kg,
-            Param::BallisticTargetM2Kg,
-        ])
+        .chain(Param::orbit())
         .chain(Param::dispersions())
         .collect();
     let mut reals: Vec<Vec<Option<f64>>> = vec![Vec::new(); real_p.len()];

@@ -13,15 +13,7 @@ use std::collections::BTreeMap;
 fn key_columns() -> Vec<&'static str> {
     let mut k = vec!["truth", "altitude_km", "revolutions", "span_s", "impulses"];
     k.extend(crate::manifest::Param::dispersions().map(|p| p.name()));
-    k.extend([
-        "eccentricity",
-        "inclination_deg",
-        "raan_deg",
-        "arg_periapsis_deg",
-        "arg_latitude_deg",
-        "ballistic_chaser_m2_kg",
-        "ballistic_target_m2_kg",
-    ]);
+    k.extend(crate::manifest::Param::orbit().map(|p| p.name()));
     k
 }
 

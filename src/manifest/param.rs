@@ -171,6 +171,11 @@ impl Param {
         }
     }
 
+    /// The target's orbit and the ballistic coefficients, in order.
+    pub fn orbit() -> impl Iterator<Item = Param> {
+        (Param::Eccentricity.index()..=Param::BallisticTargetM2Kg.index()).map(|i| Param::ALL[i])
+    }
+
     /// The dispersion parameters, in order.
     pub fn dispersions() -> impl Iterator<Item = Param> {
         Param::ALL.into_iter().filter(|p| p.is_dispersion())

@@ -181,16 +181,10 @@ pub(super) fn mismatch_power_laws(
             lines.push(fit_line(fit, k, l.color));
         }
         if !lines.is_empty() {
-            panels.push(Panel {
-                title: format!("{title}: cells (points) and fitted power laws"),
-                x_label: "size (km)".into(),
-                y_label: "mismatch Δv − Δv(CW ideal) (m/s)".into(),
-                log_x: true,
-                log_y: true,
-                legend_lower_right: true,
+            panels.push(mismatch_panel(
+                format!("{title}: cells (points) and fitted power laws"),
                 lines,
-                ..Default::default()
-            });
+            ));
         }
     }
     if panels.is_empty() {
@@ -202,6 +196,20 @@ pub(super) fn mismatch_power_laws(
         &panels,
         2,
     )
+}
+
+/// A log-log panel of the mismatch cost against size.
+fn mismatch_panel(title: String, lines: Vec<Line>) -> Panel {
+    Panel {
+        title,
+        x_label: "size (km)".into(),
+        y_label: "mismatch Δv − Δv(CW ideal) (m/s)".into(),
+        log_x: true,
+        log_y: true,
+        legend_lower_right: true,
+        lines,
+        ..Default::default()
+    }
 }
 
 /// The fitted power law of `k` burns as a line over its sizes (a legend entry alone without one).
@@ -282,16 +290,10 @@ pub(super) fn mismatch_by_truth(cells: &[Cell], dir: &std::path::Path) -> Result
                 })
                 .collect();
             if !lines.is_empty() {
-                panels.push(Panel {
-                    title: format!("{name}, {k} burns: mismatch by truth"),
-                    x_label: "size (km)".into(),
-                    y_label: "mismatch Δv − Δv(CW ideal) (m/s)".into(),
-                    log_x: true,
-                    log_y: true,
-                    legend_lower_right: true,
+                panels.push(mismatch_panel(
+                    format!("{name}, {k} burns: mismatch by truth"),
                     lines,
-                    ..Default::default()
-                });
+                ));
             }
         }
         if panels.is_empty() {
