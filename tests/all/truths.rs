@@ -280,3 +280,41 @@ inclination_deg = 51.6
         "a 1000 km NMC about a 400 km orbit"
     );
 }
+
+#[test]
+fn the_seed_sweeps_flown_through_the_numerical_propagator_with_point_mass_gravity_are_kepler() {
+    // Every run of paper.toml, flown through the numerical pair with point-mass gravity only (at
+    // 1e-13), against the same run flown over exact two-body truth, which is what the dataset holds:
+    // to 1e-8, or 1e-10 m/s where a 1 km NMC's few mm/s meet the rounding of inertial velocities.
+    use rpod::maneuver::TwoBody;
+    use rpod::physics::frames::CircularTarget;
+    let top = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let m = rpod::manifest::Manifest::load(&top.join("experiments/paper.toml")).unwrap();
+    for run in 0..m.run_count() {
+        let at = m.locate(run);
+        let spec = rpod::sweep::run::resolve(&m.scenarios[at.scenario], at.local_cell, 0).unwrap();
+        let (plan, n) = (spec.plan(), spec.mean_motion_rad_s());
+        let r = 6378.137 + spec.orbit.altitude_km;
+        let mut kepler = TwoBody::new(CircularTarget::new(r));
+        let want = maneuver::fly(&plan, n, &mut kepler, &mut Nominal);
+        let mut pair = Pair::earth(
+            ForceModel::earth(GravityModel::PointMass, false),
+            Body::default(),
+            Body::default(),
+        );
+        pair.integrator = Dop853::new(1e-13, 1e-15);
+        let mut numerical = Perturbed::new(pair, spec.orbit.initial_state());
+        let got = maneuver::fly(&plan, n, &mut numerical, &mut Nominal);
+        match (got, want) {
+            (Ok(g), Ok(w)) => {
+                let (g, w) = (g.dv_total_kmps * 1e3, w.dv_total_kmps * 1e3);
+                assert!(
+                    (g - w).abs() <= (1e-8 * w).max(1e-10),
+                    "run {run} ({:?}): {g} against {w} m/s",
+                    plan
+                );
+            }
+            (g, w) => assert_eq!(g.is_ok(), w.is_ok(), "run {run}: {g:?} against {w:?}"),
+        }
+    }
+}
