@@ -314,36 +314,58 @@ pub fn print_columns(df: &DataFrame, names: &[&str], limit: usize) -> Result<()>
 
 /// The per-cell table of a summary.
 pub fn print_table(df: &DataFrame) -> Result<()> {
-    print_columns(
-        df,
-        &[
-            "cell",
-            "maneuver",
-            "truth",
-            "altitude_km",
-            "size_km",
-            "start_x_km",
-            "start_y_km",
-            "start_z_km",
-            "impulses",
-            "revolutions",
-            "drawn",
-            "n",
-            "n_failed",
-            "dv_mean_mps",
-            "dv_mean_ci95_mps",
-            "dv_p05_mps",
-            "dv_p50_mps",
-            "dv_p95_mps",
-            "dv_ideal_mean_mps",
-            "dv_mismatch_mean_mps",
-            "miss_mean_m",
-            "miss_p95_m",
-            "first_failure",
-        ],
-        usize::MAX,
-    )
+    // The target's orbit and the ballistic coefficients where a cell sets them apart from the default.
+    let defaults = [
+        ("eccentricity", 0.0),
+        ("inclination_deg", 0.0),
+        ("raan_deg", 0.0),
+        ("arg_periapsis_deg", 0.0),
+        ("arg_latitude_deg", 0.0),
+        ("ballistic_chaser_m2_kg", 0.01),
+        ("ballistic_target_m2_kg", 0.01),
+    ];
+    let orbit: Vec<&str> = defaults
+        .iter()
+        .filter(|(c, d)| {
+            df.column(c)
+                .ok()
+                .and_then(|c| c.f64().ok().map(|v| v.iter().any(|x| x != Some(*d))))
+                .unwrap_or(false)
+        })
+        .map(|(c, _)| *c)
+        .collect();
+    let head = ["cell", "maneuver", "truth", "altitude_km"];
+    let names: Vec<&str> = head
+        .into_iter()
+        .chain(orbit)
+        .chain(TABLE_TAIL.iter().copied())
+        .collect();
+    print_columns(df, &names, usize::MAX)
 }
+
+/// The summary table's columns after the cell's orbit.
+const TABLE_TAIL: [&str; 20] = [
+    "size_km",
+    "start_x_km",
+    "start_y_km",
+    "start_z_km",
+    "span_s",
+    "impulses",
+    "revolutions",
+    "drawn",
+    "n",
+    "n_failed",
+    "dv_mean_mps",
+    "dv_mean_ci95_mps",
+    "dv_p05_mps",
+    "dv_p50_mps",
+    "dv_p95_mps",
+    "dv_ideal_mean_mps",
+    "dv_mismatch_mean_mps",
+    "miss_mean_m",
+    "miss_p95_m",
+    "first_failure",
+];
 
 /// The cells of a manifest, for `rpod check`.
 pub fn print_cells(m: &Manifest, cells: &DataFrame) -> Result<()> {

@@ -318,4 +318,3 @@ fn the_seed_sweeps_flown_through_the_numerical_propagator_with_point_mass_gravit
         }
     }
 }
-
