@@ -111,6 +111,8 @@ e2e() { # manifest threads|default [pin] -> "runs/s legs/s MiB"; pin: run on cor
   sed 's/truth = "j2"/truth = "j2+drag"/' bench/j2.toml > "$work/j2drag.toml"
   read -r r l m < <(e2e "$work/j2drag.toml" default)
   echo "| j2+drag | $r | $l | $m |"
+  read -r r l m < <(e2e bench/j2-fixed.toml default)
+  echo "| j2, one target shared by the runs (bench/j2-fixed.toml) | $r | $l | $m |"
   echo
   echo "## Memory against sweep size (bench/scale.toml, the default threads)"
   echo

@@ -8,7 +8,7 @@ use crate::physics::cw::CwStm;
 use crate::physics::frames::{CircularFrame, CircularTarget};
 use crate::physics::kepler::{self, AngleHint, CoastError, KeplerError};
 use crate::physics::ode::OdeError;
-use crate::physics::pair::{Pair, PairError, PairState};
+use crate::physics::pair::{Pair, PairError, PairState, TargetTrack};
 use crate::physics::{HillFrame, HillState, InertialState, Vec3};
 
 /// Why a flight stopped early.
@@ -291,6 +291,8 @@ pub struct Perturbed {
     /// target's period for the first leg, about what the tolerance allows).
     step_s: Option<f64>,
     first_step_s: f64,
+    /// The target's path over the plan's legs, where it is shared with other runs.
+    track: Option<std::sync::Arc<TargetTrack>>,
 }
 
 impl Perturbed {
@@ -315,6 +317,26 @@ impl Perturbed {
             t_s: 0.0,
             step_s: Some(first_step_s),
             first_step_s,
+            track: None,
+        }
+    }
+
+    /// The first step a numerical flight about this target starts from: a twentieth of its period.
+    pub fn first_step_s(&self) -> f64 {
+        self.first_step_s
+    }
+
+    /// The world of `pair` about the target of `track` (which starts at `target0`): the chaser is
+    /// flown beside the target's track, leg by leg, integrating only itself; a leg whose steps do
+    /// not hold the chaser's error within the tolerance is integrated as a pair.
+    pub fn on_track(
+        pair: Pair,
+        target0: InertialState,
+        track: std::sync::Arc<TargetTrack>,
+    ) -> Self {
+        Perturbed {
+            track: Some(track),
+            ..Perturbed::new(pair, target0)
         }
     }
 
@@ -347,6 +369,27 @@ impl Truth for Perturbed {
 
     #[inline(always)]
     fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), Failure> {
+        let below = |radius_km| Failure::BelowSurface {
+            leg,
+            min_radius_km: radius_km,
+        };
+        if let Some(l) = self.track.as_ref().and_then(|t| t.legs.get(leg)) {
+            if l.t0 == self.t_s && l.t1 == t_s {
+                match self.pair.propagate_on_track(&self.state, l) {
+                    Some(Ok(s)) => {
+                        self.state = s;
+                        self.frame = Self::frame_of(&self.pair, &self.state);
+                        self.t_s = t_s;
+                        return Ok(());
+                    }
+                    Some(Err(PairError::BelowFloor { radius_km })) => return Err(below(radius_km)),
+                    Some(Err(PairError::Integration(error))) => {
+                        return Err(Failure::Integration { leg, error });
+                    }
+                    None => {} // the chaser needs steps of its own: the pair, below
+                }
+            }
+        }
         let step;
         (self.state, step) = self
             .pair

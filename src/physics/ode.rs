@@ -43,6 +43,38 @@ impl std::fmt::Display for OdeError {
     }
 }
 
+/// An accepted step, as an observer sees it: where it ended, and its stages.
+#[derive(Clone, Copy, Debug)]
+pub struct Accepted<'a, const N: usize> {
+    /// The time the step ended at.
+    pub t: f64,
+    /// The state there.
+    pub y: &'a [f64; N],
+    /// The step (signed).
+    pub h: f64,
+    /// The twelve stages' states (the first is the step's start).
+    pub stages: &'a [[f64; N]; 12],
+    /// The rates at the stages.
+    pub rates: &'a [[f64; N]; 12],
+}
+
+/// The Dormand–Prince 8(5,3) tableau: nodes, stage coefficients, weights and the two error
+/// estimators, for code that steps a system beside one this integrator stepped (sharing its steps).
+pub struct Tableau;
+
+impl Tableau {
+    /// The nodes c.
+    pub const C: [f64; 12] = C;
+    /// The stage coefficients a.
+    pub const A: [[f64; 12]; 12] = A;
+    /// The eighth-order weights b.
+    pub const B: [f64; 12] = B;
+    /// The fifth-order error estimator.
+    pub const E5: [f64; 12] = E5;
+    /// The third-order error estimator.
+    pub const E3: [f64; 12] = E3;
+}
+
 /// Dormand–Prince 8(5,3) with step-size control.
 #[derive(Clone, Copy, Debug)]
 pub struct Dop853 {
@@ -161,12 +193,12 @@ impl Dop853 {
         y0: [f64; N],
         t1: f64,
     ) -> Result<Integration<N>, OdeError> {
-        self.integrate_observed(f, t0, y0, t1, None, |_, _| true)
+        self.integrate_observed(f, t0, y0, t1, None, |_| true)
     }
 
     /// [`Dop853::integrate`] from a first step of `first_step` (Hairer's estimate where `None`: a
     /// following leg of the same system starts from the last one's [`Integration::next_step`]),
-    /// showing every accepted step's (t, y) to `observe`, which stops the integration (with
+    /// showing every accepted step to `observe`, which stops the integration (with
     /// [`OdeError::Stopped`]) by returning false.
     #[inline(always)]
     pub fn integrate_observed<const N: usize, D: Dynamics<N>>(
@@ -176,7 +208,7 @@ impl Dop853 {
         y0: [f64; N],
         t1: f64,
         first_step: Option<f64>,
-        mut observe: impl FnMut(f64, &[f64; N]) -> bool,
+        mut observe: impl FnMut(&Accepted<'_, N>) -> bool,
     ) -> Result<Integration<N>, OdeError> {
         let dir = if t1 >= t0 { 1.0 } else { -1.0 };
         let span = (t1 - t0).abs();
@@ -198,6 +230,7 @@ impl Dop853 {
         }
         .min(span);
         let mut k = [[0.0; N]; 12];
+        let mut stages = [[0.0; N]; 12];
         loop {
             if out.accepted + out.rejected >= self.max_steps {
                 return Err(OdeError::StepBudgetExceeded);
@@ -214,6 +247,7 @@ impl Dop853 {
             }
             let hs = h * dir;
             k[0] = k0;
+            stages[0] = y;
             // Stage by stage, each earlier stage's rates added across the whole state at once (a
             // loop over the components, which the compiler vectorizes).
             for s in 1..12 {
@@ -227,6 +261,7 @@ impl Dop853 {
                     }
                 }
                 k[s] = f.rate(t + C[s] * hs, &ys);
+                stages[s] = ys;
             }
             let mut y_new = y;
             let (mut d5, mut d3) = ([0.0; N], [0.0; N]);
@@ -269,7 +304,14 @@ impl Dop853 {
                 t = if last { t1 } else { t + hs };
                 y = y_new;
                 out.accepted += 1;
-                if !observe(t, &y) {
+                let step = Accepted {
+                    t,
+                    y: &y,
+                    h: hs,
+                    stages: &stages,
+                    rates: &k,
+                };
+                if !observe(&step) {
                     return Err(OdeError::Stopped);
                 }
                 k0 = f.rate(t, &y);

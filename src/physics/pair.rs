@@ -151,25 +151,226 @@ impl Pair {
     ) -> Result<(PairState, f64), PairError> {
         let floor2 = self.floor_km * self.floor_km;
         let mut low = None;
-        let end = self.integrator.integrate_observed(
-            self,
-            0.0,
-            s.to_array(),
-            dt_s,
-            first_step,
-            |_, y| {
-                let c = Vec3::new(y[0] + y[6], y[1] + y[7], y[2] + y[8]);
-                let below = c.norm2() < floor2;
-                if below {
-                    low = Some(c.norm());
-                }
-                !below
-            },
-        );
+        let end =
+            self.integrator
+                .integrate_observed(self, 0.0, s.to_array(), dt_s, first_step, |step| {
+                    let y = step.y;
+                    let c = Vec3::new(y[0] + y[6], y[1] + y[7], y[2] + y[8]);
+                    let below = c.norm2() < floor2;
+                    if below {
+                        low = Some(c.norm());
+                    }
+                    !below
+                });
         match (end, low) {
             (_, Some(radius_km)) => Err(PairError::BelowFloor { radius_km }),
             (Ok(i), None) => Ok((PairState::from_array(&i.y), i.next_step)),
             (Err(e), None) => Err(PairError::Integration(e)),
         }
+    }
+}
+
+/// The target alone under its forces, for a [`TargetTrack`].
+struct Target<'a> {
+    forces: &'a ForceModel,
+    body: &'a Body,
+}
+
+impl Dynamics<6> for Target<'_> {
+    #[inline(always)]
+    fn rate(&self, _t: f64, y: &[f64; 6]) -> [f64; 6] {
+        let (r, v) = (Vec3::new(y[0], y[1], y[2]), Vec3::new(y[3], y[4], y[5]));
+        let a = self.forces.acceleration(r, v, self.body);
+        [v.x, v.y, v.z, a.x, a.y, a.z]
+    }
+
+    #[inline(always)]
+    fn magnitudes(&self, y: &[f64; 6]) -> [f64; 6] {
+        let (r, v) = (
+            (y[0] * y[0] + y[1] * y[1] + y[2] * y[2]).sqrt(),
+            (y[3] * y[3] + y[4] * y[4] + y[5] * y[5]).sqrt(),
+        );
+        [r, r, r, v, v, v]
+    }
+}
+
+/// One accepted step of the target: its length and its twelve stages' states and accelerations.
+#[derive(Clone, Debug)]
+struct TrackStep {
+    h: f64,
+    stages: [[f64; 6]; 12],
+    accel: [[f64; 3]; 12],
+}
+
+/// One leg of a [`TargetTrack`]: from `t0` to `t1`, its steps, and the target at its end.
+#[derive(Clone, Debug)]
+pub struct TrackLeg {
+    /// Where the leg starts.
+    pub t0: f64,
+    /// Where it ends.
+    pub t1: f64,
+    steps: Vec<TrackStep>,
+    /// The target at `t1`.
+    pub end: InertialState,
+}
+
+/// The target's path over a plan's legs, integrated once, step by step with every stage kept, so
+/// that many chasers can fly beside the same target (a cell's runs, where nothing about the target is
+/// drawn) integrating only themselves, on the target's own steps.
+#[derive(Clone, Debug)]
+pub struct TargetTrack {
+    /// The legs, in order.
+    pub legs: Vec<TrackLeg>,
+}
+
+impl TargetTrack {
+    /// The target of `pair` from `target0` at t = 0 over the legs ending at `ends_s` (one a burn,
+    /// not decreasing; a burn with no coast before it has an empty leg), each leg starting from the
+    /// last one's step (the first from `first_step_s`).
+    pub fn build(pair: &Pair, target0: InertialState, ends_s: &[f64], first_step_s: f64) -> Self {
+        let f = Target {
+            forces: &pair.forces,
+            body: &pair.target,
+        };
+        let mut legs = Vec::with_capacity(ends_s.len());
+        let (r, v) = (target0.r_km, target0.v_kmps);
+        let (mut t0, mut state) = (0.0, [r.x, r.y, r.z, v.x, v.y, v.z]);
+        let mut step = Some(first_step_s);
+        for &t1 in ends_s {
+            if t1 == t0 {
+                // A burn with no coast before it (an intercept's first): an empty leg.
+                legs.push(TrackLeg {
+                    t0,
+                    t1,
+                    steps: Vec::new(),
+                    end: InertialState::new(
+                        Vec3::new(state[0], state[1], state[2]),
+                        Vec3::new(state[3], state[4], state[5]),
+                    ),
+                });
+                continue;
+            }
+            let mut steps = Vec::new();
+            let end = pair
+                .integrator
+                .integrate_observed(&f, 0.0, state, t1 - t0, step, |a| {
+                    steps.push(TrackStep {
+                        h: a.h,
+                        stages: *a.stages,
+                        accel: a.rates.map(|k| [k[3], k[4], k[5]]),
+                    });
+                    true
+                });
+            let Ok(end) = end else {
+                // A target that cannot be integrated leaves the legs after it to the pair.
+                break;
+            };
+            state = end.y;
+            step = Some(end.next_step);
+            legs.push(TrackLeg {
+                t0,
+                t1,
+                steps,
+                end: InertialState::new(
+                    Vec3::new(state[0], state[1], state[2]),
+                    Vec3::new(state[3], state[4], state[5]),
+                ),
+            });
+            t0 = t1;
+        }
+        TargetTrack { legs }
+    }
+}
+
+impl Pair {
+    /// The chaser of `s` flown over `leg` beside the target's track, integrating only the chaser's
+    /// offset on the target's steps. `None` where a step's error in the offset is past the
+    /// tolerance (the caller then integrates the pair), or where the chaser goes below the floor
+    /// (`Some(Err)`).
+    #[inline(always)]
+    pub fn propagate_on_track(
+        &self,
+        s: &PairState,
+        leg: &TrackLeg,
+    ) -> Option<Result<PairState, PairError>> {
+        use super::ode::Tableau as T;
+        let mut d = [
+            s.offset_r_km.x,
+            s.offset_r_km.y,
+            s.offset_r_km.z,
+            s.offset_v_kmps.x,
+            s.offset_v_kmps.y,
+            s.offset_v_kmps.z,
+        ];
+        let floor2 = self.floor_km * self.floor_km;
+        for (n, st) in leg.steps.iter().enumerate() {
+            let h = st.h;
+            let mut k = [[0.0; 6]; 12];
+            for stage in 0..12 {
+                let mut ds = d;
+                for (kj, a) in k.iter().zip(&T::A[stage]).take(stage) {
+                    let a = h * a;
+                    if a != 0.0 {
+                        for (v, kj) in ds.iter_mut().zip(kj) {
+                            *v += a * kj;
+                        }
+                    }
+                }
+                let t = &st.stages[stage];
+                let r = Vec3::new(t[0] + ds[0], t[1] + ds[1], t[2] + ds[2]);
+                let v = Vec3::new(t[3] + ds[3], t[4] + ds[4], t[5] + ds[5]);
+                let a = self.forces.acceleration(r, v, &self.chaser);
+                let at = st.accel[stage];
+                k[stage] = [ds[3], ds[4], ds[5], a.x - at[0], a.y - at[1], a.z - at[2]];
+            }
+            let mut dn = d;
+            let (mut d5, mut d3) = ([0.0; 6], [0.0; 6]);
+            for j in [0, 5, 6, 7, 8, 9, 10, 11] {
+                let (b, e5, e3) = (h * T::B[j], T::E5[j], T::E3[j]);
+                for i in 0..6 {
+                    dn[i] += b * k[j][i];
+                    d5[i] += e5 * k[j][i];
+                    d3[i] += e3 * k[j][i];
+                }
+            }
+            let size = |y: &[f64; 6], o: usize| {
+                (y[o] * y[o] + y[o + 1] * y[o + 1] + y[o + 2] * y[o + 2]).sqrt()
+            };
+            let (mut e5n, mut e3n) = (0.0, 0.0);
+            for i in 0..6 {
+                let o = 3 * (i / 3);
+                let scale =
+                    self.integrator.atol + self.integrator.rtol * size(&d, o).max(size(&dn, o));
+                e5n += (d5[i] / scale).powi(2);
+                e3n += (d3[i] / scale).powi(2);
+            }
+            let denom = e5n + 0.01 * e3n;
+            let err = if denom > 0.0 {
+                h.abs() * e5n / (denom * 6.0).sqrt()
+            } else {
+                0.0
+            };
+            if !(err <= 1.0) || !dn.iter().all(|x| x.is_finite()) {
+                return None;
+            }
+            d = dn;
+            // The target at this step's end is the next step's first stage, or the leg's end.
+            let c = Vec3::new(d[0], d[1], d[2]);
+            let tr = match leg.steps.get(n + 1) {
+                Some(next) => Vec3::new(next.stages[0][0], next.stages[0][1], next.stages[0][2]),
+                None => leg.end.r_km,
+            };
+            let rc = tr + c;
+            if rc.norm2() < floor2 {
+                return Some(Err(PairError::BelowFloor {
+                    radius_km: rc.norm(),
+                }));
+            }
+        }
+        Some(Ok(PairState {
+            target: leg.end,
+            offset_r_km: Vec3::new(d[0], d[1], d[2]),
+            offset_v_kmps: Vec3::new(d[3], d[4], d[5]),
+        }))
     }
 }

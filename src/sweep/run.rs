@@ -13,10 +13,11 @@ use crate::physics::consts::orbit_radius_km;
 use crate::physics::forces::{Body, ForceModel};
 use crate::physics::frames::CircularTarget;
 use crate::physics::kepler::LANES;
-use crate::physics::pair::Pair;
+use crate::physics::pair::{Pair, TargetTrack};
 use crate::record::{BurnLists, RunIds, RunRecord, RunSpec, Status, TargetOrbit, TruthModel};
 use rand::RngExt;
 use rand_distr::{Distribution, StandardNormal};
+use std::sync::Arc;
 
 fn draw_value(d: &Draw, kind: Kind, rng: &mut RunRng) -> Value {
     let comp = |i: usize, rng: &mut RunRng| -> f64 {
@@ -127,11 +128,66 @@ pub fn resolve(sc: &Scenario, local_cell: u64, run_seed: u64) -> Result<RunSpec,
     })
 }
 
+/// What a target's track is computed for: its truth, orbit and body, and the plan's burn times.
+type TrackKey = (TruthModel, TargetOrbit, f64, Vec<f64>);
+
+thread_local! {
+    /// The last target track this thread computed: the runs of a cell (and the cells of a size grid)
+    /// share it where nothing about the target is drawn.
+    static TRACK: std::cell::RefCell<Option<(TrackKey, Arc<TargetTrack>)>> =
+        const { std::cell::RefCell::new(None) };
+}
+
+/// The target's track for the run's plan, from this thread's last one where it is the same.
+fn target_track(spec: &RunSpec, plan: &Plan, pair: &Pair, first_step_s: f64) -> Arc<TargetTrack> {
+    let ends: Vec<f64> = plan.schedule().map(|(t, _)| t).collect();
+    let key = (spec.truth, spec.orbit, spec.ballistic_target_m2_kg, ends);
+    TRACK.with_borrow_mut(|last| {
+        if let Some((k, track)) = last.as_ref() {
+            if *k == key {
+                return track.clone();
+            }
+        }
+        let track = Arc::new(TargetTrack::build(
+            pair,
+            spec.orbit.initial_state(),
+            &key.3,
+            first_step_s,
+        ));
+        *last = Some((key, track.clone()));
+        track
+    })
+}
+
+/// Whether every run of the scenario's cells flies the same target over the same burn times, so
+/// that numerical truths integrate the target once (a cell's runs then differ only in their chasers).
+pub fn target_is_shared(sc: &Scenario) -> bool {
+    use Param as P;
+    let fixed = [
+        P::Maneuver,
+        P::Truth,
+        P::AltitudeKm,
+        P::Eccentricity,
+        P::InclinationDeg,
+        P::RaanDeg,
+        P::ArgPeriapsisDeg,
+        P::ArgLatitudeDeg,
+        P::BallisticTargetM2Kg,
+        P::Revolutions,
+        P::SpanS,
+        P::Impulses,
+    ];
+    fixed
+        .iter()
+        .all(|p| !matches!(sc.specs[p.index()], Some(crate::manifest::Spec::Drawn(_))))
+}
+
 #[inline(always)]
 fn fly_truth<P: maneuver::Perturb>(
     spec: &RunSpec,
     plan: &Plan,
     n: f64,
+    share_target: bool,
     perturb: &mut P,
 ) -> Result<maneuver::Flight, maneuver::Failure> {
     match spec.truth {
@@ -153,7 +209,14 @@ fn fly_truth<P: maneuver::Perturb>(
                     ballistic_m2_kg: spec.ballistic_chaser_m2_kg,
                 },
             );
-            let mut t = Perturbed::new(pair, spec.orbit.initial_state());
+            let target0 = spec.orbit.initial_state();
+            let mut t = if share_target {
+                let alone = Perturbed::new(pair, target0);
+                let track = target_track(spec, plan, &pair, alone.first_step_s());
+                Perturbed::on_track(pair, target0, track)
+            } else {
+                Perturbed::new(pair, target0)
+            };
             maneuver::fly(plan, n, &mut t, perturb)
         }
         TruthModel::Cw => maneuver::fly(plan, n, &mut Linear::new(n), perturb),
@@ -266,9 +329,10 @@ pub fn replay(
     let spec = resolve(sc, local_cell, seed)?;
     let plan = spec.plan();
     let n = spec.mean_motion_rad_s();
+    let share = target_is_shared(sc);
     if spec.sigmas.any() {
         let mut log = maneuver::Log::new(dispersion(&spec, seed));
-        let outcome = fly_truth(&spec, &plan, n, &mut log);
+        let outcome = fly_truth(&spec, &plan, n, share, &mut log);
         Ok(Replay {
             spec,
             burns: log.burns,
@@ -276,7 +340,7 @@ pub fn replay(
         })
     } else {
         let mut log = maneuver::Log::new(Nominal);
-        let outcome = fly_truth(&spec, &plan, n, &mut log);
+        let outcome = fly_truth(&spec, &plan, n, share, &mut log);
         Ok(Replay {
             spec,
             burns: log.burns,
@@ -291,6 +355,8 @@ struct Ready {
     spec: RunSpec,
     plan: Plan,
     n: f64,
+    /// Whether the target is the same for every run of the scenario ([`target_is_shared`]).
+    share_target: bool,
 }
 
 /// Resolves the run of `rec` and flies its ideal, filling in the row; `None` when the run ends there
@@ -317,7 +383,12 @@ fn prepare(rec: &mut RunRecord, sc: &Scenario, local_cell: u64) -> Option<Ready>
             return None;
         }
     }
-    Some(Ready { spec, plan, n })
+    Some(Ready {
+        spec,
+        plan,
+        n,
+        share_target: matches!(spec.truth, TruthModel::Numerical { .. }) && target_is_shared(sc),
+    })
 }
 
 /// The row's dispersion tallies.
@@ -353,27 +424,32 @@ fn record_outcome(rec: &mut RunRecord, outcome: Result<maneuver::Flight, maneuve
 /// Flies a ready run alone.
 #[inline(always)]
 fn fly_ready(rec: &mut RunRecord, r: &Ready, record_burns: bool) {
-    let Ready { spec, plan, n } = *r;
+    let Ready {
+        spec,
+        plan,
+        n,
+        share_target: share,
+    } = *r;
     let seed = rec.seed;
     let outcome = if spec.sigmas.any() {
         let (out, d) = if record_burns {
             let mut log = maneuver::Log::new(dispersion(&spec, seed));
-            let out = fly_truth(&spec, &plan, n, &mut log);
+            let out = fly_truth(&spec, &plan, n, share, &mut log);
             rec.burn_lists = Some(BurnLists::from_log(&log.burns));
             (out, log.inner)
         } else {
             let mut d = dispersion(&spec, seed);
-            (fly_truth(&spec, &plan, n, &mut d), d)
+            (fly_truth(&spec, &plan, n, share, &mut d), d)
         };
         record_dispersion(rec, &spec, &d);
         out
     } else if record_burns {
         let mut log = maneuver::Log::new(Nominal);
-        let out = fly_truth(&spec, &plan, n, &mut log);
+        let out = fly_truth(&spec, &plan, n, share, &mut log);
         rec.burn_lists = Some(BurnLists::from_log(&log.burns));
         out
     } else {
-        fly_truth(&spec, &plan, n, &mut Nominal)
+        fly_truth(&spec, &plan, n, share, &mut Nominal)
     };
     record_outcome(rec, outcome);
 }

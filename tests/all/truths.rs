@@ -113,6 +113,23 @@ fn flown(plan: &Plan, orbit: &TargetOrbit, gravity: GravityModel, drag: bool, ti
         * 1e3
 }
 
+/// The same, the chaser flown beside the target's track (as a sweep flies a cell whose target is
+/// shared by its runs).
+fn flown_on_track(plan: &Plan, orbit: &TargetOrbit, gravity: GravityModel, drag: bool) -> f64 {
+    use rpod::physics::pair::TargetTrack;
+    let body = |b: f64| Body { ballistic_m2_kg: b };
+    let pair = Pair::earth(ForceModel::earth(gravity, drag), body(0.01), body(0.012));
+    let target0 = orbit.initial_state();
+    let ends: Vec<f64> = plan.schedule().map(|(t, _)| t).collect();
+    let first = Perturbed::new(pair, target0).first_step_s();
+    let track = std::sync::Arc::new(TargetTrack::build(&pair, target0, &ends, first));
+    let mut truth = Perturbed::on_track(pair, target0, track);
+    maneuver::fly(plan, orbit.mean_motion_rad_s(), &mut truth, &mut Nominal)
+        .unwrap()
+        .dv_total_kmps
+        * 1e3
+}
+
 #[test]
 fn numerical_truths_give_every_dv_to_1e_4_of_the_world_integrated_at_1e_12() {
     let orbits = [
@@ -160,13 +177,20 @@ fn numerical_truths_give_every_dv_to_1e_4_of_the_world_integrated_at_1e_12() {
             (GravityModel::Zonal, true),
         ] {
             for p in &plans {
-                let got = flown(p, orbit, gravity, drag, false);
                 let want = flown(p, orbit, gravity, drag, true);
-                assert!(
-                    (got - want).abs() <= (1e-4 * want).max(1e-6),
-                    "{gravity:?}{} about {orbit:?}, {p:?}: {got} against {want} m/s",
-                    if drag { "+drag" } else { "" },
-                );
+                for (how, got) in [
+                    ("as a pair", flown(p, orbit, gravity, drag, false)),
+                    (
+                        "on the target's track",
+                        flown_on_track(p, orbit, gravity, drag),
+                    ),
+                ] {
+                    assert!(
+                        (got - want).abs() <= (1e-4 * want).max(1e-6),
+                        "{gravity:?}{} about {orbit:?}, {p:?}, {how}: {got} against {want} m/s",
+                        if drag { "+drag" } else { "" },
+                    );
+                }
             }
         }
     }
@@ -316,5 +340,50 @@ fn the_seed_sweeps_flown_through_the_numerical_propagator_with_point_mass_gravit
             }
             (g, w) => assert_eq!(g.is_ok(), w.is_ok(), "run {run}: {g:?} against {w:?}"),
         }
+    }
+}
+
+#[test]
+fn numerical_sweeps_are_the_same_bit_for_bit_whatever_threads_shards_or_replays() {
+    // The target's track is shared by a cell's runs through a cache a thread keeps: whichever thread
+    // flies a run, and whichever shard, its row is the same; and replay flies it again the same.
+    let text = r#"
+name = "numerical-determinism"
+seed = 11
+samples = 4200
+[[scenario]]
+maneuver = ["nmc", "intercept-line"]
+size_km = 10
+start_km = [0, -5, 1]
+span_s = 2400
+impulses = 8
+altitude_km = 450
+inclination_deg = 51.6
+truth = "j2+drag"
+[scenario.dispersion]
+initial_position_m = 10.0
+nav_position_m = 5.0
+burn_magnitude = 0.01
+"#;
+    let m = manifest(text);
+    let one = tmpdir("numerical-1");
+    run_into(&m, &one, 1, Shard::WHOLE, false);
+    let two = tmpdir("numerical-2");
+    run_into(&m, &two, 3, Shard::WHOLE, false);
+    let shards = tmpdir("numerical-shards");
+    for index in 1..=2 {
+        run_into(&m, &shards, 2, Shard { index, count: 2 }, false);
+    }
+    let bytes = |d: &std::path::Path| crate::sweep::part_bytes(d);
+    assert_eq!(bytes(&one), bytes(&two), "1 and 3 threads");
+    assert_eq!(bytes(&one), bytes(&shards), "whole and 2 shards");
+    let df = Dataset::new(&one).read_runs().unwrap();
+    let dv = f64s(&df, "dv_total_mps");
+    for run in [0u64, 5555, 8399] {
+        let at = m.locate(run);
+        let r = rpod::sweep::run::replay(&m.scenarios[at.scenario], at.local_cell, run, m.seed)
+            .unwrap();
+        let flown = r.outcome.unwrap().dv_total_kmps * 1e3;
+        assert_eq!(flown, dv[run as usize].unwrap(), "run {run} replayed");
     }
 }
