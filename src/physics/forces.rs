@@ -214,6 +214,47 @@ pub fn density_kg_m3(h_km: f64) -> f64 {
     rho0 * ((h0 - h) * INV_SCALE_HEIGHT[i]).exp()
 }
 
+/// The densities (kg/m³) at two altitudes at once, `h2_km` near `h1_km`: where both lie in one layer
+/// and less than a tenth of its scale height apart, the second is the first times exp(Δ), Δ by a
+/// Taylor series (to a part in 1e15), not a second `exp`.
+#[inline(always)]
+pub fn densities_kg_m3(h1_km: f64, h2_km: f64) -> (f64, f64) {
+    let layer = |h: f64| match (h * 0.1) as usize {
+        band if band < LAYER_OF_BAND.len() => LAYER_OF_BAND[band] as usize,
+        _ => ATMOSPHERE.len() - 1,
+    };
+    let (h1, h2) = (h1_km.max(0.0), h2_km.max(0.0));
+    let (i, j) = (layer(h1), layer(h2));
+    let (h0, rho0, _) = ATMOSPHERE[i];
+    let rho1 = rho0 * ((h0 - h1) * INV_SCALE_HEIGHT[i]).exp();
+    let x = (h1 - h2) * INV_SCALE_HEIGHT[i];
+    if i != j || x.abs() > 0.1 {
+        return (rho1, density_kg_m3(h2));
+    }
+    // exp(x) = Σ x^k / k!, |x| ≤ 0.1: the terms past the ninth are below 3e-16 of the sum.
+    let mut term = 1.0;
+    let mut sum = 1.0;
+    for inv_k in &INV_FACTORIAL_STEP[1..] {
+        term *= x * inv_k;
+        sum += term;
+    }
+    (rho1, rho1 * sum)
+}
+
+/// 1 / k, for the series' terms.
+const INV_FACTORIAL_STEP: [f64; 10] = [
+    1.0,
+    1.0,
+    0.5,
+    1.0 / 3.0,
+    0.25,
+    0.2,
+    1.0 / 6.0,
+    1.0 / 7.0,
+    0.125,
+    1.0 / 9.0,
+];
+
 /// 1 / scale height of each layer, so that a density takes no division.
 const INV_SCALE_HEIGHT: [f64; 28] = {
     let mut inv = [0.0; 28];
@@ -268,10 +309,15 @@ impl Drag {
         if body.ballistic_m2_kg == 0.0 {
             return Vec3::ZERO;
         }
+        self.with_density(r, v, body, density_kg_m3(r_km - self.radius_km))
+    }
+
+    /// The acceleration at density `rho_kg_m3`.
+    #[inline(always)]
+    fn with_density(&self, r: Vec3, v: Vec3, body: &Body, rho_kg_m3: f64) -> Vec3 {
         let vr = self.relative_velocity(r, v);
-        let rho = density_kg_m3(r_km - self.radius_km);
         // ρ B is per metre; per km it is a thousand times that.
-        vr * (-0.5 * rho * body.ballistic_m2_kg * 1e3 * vr.norm())
+        vr * (-0.5 * rho_kg_m3 * body.ballistic_m2_kg * 1e3 * vr.norm())
     }
 }
 
@@ -327,6 +373,31 @@ impl ForceModel {
             a += z.acceleration_at(r, inv_r);
         }
         a
+    }
+}
+
+impl ForceModel {
+    /// The accelerations of two bodies close together (a target and its chaser), their densities
+    /// taken together ([`densities_kg_m3`]).
+    #[inline(always)]
+    pub fn pair_accelerations(
+        &self,
+        (r1, v1, b1): (Vec3, Vec3, &Body),
+        (r2, v2, b2): (Vec3, Vec3, &Body),
+    ) -> (Vec3, Vec3) {
+        let (n1, n2) = (r1.norm(), r2.norm());
+        let mut a1 = self.gravity_at(r1, 1.0 / n1);
+        let mut a2 = self.gravity_at(r2, 1.0 / n2);
+        if let Some(d) = &self.drag {
+            let (rho1, rho2) = densities_kg_m3(n1 - d.radius_km, n2 - d.radius_km);
+            if b1.ballistic_m2_kg != 0.0 {
+                a1 += d.with_density(r1, v1, b1, rho1);
+            }
+            if b2.ballistic_m2_kg != 0.0 {
+                a2 += d.with_density(r2, v2, b2, rho2);
+            }
+        }
+        (a1, a2)
     }
 }
 

@@ -85,10 +85,10 @@ impl Dynamics<12> for Pair {
     fn rate(&self, _t: f64, y: &[f64; 12]) -> [f64; 12] {
         let s = PairState::from_array(y);
         let c = s.chaser();
-        let a_t = self
-            .forces
-            .acceleration(s.target.r_km, s.target.v_kmps, &self.target);
-        let a_c = self.forces.acceleration(c.r_km, c.v_kmps, &self.chaser);
+        let (a_t, a_c) = self.forces.pair_accelerations(
+            (s.target.r_km, s.target.v_kmps, &self.target),
+            (c.r_km, c.v_kmps, &self.chaser),
+        );
         let d = a_c - a_t;
         let (vt, dv) = (s.target.v_kmps, s.offset_v_kmps);
         [

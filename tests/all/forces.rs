@@ -318,6 +318,19 @@ fn drag_decays_a_circular_orbit_as_the_small_decay_formula_and_takes_the_energy_
         "the 400 km layer, 20 km up",
     );
     assert_eq!(density_kg_m3(1000.0), 3.019e-15);
+    // Two densities at once (a target's and its chaser's) are each the table's, to a part in 1e15.
+    let mut rng = TestRng(5);
+    for _ in 0..20_000 {
+        let h1 = rng.uniform(150.0, 1100.0);
+        let h2 = h1 + rng.uniform(-20.0, 20.0) * rng.uniform(0.0, 1.0).powi(3);
+        let (a, b) = rpod::physics::forces::densities_kg_m3(h1, h2);
+        assert_eq!(a, density_kg_m3(h1));
+        let want = density_kg_m3(h2);
+        assert!(
+            (b - want).abs() <= 1e-15 * want,
+            "{h1} {h2}: {b} against {want}"
+        );
+    }
     assert!(density_kg_m3(1500.0) < 3.019e-15 && density_kg_m3(1500.0) > 0.0);
     let drag = Drag::earth();
     let still = drag.relative_velocity(
