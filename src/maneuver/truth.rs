@@ -326,17 +326,13 @@ impl Perturbed {
         self.first_step_s
     }
 
-    /// The world of `pair` about the target of `track` (which starts at `target0`): the chaser is
-    /// flown beside the target's track, leg by leg, integrating only itself; a leg whose steps do
-    /// not hold the chaser's error within the tolerance is integrated as a pair.
-    pub fn on_track(
-        pair: Pair,
-        target0: InertialState,
-        track: std::sync::Arc<TargetTrack>,
-    ) -> Self {
+    /// This world with the chaser flown beside `track` (the same target's, from the same start),
+    /// leg by leg, integrating only itself; a leg whose steps do not hold the chaser's error within
+    /// the tolerance is integrated as a pair.
+    pub fn with_track(self, track: std::sync::Arc<TargetTrack>) -> Self {
         Perturbed {
             track: Some(track),
-            ..Perturbed::new(pair, target0)
+            ..self
         }
     }
 

@@ -201,15 +201,21 @@ const LAYER_OF_BAND: [u8; 100] = {
     bands
 };
 
+/// The layer an altitude (km, not negative) lies in: its 10 km band's, the 1000 km layer's above.
+#[inline(always)]
+fn layer_of(h_km: f64) -> usize {
+    match (h_km * 0.1) as usize {
+        band if band < LAYER_OF_BAND.len() => LAYER_OF_BAND[band] as usize,
+        _ => ATMOSPHERE.len() - 1,
+    }
+}
+
 /// The exponential atmosphere's density (kg/m³) at altitude `h_km` (the surface's below it, the
 /// 1000 km layer's above it).
 #[inline(always)]
 pub fn density_kg_m3(h_km: f64) -> f64 {
     let h = h_km.max(0.0);
-    let i = match (h * 0.1) as usize {
-        band if band < LAYER_OF_BAND.len() => LAYER_OF_BAND[band] as usize,
-        _ => ATMOSPHERE.len() - 1,
-    };
+    let i = layer_of(h);
     let (h0, rho0, _) = ATMOSPHERE[i];
     rho0 * ((h0 - h) * INV_SCALE_HEIGHT[i]).exp()
 }
@@ -219,12 +225,8 @@ pub fn density_kg_m3(h_km: f64) -> f64 {
 /// Taylor series (to a part in 1e15), not a second `exp`.
 #[inline(always)]
 pub fn densities_kg_m3(h1_km: f64, h2_km: f64) -> (f64, f64) {
-    let layer = |h: f64| match (h * 0.1) as usize {
-        band if band < LAYER_OF_BAND.len() => LAYER_OF_BAND[band] as usize,
-        _ => ATMOSPHERE.len() - 1,
-    };
     let (h1, h2) = (h1_km.max(0.0), h2_km.max(0.0));
-    let (i, j) = (layer(h1), layer(h2));
+    let (i, j) = (layer_of(h1), layer_of(h2));
     let (h0, rho0, _) = ATMOSPHERE[i];
     let rho1 = rho0 * ((h0 - h1) * INV_SCALE_HEIGHT[i]).exp();
     let x = (h1 - h2) * INV_SCALE_HEIGHT[i];

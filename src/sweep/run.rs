@@ -140,20 +140,24 @@ thread_local! {
 
 /// The target's track for the run's plan, from this thread's last one where it is the same.
 fn target_track(spec: &RunSpec, plan: &Plan, pair: &Pair, first_step_s: f64) -> Arc<TargetTrack> {
-    let ends: Vec<f64> = plan.schedule().map(|(t, _)| t).collect();
-    let key = (spec.truth, spec.orbit, spec.ballistic_target_m2_kg, ends);
+    let ends = || plan.schedule().map(|(t, _)| t);
     TRACK.with_borrow_mut(|last| {
-        if let Some((k, track)) = last.as_ref() {
-            if *k == key {
+        // Compared with the plan's burn times as they come: a run that finds its track allocates nothing.
+        if let Some(((truth, orbit, b, times), track)) = last.as_ref() {
+            let same =
+                (*truth, *orbit, *b) == (spec.truth, spec.orbit, spec.ballistic_target_m2_kg);
+            if same && times.iter().copied().eq(ends()) {
                 return track.clone();
             }
         }
+        let times: Vec<f64> = ends().collect();
         let track = Arc::new(TargetTrack::build(
             pair,
             spec.orbit.initial_state(),
-            &key.3,
+            &times,
             first_step_s,
         ));
+        let key = (spec.truth, spec.orbit, spec.ballistic_target_m2_kg, times);
         *last = Some((key, track.clone()));
         track
     })
@@ -210,13 +214,11 @@ fn fly_truth<P: maneuver::Perturb>(
                 },
             );
             let target0 = spec.orbit.initial_state();
-            let mut t = if share_target {
-                let alone = Perturbed::new(pair, target0);
-                let track = target_track(spec, plan, &pair, alone.first_step_s());
-                Perturbed::on_track(pair, target0, track)
-            } else {
-                Perturbed::new(pair, target0)
-            };
+            let mut t = Perturbed::new(pair, target0);
+            if share_target {
+                let track = target_track(spec, plan, &pair, t.first_step_s());
+                t = t.with_track(track);
+            }
             maneuver::fly(plan, n, &mut t, perturb)
         }
         TruthModel::Cw => maneuver::fly(plan, n, &mut Linear::new(n), perturb),

@@ -123,7 +123,7 @@ fn flown_on_track(plan: &Plan, orbit: &TargetOrbit, gravity: GravityModel, drag:
     let ends: Vec<f64> = plan.schedule().map(|(t, _)| t).collect();
     let first = Perturbed::new(pair, target0).first_step_s();
     let track = std::sync::Arc::new(TargetTrack::build(&pair, target0, &ends, first));
-    let mut truth = Perturbed::on_track(pair, target0, track);
+    let mut truth = Perturbed::new(pair, target0).with_track(track);
     maneuver::fly(plan, orbit.mean_motion_rad_s(), &mut truth, &mut Nominal)
         .unwrap()
         .dv_total_kmps
