@@ -13,7 +13,7 @@ use crate::physics::kepler;
 use crate::physics::kepler::LANES;
 use crate::physics::pair::{Pair, PairState};
 use crate::physics::{InertialState, Vec3};
-use crate::record::{RunIds, RunSpec, TargetOrbit, TruthModel};
+use crate::record::{GuidanceModel, RunIds, RunSpec, TargetOrbit, TruthModel};
 use crate::sweep::{run, seeds};
 use std::hint::black_box;
 use std::time::Instant;
@@ -79,6 +79,7 @@ fn run_spec(maneuver: ManeuverKind, dispersed: bool) -> RunSpec {
         span_s: (!circle).then_some(3600.0),
         impulses: 16,
         truth: TruthModel::TwoBody,
+        guidance: GuidanceModel::Cw,
         ballistic_chaser_m2_kg: 0.01,
         ballistic_target_m2_kg: 0.01,
         sigmas: if dispersed {

@@ -343,7 +343,7 @@ const RUN_COLUMNS: [(&str, Getter); 51] = {
         ("sample", U64(|r| r.ids.sample)),
         ("seed", U64(|r| r.seed)),
         ("maneuver", Text(|r| spec(r).map(|s| s.maneuver.name()))),
-        ("guidance", Text(|r| spec(r).map(|_| "cw"))),
+        ("guidance", Text(|r| spec(r).map(|s| s.guidance.name()))),
         ("truth", Text(|r| spec(r).map(|s| s.truth.name()))),
         ("altitude_km", F64(|r| orbit(r).map(|o| o.altitude_km))),
         ("eccentricity", F64(|r| orbit(r).map(|o| o.eccentricity))),

@@ -62,6 +62,44 @@ impl TruthModel {
     }
 }
 
+/// How each burn is aimed (`guidance`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum GuidanceModel {
+    /// Clohessy–Wiltshire's state-transition matrix.
+    Cw,
+    /// Schweighart–Sedwick's J2-linearized model.
+    Ss,
+    /// Yamanaka–Ankersen's eccentric-target model.
+    Ya,
+    /// The truth itself: Lambert under two-body, shooting through the numerical truths.
+    Exact,
+}
+
+impl GuidanceModel {
+    /// Every model, in the manifest's order.
+    pub const ALL: [GuidanceModel; 4] = [
+        GuidanceModel::Cw,
+        GuidanceModel::Ss,
+        GuidanceModel::Ya,
+        GuidanceModel::Exact,
+    ];
+
+    /// The manifest's and the dataset's name of the model.
+    pub fn name(self) -> &'static str {
+        match self {
+            GuidanceModel::Cw => "cw",
+            GuidanceModel::Ss => "ss",
+            GuidanceModel::Ya => "ya",
+            GuidanceModel::Exact => "exact",
+        }
+    }
+
+    /// The model of that name.
+    pub fn parse(name: &str) -> Option<GuidanceModel> {
+        Self::ALL.into_iter().find(|g| g.name() == name)
+    }
+}
+
 /// The target's orbit at t = 0: osculating elements in the Earth-centred inertial frame whose z axis
 /// is the Earth's rotation axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -152,6 +190,8 @@ pub struct RunSpec {
     pub impulses: u32,
     /// The world the plan is flown in.
     pub truth: TruthModel,
+    /// How each burn is aimed.
+    pub guidance: GuidanceModel,
     /// The chaser's ballistic coefficient (m²/kg), where drag acts.
     pub ballistic_chaser_m2_kg: f64,
     /// The target's ballistic coefficient (m²/kg), where drag acts.
@@ -166,10 +206,27 @@ impl RunSpec {
         self.orbit.mean_motion_rad_s()
     }
 
-    /// Whether the run is two-body truth about the circular equatorial target, which is flown in
-    /// closed form (and, dispersed, side by side).
+    /// Whether the run is CW-guided two-body truth about the circular equatorial target, which is
+    /// flown in closed form (and, dispersed, side by side).
     pub fn is_closed_form_two_body(&self) -> bool {
-        self.truth == TruthModel::TwoBody && self.orbit.is_circular_equatorial()
+        self.truth == TruthModel::TwoBody
+            && self.orbit.is_circular_equatorial()
+            && self.guidance == GuidanceModel::Cw
+    }
+
+    /// Schweighart–Sedwick's model about the target (r = a, i its inclination).
+    pub fn ss_model(&self) -> crate::physics::linear::Ss {
+        crate::physics::linear::Ss::new(
+            self.mean_motion_rad_s(),
+            self.orbit.semi_major_axis_km(),
+            self.orbit.inclination_deg,
+        )
+    }
+
+    /// Yamanaka–Ankersen's model about the target's osculating orbit at t = 0.
+    pub fn ya_model(&self) -> crate::physics::linear::Ya {
+        let el = self.orbit.elements();
+        crate::physics::linear::Ya::new(el.a_km, el.e, el.true_anomaly_rad)
     }
 
     /// The plan the run flies (the CW waypoints and burn times).

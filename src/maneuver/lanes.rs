@@ -4,7 +4,7 @@
 //! run flown alone; a lane that fails stops, the others go on.
 
 use super::truth::LegClock;
-use super::{Aim, Failure, Flight, Perturb, Plan, Transfers};
+use super::{Aim, CwGuidance, Failure, Flight, Perturb, Plan};
 use crate::physics::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
 use crate::physics::frames::{CircularFrame, CircularTarget};
 use crate::physics::kepler::{self, AngleHint, LANES, StateLanes};
@@ -35,10 +35,8 @@ pub fn fly_two_body<P: Perturb>(
     assert!(lanes.iter().all(|l| l.plan.burn_count() == burns));
     let mut out: [Option<Result<Flight, Failure>>; LANES] = [None; LANES];
     let mut live = [false; LANES];
-    let mut transfers: [Transfers; LANES] = std::array::from_fn(|l| Transfers {
-        n_rad_s: lanes[l.min(k - 1)].n_rad_s,
-        last: None,
-    });
+    let mut transfers: [CwGuidance; LANES] =
+        std::array::from_fn(|l| CwGuidance::new(lanes[l.min(k - 1)].n_rad_s));
     let mut schedules: [_; LANES] = std::array::from_fn(|l| lanes[l.min(k - 1)].plan.schedule());
     let mut frames: [CircularFrame; LANES] =
         std::array::from_fn(|l| lanes[l.min(k - 1)].target.circular_frame(0.0, 1.0));
@@ -160,13 +158,13 @@ pub fn fly_two_body<P: Perturb>(
 #[inline(always)]
 fn aim_velocity(
     aim: Aim,
-    transfers: &mut Transfers,
+    transfers: &mut CwGuidance,
     from_km: Vec3,
     burn: usize,
 ) -> Result<Vec3, Failure> {
     match aim {
         Aim::Reach { rho_km, dt_s } => transfers
-            .get(dt_s)
+            .transfer(dt_s)
             .and_then(|t| t.departure_velocity(from_km, rho_km))
             .map_err(|error| Failure::Guidance { burn, error }),
         Aim::Stop => Ok(Vec3::ZERO),

@@ -1,12 +1,15 @@
 //! Maneuvers: what one run flies ([`plan`]), the worlds it is flown in ([`truth`]), the errors it meets
-//! ([`dispersion`]), and [`fly`], which flies a plan burn by burn with CW guidance.
+//! ([`dispersion`]), how each burn is aimed ([`guidance`]), and [`fly_with`], which flies a plan burn
+//! by burn ([`fly`]: with CW guidance).
 
 pub mod dispersion;
+pub mod guidance;
 pub mod lanes;
 pub mod plan;
 pub mod truth;
 
 pub use dispersion::{BurnLog, Dispersed, Log, Nominal, Perturb, Sigmas};
+pub use guidance::{CwGuidance, ExactGuidance, Guidance, LinearGuidance};
 pub use plan::{Aim, ManeuverKind, Plan};
 pub use truth::{Failure, Kepler, Linear, Perturbed, Truth, TwoBody};
 
@@ -26,27 +29,10 @@ pub struct Flight {
     pub miss_km: f64,
 }
 
-/// Reuses the CW targeting inverse while consecutive burns have the same transfer time.
-struct Transfers {
-    n_rad_s: f64,
-    last: Option<CwTransfer>,
-}
-
-impl Transfers {
-    #[inline(always)]
-    fn get(&mut self, dt_s: f64) -> Result<&CwTransfer, crate::physics::cw::GuidanceError> {
-        match self.last {
-            Some(ref t) if t.dt_s == dt_s => {}
-            _ => self.last = Some(CwTransfer::new(self.n_rad_s, dt_s)?),
-        }
-        Ok(self.last.as_ref().expect("just set"))
-    }
-}
-
-/// Flies `plan` about a target of mean motion `n_rad_s`: the chaser starts at the plan's first point
-/// (plus the initial error), coasts each leg in `truth`, and at each burn CW guidance computes, from
-/// the (navigated) relative state, the velocity that reaches the burn's aim; the burn as executed is
-/// applied to the truth.
+/// Flies `plan` about a target of mean motion `n_rad_s` with CW guidance: the chaser starts at the
+/// plan's first point (plus the initial error), coasts each leg in `truth`, and at each burn CW
+/// guidance computes, from the (navigated) relative state, the velocity that reaches the burn's aim;
+/// the burn as executed is applied to the truth.
 #[inline(always)]
 pub fn fly<T: Truth, P: Perturb>(
     plan: &Plan,
@@ -54,16 +40,26 @@ pub fn fly<T: Truth, P: Perturb>(
     truth: &mut T,
     perturb: &mut P,
 ) -> Result<Flight, Failure> {
-    let mut transfers = Transfers {
-        n_rad_s,
-        last: None,
-    };
+    fly_with(plan, &mut CwGuidance::new(n_rad_s), truth, perturb)
+}
+
+/// [`fly`] with any guidance model. The start's velocity is the model's for the first leg (aimed
+/// from the truth at t = 0 where the model reads it).
+#[inline(always)]
+pub fn fly_with<T: Truth, G: Guidance, P: Perturb>(
+    plan: &Plan,
+    guidance: &mut G,
+    truth: &mut T,
+    perturb: &mut P,
+) -> Result<Flight, Failure> {
     let (p0, departure) = plan.start();
     let v0 = match departure {
-        Some(Aim::Reach { rho_km, dt_s }) => transfers
-            .get(dt_s)
-            .and_then(|t| t.departure_velocity(p0, rho_km))
-            .map_err(|error| Failure::Guidance { burn: 0, error })?,
+        Some(Aim::Reach { rho_km, dt_s }) => {
+            if G::READS_TRUTH {
+                truth.reset(HillState::new(p0, Vec3::ZERO));
+            }
+            guidance.velocity(truth, 0.0, p0, rho_km, dt_s, 0)?
+        }
         _ => Vec3::ZERO,
     };
     let e = perturb.initial_error();
@@ -86,10 +82,9 @@ pub fn fly<T: Truth, P: Perturb>(
         }
         let seen = perturb.navigate(state);
         let wanted = match aim {
-            Aim::Reach { rho_km, dt_s } => transfers
-                .get(dt_s)
-                .and_then(|t| t.departure_velocity(seen.rho_km, rho_km))
-                .map_err(|error| Failure::Guidance { burn: j, error })?,
+            Aim::Reach { rho_km, dt_s } => {
+                guidance.velocity(truth, t_s, seen.rho_km, rho_km, dt_s, j + 1)?
+            }
             Aim::Stop => Vec3::ZERO,
         };
         let dv = perturb.execute(wanted - seen.rhodot_kmps);

@@ -4,9 +4,11 @@
 //! dynamics itself ([`Linear`], which gives the ideal cost of a plan, with no model mismatch).
 
 use crate::physics::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
-use crate::physics::cw::CwStm;
+use crate::physics::cw::{GuidanceError, HillStm};
 use crate::physics::frames::{CircularFrame, CircularTarget};
 use crate::physics::kepler::{self, AngleHint, CoastError, KeplerError};
+use crate::physics::lambert;
+use crate::physics::linear::{Cw, LinearModel};
 use crate::physics::ode::OdeError;
 use crate::physics::pair::{Pair, PairError, PairState, TargetTrack};
 use crate::physics::{HillFrame, HillState, InertialState, Vec3};
@@ -89,6 +91,48 @@ pub trait Truth {
     fn hill(&self) -> HillState;
     /// An instantaneous velocity change, given in Hill axes.
     fn apply_dv(&mut self, dv_hill_kmps: Vec3);
+    /// Exact guidance: the relative velocity (Hill axes) that carries a chaser at `rho_km` now to
+    /// `aim_km` after `dt_s` in this world, as leg `leg` (0-based) of the flight.
+    fn exact_velocity(
+        &self,
+        rho_km: Vec3,
+        aim_km: Vec3,
+        dt_s: f64,
+        leg: usize,
+    ) -> Result<Vec3, Failure>;
+}
+
+/// How near the aim exact guidance's shooting must arrive (km): a millimetre.
+pub const EXACT_TOLERANCE_KM: f64 = 1e-6;
+
+/// Lambert's answer as a relative velocity: from `rho_km` in the frame `now` (its target's state
+/// `target_now`) to the inertial point `r2_km` in `dt_s`, prograde about `pole`. `to_hill` turns an
+/// inertial state into the frame's relative one.
+fn lambert_hill(
+    from_km: InertialState,
+    r2_km: Vec3,
+    dt_s: f64,
+    pole: Vec3,
+    period_s: f64,
+    to_hill: impl Fn(&InertialState) -> HillState,
+) -> Result<Vec3, GuidanceError> {
+    let v1 = lambert::departure_velocity(
+        MU_EARTH_KM3_S2,
+        from_km.r_km,
+        r2_km,
+        dt_s,
+        pole,
+        period_s,
+        from_km.v_kmps,
+    )?;
+    Ok(to_hill(&InertialState::new(from_km.r_km, v1)).rhodot_kmps)
+}
+
+fn guidance_failure(leg: usize) -> impl Fn(GuidanceError) -> Failure {
+    move |error| Failure::Guidance {
+        burn: leg.saturating_sub(1),
+        error,
+    }
 }
 
 /// Two-body truth: a circular target (closed form) and the chaser propagated exactly by Kepler.
@@ -176,22 +220,45 @@ impl Truth for TwoBody {
     fn apply_dv(&mut self, dv_hill_kmps: Vec3) {
         self.chaser.v_kmps += self.frame.vector_to_inertial(dv_hill_kmps);
     }
+
+    fn exact_velocity(
+        &self,
+        rho_km: Vec3,
+        aim_km: Vec3,
+        dt_s: f64,
+        leg: usize,
+    ) -> Result<Vec3, Failure> {
+        let then = self.target.frame_at(self.clock.t_s + dt_s);
+        let r2 = then.to_inertial(&HillState::new(aim_km, Vec3::ZERO)).r_km;
+        let here = self.frame.to_inertial(&HillState::new(rho_km, Vec3::ZERO));
+        let (pole, period) = (Vec3::new(0.0, 0.0, 1.0), self.target.period_s());
+        lambert_hill(here, r2, dt_s, pole, period, |s| self.frame.to_hill(s))
+            .map_err(guidance_failure(leg))
+    }
 }
 
-/// CW dynamics as the truth: the relative state moves by the CW state-transition matrix.
+/// A linear model's dynamics as the truth (CW's by default): the relative state moves by the model's
+/// state-transition matrix. It gives a plan's ideal cost under each linear guidance model.
 #[derive(Clone, Debug)]
-pub struct Linear {
-    n_rad_s: f64,
+pub struct Linear<M: LinearModel = Cw> {
+    model: M,
     state: HillState,
     t_s: f64,
-    cached: Option<(f64, CwStm)>,
+    cached: Option<(f64, HillStm)>,
 }
 
-impl Linear {
+impl Linear<Cw> {
     /// CW dynamics of mean motion `n_rad_s`.
     pub fn new(n_rad_s: f64) -> Self {
+        Linear::of(Cw { n_rad_s })
+    }
+}
+
+impl<M: LinearModel> Linear<M> {
+    /// The dynamics of `model`.
+    pub fn of(model: M) -> Self {
         Linear {
-            n_rad_s,
+            model,
             state: HillState::default(),
             t_s: 0.0,
             cached: None,
@@ -199,7 +266,7 @@ impl Linear {
     }
 }
 
-impl Truth for Linear {
+impl<M: LinearModel> Truth for Linear<M> {
     fn reset(&mut self, initial: HillState) {
         self.state = initial;
         self.t_s = 0.0;
@@ -207,12 +274,16 @@ impl Truth for Linear {
 
     fn coast_to(&mut self, t_s: f64, _leg: usize) -> Result<(), Failure> {
         let dt = t_s - self.t_s;
-        // Borrowed, not copied: the matrix is 36 numbers.
-        let stm = match &self.cached {
-            Some((d, stm)) if *d == dt => stm,
-            _ => &self.cached.insert((dt, CwStm::new(self.n_rad_s, dt))).1,
-        };
-        self.state = stm.propagate(&self.state);
+        if M::TIME_INVARIANT {
+            // Borrowed, not copied: the matrix is 36 numbers.
+            let stm = match &self.cached {
+                Some((d, stm)) if *d == dt => stm,
+                _ => &self.cached.insert((dt, self.model.stm(0.0, dt))).1,
+            };
+            self.state = stm.propagate(&self.state);
+        } else {
+            self.state = self.model.stm(self.t_s, dt).propagate(&self.state);
+        }
         self.t_s = t_s;
         Ok(())
     }
@@ -223,6 +294,19 @@ impl Truth for Linear {
 
     fn apply_dv(&mut self, dv_hill_kmps: Vec3) {
         self.state.rhodot_kmps += dv_hill_kmps;
+    }
+
+    /// The model's own targeting (for CW, CW guidance's, bit for bit).
+    fn exact_velocity(
+        &self,
+        rho_km: Vec3,
+        aim_km: Vec3,
+        dt_s: f64,
+        leg: usize,
+    ) -> Result<Vec3, Failure> {
+        self.model
+            .target_velocity(self.t_s, dt_s, rho_km, aim_km)
+            .map_err(guidance_failure(leg))
     }
 }
 
@@ -275,6 +359,33 @@ impl Truth for Kepler {
     fn apply_dv(&mut self, dv_hill_kmps: Vec3) {
         self.chaser.v_kmps += HillFrame::of_target(self.target).vector_to_inertial(dv_hill_kmps);
     }
+
+    fn exact_velocity(
+        &self,
+        rho_km: Vec3,
+        aim_km: Vec3,
+        dt_s: f64,
+        leg: usize,
+    ) -> Result<Vec3, Failure> {
+        let then = kepler::propagate(MU_EARTH_KM3_S2, &self.target0, self.t_s + dt_s)
+            .map_err(|error| Failure::Propagation { leg, error })?;
+        let r2 = HillFrame::of_target(then)
+            .to_inertial(&HillState::new(aim_km, Vec3::ZERO))
+            .r_km;
+        let now = HillFrame::of_target(self.target);
+        let here = now.to_inertial(&HillState::new(rho_km, Vec3::ZERO));
+        let pole = self.target.angular_momentum();
+        lambert_hill(here, r2, dt_s, pole, period_of(&self.target), |s| {
+            now.to_hill(s)
+        })
+        .map_err(guidance_failure(leg))
+    }
+}
+
+/// The period of the osculating orbit of `s` (s).
+fn period_of(s: &InertialState) -> f64 {
+    let a = -MU_EARTH_KM3_S2 / (2.0 * s.energy(MU_EARTH_KM3_S2));
+    std::f64::consts::TAU * (a * a * a / MU_EARTH_KM3_S2).sqrt()
 }
 
 /// Target and chaser integrated together through a force model ([`Pair`]): the Hill frame at every
@@ -411,4 +522,104 @@ impl Truth for Perturbed {
     fn apply_dv(&mut self, dv_hill_kmps: Vec3) {
         self.state.offset_v_kmps += self.frame.vector_to_inertial(dv_hill_kmps);
     }
+
+    /// Shooting through this world, from Lambert's answer about the target's osculating orbit.
+    /// Each trial is a copy of this world flying the leg as the flight itself will (on the shared
+    /// track where there is one, from the same first step), so that the velocity found is the one
+    /// that arrives.
+    fn exact_velocity(
+        &self,
+        rho_km: Vec3,
+        aim_km: Vec3,
+        dt_s: f64,
+        leg: usize,
+    ) -> Result<Vec3, Failure> {
+        let mut t1 = self.t_s + dt_s;
+        if let Some(l) = self.track.as_ref().and_then(|t| t.legs.get(leg)) {
+            if l.t0 == self.t_s && (l.t1 - t1).abs() <= 1e-9 * dt_s {
+                t1 = l.t1;
+            }
+        }
+        let target = self.state.target;
+        let then = kepler::propagate(MU_EARTH_KM3_S2, &target, dt_s)
+            .map_err(|error| Failure::Propagation { leg, error })?;
+        let r2 = HillFrame::of_target(then)
+            .to_inertial(&HillState::new(aim_km, Vec3::ZERO))
+            .r_km;
+        let now = self.frame;
+        let here = now.to_inertial(&HillState::new(rho_km, Vec3::ZERO));
+        let guess = lambert_hill(
+            here,
+            r2,
+            dt_s,
+            target.angular_momentum(),
+            period_of(&target),
+            |s| now.to_hill(s),
+        )
+        .map_err(guidance_failure(leg))?;
+        let miss = |v: Vec3| -> Result<Vec3, Failure> {
+            let mut w = self.clone();
+            (w.state.offset_r_km, w.state.offset_v_kmps) =
+                w.frame.hill_to_offset(&HillState::new(rho_km, v));
+            w.coast_to(t1, leg)?;
+            Ok(w.hill().rho_km - aim_km)
+        };
+        shoot(miss, guess).map_err(|e| match e {
+            Shot::Flight(f) => f,
+            Shot::Guidance(error) => guidance_failure(leg)(error),
+        })
+    }
+}
+
+/// Why shooting stopped.
+enum Shot {
+    /// A trial's flight failed.
+    Flight(Failure),
+    /// The solve did not converge.
+    Guidance(GuidanceError),
+}
+
+/// Trials of shooting before it gives up.
+const SHOTS: usize = 12;
+
+/// Newton's method on `miss(v) = 0` from `guess`: the Jacobian by forward differences of 1 mm/s
+/// (a response of metres over a leg, far above the integration's noise, far below its curvature),
+/// factored once by faer (partial-pivoting LU) and kept (a chord method: the Lambert guess is near).
+fn shoot(miss: impl Fn(Vec3) -> Result<Vec3, Failure>, guess: Vec3) -> Result<Vec3, Shot> {
+    use faer::Mat;
+    use faer::linalg::solvers::Solve;
+    let mut v = guess;
+    let mut f = miss(v).map_err(Shot::Flight)?;
+    if f.norm() <= EXACT_TOLERANCE_KM {
+        return Ok(v);
+    }
+    const H: f64 = 1e-6;
+    let mut cols = [Vec3::ZERO; 3];
+    for (k, col) in cols.iter_mut().enumerate() {
+        let mut e = Vec3::ZERO;
+        match k {
+            0 => e.x = H,
+            1 => e.y = H,
+            _ => e.z = H,
+        }
+        *col = (miss(v + e).map_err(Shot::Flight)? - f) / H;
+    }
+    let j = Mat::<f64>::from_fn(3, 3, |r, c| cols[c].to_array()[r]);
+    let lu = j.partial_piv_lu();
+    for _ in 0..SHOTS {
+        let rhs = Mat::<f64>::from_fn(3, 1, |r, _| f.to_array()[r]);
+        let d = lu.solve(&rhs);
+        let step = Vec3::new(d[(0, 0)], d[(1, 0)], d[(2, 0)]);
+        if !step.is_finite() {
+            return Err(Shot::Guidance(GuidanceError::Singular));
+        }
+        v -= step;
+        f = miss(v).map_err(Shot::Flight)?;
+        if f.norm() <= EXACT_TOLERANCE_KM {
+            return Ok(v);
+        }
+    }
+    Err(Shot::Guidance(GuidanceError::NoConvergence {
+        miss_km: f.norm(),
+    }))
 }

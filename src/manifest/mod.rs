@@ -6,6 +6,7 @@
 //! before anything runs, with the file, the line, the key and what is wrong.
 
 mod cells;
+mod checks;
 mod param;
 mod parse;
 

@@ -56,7 +56,7 @@ pub enum Kind {
 /// The maneuvers (`maneuver`).
 pub const MANEUVERS: &[&str] = &["nmc", "forced-circle", "intercept-cw", "intercept-line"];
 /// The guidance models (`guidance`).
-pub const GUIDANCES: &[&str] = &["cw"];
+pub const GUIDANCES: &[&str] = &["cw", "ss", "ya", "exact"];
 /// The truth models (`truth`): a gravity term, optionally with `+drag`, or CW dynamics.
 pub const TRUTHS: &[&str] = &[
     "two-body",

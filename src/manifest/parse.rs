@@ -1,6 +1,7 @@
 //! Reading a manifest's TOML into a [`Manifest`]: every key checked, every mistake refused with the
 //! file, the line, the key and what is wrong.
 
+use super::checks::{check_guidance, check_impulses, check_required};
 use super::{Compression, Draw, ENGINE_MARKER, Kind, MANEUVERS, Manifest, Param, Scenario, Spec};
 use super::{Value, spec_values};
 use crate::error::InputError;
@@ -12,7 +13,7 @@ use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
 /// The file being read, for messages.
-struct Ctx<'a> {
+pub(super) struct Ctx<'a> {
     path: &'a Path,
     text: &'a str,
 }
@@ -25,7 +26,7 @@ impl Ctx<'_> {
             + 1
     }
 
-    fn err(&self, span: &Range<usize>, key: &str, msg: impl Into<String>) -> InputError {
+    pub(super) fn err(&self, span: &Range<usize>, key: &str, msg: impl Into<String>) -> InputError {
         InputError::new(msg)
             .in_file(self.path)
             .at_line(Some(self.line_of(span)))
@@ -301,6 +302,7 @@ fn parse_scenario(
     }
     check_required(ctx, &label, span, &keys.specs, &maneuvers)?;
     check_impulses(&keys.specs, &maneuvers).map_err(|msg| err_at(Param::Impulses, msg))?;
+    check_guidance(&keys.specs, &maneuvers).map_err(|msg| err_at(Param::Guidance, msg))?;
     let mut specs = keys.specs;
     fill_defaults(&mut specs, &maneuvers);
     let strides = strides(&specs);
@@ -382,72 +384,6 @@ fn scenario_maneuvers(
     }
 }
 
-/// Every parameter the scenario's maneuvers need is set.
-fn check_required(
-    ctx: &Ctx,
-    label: &str,
-    span: &Range<usize>,
-    specs: &[Option<Spec>],
-    maneuvers: &[ManeuverKind],
-) -> Result<(), InputError> {
-    let circles = maneuvers.iter().any(|m| m.is_circumnavigation());
-    let intercepts = maneuvers.iter().any(|m| !m.is_circumnavigation());
-    let mut required = vec![Param::Impulses, Param::AltitudeKm];
-    if circles {
-        required.push(Param::SizeKm);
-    }
-    if intercepts {
-        required.extend([Param::StartKm, Param::SpanS]);
-    }
-    for p in required {
-        if specs[p.index()].is_none() {
-            let what = match p {
-                Param::StartKm => "an intercept needs a start position [x, y, z] in km".to_string(),
-                Param::SpanS => "an intercept needs its duration in s".to_string(),
-                Param::SizeKm => "a circumnavigation needs its size in km".to_string(),
-                Param::Impulses => "say how many burns (a revolution, for circles)".to_string(),
-                _ => format!("required for {}", p.name()),
-            };
-            return Err(ctx.err(
-                span,
-                &format!("{label}.{}", p.name()),
-                format!("missing: {what}"),
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// The fewest impulses the scenario can take is enough for each of its maneuvers.
-fn check_impulses(specs: &[Option<Spec>], maneuvers: &[ManeuverKind]) -> Result<(), String> {
-    let Some(spec) = &specs[Param::Impulses.index()] else {
-        return Ok(());
-    };
-    let least = match spec {
-        Spec::Drawn(Draw::Uniform { low, .. }) => low[0] as u64,
-        s => spec_values(s)
-            .iter()
-            .map(|v| v.as_count())
-            .min()
-            .unwrap_or(0),
-    };
-    for m in maneuvers {
-        if least < m.min_impulses() as u64 {
-            return Err(format!(
-                "{least} is too few for {} (it needs at least {}{})",
-                m.name(),
-                m.min_impulses(),
-                if m.is_circumnavigation() {
-                    " a revolution: CW targeting is singular over half a revolution"
-                } else {
-                    ""
-                }
-            ));
-        }
-    }
-    Ok(())
-}
-
 /// The defaults of the parameters a scenario leaves unset, where they apply.
 fn fill_defaults(specs: &mut [Option<Spec>], maneuvers: &[ManeuverKind]) {
     let defaults = [
@@ -500,6 +436,11 @@ fn parse_scalar(ctx: &Ctx, key: &str, p: Param, v: &Spanned<DeValue>) -> Result<
                 .ok_or_else(|| ctx.wrong_type(&span, key, &want, v.get_ref()))?;
             if p == Param::Truth && !options.contains(&s) {
                 return Err(bad(unknown_truth(s)));
+            }
+            if p == Param::Guidance && !options.contains(&s) {
+                return Err(bad(format!(
+                    "unknown guidance model `{s}` (expected cw: Clohessy–Wiltshire, ss: Schweighart–Sedwick, ya: Yamanaka–Ankersen, or exact: targeting through the truth)"
+                )));
             }
             if !options.contains(&s) {
                 return Err(bad(format!("unknown value `{s}` (expected {want})")));

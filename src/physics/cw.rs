@@ -11,22 +11,38 @@ pub enum GuidanceError {
     Singular,
     /// The transfer time is zero, negative or not finite.
     BadTransferTime,
+    /// Exact guidance's shooting did not reach the aim within its tolerance.
+    NoConvergence {
+        /// The distance left to the aim (km).
+        miss_km: f64,
+    },
+    /// Lambert's problem has no solution here (a transfer of 0 or 180 degrees, or no convergence).
+    Lambert,
 }
 
 impl std::fmt::Display for GuidanceError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            GuidanceError::Singular => write!(f, "CW targeting is singular for this transfer time"),
+            GuidanceError::Singular => write!(f, "targeting is singular for this transfer time"),
             GuidanceError::BadTransferTime => {
-                write!(f, "CW targeting needs a positive transfer time")
+                write!(f, "targeting needs a positive transfer time")
             }
+            GuidanceError::NoConvergence { miss_km } => write!(
+                f,
+                "exact guidance did not converge: {:.3e} m from the aim",
+                miss_km * 1e3
+            ),
+            GuidanceError::Lambert => write!(
+                f,
+                "exact guidance: Lambert's problem has no solution (a transfer of 0 or 180 degrees)"
+            ),
         }
     }
 }
 
 /// The four 3x3 blocks of the CW state-transition matrix over `t_s` at mean motion `n_rad_s`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CwStm {
+pub struct HillStm {
     /// Position from position.
     pub rr: Mat3,
     /// Position from velocity.
@@ -37,7 +53,7 @@ pub struct CwStm {
     pub vv: Mat3,
 }
 
-impl CwStm {
+impl HillStm {
     /// The matrix over `t_s` at mean motion `n_rad_s`.
     pub fn new(n_rad_s: f64, t_s: f64) -> Self {
         let (s, c) = libm::sincos(n_rad_s * t_s);
@@ -49,7 +65,7 @@ impl CwStm {
     fn with_sincos(n_rad_s: f64, t_s: f64, s: f64, c: f64) -> Self {
         let n = n_rad_s;
         let nt = n * t_s;
-        CwStm {
+        HillStm {
             rr: Mat3([
                 [4.0 - 3.0 * c, 0.0, 0.0],
                 [6.0 * (s - nt), 1.0, 0.0],
@@ -84,7 +100,7 @@ impl CwStm {
 
 /// CW propagation of a Hill state over `t_s`.
 pub fn propagate(n_rad_s: f64, s: &HillState, t_s: f64) -> HillState {
-    CwStm::new(n_rad_s, t_s).propagate(s)
+    HillStm::new(n_rad_s, t_s).propagate(s)
 }
 
 /// A CW transfer of fixed duration with its targeting inverse precomputed: legs of equal length
@@ -94,7 +110,7 @@ pub struct CwTransfer {
     /// The transfer time.
     pub dt_s: f64,
     /// Its state-transition matrix.
-    pub stm: CwStm,
+    pub stm: HillStm,
     inv_inplane: [[f64; 2]; 2],
     /// `None` at a half revolution, where cross-track motion cannot be steered (z(dt) = -z0 whatever vz).
     inv_z: Option<f64>,
@@ -109,7 +125,7 @@ impl CwTransfer {
         }
         let nt = n_rad_s * dt_s;
         let (s, c) = libm::sincos(nt);
-        let stm = CwStm::with_sincos(n_rad_s, dt_s, s, c);
+        let stm = HillStm::with_sincos(n_rad_s, dt_s, s, c);
         // det(Phi_rv in-plane) n^2 = 8 - 8c - 3 nt s, which behaves as nt^2 for short transfers.
         let det_scaled = 8.0 - 8.0 * c - 3.0 * nt * s;
         if det_scaled.abs() < 1e-10 * nt.powi(2).max(1.0) {

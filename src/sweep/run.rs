@@ -5,7 +5,8 @@ use super::seeds::RunRng;
 use super::seeds::{self, Stream};
 use crate::maneuver::lanes::Lane;
 use crate::maneuver::{
-    self, Dispersed, Kepler, Linear, ManeuverKind, Nominal, Perturbed, Plan, Sigmas, TwoBody,
+    self, Dispersed, ExactGuidance, Kepler, Linear, LinearGuidance, ManeuverKind, Nominal,
+    Perturbed, Plan, Sigmas, TwoBody,
 };
 use crate::manifest::{CellValue, Draw, Kind, Param, Scenario, Value};
 use crate::physics::Vec3;
@@ -14,7 +15,9 @@ use crate::physics::forces::{Body, ForceModel};
 use crate::physics::frames::CircularTarget;
 use crate::physics::kepler::LANES;
 use crate::physics::pair::{Pair, TargetTrack};
-use crate::record::{BurnLists, RunIds, RunRecord, RunSpec, Status, TargetOrbit, TruthModel};
+use crate::record::{
+    BurnLists, GuidanceModel, RunIds, RunRecord, RunSpec, Status, TargetOrbit, TruthModel,
+};
 use rand::RngExt;
 use rand_distr::{Distribution, StandardNormal};
 use std::sync::Arc;
@@ -113,6 +116,9 @@ pub fn resolve(sc: &Scenario, local_cell: u64, run_seed: u64) -> Result<RunSpec,
         truth: get(Param::Truth)
             .and_then(|v| TruthModel::parse(v.as_text()))
             .unwrap_or(TruthModel::TwoBody),
+        guidance: get(Param::Guidance)
+            .and_then(|v| GuidanceModel::parse(v.as_text()))
+            .unwrap_or(GuidanceModel::Cw),
         ballistic_chaser_m2_kg: sig(Param::BallisticChaserM2Kg),
         ballistic_target_m2_kg: sig(Param::BallisticTargetM2Kg),
         sigmas: Sigmas {
@@ -186,6 +192,29 @@ pub fn target_is_shared(sc: &Scenario) -> bool {
         .all(|p| !matches!(sc.specs[p.index()], Some(crate::manifest::Spec::Drawn(_))))
 }
 
+/// Flies the plan in `truth` with the run's guidance model.
+#[inline(always)]
+fn fly_guided<T: maneuver::Truth, P: maneuver::Perturb>(
+    spec: &RunSpec,
+    plan: &Plan,
+    n: f64,
+    truth: &mut T,
+    perturb: &mut P,
+) -> Result<maneuver::Flight, maneuver::Failure> {
+    match spec.guidance {
+        GuidanceModel::Cw => maneuver::fly(plan, n, truth, perturb),
+        GuidanceModel::Ss => {
+            let mut g = LinearGuidance::new(spec.ss_model());
+            maneuver::fly_with(plan, &mut g, truth, perturb)
+        }
+        GuidanceModel::Ya => {
+            let mut g = LinearGuidance::new(spec.ya_model());
+            maneuver::fly_with(plan, &mut g, truth, perturb)
+        }
+        GuidanceModel::Exact => maneuver::fly_with(plan, &mut ExactGuidance, truth, perturb),
+    }
+}
+
 #[inline(always)]
 fn fly_truth<P: maneuver::Perturb>(
     spec: &RunSpec,
@@ -197,11 +226,12 @@ fn fly_truth<P: maneuver::Perturb>(
     match spec.truth {
         TruthModel::TwoBody if spec.orbit.is_circular_equatorial() => {
             let r = orbit_radius_km(spec.orbit.altitude_km);
-            maneuver::fly(plan, n, &mut TwoBody::new(CircularTarget::new(r)), perturb)
+            let mut t = TwoBody::new(CircularTarget::new(r));
+            fly_guided(spec, plan, n, &mut t, perturb)
         }
         TruthModel::TwoBody => {
             let mut t = Kepler::new(spec.orbit.initial_state());
-            maneuver::fly(plan, n, &mut t, perturb)
+            fly_guided(spec, plan, n, &mut t, perturb)
         }
         TruthModel::Numerical { gravity, drag } => {
             let pair = Pair::earth(
@@ -219,9 +249,9 @@ fn fly_truth<P: maneuver::Perturb>(
                 let track = target_track(spec, plan, &pair, t.first_step_s());
                 t = t.with_track(track);
             }
-            maneuver::fly(plan, n, &mut t, perturb)
+            fly_guided(spec, plan, n, &mut t, perturb)
         }
-        TruthModel::Cw => maneuver::fly(plan, n, &mut Linear::new(n), perturb),
+        TruthModel::Cw => fly_guided(spec, plan, n, &mut Linear::new(n), perturb),
     }
 }
 
@@ -243,9 +273,13 @@ thread_local! {
     static CIRCLES: std::cell::RefCell<Vec<CircleCost>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
-/// Δv (km/s) of the run's plan flown with CW dynamics as truth and no dispersion.
+/// Δv (km/s) of the run's plan flown with its guidance model's own dynamics as truth and no
+/// dispersion: CW's, SS's or YA's linear dynamics, or for exact guidance the truth itself.
 #[inline(always)]
 fn ideal_dv_kmps(spec: &RunSpec, plan: &Plan, n: f64) -> Result<f64, maneuver::Failure> {
+    if spec.guidance != GuidanceModel::Cw {
+        return other_ideal_dv_kmps(spec, plan, n);
+    }
     if let Plan::Circle {
         kind,
         size_km,
@@ -293,6 +327,39 @@ fn ideal_dv_kmps(spec: &RunSpec, plan: &Plan, n: f64) -> Result<f64, maneuver::F
         }
     }
     let v = maneuver::fly(plan, n, &mut Linear::new(n), &mut Nominal).map(|f| f.dv_total_kmps);
+    IDEAL.set(Some((key, v)));
+    v
+}
+
+/// [`ideal_dv_kmps`] for the guidance models other than CW, kept per thread for the runs of a cell.
+fn other_ideal_dv_kmps(spec: &RunSpec, plan: &Plan, n: f64) -> Result<f64, maneuver::Failure> {
+    let key = RunSpec {
+        sigmas: Sigmas::default(),
+        truth: match spec.guidance {
+            GuidanceModel::Exact => spec.truth,
+            _ => TruthModel::TwoBody,
+        },
+        ..*spec
+    };
+    if let Some((k, v)) = IDEAL.get() {
+        if k == key {
+            return v;
+        }
+    }
+    let v = match spec.guidance {
+        GuidanceModel::Ss => {
+            let m = spec.ss_model();
+            let mut g = LinearGuidance::new(m);
+            maneuver::fly_with(plan, &mut g, &mut Linear::of(m), &mut Nominal)
+        }
+        GuidanceModel::Ya => {
+            let m = spec.ya_model();
+            let mut g = LinearGuidance::new(m);
+            maneuver::fly_with(plan, &mut g, &mut Linear::of(m), &mut Nominal)
+        }
+        _ => fly_truth(&key, plan, n, false, &mut Nominal),
+    }
+    .map(|f| f.dv_total_kmps);
     IDEAL.set(Some((key, v)));
     v
 }
@@ -377,12 +444,16 @@ fn prepare(rec: &mut RunRecord, sc: &Scenario, local_cell: u64) -> Option<Ready>
     let plan = spec.plan();
     let n = spec.mean_motion_rad_s();
     rec.burns = Some(plan.burn_count() as u32);
-    match ideal_dv_kmps(&spec, &plan, n) {
-        Ok(ideal) => rec.dv_ideal_mps = Some(ideal * 1e3),
-        Err(f) => {
-            rec.status = Status::of(&f);
-            rec.status_detail = Some(format!("ideal (CW) flight: {f}"));
-            return None;
+    // An undispersed exact-guided run is its own ideal: it is filled in from the flight.
+    let own_ideal = spec.guidance == GuidanceModel::Exact && !spec.sigmas.any();
+    if !own_ideal {
+        match ideal_dv_kmps(&spec, &plan, n) {
+            Ok(ideal) => rec.dv_ideal_mps = Some(ideal * 1e3),
+            Err(f) => {
+                rec.status = Status::of(&f);
+                rec.status_detail = Some(format!("ideal ({}) flight: {f}", spec.guidance.name()));
+                return None;
+            }
         }
     }
     Some(Ready {
@@ -413,6 +484,7 @@ fn record_outcome(rec: &mut RunRecord, outcome: Result<maneuver::Flight, maneuve
     match outcome {
         Ok(f) => {
             rec.dv_total_mps = Some(f.dv_total_kmps * 1e3);
+            rec.dv_ideal_mps = rec.dv_ideal_mps.or(Some(f.dv_total_kmps * 1e3));
             rec.dv_max_mps = Some(f.dv_max_kmps * 1e3);
             rec.miss_m = Some(f.miss_km * 1e3);
         }

@@ -476,6 +476,47 @@ fn a_hard_kill_leaves_a_resumable_dataset() {
 }
 
 #[test]
+fn bad_guidance_models() {
+    refused(
+        "unknown-guidance",
+        &with(
+            "altitude_km = 2000",
+            "altitude_km = 2000\nguidance = \"lqr\"",
+        ),
+        Some(8),
+        "scenario[1].guidance",
+        "unknown guidance model `lqr`",
+    );
+    refused(
+        "unknown-guidance-in-grid",
+        &with(
+            "altitude_km = 2000",
+            "altitude_km = 2000\nguidance = [\"cw\", \"ya\", \"hcw\"]",
+        ),
+        Some(8),
+        "scenario[1].guidance",
+        "unknown guidance model `hcw`",
+    );
+    // Lambert's solver takes at most 32 revolutions: a 3-day intercept at 400 km is 47 of them.
+    refused(
+        "exact-too-many-revolutions",
+        r#"name = "bad"
+seed = 1
+[[scenario]]
+maneuver = "intercept-cw"
+start_km = [0, -10, 0]
+span_s = 259200
+impulses = 1
+altitude_km = 400
+guidance = ["cw", "exact"]
+"#,
+        Some(9),
+        "scenario[1].guidance",
+        "lambert's solver takes at most 32",
+    );
+}
+
+#[test]
 fn bad_target_orbits_and_truths() {
     refused(
         "unknown-truth-term",

@@ -6,6 +6,7 @@ mod analysis;
 mod cli;
 mod common;
 mod forces;
+mod guidance;
 mod maneuvers;
 mod physics;
 mod sweep;

@@ -6,7 +6,7 @@ use polars::prelude::*;
 use rpod::dataset::Dataset;
 use rpod::maneuver::{self, Dispersed, Linear, ManeuverKind, Perturb, Plan, Sigmas, Truth};
 use rpod::manifest::Manifest;
-use rpod::physics::cw::CwStm;
+use rpod::physics::cw::HillStm;
 use rpod::physics::{HillState, Vec3};
 use rpod::record::{RunIds, Status};
 use rpod::sweep::{self, RunOptions, Shard, seeds};
@@ -237,7 +237,7 @@ burn_magnitude = {sigma}
     let n = rpod::physics::consts::mean_motion_rad_s(6878.137);
     let rho0 = Vec3::new(0.0, -10.0, 0.0);
     let v1 = rpod::physics::cw::target_velocity(n, rho0, Vec3::ZERO, 1800.0).unwrap();
-    let stm = CwStm::new(n, 1800.0);
+    let stm = HillStm::new(n, 1800.0);
     let (a, b) = (stm.vr.mul_vec(rho0), stm.vv.mul_vec(v1));
     let g1 = v1.norm() + (a + b).dot(b) / (a + b).norm();
     let g2 = (a + b).norm();
@@ -268,6 +268,15 @@ impl<T: Truth> Truth for Recorder<T> {
     }
     fn apply_dv(&mut self, dv: Vec3) {
         self.inner.apply_dv(dv)
+    }
+    fn exact_velocity(
+        &self,
+        rho: Vec3,
+        aim: Vec3,
+        dt: f64,
+        leg: usize,
+    ) -> Result<Vec3, maneuver::Failure> {
+        self.inner.exact_velocity(rho, aim, dt, leg)
     }
 }
 
