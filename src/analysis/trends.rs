@@ -183,6 +183,7 @@ pub fn trends(summary: &DataFrame) -> Result<Vec<Trend>> {
     let dv = f64s(summary, "dv_mean_mps")?;
     let mis = f64s(summary, "dv_mismatch_mean_mps")?;
     let truth = strings(summary, "truth")?;
+    let guidance = strings(summary, "guidance")?;
     let key_names = key_columns();
     let keys: Vec<Vec<Option<f64>>> = key_names
         .iter()
@@ -212,6 +213,10 @@ pub fn trends(summary: &DataFrame) -> Result<Vec<Trend>> {
             _ => continue,
         };
         let mut key = format!("truth={}", truth[i].clone().unwrap_or_default());
+        // CW guidance is left unsaid, so that the keys of CW-guided datasets stay as they were.
+        if let Some(g) = guidance[i].as_deref().filter(|g| *g != "cw") {
+            key.push_str(&format!(" guidance={g}"));
+        }
         for (c, v) in key_names.iter().skip(1).zip(&keys) {
             key.push_str(&format!(" {c}={}", fmt_key(&v[i])));
         }

@@ -36,6 +36,8 @@ pub(crate) struct Cell {
     label: String,
     /// The truth it was flown in.
     truth: Option<String>,
+    /// The guidance model it was flown with.
+    guidance: Option<String>,
     /// Its group but for the truth: the cells one figure compares across truths.
     world: String,
 }
@@ -44,6 +46,7 @@ pub(crate) struct Cell {
 fn cells(summary: &DataFrame) -> Result<Vec<Cell>> {
     let column = |c: &str| f64s(summary, c);
     let (maneuver, truth) = (strings(summary, "maneuver")?, strings(summary, "truth")?);
+    let guidance = strings(summary, "guidance")?;
     let (size, impulses) = (column("size_km")?, column("impulses")?);
     let (altitude, id) = (column("altitude_km")?, column("cell")?);
     let start = [
@@ -68,8 +71,9 @@ fn cells(summary: &DataFrame) -> Result<Vec<Cell>> {
                 .zip(&extra_values)
                 .map(|(c, v)| (*c, v[i]))
                 .collect();
-            let (group, label) = group_of(altitude[i], truth[i].as_deref(), &values);
-            let (world, _) = group_of(altitude[i], Some("two-body"), &values);
+            let g = guidance[i].as_deref();
+            let (group, label) = group_of(altitude[i], truth[i].as_deref(), g, &values);
+            let (world, _) = group_of(altitude[i], Some("two-body"), g, &values);
             Cell {
                 id: id[i],
                 maneuver: maneuver[i].clone(),
@@ -83,6 +87,7 @@ fn cells(summary: &DataFrame) -> Result<Vec<Cell>> {
                 group,
                 label,
                 truth: truth[i].clone(),
+                guidance: guidance[i].clone(),
                 world,
             }
         })
@@ -101,20 +106,26 @@ const ORBIT: [(&str, (&str, &str, f64)); 7] = [
     ("ballistic_target_m2_kg", ("target B ", " m²/kg", 0.01)),
 ];
 
-/// A cell's group and its title text, from its altitude, truth, dispersions and revolutions.
+/// A cell's group and its title text, from its altitude, truth, guidance (CW's left unsaid),
+/// dispersions and revolutions.
 fn group_of(
     altitude_km: Option<f64>,
     truth: Option<&str>,
+    guidance: Option<&str>,
     extra: &[(&str, Option<f64>)],
 ) -> (String, String) {
     let mut group = format!(
-        "{} altitude{}",
+        "{} altitude{}{}",
         altitude_km
             .map(|a| format!("{a} km"))
             .unwrap_or("drawn".into()),
         match truth {
             Some("two-body") | None => String::new(),
             Some(t) => format!(", {t} truth"),
+        },
+        match guidance {
+            Some("cw") | None => String::new(),
+            Some(g) => format!(", {g} guidance"),
         }
     );
     let mut label = group.clone();
