@@ -584,40 +584,47 @@ const SHOTS: usize = 12;
 
 /// Newton's method on `miss(v) = 0` from `guess`: the Jacobian by forward differences of 1 mm/s
 /// (a response of metres over a leg, far above the integration's noise, far below its curvature),
-/// factored once by faer (partial-pivoting LU) and kept (a chord method: the Lambert guess is near).
+/// factored by faer (partial-pivoting LU) and kept while each step gains a factor of ten (a chord
+/// method: the Lambert guess is near), computed afresh where one does not.
 fn shoot(miss: impl Fn(Vec3) -> Result<Vec3, Failure>, guess: Vec3) -> Result<Vec3, Shot> {
     use faer::Mat;
-    use faer::linalg::solvers::Solve;
+    use faer::linalg::solvers::{PartialPivLu, Solve};
+    const H: f64 = 1e-6;
+    let jacobian = |v: Vec3, f: Vec3| -> Result<PartialPivLu<f64>, Shot> {
+        let mut cols = [Vec3::ZERO; 3];
+        for (k, col) in cols.iter_mut().enumerate() {
+            let mut e = [0.0; 3];
+            e[k] = H;
+            *col = (miss(v + Vec3::from_array(e)).map_err(Shot::Flight)? - f) / H;
+        }
+        Ok(Mat::<f64>::from_fn(3, 3, |r, c| cols[c].to_array()[r]).partial_piv_lu())
+    };
     let mut v = guess;
     let mut f = miss(v).map_err(Shot::Flight)?;
-    if f.norm() <= EXACT_TOLERANCE_KM {
-        return Ok(v);
-    }
-    const H: f64 = 1e-6;
-    let mut cols = [Vec3::ZERO; 3];
-    for (k, col) in cols.iter_mut().enumerate() {
-        let mut e = Vec3::ZERO;
-        match k {
-            0 => e.x = H,
-            1 => e.y = H,
-            _ => e.z = H,
-        }
-        *col = (miss(v + e).map_err(Shot::Flight)? - f) / H;
-    }
-    let j = Mat::<f64>::from_fn(3, 3, |r, c| cols[c].to_array()[r]);
-    let lu = j.partial_piv_lu();
+    let mut lu: Option<PartialPivLu<f64>> = None;
     for _ in 0..SHOTS {
+        if f.norm() <= EXACT_TOLERANCE_KM {
+            return Ok(v);
+        }
+        let j = match lu.take() {
+            Some(j) => j,
+            None => jacobian(v, f)?,
+        };
         let rhs = Mat::<f64>::from_fn(3, 1, |r, _| f.to_array()[r]);
-        let d = lu.solve(&rhs);
+        let d = j.solve(&rhs);
         let step = Vec3::new(d[(0, 0)], d[(1, 0)], d[(2, 0)]);
         if !step.is_finite() {
             return Err(Shot::Guidance(GuidanceError::Singular));
         }
+        let before = f.norm();
         v -= step;
         f = miss(v).map_err(Shot::Flight)?;
-        if f.norm() <= EXACT_TOLERANCE_KM {
-            return Ok(v);
+        if f.norm() * 10.0 <= before {
+            lu = Some(j);
         }
+    }
+    if f.norm() <= EXACT_TOLERANCE_KM {
+        return Ok(v);
     }
     Err(Shot::Guidance(GuidanceError::NoConvergence {
         miss_km: f.norm(),

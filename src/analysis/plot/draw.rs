@@ -268,9 +268,15 @@ where
             .collect();
         let style = ShapeStyle::from(&c).stroke_width(2);
         if l.no_line {
-            chart
+            let drawn = chart
                 .draw_series(pts.iter().map(|&(x, y)| Circle::new((x, y), 3, c.filled())))
                 .map_err(e)?;
+            if let (Some(label), false) = (&l.label, pts.is_empty()) {
+                any_label = true;
+                drawn
+                    .label(label)
+                    .legend(move |(x, y)| Circle::new((x + 9, y), 3, c.filled()));
+            }
             continue;
         }
         let drawn = if l.dashed {

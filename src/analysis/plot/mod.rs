@@ -6,6 +6,7 @@
 
 mod draw;
 mod figures;
+mod guidance;
 mod monte_carlo;
 
 pub use draw::{Band, Line, Panel, save};
@@ -40,6 +41,10 @@ pub(crate) struct Cell {
     guidance: Option<String>,
     /// Its group but for the truth: the cells one figure compares across truths.
     world: String,
+    /// Its group but for truth and guidance: the cells the guidance figures compare.
+    base: String,
+    /// The base as a title shows it.
+    base_label: String,
 }
 
 /// The summary's cells, in order.
@@ -74,6 +79,7 @@ fn cells(summary: &DataFrame) -> Result<Vec<Cell>> {
             let g = guidance[i].as_deref();
             let (group, label) = group_of(altitude[i], truth[i].as_deref(), g, &values);
             let (world, _) = group_of(altitude[i], Some("two-body"), g, &values);
+            let (base, base_label) = group_of(altitude[i], Some("two-body"), Some("cw"), &values);
             Cell {
                 id: id[i],
                 maneuver: maneuver[i].clone(),
@@ -89,6 +95,8 @@ fn cells(summary: &DataFrame) -> Result<Vec<Cell>> {
                 truth: truth[i].clone(),
                 guidance: guidance[i].clone(),
                 world,
+                base,
+                base_label,
             }
         })
         .collect())
@@ -210,6 +218,7 @@ pub fn plot_dataset(ds: &Dataset, summary: &DataFrame, trends: &[Trend]) -> Resu
         )?);
     }
     written.extend(figures::mismatch_by_truth(&cells, &dir)?);
+    written.extend(guidance::guidance_figures(&cells, &dir)?);
     let n_max = cells.iter().filter_map(|c| c.n_ok).fold(0.0, f64::max);
     if n_max >= 10.0 {
         written.extend(monte_carlo::bands(ds)?);
