@@ -114,6 +114,24 @@ e2e() { # manifest threads|default [pin] -> "runs/s legs/s MiB"; pin: run on cor
   read -r r l m < <(e2e bench/j2-fixed.toml default)
   echo "| j2, one target shared by the runs (bench/j2-fixed.toml) | $r | $l | $m |"
   echo
+  echo "## Guidance models end to end: bench/guidance.toml (150 000 dispersed NMC runs, 2.55 M legs)"
+  echo
+  echo "The same runs guided by each model, about inclined targets of drawn altitude (the Kepler truth for"
+  echo "every model). Under J2 the runs are a tenth as many (bench/guidance.toml with samples = 5000)."
+  echo
+  echo "| truth | guidance | runs/s | M legs/s | against CW | peak MiB |"
+  echo "|---|---|---|---|---|---|"
+  for truth in two-body j2; do
+    base=""
+    for g in cw ss ya exact; do
+      sed "s/guidance = \"cw\"/guidance = \"$g\"/; s/truth = \"two-body\"/truth = \"$truth\"/" bench/guidance.toml > "$work/guidance.toml"
+      [[ $truth == j2 ]] && sed -i 's/samples = 50000/samples = 5000/' "$work/guidance.toml"
+      read -r r l m < <(e2e "$work/guidance.toml" default)
+      [[ -z $base ]] && base=$l
+      echo "| $truth | $g | $r | $l | $(calc "round($base / $l, 2)")x slower | $m |"
+    done
+  done
+  echo
   echo "## Memory against sweep size (bench/scale.toml, the default threads)"
   echo
   echo "| runs | runs/s | M legs/s | peak MiB |"

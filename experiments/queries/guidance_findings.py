@@ -24,14 +24,15 @@ print(f"{runs.height} runs, {runs.height - ok.height} failed:",
       runs.filter(pl.col("status") != "ok").group_by("status").len().sort("status").rows())
 
 circles = ok.filter(pl.col("maneuver").is_in(["nmc", "forced-circle"]))
-keys = ["altitude_km", "eccentricity", "truth", "maneuver", "impulses", "size_km"]
+keys = ["altitude_km", "eccentricity", "inclination_deg", "truth", "maneuver", "impulses", "size_km"]
 by_model = circles.pivot(on="guidance", index=keys, values="dv_total_mps", aggregate_function="first")
 ideal = (circles.filter(pl.col("guidance") == "cw").select(keys + ["dv_ideal_mps"])
          .rename({"dv_ideal_mps": "cw_ideal"}))
 t = by_model.join(ideal, on=keys, how="left").drop_nulls(["cw", "exact"])
 
 # 1. CW's mismatch = path (exact - CW ideal) + aiming (CW - exact), two-body truth, circular target.
-aim = (t.filter((pl.col("truth") == "two-body") & (pl.col("eccentricity") == 0))
+aim = (t.filter((pl.col("truth") == "two-body") & (pl.col("eccentricity") == 0)
+                & pl.col("inclination_deg").is_in([0.0, 51.6]) & pl.col("ss").is_not_null())
        .with_columns((pl.col("cw") - pl.col("cw_ideal")).alias("cw_mismatch"),
                      (pl.col("exact") - pl.col("cw_ideal")).alias("path_part"),
                      (pl.col("cw") - pl.col("exact")).alias("aiming_part"))
@@ -57,7 +58,7 @@ print(ratio.select("truth", "impulses", "size_km", "cw_nmc", "exact_nmc", "cw_fo
                    "exact_forced-circle", "circle_over_nmc_cw", "circle_over_nmc_exact"))
 
 # 3. Where SS or YA pays off: what each model adds above the exact cost, against CW's.
-lin = (t.filter(pl.col("altitude_km") == 400)
+lin = (t.filter(pl.col("altitude_km") == 400).with_columns(pl.col("ya").fill_null(pl.col("cw")))
        .with_columns((pl.col("cw") - pl.col("exact")).alias("cw_added"),
                      (pl.col("ss") - pl.col("exact")).alias("ss_added"),
                      (pl.col("ya") - pl.col("exact")).alias("ya_added"))
@@ -66,13 +67,13 @@ lin = (t.filter(pl.col("altitude_km") == 400)
        .sort("eccentricity", "truth", "maneuver", "impulses", "size_km"))
 print("\n3. What each model adds above exact (m/s), and SS's and YA's added cost over CW's:")
 print(lin.filter(pl.col("size_km").is_in([1.0, 10.0, 100.0])).select(
-    "eccentricity", "truth", "maneuver", "impulses", "size_km", "exact", "cw_added", "ss_added",
+    "eccentricity", "inclination_deg", "truth", "maneuver", "impulses", "size_km", "exact", "cw_added", "ss_added",
     "ya_added", "ss_over_cw", "ya_over_cw"))
 print("\n   Median of SS's and YA's added cost over CW's, by orbit and truth (below 1: it pays off):")
-print(lin.group_by("eccentricity", "truth").agg(
+print(lin.group_by("eccentricity", "inclination_deg", "truth", "maneuver").agg(
     pl.col("ss_over_cw").median().alias("ss_over_cw"), pl.col("ya_over_cw").median().alias("ya_over_cw"),
     (pl.col("cw") - pl.col("ss")).median().alias("ss_saves_mps"),
-    (pl.col("cw") - pl.col("ya")).median().alias("ya_saves_mps")).sort("eccentricity", "truth"))
+    (pl.col("cw") - pl.col("ya")).median().alias("ya_saves_mps")).sort("eccentricity", "inclination_deg", "truth", "maneuver"))
 
 # 4. Intercepts: the same split, 60 min from 10 and 100 km.
 icp = ok.filter(pl.col("maneuver").str.starts_with("intercept"))
