@@ -15,6 +15,9 @@ runs = pl.read_parquet(f"{root}/runs/*.parquet")
 if "truth" not in runs.columns or runs.filter(pl.col("truth") == "j2").height == 0:
     print("(not a dataset of experiments/fidelity.toml: no j2 runs)")
     sys.exit(0)
+if "guidance" in runs.columns and runs.filter(pl.col("guidance") != "cw").height > 0:
+    print("(not a dataset of experiments/fidelity.toml: it is flown with guidance models other than cw)")
+    sys.exit(0)
 pl.Config.set_tbl_rows(60)
 pl.Config.set_tbl_cols(12)
 ok = runs.filter(pl.col("status") == "ok")

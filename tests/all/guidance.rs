@@ -532,3 +532,52 @@ truth = ["two-body", "j2"]
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn guided_sweeps_are_the_same_bit_for_bit_whatever_threads_or_shards() {
+    // Every guidance model, drawn run by run, dispersed, under two-body and J2 truth (exact shooting
+    // on a shared target track): 9 000 runs in two parts.
+    let m = manifest(
+        r#"name = "guided"
+seed = 11
+samples = 1500
+[[scenario]]
+maneuver = "nmc"
+size_km = [1, 10, 100]
+impulses = 8
+altitude_km = 500
+inclination_deg = 51.6
+eccentricity = 0.05
+guidance = { choice = ["cw", "ss", "ya", "exact"] }
+truth = ["two-body", "j2"]
+[scenario.dispersion]
+initial_position_m = 10.0
+burn_magnitude = 0.01
+nav_position_m = 5.0
+"#,
+    );
+    let (one, two, sharded) = (tmpdir("g-det-1"), tmpdir("g-det-2"), tmpdir("g-det-s"));
+    run_into(&m, &one, 1, Shard::WHOLE, false);
+    run_into(&m, &two, 2, Shard::WHOLE, false);
+    for index in 1..=2 {
+        run_into(&m, &sharded, 2, Shard { index, count: 2 }, false);
+    }
+    let base = crate::sweep::part_bytes(&one);
+    assert_eq!(base.len(), 2);
+    assert!(base == crate::sweep::part_bytes(&two), "1 vs 2 threads");
+    assert!(
+        base == crate::sweep::part_bytes(&sharded),
+        "whole vs 2 shards"
+    );
+    let runs = Dataset::new(&one).read_runs().unwrap();
+    let g = runs.column("guidance").unwrap().str().unwrap().clone();
+    for model in ["cw", "ss", "ya", "exact"] {
+        let k = (0..runs.height())
+            .filter(|&i| g.get(i) == Some(model))
+            .count();
+        assert!(k > 1800, "{model} drawn {k} times of 9000");
+    }
+    for d in [one, two, sharded] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
