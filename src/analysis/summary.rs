@@ -334,9 +334,20 @@ pub fn print_table(df: &DataFrame) -> Result<()> {
         })
         .map(|(c, _)| *c)
         .collect();
-    let head = ["cell", "maneuver", "truth", "altitude_km"];
+    // The guidance column where a model other than CW flies.
+    let guided = df
+        .column("guidance")
+        .ok()
+        .and_then(|c| {
+            c.str()
+                .ok()
+                .map(|v| v.iter().any(|g| g.is_some_and(|g| g != "cw")))
+        })
+        .unwrap_or(false);
+    let head = ["cell", "maneuver", "guidance", "truth", "altitude_km"];
     let names: Vec<&str> = head
         .into_iter()
+        .filter(|c| guided || *c != "guidance")
         .chain(orbit)
         .chain(TABLE_TAIL.iter().copied())
         .collect();
@@ -399,6 +410,7 @@ pub fn print_cells(m: &Manifest, cells: &DataFrame) -> Result<()> {
             "cell",
             "scenario",
             "maneuver",
+            "guidance",
             "truth",
             "altitude_km",
             "size_km",
