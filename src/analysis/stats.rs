@@ -1,7 +1,8 @@
-//! Statistics the analysis needs: Student-t quantiles, Welch's test, Holm's correction, and
-//! least-squares fits (by faer) with their confidence intervals.
+//! Statistics the analysis needs: Student-t quantiles, Welch's test, Holm's correction, least-squares
+//! fits (by faer) with their confidence intervals, Clopper–Pearson intervals of a proportion and the
+//! distribution-free intervals of a quantile from order statistics.
 
-use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
+use statrs::distribution::{Beta, Binomial, ContinuousCDF, DiscreteCDF, Normal, StudentsT};
 
 /// The two-sided (1 - alpha) quantile of Student's t with `dof` degrees of freedom.
 pub fn t_quantile(p: f64, dof: f64) -> f64 {
@@ -22,6 +23,71 @@ pub fn mean_ci95(std: f64, n: f64) -> f64 {
         return f64::NAN;
     }
     t_quantile(0.975, n - 1.0) * std / n.sqrt()
+}
+
+/// The Clopper–Pearson (exact, equal-tailed) 95 % interval of a proportion from `k` successes in `n`
+/// trials: the Beta quantiles B(0.025; k, n − k + 1) and B(0.975; k + 1, n − k), 0 at k = 0 and 1 at
+/// k = n. `None` without trials.
+pub fn clopper_pearson(k: u64, n: u64) -> Option<(f64, f64)> {
+    if n == 0 || k > n {
+        return None;
+    }
+    let (k, n) = (k as f64, n as f64);
+    let low = if k == 0.0 {
+        0.0
+    } else {
+        Beta::new(k, n - k + 1.0).ok()?.inverse_cdf(0.025)
+    };
+    let high = if k == n {
+        1.0
+    } else {
+        Beta::new(k + 1.0, n - k).ok()?.inverse_cdf(0.975)
+    };
+    Some((low, high))
+}
+
+/// The ranks (1-based) of the order statistics that bound the `q` quantile of `n` samples with at
+/// least 95 % confidence, whatever the distribution (equal-tailed: with B ~ Binomial(n, q), the lower
+/// rank r has P(B ≤ r − 1) ≤ 0.025 and the upper rank s has P(B ≥ s) ≤ 0.025). `None` on a side
+/// where even the extreme sample does not reach that confidence (too few samples).
+pub fn quantile_ci_ranks(n: u64, q: f64) -> (Option<u64>, Option<u64>) {
+    let Ok(b) = Binomial::new(q, n) else {
+        return (None, None);
+    };
+    // The largest j with F(j) <= 0.025, and the smallest j with F(j) >= 0.975 (F increases in j).
+    let (mut lo, mut hi) = (0u64, n);
+    let low = if b.cdf(0) > 0.025 {
+        None
+    } else {
+        while lo < hi {
+            let mid = lo + (hi - lo).div_ceil(2);
+            if b.cdf(mid) <= 0.025 {
+                lo = mid
+            } else {
+                hi = mid - 1
+            }
+        }
+        Some(lo + 1)
+    };
+    let (mut lo, mut hi) = (0u64, n);
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if b.cdf(mid) >= 0.975 {
+            hi = mid
+        } else {
+            lo = mid + 1
+        }
+    }
+    let high = (lo < n).then_some(lo + 1);
+    (low, high)
+}
+
+/// The distribution-free 95 % interval of the `q` quantile of `sorted` (ascending) samples:
+/// [X(r), X(s)] of [`quantile_ci_ranks`], `None` on an unbounded side.
+pub fn quantile_ci95(sorted: &[f64], q: f64) -> (Option<f64>, Option<f64>) {
+    let (r, s) = quantile_ci_ranks(sorted.len() as u64, q);
+    let at = |rank: Option<u64>| rank.map(|k| sorted[k as usize - 1]);
+    (at(r), at(s))
 }
 
 /// Welch's two-sample t test on means: (t statistic, two-sided p value).

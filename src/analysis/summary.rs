@@ -26,6 +26,7 @@ pub fn cells_frame(m: &Manifest) -> Result<DataFrame> {
         .into_iter()
         .chain(Param::orbit())
         .chain(Param::dispersions())
+        .chain([Param::DvBudgetMps])
         .collect();
     let mut reals: Vec<Vec<Option<f64>>> = vec![Vec::new(); real_p.len()];
     let count_p = [Param::Revolutions, Param::Impulses];
@@ -150,11 +151,94 @@ fn cell_stats() -> Vec<Expr> {
         col("miss_m").std(1).alias("miss_std_m"),
         q("miss_m", 0.95, "miss_p95_m"),
         col("miss_m").max().alias("miss_max_m"),
+        col("dv_total_mps")
+            .gt(col("dv_budget_mps"))
+            .sum()
+            .cast(DataType::UInt64)
+            .alias("n_over_budget"),
+        // Each cell's samples in order, for the quantiles' intervals (dropped once they are taken).
+        col("dv_total_mps")
+            .drop_nulls()
+            .sort(Default::default())
+            .alias(SORTED[0].0),
+        col("miss_m")
+            .drop_nulls()
+            .sort(Default::default())
+            .alias(SORTED[1].0),
         col("status")
             .filter(col("status").neq(lit(Status::Ok.as_str())))
             .first()
             .alias("first_failure"),
     ]
+}
+
+/// A list column of sorted samples, its quantiles (q, name) and its unit.
+type SortedSamples = (&'static str, &'static [(f64, &'static str)], &'static str);
+
+/// An interval's low and high ends, a cell each.
+type Bounds = (Vec<Option<f64>>, Vec<Option<f64>>);
+
+/// The sorted samples a part's cells carry for the quantiles' intervals: (list column, its quantile
+/// columns as (q, name)), and the unit suffix of the interval columns.
+const SORTED: [SortedSamples; 2] = [
+    (
+        "dv_sorted",
+        &[(0.05, "dv_p05"), (0.50, "dv_p50"), (0.95, "dv_p95")],
+        "mps",
+    ),
+    ("miss_sorted", &[(0.95, "miss_p95")], "m"),
+];
+
+/// Replaces the sorted samples of each cell by the distribution-free 95 % intervals of its quantiles
+/// (`dv_p05_ci95_low_mps`, `dv_p05_ci95_high_mps`, … `miss_p95_ci95_high_m`).
+fn quantile_intervals(mut stats: DataFrame) -> Result<DataFrame> {
+    for (list, quantiles, unit) in SORTED {
+        let lists = stats.column(list)?.list()?.clone();
+        let mut cols: Vec<Bounds> = vec![(Vec::new(), Vec::new()); quantiles.len()];
+        for cell in lists.amortized_iter() {
+            let sorted: Vec<f64> = match cell {
+                Some(s) => s.as_ref().f64()?.into_no_null_iter().collect(),
+                None => Vec::new(),
+            };
+            for (j, (q, _)) in quantiles.iter().enumerate() {
+                let (lo, hi) = super::stats::quantile_ci95(&sorted, *q);
+                cols[j].0.push(lo);
+                cols[j].1.push(hi);
+            }
+        }
+        let _ = stats.drop_in_place(list)?;
+        for ((_, name), (lo, hi)) in quantiles.iter().zip(cols) {
+            stats.with_column(Column::new(format!("{name}_ci95_low_{unit}").into(), lo))?;
+            stats.with_column(Column::new(format!("{name}_ci95_high_{unit}").into(), hi))?;
+        }
+    }
+    Ok(stats)
+}
+
+/// The share of each cell's flown runs over its budget and its Clopper–Pearson 95 % interval
+/// (`p_over_budget`, `p_over_budget_ci95_low`, `p_over_budget_ci95_high`; null without a budget).
+fn budget_columns(out: &mut DataFrame) -> Result<()> {
+    let budget = out.column("dv_budget_mps")?.f64()?.clone();
+    let over = out.column("n_over_budget")?.u64()?.clone();
+    let n_ok = out.column("n_ok")?.u64()?.clone();
+    let mut cols: [Vec<Option<f64>>; 3] = Default::default();
+    for ((b, k), n) in budget.iter().zip(over.iter()).zip(n_ok.iter()) {
+        let ci = match (b, k, n) {
+            (Some(_), Some(k), Some(n)) if n > 0 => {
+                super::stats::clopper_pearson(k, n).map(|(lo, hi)| (k as f64 / n as f64, lo, hi))
+            }
+            _ => None,
+        };
+        cols[0].push(ci.map(|c| c.0));
+        cols[1].push(ci.map(|c| c.1));
+        cols[2].push(ci.map(|c| c.2));
+    }
+    let _ = out.drop_in_place("n_over_budget")?;
+    let [p, lo, hi] = cols;
+    out.with_column(Column::new("p_over_budget".into(), p))?;
+    out.with_column(Column::new("p_over_budget_ci95_low".into(), lo))?;
+    out.with_column(Column::new("p_over_budget_ci95_high".into(), hi))?;
+    Ok(())
 }
 
 /// The columns of `runs` the summary reads.
@@ -183,6 +267,7 @@ pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
     }
     let mut done: Vec<DataFrame> = Vec::new();
     let mut carry: Option<DataFrame> = None;
+    let budgets = cells_frame(m)?.select(["cell", "dv_budget_mps"])?;
     for (k, c) in chunks.iter().enumerate() {
         let part = super::table::read_parquet_columns(&ds.part_path(*c), &inputs)?;
         let mut rows = match carry.take() {
@@ -202,12 +287,18 @@ pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
             rows = rows.slice(0, split);
         }
         if rows.height() > 0 {
-            done.push(
-                rows.lazy()
-                    .group_by([col("cell")])
-                    .agg(cell_stats())
-                    .collect()?,
-            );
+            let stats = rows
+                .lazy()
+                .join(
+                    budgets.clone().lazy(),
+                    [col("cell")],
+                    [col("cell")],
+                    JoinArgs::new(JoinType::Left),
+                )
+                .group_by([col("cell")])
+                .agg(cell_stats())
+                .collect()?;
+            done.push(quantile_intervals(stats)?);
         }
     }
     let mut stats = done.remove(0);
@@ -240,6 +331,7 @@ pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
         .map(|i| i + 1)
         .unwrap_or(out.width());
     out.insert_column(pos, Column::new("dv_mean_ci95_mps".into(), ci))?;
+    budget_columns(&mut out)?;
     Ok(out)
 }
 

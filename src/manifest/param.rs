@@ -23,6 +23,7 @@ pub enum Param {
     GoalKm,
     SpanS,
     Impulses,
+    DvBudgetMps,
     InitialPositionM,
     InitialVelocityMps,
     BurnMagnitude,
@@ -72,7 +73,7 @@ pub const GRAVITY_TERMS: &[&str] = &["two-body", "j2", "zonal"];
 
 impl Param {
     /// How many parameters there are.
-    pub const COUNT: usize = 25;
+    pub const COUNT: usize = 26;
     /// Every parameter, in the canonical order.
     pub const ALL: [Param; Param::COUNT] = [
         Param::Maneuver,
@@ -92,6 +93,7 @@ impl Param {
         Param::GoalKm,
         Param::SpanS,
         Param::Impulses,
+        Param::DvBudgetMps,
         Param::InitialPositionM,
         Param::InitialVelocityMps,
         Param::BurnMagnitude,
@@ -122,6 +124,7 @@ impl Param {
             Param::GoalKm => "goal_km",
             Param::SpanS => "span_s",
             Param::Impulses => "impulses",
+            Param::DvBudgetMps => "dv_budget_mps",
             Param::InitialPositionM => "initial_position_m",
             Param::InitialVelocityMps => "initial_velocity_mps",
             Param::BurnMagnitude => "burn_magnitude",

@@ -528,6 +528,11 @@ fn vector(ctx: &Ctx, key: &str, v: &Spanned<DeValue>) -> Result<Vec3, InputError
 
 fn parse_spec(ctx: &Ctx, key: &str, p: Param, v: &Spanned<DeValue>) -> Result<Spec, InputError> {
     match v.get_ref() {
+        DeValue::Table(_) if p == Param::DvBudgetMps => Err(ctx.err(
+            &v.span(),
+            key,
+            "a budget is fixed or a grid axis, not drawn: it is what each cell's runs are held against",
+        )),
         DeValue::Table(t) => Ok(Spec::Drawn(parse_draw(ctx, key, p, t, &v.span())?)),
         DeValue::Array(a) => {
             let is_grid = match p.kind() {

@@ -476,6 +476,30 @@ fn a_hard_kill_leaves_a_resumable_dataset() {
 }
 
 #[test]
+fn bad_budgets() {
+    refused(
+        "negative-budget",
+        &with(
+            "altitude_km = 2000",
+            "altitude_km = 2000\ndv_budget_mps = -1.0",
+        ),
+        Some(8),
+        "scenario[1].dv_budget_mps",
+        "must not be negative",
+    );
+    refused(
+        "drawn-budget",
+        &with(
+            "altitude_km = 2000",
+            "altitude_km = 2000\ndv_budget_mps = { dist = \"uniform\", low = 1, high = 2 }",
+        ),
+        Some(8),
+        "scenario[1].dv_budget_mps",
+        "not drawn",
+    );
+}
+
+#[test]
 fn bad_guidance_models() {
     refused(
         "unknown-guidance",

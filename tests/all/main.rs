@@ -9,5 +9,6 @@ mod forces;
 mod guidance;
 mod maneuvers;
 mod physics;
+mod signoff;
 mod sweep;
 mod truths;

@@ -1,0 +1,184 @@
+//! The statistics a sign-off needs (docs/conventions.md, "The dataset"): Clopper–Pearson intervals
+//! against published values and an independent computation, the order-statistic intervals of
+//! quantiles against their coverage on synthetic draws, and both as the summary writes them.
+
+use crate::common::*;
+use crate::sweep::{column_f64, manifest, run_into, tmpdir};
+use rpod::analysis::stats::{clopper_pearson, quantile_ci_ranks};
+use rpod::dataset::Dataset;
+use rpod::sweep::Shard;
+
+/// P(B <= k) for B ~ Binomial(n, p), summed term by term in logs (independent of statrs).
+fn binom_cdf(k: i64, n: u64, p: f64) -> f64 {
+    if k < 0 {
+        return 0.0;
+    }
+    let ln_fact = |m: u64| (1..=m).map(|i| (i as f64).ln()).sum::<f64>();
+    let (lf_n, lp, lq) = (ln_fact(n), p.ln(), (1.0 - p).ln());
+    (0..=(k as u64).min(n))
+        .map(|j| {
+            let ln = lf_n - ln_fact(j) - ln_fact(n - j) + j as f64 * lp + (n - j) as f64 * lq;
+            ln.exp()
+        })
+        .sum()
+}
+
+/// The p where `f(p)` crosses `target`, f decreasing in p, by bisection.
+fn bisect(f: impl Fn(f64) -> f64, target: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) > target { lo = mid } else { hi = mid }
+    }
+    0.5 * (lo + hi)
+}
+
+#[test]
+fn clopper_pearson_matches_published_values_and_its_definition() {
+    // docs/reference-cases.md: 0, 5 and 10 successes of 10.
+    for (k, lo, hi) in [(0, 0.0, 0.3085), (5, 0.1871, 0.8129), (10, 0.6915, 1.0)] {
+        let (l, h) = clopper_pearson(k, 10).unwrap();
+        assert_close(l, lo, 1e-4, &format!("{k}/10 low"));
+        assert_close(h, hi, 1e-4, &format!("{k}/10 high"));
+    }
+    // Its definition: P(B >= k; p_low) = 0.025 and P(B <= k; p_high) = 0.025.
+    let mut rng = TestRng(3);
+    for _ in 0..40 {
+        let n = 1 + (rng.next_u64() % 200);
+        let k = rng.next_u64() % (n + 1);
+        let (l, h) = clopper_pearson(k, n).unwrap();
+        let want_h = if k == n {
+            1.0
+        } else {
+            bisect(|p| binom_cdf(k as i64, n, p), 0.025)
+        };
+        let want_l = if k == 0 {
+            0.0
+        } else {
+            // P(B >= k) = 1 - F(k - 1) increases in p: bisect on F(k - 1) = 0.975.
+            bisect(|p| binom_cdf(k as i64 - 1, n, p), 0.975)
+        };
+        assert_close(l, want_l, 1e-9, &format!("{k}/{n} low"));
+        assert_close(h, want_h, 1e-9, &format!("{k}/{n} high"));
+    }
+    assert!(clopper_pearson(0, 0).is_none());
+}
+
+/// A standard normal draw (Box–Muller) from the test's own generator.
+fn normal(rng: &mut TestRng) -> f64 {
+    let (u, v) = (rng.uniform(1e-300, 1.0), rng.uniform(0.0, 1.0));
+    (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+}
+
+#[test]
+fn order_statistic_intervals_cover_the_true_quantile_95_percent_of_the_time() {
+    // Normal and log-normal (skewed) samples of 100 and 400; the true quantiles are known.
+    let z = |q: f64| -> f64 {
+        match q {
+            0.05 => -1.6448536269514722,
+            0.5 => 0.0,
+            _ => 1.6448536269514722,
+        }
+    };
+    let trials = 3000;
+    let mut rng = TestRng(17);
+    for n in [100u64, 400] {
+        for q in [0.05, 0.5, 0.95] {
+            let (r, s) = quantile_ci_ranks(n, q);
+            let (r, s) = (r.unwrap(), s.unwrap());
+            // The exact coverage of [X(r), X(s)]: P(r <= B <= s - 1), B ~ Binomial(n, q).
+            let exact = binom_cdf(s as i64 - 1, n, q) - binom_cdf(r as i64 - 1, n, q);
+            assert!(exact >= 0.95, "n {n} q {q}: coverage {exact} below 95 %");
+            // Equal tails: neither side may be widened by one rank and keep its tail under 2.5 %.
+            assert!(
+                binom_cdf(r as i64, n, q) > 0.025,
+                "n {n} q {q}: lower rank too low"
+            );
+            assert!(
+                1.0 - binom_cdf(s as i64 - 2, n, q) > 0.025,
+                "n {n} q {q}: upper too high"
+            );
+            for skewed in [false, true] {
+                let truth = if skewed { z(q).exp() } else { z(q) };
+                let mut hits = 0;
+                for _ in 0..trials {
+                    let mut x: Vec<f64> = (0..n)
+                        .map(|_| {
+                            let v = normal(&mut rng);
+                            if skewed { v.exp() } else { v }
+                        })
+                        .collect();
+                    x.sort_by(f64::total_cmp);
+                    if x[r as usize - 1] <= truth && truth <= x[s as usize - 1] {
+                        hits += 1;
+                    }
+                }
+                let got = hits as f64 / trials as f64;
+                let sigma = (exact * (1.0 - exact) / trials as f64).sqrt();
+                assert!(
+                    (got - exact).abs() < 4.0 * sigma,
+                    "n {n} q {q} skewed {skewed}: covered {got}, expected {exact} ± {sigma}"
+                );
+            }
+        }
+    }
+    // Too few samples bound no side of an extreme quantile: 20 samples cannot bound p05 from below.
+    assert_eq!(quantile_ci_ranks(20, 0.05).0, None);
+}
+
+#[test]
+fn the_summary_writes_budgets_and_quantile_intervals_from_the_runs() {
+    let m = manifest(
+        r#"name = "budget"
+seed = 9
+samples = 300
+[[scenario]]
+maneuver = "nmc"
+size_km = 5
+impulses = 16
+altitude_km = 500
+dv_budget_mps = [0.9, 1.1]
+[scenario.dispersion]
+initial_position_m = 10.0
+nav_position_m = 5.0
+burn_magnitude = 0.01
+"#,
+    );
+    let out = tmpdir("budget");
+    run_into(&m, &out, 2, Shard::WHOLE, false);
+    let runs = Dataset::new(&out).read_runs().unwrap();
+    let summary = rpod::analysis::table::read_parquet(&out.join("summary.parquet")).unwrap();
+    let dv = column_f64(&runs, "dv_total_mps");
+    let col = |c: &str| column_f64(&summary, c);
+    for (cell, budget) in [0.9, 1.1].into_iter().enumerate() {
+        let mut x: Vec<f64> = dv[cell * 300..(cell + 1) * 300].to_vec();
+        let k = x.iter().filter(|v| **v > budget).count() as u64;
+        assert!(
+            k > 10 && k < 290,
+            "budget {budget}: {k} over, a test that could not fail"
+        );
+        assert_close(
+            col("p_over_budget")[cell],
+            k as f64 / 300.0,
+            1e-15,
+            "p_over_budget",
+        );
+        let (lo, hi) = clopper_pearson(k, 300).unwrap();
+        assert_close(col("p_over_budget_ci95_low")[cell], lo, 1e-15, "CP low");
+        assert_close(col("p_over_budget_ci95_high")[cell], hi, 1e-15, "CP high");
+        x.sort_by(f64::total_cmp);
+        for (q, name) in [(0.05, "dv_p05"), (0.5, "dv_p50"), (0.95, "dv_p95")] {
+            let (r, s) = quantile_ci_ranks(300, q);
+            let (lo, hi) = (x[r.unwrap() as usize - 1], x[s.unwrap() as usize - 1]);
+            assert_eq!(col(&format!("{name}_ci95_low_mps"))[cell], lo, "{name} low");
+            assert_eq!(
+                col(&format!("{name}_ci95_high_mps"))[cell],
+                hi,
+                "{name} high"
+            );
+            let p = col(&format!("{name}_mps"))[cell];
+            assert!(lo <= p && p <= hi, "{name} = {p} within [{lo}, {hi}]");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
