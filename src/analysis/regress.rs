@@ -2,7 +2,9 @@
 //!
 //! Per cell: Welch's test on the mean Δv, the Brown–Forsythe test on its spread (Welch on the absolute
 //! deviations from the median, robust to skewed Δv), Welch on the mean miss, and a two-proportion test
-//! on the failure rate. All p values are adjusted together by Holm's method; a change is a finding only
+//! on the failure rate; where the summaries have them, a z test on the 95th percentile of Δv with
+//! standard errors from its order-statistic intervals, and a two-proportion test on the share over
+//! budget. All p values are adjusted together by Holm's method; a change is a finding only
 //! when it is both significant and larger than its practical tolerance. Cells of single deterministic
 //! runs compare by the tolerance alone. Per trend: a change of exponent beyond the combined 95 %
 //! intervals and beyond the exponent tolerance; a crossover size that appears, vanishes or moves.
@@ -128,6 +130,10 @@ struct CellStats {
     /// The absolute deviations of Δv from the cell's median (Brown–Forsythe).
     dv_absdev: Moment,
     miss: Moment,
+    /// The 95th percentile of Δv with its order-statistic 95 % interval.
+    dv_p95: Option<(f64, f64, f64)>,
+    /// The share of flown runs over the cell's budget.
+    p_over_budget: Option<f64>,
 }
 
 impl CellStats {
@@ -148,6 +154,12 @@ impl CellStats {
         let dv = moment("dv_mean_mps", "dv_std_mps")?;
         let absdev = moment("dv_absdev_mean_mps", "dv_absdev_std_mps")?;
         let miss = moment("miss_mean_m", "miss_std_m")?;
+        let p95 = (
+            g("dv_p95_mps")?,
+            g("dv_p95_ci95_low_mps")?,
+            g("dv_p95_ci95_high_mps")?,
+        );
+        let over = g("p_over_budget")?;
         Ok((0..df.height())
             .map(|i| CellStats {
                 maneuver: maneuver[i].clone(),
@@ -159,6 +171,11 @@ impl CellStats {
                 dv: dv[i],
                 dv_absdev: absdev[i],
                 miss: miss[i],
+                dv_p95: match (p95.0[i], p95.1[i], p95.2[i]) {
+                    (Some(v), Some(lo), Some(hi)) => Some((v, lo, hi)),
+                    _ => None,
+                },
+                p_over_budget: over[i],
             })
             .collect())
     }
@@ -239,6 +256,61 @@ fn compare_failures(
     })
 }
 
+/// The test of the cells' 95th percentiles of Δv: a z test whose standard errors come from the
+/// order-statistic 95 % intervals (half their width over 1.96), so that a tail that moves while the
+/// mean holds is found. Where either cell has no interval (too few runs), no test.
+fn compare_p95(scope: &str, b: &CellStats, c: &CellStats, tol: &Tolerances) -> Option<Candidate> {
+    let ((bv, bl, bh), (cv, cl, ch)) = (b.dv_p95?, c.dv_p95?);
+    let se = (((bh - bl) / 3.92).powi(2) + ((ch - cl) / 3.92).powi(2)).sqrt();
+    let unit = Normal::new(0.0, 1.0).expect("unit normal");
+    let p = if se > 0.0 {
+        2.0 * unit.cdf(-((cv - bv) / se).abs())
+    } else if bv == cv {
+        1.0
+    } else {
+        0.0
+    };
+    let change = rel(bv, cv, 1e-9);
+    Some(Candidate {
+        scope: scope.to_string(),
+        metric: "dv_p95_mps",
+        baseline: bv,
+        candidate: cv,
+        change,
+        p,
+        matters: change.abs() > tol.mean,
+    })
+}
+
+/// The two-proportion test of the cells' shares over budget.
+fn compare_budget(
+    scope: &str,
+    b: &CellStats,
+    c: &CellStats,
+    tol: &Tolerances,
+) -> Option<Candidate> {
+    let (ra, rb, na, nb) = (b.p_over_budget?, c.p_over_budget?, b.n_ok, c.n_ok);
+    let pooled = (ra * na + rb * nb) / (na + nb);
+    let se = (pooled * (1.0 - pooled) * (1.0 / na + 1.0 / nb)).sqrt();
+    let unit = Normal::new(0.0, 1.0).expect("unit normal");
+    let p = if se > 0.0 {
+        2.0 * unit.cdf(-((rb - ra) / se).abs())
+    } else if ra == rb {
+        1.0
+    } else {
+        0.0
+    };
+    Some(Candidate {
+        scope: scope.to_string(),
+        metric: "p_over_budget",
+        baseline: ra,
+        candidate: rb,
+        change: rb - ra,
+        p,
+        matters: (rb - ra).abs() > tol.failure_rate,
+    })
+}
+
 /// The tests of one cell: mean Δv, its spread (where both cells have several runs), mean miss and
 /// failure rate.
 fn cell_tests(i: usize, b: &CellStats, c: &CellStats, tol: &Tolerances) -> Vec<Candidate> {
@@ -272,6 +344,8 @@ fn cell_tests(i: usize, b: &CellStats, c: &CellStats, tol: &Tolerances) -> Vec<C
         1e-3,
     ));
     out.extend(compare_failures(&scope, b, c, tol));
+    out.extend(compare_p95(&scope, b, c, tol));
+    out.extend(compare_budget(&scope, b, c, tol));
     out
 }
 

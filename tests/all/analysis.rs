@@ -72,6 +72,12 @@ fn regress_false_alarm_rate_is_within_alpha_and_real_changes_are_found() {
         "tripled burn error found: {:?}",
         o.findings
     );
+    // The tail moves with it: the 95th percentile's test, from its order-statistic intervals.
+    assert!(
+        o.findings.iter().any(|f| f.metric == "dv_p95_mps"),
+        "tripled burn error moves the 95th percentile: {:?}",
+        o.findings
+    );
     let shifted = small(7, 2100.0, 0.0067, "alt");
     let o = regress::compare(
         &regress::load(&base).unwrap(),
