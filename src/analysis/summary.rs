@@ -447,7 +447,7 @@ pub fn print_table(df: &DataFrame) -> Result<()> {
 }
 
 /// The summary table's columns after the cell's orbit.
-const TABLE_TAIL: [&str; 20] = [
+const TABLE_TAIL: [&str; 22] = [
     "size_km",
     "start_x_km",
     "start_y_km",
@@ -463,6 +463,8 @@ const TABLE_TAIL: [&str; 20] = [
     "dv_p05_mps",
     "dv_p50_mps",
     "dv_p95_mps",
+    "dv_budget_mps",
+    "p_over_budget",
     "dv_ideal_mean_mps",
     "dv_mismatch_mean_mps",
     "miss_mean_m",
@@ -514,6 +516,7 @@ pub fn print_cells(m: &Manifest, cells: &DataFrame) -> Result<()> {
             "revolutions",
             "burn_magnitude",
             "nav_position_m",
+            "dv_budget_mps",
             "drawn",
         ],
         40,
