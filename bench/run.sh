@@ -114,10 +114,10 @@ e2e() { # manifest threads|default [pin] -> "runs/s legs/s MiB"; pin: run on cor
   read -r r l m < <(e2e bench/j2-fixed.toml default)
   echo "| j2, one target shared by the runs (bench/j2-fixed.toml) | $r | $l | $m |"
   echo
-  echo "## Guidance models end to end: bench/guidance.toml (150 000 dispersed NMC runs, 2.55 M legs)"
+  echo "## Guidance models end to end: bench/guidance.toml (150 003 dispersed NMC runs, 2.55 M legs)"
   echo
-  echo "The same runs guided by each model, about inclined targets of drawn altitude (the Kepler truth for"
-  echo "every model). Under J2 the runs are a tenth as many (bench/guidance.toml with samples = 5000)."
+  echo "The same runs guided by each model about inclined targets at 400, 800 and 1200 km (the Kepler truth"
+  echo "for every model). Under J2 the runs are a tenth as many (samples = 1667)."
   echo
   echo "| truth | guidance | runs/s | M legs/s | against CW | peak MiB |"
   echo "|---|---|---|---|---|---|"
@@ -125,11 +125,19 @@ e2e() { # manifest threads|default [pin] -> "runs/s legs/s MiB"; pin: run on cor
     base=""
     for g in cw ss ya exact; do
       sed "s/guidance = \"cw\"/guidance = \"$g\"/; s/truth = \"two-body\"/truth = \"$truth\"/" bench/guidance.toml > "$work/guidance.toml"
-      [[ $truth == j2 ]] && sed -i 's/samples = 50000/samples = 5000/' "$work/guidance.toml"
+      [[ $truth == j2 ]] && sed -i 's/samples = 16667/samples = 1667/' "$work/guidance.toml"
       read -r r l m < <(e2e "$work/guidance.toml" default)
       [[ -z $base ]] && base=$l
       echo "| $truth | $g | $r | $l | $(calc "round($base / $l, 2)")x slower | $m |"
     done
+  done
+  # The seed study's world: a circular equatorial target, where CW flies in closed form.
+  base=""
+  for g in cw exact; do
+    sed "s/guidance = \"cw\"/guidance = \"$g\"/; s/inclination_deg = 51.6/inclination_deg = 0.0/" bench/guidance.toml > "$work/guidance.toml"
+    read -r r l m < <(e2e "$work/guidance.toml" default)
+    [[ -z $base ]] && base=$l
+    echo "| two-body, circular equatorial target | $g | $r | $l | $(calc "round($base / $l, 2)")x slower | $m |"
   done
   echo
   echo "## Memory against sweep size (bench/scale.toml, the default threads)"

@@ -82,12 +82,17 @@ impl Guidance for CwGuidance {
 pub struct LinearGuidance<M: LinearModel> {
     model: M,
     last: Option<(f64, HillStm)>,
+    memo: M::Memo,
 }
 
 impl<M: LinearModel> LinearGuidance<M> {
     /// Guidance by `model`.
     pub fn new(model: M) -> Self {
-        LinearGuidance { model, last: None }
+        LinearGuidance {
+            model,
+            last: None,
+            memo: M::Memo::default(),
+        }
     }
 }
 
@@ -109,7 +114,7 @@ impl<M: LinearModel> Guidance for LinearGuidance<M> {
                 _ => &self.last.insert((dt_s, self.model.stm(t_s, dt_s))).1,
             }
         } else {
-            &self.model.stm(t_s, dt_s)
+            &self.model.stm_memo(t_s, dt_s, &mut self.memo)
         };
         linear::target_velocity(stm, n, dt_s, rho_km, aim_km).map_err(failure(leg))
     }

@@ -245,6 +245,7 @@ pub struct Linear<M: LinearModel = Cw> {
     state: HillState,
     t_s: f64,
     cached: Option<(f64, HillStm)>,
+    memo: M::Memo,
 }
 
 impl Linear<Cw> {
@@ -262,6 +263,7 @@ impl<M: LinearModel> Linear<M> {
             state: HillState::default(),
             t_s: 0.0,
             cached: None,
+            memo: M::Memo::default(),
         }
     }
 }
@@ -270,6 +272,7 @@ impl<M: LinearModel> Truth for Linear<M> {
     fn reset(&mut self, initial: HillState) {
         self.state = initial;
         self.t_s = 0.0;
+        self.memo = M::Memo::default();
     }
 
     fn coast_to(&mut self, t_s: f64, _leg: usize) -> Result<(), Failure> {
@@ -282,7 +285,10 @@ impl<M: LinearModel> Truth for Linear<M> {
             };
             self.state = stm.propagate(&self.state);
         } else {
-            self.state = self.model.stm(self.t_s, dt).propagate(&self.state);
+            self.state = self
+                .model
+                .stm_memo(self.t_s, dt, &mut self.memo)
+                .propagate(&self.state);
         }
         self.t_s = t_s;
         Ok(())
@@ -319,6 +325,9 @@ pub struct Kepler {
     chaser: InertialState,
     t_s: f64,
     floor_km: f64,
+    /// The target at the end of the leg exact guidance last aimed through, which the coast to that
+    /// time reuses.
+    ahead: std::cell::Cell<Option<(f64, InertialState)>>,
 }
 
 impl Kepler {
@@ -329,6 +338,7 @@ impl Kepler {
             target: target0,
             chaser: target0,
             t_s: 0.0,
+            ahead: std::cell::Cell::new(None),
             floor_km: R_EARTH_KM,
         }
     }
@@ -338,6 +348,7 @@ impl Truth for Kepler {
     fn reset(&mut self, initial: HillState) {
         self.t_s = 0.0;
         self.target = self.target0;
+        self.ahead.set(None);
         self.chaser = HillFrame::of_target(self.target0).to_inertial(&initial);
     }
 
@@ -346,8 +357,12 @@ impl Truth for Kepler {
         self.chaser = kepler::coast(MU_EARTH_KM3_S2, &self.chaser, dt, None, self.floor_km)
             .map_err(|e| Failure::of_coast(e, leg))?;
         // From t = 0 each time, so that the target's errors do not add up leg by leg.
-        self.target = kepler::propagate(MU_EARTH_KM3_S2, &self.target0, t_s)
-            .map_err(|error| Failure::Propagation { leg, error })?;
+        self.target = match self.ahead.take() {
+            // The plan's burn times and the leg lengths aimed over agree to rounding.
+            Some((t, target)) if (t - t_s).abs() <= 1e-12 * t_s.abs() => target,
+            _ => kepler::propagate(MU_EARTH_KM3_S2, &self.target0, t_s)
+                .map_err(|error| Failure::Propagation { leg, error })?,
+        };
         self.t_s = t_s;
         Ok(())
     }
@@ -367,8 +382,10 @@ impl Truth for Kepler {
         dt_s: f64,
         leg: usize,
     ) -> Result<Vec3, Failure> {
-        let then = kepler::propagate(MU_EARTH_KM3_S2, &self.target0, self.t_s + dt_s)
+        let t_then = self.t_s + dt_s;
+        let then = kepler::propagate(MU_EARTH_KM3_S2, &self.target0, t_then)
             .map_err(|error| Failure::Propagation { leg, error })?;
+        self.ahead.set(Some((t_then, then)));
         let r2 = HillFrame::of_target(then)
             .to_inertial(&HillState::new(aim_km, Vec3::ZERO))
             .r_km;

@@ -11,6 +11,13 @@ use super::vec3::{Mat3, Vec3};
 pub trait LinearModel: Copy {
     /// Whether the matrix depends on `dt_s` alone (then legs of equal length share one).
     const TIME_INVARIANT: bool;
+    /// What one matrix leaves for the next one to start from (YA: the target's anomaly at the end).
+    type Memo: Copy + Default;
+    /// [`LinearModel::stm`], starting from what the last matrix left in `memo` and leaving its own.
+    fn stm_memo(&self, t0_s: f64, dt_s: f64, memo: &mut Self::Memo) -> HillStm {
+        let _ = memo;
+        self.stm(t0_s, dt_s)
+    }
     /// The mean motion the model's singularity test scales by (rad/s).
     fn mean_motion_rad_s(&self) -> f64;
     /// The state-transition matrix from `t0_s` over `dt_s`.
@@ -37,6 +44,7 @@ pub struct Cw {
 
 impl LinearModel for Cw {
     const TIME_INVARIANT: bool = true;
+    type Memo = ();
     fn mean_motion_rad_s(&self) -> f64 {
         self.n_rad_s
     }
@@ -90,6 +98,7 @@ impl Ss {
 
 impl LinearModel for Ss {
     const TIME_INVARIANT: bool = true;
+    type Memo = ();
     fn mean_motion_rad_s(&self) -> f64 {
         self.n_rad_s
     }
@@ -127,18 +136,32 @@ impl LinearModel for Ss {
     }
 }
 
-/// The true anomaly at mean anomaly `m_rad` on an orbit of eccentricity `e` (Kepler's equation by
-/// Newton's method, to 1e-15 rad in the eccentric anomaly).
-pub fn true_anomaly(e: f64, m_rad: f64) -> f64 {
-    let mut big_e = m_rad + e * m_rad.sin();
+/// The eccentric anomaly at mean anomaly `m_rad` (reduced to [−π, π)) on an orbit of eccentricity
+/// `e`, by Newton's method from `guess` (in the same range), to 1e-14 rad; with its sine and cosine.
+fn eccentric_anomaly(e: f64, m_rad: f64, guess: f64) -> (f64, f64, f64) {
+    let mut big_e = guess;
+    let (mut s, mut c) = libm::sincos(big_e);
     for _ in 0..50 {
-        let (s, c) = libm::sincos(big_e);
         let step = (big_e - e * s - m_rad) / (1.0 - e * c);
         big_e -= step;
-        if step.abs() < 1e-15 {
+        (s, c) = libm::sincos(big_e);
+        if step.abs() < 1e-14 {
             break;
         }
     }
+    (big_e, s, c)
+}
+
+/// `m` reduced to [−π, π).
+fn reduce(m: f64) -> f64 {
+    m - std::f64::consts::TAU * ((m + std::f64::consts::PI) / std::f64::consts::TAU).floor()
+}
+
+/// The true anomaly at mean anomaly `m_rad` on an orbit of eccentricity `e` (Kepler's equation by
+/// Newton's method), in [−π, π].
+pub fn true_anomaly(e: f64, m_rad: f64) -> f64 {
+    let m = reduce(m_rad);
+    let (big_e, _, _) = eccentric_anomaly(e, m, m + e * m.sin());
     let (s, c) = libm::sincos(big_e / 2.0);
     2.0 * ((1.0 + e).sqrt() * s).atan2((1.0 - e).sqrt() * c)
 }
@@ -183,18 +206,44 @@ impl Ya {
         true_anomaly(self.e, self.m0_rad + self.n_rad_s * t_s)
     }
 
-    /// The in-plane matrix over [θ0, θ] in YA's own axes (x along-track, z = −radial), state
-    /// [x, z, ẋ, ż], and the cross-track one over the same span, state [y, ẏ].
-    fn blocks(&self, theta0: f64, theta: f64, dt_s: f64) -> ([[f64; 4]; 4], [[f64; 2]; 2]) {
+    /// The sine and cosine of the target's true anomaly at `t_s`, and its eccentric anomaly there
+    /// (with its mean anomaly reduced to [−π, π)), Newton's method started from `from`: the
+    /// eccentric anomaly at an earlier time `t_from` (or, without one, the usual first guess).
+    fn anomaly_trig(&self, t_s: f64, from: Option<(f64, f64)>) -> ((f64, f64), f64) {
+        let e = self.e;
+        let m = reduce(self.m0_rad + self.n_rad_s * t_s);
+        let guess = match from {
+            // Near enough for the predictor to beat the usual guess (and keep Newton's method
+            // in its basin at high eccentricity).
+            Some((t0, e0)) if (self.n_rad_s * (t_s - t0)).abs() < 0.5 => {
+                let m0 = reduce(self.m0_rad + self.n_rad_s * t0);
+                // A step of Newton's method from E0 along dM, kept on m's branch.
+                let dm = self.n_rad_s * (t_s - t0);
+                e0 + dm / (1.0 - e * e0.cos()) + (m - m0 - dm)
+            }
+            _ => m + e * m.sin(),
+        };
+        let (big_e, se, ce) = eccentric_anomaly(e, m, guess);
+        let den = 1.0 - e * ce;
+        (((1.0 - e * e).sqrt() * se / den, (ce - e) / den), big_e)
+    }
+
+    /// The in-plane matrix over [θ0, θ] (given as their sines and cosines) in YA's own axes
+    /// (x along-track, z = −radial), state [x, z, ẋ, ż], and the cross-track one over the same span,
+    /// state [y, ẏ].
+    fn blocks(
+        &self,
+        (s0n, c0n): (f64, f64),
+        (sn, cn): (f64, f64),
+        dt_s: f64,
+    ) -> ([[f64; 4]; 4], [[f64; 2]; 2]) {
         let e = self.e;
         let k2 = self.k2;
-        let (s0n, c0n) = libm::sincos(theta0);
         let rho0 = 1.0 + e * c0n;
         let (s0, c0) = (rho0 * s0n, rho0 * c0n);
-        let (sn, cn) = libm::sincos(theta);
         let rho = 1.0 + e * cn;
         let (s, c) = (rho * sn, rho * cn);
-        let (s2, c2) = libm::sincos(2.0 * theta);
+        let (s2, c2) = (2.0 * sn * cn, cn * cn - sn * sn);
         let s_pr = cn + e * c2;
         let c_pr = -(sn + e * s2);
         let j = k2 * dt_s;
@@ -254,7 +303,7 @@ impl Ya {
         }
         let inplane = mul4(&back, &pm);
         // Cross-track: ỹ'' + ỹ = 0 in the transformed coordinates.
-        let (sd, cd) = libm::sincos(theta - theta0);
+        let (sd, cd) = (sn * c0n - cn * s0n, cn * c0n + sn * s0n);
         let to_z = [[rho0, 0.0], [-e * s0n, 1.0 / (k2 * rho0)]];
         let rot = [[cd, sd], [-sd, cd]];
         let back_z = [[1.0 / rho, 0.0], [k2 * e * sn, k2 * rho]];
@@ -288,16 +337,33 @@ fn mul2(a: &[[f64; 2]; 2], b: &[[f64; 2]; 2]) -> [[f64; 2]; 2] {
 
 impl LinearModel for Ya {
     const TIME_INVARIANT: bool = false;
+    /// The time and eccentric anomaly the last matrix ended at.
+    type Memo = Option<(f64, f64)>;
     fn mean_motion_rad_s(&self) -> f64 {
         self.n_rad_s
     }
 
     fn stm(&self, t0_s: f64, dt_s: f64) -> HillStm {
-        // Only trigonometric functions of the anomalies enter (the secular part is in k² dt), so
-        // they need no unwrapping.
-        let theta0 = self.anomaly_at(t0_s);
-        let theta = self.anomaly_at(t0_s + dt_s);
-        let (l, z) = self.blocks(theta0, theta, dt_s);
+        self.stm_memo(t0_s, dt_s, &mut None)
+    }
+
+    /// Only the anomalies' sines and cosines enter (the secular part is in k² dt), so they need no
+    /// unwrapping; a leg that starts where the last one ended starts from its anomaly, and each
+    /// anomaly's Kepler solve from the one before it.
+    fn stm_memo(&self, t0_s: f64, dt_s: f64, memo: &mut Self::Memo) -> HillStm {
+        let (trig0, e0) = match *memo {
+            Some((t, big_e)) if t == t0_s => {
+                let (se, ce) = libm::sincos(big_e);
+                let den = 1.0 - self.e * ce;
+                let e = self.e;
+                (((1.0 - e * e).sqrt() * se / den, (ce - e) / den), big_e)
+            }
+            _ => self.anomaly_trig(t0_s, None),
+        };
+        let t1 = t0_s + dt_s;
+        let (trig1, e1) = self.anomaly_trig(t1, Some((t0_s, e0)));
+        *memo = Some((t1, e1));
+        let (l, z) = self.blocks(trig0, trig1, dt_s);
         // YA's axes [x along, z = −radial] to Hill's [x radial, y along]: Hill x = −z_L, y = x_L.
         let (idx, sign) = ([1usize, 0usize], [-1.0, 1.0]);
         let at = |hi: usize, hj: usize| {

@@ -272,13 +272,19 @@ fn figures_are_written_as_png_and_svg() {
         "fig2-dv-vs-size",
         "mc-bands",
         "dv-histograms",
+        "mc-convergence",
         "mismatch-power-law",
     ] {
         let png = std::fs::read(dir.join("plots").join(format!("{stem}.png"))).unwrap();
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{stem}.png is a PNG");
         let svg = std::fs::read_to_string(dir.join("plots").join(format!("{stem}.svg"))).unwrap();
+        let axis = match stem {
+            "dv-histograms" => "runs",
+            "mc-convergence" => "mean total Δv (m/s)",
+            _ => "size (km)",
+        };
         assert!(
-            svg.contains("<svg") && svg.contains("size (km)") || stem == "dv-histograms",
+            svg.contains("<svg") && svg.contains(axis),
             "{stem}.svg has its axis label"
         );
     }

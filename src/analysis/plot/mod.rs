@@ -1,5 +1,6 @@
 //! Figures of a dataset: the seed paper's Figures 2–4, the mismatch cost with its fitted power laws
-//! ([`figures`]), and for Monte Carlo datasets the Δv bands and histograms ([`monte_carlo`]).
+//! ([`figures`]), and for Monte Carlo datasets the Δv bands, histograms and running means
+//! ([`monte_carlo`]).
 //!
 //! Each figure is one function over the summary's cells, read once into one [`Cell`] a row; cells
 //! that share everything but maneuver, size and burns (a group) draw into one figure.
@@ -223,6 +224,7 @@ pub fn plot_dataset(ds: &Dataset, summary: &DataFrame, trends: &[Trend]) -> Resu
     if n_max >= 10.0 {
         written.extend(monte_carlo::bands(ds)?);
         written.extend(monte_carlo::histograms(ds, &cells)?);
+        written.extend(monte_carlo::convergence(ds, &cells)?);
     }
     Ok(written)
 }

@@ -1,5 +1,6 @@
 //! The figures of a Monte Carlo dataset, read from its runs: Δv bands (p05–p95) and medians against
-//! size, and Δv histograms of a few cells.
+//! size, Δv histograms of a few cells, and the running mean of a few cells with its interval against
+//! the sample count.
 
 use super::{Band, Cell, Line, Panel, save};
 use crate::analysis::table::{f64s, strings};
@@ -152,40 +153,53 @@ fn histogram_title(c: &Cell) -> String {
     )
 }
 
-/// Histograms of Δv of up to 12 cells with 30 runs or more, spread over the dataset.
-pub(super) fn histograms(ds: &Dataset, cells: &[Cell]) -> Result<Vec<PathBuf>> {
+/// Up to `most` cells of `min_runs` ok runs or more, spread over the dataset, with their titles.
+fn spread_cells(cells: &[Cell], min_runs: f64, most: usize) -> Vec<(u32, String)> {
     let candidates: Vec<(u32, String)> = cells
         .iter()
-        .filter(|c| c.n_ok.unwrap_or(0.0) >= 30.0)
+        .filter(|c| c.n_ok.unwrap_or(0.0) >= min_runs)
         .map(|c| (c.id.unwrap_or(0.0) as u32, histogram_title(c)))
         .collect();
     if candidates.is_empty() {
-        return Ok(vec![]);
+        return vec![];
     }
-    let step = candidates.len().div_ceil(12);
-    let chosen: Vec<&(u32, String)> = candidates.iter().step_by(step).take(12).collect();
-    let (lo_id, hi_id) = (
-        chosen.first().map(|c| c.0).unwrap_or(0),
-        chosen.last().map(|c| c.0).unwrap_or(0),
-    );
+    let step = candidates.len().div_ceil(most);
+    candidates.into_iter().step_by(step).take(most).collect()
+}
+
+/// The ok runs' Δv of each of `chosen`, in sample order.
+fn dv_of_cells(ds: &Dataset, chosen: &[(u32, String)]) -> Result<Vec<Vec<f64>>> {
+    let Some(pick) = chosen
+        .iter()
+        .map(|(id, _)| col("cell").eq(lit(*id)))
+        .reduce(|a, b| a.or(b))
+    else {
+        return Ok(vec![]);
+    };
     let runs = ds
         .scan_runs()?
-        .filter(col("status").eq(lit(Status::Ok.as_str())))
-        .filter(
-            col("cell")
-                .gt_eq(lit(lo_id))
-                .and(col("cell").lt_eq(lit(hi_id))),
-        )
-        .select([col("cell"), col("dv_total_mps")])
+        .filter(col("status").eq(lit(Status::Ok.as_str())).and(pick))
+        .select([col("cell"), col("sample"), col("dv_total_mps")])
+        .sort(["cell", "sample"], Default::default())
         .collect()?;
     let cell_col = f64s(&runs, "cell")?;
     let dv = f64s(&runs, "dv_total_mps")?;
+    Ok(chosen
+        .iter()
+        .map(|(id, _)| {
+            (0..dv.len())
+                .filter(|&i| cell_col[i] == Some(*id as f64))
+                .filter_map(|i| dv[i])
+                .collect()
+        })
+        .collect())
+}
+
+/// Histograms of Δv of up to 12 cells with 30 runs or more, spread over the dataset.
+pub(super) fn histograms(ds: &Dataset, cells: &[Cell]) -> Result<Vec<PathBuf>> {
+    let chosen = spread_cells(cells, 30.0, 12);
     let mut panels = Vec::new();
-    for (id, title) in chosen {
-        let v: Vec<f64> = (0..dv.len())
-            .filter(|&i| cell_col[i] == Some(*id as f64))
-            .filter_map(|i| dv[i])
-            .collect();
+    for ((_, title), v) in chosen.iter().zip(dv_of_cells(ds, &chosen)?) {
         if !v.is_empty() {
             panels.push(histogram(&v, title));
         }
@@ -226,4 +240,75 @@ fn histogram(v: &[f64], title: &str) -> Panel {
             .collect(),
         ..Default::default()
     }
+}
+
+/// The running mean of Δv of up to 6 cells with 100 runs or more against the sample count, with its
+/// 95 % interval (mean ± 1.96 s/√n), from the tenth run on; the points log-spaced in n.
+pub(super) fn convergence(ds: &Dataset, cells: &[Cell]) -> Result<Vec<PathBuf>> {
+    let chosen = spread_cells(cells, 100.0, 6);
+    let mut panels = Vec::new();
+    for ((_, title), v) in chosen.iter().zip(dv_of_cells(ds, &chosen)?) {
+        let curve = running_mean(&v, 10, 200);
+        if curve.is_empty() {
+            continue;
+        }
+        let last = curve.last().map(|p| p.1).unwrap_or(0.0);
+        panels.push(Panel {
+            title: title.clone(),
+            x_label: "runs".into(),
+            y_label: "mean total Δv (m/s)".into(),
+            log_x: true,
+            lines: vec![
+                Line {
+                    label: Some("running mean".into()),
+                    points: curve.iter().map(|p| (p.0, p.1)).collect(),
+                    ..Default::default()
+                },
+                Line {
+                    label: Some("final mean".into()),
+                    color: 1,
+                    dashed: true,
+                    points: vec![(curve[0].0, last), (curve[curve.len() - 1].0, last)],
+                    ..Default::default()
+                },
+            ],
+            bands: vec![Band {
+                color: 0,
+                points: curve.iter().map(|p| (p.0, p.2, p.3)).collect(),
+            }],
+            ..Default::default()
+        });
+    }
+    if panels.is_empty() {
+        return Ok(vec![]);
+    }
+    save(
+        &ds.plots_dir().join("mc-convergence"),
+        "Monte Carlo: running mean of total Δv and its 95 % interval",
+        &panels,
+        3,
+    )
+}
+
+/// (n, mean, low, high) of the first n values for about `points` log-spaced n from `first` to all.
+fn running_mean(v: &[f64], first: usize, points: usize) -> Vec<(f64, f64, f64, f64)> {
+    if v.len() < first.max(2) {
+        return vec![];
+    }
+    let ratio = (v.len() as f64 / first as f64).powf(1.0 / points as f64);
+    let (mut out, mut next) = (Vec::new(), first as f64);
+    // Welford's update: the running variance without cancellation.
+    let (mut mean, mut m2) = (0.0, 0.0);
+    for (i, x) in v.iter().enumerate() {
+        let n = (i + 1) as f64;
+        let d = x - mean;
+        mean += d / n;
+        m2 += d * (x - mean);
+        if n >= next || i + 1 == v.len() {
+            let half = 1.96 * (m2 / (n - 1.0)).sqrt() / n.sqrt();
+            out.push((n, mean, mean - half, mean + half));
+            next = (next * ratio).max(n + 1.0);
+        }
+    }
+    out
 }
