@@ -13,7 +13,10 @@ use std::collections::BTreeSet;
 use std::fs;
 use std::path::{Path, PathBuf};
 
+mod layout;
 mod part;
+
+pub use layout::{Block, Layout};
 
 /// Runs per part file (and per row group).
 pub const CHUNK_RUNS: u64 = 8192;
@@ -215,6 +218,22 @@ impl Dataset {
             })
             .collect::<PolarsResult<Vec<_>>>()?;
         Ok(concat(frames, UnionArgs::default())?)
+    }
+
+    /// The `ok` runs' `dv_total_mps` of part `chunk`, in run order.
+    pub fn read_ok_dv(&self, chunk: u64) -> Result<Vec<f64>> {
+        let p = self.part_path(chunk);
+        let df =
+            LazyFrame::scan_parquet(PlRefPath::try_from_path(&p)?, ScanArgsParquet::default())?
+                .filter(col("status").eq(lit(crate::record::Status::Ok.as_str())))
+                .select([col("dv_total_mps")])
+                .collect()?;
+        Ok(df
+            .column("dv_total_mps")?
+            .f64()?
+            .iter()
+            .map(|x| x.unwrap_or(f64::NAN))
+            .collect())
     }
 
     /// Every run, read whole (for tests and small datasets; queries should scan).

@@ -215,9 +215,10 @@ fn run_command(args: RunArgs) -> Result<ExitCode, Error> {
 fn print_report(report: &Report, out: &Path) {
     let secs = report.elapsed.as_secs_f64();
     eprintln!(
-        "rpod: {} runs ({} failed) of {} written to {} in {:.2} s ({:.0} runs/s, {:.2} M legs/s){}",
+        "rpod: {} runs ({} failed) of {}{} written to {} in {:.2} s ({:.0} runs/s, {:.2} M legs/s){}",
         report.runs_done,
         report.failed,
+        if report.runs_bounded { "at most " } else { "" },
         report.runs_total,
         out.display(),
         secs,
@@ -248,9 +249,9 @@ fn summarize(dir: &Path) -> Result<ExitCode, Error> {
     rpod::analysis::summary::print_table(&summary)?;
     rpod::analysis::trends::print_trends(&trends);
     if !complete {
-        let present = ds.present_chunks()?.len();
-        let all = rpod::dataset::chunk_count(m.run_count());
-        rpod::outln!("(partial dataset: {present} of {all} parts present)");
+        let layout = rpod::dataset::Layout::of(&m);
+        let c = rpod::sweep::stopping::completeness(&ds, &layout)?;
+        rpod::outln!("(partial dataset: {})", c.describe());
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -405,9 +406,14 @@ fn check(path: &Path) -> Result<ExitCode, Error> {
     );
     let df = rpod::analysis::summary::cells_frame(&m)?;
     rpod::outln!(
-        "{} scenarios, {} cells, {} runs",
+        "{} scenarios, {} cells, {}{} runs",
         m.scenarios.len(),
         m.cell_count(),
+        if m.scenarios.iter().any(|s| s.stopping.is_some()) {
+            "at most "
+        } else {
+            ""
+        },
         m.run_count()
     );
     rpod::analysis::summary::print_cells(&m, &df)?;

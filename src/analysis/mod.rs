@@ -7,7 +7,7 @@ pub mod summary;
 pub mod table;
 pub mod trends;
 
-use crate::dataset::{Dataset, chunk_count, write_atomic};
+use crate::dataset::{Dataset, Layout, write_atomic};
 use crate::error::Result;
 use crate::manifest::Manifest;
 
@@ -20,16 +20,23 @@ pub fn finalize(
     let summary = summary::write_summary(m, ds)?;
     let t = trends::trends(&summary)?;
     crate::dataset::write_frame(&ds.trends_path(), &mut trends::trends_frame(&t)?)?;
-    let present = ds.present_chunks()?;
-    let all = chunk_count(m.run_count());
-    let complete = (0..all).all(|c| present.contains(&c));
+    let layout = Layout::of(m);
+    let complete = crate::sweep::stopping::completeness(ds, &layout)?.complete();
     if complete {
+        let present = ds.present_chunks()?;
+        let runs: u64 = present
+            .iter()
+            .map(|c| {
+                let r = layout.chunk_range(*c);
+                r.end - r.start
+            })
+            .sum();
         write_atomic(
             &ds.complete_path(),
             format!(
                 "runs = {}\nparts = {}\nfingerprint = \"{}\"\n",
-                m.run_count(),
-                all,
+                runs,
+                present.len(),
                 m.fingerprint()
             )
             .as_bytes(),
@@ -40,8 +47,7 @@ pub fn finalize(
 
 /// When every part of the dataset is present: [`finalize`]. Returns whether it is complete.
 pub fn finalize_if_complete(m: &Manifest, ds: &Dataset) -> Result<bool> {
-    let present = ds.present_chunks()?;
-    if (0..chunk_count(m.run_count())).any(|c| !present.contains(&c)) {
+    if !crate::sweep::stopping::completeness(ds, &Layout::of(m))?.complete() {
         return Ok(false);
     }
     Ok(finalize(m, ds)?.2)

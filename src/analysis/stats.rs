@@ -2,28 +2,10 @@
 //! fits (by faer) with their confidence intervals, Clopper–Pearson intervals of a proportion and the
 //! distribution-free intervals of a quantile from order statistics.
 
-use statrs::distribution::{Beta, Binomial, ContinuousCDF, DiscreteCDF, Normal, StudentsT};
+use statrs::distribution::{Beta, Binomial, ContinuousCDF, DiscreteCDF, StudentsT};
 
-/// The two-sided (1 - alpha) quantile of Student's t with `dof` degrees of freedom.
-pub fn t_quantile(p: f64, dof: f64) -> f64 {
-    if !(dof > 0.0) {
-        return f64::NAN;
-    }
-    if dof > 1e7 {
-        return Normal::new(0.0, 1.0).expect("unit normal").inverse_cdf(p);
-    }
-    StudentsT::new(0.0, 1.0, dof)
-        .expect("valid t")
-        .inverse_cdf(p)
-}
-
-/// Half-width of the 95 % confidence interval of a mean from `n` samples of standard deviation `std`.
-pub fn mean_ci95(std: f64, n: f64) -> f64 {
-    if n < 2.0 {
-        return f64::NAN;
-    }
-    t_quantile(0.975, n - 1.0) * std / n.sqrt()
-}
+// Student-t quantiles and the mean's interval live with the stopping rule, which the sweep tests.
+pub use crate::sweep::stopping::{mean_ci95, t_quantile};
 
 /// The Clopper–Pearson (exact, equal-tailed) 95 % interval of a proportion from `k` successes in `n`
 /// trials: the Beta quantiles B(0.025; k, n − k + 1) and B(0.975; k + 1, n − k), 0 at k = 0 and 1 at

@@ -331,6 +331,18 @@ pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
         .map(|i| i + 1)
         .unwrap_or(out.width());
     out.insert_column(pos, Column::new("dv_mean_ci95_mps".into(), ci))?;
+    let layout = crate::dataset::Layout::of(m);
+    if layout.has_batches() {
+        let present = ds.present_chunks()?;
+        let progress = crate::sweep::stopping::progress(ds, &layout, &present, |_| true)?;
+        let converged: Vec<Option<bool>> = out
+            .column("cell")?
+            .u32()?
+            .iter()
+            .map(|c| progress.get(&(c? as u64)).map(|p| p.converged))
+            .collect();
+        out.insert_column(pos + 1, Column::new("converged".into(), converged))?;
+    }
     budget_columns(&mut out)?;
     Ok(out)
 }
@@ -447,7 +459,7 @@ pub fn print_table(df: &DataFrame) -> Result<()> {
 }
 
 /// The summary table's columns after the cell's orbit.
-const TABLE_TAIL: [&str; 22] = [
+const TABLE_TAIL: [&str; 23] = [
     "size_km",
     "start_x_km",
     "start_y_km",
@@ -460,6 +472,7 @@ const TABLE_TAIL: [&str; 22] = [
     "n_failed",
     "dv_mean_mps",
     "dv_mean_ci95_mps",
+    "converged",
     "dv_p05_mps",
     "dv_p50_mps",
     "dv_p95_mps",
@@ -480,18 +493,29 @@ pub fn print_cells(m: &Manifest, cells: &DataFrame) -> Result<()> {
             .iter()
             .map(|(p, n)| format!("{} ({n})", p.name()))
             .collect();
+        let samples = match &sc.stopping {
+            None => format!("{} samples", sc.samples),
+            Some(_) => format!("up to {} samples", sc.samples),
+        };
         crate::outln!(
-            "scenario {} (line {}): {} cells x {} samples; grid axes: {}",
+            "scenario {} (line {}): {} cells x {samples}; grid axes: {}",
             sc.index + 1,
             sc.line,
             sc.cell_count(),
-            sc.samples,
             if described.is_empty() {
                 "none".to_string()
             } else {
                 described.join(" x ")
             }
         );
+        if let Some(rule) = &sc.stopping {
+            crate::outln!(
+                "  stopping rule: {}: {} to {} runs a cell",
+                rule.describe(),
+                (2 * rule.batch).min(rule.max),
+                rule.max
+            );
+        }
         for p in Param::ALL {
             if let Some(crate::manifest::Spec::Drawn(d)) = &sc.specs[p.index()] {
                 crate::outln!("  drawn per run: {} ~ {d}", p.name());

@@ -9,6 +9,7 @@ mod cells;
 mod checks;
 mod param;
 mod parse;
+mod samples;
 
 pub use cells::{RunLocation, ScenarioSpan, spec_values};
 pub use param::{GRAVITY_TERMS, GUIDANCES, Kind, MANEUVERS, Param, TRUTHS};
@@ -137,13 +138,45 @@ pub enum Spec {
     Drawn(Draw),
 }
 
+/// `samples = { ci95_rel, batch, max }`: a cell runs `batch` samples at a time until, from its second
+/// batch on, the Student-t 95 % half-width of its mean Δv over its `ok` runs is within `ci95_rel` of
+/// that mean, or until it has `max` samples.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stopping {
+    /// The half-width asked for, as a fraction of the mean.
+    pub ci95_rel: f64,
+    /// Samples a batch (one part file each).
+    pub batch: u64,
+    /// Samples a cell at most.
+    pub max: u64,
+}
+
+impl Stopping {
+    /// Batches a cell has at most.
+    pub fn max_batches(&self) -> u64 {
+        self.max.div_ceil(self.batch)
+    }
+
+    /// The rule in words, for `rpod check`.
+    pub fn describe(&self) -> String {
+        format!(
+            "batches of {} until the mean Δv's 95 % interval is within {} % of it (tested from the second batch on) or {} runs",
+            self.batch,
+            self.ci95_rel * 100.0,
+            self.max
+        )
+    }
+}
+
 /// One `[[scenario]]`: its parameters and its cells' layout.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scenario {
     /// The scenario's position in the manifest.
     pub index: usize,
-    /// Runs a cell.
+    /// Runs a cell: with a stopping rule, the most it may have (the run numbers it reserves).
     pub samples: u64,
+    /// The stopping rule, where `samples` is one.
+    pub stopping: Option<Stopping>,
     /// Indexed by [`Param::index`]; `None` where the parameter does not apply to any of its maneuvers.
     pub specs: Vec<Option<Spec>>,
     /// The line of the scenario's header, for messages.
@@ -163,8 +196,10 @@ pub struct Manifest {
     pub description: Option<String>,
     /// The master seed.
     pub seed: u64,
-    /// The default runs a cell.
+    /// The default runs a cell (with a stopping rule, its `max`).
     pub samples: u64,
+    /// The default stopping rule.
+    pub stopping: Option<Stopping>,
     /// Write every burn's draws (navigation and execution errors) and Δv as list columns.
     pub record_burns: bool,
     /// The part files' compression.
@@ -244,7 +279,11 @@ impl Manifest {
             let _ = writeln!(s, "compression={}", self.compression.name());
         }
         for sc in &self.scenarios {
-            let _ = writeln!(s, "scenario {} samples={}", sc.index, sc.samples);
+            let _ = write!(s, "scenario {} samples={}", sc.index, sc.samples);
+            if let Some(st) = &sc.stopping {
+                let _ = write!(s, " stopping={st:?}");
+            }
+            s.push('\n');
             for p in Param::ALL {
                 if let Some(spec) = &sc.specs[p.index()] {
                     let _ = writeln!(s, "  {}={spec:?}", p.name());

@@ -2,6 +2,7 @@
 //! file, the line, the key and what is wrong.
 
 use super::checks::{check_guidance, check_impulses, check_required};
+use super::samples::{Samples, parse_samples};
 use super::{Compression, Draw, ENGINE_MARKER, Kind, MANEUVERS, Manifest, Param, Scenario, Spec};
 use super::{Value, spec_values};
 use crate::error::InputError;
@@ -34,7 +35,13 @@ impl Ctx<'_> {
     }
 
     /// "must be `want`, not <what `v` is>".
-    fn wrong_type(&self, span: &Range<usize>, key: &str, want: &str, v: &DeValue) -> InputError {
+    pub(super) fn wrong_type(
+        &self,
+        span: &Range<usize>,
+        key: &str,
+        want: &str,
+        v: &DeValue,
+    ) -> InputError {
         self.err(span, key, format!("must be {want}, not {}", type_name(v)))
     }
 }
@@ -51,14 +58,14 @@ fn type_name(v: &DeValue) -> &'static str {
     }
 }
 
-fn int_of(v: &DeValue) -> Option<i64> {
+pub(super) fn int_of(v: &DeValue) -> Option<i64> {
     match v {
         DeValue::Integer(i) => i64::from_str_radix(&i.as_str().replace('_', ""), i.radix()).ok(),
         _ => None,
     }
 }
 
-fn num_of(v: &DeValue) -> Option<f64> {
+pub(super) fn num_of(v: &DeValue) -> Option<f64> {
     match v {
         DeValue::Integer(_) => int_of(v).map(|i| i as f64),
         DeValue::Float(f) => f.as_str().replace('_', "").parse().ok(),
@@ -72,7 +79,7 @@ struct Top<'t> {
     name: Option<String>,
     description: Option<String>,
     seed: Option<u64>,
-    samples: Option<u64>,
+    samples: Option<Samples>,
     record_burns: bool,
     compression: Compression,
     scenarios: Option<&'t Spanned<DeValue<'t>>>,
@@ -107,7 +114,7 @@ pub(super) fn manifest(path: &Path, text: &str) -> Result<Manifest, InputError> 
             "missing: the master seed makes the dataset reproducible",
         )
     })?;
-    let samples = top.samples.unwrap_or(1);
+    let samples = top.samples.unwrap_or(Samples::Fixed(1));
     let raw = top.scenarios.ok_or_else(|| {
         ctx.err(
             &at_top,
@@ -125,7 +132,8 @@ pub(super) fn manifest(path: &Path, text: &str) -> Result<Manifest, InputError> 
         name,
         description: top.description,
         seed,
-        samples,
+        samples: samples.reserved(),
+        stopping: samples.stopping(),
         record_burns: top.record_burns,
         compression: top.compression,
         scenarios,
@@ -208,21 +216,13 @@ fn dataset_name(
 }
 
 /// A whole number of any sign.
-fn whole(ctx: &Ctx, span: &Range<usize>, key: &str, v: &DeValue) -> Result<i64, InputError> {
-    int_of(v).ok_or_else(|| ctx.wrong_type(span, key, "a whole number", v))
-}
-
-fn parse_samples(
+pub(super) fn whole(
     ctx: &Ctx,
-    key: &str,
     span: &Range<usize>,
+    key: &str,
     v: &DeValue,
-) -> Result<u64, InputError> {
-    let i = whole(ctx, span, key, v)?;
-    if i < 1 {
-        return Err(ctx.err(span, key, format!("must be at least 1 (got {i})")));
-    }
-    Ok(i as u64)
+) -> Result<i64, InputError> {
+    int_of(v).ok_or_else(|| ctx.wrong_type(span, key, "a whole number", v))
 }
 
 /// The `[[scenario]]` tables, with their spans.
@@ -260,7 +260,7 @@ fn scenario_list<'t>(
 struct ScenarioKeys {
     specs: Vec<Option<Spec>>,
     spans: Vec<Range<usize>>,
-    samples: u64,
+    samples: Samples,
 }
 
 impl ScenarioKeys {
@@ -275,7 +275,7 @@ fn parse_scenario(
     index: usize,
     t: &DeTable,
     span: &Range<usize>,
-    default_samples: u64,
+    default_samples: Samples,
 ) -> Result<Scenario, InputError> {
     let label = format!("scenario[{}]", index + 1);
     let mut keys = ScenarioKeys {
@@ -308,7 +308,8 @@ fn parse_scenario(
     let strides = strides(&specs);
     Ok(Scenario {
         index,
-        samples: keys.samples,
+        samples: keys.samples.reserved(),
+        stopping: keys.samples.stopping(),
         specs,
         line: ctx.line_of(span),
         strides,

@@ -5,8 +5,9 @@
 
 pub mod run;
 pub mod seeds;
+pub mod stopping;
 
-use crate::dataset::{self, Dataset, chunk_count, chunk_range};
+use crate::dataset::{self, Dataset, Layout};
 use crate::error::{Error, InputError, Result};
 use crate::manifest::{Manifest, RunLocation, ScenarioSpan};
 use crate::record::{RunIds, RunRecord};
@@ -17,7 +18,8 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-/// `--shard I/N`: the I-th (1-based) of N disjoint slices. Chunks are dealt round-robin.
+/// `--shard I/N`: the I-th (1-based) of N disjoint slices. Parts are dealt round-robin, or under a
+/// stopping rule their cells ([`Layout::deal_key`]), whose batches run one after another.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Shard {
     /// I, 1-based.
@@ -47,9 +49,9 @@ impl Shard {
         Ok(Shard { index, count })
     }
 
-    /// Whether part `chunk` is this shard's.
-    pub fn owns(&self, chunk: u64) -> bool {
-        chunk % self.count == self.index - 1
+    /// Whether the part or cell of deal key `key` is this shard's.
+    pub fn owns(&self, key: u64) -> bool {
+        key % self.count == self.index - 1
     }
 }
 
@@ -73,8 +75,10 @@ pub struct RunOptions {
 /// What a sweep did.
 #[derive(Clone, Debug, Default)]
 pub struct Report {
-    /// Runs in the experiment.
+    /// Runs in the experiment (with a stopping rule, the most there may be).
     pub runs_total: u64,
+    /// Some cells run under a stopping rule, so `runs_total` is a bound.
+    pub runs_bounded: bool,
     /// Runs this call wrote.
     pub runs_done: u64,
     /// Runs already there (resumed).
@@ -161,50 +165,58 @@ fn concat_into(mut rows: Vec<RunRecord>, batches: Vec<Vec<RunRecord>>) -> Vec<Ru
     rows
 }
 
-/// Chunks computed at once at most: the next chunk's batches are queued while a chunk's last ones
-/// are computed, so that no thread of the pool waits at a chunk's end, and a chunk's rows are put
-/// together off the pool.
-const CHUNKS_IN_FLIGHT: usize = 2;
+/// Runs computed at once at most: the next parts' batches are queued while a part's last ones are
+/// computed, so that no thread of the pool waits at a part's end, and a part's rows are put together
+/// off the pool. Two parts of [`dataset::CHUNK_RUNS`]; more parts where they are small batches of
+/// cells under a stopping rule, so that those cells run side by side.
+const RUNS_IN_FLIGHT: u64 = 2 * dataset::CHUNK_RUNS;
 
 /// One chunk's batches as they are computed.
 struct ChunkInFlight {
     batches: Vec<std::sync::Mutex<Option<std::thread::Result<Vec<RunRecord>>>>>,
     missing: std::sync::atomic::AtomicUsize,
+    runs: u64,
 }
 
-/// Computes the chunks `todo` (of a sweep of `total` runs) on `pool`, and hands each to `deliver`
-/// in order, as its batches in order, on the calling thread. Stops queuing chunks when `stop` is
-/// raised or `deliver` returns false; the chunks in flight are finished and delivered. Returns
-/// whether `stop` ended it before every chunk was queued.
+/// Computes the parts in `ready` (of `layout`) on `pool`, and hands each to `deliver` in the order
+/// they were queued, as its batches in order, on the calling thread. `deliver` may queue more parts
+/// (a cell's next batch), which go first. Stops queuing when `stop` is raised or `deliver` returns
+/// false; the parts in flight are finished and delivered. Returns whether `stop` ended it before
+/// every part was queued.
 #[allow(clippy::too_many_arguments)]
 fn compute_chunks(
     pool: &rayon::ThreadPool,
     m: &Manifest,
     spans: &[ScenarioSpan],
-    todo: &[u64],
-    total: u64,
+    layout: &Layout,
+    mut ready: std::collections::VecDeque<u64>,
     pb: &ProgressBar,
     stop: &AtomicBool,
-    mut deliver: impl FnMut(u64, Vec<Vec<RunRecord>>) -> bool,
+    mut deliver: impl FnMut(u64, Vec<Vec<RunRecord>>, &mut std::collections::VecDeque<u64>) -> bool,
 ) -> bool {
     use std::sync::Arc;
     // The batch that completes a chunk says so: one message a chunk, not one a batch.
     let (done_tx, done_rx) = std::sync::mpsc::channel::<()>();
     let mut interrupted = false;
     pool.in_place_scope(|scope| {
-        let mut flying: std::collections::VecDeque<(usize, Arc<ChunkInFlight>)> =
-            Default::default();
-        let (mut next, mut go_on) = (0, true);
+        let mut flying: std::collections::VecDeque<(u64, Arc<ChunkInFlight>)> = Default::default();
+        let (mut in_flight, mut go_on) = (0u64, true);
         loop {
-            while go_on && next < todo.len() && flying.len() < CHUNKS_IN_FLIGHT {
+            while go_on && (flying.is_empty() || in_flight < RUNS_IN_FLIGHT) {
+                let Some(next) = ready.pop_front() else {
+                    break;
+                };
                 if stop.load(Ordering::SeqCst) {
                     (interrupted, go_on) = (true, false);
                     break;
                 }
-                let batches = batch_ranges(chunk_range(todo[next], total));
+                let range = layout.chunk_range(next);
+                let runs = range.end - range.start;
+                let batches = batch_ranges(range);
                 let chunk = Arc::new(ChunkInFlight {
                     batches: batches.iter().map(|_| Default::default()).collect(),
                     missing: batches.len().into(),
+                    runs,
                 });
                 for (b, runs) in batches.into_iter().enumerate() {
                     let (chunk, done_tx) = (chunk.clone(), done_tx.clone());
@@ -220,8 +232,8 @@ fn compute_chunks(
                         }
                     });
                 }
+                in_flight += runs;
                 flying.push_back((next, chunk));
-                next += 1;
             }
             let Some((_, front)) = flying.front() else {
                 break;
@@ -231,7 +243,8 @@ fn compute_chunks(
                 done_rx.recv().expect("the chunks in flight report");
                 continue;
             }
-            let (k, chunk) = flying.pop_front().expect("a chunk in flight");
+            let (c, chunk) = flying.pop_front().expect("a chunk in flight");
+            in_flight -= chunk.runs;
             // The last batch's job may not have let go of the chunk yet: its rows are taken out.
             let batches = chunk
                 .batches
@@ -244,7 +257,7 @@ fn compute_chunks(
                         .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
                 })
                 .collect();
-            go_on &= deliver(todo[k], batches);
+            go_on &= deliver(c, batches, &mut ready);
         }
     });
     interrupted
@@ -302,7 +315,11 @@ fn prepare(m: &Manifest, ds: &Dataset, opts: &RunOptions) -> Result<()> {
                 }
                 if sharded && !opts.resume && !opts.force {
                     let present = ds.present_chunks()?;
-                    if let Some(c) = present.iter().find(|c| opts.shard.owns(**c)) {
+                    let layout = Layout::of(m);
+                    if let Some(c) = present
+                        .iter()
+                        .find(|c| opts.shard.owns(layout.deal_key(**c)))
+                    {
                         return Err(InputError::new(format!(
                             "{dir} already has part {c} of shard {}/{}; --resume skips finished parts, --force rewrites them",
                             opts.shard.index, opts.shard.count
@@ -335,47 +352,59 @@ pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Rep
     let _ = std::fs::remove_file(ds.complete_path());
     ds.write_manifest(m)?;
     std::fs::create_dir_all(ds.runs_dir()).map_err(|e| Error::io(&ds.runs_dir(), e))?;
-    ds.remove_stale_temporaries(|c| opts.shard.owns(c))?;
+    let layout = Layout::of(m);
+    let owns = |c: u64| opts.shard.owns(layout.deal_key(c));
+    ds.remove_stale_temporaries(owns)?;
 
     let spans = m.spans();
-    let total = m.run_count();
-    let chunks = chunk_count(total);
     let present = if opts.resume {
         ds.present_chunks()?
     } else {
         Default::default()
     };
-    let todo: Vec<u64> = (0..chunks)
-        .filter(|c| opts.shard.owns(*c) && !present.contains(c))
-        .collect();
-    let todo_runs: u64 = todo
+    let runs_of = |c: u64| {
+        let r = layout.chunk_range(c);
+        r.end - r.start
+    };
+    // Cells under a stopping rule go first, one batch each, so that they run side by side; each
+    // delivered batch queues its cell's next one until the cell is finished.
+    let mut cells = stopping::progress(&ds, &layout, &present, |cell| opts.shard.owns(cell))?;
+    cells.retain(|_, p| !p.finished);
+    let mut ready: std::collections::VecDeque<u64> = cells
         .iter()
-        .map(|c| chunk_range(*c, total).count() as u64)
-        .sum();
+        .filter_map(|(cell, p)| layout.chunk_of(*cell, p.tally.batches))
+        .collect();
+    ready.extend(
+        layout
+            .fixed_chunks()
+            .filter(|c| owns(*c) && !present.contains(c)),
+    );
+    let cell_runs_left = |cell: u64, p: &stopping::CellProgress| {
+        layout
+            .rule_of(cell)
+            .map_or(0, |r| r.max - (p.tally.batches * r.batch).min(r.max))
+    };
+    let todo_runs: u64 = layout
+        .fixed_chunks()
+        .filter(|c| owns(*c) && !present.contains(c))
+        .map(runs_of)
+        .sum::<u64>()
+        + cells
+            .iter()
+            .map(|(c, p)| cell_runs_left(*c, p))
+            .sum::<u64>();
     let mut report = Report {
-        runs_total: total,
+        runs_total: m.run_count(),
+        runs_bounded: layout.has_batches(),
         ..Default::default()
     };
-    report.runs_skipped = (0..chunks)
-        .filter(|c| opts.shard.owns(*c) && present.contains(c))
-        .map(|c| chunk_range(c, total).count() as u64)
+    report.runs_skipped = present
+        .iter()
+        .filter(|c| owns(**c))
+        .map(|c| runs_of(*c))
         .sum();
 
-    let pb = if opts.quiet {
-        ProgressBar::hidden()
-    } else {
-        let pb = ProgressBar::with_draw_target(Some(todo_runs), ProgressDrawTarget::stderr());
-        pb.set_style(
-            ProgressStyle::with_template(
-                "{spinner} {bar:30} {human_pos}/{human_len} runs  {rate}  elapsed {elapsed}  left {eta}",
-            )
-            .expect("valid template")
-            .with_key("rate", |st: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
-                let _ = write!(w, "{:.0} runs/s", st.per_sec());
-            }),
-        );
-        pb
-    };
+    let pb = progress_bar(opts.quiet, todo_runs);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads.unwrap_or_else(default_threads))
         .build()
@@ -386,27 +415,32 @@ pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Rep
     let (lists, compression) = (m.record_burns, m.compression);
     // The writer hands each chunk's rows back, emptied, for a later chunk to fill.
     let (back_tx, back_rx) = std::sync::mpsc::channel::<Vec<RunRecord>>();
-    let writer = std::thread::spawn(move || -> Result<(u64, u64, u64)> {
-        let (mut runs, mut failed, mut legs) = (0u64, 0u64, 0u64);
-        for (chunk, mut records) in rx {
-            writer_ds.write_part(chunk, &records, lists, compression)?;
-            runs += records.len() as u64;
-            failed += records.iter().filter(|r| !r.ok()).count() as u64;
-            legs += records
-                .iter()
-                .filter(|r| r.ok())
-                .map(|r| r.burns.unwrap_or(0) as u64)
-                .sum::<u64>();
-            records.clear();
-            let _ = back_tx.send(records);
-        }
-        Ok((runs, failed, legs))
-    });
-    let interrupted = compute_chunks(&pool, m, &spans, &todo, total, &pb, stop, |c, batches| {
-        let rows = concat_into(back_rx.try_recv().unwrap_or_default(), batches);
-        // A send fails only when the writer failed; its error is reported below.
-        tx.send((c, rows)).is_ok()
-    });
+    let writer = spawn_writer(writer_ds, lists, compression, rx, back_tx);
+    let deliver =
+        |c: u64, batches: Vec<Vec<RunRecord>>, ready: &mut std::collections::VecDeque<u64>| {
+            let rows = concat_into(back_rx.try_recv().unwrap_or_default(), batches);
+            if let Some(block) = layout.block(c) {
+                let p = cells
+                    .get_mut(&block.cell)
+                    .expect("a running cell's progress");
+                p.tally.add_batch(
+                    rows.iter()
+                        .filter(|r| r.ok())
+                        .filter_map(|r| r.dv_total_mps),
+                );
+                if p.tally.finished(&block.rule) {
+                    p.finished = true;
+                    if let Some(len) = pb.length() {
+                        pb.set_length(len.saturating_sub(cell_runs_left(block.cell, p)));
+                    }
+                } else if let Some(next) = layout.chunk_of(block.cell, p.tally.batches) {
+                    ready.push_front(next);
+                }
+            }
+            // A send fails only when the writer failed; its error is reported below.
+            tx.send((c, rows)).is_ok()
+        };
+    let interrupted = compute_chunks(&pool, m, &spans, &layout, ready, &pb, stop, deliver);
     drop(tx);
     let (runs, failed, legs) = writer
         .join()
@@ -425,7 +459,52 @@ pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Rep
             ds.root.display()
         )));
     }
-    let present = ds.present_chunks()?;
-    report.complete = (0..chunks).all(|c| present.contains(&c));
+    report.complete = stopping::completeness(&ds, &layout)?.complete();
     Ok(report)
+}
+
+/// The sweep's progress bar over `len` runs (hidden with `quiet`).
+fn progress_bar(quiet: bool, len: u64) -> ProgressBar {
+    if quiet {
+        ProgressBar::hidden()
+    } else {
+        let pb = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
+        pb.set_style(
+            ProgressStyle::with_template(
+                "{spinner} {bar:30} {human_pos}/{human_len} runs  {rate}  elapsed {elapsed}  left {eta}",
+            )
+            .expect("valid template")
+            .with_key("rate", |st: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                let _ = write!(w, "{:.0} runs/s", st.per_sec());
+            }),
+        );
+        pb
+    }
+}
+
+/// The writer thread: writes each part it is handed and hands its rows back, emptied; returns the
+/// runs, failed runs and legs it wrote.
+fn spawn_writer(
+    writer_ds: Dataset,
+    lists: bool,
+    compression: crate::manifest::Compression,
+    rx: std::sync::mpsc::Receiver<(u64, Vec<RunRecord>)>,
+    back_tx: std::sync::mpsc::Sender<Vec<RunRecord>>,
+) -> std::thread::JoinHandle<Result<(u64, u64, u64)>> {
+    std::thread::spawn(move || -> Result<(u64, u64, u64)> {
+        let (mut runs, mut failed, mut legs) = (0u64, 0u64, 0u64);
+        for (chunk, mut records) in rx {
+            writer_ds.write_part(chunk, &records, lists, compression)?;
+            runs += records.len() as u64;
+            failed += records.iter().filter(|r| !r.ok()).count() as u64;
+            legs += records
+                .iter()
+                .filter(|r| r.ok())
+                .map(|r| r.burns.unwrap_or(0) as u64)
+                .sum::<u64>();
+            records.clear();
+            let _ = back_tx.send(records);
+        }
+        Ok((runs, failed, legs))
+    })
 }

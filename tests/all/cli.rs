@@ -599,3 +599,71 @@ fn bad_target_orbits_and_truths() {
         "must not be negative",
     );
 }
+
+#[test]
+fn bad_stopping_rules() {
+    let rule = |r: &str| with("seed = 1", &format!("seed = 1\nsamples = {r}"));
+    for (name, r, key, what) in [
+        (
+            "zero-rel",
+            "{ ci95_rel = 0.0, batch = 100, max = 1000 }",
+            "samples.ci95_rel",
+            "must be above 0",
+        ),
+        (
+            "negative-rel",
+            "{ ci95_rel = -0.01, batch = 100, max = 1000 }",
+            "samples.ci95_rel",
+            "must be above 0",
+        ),
+        (
+            "fractional-batch",
+            "{ ci95_rel = 0.01, batch = 2.5, max = 1000 }",
+            "samples.batch",
+            "must be a whole number",
+        ),
+        (
+            "zero-batch",
+            "{ ci95_rel = 0.01, batch = 0, max = 1000 }",
+            "samples.batch",
+            "must be at least 1",
+        ),
+        (
+            "negative-max",
+            "{ ci95_rel = 0.01, batch = 100, max = -5 }",
+            "samples.max",
+            "must be at least 1",
+        ),
+        (
+            "max-below-batch",
+            "{ ci95_rel = 0.01, batch = 100, max = 50 }",
+            "samples.max",
+            "must be at least the batch, 100",
+        ),
+        (
+            "missing-max",
+            "{ ci95_rel = 0.01, batch = 100 }",
+            "samples.max",
+            "missing",
+        ),
+        (
+            "unknown-key",
+            "{ ci95_rel = 0.01, batch = 100, max = 1000, min = 10 }",
+            "samples.min",
+            "unknown key",
+        ),
+    ] {
+        refused(name, &rule(r), Some(3), key, what);
+    }
+    // The same rule in a scenario names the scenario's key.
+    refused(
+        "scenario-max-below-batch",
+        &with(
+            "altitude_km = 2000",
+            "altitude_km = 2000\nsamples = { ci95_rel = 0.01, batch = 100, max = 50 }",
+        ),
+        Some(8),
+        "scenario[1].samples.max",
+        "must be at least the batch",
+    );
+}

@@ -10,5 +10,6 @@ mod guidance;
 mod maneuvers;
 mod physics;
 mod signoff;
+mod stopping;
 mod sweep;
 mod truths;
