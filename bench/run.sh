@@ -149,5 +149,16 @@ e2e() { # manifest threads|default [pin] -> "runs/s legs/s MiB"; pin: run on cor
     read -r r l m < <(e2e "$work/scale.toml" default)
     echo "| $((s * 10)) | $r | $l | $m |"
   done
+  echo
+  echo "## Memory against sweep size, 3 cells (bench/cells3.toml: the run, then \`rpod summarize\` alone)"
+  echo
+  echo "| runs | runs/s | M legs/s | run's peak MiB | summarize s | summarize's peak MiB |"
+  echo "|---|---|---|---|---|---|"
+  for s in 50000 500000 5000000; do
+    sed "s/SAMPLES/$s/" bench/cells3.toml > "$work/cells3.toml"
+    read -r r l m < <(e2e "$work/cells3.toml" default)
+    read -r secs kb < <(/usr/bin/time -f "%e %M" "$rpod" summarize "$work/e2e" 2>&1 >/dev/null | tail -n 1)
+    echo "| $((s * 3)) | $r | $l | $m | $secs | $(calc "round($kb / 1024)") |"
+  done
 } >> "$out"
 cat "$out"

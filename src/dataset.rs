@@ -223,16 +223,19 @@ impl Dataset {
     /// The `ok` runs' `dv_total_mps` of part `chunk`, in run order.
     pub fn read_ok_dv(&self, chunk: u64) -> Result<Vec<f64>> {
         let p = self.part_path(chunk);
-        let df =
-            LazyFrame::scan_parquet(PlRefPath::try_from_path(&p)?, ScanArgsParquet::default())?
-                .filter(col("status").eq(lit(crate::record::Status::Ok.as_str())))
-                .select([col("dv_total_mps")])
-                .collect()?;
-        Ok(df
-            .column("dv_total_mps")?
-            .f64()?
+        let file = fs::File::open(&p).map_err(|e| Error::io(&p, e))?;
+        // Read eagerly: a lazy scan's planning costs more than a small part's two columns.
+        let df = ParquetReader::new(file)
+            .with_columns(Some(vec!["status".into(), "dv_total_mps".into()]))
+            .finish()?;
+        let ok = crate::record::Status::Ok.as_str();
+        let status = df.column("status")?.str()?;
+        let dv = df.column("dv_total_mps")?.f64()?;
+        Ok(status
             .iter()
-            .map(|x| x.unwrap_or(f64::NAN))
+            .zip(dv.iter())
+            .filter(|(s, _)| *s == Some(ok))
+            .map(|(_, x)| x.unwrap_or(f64::NAN))
             .collect())
     }
 

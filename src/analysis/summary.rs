@@ -256,7 +256,6 @@ const SUMMARY_INPUTS: [&str; 7] = [
 /// a cell's runs are consecutive, so only the cell that straddles a part boundary is carried over, and
 /// memory stays at about one part however large the dataset.
 pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
-    let inputs: Vec<Expr> = SUMMARY_INPUTS.iter().map(|c| col(*c)).collect();
     let chunks: Vec<u64> = ds.present_chunks()?.into_iter().collect();
     if chunks.is_empty() {
         return Err(crate::error::InputError::new(format!(
@@ -269,7 +268,7 @@ pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
     let mut carry: Option<DataFrame> = None;
     let budgets = cells_frame(m)?.select(["cell", "dv_budget_mps"])?;
     for (k, c) in chunks.iter().enumerate() {
-        let part = super::table::read_parquet_columns(&ds.part_path(*c), &inputs)?;
+        let part = super::table::read_parquet_columns(&ds.part_path(*c), &SUMMARY_INPUTS)?;
         let mut rows = match carry.take() {
             Some(mut prev) => {
                 prev.vstack_mut(&part)?;
@@ -278,6 +277,11 @@ pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
             None => part,
         };
         let last = k + 1 == chunks.len();
+        if !last && (rows.height() as u64) < crate::dataset::CHUNK_RUNS {
+            // Small parts (a stopping rule's batches) are summarized a few together.
+            carry = Some(rows);
+            continue;
+        }
         if !last && rows.height() > 0 {
             // The last cell of this part may go on in the next one.
             let cells = rows.column("cell")?.u32()?.clone();

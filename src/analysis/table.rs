@@ -40,11 +40,11 @@ pub fn read_parquet(path: &std::path::Path) -> Result<DataFrame> {
     )
 }
 
-/// Some columns of one Parquet file.
-pub fn read_parquet_columns(path: &std::path::Path, columns: &[Expr]) -> Result<DataFrame> {
-    Ok(
-        LazyFrame::scan_parquet(PlRefPath::try_from_path(path)?, ScanArgsParquet::default())?
-            .select(columns)
-            .collect()?,
-    )
+/// The named columns of one Parquet file, read eagerly (a lazy scan's planning costs more than a
+/// small part's columns).
+pub fn read_parquet_columns(path: &std::path::Path, columns: &[&str]) -> Result<DataFrame> {
+    let file = std::fs::File::open(path).map_err(|e| crate::error::Error::io(path, e))?;
+    Ok(ParquetReader::new(file)
+        .with_columns(Some(columns.iter().map(|c| c.to_string()).collect()))
+        .finish()?)
 }

@@ -77,13 +77,21 @@ impl Guidance for CwGuidance {
 }
 
 /// Guidance by a linear model's state-transition matrix: v0 = Φrv⁻¹ (ρf − Φrr ρ0). A model whose
-/// matrix depends on the transfer time alone keeps the last one.
+/// matrix depends on the transfer time alone keeps the last one; a time-varying one keeps each leg's,
+/// for the next run of the same plan about the same orbit.
 #[derive(Clone, Debug)]
 pub struct LinearGuidance<M: LinearModel> {
     model: M,
     last: Option<(f64, HillStm)>,
     memo: M::Memo,
+    /// Leg by leg: (start, span, the memo the matrix was computed from, the matrix, the memo after).
+    /// A leg's matrix is reused only where all of these agree, so that it is the one this run would
+    /// compute itself, bit for bit, whichever runs came before.
+    legs: Vec<LegStm<M::Memo>>,
 }
+
+/// One leg's matrix as [`LinearGuidance`] keeps it.
+type LegStm<Memo> = (f64, f64, Memo, HillStm, Memo);
 
 impl<M: LinearModel> LinearGuidance<M> {
     /// Guidance by `model`.
@@ -92,7 +100,35 @@ impl<M: LinearModel> LinearGuidance<M> {
             model,
             last: None,
             memo: M::Memo::default(),
+            legs: Vec::new(),
         }
+    }
+
+    /// The model it guides by.
+    pub fn model(&self) -> &M {
+        &self.model
+    }
+
+    /// The matrix of leg `leg`, over [t0, t0 + dt], from the one kept where it fits.
+    fn leg_stm(&mut self, leg: usize, t0_s: f64, dt_s: f64) -> HillStm {
+        if leg == 0 {
+            // A run starts its anomalies afresh: its matrices depend on its own legs alone.
+            self.memo = M::Memo::default();
+        }
+        if let Some(&(t, d, before, stm, after)) = self.legs.get(leg) {
+            if t == t0_s && d == dt_s && before == self.memo {
+                self.memo = after;
+                return stm;
+            }
+        }
+        let before = self.memo;
+        let stm = self.model.stm_memo(t0_s, dt_s, &mut self.memo);
+        if self.legs.len() <= leg {
+            self.legs
+                .resize(leg + 1, (f64::NAN, f64::NAN, before, stm, before));
+        }
+        self.legs[leg] = (t0_s, dt_s, before, stm, self.memo);
+        stm
     }
 }
 
@@ -114,7 +150,7 @@ impl<M: LinearModel> Guidance for LinearGuidance<M> {
                 _ => &self.last.insert((dt_s, self.model.stm(t_s, dt_s))).1,
             }
         } else {
-            &self.model.stm_memo(t_s, dt_s, &mut self.memo)
+            &self.leg_stm(leg, t_s, dt_s)
         };
         linear::target_velocity(stm, n, dt_s, rho_km, aim_km).map_err(failure(leg))
     }

@@ -12,7 +12,7 @@ pub trait LinearModel: Copy {
     /// Whether the matrix depends on `dt_s` alone (then legs of equal length share one).
     const TIME_INVARIANT: bool;
     /// What one matrix leaves for the next one to start from (YA: the target's anomaly at the end).
-    type Memo: Copy + Default;
+    type Memo: Copy + Default + PartialEq;
     /// [`LinearModel::stm`], starting from what the last matrix left in `memo` and leaving its own.
     fn stm_memo(&self, t0_s: f64, dt_s: f64, memo: &mut Self::Memo) -> HillStm {
         let _ = memo;

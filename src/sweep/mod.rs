@@ -452,8 +452,9 @@ pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Rep
     report.elapsed = t0.elapsed();
     if interrupted {
         return Err(Error::Interrupted(format!(
-            "{} of this run's {} runs are written in {}; `rpod run --resume --out {}` completes it",
+            "{} of this run's {}{} runs are written in {}; `rpod run --resume --out {}` completes it",
             runs,
+            if layout.has_batches() { "at most " } else { "" },
             todo_runs,
             ds.root.display(),
             ds.root.display()

@@ -192,6 +192,11 @@ pub fn target_is_shared(sc: &Scenario) -> bool {
         .all(|p| !matches!(sc.specs[p.index()], Some(crate::manifest::Spec::Drawn(_))))
 }
 
+thread_local! {
+    static YA_GUIDANCE: std::cell::RefCell<Option<LinearGuidance<crate::physics::linear::Ya>>> =
+        const { std::cell::RefCell::new(None) };
+}
+
 /// Flies the plan in `truth` with the run's guidance model.
 #[inline(always)]
 fn fly_guided<T: maneuver::Truth, P: maneuver::Perturb>(
@@ -207,10 +212,15 @@ fn fly_guided<T: maneuver::Truth, P: maneuver::Perturb>(
             let mut g = LinearGuidance::new(spec.ss_model());
             maneuver::fly_with(plan, &mut g, truth, perturb)
         }
-        GuidanceModel::Ya => {
-            let mut g = LinearGuidance::new(spec.ya_model());
-            maneuver::fly_with(plan, &mut g, truth, perturb)
-        }
+        GuidanceModel::Ya => YA_GUIDANCE.with(|g| {
+            // Kept by the thread: the runs of a cell about one orbit share their legs' matrices.
+            let mut g = g.borrow_mut();
+            let m = spec.ya_model();
+            if g.as_ref().is_none_or(|g| *g.model() != m) {
+                *g = Some(LinearGuidance::new(m));
+            }
+            maneuver::fly_with(plan, g.as_mut().expect("set above"), truth, perturb)
+        }),
         GuidanceModel::Exact => maneuver::fly_with(plan, &mut ExactGuidance, truth, perturb),
     }
 }
