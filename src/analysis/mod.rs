@@ -1,5 +1,6 @@
 //! Analysis of datasets: per-cell summaries, power-law trends, regression tests, figures.
 
+pub mod cellstats;
 pub mod plot;
 pub mod regress;
 pub mod stats;

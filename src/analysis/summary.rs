@@ -5,7 +5,6 @@ use super::stats::mean_ci95;
 use crate::dataset::{Dataset, write_frame};
 use crate::error::Result;
 use crate::manifest::{Manifest, Param, Value};
-use crate::record::Status;
 use polars::prelude::*;
 
 /// The cells of a manifest as a frame: one row a cell, its fixed and grid values (drawn ones null),
@@ -110,111 +109,6 @@ pub fn cells_frame(m: &Manifest) -> Result<DataFrame> {
     Ok(DataFrame::new(n, cols)?)
 }
 
-/// |x - median(x)| within the group: the Brown–Forsythe measure of spread, robust to skewed Δv.
-fn absdev(c: &str) -> Expr {
-    let d = col(c) - col(c).median();
-    when(d.clone().lt(lit(0.0)))
-        .then(lit(0.0) - d.clone())
-        .otherwise(d)
-}
-
-/// The per-cell statistics of the runs present in `ds`.
-/// The per-cell aggregations of the interface's summary.
-fn cell_stats() -> Vec<Expr> {
-    let q =
-        |c: &str, p: f64, name: &str| col(c).quantile(lit(p), QuantileMethod::Linear).alias(name);
-    vec![
-        len().cast(DataType::UInt64).alias("n"),
-        col("status")
-            .neq(lit(Status::Ok.as_str()))
-            .sum()
-            .cast(DataType::UInt64)
-            .alias("n_failed"),
-        col("dv_total_mps")
-            .count()
-            .cast(DataType::UInt64)
-            .alias("n_ok"),
-        col("dv_total_mps").mean().alias("dv_mean_mps"),
-        col("dv_total_mps").std(1).alias("dv_std_mps"),
-        col("dv_total_mps").min().alias("dv_min_mps"),
-        q("dv_total_mps", 0.05, "dv_p05_mps"),
-        q("dv_total_mps", 0.50, "dv_p50_mps"),
-        q("dv_total_mps", 0.95, "dv_p95_mps"),
-        col("dv_total_mps").max().alias("dv_max_mps"),
-        absdev("dv_total_mps").mean().alias("dv_absdev_mean_mps"),
-        absdev("dv_total_mps").std(1).alias("dv_absdev_std_mps"),
-        col("dv_ideal_mps").mean().alias("dv_ideal_mean_mps"),
-        col("dv_mismatch_mps").mean().alias("dv_mismatch_mean_mps"),
-        col("dv_mismatch_mps").std(1).alias("dv_mismatch_std_mps"),
-        col("dv_max_mps").max().alias("dv_burn_max_mps"),
-        col("miss_m").mean().alias("miss_mean_m"),
-        col("miss_m").std(1).alias("miss_std_m"),
-        q("miss_m", 0.95, "miss_p95_m"),
-        col("miss_m").max().alias("miss_max_m"),
-        col("dv_total_mps")
-            .gt(col("dv_budget_mps"))
-            .sum()
-            .cast(DataType::UInt64)
-            .alias("n_over_budget"),
-        // Each cell's samples in order, for the quantiles' intervals (dropped once they are taken).
-        col("dv_total_mps")
-            .drop_nulls()
-            .sort(Default::default())
-            .alias(SORTED[0].0),
-        col("miss_m")
-            .drop_nulls()
-            .sort(Default::default())
-            .alias(SORTED[1].0),
-        col("status")
-            .filter(col("status").neq(lit(Status::Ok.as_str())))
-            .first()
-            .alias("first_failure"),
-    ]
-}
-
-/// A list column of sorted samples, its quantiles (q, name) and its unit.
-type SortedSamples = (&'static str, &'static [(f64, &'static str)], &'static str);
-
-/// An interval's low and high ends, a cell each.
-type Bounds = (Vec<Option<f64>>, Vec<Option<f64>>);
-
-/// The sorted samples a part's cells carry for the quantiles' intervals: (list column, its quantile
-/// columns as (q, name)), and the unit suffix of the interval columns.
-const SORTED: [SortedSamples; 2] = [
-    (
-        "dv_sorted",
-        &[(0.05, "dv_p05"), (0.50, "dv_p50"), (0.95, "dv_p95")],
-        "mps",
-    ),
-    ("miss_sorted", &[(0.95, "miss_p95")], "m"),
-];
-
-/// Replaces the sorted samples of each cell by the distribution-free 95 % intervals of its quantiles
-/// (`dv_p05_ci95_low_mps`, `dv_p05_ci95_high_mps`, … `miss_p95_ci95_high_m`).
-fn quantile_intervals(mut stats: DataFrame) -> Result<DataFrame> {
-    for (list, quantiles, unit) in SORTED {
-        let lists = stats.column(list)?.list()?.clone();
-        let mut cols: Vec<Bounds> = vec![(Vec::new(), Vec::new()); quantiles.len()];
-        for cell in lists.amortized_iter() {
-            let sorted: Vec<f64> = match cell {
-                Some(s) => s.as_ref().f64()?.into_no_null_iter().collect(),
-                None => Vec::new(),
-            };
-            for (j, (q, _)) in quantiles.iter().enumerate() {
-                let (lo, hi) = super::stats::quantile_ci95(&sorted, *q);
-                cols[j].0.push(lo);
-                cols[j].1.push(hi);
-            }
-        }
-        let _ = stats.drop_in_place(list)?;
-        for ((_, name), (lo, hi)) in quantiles.iter().zip(cols) {
-            stats.with_column(Column::new(format!("{name}_ci95_low_{unit}").into(), lo))?;
-            stats.with_column(Column::new(format!("{name}_ci95_high_{unit}").into(), hi))?;
-        }
-    }
-    Ok(stats)
-}
-
 /// The share of each cell's flown runs over its budget and its Clopper–Pearson 95 % interval
 /// (`p_over_budget`, `p_over_budget_ci95_low`, `p_over_budget_ci95_high`; null without a budget).
 fn budget_columns(out: &mut DataFrame) -> Result<()> {
@@ -241,20 +135,8 @@ fn budget_columns(out: &mut DataFrame) -> Result<()> {
     Ok(())
 }
 
-/// The columns of `runs` the summary reads.
-const SUMMARY_INPUTS: [&str; 7] = [
-    "cell",
-    "status",
-    "dv_total_mps",
-    "dv_ideal_mps",
-    "dv_mismatch_mps",
-    "dv_max_mps",
-    "miss_m",
-];
-
-/// The per-cell statistics of the runs present in `ds`. Parts are read one at a time, in run order:
-/// a cell's runs are consecutive, so only the cell that straddles a part boundary is carried over, and
-/// memory stays at about one part however large the dataset.
+/// The per-cell statistics of the runs present in `ds`, streamed over the parts in run order
+/// ([`super::cellstats`]: memory that does not grow with the runs), joined with the cells' values.
 pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
     let chunks: Vec<u64> = ds.present_chunks()?.into_iter().collect();
     if chunks.is_empty() {
@@ -264,52 +146,18 @@ pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
         ))
         .into());
     }
-    let mut done: Vec<DataFrame> = Vec::new();
-    let mut carry: Option<DataFrame> = None;
-    let budgets = cells_frame(m)?.select(["cell", "dv_budget_mps"])?;
-    for (k, c) in chunks.iter().enumerate() {
-        let part = super::table::read_parquet_columns(&ds.part_path(*c), &SUMMARY_INPUTS)?;
-        let mut rows = match carry.take() {
-            Some(mut prev) => {
-                prev.vstack_mut(&part)?;
-                prev
-            }
-            None => part,
-        };
-        let last = k + 1 == chunks.len();
-        if !last && (rows.height() as u64) < crate::dataset::CHUNK_RUNS {
-            // Small parts (a stopping rule's batches) are summarized a few together.
-            carry = Some(rows);
-            continue;
-        }
-        if !last && rows.height() > 0 {
-            // The last cell of this part may go on in the next one.
-            let cells = rows.column("cell")?.u32()?.clone();
-            let tail_cell = cells.get(rows.height() - 1).unwrap_or(0);
-            let split = cells.iter().position(|x| x == Some(tail_cell)).unwrap_or(0);
-            carry = Some(rows.slice(split as i64, rows.height() - split));
-            rows = rows.slice(0, split);
-        }
-        if rows.height() > 0 {
-            let stats = rows
-                .lazy()
-                .join(
-                    budgets.clone().lazy(),
-                    [col("cell")],
-                    [col("cell")],
-                    JoinArgs::new(JoinType::Left),
-                )
-                .group_by([col("cell")])
-                .agg(cell_stats())
-                .collect()?;
-            done.push(quantile_intervals(stats)?);
-        }
-    }
-    let mut stats = done.remove(0);
-    for d in &done {
-        stats.vstack_mut(d)?;
-    }
     let cells = cells_frame(m)?;
+    let budget: Vec<Option<f64>> = cells.column("dv_budget_mps")?.f64()?.iter().collect();
+    let mut samples: Vec<u64> = Vec::new();
+    for (sc, sp) in m.scenarios.iter().zip(m.spans()) {
+        samples.extend(std::iter::repeat_n(sc.samples, sp.cells as usize));
+    }
+    let stats = super::cellstats::cell_stats(
+        ds,
+        &chunks,
+        |c| budget.get(c as usize).copied().flatten(),
+        |c| samples.get(c as usize).copied().unwrap_or(0),
+    )?;
     let mut out = cells
         .lazy()
         .join(

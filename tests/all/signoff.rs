@@ -182,3 +182,59 @@ burn_magnitude = 0.01
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn large_cells_are_summarized_in_passes_to_the_same_numbers() {
+    // The passes that keep a large cell's memory flat (a histogram, then the wanted bins' values)
+    // must give every statistic the one-pass, all-in-memory summary gives: forced here on small cells
+    // by saying they are large. Skewed dispersed cells, a cell of one value repeated (every sample in
+    // one bin), and failed runs among ok ones.
+    let m = manifest(
+        r#"name = "passes"
+seed = 9
+samples = 3000
+[[scenario]]
+maneuver = "nmc"
+size_km = [1, 100, 1000]
+impulses = 4
+altitude_km = { dist = "uniform", low = 300.0, high = 1200.0 }
+[scenario.dispersion]
+initial_position_m = 10.0
+burn_magnitude = 0.0067
+nav_position_m = 5.0
+[[scenario]]
+maneuver = "forced-circle"
+size_km = 10
+impulses = 8
+altitude_km = 500
+"#,
+    );
+    let out = tmpdir("passes");
+    run_into(&m, &out, 2, Shard::WHOLE, false);
+    let ds = Dataset::new(&out);
+    let chunks: Vec<u64> = ds.present_chunks().unwrap().into_iter().collect();
+    let budget = |_| Some(20.0);
+    let small = rpod::analysis::cellstats::cell_stats(&ds, &chunks, budget, |_| 3000).unwrap();
+    let large = rpod::analysis::cellstats::cell_stats(&ds, &chunks, budget, |_| u64::MAX).unwrap();
+    assert_eq!(small.height(), 4);
+    assert_eq!(small.get_column_names(), large.get_column_names());
+    let n_failed = small.column("n_failed").unwrap().u64().unwrap().clone();
+    assert!(
+        n_failed.get(2).unwrap() > 0,
+        "the 1000 km cell dips below the surface"
+    );
+    for c in small.columns() {
+        let other = large.column(c.name()).unwrap();
+        assert!(
+            c.as_materialized_series()
+                .equals_missing(other.as_materialized_series()),
+            "{}: {c:?} vs {other:?}",
+            c.name()
+        );
+    }
+    // The repeated value's quantiles are that value.
+    let p95 = column_f64(&large, "dv_p95_mps");
+    let min = column_f64(&large, "dv_min_mps");
+    assert_eq!(p95[3], min[3]);
+    let _ = std::fs::remove_dir_all(out);
+}
