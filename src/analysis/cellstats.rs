@@ -14,6 +14,7 @@ use super::stats::quantile_ci_ranks;
 use crate::dataset::Dataset;
 use crate::error::Result;
 use crate::record::Status;
+use crate::sweep::stopping::Moments;
 use polars::prelude::*;
 use std::collections::BTreeMap;
 
@@ -26,29 +27,6 @@ const BINS: usize = 4096;
 /// The quantiles of Δv, and of the miss distance, the summary gives.
 const DV_Q: [f64; 3] = [0.05, 0.5, 0.95];
 const MISS_Q: [f64; 1] = [0.95];
-
-/// Count, mean and sum of squared deviations.
-#[derive(Clone, Copy, Debug, Default)]
-struct Moments {
-    n: u64,
-    mean: f64,
-    m2: f64,
-}
-
-impl Moments {
-    fn add(&mut self, x: f64) {
-        self.n += 1;
-        let d = x - self.mean;
-        self.mean += d / self.n as f64;
-        self.m2 += d * (x - self.mean);
-    }
-    fn mean(&self) -> Option<f64> {
-        (self.n > 0).then_some(self.mean)
-    }
-    fn std(&self) -> Option<f64> {
-        (self.n > 1).then(|| (self.m2 / (self.n - 1) as f64).sqrt())
-    }
-}
 
 /// One column of a cell: its moments and extremes, and what its quantiles need.
 #[derive(Clone, Debug, Default)]

@@ -237,14 +237,7 @@ fn compare_failures(
     let (ra, rb) = (fa / na, fb / nb);
     let pooled = (fa + fb) / (na + nb);
     let se = (pooled * (1.0 - pooled) * (1.0 / na + 1.0 / nb)).sqrt();
-    let unit = Normal::new(0.0, 1.0).expect("unit normal");
-    let p = if se > 0.0 {
-        2.0 * unit.cdf(-((rb - ra) / se).abs())
-    } else if ra == rb {
-        1.0
-    } else {
-        0.0
-    };
+    let p = two_sided_z(rb - ra, se);
     Some(Candidate {
         scope: scope.to_string(),
         metric: "failure_rate",
@@ -256,20 +249,27 @@ fn compare_failures(
     })
 }
 
+/// The two-sided p value of a change `diff` of standard error `se` (a normal z test); without any
+/// spread, 1 for no change and 0 for any.
+fn two_sided_z(diff: f64, se: f64) -> f64 {
+    if se > 0.0 {
+        2.0 * Normal::new(0.0, 1.0)
+            .expect("unit normal")
+            .cdf(-(diff / se).abs())
+    } else if diff == 0.0 {
+        1.0
+    } else {
+        0.0
+    }
+}
+
 /// The test of the cells' 95th percentiles of Δv: a z test whose standard errors come from the
 /// order-statistic 95 % intervals (half their width over 1.96), so that a tail that moves while the
 /// mean holds is found. Where either cell has no interval (too few runs), no test.
 fn compare_p95(scope: &str, b: &CellStats, c: &CellStats, tol: &Tolerances) -> Option<Candidate> {
     let ((bv, bl, bh), (cv, cl, ch)) = (b.dv_p95?, c.dv_p95?);
     let se = (((bh - bl) / 3.92).powi(2) + ((ch - cl) / 3.92).powi(2)).sqrt();
-    let unit = Normal::new(0.0, 1.0).expect("unit normal");
-    let p = if se > 0.0 {
-        2.0 * unit.cdf(-((cv - bv) / se).abs())
-    } else if bv == cv {
-        1.0
-    } else {
-        0.0
-    };
+    let p = two_sided_z(cv - bv, se);
     let change = rel(bv, cv, 1e-9);
     Some(Candidate {
         scope: scope.to_string(),
@@ -292,14 +292,7 @@ fn compare_budget(
     let (ra, rb, na, nb) = (b.p_over_budget?, c.p_over_budget?, b.n_ok, c.n_ok);
     let pooled = (ra * na + rb * nb) / (na + nb);
     let se = (pooled * (1.0 - pooled) * (1.0 / na + 1.0 / nb)).sqrt();
-    let unit = Normal::new(0.0, 1.0).expect("unit normal");
-    let p = if se > 0.0 {
-        2.0 * unit.cdf(-((rb - ra) / se).abs())
-    } else if ra == rb {
-        1.0
-    } else {
-        0.0
-    };
+    let p = two_sided_z(rb - ra, se);
     Some(Candidate {
         scope: scope.to_string(),
         metric: "p_over_budget",

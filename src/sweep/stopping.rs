@@ -31,46 +31,61 @@ pub fn mean_ci95(std: f64, n: f64) -> f64 {
     t_quantile(0.975, n - 1.0) * std / n.sqrt()
 }
 
-/// A cell's `ok` Δv so far: count, mean and sum of squared deviations (Welford's update, free of
-/// cancellation), and its batches.
+/// Count, mean and sum of squared deviations, by Welford's update (free of cancellation).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Moments {
+    /// Values added.
+    pub n: u64,
+    mean: f64,
+    m2: f64,
+}
+
+impl Moments {
+    /// Adds one value.
+    pub fn add(&mut self, x: f64) {
+        self.n += 1;
+        let d = x - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d * (x - self.mean);
+    }
+    /// The mean, where there is a value.
+    pub fn mean(&self) -> Option<f64> {
+        (self.n > 0).then_some(self.mean)
+    }
+    /// The sample standard deviation, where there are two values.
+    pub fn std(&self) -> Option<f64> {
+        (self.n > 1).then(|| (self.m2 / (self.n - 1) as f64).sqrt())
+    }
+}
+
+/// A cell's `ok` Δv so far, in sample order, and its batches.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Tally {
     /// Batches added.
     pub batches: u64,
-    /// `ok` runs.
-    pub n: u64,
-    mean: f64,
-    m2: f64,
+    /// The `ok` runs' Δv.
+    pub dv: Moments,
 }
 
 impl Tally {
     /// Adds one batch's `ok` runs' Δv, in sample order.
     pub fn add_batch(&mut self, dv_mps: impl IntoIterator<Item = f64>) {
         for x in dv_mps {
-            self.n += 1;
-            let d = x - self.mean;
-            self.mean += d / self.n as f64;
-            self.m2 += d * (x - self.mean);
+            self.dv.add(x);
         }
         self.batches += 1;
     }
 
-    /// The mean Δv (m/s).
-    pub fn mean_mps(&self) -> f64 {
-        self.mean
-    }
-
     /// The Student-t 95 % half-width of the mean (m/s); NaN below two runs.
     pub fn ci95_mps(&self) -> f64 {
-        if self.n < 2 {
-            return f64::NAN;
-        }
-        mean_ci95((self.m2 / (self.n - 1) as f64).sqrt(), self.n as f64)
+        self.dv
+            .std()
+            .map_or(f64::NAN, |s| mean_ci95(s, self.dv.n as f64))
     }
 
     /// Whether the rule is met: from the second batch on, the half-width within `ci95_rel` of |mean|.
     pub fn converged(&self, rule: &Stopping) -> bool {
-        self.batches >= 2 && self.ci95_mps() <= rule.ci95_rel * self.mean.abs()
+        self.batches >= 2 && self.ci95_mps() <= rule.ci95_rel * self.dv.mean.abs()
     }
 
     /// Whether the cell runs no further batch: converged, or at `max`.

@@ -197,7 +197,7 @@ fn a_known_distribution_stops_where_its_spread_predicts_within_a_batch() {
             while !t.finished(&rule) {
                 t.add_batch((0..rule.batch).map(|_| draw(&mut rng)));
             }
-            let n = t.n as f64;
+            let n = t.dv.n as f64;
             assert!(t.converged(&rule));
             // The batch that reaches n*, give or take one.
             let boundary = (predicted / rule.batch as f64).ceil() * rule.batch as f64;

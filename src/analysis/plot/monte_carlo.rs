@@ -297,15 +297,13 @@ fn running_mean(v: &[f64], first: usize, points: usize) -> Vec<(f64, f64, f64, f
     }
     let ratio = (v.len() as f64 / first as f64).powf(1.0 / points as f64);
     let (mut out, mut next) = (Vec::new(), first as f64);
-    // Welford's update: the running variance without cancellation.
-    let (mut mean, mut m2) = (0.0, 0.0);
+    let mut m = crate::sweep::stopping::Moments::default();
     for (i, x) in v.iter().enumerate() {
+        m.add(*x);
         let n = (i + 1) as f64;
-        let d = x - mean;
-        mean += d / n;
-        m2 += d * (x - mean);
         if n >= next || i + 1 == v.len() {
-            let half = 1.96 * (m2 / (n - 1.0)).sqrt() / n.sqrt();
+            let (mean, s) = (m.mean().unwrap_or(0.0), m.std().unwrap_or(0.0));
+            let half = 1.96 * s / n.sqrt();
             out.push((n, mean, mean - half, mean + half));
             next = (next * ratio).max(n + 1.0);
         }
