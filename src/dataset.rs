@@ -74,6 +74,14 @@ impl Dataset {
     pub fn summary_path(&self) -> PathBuf {
         self.root.join("summary.parquet")
     }
+    /// The error budget (`rpod sensitivity`).
+    pub fn sensitivity_path(&self) -> PathBuf {
+        self.root.join("sensitivity.parquet")
+    }
+    /// The linear covariance of the cells (`rpod lincov`).
+    pub fn lincov_path(&self) -> PathBuf {
+        self.root.join("lincov.parquet")
+    }
     /// The fitted trends.
     pub fn trends_path(&self) -> PathBuf {
         self.root.join("trends.parquet")
@@ -356,7 +364,7 @@ fn error(r: &RunRecord) -> Option<crate::physics::HillState> {
 }
 
 /// The `runs` columns without the per-burn lists, in order.
-const RUN_COLUMNS: [(&str, Getter); 51] = {
+const RUN_COLUMNS: [(&str, Getter); 53] = {
     use Getter::*;
     [
         ("run", U64(|r| r.ids.run)),
@@ -470,6 +478,8 @@ const RUN_COLUMNS: [(&str, Getter); 51] = {
         ),
         ("status", Text(|r| Some(r.status.as_str()))),
         ("status_detail", Text(|r| r.status_detail.as_deref())),
+        ("sobol_sample", U32(|r| r.design.map(|d| d.0 as u32))),
+        ("sobol_matrix", Text(|r| r.design.map(|d| d.1.name()))),
     ]
 };
 
@@ -499,7 +509,7 @@ pub fn runs_columns(records: &[RunRecord]) -> Vec<(&'static str, Values<'_>)> {
     }
     for block in records.chunks(GATHER_BLOCK) {
         each_column!(block: 0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28
-            29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50);
+            29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52);
     }
     columns
 }

@@ -9,7 +9,8 @@
 //! - [`record`]: what one run is and produced: its values, ids, status and row.
 //! - [`sweep`]: manifest → cells → runs, seeds, parallel execution, shards, resume.
 //! - [`dataset`]: the Parquet dataset folder (runs in parts, summary, trends).
-//! - [`analysis`]: statistics, summaries, trend fits, regression tests, figures.
+//! - [`analysis`]: statistics, summaries, trend fits, regression tests, error budgets, figures.
+//! - [`lincov`]: linear covariance of a manifest's CW-guided cells, beside the Monte Carlo.
 //! - [`pipeline`]: a sweep, then its dataset finalized.
 //!
 //! [`error`] and [`bench`] stand beside the stack: every layer reports through the first, and the
@@ -24,6 +25,7 @@ pub mod analysis;
 pub mod bench;
 pub mod dataset;
 pub mod error;
+pub mod lincov;
 pub mod maneuver;
 pub mod manifest;
 pub mod physics;

@@ -54,6 +54,21 @@ enum Command {
         /// The run's global index (the `run` column).
         run: u64,
     },
+    /// The error budget of a dataset run with `sensitivity = true`: Sobol indices per random
+    /// source, written to DIR/sensitivity.parquet and printed ranked.
+    Sensitivity {
+        /// The dataset folder.
+        dir: PathBuf,
+    },
+    /// Linear covariance of every CW-guided cell of a manifest, in CW dynamics, written to
+    /// DIR/lincov.parquet (DIR: the manifest's dataset folder by default).
+    Lincov {
+        /// The manifest (TOML).
+        manifest: PathBuf,
+        /// The folder to write lincov.parquet into (default data/runs/<name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Micro-benchmarks of the hot paths (build with --release).
     Bench {
         /// Seconds per benchmark.
@@ -118,6 +133,8 @@ fn main() -> ExitCode {
         Some(Command::Check { manifest }) => check(&manifest),
         Some(Command::Plot { dir }) => plot(&dir),
         Some(Command::Replay { dir, run }) => replay(&dir, run),
+        Some(Command::Sensitivity { dir }) => sensitivity(&dir),
+        Some(Command::Lincov { manifest, out }) => lincov(&manifest, out),
         Some(Command::Bench { seconds }) => bench(seconds),
         Some(Command::Regress(args)) => regress(&args),
     };
@@ -256,6 +273,23 @@ fn summarize(dir: &Path) -> Result<ExitCode, Error> {
     Ok(ExitCode::SUCCESS)
 }
 
+fn sensitivity(dir: &Path) -> Result<ExitCode, Error> {
+    let (ds, m) = open_dataset(dir)?;
+    let budget = rpod::analysis::sensitivity::write_budget(&m, &ds)?;
+    rpod::analysis::sensitivity::print_ranked(&budget)?;
+    rpod::outln!("written: {}", ds.sensitivity_path().display());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn lincov(manifest: &Path, out: Option<PathBuf>) -> Result<ExitCode, Error> {
+    let m = Manifest::load(manifest)?;
+    let dir = out.unwrap_or_else(|| PathBuf::from("data/runs").join(&m.name));
+    let df = rpod::lincov::write(&m, &dir)?;
+    rpod::analysis::summary::print_columns(&df, rpod::lincov::SHOWN, 60)?;
+    rpod::outln!("written: {}", dir.join("lincov.parquet").display());
+    Ok(ExitCode::SUCCESS)
+}
+
 fn open_dataset(dir: &Path) -> Result<(rpod::dataset::Dataset, Manifest), Error> {
     let ds = rpod::dataset::Dataset::new(dir);
     let (m, _) = ds.stored_manifest()?.ok_or_else(|| {
@@ -328,7 +362,7 @@ fn replay(dir: &Path, run: u64) -> Result<ExitCode, Error> {
         spec,
         burns,
         outcome,
-    } = rpod::sweep::run::replay(&m.scenarios[at.scenario], at.local_cell, run, m.seed)
+    } = rpod::sweep::run::replay(&m.scenarios[at.scenario], &at, run, m.seed)
         .map_err(|e| Error::Data(format!("run {run}: {e}")))?;
     rpod::outln!(
         "run {run}: cell {}, scenario {}, {} {} burns at {} km altitude",

@@ -5,7 +5,7 @@
 //! the maneuvers and the manifest below it.
 
 use crate::maneuver::{self, ManeuverKind, Plan, Sigmas};
-use crate::manifest::RunLocation;
+use crate::manifest::{Design, Role, RunLocation, Source};
 use crate::physics::consts::{MU_EARTH_KM3_S2, mean_motion_rad_s, orbit_radius_km};
 use crate::physics::elements::Elements;
 use crate::physics::forces::GravityModel;
@@ -277,6 +277,52 @@ impl RunIds {
     }
 }
 
+/// The seeds of a run's random streams, source by source. A run draws everything from its own seed,
+/// but for a row of the error budget's design, whose swapped source draws from the B row's seed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StreamSeeds {
+    own: u64,
+    other: u64,
+    swapped: Option<Source>,
+}
+
+impl StreamSeeds {
+    /// Every source from `seed`.
+    pub fn single(seed: u64) -> StreamSeeds {
+        StreamSeeds {
+            own: seed,
+            other: seed,
+            swapped: None,
+        }
+    }
+
+    /// The seeds of sample `sample` of a cell under `design`, where `seed_of(k)` is the seed of the
+    /// cell's k-th run: the A row's seed for every source, but the B row's for a swapped source (the
+    /// A and B rows draw from their own seeds).
+    pub fn of_design(design: &Design, sample: u64, seed_of: impl Fn(u64) -> u64) -> StreamSeeds {
+        let (j, role) = design.role(sample);
+        let first = j * design.rows();
+        match role {
+            Role::A | Role::B => StreamSeeds::single(seed_of(sample)),
+            Role::Swapped(s) => StreamSeeds {
+                own: seed_of(first),
+                other: seed_of(first + 1),
+                swapped: Some(s),
+            },
+        }
+    }
+
+    /// The seed `source` draws from.
+    #[inline(always)]
+    pub fn of(&self, source: Source) -> u64 {
+        if self.swapped == Some(source) {
+            self.other
+        } else {
+            self.own
+        }
+    }
+}
+
 /// How a run ended: the dataset's `status` column.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Status {
@@ -342,6 +388,10 @@ pub struct RunRecord {
     pub ids: RunIds,
     /// The run's own seed (from the master seed and its index).
     pub seed: u64,
+    /// The seeds its random streams draw from (its own seed, but in the error budget's design).
+    pub streams: StreamSeeds,
+    /// Its base sample and role in the error budget's design, where the scenario has one.
+    pub design: Option<(u64, Role)>,
     /// `None` when a drawn value was out of its domain (see `status_detail`).
     pub spec: Option<RunSpec>,
     /// The drawn initial state error, in the Hill frame (km, km/s), where initial errors are dispersed.
@@ -406,6 +456,8 @@ impl RunRecord {
         RunRecord {
             ids,
             seed,
+            streams: StreamSeeds::single(seed),
+            design: None,
             spec: None,
             initial_error: None,
             burns: None,

@@ -3,6 +3,7 @@
 pub mod cellstats;
 pub mod plot;
 pub mod regress;
+pub mod sensitivity;
 pub mod stats;
 pub mod summary;
 pub mod table;

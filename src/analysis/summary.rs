@@ -368,6 +368,11 @@ pub fn print_cells(m: &Manifest, cells: &DataFrame) -> Result<()> {
                 rule.max
             );
         }
+        if let Some(d) = &sc.design {
+            crate::outln!("  error budget: {}", d.describe());
+        } else if m.sensitivity {
+            crate::outln!("  error budget: no random input; the cells run as they are");
+        }
         for p in Param::ALL {
             if let Some(crate::manifest::Spec::Drawn(d)) = &sc.specs[p.index()] {
                 crate::outln!("  drawn per run: {} ~ {d}", p.name());

@@ -7,11 +7,13 @@
 
 mod cells;
 mod checks;
+mod design;
 mod param;
 mod parse;
 mod samples;
 
 pub use cells::{RunLocation, ScenarioSpan, spec_values};
+pub use design::{Design, Role, Source};
 pub use param::{GRAVITY_TERMS, GUIDANCES, Kind, MANEUVERS, Param, TRUTHS};
 
 use crate::error::InputError;
@@ -177,6 +179,9 @@ pub struct Scenario {
     pub samples: u64,
     /// The stopping rule, where `samples` is one.
     pub stopping: Option<Stopping>,
+    /// The error budget's design (`sensitivity = true`), where the scenario draws anything; then
+    /// `samples` is N (k + 2).
+    pub design: Option<Design>,
     /// Indexed by [`Param::index`]; `None` where the parameter does not apply to any of its maneuvers.
     pub specs: Vec<Option<Spec>>,
     /// The line of the scenario's header, for messages.
@@ -200,6 +205,8 @@ pub struct Manifest {
     pub samples: u64,
     /// The default stopping rule.
     pub stopping: Option<Stopping>,
+    /// Whether the cells run the error budget's Saltelli design (`sensitivity`).
+    pub sensitivity: bool,
     /// Write every burn's draws (navigation and execution errors) and Δv as list columns.
     pub record_burns: bool,
     /// The part files' compression.

@@ -81,6 +81,7 @@ struct Top<'t> {
     seed: Option<u64>,
     samples: Option<Samples>,
     record_burns: bool,
+    sensitivity: Option<Range<usize>>,
     compression: Compression,
     scenarios: Option<&'t Spanned<DeValue<'t>>>,
 }
@@ -122,11 +123,30 @@ pub(super) fn manifest(path: &Path, text: &str) -> Result<Manifest, InputError> 
             "missing: a manifest needs at least one [[scenario]]",
         )
     })?;
-    let scenarios = scenario_list(&ctx, raw)?
+    let mut scenarios = scenario_list(&ctx, raw)?
         .into_iter()
         .enumerate()
         .map(|(i, (t, span))| parse_scenario(&ctx, i, t, &span, samples))
         .collect::<Result<Vec<_>, _>>()?;
+    if let Some(span) = &top.sensitivity {
+        let mut any = false;
+        for sc in &mut scenarios {
+            any |= super::design::attach(sc).map_err(|why| {
+                ctx.err(
+                    span,
+                    "sensitivity",
+                    format!("scenario[{}] (line {}) {why}", sc.index + 1, sc.line),
+                )
+            })?;
+        }
+        if !any {
+            return Err(ctx.err(
+                span,
+                "sensitivity",
+                "no scenario has a random input (a dispersion or a drawn value) to apportion",
+            ));
+        }
+    }
     Ok(Manifest {
         path: path.to_path_buf(),
         name,
@@ -135,6 +155,7 @@ pub(super) fn manifest(path: &Path, text: &str) -> Result<Manifest, InputError> 
         samples: samples.reserved(),
         stopping: samples.stopping(),
         record_burns: top.record_burns,
+        sensitivity: top.sensitivity.is_some(),
         compression: top.compression,
         scenarios,
         text: own,
@@ -171,6 +192,12 @@ fn top_key<'t>(
                 .as_bool()
                 .ok_or_else(|| ctx.wrong_type(span, key, "true or false", value))?;
         }
+        "sensitivity" => {
+            let on = value
+                .as_bool()
+                .ok_or_else(|| ctx.wrong_type(span, key, "true or false", value))?;
+            top.sensitivity = on.then(|| span.clone());
+        }
         "compression" => {
             let s = value.as_str();
             top.compression = Compression::ALL
@@ -187,7 +214,7 @@ fn top_key<'t>(
             return Err(ctx.err(
                 span,
                 key,
-                "unknown key (expected one of: name, description, seed, samples, record_burns, compression, [[scenario]])",
+                "unknown key (expected one of: name, description, seed, samples, sensitivity, record_burns, compression, [[scenario]])",
             ));
         }
     }
@@ -310,6 +337,7 @@ fn parse_scenario(
         index,
         samples: keys.samples.reserved(),
         stopping: keys.samples.stopping(),
+        design: None,
         specs,
         line: ctx.line_of(span),
         strides,

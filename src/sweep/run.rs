@@ -8,7 +8,7 @@ use crate::maneuver::{
     self, Dispersed, ExactGuidance, Kepler, Linear, LinearGuidance, ManeuverKind, Nominal,
     Perturbed, Plan, Sigmas, TwoBody,
 };
-use crate::manifest::{CellValue, Draw, Kind, Param, Scenario, Value};
+use crate::manifest::{CellValue, Draw, Kind, Param, RunLocation, Scenario, Source, Value};
 use crate::physics::Vec3;
 use crate::physics::consts::orbit_radius_km;
 use crate::physics::forces::{Body, ForceModel};
@@ -16,7 +16,8 @@ use crate::physics::frames::CircularTarget;
 use crate::physics::kepler::LANES;
 use crate::physics::pair::{Pair, TargetTrack};
 use crate::record::{
-    BurnLists, GuidanceModel, RunIds, RunRecord, RunSpec, Status, TargetOrbit, TruthModel,
+    BurnLists, GuidanceModel, RunIds, RunRecord, RunSpec, Status, StreamSeeds, TargetOrbit,
+    TruthModel,
 };
 use rand::RngExt;
 use rand_distr::{Distribution, StandardNormal};
@@ -49,10 +50,9 @@ fn draw_value(d: &Draw, kind: Kind, rng: &mut RunRng) -> Value {
     }
 }
 
-/// The run's values: the cell's known ones, and fresh draws (in parameter order, from the run's own
-/// stream) for the drawn ones. An out-of-domain draw is an error message for the run's status.
-pub fn resolve(sc: &Scenario, local_cell: u64, run_seed: u64) -> Result<RunSpec, String> {
-    let mut rng: Option<RunRng> = None;
+/// The run's values: the cell's known ones, and fresh draws (each drawn value from its own stream of
+/// the run's seeds) for the drawn ones. An out-of-domain draw is an error message for the run's status.
+pub fn resolve(sc: &Scenario, local_cell: u64, streams: StreamSeeds) -> Result<RunSpec, String> {
     // Known values are borrowed from the manifest: a run allocates nothing unless it draws text.
     let mut known: [Option<&Value>; Param::COUNT] = [None; Param::COUNT];
     let mut drawn: [Option<Value>; Param::COUNT] = Default::default();
@@ -61,8 +61,8 @@ pub fn resolve(sc: &Scenario, local_cell: u64, run_seed: u64) -> Result<RunSpec,
             None => {}
             Some(CellValue::Known(v)) => known[p.index()] = Some(v),
             Some(CellValue::Drawn(d)) => {
-                let r = rng.get_or_insert_with(|| seeds::stream(run_seed, Stream::Parameters));
-                let v = draw_value(d, p.kind(), r);
+                let mut r = seeds::drawn_stream(streams.of(Source::Drawn(p)), p.index());
+                let v = draw_value(d, p.kind(), &mut r);
                 let bad = match (&v, p.kind()) {
                     (Value::Real(x), Kind::Real { strict: true }) => !(*x > 0.0),
                     (Value::Real(x), Kind::Real { strict: false }) => !(*x >= 0.0),
@@ -374,15 +374,28 @@ fn other_ideal_dv_kmps(spec: &RunSpec, plan: &Plan, n: f64) -> Result<f64, maneu
     v
 }
 
-/// The run's errors, each kind on its own stream of the run's seed.
+/// The run's errors, each kind on its own stream of the run's seeds.
 #[inline(always)]
-fn dispersion(spec: &RunSpec, seed: u64) -> Dispersed<RunRng> {
+fn dispersion(spec: &RunSpec, seeds: StreamSeeds) -> Dispersed<RunRng> {
     Dispersed::new(
         &spec.sigmas,
-        seeds::stream(seed, Stream::Initial),
-        seeds::stream(seed, Stream::Navigation),
-        seeds::stream(seed, Stream::Execution),
+        seeds::stream(seeds.of(Source::Initial), Stream::Initial),
+        seeds::stream(seeds.of(Source::Navigation), Stream::Navigation),
+        seeds::stream(seeds.of(Source::Execution), Stream::Execution),
     )
+}
+
+/// A run's blank row: its seed, and its streams' seeds and role where its scenario has the error
+/// budget's design.
+#[inline(always)]
+fn blank_row(sc: &Scenario, ids: RunIds, run_seeds: &seeds::RunSeeds) -> RunRecord {
+    let mut rec = RunRecord::blank(ids, run_seeds.seed(ids.run));
+    if let Some(d) = &sc.design {
+        let first = ids.run - ids.sample;
+        rec.streams = StreamSeeds::of_design(d, ids.sample, |k| run_seeds.seed(first + k));
+        rec.design = Some(d.role(ids.sample));
+    }
+    rec
 }
 
 /// A replayed run: its values, every burn, and how the flight ended.
@@ -400,11 +413,12 @@ pub struct Replay {
 /// commanded and executed Δv. Gives the same flight as [`simulate`], bit for bit.
 pub fn replay(
     sc: &Scenario,
-    local_cell: u64,
+    at: &RunLocation,
     run: u64,
     master_seed: u64,
 ) -> Result<Replay, String> {
-    let seed = seeds::run_seed(master_seed, run);
+    let row = blank_row(sc, RunIds::at(at, run), &seeds::RunSeeds::new(master_seed));
+    let (local_cell, seed) = (at.local_cell, row.streams);
     let spec = resolve(sc, local_cell, seed)?;
     let plan = spec.plan();
     let n = spec.mean_motion_rad_s();
@@ -442,7 +456,7 @@ struct Ready {
 /// (an invalid draw, a failed ideal).
 #[inline(always)]
 fn prepare(rec: &mut RunRecord, sc: &Scenario, local_cell: u64) -> Option<Ready> {
-    let spec = match resolve(sc, local_cell, rec.seed) {
+    let spec = match resolve(sc, local_cell, rec.streams) {
         Ok(s) => s,
         Err(why) => {
             rec.status = Status::InvalidDraw;
@@ -514,7 +528,7 @@ fn fly_ready(rec: &mut RunRecord, r: &Ready, record_burns: bool) {
         n,
         share_target: share,
     } = *r;
-    let seed = rec.seed;
+    let seed = rec.streams;
     let outcome = if spec.sigmas.any() {
         let (out, d) = if record_burns {
             let mut log = maneuver::Log::new(dispersion(&spec, seed));
@@ -547,7 +561,7 @@ pub fn simulate(
     master_seed: u64,
     record_burns: bool,
 ) -> RunRecord {
-    let mut rec = RunRecord::blank(ids, seeds::run_seed(master_seed, ids.run));
+    let mut rec = blank_row(sc, ids, &seeds::RunSeeds::new(master_seed));
     if let Some(r) = prepare(&mut rec, sc, local_cell) {
         fly_ready(&mut rec, &r, record_burns);
     }
@@ -597,7 +611,7 @@ fn simulate_many_portable(
     let run_seeds = seeds::RunSeeds::new(master_seed);
     for job in runs {
         // Built where it stays, not built and then moved in.
-        rows.push(RunRecord::blank(job.ids, run_seeds.seed(job.ids.run)));
+        rows.push(blank_row(job.scenario, job.ids, &run_seeds));
         let i = rows.len() - 1;
         let rec = &mut rows[i];
         if let Some(r) = prepare(rec, job.scenario, job.local_cell) {
@@ -623,7 +637,7 @@ fn simulate_many_portable(
 fn fly_side_by_side(rows: &mut [RunRecord], group: &[(usize, Ready)]) {
     let mut draws: [Option<Dispersed<RunRng>>; LANES] = Default::default();
     for (d, (i, r)) in draws.iter_mut().zip(group) {
-        *d = Some(dispersion(&r.spec, rows[*i].seed));
+        *d = Some(dispersion(&r.spec, rows[*i].streams));
     }
     let mut lanes: Vec<Lane<'_, Dispersed<RunRng>>> = group
         .iter()

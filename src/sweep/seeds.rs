@@ -14,8 +14,6 @@ pub type RunRng = Xoshiro256PlusPlus;
 /// The kinds of randomness in a run, each on its own stream.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stream {
-    /// Drawn scenario values.
-    Parameters = 1,
     /// Initial state errors.
     Initial = 2,
     /// Navigation errors.
@@ -109,6 +107,17 @@ fn mix(mut z: u64) -> u64 {
 
 /// The generator of one kind of randomness of the run with seed `run_seed`.
 pub fn stream(run_seed: u64, which: Stream) -> RunRng {
-    let key = mix(run_seed ^ mix((which as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)));
+    keyed(run_seed, which as u64)
+}
+
+/// The generator of drawn scenario value `param` (its [`crate::manifest::Param::index`]): each
+/// drawn value on a stream of its own, so that changing one draw's distribution leaves the others'
+/// draws, run by run, unchanged, and the error budget can swap one value's stream alone.
+pub fn drawn_stream(run_seed: u64, param: usize) -> RunRng {
+    keyed(run_seed, 16 + param as u64)
+}
+
+fn keyed(run_seed: u64, kind: u64) -> RunRng {
+    let key = mix(run_seed ^ mix(kind.wrapping_mul(0x9e37_79b9_7f4a_7c15)));
     Xoshiro256PlusPlus::seed_from_u64(key)
 }

@@ -667,3 +667,85 @@ fn bad_stopping_rules() {
         "must be at least the batch",
     );
 }
+
+#[test]
+fn bad_error_budgets_and_lincov_cells() {
+    let dispersed = with(
+        "altitude_km = 2000",
+        "altitude_km = 2000\n[scenario.dispersion]\nnav_position_m = 5",
+    );
+    refused(
+        "sensitivity-not-bool",
+        &dispersed.replace("seed = 1", "seed = 1\nsensitivity = \"yes\""),
+        Some(3),
+        "sensitivity",
+        "true or false",
+    );
+    refused(
+        "sensitivity-nothing-random",
+        &GOOD.replace("seed = 1", "seed = 1\nsensitivity = true"),
+        Some(3),
+        "sensitivity",
+        "no scenario has a random input",
+    );
+    refused(
+        "sensitivity-stopping-rule",
+        &dispersed.replace(
+            "seed = 1",
+            "seed = 1\nsensitivity = true\nsamples = { ci95_rel = 0.01, batch = 100, max = 1000 }",
+        ),
+        Some(3),
+        "sensitivity",
+        "not a stopping rule",
+    );
+    refused(
+        "sensitivity-one-sample",
+        &dispersed.replace("seed = 1", "seed = 1\nsensitivity = true"),
+        Some(3),
+        "sensitivity",
+        "at least 2 base samples",
+    );
+
+    // LinCov refuses the cells it cannot linearize, naming them, and writes nothing.
+    for (name, text, says) in [
+        (
+            "lincov-ss",
+            with("impulses = 8", "impulses = 8\nguidance = [\"cw\", \"ss\"]"),
+            "cell 2 (scenario[1], line 3) is guided by ss",
+        ),
+        (
+            "lincov-drawn-impulses",
+            with("impulses = 8", "impulses = { choice = [8, 16] }"),
+            "draws impulses",
+        ),
+    ] {
+        let dir = tmpdir(&format!("bad-{name}"));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("bad.toml"), &text).unwrap();
+        let o = rpod(&["lincov", "bad.toml", "--out", "out"], &dir);
+        let msg = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{name}: {msg}");
+        assert!(
+            msg.contains("bad.toml") && msg.contains(says),
+            "{name}: {msg}"
+        );
+        assert!(!dir.join("out").exists(), "{name}: nothing written");
+        let _ = std::fs::remove_dir_all(dir);
+    }
+
+    // `rpod sensitivity` on a dataset without the design says so.
+    let dir = tmpdir("bad-sensitivity-dataset");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("good.toml"), GOOD).unwrap();
+    assert!(
+        rpod(&["run", "good.toml", "--out", "ds", "--quiet"], &dir)
+            .status
+            .success()
+    );
+    let o = rpod(&["sensitivity", "ds"], &dir);
+    let msg = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{msg}");
+    assert!(msg.contains("sensitivity = true"), "{msg}");
+    assert!(!dir.join("ds/sensitivity.parquet").exists());
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -3,6 +3,7 @@
 //! scaling laws, or an independent method.
 
 mod analysis;
+mod budget;
 mod cli;
 mod common;
 mod forces;

@@ -624,7 +624,7 @@ fn replay_gives_the_recorded_flight_and_its_per_burn_draws() {
     let df = Dataset::new(&out).read_runs().unwrap();
     for run in [0u64, 4321, 11999] {
         let at = m.locate(run);
-        let replay = sweep::run::replay(&m.scenarios[at.scenario], at.local_cell, run, m.seed);
+        let replay = sweep::run::replay(&m.scenarios[at.scenario], &at, run, m.seed);
         let sweep::run::Replay { burns, outcome, .. } = replay.unwrap();
         let flight = outcome.unwrap();
         let row = df
@@ -888,8 +888,8 @@ fn same_rows_as_polars_writer(m: &Manifest, lists: bool) {
     let want = read(&reference);
     assert_eq!(got.height(), m.run_count() as usize);
     assert_eq!(got.schema(), want.schema());
-    // The columns docs/conventions.md lists: 51, and 4 list columns with record_burns.
-    assert_eq!(got.width(), if lists { 55 } else { 51 });
+    // The columns docs/conventions.md lists: 53, and 4 list columns with record_burns.
+    assert_eq!(got.width(), if lists { 57 } else { 53 });
     assert!(
         got.equals_missing(&want),
         "rows differ from polars' own writer (lists: {lists})"

@@ -316,7 +316,12 @@ fn the_seed_sweeps_flown_through_the_numerical_propagator_with_point_mass_gravit
     let m = rpod::manifest::Manifest::load(&top.join("experiments/paper.toml")).unwrap();
     for run in 0..m.run_count() {
         let at = m.locate(run);
-        let spec = rpod::sweep::run::resolve(&m.scenarios[at.scenario], at.local_cell, 0).unwrap();
+        let spec = rpod::sweep::run::resolve(
+            &m.scenarios[at.scenario],
+            at.local_cell,
+            rpod::record::StreamSeeds::single(0),
+        )
+        .unwrap();
         let (plan, n) = (spec.plan(), spec.mean_motion_rad_s());
         let r = 6378.137 + spec.orbit.altitude_km;
         let mut kepler = TwoBody::new(CircularTarget::new(r));
@@ -381,8 +386,7 @@ burn_magnitude = 0.01
     let dv = f64s(&df, "dv_total_mps");
     for run in [0u64, 5555, 8399] {
         let at = m.locate(run);
-        let r = rpod::sweep::run::replay(&m.scenarios[at.scenario], at.local_cell, run, m.seed)
-            .unwrap();
+        let r = rpod::sweep::run::replay(&m.scenarios[at.scenario], &at, run, m.seed).unwrap();
         let flown = r.outcome.unwrap().dv_total_kmps * 1e3;
         assert_eq!(flown, dv[run as usize].unwrap(), "run {run} replayed");
     }
