@@ -152,9 +152,12 @@ pub fn propagate(plan: &Plan, n: f64, s: &Sigmas) -> std::result::Result<CellCov
             g[(a, a + 3)] = -1.0;
         }
         let dv = wanted - nominal.rhodot_kmps;
+        // Zero to rounding: an NMC's burns in CW dynamics come out at 1e-16 of its velocities.
+        let scale = wanted.norm() + nominal.rhodot_kmps.norm() + n * nominal.rho_km.norm();
+        let zero = dv.norm() <= 1e-9 * scale;
         nominal.rhodot_kmps = wanted;
-        let mag = dv.norm();
-        let u = if mag > 1e-15 {
+        let mag = if zero { 0.0 } else { dv.norm() };
+        let u = if !zero {
             dv * (1.0 / mag)
         } else {
             out.zero_burns += 1;
@@ -188,7 +191,7 @@ pub fn propagate(plan: &Plan, n: f64, s: &Sigmas) -> std::result::Result<CellCov
             _ => u[c],
         });
         p = sandwich(&m, &p) + sandwich(&l, &nav) + sandwich(&k, &exec);
-        let var = if mag > 1e-15 {
+        let var = if !zero {
             (0..3)
                 .flat_map(|a| (0..3).map(move |b| (a, b)))
                 .map(|(a, b)| u[a] * cdv[(a, b)] * u[b])

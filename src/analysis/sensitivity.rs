@@ -1,8 +1,9 @@
 //! The error budget: variance-based sensitivity (Sobol) indices of a cell's Δv and miss per random
 //! source, from the runs of the Saltelli design (`sensitivity = true`, see `manifest::Design`).
 //!
-//! For base sample j, f_A, f_B and f_ABi (A with source i's stream from B); V the variance of the 2N
-//! values of A and B. First order (Saltelli et al. 2010): S_i = mean(f_B (f_ABi − f_A)) / V. Total
+//! For base sample j, f_A, f_B and f_ABi (A with source i's stream from B); V the variance and f̄ the
+//! mean of the 2N values of A and B. First order (Saltelli et al. 2010, its f_B centred):
+//! S_i = mean((f_B − f̄) (f_ABi − f_A)) / V. Total
 //! (Jansen 1999): ST_i = mean((f_A − f_ABi)²) / (2 V). Intervals: the half-width of the bootstrap's
 //! 95 % percentile interval, base samples resampled with replacement.
 
@@ -44,7 +45,10 @@ fn estimate(a: &[f64], b: &[f64], ab: &[Vec<f64>], idx: &[usize], out: &mut [(f6
     for (i, abi) in ab.iter().enumerate() {
         let (mut first, mut total) = (0.0, 0.0);
         for &j in idx {
-            first += b[j] * (abi[j] - a[j]);
+            // Centred: the same expectation (f_ABi − f_A has mean zero), but without the mean's
+            // square in the estimator's variance, which swamps it where the mean is far above the
+            // spread (a Δv of 8 m/s ± 0.1).
+            first += (b[j] - mean) * (abi[j] - a[j]);
             total += (a[j] - abi[j]) * (a[j] - abi[j]);
         }
         out[i] = (first / n / var, total / (2.0 * n) / var);

@@ -454,3 +454,59 @@ fn nominal_burn(spec: &rpod::record::RunSpec, k: usize) -> rpod::physics::Vec3 {
     rpod::maneuver::fly(&plan, n, &mut rpod::maneuver::Linear::new(n), &mut log).unwrap();
     log.burns[k].executed_kmps
 }
+
+#[test]
+fn a_design_is_the_same_dataset_on_any_thread_count_and_as_shards() {
+    let m = manifest(&budget_manifest(
+        "design-shards",
+        "initial_position_m = 10\nnav_position_m = 5\nburn_magnitude = 0.01",
+        "altitude_km = { dist = \"uniform\", low = 500, high = 900 }\nsamples = 3000",
+    ));
+    assert!(m.run_count() > 2 * 8192, "more than two parts");
+    let (one, shards) = (tmpdir("design-one"), tmpdir("design-shards"));
+    run_into(&m, &one, 1, Shard::WHOLE, false);
+    for i in 1..=2 {
+        run_into(&m, &shards, 2, Shard { index: i, count: 2 }, false);
+    }
+    assert_eq!(
+        crate::sweep::part_bytes(&one),
+        crate::sweep::part_bytes(&shards)
+    );
+    let _ = std::fs::remove_dir_all(one);
+    let _ = std::fs::remove_dir_all(shards);
+}
+
+#[test]
+fn the_budget_and_lincov_are_drawn() {
+    let m = manifest(
+        &budget_manifest(
+            "budget-figures",
+            "initial_position_m = 10\nnav_position_m = 5\nburn_magnitude = 0.01",
+            "altitude_km = 500\nsize_km = [1, 10, 100]\nmaneuver = [\"nmc\", \"forced-circle\"]",
+        )
+        .replace("maneuver = \"forced-circle\"\nsize_km = 10\n", "")
+        .replace("samples = 400", "samples = 50"),
+    );
+    let dir = tmpdir("budget-figures");
+    run_into(&m, &dir, 2, Shard::WHOLE, false);
+    let ds = Dataset::new(&dir);
+    let b = rpod::analysis::sensitivity::write_budget(&m, &ds).unwrap();
+    assert_eq!(b.height(), 6 * 2 * 3, "cells × outputs × sources");
+    rpod::lincov::write(&m, &dir).unwrap();
+    let summary = rpod::analysis::summary::summary_frame(&m, &ds).unwrap();
+    let files = rpod::analysis::plot::plot_dataset(&ds, &summary, &[]).unwrap();
+    for stem in [
+        "sensitivity-dv_total_mps",
+        "sensitivity-miss_m",
+        "error-budget",
+        "lincov-vs-mc",
+    ] {
+        let png = dir.join("plots").join(format!("{stem}.png"));
+        assert!(files.contains(&png), "{stem}.png among {files:?}");
+        assert!(
+            std::fs::metadata(&png).unwrap().len() > 10_000,
+            "{stem}.png has content"
+        );
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -1,10 +1,11 @@
 //! Figures of a dataset: the seed paper's Figures 2–4, the mismatch cost with its fitted power laws
 //! ([`figures`]), and for Monte Carlo datasets the Δv bands, histograms and running means
-//! ([`monte_carlo`]).
+//! ([`monte_carlo`]), and error budgets and LinCov beside the Monte Carlo ([`budget`]).
 //!
 //! Each figure is one function over the summary's cells, read once into one [`Cell`] a row; cells
 //! that share everything but maneuver, size and burns (a group) draw into one figure.
 
+mod budget;
 mod draw;
 mod figures;
 mod guidance;
@@ -226,5 +227,7 @@ pub fn plot_dataset(ds: &Dataset, summary: &DataFrame, trends: &[Trend]) -> Resu
         written.extend(monte_carlo::histograms(ds, &cells)?);
         written.extend(monte_carlo::convergence(ds, &cells)?);
     }
+    written.extend(budget::sensitivity(ds)?);
+    written.extend(budget::lincov_vs_mc(ds, summary)?);
     Ok(written)
 }
