@@ -35,13 +35,11 @@ pub struct Indices {
 /// The point estimates over the base samples `idx` (each index a base sample).
 fn estimate(a: &[f64], b: &[f64], ab: &[Vec<f64>], idx: &[usize], out: &mut [(f64, f64)]) {
     let n = idx.len() as f64;
-    let (mut s, mut s2) = (0.0, 0.0);
-    for &j in idx {
-        s += a[j] + b[j];
-        s2 += a[j] * a[j] + b[j] * b[j];
-    }
-    let mean = s / (2.0 * n);
-    let var = (s2 / (2.0 * n) - mean * mean) * (2.0 * n) / (2.0 * n - 1.0);
+    let mean = idx.iter().map(|&j| a[j] + b[j]).sum::<f64>() / (2.0 * n);
+    let dev2 = |x: f64| (x - mean) * (x - mean);
+    let var = idx.iter().map(|&j| dev2(a[j]) + dev2(b[j])).sum::<f64>() / (2.0 * n - 1.0);
+    // An output that does not vary has no budget to apportion.
+    let var = if var > 0.0 { var } else { f64::NAN };
     for (i, abi) in ab.iter().enumerate() {
         let (mut first, mut total) = (0.0, 0.0);
         for &j in idx {
