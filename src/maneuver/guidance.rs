@@ -156,8 +156,9 @@ impl<M: LinearModel> Guidance for LinearGuidance<M> {
     }
 }
 
-/// Exact guidance: each burn is aimed through the truth itself ([`Truth::exact_velocity`]: Lambert
-/// under two-body truth, shooting under the numerical truths, the model's own solve in linear ones).
+/// Exact guidance: each burn is aimed through the truth itself ([`Truth::exact_velocity`]: Lambert's
+/// solution under two-body truth (by Kepler shooting near the target, by Lambert's solver farther
+/// out), shooting under the numerical truths, the model's own solve in linear ones).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ExactGuidance;
 

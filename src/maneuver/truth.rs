@@ -128,6 +128,47 @@ fn lambert_hill(
     Ok(to_hill(&InertialState::new(from_km.r_km, v1)).rhodot_kmps)
 }
 
+/// Kepler shooting stops once the chaser arrives this near the aim (km): 10 µm, a hundredth of
+/// [`EXACT_TOLERANCE_KM`].
+const SHOT_TOLERANCE_KM: f64 = 1e-8;
+
+/// Exact guidance through the two-body truth's own propagation: Newton's method on the departure
+/// velocity, from CW's targeting, with CW's Φrv as the Jacobian (for a chaser near the target the
+/// truth's Jacobian differs from CW's by about the separation over the radius, so each step gains
+/// that factor). `now` is the target's frame at departure, `then_axes` turns an inertial vector into
+/// the Hill axes at arrival; `r2_km` is the aim, inertial. Gives the inertial departure velocity,
+/// or `None` where a step does not gain a factor of ten (a separation that is no longer small, an
+/// eccentric target): then Lambert answers.
+#[allow(clippy::too_many_arguments)]
+fn kepler_shot(
+    now: &impl Fn(&HillState) -> InertialState,
+    then_axes: &impl Fn(Vec3) -> Vec3,
+    rho_km: Vec3,
+    aim_km: Vec3,
+    r2_km: Vec3,
+    dt_s: f64,
+    n_rad_s: f64,
+) -> Option<Vec3> {
+    let cw = crate::physics::cw::CwTransfer::new(n_rad_s, dt_s).ok()?;
+    let mut v_rel = cw.departure_velocity(rho_km, aim_km).ok()?;
+    let mut last = f64::INFINITY;
+    for _ in 0..8 {
+        let start = now(&HillState::new(rho_km, v_rel));
+        let end = kepler::propagate(MU_EARTH_KM3_S2, &start, dt_s).ok()?;
+        let miss = end.r_km - r2_km;
+        let m = miss.norm();
+        if m <= SHOT_TOLERANCE_KM {
+            return Some(start.v_kmps);
+        }
+        if !(m < 0.1 * last) {
+            return None;
+        }
+        last = m;
+        v_rel -= cw.departure_velocity(Vec3::ZERO, then_axes(miss)).ok()?;
+    }
+    None
+}
+
 fn guidance_failure(leg: usize) -> impl Fn(GuidanceError) -> Failure {
     move |error| Failure::Guidance {
         burn: leg.saturating_sub(1),
@@ -231,6 +272,15 @@ impl Truth for TwoBody {
         let then = self.target.frame_at(self.clock.t_s + dt_s);
         let r2 = then.to_inertial(&HillState::new(aim_km, Vec3::ZERO)).r_km;
         let here = self.frame.to_inertial(&HillState::new(rho_km, Vec3::ZERO));
+        let now = |h: &HillState| self.frame.to_inertial(h);
+        let then_axes = |v: Vec3| then.vector_to_hill(v);
+        let n = self.target.mean_motion_rad_s;
+        if let Some(v1) = kepler_shot(&now, &then_axes, rho_km, aim_km, r2, dt_s, n) {
+            return Ok(self
+                .frame
+                .to_hill(&InertialState::new(here.r_km, v1))
+                .rhodot_kmps);
+        }
         let (pole, period) = (Vec3::new(0.0, 0.0, 1.0), self.target.period_s());
         lambert_hill(here, r2, dt_s, pole, period, |s| self.frame.to_hill(s))
             .map_err(guidance_failure(leg))
@@ -391,6 +441,13 @@ impl Truth for Kepler {
             .r_km;
         let now = HillFrame::of_target(self.target);
         let here = now.to_inertial(&HillState::new(rho_km, Vec3::ZERO));
+        let then_frame = HillFrame::of_target(then);
+        let n = std::f64::consts::TAU / period_of(&self.target);
+        let to_inertial = |h: &HillState| now.to_inertial(h);
+        let then_axes = |v: Vec3| then_frame.vector_to_hill(v);
+        if let Some(v1) = kepler_shot(&to_inertial, &then_axes, rho_km, aim_km, r2, dt_s, n) {
+            return Ok(now.to_hill(&InertialState::new(here.r_km, v1)).rhodot_kmps);
+        }
         let pole = self.target.angular_momentum();
         lambert_hill(here, r2, dt_s, pole, period_of(&self.target), |s| {
             now.to_hill(s)

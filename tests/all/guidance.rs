@@ -581,3 +581,54 @@ nav_position_m = 5.0
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+#[test]
+fn exact_guidance_by_kepler_shooting_is_lambert_s_solution() {
+    // Near the target, exact guidance under two-body truth shoots through Kepler's propagation from
+    // CW's guess; farther out it falls back to Lambert. Either way the single-revolution transfer is
+    // unique, so it must be Lambert's: compared here against Izzo's solver on 300 random legs from
+    // 10 m to 300 km of a circular target, over 1/64 to 1/3 of a revolution.
+    let target = CircularTarget::new(orbit_radius_km(500.0));
+    let n = target.mean_motion_rad_s;
+    let mut rng = TestRng(61);
+    for i in 0..300 {
+        let scale = 10f64.powf(rng.uniform(-2.0, 2.5));
+        let v = |r: &mut TestRng| {
+            Vec3::new(
+                r.uniform(-1.0, 1.0),
+                r.uniform(-2.0, 2.0),
+                r.uniform(-0.5, 0.5),
+            )
+        };
+        let (rho, aim) = (v(&mut rng) * scale, v(&mut rng) * scale);
+        let dt = rng.uniform(1.0 / 64.0, 1.0 / 3.0) * std::f64::consts::TAU / n;
+        let mut truth = TwoBody::new(target);
+        truth.reset(HillState::new(rho, Vec3::ZERO));
+        let got = truth.exact_velocity(rho, aim, dt, 0).unwrap();
+        let frame = target.frame_at(0.0);
+        let r1 = frame.to_inertial(&HillState::new(rho, Vec3::ZERO)).r_km;
+        let r2 = target
+            .frame_at(dt)
+            .to_inertial(&HillState::new(aim, Vec3::ZERO))
+            .r_km;
+        let z = Vec3::new(0.0, 0.0, 1.0);
+        let v1 = lambert::departure_velocity(
+            MU_EARTH_KM3_S2,
+            r1,
+            r2,
+            dt,
+            z,
+            target.period_s(),
+            Vec3::ZERO,
+        )
+        .unwrap();
+        let want = frame.to_hill(&common_state(r1, v1)).rhodot_kmps;
+        // 1e-10 km/s: well inside what 10 µm at the aim allows over these legs (1e-8 km / 90 s).
+        assert_vec_close(
+            got,
+            want,
+            1e-10,
+            &format!("leg {i} ({scale:.3} km, {dt:.0} s)"),
+        );
+    }
+}
