@@ -5,7 +5,7 @@
 //! dispersions the Monte Carlo draws against the ones LinCov assumes.
 
 use crate::common::*;
-use crate::sweep::{column_f64, manifest, mean_std, run_into, tmpdir};
+use crate::sweep::{column_f64, list_f64 as lists, manifest, mean_std, run_into, tmpdir};
 use polars::prelude::*;
 use rpod::analysis::sensitivity::{RESAMPLES, budget, sobol};
 use rpod::dataset::Dataset;
@@ -240,24 +240,6 @@ fn the_budget_ranks_the_dominant_source_first() {
         assert!(r[0].1 > 0.6, "{name}: first-order index of {first}: {r:?}");
         let _ = std::fs::remove_dir_all(dir);
     }
-}
-
-/// A list column's values, run by run.
-fn lists(df: &DataFrame, name: &str) -> Vec<Vec<f64>> {
-    df.column(name)
-        .unwrap()
-        .list()
-        .unwrap()
-        .amortized_iter()
-        .map(|s| {
-            s.unwrap()
-                .as_ref()
-                .f64()
-                .unwrap()
-                .into_no_null_iter()
-                .collect()
-        })
-        .collect()
 }
 
 const CW_TRUTH: &str = r#"

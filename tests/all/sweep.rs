@@ -60,6 +60,24 @@ pub fn column_f64(df: &DataFrame, name: &str) -> Vec<f64> {
         .collect()
 }
 
+/// A list column's values, run by run.
+pub fn list_f64(df: &DataFrame, name: &str) -> Vec<Vec<f64>> {
+    df.column(name)
+        .unwrap()
+        .list()
+        .unwrap()
+        .amortized_iter()
+        .map(|s| {
+            s.unwrap()
+                .as_ref()
+                .f64()
+                .unwrap()
+                .into_no_null_iter()
+                .collect()
+        })
+        .collect()
+}
+
 pub fn mean_std(x: &[f64]) -> (f64, f64) {
     let n = x.len() as f64;
     let m = x.iter().sum::<f64>() / n;
@@ -740,22 +758,7 @@ burn_magnitude = 0.01
     );
     let dv = column_f64(&a, "dv_total_mps");
     let exec_total = column_f64(&a, "burn_error_mps");
-    let lists = |name: &str| -> Vec<Vec<f64>> {
-        a.column(name)
-            .unwrap()
-            .list()
-            .unwrap()
-            .amortized_iter()
-            .map(|s| {
-                s.unwrap()
-                    .as_ref()
-                    .f64()
-                    .unwrap()
-                    .into_no_null_iter()
-                    .collect()
-            })
-            .collect()
-    };
+    let lists = |name: &str| list_f64(&a, name);
     let (burn_dv, nav_p, nav_v, exec) = (
         lists("burn_dv_mps"),
         lists("nav_error_position_m"),
