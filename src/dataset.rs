@@ -100,8 +100,12 @@ impl Dataset {
     pub fn exists_nonempty(&self) -> bool {
         fs::read_dir(&self.root)
             .map(|d| {
-                d.flatten()
-                    .any(|e| !e.file_name().to_string_lossy().starts_with(".tmp-"))
+                d.flatten().any(|e| {
+                    let name = e.file_name();
+                    let name = name.to_string_lossy();
+                    // LinCov of a manifest may be written before its run.
+                    !name.starts_with(".tmp-") && name != "lincov.parquet"
+                })
             })
             .unwrap_or(false)
     }

@@ -252,7 +252,10 @@ pub fn frame(m: &Manifest) -> Result<DataFrame> {
     if let Some(why) = unlinearizable(m) {
         return Err(bad(why));
     }
-    let mut c = Columns::default();
+    let mut c = Columns {
+        fingerprint: m.fingerprint(),
+        ..Default::default()
+    };
     for cell in 0..m.cell_count() {
         let spec = cell_spec(m, cell).map_err(|e| bad(format!("cell {cell}: {e}")))?;
         if spec.guidance != GuidanceModel::Cw {
@@ -295,6 +298,8 @@ pub fn write(m: &Manifest, dir: &Path) -> Result<DataFrame> {
 /// `lincov.parquet`'s columns as they are gathered.
 #[derive(Default)]
 struct Columns {
+    /// The manifest's fingerprint, so that a figure sets LinCov beside its own Monte Carlo only.
+    fingerprint: String,
     cell: Vec<u32>,
     scenario: Vec<u32>,
     maneuver: Vec<&'static str>,
@@ -354,6 +359,10 @@ impl Columns {
                 Column::new("zero_burns".into(), self.zero_burns),
                 list("burn_dv_sigma_mps", self.burn_sigma),
                 list("burn_dv_nominal_mps", self.burn_nominal),
+                Column::new(
+                    "manifest_fingerprint".into(),
+                    vec![self.fingerprint.as_str(); h],
+                ),
             ],
         )?)
     }

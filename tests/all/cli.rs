@@ -747,5 +747,11 @@ fn bad_error_budgets_and_lincov_cells() {
     assert_eq!(o.status.code(), Some(2), "{msg}");
     assert!(msg.contains("sensitivity = true"), "{msg}");
     assert!(!dir.join("ds/sensitivity.parquet").exists());
+    // LinCov may come first: the run then takes the folder that holds only lincov.parquet.
+    let o = rpod(&["lincov", "good.toml", "--out", "first"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = rpod(&["run", "good.toml", "--out", "first", "--quiet"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.join("first/lincov.parquet").exists() && dir.join("first/COMPLETE").exists());
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -270,6 +270,18 @@ pub fn lincov_vs_mc(ds: &Dataset, summary: &DataFrame) -> Result<Vec<PathBuf>> {
         return Ok(vec![]);
     }
     let lc = read_parquet(&path)?;
+    let own = ds.stored_manifest()?.map(|(m, _)| m.fingerprint());
+    if strings(&lc, "manifest_fingerprint")?
+        .first()
+        .cloned()
+        .flatten()
+        != own
+    {
+        crate::outln!(
+            "(lincov.parquet is of another manifest than the dataset's: no lincov-vs-mc figure)"
+        );
+        return Ok(vec![]);
+    }
     let lc_cell = f64s(&lc, "cell")?;
     let (lc_dv, lc_miss) = (f64s(&lc, "dv_total_sigma_mps")?, f64s(&lc, "miss_sigma_m")?);
     let lincov: BTreeMap<u64, (Option<f64>, Option<f64>)> = (0..lc.height())
