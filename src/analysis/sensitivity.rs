@@ -253,6 +253,9 @@ pub fn with_cells(budget: DataFrame, summary: Option<&DataFrame>) -> Result<Data
         "truth",
         "altitude_km",
         "size_km",
+        "start_x_km",
+        "start_y_km",
+        "start_z_km",
         "impulses",
         "span_s",
     ]
@@ -305,6 +308,11 @@ pub fn print_ranked(df: &DataFrame) -> Result<()> {
         f64s(df, "impulses")?,
         f64s(df, "n")?,
     );
+    let start = [
+        f64s(df, "start_x_km")?,
+        f64s(df, "start_y_km")?,
+        f64s(df, "start_z_km")?,
+    ];
     let mut groups: BTreeMap<(u64, String), Vec<usize>> = BTreeMap::new();
     for i in 0..df.height() {
         let key = (
@@ -321,11 +329,15 @@ pub fn print_ranked(df: &DataFrame) -> Result<()> {
                 .unwrap_or(f64::NAN)
                 .total_cmp(&st[*a].unwrap_or(f64::NAN))
         });
+        let from = match [start[0][i0], start[1][i0], start[2][i0]] {
+            [Some(x), Some(y), Some(z)] => format!(" from [{x}, {y}, {z}] km"),
+            _ => String::new(),
+        };
         crate::outln!(
-            "cell {c} {}{}{} — {out} (n = {}):",
+            "cell {c} {}{}{from}{} — {out} (n = {}):",
             maneuver[i0].as_deref().unwrap_or(""),
             size[i0].map_or(String::new(), |s| format!(" {s} km")),
-            impulses[i0].map_or(String::new(), |k| format!(" {k} burns")),
+            impulses[i0].map_or(String::new(), |k| format!(", {k} burns")),
             n[i0].unwrap_or(0.0)
         );
         for (rank, i) in rows.iter().enumerate() {

@@ -16,10 +16,19 @@ const PER_FIGURE: usize = 12;
 /// The circle maneuvers, with their names in titles.
 const CIRCLES: [(&str, &str); 2] = [("nmc", "NMC"), ("forced-circle", "Forced circle")];
 
-/// A cell as a title names it.
-fn cell_title(maneuver: &Option<String>, size: Option<f64>, burns: Option<f64>) -> String {
+/// A cell as a title names it: maneuver, size or start, burns.
+fn cell_title(
+    maneuver: &Option<String>,
+    size: Option<f64>,
+    start: [Option<f64>; 3],
+    burns: Option<f64>,
+) -> String {
+    let from = match start {
+        [Some(x), Some(y), Some(z)] => format!(" from [{x}, {y}, {z}] km"),
+        _ => String::new(),
+    };
     format!(
-        "{}{}{}",
+        "{}{}{from}{}",
         maneuver.as_deref().unwrap_or("?"),
         size.map_or(String::new(), |s| format!(" {s} km")),
         burns.map_or(String::new(), |k| format!(", {k} burns"))
@@ -52,6 +61,11 @@ pub fn sensitivity(ds: &Dataset) -> Result<Vec<PathBuf>> {
         f64s(&df, "size_km")?,
         f64s(&df, "impulses")?,
     );
+    let start = [
+        f64s(&df, "start_x_km")?,
+        f64s(&df, "start_y_km")?,
+        f64s(&df, "start_z_km")?,
+    ];
     // (output, cell) → its rows and title.
     let mut by: BTreeMap<(String, u64), (String, Vec<Row>)> = BTreeMap::new();
     for i in 0..df.height() {
@@ -60,7 +74,15 @@ pub fn sensitivity(ds: &Dataset) -> Result<Vec<PathBuf>> {
         };
         let e = by.entry((o.clone(), c as u64)).or_insert_with(|| {
             (
-                format!("cell {c}: {}", cell_title(&maneuver[i], size[i], burns[i])),
+                format!(
+                    "cell {c}: {}",
+                    cell_title(
+                        &maneuver[i],
+                        size[i],
+                        [start[0][i], start[1][i], start[2][i]],
+                        burns[i]
+                    )
+                ),
                 vec![],
             )
         });
