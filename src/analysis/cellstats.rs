@@ -189,8 +189,8 @@ impl Cell {
     }
 }
 
-/// The columns a pass reads.
-const FIRST: [&str; 7] = [
+/// The columns a pass reads (the last only for a dataset of the error budget's design).
+const FIRST: [&str; 8] = [
     "cell",
     "status",
     "dv_total_mps",
@@ -198,8 +198,23 @@ const FIRST: [&str; 7] = [
     "dv_mismatch_mps",
     "dv_max_mps",
     "miss_m",
+    "sobol_matrix",
 ];
-const AGAIN: [&str; 3] = ["cell", "dv_total_mps", "miss_m"];
+const AGAIN: [&str; 4] = ["cell", "dv_total_mps", "miss_m", "sobol_matrix"];
+
+/// Which of a part's rows are summarized: all, or under the error budget's design only the A and B
+/// rows, which are independent draws (a swapped row shares all but one source with its A row).
+fn summarized(part: &DataFrame, design: bool) -> Result<Vec<bool>> {
+    if !design {
+        return Ok(vec![true; part.height()]);
+    }
+    Ok(part
+        .column("sobol_matrix")?
+        .str()?
+        .iter()
+        .map(|m| matches!(m, None | Some("A") | Some("B")))
+        .collect())
+}
 
 /// Streams `chunks` of `ds`, calling `row` with each row's columns `names` (as f64 where numeric).
 fn stream(
@@ -232,9 +247,26 @@ pub fn cell_stats(
     budget: impl Fn(u32) -> Option<f64>,
     samples: impl Fn(u32) -> u64,
 ) -> Result<DataFrame> {
+    cell_stats_of(ds, chunks, budget, samples, false)
+}
+
+/// [`cell_stats`]; with `design` (a dataset run with `sensitivity = true`), of the A and B rows alone.
+pub fn cell_stats_of(
+    ds: &Dataset,
+    chunks: &[u64],
+    budget: impl Fn(u32) -> Option<f64>,
+    samples: impl Fn(u32) -> u64,
+    design: bool,
+) -> Result<DataFrame> {
     let mut cells: Vec<Cell> = Vec::new();
     let ok = Status::Ok.as_str();
-    stream(ds, chunks, &FIRST, |part| {
+    let (first, again) = if design {
+        (&FIRST[..], &AGAIN[..])
+    } else {
+        (&FIRST[..7], &AGAIN[..3])
+    };
+    stream(ds, chunks, first, |part| {
+        let keep = summarized(part, design)?;
         let id = part.column("cell")?.u32()?.clone();
         let status = part.column("status")?.str()?.clone();
         let (dv, ideal, mismatch, burn, miss) = (
@@ -245,6 +277,9 @@ pub fn cell_stats(
             f64_col(part, "miss_m")?,
         );
         for i in 0..part.height() {
+            if !keep[i] {
+                continue;
+            }
             let c = id.get(i).unwrap_or(0);
             if cells.last().is_none_or(|l| l.id != c) {
                 if let Some(prev) = cells.last_mut().filter(|p| !p.large) {
@@ -292,13 +327,19 @@ pub fn cell_stats(
         last.settle_small();
     }
     if cells.iter().any(|c| c.large) {
-        large_cells(ds, chunks, &mut cells)?;
+        large_cells(ds, chunks, &mut cells, again, design)?;
     }
     frame(&cells)
 }
 
 /// The three further passes of the large cells: histograms, wanted bins, deviations from the median.
-fn large_cells(ds: &Dataset, chunks: &[u64], cells: &mut [Cell]) -> Result<()> {
+fn large_cells(
+    ds: &Dataset,
+    chunks: &[u64],
+    cells: &mut [Cell],
+    columns: &[&str],
+    design: bool,
+) -> Result<()> {
     let index: BTreeMap<u32, usize> = cells
         .iter()
         .enumerate()
@@ -311,11 +352,12 @@ fn large_cells(ds: &Dataset, chunks: &[u64], cells: &mut [Cell]) -> Result<()> {
     }
     // Pass 2 fills the histograms, pass 3 holds the wanted bins' values, pass 4 tallies |x − median|.
     for pass in 2..=4 {
-        stream(ds, chunks, &AGAIN, |part| {
+        stream(ds, chunks, columns, |part| {
+            let keep = summarized(part, design)?;
             let id = part.column("cell")?.u32()?.clone();
             let (dv, miss) = (f64_col(part, "dv_total_mps")?, f64_col(part, "miss_m")?);
             for r in 0..part.height() {
-                let Some(&i) = id.get(r).and_then(|c| index.get(&c)) else {
+                let Some(&i) = id.get(r).and_then(|c| index.get(&c)).filter(|_| keep[r]) else {
                     continue;
                 };
                 let cell = &mut cells[i];

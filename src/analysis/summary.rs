@@ -152,11 +152,12 @@ pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
     for (sc, sp) in m.scenarios.iter().zip(m.spans()) {
         samples.extend(std::iter::repeat_n(sc.samples, sp.cells as usize));
     }
-    let stats = super::cellstats::cell_stats(
+    let stats = super::cellstats::cell_stats_of(
         ds,
         &chunks,
         |c| budget.get(c as usize).copied().flatten(),
         |c| samples.get(c as usize).copied().unwrap_or(0),
+        m.sensitivity,
     )?;
     let mut out = cells
         .lazy()

@@ -195,6 +195,37 @@ fn the_design_swaps_one_source_stream_and_nothing_else() {
             "sample {j}: execution's row draws B's errors"
         );
     }
+    // The summary is of the A and B rows alone, the independent ones.
+    let dv = column_f64(&df, "dv_total_mps");
+    let ab: Vec<f64> = (0..df.height())
+        .filter(|i| matrix[*i] == "A" || matrix[*i] == "B")
+        .map(|i| dv[i])
+        .collect();
+    let (mean, sd) = mean_std(&ab);
+    let summary = rpod::analysis::table::read_parquet(&dir.join("summary.parquet")).unwrap();
+    assert_eq!(
+        summary.column("n").unwrap().u64().unwrap().get(0),
+        Some(800)
+    );
+    assert_close(
+        column_f64(&summary, "dv_mean_mps")[0],
+        mean,
+        1e-12 * mean,
+        "mean of A and B",
+    );
+    assert_close(
+        column_f64(&summary, "dv_std_mps")[0],
+        sd,
+        1e-9 * sd,
+        "std of A and B",
+    );
+    // A cell summarized in passes (as one past 2^18 samples is) leaves out the same rows.
+    let ds = Dataset::new(&dir);
+    let chunks: Vec<u64> = ds.present_chunks().unwrap().into_iter().collect();
+    let stats = |samples: u64| {
+        rpod::analysis::cellstats::cell_stats_of(&ds, &chunks, |_| None, |_| samples, true).unwrap()
+    };
+    assert!(stats(3000).equals_missing(&stats(u64::MAX)));
     let _ = std::fs::remove_dir_all(dir);
 }
 
