@@ -225,13 +225,6 @@ fn unlinearizable(m: &Manifest) -> Option<String> {
     None
 }
 
-/// The cell's values: its known ones (no value of a cell LinCov takes is drawn).
-fn cell_spec(m: &Manifest, cell: u64) -> std::result::Result<RunSpec, String> {
-    let s = m.scenario_of_cell(cell);
-    let first: u64 = m.scenarios[..s].iter().map(|sc| sc.cell_count()).sum();
-    crate::sweep::run::resolve(&m.scenarios[s], cell - first, StreamSeeds::single(0))
-}
-
 /// The columns `rpod lincov` prints.
 pub const SHOWN: &[&str] = &[
     "cell",
@@ -256,20 +249,24 @@ pub fn frame(m: &Manifest) -> Result<DataFrame> {
         fingerprint: m.fingerprint(),
         ..Default::default()
     };
-    for cell in 0..m.cell_count() {
-        let spec = cell_spec(m, cell).map_err(|e| bad(format!("cell {cell}: {e}")))?;
-        if spec.guidance != GuidanceModel::Cw {
-            let sc = &m.scenarios[m.scenario_of_cell(cell)];
-            return Err(bad(format!(
-                "cell {cell} (scenario[{}], line {}) is guided by {}: LinCov propagates CW guidance in CW dynamics only",
-                sc.index + 1,
-                sc.line,
-                spec.guidance.name()
-            )));
+    for (sc, sp) in m.scenarios.iter().zip(m.spans()) {
+        for local in 0..sp.cells {
+            let cell = sp.first_cell + local;
+            // No value LinCov takes is drawn: the cell's known values are its run's.
+            let spec = crate::sweep::run::resolve(sc, local, StreamSeeds::single(0))
+                .map_err(|e| bad(format!("cell {cell}: {e}")))?;
+            if spec.guidance != GuidanceModel::Cw {
+                return Err(bad(format!(
+                    "cell {cell} (scenario[{}], line {}) is guided by {}: LinCov propagates CW guidance in CW dynamics only",
+                    sc.index + 1,
+                    sc.line,
+                    spec.guidance.name()
+                )));
+            }
+            let cov = propagate(&spec.plan(), spec.mean_motion_rad_s(), &spec.sigmas)
+                .map_err(|e| bad(format!("cell {cell}: {e}")))?;
+            c.push(cell, sc.index, &spec, cov);
         }
-        let cov = propagate(&spec.plan(), spec.mean_motion_rad_s(), &spec.sigmas)
-            .map_err(|e| bad(format!("cell {cell}: {e}")))?;
-        c.push(cell, m.scenario_of_cell(cell), &spec, cov);
     }
     c.frame()
 }

@@ -5,7 +5,7 @@
 //! the maneuvers and the manifest below it.
 
 use crate::maneuver::{self, ManeuverKind, Plan, Sigmas};
-use crate::manifest::{Design, Role, RunLocation, Source};
+use crate::manifest::{Role, RunLocation, Source};
 use crate::physics::consts::{MU_EARTH_KM3_S2, mean_motion_rad_s, orbit_radius_km};
 use crate::physics::elements::Elements;
 use crate::physics::forces::GravityModel;
@@ -296,19 +296,13 @@ impl StreamSeeds {
         }
     }
 
-    /// The seeds of sample `sample` of a cell under `design`, where `seed_of(k)` is the seed of the
-    /// cell's k-th run: the A row's seed for every source, but the B row's for a swapped source (the
-    /// A and B rows draw from their own seeds).
-    pub fn of_design(design: &Design, sample: u64, seed_of: impl Fn(u64) -> u64) -> StreamSeeds {
-        let (j, role) = design.role(sample);
-        let first = j * design.rows();
-        match role {
-            Role::A | Role::B => StreamSeeds::single(seed_of(sample)),
-            Role::Swapped(s) => StreamSeeds {
-                own: seed_of(first),
-                other: seed_of(first + 1),
-                swapped: Some(s),
-            },
+    /// The seeds of a design's row whose `source` draws from the B row's seed and every other
+    /// source from the A row's.
+    pub fn swapped(source: Source, a_seed: u64, b_seed: u64) -> StreamSeeds {
+        StreamSeeds {
+            own: a_seed,
+            other: b_seed,
+            swapped: Some(source),
         }
     }
 

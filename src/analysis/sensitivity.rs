@@ -111,53 +111,42 @@ pub fn budget(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
         .for_key("DIR")
         .into());
     }
+    let spans = m.spans();
+    let scenario_of = |cell: u32| {
+        let sc = spans.partition_point(|sp| sp.first_cell <= u64::from(cell)) - 1;
+        &m.scenarios[sc]
+    };
     let mut cells: BTreeMap<u32, Rows> = BTreeMap::new();
-    let names = [
-        "cell",
-        "status",
-        "sobol_sample",
-        "sobol_matrix",
-        "dv_total_mps",
-        "miss_m",
-    ];
+    let names = ["cell", "status", "sample", "dv_total_mps", "miss_m"];
     for c in ds.present_chunks()? {
         let part = super::table::read_parquet_columns(&ds.part_path(c), &names)?;
         let cell = part.column("cell")?.u32()?.clone();
         let status = part.column("status")?.str()?.clone();
-        let sample = part.column("sobol_sample")?.u32()?.clone();
-        let matrix = part.column("sobol_matrix")?.str()?.clone();
+        let sample = part.column("sample")?.u64()?.clone();
         let dv = part.column("dv_total_mps")?.f64()?.clone();
         let miss = part.column("miss_m")?.f64()?.clone();
         for i in 0..part.height() {
-            let (Some(cell), Some(j), Some(role)) = (cell.get(i), sample.get(i), matrix.get(i))
-            else {
+            let (Some(cell), Some(sample)) = (cell.get(i), sample.get(i)) else {
                 continue;
             };
-            let at = m.scenario_of_cell(u64::from(cell));
-            let Some(d) = &m.scenarios[at].design else {
+            let Some(d) = &scenario_of(cell).design else {
                 continue;
             };
-            let row = match role {
-                "A" => 0,
-                "B" => 1,
-                s => match d.sources.iter().position(|x| x.name() == s) {
-                    Some(i) => i + 2,
-                    None => continue,
-                },
-            };
+            // The row's base sample and its place in it: A, B, then the sources in order.
+            let (j, row) = (sample / d.rows(), (sample % d.rows()) as usize);
             let ok = status.get(i) == Some(Status::Ok.as_str());
             let v = match (ok, dv.get(i), miss.get(i)) {
                 (true, Some(x), Some(y)) if x.is_finite() && y.is_finite() => Some([x, y]),
                 _ => None,
             };
             let rows = cells.entry(cell).or_default();
-            rows.entry(u64::from(j))
+            rows.entry(j)
                 .or_insert_with(|| vec![None; d.rows() as usize])[row] = v;
         }
     }
     let mut out = Columns::default();
     for (cell, rows) in &cells {
-        let sc = &m.scenarios[m.scenario_of_cell(u64::from(*cell))];
+        let sc = scenario_of(*cell);
         let d = sc.design.as_ref().expect("a design cell");
         let complete: Vec<Vec<[f64; 2]>> = rows
             .values()

@@ -136,10 +136,9 @@ const SHOT_TOLERANCE_KM: f64 = 1e-8;
 /// velocity, from CW's targeting, with CW's Φrv as the Jacobian (for a chaser near the target the
 /// truth's Jacobian differs from CW's by about the separation over the radius, so each step gains
 /// that factor). `now` is the target's frame at departure, `then_axes` turns an inertial vector into
-/// the Hill axes at arrival; `r2_km` is the aim, inertial. Gives the inertial departure velocity,
-/// or `None` where a step does not gain a factor of ten (a separation that is no longer small, an
-/// eccentric target): then Lambert answers.
-#[allow(clippy::too_many_arguments)]
+/// the Hill axes at arrival; `r2_km` is the aim, inertial. Gives the relative departure velocity
+/// (Hill axes), or `None` where a step does not gain a factor of ten (a separation that is no longer
+/// small, an eccentric target): then Lambert answers.
 fn kepler_shot(
     now: &impl Fn(&HillState) -> InertialState,
     then_axes: &impl Fn(Vec3) -> Vec3,
@@ -158,7 +157,7 @@ fn kepler_shot(
         let miss = end.r_km - r2_km;
         let m = miss.norm();
         if m <= SHOT_TOLERANCE_KM {
-            return Some(start.v_kmps);
+            return Some(v_rel);
         }
         if !(m < 0.1 * last) {
             return None;
@@ -271,16 +270,13 @@ impl Truth for TwoBody {
     ) -> Result<Vec3, Failure> {
         let then = self.target.frame_at(self.clock.t_s + dt_s);
         let r2 = then.to_inertial(&HillState::new(aim_km, Vec3::ZERO)).r_km;
-        let here = self.frame.to_inertial(&HillState::new(rho_km, Vec3::ZERO));
         let now = |h: &HillState| self.frame.to_inertial(h);
         let then_axes = |v: Vec3| then.vector_to_hill(v);
         let n = self.target.mean_motion_rad_s;
-        if let Some(v1) = kepler_shot(&now, &then_axes, rho_km, aim_km, r2, dt_s, n) {
-            return Ok(self
-                .frame
-                .to_hill(&InertialState::new(here.r_km, v1))
-                .rhodot_kmps);
+        if let Some(v) = kepler_shot(&now, &then_axes, rho_km, aim_km, r2, dt_s, n) {
+            return Ok(v);
         }
+        let here = self.frame.to_inertial(&HillState::new(rho_km, Vec3::ZERO));
         let (pole, period) = (Vec3::new(0.0, 0.0, 1.0), self.target.period_s());
         lambert_hill(here, r2, dt_s, pole, period, |s| self.frame.to_hill(s))
             .map_err(guidance_failure(leg))
@@ -440,19 +436,18 @@ impl Truth for Kepler {
             .to_inertial(&HillState::new(aim_km, Vec3::ZERO))
             .r_km;
         let now = HillFrame::of_target(self.target);
-        let here = now.to_inertial(&HillState::new(rho_km, Vec3::ZERO));
         let then_frame = HillFrame::of_target(then);
-        let n = std::f64::consts::TAU / period_of(&self.target);
+        let period = period_of(&self.target);
         let to_inertial = |h: &HillState| now.to_inertial(h);
         let then_axes = |v: Vec3| then_frame.vector_to_hill(v);
-        if let Some(v1) = kepler_shot(&to_inertial, &then_axes, rho_km, aim_km, r2, dt_s, n) {
-            return Ok(now.to_hill(&InertialState::new(here.r_km, v1)).rhodot_kmps);
+        let n = std::f64::consts::TAU / period;
+        if let Some(v) = kepler_shot(&to_inertial, &then_axes, rho_km, aim_km, r2, dt_s, n) {
+            return Ok(v);
         }
+        let here = now.to_inertial(&HillState::new(rho_km, Vec3::ZERO));
         let pole = self.target.angular_momentum();
-        lambert_hill(here, r2, dt_s, pole, period_of(&self.target), |s| {
-            now.to_hill(s)
-        })
-        .map_err(guidance_failure(leg))
+        lambert_hill(here, r2, dt_s, pole, period, |s| now.to_hill(s))
+            .map_err(guidance_failure(leg))
     }
 }
 

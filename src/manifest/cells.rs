@@ -72,18 +72,6 @@ impl Manifest {
         RunLocation::of(&self.spans(), run)
     }
 
-    /// The scenario (its index) of global cell `cell`.
-    pub fn scenario_of_cell(&self, cell: u64) -> usize {
-        let mut first = 0;
-        for (i, sc) in self.scenarios.iter().enumerate() {
-            first += sc.cell_count();
-            if cell < first {
-                return i;
-            }
-        }
-        self.scenarios.len().saturating_sub(1)
-    }
-
     /// Cells across all scenarios.
     pub fn cell_count(&self) -> u64 {
         self.scenarios.iter().map(|s| s.cell_count()).sum()

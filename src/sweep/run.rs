@@ -8,7 +8,7 @@ use crate::maneuver::{
     self, Dispersed, ExactGuidance, Kepler, Linear, LinearGuidance, ManeuverKind, Nominal,
     Perturbed, Plan, Sigmas, TwoBody,
 };
-use crate::manifest::{CellValue, Draw, Kind, Param, RunLocation, Scenario, Source, Value};
+use crate::manifest::{CellValue, Draw, Kind, Param, Role, RunLocation, Scenario, Source, Value};
 use crate::physics::Vec3;
 use crate::physics::consts::orbit_radius_km;
 use crate::physics::forces::{Body, ForceModel};
@@ -391,9 +391,13 @@ fn dispersion(spec: &RunSpec, seeds: StreamSeeds) -> Dispersed<RunRng> {
 fn blank_row(sc: &Scenario, ids: RunIds, run_seeds: &seeds::RunSeeds) -> RunRecord {
     let mut rec = RunRecord::blank(ids, run_seeds.seed(ids.run));
     if let Some(d) = &sc.design {
-        let first = ids.run - ids.sample;
-        rec.streams = StreamSeeds::of_design(d, ids.sample, |k| run_seeds.seed(first + k));
-        rec.design = Some(d.role(ids.sample));
+        // The A and B rows draw from their own seeds; a swapped row from its sample's A and B rows'.
+        let (j, role) = d.role(ids.sample);
+        if let Role::Swapped(source) = role {
+            let a = ids.run - ids.sample + j * d.rows();
+            rec.streams = StreamSeeds::swapped(source, run_seeds.seed(a), run_seeds.seed(a + 1));
+        }
+        rec.design = Some((j, role));
     }
     rec
 }

@@ -68,10 +68,17 @@ pub fn sensitivity(ds: &Dataset) -> Result<Vec<PathBuf>> {
     ];
     // (output, cell) → its rows and title.
     let mut by: BTreeMap<(String, u64), (String, Vec<Row>)> = BTreeMap::new();
+    let mut series = Series::new();
     for i in 0..df.height() {
         let (Some(o), Some(c), Some(s)) = (&output[i], cell[i], &source[i]) else {
             continue;
         };
+        if let (true, Some(m), Some(size), Some(k), Some(total)) =
+            (o == "dv_total_mps", &maneuver[i], size[i], burns[i], st[i])
+        {
+            let by_source = series.entry((m.clone(), k as u64)).or_default();
+            by_source.entry(s.clone()).or_default().push((size, total));
+        }
         let e = by.entry((o.clone(), c as u64)).or_insert_with(|| {
             (
                 format!(
@@ -119,7 +126,7 @@ pub fn sensitivity(ds: &Dataset) -> Result<Vec<PathBuf>> {
             written.extend(save(&stem, &title, chunk, 4)?);
         }
     }
-    written.extend(trend(ds, &by)?);
+    written.extend(trend(ds, &series)?);
     Ok(written)
 }
 
@@ -217,32 +224,7 @@ fn circle_panels(circles: &Circles) -> Vec<Panel> {
 }
 
 /// The circles' total index of Δv by source against size, a panel a maneuver and burn count.
-fn trend(ds: &Dataset, by: &BTreeMap<(String, u64), (String, Vec<Row>)>) -> Result<Vec<PathBuf>> {
-    let summary = read_parquet(&ds.summary_path())?;
-    let (cell, maneuver, size, burns) = (
-        f64s(&summary, "cell")?,
-        strings(&summary, "maneuver")?,
-        f64s(&summary, "size_km")?,
-        f64s(&summary, "impulses")?,
-    );
-    let mut series = Series::new();
-    for i in 0..summary.height() {
-        let (Some(c), Some(m), Some(s), Some(k)) = (cell[i], &maneuver[i], size[i], burns[i])
-        else {
-            continue;
-        };
-        let Some((_, rows)) = by.get(&("dv_total_mps".to_string(), c as u64)) else {
-            continue;
-        };
-        for r in rows {
-            series
-                .entry((m.clone(), k as u64))
-                .or_default()
-                .entry(r.0.clone())
-                .or_default()
-                .push((s, r.3));
-        }
-    }
+fn trend(ds: &Dataset, series: &Series) -> Result<Vec<PathBuf>> {
     let panels: Vec<Panel> = CIRCLES
         .iter()
         .flat_map(|(m, name)| {
