@@ -123,8 +123,17 @@ impl CwTransfer {
         if !(dt_s > 0.0 && dt_s.is_finite()) {
             return Err(GuidanceError::BadTransferTime);
         }
+        let (s, c) = libm::sincos(n_rad_s * dt_s);
+        Self::with_sincos(n_rad_s, dt_s, s, c)
+    }
+
+    /// [`CwTransfer::new`] given sin(n dt) and cos(n dt) already.
+    #[inline(always)]
+    pub fn with_sincos(n_rad_s: f64, dt_s: f64, s: f64, c: f64) -> Result<Self, GuidanceError> {
+        if !(dt_s > 0.0 && dt_s.is_finite()) {
+            return Err(GuidanceError::BadTransferTime);
+        }
         let nt = n_rad_s * dt_s;
-        let (s, c) = libm::sincos(nt);
         let stm = HillStm::with_sincos(n_rad_s, dt_s, s, c);
         // det(Phi_rv in-plane) n^2 = 8 - 8c - 3 nt s, which behaves as nt^2 for short transfers.
         let det_scaled = 8.0 - 8.0 * c - 3.0 * nt * s;

@@ -154,6 +154,54 @@ impl HillFrame {
     }
 }
 
+/// A target on a circular orbit in any plane: its Hill frame (and state) at any phase is that at t = 0
+/// turned in the orbit's plane, the exact two-body solution given the phase's sine and cosine.
+#[derive(Clone, Copy, Debug)]
+pub struct CircularOrbit {
+    radius_km: f64,
+    speed_kmps: f64,
+    /// The radial and along-track axes at phase zero and the orbit's normal, inertial.
+    x0: Vec3,
+    y0: Vec3,
+    z: Vec3,
+    omega_rad_s: Vec3,
+}
+
+impl CircularOrbit {
+    /// The orbit of `s` about a body of `mu` if it is circular to rounding (eccentricity below 1e-13:
+    /// the turned frame then stays within 2e-13 of the radius of Kepler's solution at any phase),
+    /// else `None`.
+    pub fn of(s: &InertialState, mu: f64) -> Option<Self> {
+        let (r, v) = (s.r_km.norm(), s.v_kmps.norm());
+        let e_vec = (s.r_km * (v * v - mu / r) - s.v_kmps * s.r_km.dot(s.v_kmps)) * (1.0 / mu);
+        if !(e_vec.norm() < 1e-13) {
+            return None;
+        }
+        let x0 = s.r_km / r;
+        let z = s.angular_momentum().unit();
+        Some(CircularOrbit {
+            radius_km: r,
+            speed_kmps: v,
+            x0,
+            y0: z.cross(x0),
+            z,
+            omega_rad_s: z * (v / r),
+        })
+    }
+
+    /// The target's Hill frame at the phase of sine `s` and cosine `c` (the phase from t = 0).
+    #[inline(always)]
+    pub fn frame(&self, s: f64, c: f64) -> HillFrame {
+        let x = self.x0 * c + self.y0 * s;
+        let y = self.y0 * c - self.x0 * s;
+        HillFrame {
+            target: InertialState::new(x * self.radius_km, y * self.speed_kmps),
+            axes: [x, y, self.z],
+            omega_rad_s: self.omega_rad_s,
+        }
+    }
+}
+
 /// A target on a circular orbit in the inertial x-y plane, at phase zero at t = 0.
 /// Its state and Hill frame at any time are closed forms: the exact two-body solution.
 #[derive(Clone, Copy, Debug)]
@@ -260,6 +308,13 @@ impl CircularFrame {
     pub fn vector_to_inertial(&self, h: Vec3) -> Vec3 {
         let (s, c) = (self.sin, self.cos);
         Vec3::new(c * h.x - s * h.y, s * h.x + c * h.y, h.z)
+    }
+
+    /// Hill-frame components of an inertial vector (no transport term).
+    #[inline(always)]
+    pub fn vector_to_hill(&self, v: Vec3) -> Vec3 {
+        let (s, c) = (self.sin, self.cos);
+        Vec3::new(c * v.x + s * v.y, c * v.y - s * v.x, v.z)
     }
 
     /// A relative state in this frame as the chaser's inertial state.

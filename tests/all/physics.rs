@@ -4,7 +4,7 @@
 use crate::common::*;
 use rpod::physics::consts::MU_EARTH_KM3_S2 as MU;
 use rpod::physics::cw::{self, CwTransfer};
-use rpod::physics::frames::CircularTarget;
+use rpod::physics::frames::{CircularOrbit, CircularTarget};
 use rpod::physics::kepler::{self, leg_min_radius_km};
 use rpod::physics::ode::{CwDynamics, Dop853, Gravity};
 use rpod::physics::{HillFrame, HillState, InertialState, Vec3};
@@ -166,6 +166,57 @@ fn fast_elliptic_path_matches_universal_variable_on_random_conics() {
         let err = (f.r_km - u.r_km).norm() / a;
         assert!(err < 1e-10, "a {a} e {e} dt {dt}: {err:e}");
     }
+}
+
+#[test]
+fn kepler_position_from_velocity_equals_central_differences_of_the_universal_variable() {
+    // ∂r/∂v0 in closed form (exact guidance's Jacobian) against central differences of 1e-5 km/s of
+    // the other solver: truncation ~1e-10 of the derivative, rounding ~1e-9.
+    let mut rng = TestRng(11);
+    let mut worst = 0.0f64;
+    for _ in 0..500 {
+        let a = rng.uniform(6600.0, 50000.0);
+        let e = rng.uniform(0.0, 0.9).powi(2);
+        let s0 = from_elements(
+            MU,
+            a,
+            e,
+            rng.uniform(0.0, PI),
+            rng.uniform(0.0, TAU),
+            rng.uniform(0.0, TAU),
+            rng.uniform(0.0, TAU),
+        );
+        let period = TAU * (a * a * a / MU).sqrt();
+        let dt = rng.uniform(-2.5, 2.5) * period;
+        let (end, jac) = kepler::propagate_with_jacobian(MU, &s0, dt, None, |_| true).unwrap();
+        let jac = jac.expect("an ellipse of e < 0.95 takes the fast path");
+        assert!((end.r_km - kepler::propagate(MU, &s0, dt).unwrap().r_km).norm() < 1e-9 * a);
+        let h = 1e-5;
+        let dv = Vec3::new(
+            rng.uniform(-1.0, 1.0),
+            rng.uniform(-1.0, 1.0),
+            rng.uniform(-1.0, 1.0),
+        );
+        let at = |k: f64| {
+            let s = InertialState::new(s0.r_km, s0.v_kmps + dv * (k * h));
+            kepler::propagate_universal(MU, &s, dt).unwrap().r_km
+        };
+        let numeric = (at(1.0) - at(-1.0)) * (0.5 / h);
+        let closed = jac.apply(dv);
+        let err = (closed - numeric).norm() / numeric.norm();
+        worst = worst.max(err);
+        assert!(err < 1e-6, "a {a} e {e} dt {dt}: {err:e}");
+        // The solve inverts it where the matrix is well conditioned (not near whole revolutions).
+        if let Some(back) = jac.solve(closed) {
+            if (dt / period - (dt / period).round()).abs() > 0.05 {
+                assert!(
+                    (back - dv).norm() < 1e-7 * dv.norm(),
+                    "solve: {back:?} vs {dv:?}"
+                );
+            }
+        }
+    }
+    assert!(worst > 0.0);
 }
 
 #[test]
@@ -348,6 +399,44 @@ fn closed_form_circular_frame_equals_the_general_hill_frame() {
             1e-15,
             "a burn's axes",
         );
+    }
+}
+
+#[test]
+fn circular_orbit_in_any_plane_turns_as_kepler_propagates_it() {
+    // The closed-form frame of a circular target (Kepler truth's fast path) against Kepler's solution
+    // and the general frame of its state, over many revolutions; an orbit of e = 1e-9 is not circular.
+    let mut rng = TestRng(5);
+    for _ in 0..50 {
+        let a = rng.uniform(6600.0, 42164.0);
+        let (i, raan, u) = (
+            rng.uniform(0.0, PI),
+            rng.uniform(0.0, TAU),
+            rng.uniform(0.0, TAU),
+        );
+        let s0 = from_elements(MU, a, 0.0, i, raan, 0.0, u);
+        let orbit = CircularOrbit::of(&s0, MU).expect("e = 0 is circular");
+        assert!(CircularOrbit::of(&from_elements(MU, a, 1e-9, i, raan, 0.0, u), MU).is_none());
+        let n = (MU / (a * a * a)).sqrt();
+        for t in [0.0, 300.0, 5e3, 7.7e4, 1e6] {
+            let (s, c) = libm::sincos(n * t);
+            let fast = orbit.frame(s, c);
+            let general = HillFrame::of_target(kepler::propagate(MU, &s0, t).unwrap());
+            // Both carry the rounding of the phase n t (up to 1000 rad here), some ulps of it.
+            let phase = 8.0 * (1.0 + n * t) * f64::EPSILON;
+            let (tol_r, tol_v) = (phase * a, phase * n * a);
+            assert_vec_close(fast.target().r_km, general.target().r_km, tol_r, "position");
+            assert_vec_close(
+                fast.target().v_kmps,
+                general.target().v_kmps,
+                tol_v,
+                "velocity",
+            );
+            let hill = HillState::new(Vec3::new(1.0, -20.0, 3.0), Vec3::new(1e-3, 2e-3, -1e-3));
+            let (x, y) = (fast.to_inertial(&hill), general.to_inertial(&hill));
+            assert_vec_close(x.r_km, y.r_km, tol_r, "Hill to inertial");
+            assert_vec_close(x.v_kmps, y.v_kmps, tol_v, "Hill velocity to inertial");
+        }
     }
 }
 

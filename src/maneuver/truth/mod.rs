@@ -5,13 +5,17 @@
 
 use crate::physics::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
 use crate::physics::cw::{GuidanceError, HillStm};
-use crate::physics::frames::{CircularFrame, CircularTarget};
-use crate::physics::kepler::{self, AngleHint, CoastError, KeplerError};
+use crate::physics::kepler::{self, CoastError, KeplerError};
 use crate::physics::lambert;
 use crate::physics::linear::{Cw, LinearModel};
 use crate::physics::ode::OdeError;
 use crate::physics::pair::{Pair, PairError, PairState, TargetTrack};
 use crate::physics::{HillFrame, HillState, InertialState, Vec3};
+
+mod two_body;
+
+pub(crate) use two_body::LegClock;
+pub use two_body::{Kepler, TwoBody};
 
 /// Why a flight stopped early.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -128,158 +132,10 @@ fn lambert_hill(
     Ok(to_hill(&InertialState::new(from_km.r_km, v1)).rhodot_kmps)
 }
 
-/// Kepler shooting stops once the chaser arrives this near the aim (km): 10 µm, a hundredth of
-/// [`EXACT_TOLERANCE_KM`].
-const SHOT_TOLERANCE_KM: f64 = 1e-8;
-
-/// Exact guidance through the two-body truth's own propagation: Newton's method on the departure
-/// velocity, from CW's targeting, with CW's Φrv as the Jacobian (for a chaser near the target the
-/// truth's Jacobian differs from CW's by about the separation over the radius, so each step gains
-/// that factor). `now` is the target's frame at departure, `then_axes` turns an inertial vector into
-/// the Hill axes at arrival; `r2_km` is the aim, inertial. Gives the relative departure velocity
-/// (Hill axes), or `None` where a step does not gain a factor of ten (a separation that is no longer
-/// small, an eccentric target): then Lambert answers.
-fn kepler_shot(
-    now: &impl Fn(&HillState) -> InertialState,
-    then_axes: &impl Fn(Vec3) -> Vec3,
-    rho_km: Vec3,
-    aim_km: Vec3,
-    r2_km: Vec3,
-    dt_s: f64,
-    n_rad_s: f64,
-) -> Option<Vec3> {
-    let cw = crate::physics::cw::CwTransfer::new(n_rad_s, dt_s).ok()?;
-    let mut v_rel = cw.departure_velocity(rho_km, aim_km).ok()?;
-    let mut last = f64::INFINITY;
-    for _ in 0..8 {
-        let start = now(&HillState::new(rho_km, v_rel));
-        let end = kepler::propagate(MU_EARTH_KM3_S2, &start, dt_s).ok()?;
-        let miss = end.r_km - r2_km;
-        let m = miss.norm();
-        if m <= SHOT_TOLERANCE_KM {
-            return Some(v_rel);
-        }
-        if !(m < 0.1 * last) {
-            return None;
-        }
-        last = m;
-        v_rel -= cw.departure_velocity(Vec3::ZERO, then_axes(miss)).ok()?;
-    }
-    None
-}
-
 fn guidance_failure(leg: usize) -> impl Fn(GuidanceError) -> Failure {
     move |error| Failure::Guidance {
         burn: leg.saturating_sub(1),
         error,
-    }
-}
-
-/// Two-body truth: a circular target (closed form) and the chaser propagated exactly by Kepler.
-#[derive(Clone, Debug)]
-pub struct TwoBody {
-    target: CircularTarget,
-    chaser: InertialState,
-    frame: CircularFrame,
-    clock: LegClock,
-    floor_km: f64,
-}
-
-/// The time a two-body flight has reached, and the target's phase advance over the last leg length:
-/// it steps the phase (by angle addition) and gives the chaser's Kepler solve its first guess, so that
-/// equal legs cost no libm call.
-#[derive(Clone, Copy, Debug, Default)]
-pub(crate) struct LegClock {
-    pub t_s: f64,
-    step: Option<(f64, AngleHint)>,
-}
-
-impl LegClock {
-    /// The coast to `t_s` at mean motion `n_rad_s`: its length and the target's phase advance over it.
-    /// A leg within 1e-12 of the last one's length (schedules give k T / N, whose differences vary in
-    /// the last bits) is flown as exactly that length, so that it reuses the phase step, and no libm
-    /// call is made.
-    #[inline(always)]
-    pub fn step_to(&mut self, t_s: f64, n_rad_s: f64) -> (f64, AngleHint) {
-        let dt = t_s - self.t_s;
-        match self.step {
-            Some((d, h)) if (dt - d).abs() <= 1e-12 * d => (d, h),
-            _ => {
-                let h = AngleHint::new(n_rad_s * dt);
-                self.step = Some((dt, h));
-                (dt, h)
-            }
-        }
-    }
-}
-
-impl TwoBody {
-    /// Two-body truth about a target on `target`'s circle.
-    pub fn new(target: CircularTarget) -> Self {
-        TwoBody {
-            target,
-            chaser: target.state_at(0.0),
-            frame: target.circular_frame(0.0, 1.0),
-            clock: LegClock::default(),
-            floor_km: R_EARTH_KM,
-        }
-    }
-    /// The chaser's inertial state.
-    pub fn chaser(&self) -> InertialState {
-        self.chaser
-    }
-    /// The target's Hill frame now.
-    pub fn frame(&self) -> &CircularFrame {
-        &self.frame
-    }
-}
-
-impl Truth for TwoBody {
-    fn reset(&mut self, initial: HillState) {
-        self.clock.t_s = 0.0;
-        self.frame = self.target.circular_frame(0.0, 1.0);
-        self.chaser = self.frame.to_inertial(&initial);
-    }
-
-    #[inline(always)]
-    fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), Failure> {
-        let (dt, h) = self.clock.step_to(t_s, self.target.mean_motion_rad_s);
-        self.chaser = kepler::coast(MU_EARTH_KM3_S2, &self.chaser, dt, Some(h), self.floor_km)
-            .map_err(|e| Failure::of_coast(e, leg))?;
-        self.clock.t_s = t_s;
-        self.frame = self.frame.advanced(h.sin, h.cos);
-        Ok(())
-    }
-
-    #[inline(always)]
-    fn hill(&self) -> HillState {
-        self.frame.to_hill(&self.chaser)
-    }
-
-    #[inline(always)]
-    fn apply_dv(&mut self, dv_hill_kmps: Vec3) {
-        self.chaser.v_kmps += self.frame.vector_to_inertial(dv_hill_kmps);
-    }
-
-    fn exact_velocity(
-        &self,
-        rho_km: Vec3,
-        aim_km: Vec3,
-        dt_s: f64,
-        leg: usize,
-    ) -> Result<Vec3, Failure> {
-        let then = self.target.frame_at(self.clock.t_s + dt_s);
-        let r2 = then.to_inertial(&HillState::new(aim_km, Vec3::ZERO)).r_km;
-        let now = |h: &HillState| self.frame.to_inertial(h);
-        let then_axes = |v: Vec3| then.vector_to_hill(v);
-        let n = self.target.mean_motion_rad_s;
-        if let Some(v) = kepler_shot(&now, &then_axes, rho_km, aim_km, r2, dt_s, n) {
-            return Ok(v);
-        }
-        let here = self.frame.to_inertial(&HillState::new(rho_km, Vec3::ZERO));
-        let (pole, period) = (Vec3::new(0.0, 0.0, 1.0), self.target.period_s());
-        lambert_hill(here, r2, dt_s, pole, period, |s| self.frame.to_hill(s))
-            .map_err(guidance_failure(leg))
     }
 }
 
@@ -358,95 +214,6 @@ impl<M: LinearModel> Truth for Linear<M> {
     ) -> Result<Vec3, Failure> {
         self.model
             .target_velocity(self.t_s, dt_s, rho_km, aim_km)
-            .map_err(guidance_failure(leg))
-    }
-}
-
-/// Two-body truth about any target orbit: target and chaser each propagated exactly by Kepler's
-/// equation, the relative state formed from the two at every burn in the target's Hill frame.
-#[derive(Clone, Debug)]
-pub struct Kepler {
-    target0: InertialState,
-    target: InertialState,
-    chaser: InertialState,
-    t_s: f64,
-    floor_km: f64,
-    /// The target at the end of the leg exact guidance last aimed through, which the coast to that
-    /// time reuses.
-    ahead: std::cell::Cell<Option<(f64, InertialState)>>,
-}
-
-impl Kepler {
-    /// Two-body truth about a target in state `target0` at t = 0.
-    pub fn new(target0: InertialState) -> Self {
-        Kepler {
-            target0,
-            target: target0,
-            chaser: target0,
-            t_s: 0.0,
-            ahead: std::cell::Cell::new(None),
-            floor_km: R_EARTH_KM,
-        }
-    }
-}
-
-impl Truth for Kepler {
-    fn reset(&mut self, initial: HillState) {
-        self.t_s = 0.0;
-        self.target = self.target0;
-        self.ahead.set(None);
-        self.chaser = HillFrame::of_target(self.target0).to_inertial(&initial);
-    }
-
-    fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), Failure> {
-        let dt = t_s - self.t_s;
-        self.chaser = kepler::coast(MU_EARTH_KM3_S2, &self.chaser, dt, None, self.floor_km)
-            .map_err(|e| Failure::of_coast(e, leg))?;
-        // From t = 0 each time, so that the target's errors do not add up leg by leg.
-        self.target = match self.ahead.take() {
-            // The plan's burn times and the leg lengths aimed over agree to rounding.
-            Some((t, target)) if (t - t_s).abs() <= 1e-12 * t_s.abs() => target,
-            _ => kepler::propagate(MU_EARTH_KM3_S2, &self.target0, t_s)
-                .map_err(|error| Failure::Propagation { leg, error })?,
-        };
-        self.t_s = t_s;
-        Ok(())
-    }
-
-    fn hill(&self) -> HillState {
-        HillFrame::of_target(self.target).to_hill(&self.chaser)
-    }
-
-    fn apply_dv(&mut self, dv_hill_kmps: Vec3) {
-        self.chaser.v_kmps += HillFrame::of_target(self.target).vector_to_inertial(dv_hill_kmps);
-    }
-
-    fn exact_velocity(
-        &self,
-        rho_km: Vec3,
-        aim_km: Vec3,
-        dt_s: f64,
-        leg: usize,
-    ) -> Result<Vec3, Failure> {
-        let t_then = self.t_s + dt_s;
-        let then = kepler::propagate(MU_EARTH_KM3_S2, &self.target0, t_then)
-            .map_err(|error| Failure::Propagation { leg, error })?;
-        self.ahead.set(Some((t_then, then)));
-        let r2 = HillFrame::of_target(then)
-            .to_inertial(&HillState::new(aim_km, Vec3::ZERO))
-            .r_km;
-        let now = HillFrame::of_target(self.target);
-        let then_frame = HillFrame::of_target(then);
-        let period = period_of(&self.target);
-        let to_inertial = |h: &HillState| now.to_inertial(h);
-        let then_axes = |v: Vec3| then_frame.vector_to_hill(v);
-        let n = std::f64::consts::TAU / period;
-        if let Some(v) = kepler_shot(&to_inertial, &then_axes, rho_km, aim_km, r2, dt_s, n) {
-            return Ok(v);
-        }
-        let here = now.to_inertial(&HillState::new(rho_km, Vec3::ZERO));
-        let pole = self.target.angular_momentum();
-        lambert_hill(here, r2, dt_s, pole, period, |s| now.to_hill(s))
             .map_err(guidance_failure(leg))
     }
 }
