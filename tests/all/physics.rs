@@ -144,22 +144,28 @@ fn analytic_and_numerical_propagation_agree_over_10_revolutions() {
     }
 }
 
+/// An ellipse of semi-major axis 6600–50000 km, eccentricity below `sqrt_e_max` squared and any
+/// orientation and phase: (a, e, its state, its period).
+fn random_ellipse(rng: &mut TestRng, sqrt_e_max: f64) -> (f64, f64, InertialState, f64) {
+    let a = rng.uniform(6600.0, 50000.0);
+    let e = rng.uniform(0.0, sqrt_e_max).powi(2);
+    let s0 = from_elements(
+        MU,
+        a,
+        e,
+        rng.uniform(0.0, PI),
+        rng.uniform(0.0, TAU),
+        rng.uniform(0.0, TAU),
+        rng.uniform(0.0, TAU),
+    );
+    (a, e, s0, TAU * (a * a * a / MU).sqrt())
+}
+
 #[test]
 fn fast_elliptic_path_matches_universal_variable_on_random_conics() {
     let mut rng = TestRng(7);
     for _ in 0..2000 {
-        let a = rng.uniform(6600.0, 50000.0);
-        let e = rng.uniform(0.0, 0.94).powi(2);
-        let s0 = from_elements(
-            MU,
-            a,
-            e,
-            rng.uniform(0.0, PI),
-            rng.uniform(0.0, TAU),
-            rng.uniform(0.0, TAU),
-            rng.uniform(0.0, TAU),
-        );
-        let period = TAU * (a * a * a / MU).sqrt();
+        let (a, e, s0, period) = random_ellipse(&mut rng, 0.94);
         let dt = rng.uniform(-3.0, 3.0) * period;
         let f = kepler::propagate(MU, &s0, dt).unwrap();
         let u = kepler::propagate_universal(MU, &s0, dt).unwrap();
@@ -175,18 +181,7 @@ fn kepler_position_from_velocity_equals_central_differences_of_the_universal_var
     let mut rng = TestRng(11);
     let mut worst = 0.0f64;
     for _ in 0..500 {
-        let a = rng.uniform(6600.0, 50000.0);
-        let e = rng.uniform(0.0, 0.9).powi(2);
-        let s0 = from_elements(
-            MU,
-            a,
-            e,
-            rng.uniform(0.0, PI),
-            rng.uniform(0.0, TAU),
-            rng.uniform(0.0, TAU),
-            rng.uniform(0.0, TAU),
-        );
-        let period = TAU * (a * a * a / MU).sqrt();
+        let (a, e, s0, period) = random_ellipse(&mut rng, 0.9);
         let dt = rng.uniform(-2.5, 2.5) * period;
         let (end, jac) = kepler::propagate_with_jacobian(MU, &s0, dt, None, |_| true).unwrap();
         let jac = jac.expect("an ellipse of e < 0.95 takes the fast path");
