@@ -20,7 +20,7 @@ use rpod::physics::lambert;
 use rpod::physics::linear::{LinearModel, Ss, Ya};
 use rpod::physics::ode::{Dop853, Dynamics};
 use rpod::physics::pair::Pair;
-use rpod::physics::{HillState, Vec3, kepler};
+use rpod::physics::{HillFrame, HillState, Vec3, kepler};
 use rpod::record::TargetOrbit;
 use rpod::sweep::Shard;
 
@@ -579,6 +579,75 @@ nav_position_m = 5.0
     }
     for d in [one, two, sharded] {
         let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn exact_guidance_about_eccentric_inclined_targets_is_lambert_s_solution() {
+    // The Kepler truth's shot (its own Jacobian where CW's guess misses by more than 10 cm) against
+    // Izzo's solver about targets of e = 0 to 0.5 in random planes, started anywhere on the orbit: 200
+    // legs from 10 m to 100 km over 1/64 to 1/4 of a revolution, and 100 from 100 to 3000 km over up to
+    // 0.45 of one (among them aims so far behind that the shot's transfer is retrograde: Lambert's
+    // prograde answer goes the long way round, and the truth takes it). The arrival is the target's
+    // state then by the other Kepler solver, its Hill frame built afresh.
+    let mut rng = TestRng(67);
+    for i in 0..300 {
+        let near = i < 200;
+        let e = [0.0, 0.01, 0.1, 0.5][i % 4];
+        let rp = orbit_radius_km(rng.uniform(400.0, 1500.0));
+        let a = rp / (1.0 - e);
+        let target0 = from_elements(
+            MU_EARTH_KM3_S2,
+            a,
+            e,
+            rng.uniform(0.0, std::f64::consts::PI),
+            rng.uniform(0.0, std::f64::consts::TAU),
+            rng.uniform(0.0, std::f64::consts::TAU),
+            rng.uniform(0.0, std::f64::consts::TAU),
+        );
+        let period = std::f64::consts::TAU * (a * a * a / MU_EARTH_KM3_S2).sqrt();
+        let scale = 10f64.powf(if near {
+            rng.uniform(-2.0, 2.0)
+        } else {
+            rng.uniform(2.0, 3.5)
+        });
+        let v = |r: &mut TestRng| {
+            Vec3::new(
+                r.uniform(-1.0, 1.0),
+                r.uniform(-2.0, 2.0),
+                r.uniform(-0.5, 0.5),
+            )
+        };
+        let (rho, aim) = (v(&mut rng) * scale, v(&mut rng) * scale);
+        let dt = rng.uniform(1.0 / 64.0, if near { 0.25 } else { 0.45 }) * period;
+        let mut truth = Kepler::new(target0);
+        truth.reset(HillState::new(rho, Vec3::ZERO));
+        let got = truth.exact_velocity(rho, aim, dt, 0).unwrap();
+        let now = HillFrame::of_target(target0);
+        let then = HillFrame::of_target(
+            kepler::propagate_universal(MU_EARTH_KM3_S2, &target0, dt).unwrap(),
+        );
+        let r1 = now.to_inertial(&HillState::new(rho, Vec3::ZERO)).r_km;
+        let r2 = then.to_inertial(&HillState::new(aim, Vec3::ZERO)).r_km;
+        let v1 = lambert::departure_velocity(
+            MU_EARTH_KM3_S2,
+            r1,
+            r2,
+            dt,
+            target0.angular_momentum(),
+            period,
+            Vec3::ZERO,
+        )
+        .unwrap();
+        let want = now.to_hill(&common_state(r1, v1)).rhodot_kmps;
+        // 10 µm at the aim over legs of 90 s or more is 1e-10 km/s; the aim's own rounding through the
+        // two solvers (1e-12 of the radius) adds less.
+        assert_vec_close(
+            got,
+            want,
+            2e-10,
+            &format!("leg {i} (e {e}, {scale:.3} km, {dt:.0} s)"),
+        );
     }
 }
 

@@ -67,7 +67,10 @@ const CW_JACOBIAN_MISS_KM: f64 = 1e-4;
 /// are far shorter. `now` is the target's frame at departure, `now_axes` and `then_axes` turn an
 /// inertial vector into its Hill axes at departure and arrival; `r2_km` is the aim, inertial; `leg`
 /// the leg's CW transfer and the first guess of its Kepler solves. Gives the relative departure
-/// velocity (Hill axes), or `None` where a step does not gain a factor of ten (then Lambert answers).
+/// velocity (Hill axes), or `None` where a step does not gain a factor of ten or the transfer found
+/// is not prograde about `pole` (an aim far behind, where Lambert's prograde solution goes the long
+/// way round), and Lambert answers.
+#[allow(clippy::too_many_arguments)]
 fn kepler_shot(
     now: &impl Fn(&HillState) -> InertialState,
     now_axes: &impl Fn(Vec3) -> Vec3,
@@ -75,11 +78,12 @@ fn kepler_shot(
     rho_km: Vec3,
     aim_km: Vec3,
     r2_km: Vec3,
+    pole: Vec3,
     leg: &Leg,
 ) -> Option<Vec3> {
     let cw = leg.transfer.as_ref()?;
     let mut v_rel = cw.departure_velocity(rho_km, aim_km).ok()?;
-    let start = now(&HillState::new(rho_km, v_rel));
+    let mut start = now(&HillState::new(rho_km, v_rel));
     let (end, jacobian) =
         kepler::propagate_with_jacobian(MU_EARTH_KM3_S2, &start, leg.dt_s, Some(leg.hint), |end| {
             (end.r_km - r2_km).norm() > CW_JACOBIAN_MISS_KM
@@ -90,7 +94,7 @@ fn kepler_shot(
     for _ in 0..8 {
         let m = miss.norm();
         if m <= SHOT_TOLERANCE_KM {
-            return Some(v_rel);
+            return (start.angular_momentum().dot(pole) > 0.0).then_some(v_rel);
         }
         if !(m < 0.1 * last) {
             return None;
@@ -101,7 +105,7 @@ fn kepler_shot(
             Some(j) => now_axes(j.solve(miss)?),
             None => cw.departure_velocity(Vec3::ZERO, then_axes(miss)).ok()?,
         };
-        let start = now(&HillState::new(rho_km, v_rel));
+        start = now(&HillState::new(rho_km, v_rel));
         let end =
             kepler::propagate_hinted(MU_EARTH_KM3_S2, &start, leg.dt_s, Some(leg.hint)).ok()?;
         miss = end.r_km - r2_km;
@@ -221,11 +225,11 @@ impl Truth for TwoBody {
         let now = |h: &HillState| self.frame.to_inertial(h);
         let now_axes = |v: Vec3| self.frame.vector_to_hill(v);
         let then_axes = |v: Vec3| then.vector_to_hill(v);
-        if let Some(v) = kepler_shot(&now, &now_axes, &then_axes, rho_km, aim_km, r2, l) {
+        let (pole, period) = (Vec3::new(0.0, 0.0, 1.0), self.target.period_s());
+        if let Some(v) = kepler_shot(&now, &now_axes, &then_axes, rho_km, aim_km, r2, pole, l) {
             return Ok(v);
         }
         let here = self.frame.to_inertial(&HillState::new(rho_km, Vec3::ZERO));
-        let (pole, period) = (Vec3::new(0.0, 0.0, 1.0), self.target.period_s());
         lambert_hill(here, r2, dt_s, pole, period, |s| self.frame.to_hill(s))
             .map_err(guidance_failure(leg))
     }
@@ -369,12 +373,21 @@ impl Truth for Kepler {
         let to_inertial = |h: &HillState| now.to_inertial(h);
         let now_axes = |v: Vec3| now.vector_to_hill(v);
         let then_axes = |v: Vec3| then.frame.vector_to_hill(v);
-        let shot = kepler_shot(&to_inertial, &now_axes, &then_axes, rho_km, aim_km, r2, l);
+        let pole = self.target.state.angular_momentum();
+        let shot = kepler_shot(
+            &to_inertial,
+            &now_axes,
+            &then_axes,
+            rho_km,
+            aim_km,
+            r2,
+            pole,
+            l,
+        );
         if let Some(v) = shot {
             return Ok(v);
         }
         let here = now.to_inertial(&HillState::new(rho_km, Vec3::ZERO));
-        let pole = self.target.state.angular_momentum();
         lambert_hill(here, r2, dt_s, pole, self.period_s, |s| now.to_hill(s))
             .map_err(guidance_failure(leg))
     }
