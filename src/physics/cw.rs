@@ -120,9 +120,6 @@ impl CwTransfer {
     /// The transfer over `dt_s`, refused where Φrv is singular.
     #[inline(always)]
     pub fn new(n_rad_s: f64, dt_s: f64) -> Result<Self, GuidanceError> {
-        if !(dt_s > 0.0 && dt_s.is_finite()) {
-            return Err(GuidanceError::BadTransferTime);
-        }
         let (s, c) = libm::sincos(n_rad_s * dt_s);
         Self::with_sincos(n_rad_s, dt_s, s, c)
     }

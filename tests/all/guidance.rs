@@ -582,6 +582,34 @@ nav_position_m = 5.0
     }
 }
 
+/// A relative position for the Lambert comparisons, in a box of 2 × 4 × 1 times `scale` (km).
+fn hill_offset(rng: &mut TestRng, scale: f64) -> Vec3 {
+    Vec3::new(
+        rng.uniform(-1.0, 1.0),
+        rng.uniform(-2.0, 2.0),
+        rng.uniform(-0.5, 0.5),
+    ) * scale
+}
+
+/// Izzo's solution (the lambert_izzo crate) as a relative velocity in `now`: from `rho` in `now` to
+/// `aim` in `then` over `dt_s`, prograde about the target, with the revolutions of a target of
+/// `period_s`.
+fn izzo_in_hill(
+    now: &HillFrame,
+    then: &HillFrame,
+    rho: Vec3,
+    aim: Vec3,
+    dt_s: f64,
+    period_s: f64,
+) -> Vec3 {
+    let r1 = now.to_inertial(&HillState::new(rho, Vec3::ZERO)).r_km;
+    let r2 = then.to_inertial(&HillState::new(aim, Vec3::ZERO)).r_km;
+    let pole = now.target().angular_momentum();
+    let v1 = lambert::departure_velocity(MU_EARTH_KM3_S2, r1, r2, dt_s, pole, period_s, Vec3::ZERO)
+        .unwrap();
+    now.to_hill(&common_state(r1, v1)).rhodot_kmps
+}
+
 #[test]
 fn exact_guidance_about_eccentric_inclined_targets_is_lambert_s_solution() {
     // The Kepler truth's shot (its own Jacobian where CW's guess misses by more than 10 cm) against
@@ -611,35 +639,14 @@ fn exact_guidance_about_eccentric_inclined_targets_is_lambert_s_solution() {
         } else {
             rng.uniform(2.0, 3.5)
         });
-        let v = |r: &mut TestRng| {
-            Vec3::new(
-                r.uniform(-1.0, 1.0),
-                r.uniform(-2.0, 2.0),
-                r.uniform(-0.5, 0.5),
-            )
-        };
-        let (rho, aim) = (v(&mut rng) * scale, v(&mut rng) * scale);
+        let (rho, aim) = (hill_offset(&mut rng, scale), hill_offset(&mut rng, scale));
         let dt = rng.uniform(1.0 / 64.0, if near { 0.25 } else { 0.45 }) * period;
         let mut truth = Kepler::new(target0);
         truth.reset(HillState::new(rho, Vec3::ZERO));
         let got = truth.exact_velocity(rho, aim, dt, 0).unwrap();
-        let now = HillFrame::of_target(target0);
-        let then = HillFrame::of_target(
-            kepler::propagate_universal(MU_EARTH_KM3_S2, &target0, dt).unwrap(),
-        );
-        let r1 = now.to_inertial(&HillState::new(rho, Vec3::ZERO)).r_km;
-        let r2 = then.to_inertial(&HillState::new(aim, Vec3::ZERO)).r_km;
-        let v1 = lambert::departure_velocity(
-            MU_EARTH_KM3_S2,
-            r1,
-            r2,
-            dt,
-            target0.angular_momentum(),
-            period,
-            Vec3::ZERO,
-        )
-        .unwrap();
-        let want = now.to_hill(&common_state(r1, v1)).rhodot_kmps;
+        let then = kepler::propagate_universal(MU_EARTH_KM3_S2, &target0, dt).unwrap();
+        let (now, then) = (HillFrame::of_target(target0), HillFrame::of_target(then));
+        let want = izzo_in_hill(&now, &then, rho, aim, dt, period);
         // 10 µm at the aim over legs of 90 s or more is 1e-10 km/s; the aim's own rounding through the
         // two solvers (1e-12 of the radius) adds less.
         assert_vec_close(
@@ -653,45 +660,23 @@ fn exact_guidance_about_eccentric_inclined_targets_is_lambert_s_solution() {
 
 #[test]
 fn exact_guidance_by_kepler_shooting_is_lambert_s_solution() {
-    // Near the target, exact guidance under two-body truth shoots through Kepler's propagation from
-    // CW's guess; farther out it falls back to Lambert. Either way the single-revolution transfer is
+    // Exact guidance under two-body truth shoots through Kepler's propagation from CW's guess; where
+    // that does not converge, Lambert's solver answers. Either way the single-revolution transfer is
     // unique, so it must be Lambert's: compared here against Izzo's solver on 300 random legs from
-    // 10 m to 300 km of a circular target, over 1/64 to 1/3 of a revolution.
+    // 10 m to 300 km of the circular equatorial target (its closed-form truth), over 1/64 to 1/3 of a
+    // revolution.
     let target = CircularTarget::new(orbit_radius_km(500.0));
     let n = target.mean_motion_rad_s;
     let mut rng = TestRng(61);
     for i in 0..300 {
         let scale = 10f64.powf(rng.uniform(-2.0, 2.5));
-        let v = |r: &mut TestRng| {
-            Vec3::new(
-                r.uniform(-1.0, 1.0),
-                r.uniform(-2.0, 2.0),
-                r.uniform(-0.5, 0.5),
-            )
-        };
-        let (rho, aim) = (v(&mut rng) * scale, v(&mut rng) * scale);
+        let (rho, aim) = (hill_offset(&mut rng, scale), hill_offset(&mut rng, scale));
         let dt = rng.uniform(1.0 / 64.0, 1.0 / 3.0) * std::f64::consts::TAU / n;
         let mut truth = TwoBody::new(target);
         truth.reset(HillState::new(rho, Vec3::ZERO));
         let got = truth.exact_velocity(rho, aim, dt, 0).unwrap();
-        let frame = target.frame_at(0.0);
-        let r1 = frame.to_inertial(&HillState::new(rho, Vec3::ZERO)).r_km;
-        let r2 = target
-            .frame_at(dt)
-            .to_inertial(&HillState::new(aim, Vec3::ZERO))
-            .r_km;
-        let z = Vec3::new(0.0, 0.0, 1.0);
-        let v1 = lambert::departure_velocity(
-            MU_EARTH_KM3_S2,
-            r1,
-            r2,
-            dt,
-            z,
-            target.period_s(),
-            Vec3::ZERO,
-        )
-        .unwrap();
-        let want = frame.to_hill(&common_state(r1, v1)).rhodot_kmps;
+        let (now, then) = (target.frame_at(0.0), target.frame_at(dt));
+        let want = izzo_in_hill(&now, &then, rho, aim, dt, target.period_s());
         // 1e-10 km/s: well inside what 10 µm at the aim allows over these legs (1e-8 km / 90 s).
         assert_vec_close(
             got,

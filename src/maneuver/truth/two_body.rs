@@ -235,12 +235,11 @@ impl Truth for TwoBody {
     }
 }
 
-/// The target of a [`Kepler`] flight at one time: its state, its Hill frame, and its mean-anomaly
-/// advance since t = 0 (the first guess of the next solve from t = 0).
+/// The target of a [`Kepler`] flight at one time: its Hill frame (which holds its state), and its
+/// mean-anomaly advance since t = 0 (the first guess of the next solve from t = 0).
 #[derive(Clone, Copy, Debug)]
 struct TargetAt {
     t_s: f64,
-    state: InertialState,
     frame: HillFrame,
     phase: AngleHint,
 }
@@ -293,7 +292,6 @@ impl Kepler {
     fn start(target0: InertialState) -> TargetAt {
         TargetAt {
             t_s: 0.0,
-            state: target0,
             frame: HillFrame::of_target(target0),
             phase: AngleHint::ZERO,
         }
@@ -314,12 +312,7 @@ impl Kepler {
                     .map_err(|error| Failure::Propagation { leg, error })?,
             ),
         };
-        Ok(TargetAt {
-            t_s,
-            state: frame.target(),
-            frame,
-            phase,
-        })
+        Ok(TargetAt { t_s, frame, phase })
     }
 }
 
@@ -373,7 +366,7 @@ impl Truth for Kepler {
         let to_inertial = |h: &HillState| now.to_inertial(h);
         let now_axes = |v: Vec3| now.vector_to_hill(v);
         let then_axes = |v: Vec3| then.frame.vector_to_hill(v);
-        let pole = self.target.state.angular_momentum();
+        let pole = now.target().angular_momentum();
         let shot = kepler_shot(
             &to_inertial,
             &now_axes,

@@ -59,23 +59,29 @@ impl AngleHint {
 
     /// The hint of `angle` reduced to within pi (as the solver reduces a span's mean-anomaly change).
     pub fn reduced(angle: f64) -> Self {
-        AngleHint::new(angle - TAU * (angle / TAU).round())
+        AngleHint::new(within_pi(angle))
     }
 
     /// The hint of this angle plus `other`'s, by angle addition; the angle is reduced to within pi as
     /// the solver reduces a span's mean-anomaly change, so that the two stay comparable.
     #[inline(always)]
     pub fn plus(&self, other: &AngleHint) -> Self {
-        let sum = self.angle + other.angle;
         AngleHint {
-            angle: if sum.abs() <= std::f64::consts::PI {
-                sum
-            } else {
-                sum - TAU * (sum / TAU).round()
-            },
+            angle: within_pi(self.angle + other.angle),
             sin: self.sin * other.cos + self.cos * other.sin,
             cos: self.cos * other.cos - self.sin * other.sin,
         }
+    }
+}
+
+/// `angle` less the whole turns that bring it within pi; spans of up to half a revolution (the common
+/// case: one leg) are left as they are.
+#[inline(always)]
+fn within_pi(angle: f64) -> f64 {
+    if angle.abs() <= std::f64::consts::PI {
+        angle
+    } else {
+        angle - TAU * (angle / TAU).round()
     }
 }
 
@@ -292,12 +298,7 @@ impl Elliptic {
     ) -> Self {
         let n = alpha * mu * q; // sqrt(mu / a^3)
         let m_full = n * dt_s;
-        // Spans of up to half a revolution need no reduction (the common case: one leg).
-        let m = if m_full.abs() <= std::f64::consts::PI {
-            m_full
-        } else {
-            m_full - TAU * (m_full / TAU).round()
-        };
+        let m = within_pi(m_full);
         let e_bound = ecos.abs() + esin.abs();
         let (lo, hi) = (m - 2.0 * e_bound - 1e-12, m + 2.0 * e_bound + 1e-12);
         // The first sine and cosine from the hint (or one libm call); the iterates' follow by angle
