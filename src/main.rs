@@ -3,11 +3,11 @@
 #![warn(clippy::too_many_lines)]
 
 use clap::{Args, Parser, Subcommand};
-use rpod::error::{Error, InputError};
-use rpod::manifest::Manifest;
-use rpod::record::Status;
-use rpod::sweep::run::Replay;
-use rpod::sweep::{Report, RunOptions, Shard};
+use rpod_engine::error::{Error, InputError};
+use rpod_engine::manifest::Manifest;
+use rpod_engine::record::Status;
+use rpod_engine::sweep::run::Replay;
+use rpod_engine::sweep::{Report, RunOptions, Shard};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -148,8 +148,8 @@ fn main() -> ExitCode {
 }
 
 fn bench(seconds: f64) -> Result<ExitCode, Error> {
-    for m in rpod::bench::run_all(seconds.clamp(0.01, 60.0)) {
-        rpod::outln!(
+    for m in rpod_engine::bench::run_all(seconds.clamp(0.01, 60.0)) {
+        rpod_engine::outln!(
             "{:<22} {:>10.1} ns  {:>9.3} M legs/s  {}",
             m.name,
             m.ns,
@@ -188,17 +188,19 @@ fn run_command(args: RunArgs) -> Result<ExitCode, Error> {
         None => Shard::WHOLE,
     };
     let m = match (&args.manifest, &args.out, args.resume) {
-        (None, Some(dir), true) => match rpod::dataset::Dataset::new(dir).stored_manifest()? {
-            Some((m, _)) => m,
-            None => {
-                return Err(InputError::new(format!(
-                    "{} holds no dataset to resume",
-                    dir.display()
-                ))
-                .for_key("--out")
-                .into());
+        (None, Some(dir), true) => {
+            match rpod_engine::dataset::Dataset::new(dir).stored_manifest()? {
+                Some((m, _)) => m,
+                None => {
+                    return Err(InputError::new(format!(
+                        "{} holds no dataset to resume",
+                        dir.display()
+                    ))
+                    .for_key("--out")
+                    .into());
+                }
             }
-        },
+        }
         _ => load_manifest(args.manifest.as_deref())?,
     };
     let opts = RunOptions {
@@ -222,7 +224,7 @@ fn run_command(args: RunArgs) -> Result<ExitCode, Error> {
             eprintln!("\nrpod: stopping after the part in flight (Ctrl-C again to stop at once)");
         });
     }
-    let report = rpod::pipeline::run(&m, &opts, &stop)?;
+    let report = rpod_analysis::pipeline::run(&m, &opts, &stop)?;
     if !opts.quiet {
         print_report(&report, &opts.out);
     }
@@ -262,36 +264,36 @@ fn print_report(report: &Report, out: &Path) {
 
 fn summarize(dir: &Path) -> Result<ExitCode, Error> {
     let (ds, m) = open_dataset(dir)?;
-    let (summary, trends, complete) = rpod::analysis::finalize(&m, &ds)?;
-    rpod::analysis::summary::print_table(&summary)?;
-    rpod::analysis::trends::print_trends(&trends);
+    let (summary, trends, complete) = rpod_analysis::finalize(&m, &ds)?;
+    rpod_analysis::summary::print_table(&summary)?;
+    rpod_analysis::trends::print_trends(&trends);
     if !complete {
-        let layout = rpod::dataset::Layout::of(&m);
-        let c = rpod::sweep::stopping::completeness(&ds, &layout)?;
-        rpod::outln!("(partial dataset: {})", c.describe());
+        let layout = rpod_engine::dataset::Layout::of(&m);
+        let c = rpod_engine::sweep::stopping::completeness(&ds, &layout)?;
+        rpod_engine::outln!("(partial dataset: {})", c.describe());
     }
     Ok(ExitCode::SUCCESS)
 }
 
 fn sensitivity(dir: &Path) -> Result<ExitCode, Error> {
     let (ds, m) = open_dataset(dir)?;
-    let budget = rpod::analysis::sensitivity::write_budget(&m, &ds)?;
-    rpod::analysis::sensitivity::print_ranked(&budget)?;
-    rpod::outln!("written: {}", ds.sensitivity_path().display());
+    let budget = rpod_analysis::sensitivity::write_budget(&m, &ds)?;
+    rpod_analysis::sensitivity::print_ranked(&budget)?;
+    rpod_engine::outln!("written: {}", ds.sensitivity_path().display());
     Ok(ExitCode::SUCCESS)
 }
 
 fn lincov(manifest: &Path, out: Option<PathBuf>) -> Result<ExitCode, Error> {
     let m = Manifest::load(manifest)?;
     let dir = out.unwrap_or_else(|| PathBuf::from("data/runs").join(&m.name));
-    let df = rpod::lincov::write(&m, &dir)?;
-    rpod::analysis::summary::print_columns(&df, rpod::lincov::SHOWN, 60)?;
-    rpod::outln!("written: {}", dir.join("lincov.parquet").display());
+    let df = rpod_engine::lincov::write(&m, &dir)?;
+    rpod_analysis::summary::print_columns(&df, rpod_engine::lincov::SHOWN, 60)?;
+    rpod_engine::outln!("written: {}", dir.join("lincov.parquet").display());
     Ok(ExitCode::SUCCESS)
 }
 
-fn open_dataset(dir: &Path) -> Result<(rpod::dataset::Dataset, Manifest), Error> {
-    let ds = rpod::dataset::Dataset::new(dir);
+fn open_dataset(dir: &Path) -> Result<(rpod_engine::dataset::Dataset, Manifest), Error> {
+    let ds = rpod_engine::dataset::Dataset::new(dir);
     let (m, _) = ds.stored_manifest()?.ok_or_else(|| {
         InputError::new(format!(
             "{} is not an rpod dataset (no manifest.toml)",
@@ -303,20 +305,20 @@ fn open_dataset(dir: &Path) -> Result<(rpod::dataset::Dataset, Manifest), Error>
 
 fn plot(dir: &Path) -> Result<ExitCode, Error> {
     let (ds, m) = open_dataset(dir)?;
-    let summary = rpod::analysis::summary::summary_frame(&m, &ds)?;
-    let trends = rpod::analysis::trends::trends(&summary)?;
-    let files = rpod::analysis::plot::plot_dataset(&ds, &summary, &trends)?;
+    let summary = rpod_analysis::summary::summary_frame(&m, &ds)?;
+    let trends = rpod_analysis::trends::trends(&summary)?;
+    let files = rpod_analysis::plot::plot_dataset(&ds, &summary, &trends)?;
     for f in &files {
-        rpod::outln!("{}", f.display());
+        rpod_engine::outln!("{}", f.display());
     }
     if files.is_empty() {
-        rpod::outln!("(no figure applies to this dataset)");
+        rpod_engine::outln!("(no figure applies to this dataset)");
     }
     Ok(ExitCode::SUCCESS)
 }
 
 fn regress(args: &RegressArgs) -> Result<ExitCode, Error> {
-    let tol = &rpod::analysis::regress::Tolerances {
+    let tol = &rpod_analysis::regress::Tolerances {
         alpha: args.alpha,
         mean: args.tolerance,
         spread: args.spread_tolerance,
@@ -335,10 +337,10 @@ fn regress(args: &RegressArgs) -> Result<ExitCode, Error> {
                 .into());
         }
     }
-    let b = rpod::analysis::regress::load(&args.baseline)?;
-    let c = rpod::analysis::regress::load(&args.candidate)?;
-    let outcome = rpod::analysis::regress::compare(&b, &c, tol)?;
-    rpod::analysis::regress::print(&outcome, tol);
+    let b = rpod_analysis::regress::load(&args.baseline)?;
+    let c = rpod_analysis::regress::load(&args.candidate)?;
+    let outcome = rpod_analysis::regress::compare(&b, &c, tol)?;
+    rpod_analysis::regress::print(&outcome, tol);
     Ok(if outcome.findings.is_empty() {
         ExitCode::SUCCESS
     } else {
@@ -347,7 +349,6 @@ fn regress(args: &RegressArgs) -> Result<ExitCode, Error> {
 }
 
 fn replay(dir: &Path, run: u64) -> Result<ExitCode, Error> {
-    use polars::prelude::*;
     let (ds, m) = open_dataset(dir)?;
     if run >= m.run_count() {
         return Err(InputError::new(format!(
@@ -362,9 +363,9 @@ fn replay(dir: &Path, run: u64) -> Result<ExitCode, Error> {
         spec,
         burns,
         outcome,
-    } = rpod::sweep::run::replay(&m.scenarios[at.scenario], &at, run, m.seed)
+    } = rpod_engine::sweep::run::replay(&m.scenarios[at.scenario], &at, run, m.seed)
         .map_err(|e| Error::Data(format!("run {run}: {e}")))?;
-    rpod::outln!(
+    rpod_engine::outln!(
         "run {run}: cell {}, scenario {}, {} {} burns at {} km altitude",
         at.cell,
         at.scenario,
@@ -372,7 +373,7 @@ fn replay(dir: &Path, run: u64) -> Result<ExitCode, Error> {
         spec.impulses,
         spec.orbit.altitude_km
     );
-    rpod::outln!(
+    rpod_engine::outln!(
         "{:>5} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12}",
         "burn",
         "range_km",
@@ -387,7 +388,7 @@ fn replay(dir: &Path, run: u64) -> Result<ExitCode, Error> {
     for (k, b) in burns.iter().enumerate() {
         let e = b.executed_kmps.norm();
         total += e;
-        rpod::outln!(
+        rpod_engine::outln!(
             "{:>5} {:>12.4} {:>12.4} {:>12.6} {:>12.6} {:>12.6} {:>12.6} {:>12.4}",
             k + 1,
             b.truth.rho_km.norm(),
@@ -400,25 +401,16 @@ fn replay(dir: &Path, run: u64) -> Result<ExitCode, Error> {
         );
     }
     match outcome {
-        Ok(f) => rpod::outln!(
+        Ok(f) => rpod_engine::outln!(
             "dv_total {:.9} m/s, miss {:.6} m",
             f.dv_total_kmps * 1e3,
             f.miss_km * 1e3
         ),
-        Err(f) => rpod::outln!("failed: {} ({f})", Status::of(&f)),
+        Err(f) => rpod_engine::outln!("failed: {} ({f})", Status::of(&f)),
     }
-    let row = ds
-        .scan_runs()?
-        .filter(col("run").eq(lit(run)))
-        .select([col("dv_total_mps")])
-        .collect()?;
-    if let Some(v) = row
-        .column("dv_total_mps")
-        .ok()
-        .and_then(|c| c.f64().ok()?.get(0))
-    {
+    if let Some(v) = ds.run_value(run, "dv_total_mps")? {
         let same = (v - total * 1e3).abs() <= 1e-9 * v.abs().max(1e-12);
-        rpod::outln!(
+        rpod_engine::outln!(
             "dataset row: dv_total {v:.9} m/s ({})",
             if same {
                 "the same flight"
@@ -432,14 +424,14 @@ fn replay(dir: &Path, run: u64) -> Result<ExitCode, Error> {
 
 fn check(path: &Path) -> Result<ExitCode, Error> {
     let m = Manifest::load(path)?;
-    rpod::outln!(
+    rpod_engine::outln!(
         "{}: valid; dataset `{}`, seed {}",
         path.display(),
         m.name,
         m.seed
     );
-    let df = rpod::analysis::summary::cells_frame(&m)?;
-    rpod::outln!(
+    let df = rpod_analysis::summary::cells_frame(&m)?;
+    rpod_engine::outln!(
         "{} scenarios, {} cells, {}{} runs",
         m.scenarios.len(),
         m.cell_count(),
@@ -450,7 +442,7 @@ fn check(path: &Path) -> Result<ExitCode, Error> {
         },
         m.run_count()
     );
-    rpod::analysis::summary::print_cells(&m, &df)?;
+    rpod_analysis::summary::print_cells(&m, &df)?;
     Ok(ExitCode::SUCCESS)
 }
 

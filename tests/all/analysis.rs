@@ -2,10 +2,10 @@
 
 use crate::sweep::{column_f64, manifest, mean_std, run_into, tmpdir};
 use polars::prelude::*;
-use rpod::analysis::regress::{self, Tolerances};
-use rpod::analysis::trends::trends;
-use rpod::dataset::Dataset;
-use rpod::sweep::Shard;
+use rpod_analysis::regress::{self, Tolerances};
+use rpod_analysis::trends::trends;
+use rpod_engine::dataset::Dataset;
+use rpod_engine::sweep::Shard;
 
 const SMALL: &str = r#"
 name = "small"
@@ -214,7 +214,7 @@ fn summary_statistics_equal_an_independent_computation_from_the_runs() {
     let dir = small(3, 2000.0, 0.0067, "summary");
     let ds = Dataset::new(&dir);
     let runs = ds.read_runs().unwrap();
-    let summary = rpod::analysis::table::read_parquet(&ds.summary_path()).unwrap();
+    let summary = rpod_analysis::table::read_parquet(&ds.summary_path()).unwrap();
     let cells: Vec<u32> = runs
         .column("cell")
         .unwrap()

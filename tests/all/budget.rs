@@ -7,9 +7,9 @@
 use crate::common::*;
 use crate::sweep::{column_f64, list_f64 as lists, manifest, mean_std, run_into, tmpdir};
 use polars::prelude::*;
-use rpod::analysis::sensitivity::{RESAMPLES, budget, sobol};
-use rpod::dataset::Dataset;
-use rpod::sweep::Shard;
+use rpod_analysis::sensitivity::{RESAMPLES, budget, sobol};
+use rpod_engine::dataset::Dataset;
+use rpod_engine::sweep::Shard;
 use std::f64::consts::PI;
 
 /// A, B and the AB_i matrices' outputs of `f` over `n` base samples of `k` inputs drawn by `draw`.
@@ -202,7 +202,7 @@ fn the_design_swaps_one_source_stream_and_nothing_else() {
         .map(|i| dv[i])
         .collect();
     let (mean, sd) = mean_std(&ab);
-    let summary = rpod::analysis::table::read_parquet(&dir.join("summary.parquet")).unwrap();
+    let summary = rpod_analysis::table::read_parquet(&dir.join("summary.parquet")).unwrap();
     assert_eq!(
         summary.column("n").unwrap().u64().unwrap().get(0),
         Some(800)
@@ -223,7 +223,7 @@ fn the_design_swaps_one_source_stream_and_nothing_else() {
     let ds = Dataset::new(&dir);
     let chunks: Vec<u64> = ds.present_chunks().unwrap().into_iter().collect();
     let stats = |samples: u64| {
-        rpod::analysis::cellstats::cell_stats_of(&ds, &chunks, |_| None, |_| samples, true).unwrap()
+        rpod_analysis::cellstats::cell_stats_of(&ds, &chunks, |_| None, |_| samples, true).unwrap()
     };
     assert!(stats(3000).equals_missing(&stats(u64::MAX)));
     let _ = std::fs::remove_dir_all(dir);
@@ -303,7 +303,7 @@ fn lincov_equals_the_monte_carlo_in_cw_truth() {
     let dir = tmpdir("lincov-mc");
     run_into(&m, &dir, 2, Shard::WHOLE, false);
     let runs = rows(&dir);
-    let lc = rpod::lincov::frame(&m).unwrap();
+    let lc = rpod_engine::lincov::frame(&m).unwrap();
     let cells = runs.column("cell").unwrap().u32().unwrap().clone();
     let (dv, miss) = (
         column_f64(&runs, "dv_total_mps"),
@@ -387,9 +387,13 @@ fn the_monte_carlo_draws_the_dispersions_lincov_assumes() {
     let dir = tmpdir("lincov-draws");
     run_into(&m, &dir, 2, Shard::WHOLE, false);
     let runs = rows(&dir);
-    let sig = rpod::sweep::run::resolve(&m.scenarios[0], 0, rpod::record::StreamSeeds::single(0))
-        .unwrap()
-        .sigmas;
+    let sig = rpod_engine::sweep::run::resolve(
+        &m.scenarios[0],
+        0,
+        rpod_engine::record::StreamSeeds::single(0),
+    )
+    .unwrap()
+    .sigmas;
     let diag =
         |s: f64| std::array::from_fn(|a| std::array::from_fn(|b| if a == b { s * s } else { 0.0 }));
     let axis = |p: &str| column_f64(&runs, p);
@@ -419,10 +423,14 @@ fn the_monte_carlo_draws_the_dispersions_lincov_assumes() {
         lists(&runs, "nav_error_velocity_mps"),
         lists(&runs, "burn_execution_error_mps"),
     );
-    let lc = rpod::lincov::frame(&m).unwrap();
+    let lc = rpod_engine::lincov::frame(&m).unwrap();
     let nominal = lists(&lc, "burn_dv_nominal_mps")[0].clone();
-    let plan = rpod::sweep::run::resolve(&m.scenarios[0], 0, rpod::record::StreamSeeds::single(0))
-        .unwrap();
+    let plan = rpod_engine::sweep::run::resolve(
+        &m.scenarios[0],
+        0,
+        rpod_engine::record::StreamSeeds::single(0),
+    )
+    .unwrap();
     for k in [0, 3, 7] {
         let three = |l: &Vec<Vec<f64>>| -> Vec<[f64; 3]> {
             l.iter()
@@ -447,7 +455,7 @@ fn the_monte_carlo_draws_the_dispersions_lincov_assumes() {
             1e-9,
             "the nominal burn's magnitude",
         );
-        let want = rpod::lincov::gates_covariance(&sig, burn);
+        let want = rpod_engine::lincov::gates_covariance(&sig, burn);
         let want_m: [[f64; 3]; 3] =
             std::array::from_fn(|a| std::array::from_fn(|b| want[a][b] * 1e6));
         same_covariance(
@@ -460,11 +468,17 @@ fn the_monte_carlo_draws_the_dispersions_lincov_assumes() {
 }
 
 /// Burn k's nominal Δv (km/s), flown by the engine in CW truth without errors.
-fn nominal_burn(spec: &rpod::record::RunSpec, k: usize) -> rpod::physics::Vec3 {
+fn nominal_burn(spec: &rpod_engine::record::RunSpec, k: usize) -> rpod_physics::Vec3 {
     let plan = spec.plan();
-    let mut log = rpod::maneuver::Log::new(rpod::maneuver::Nominal);
+    let mut log = rpod_physics::maneuver::Log::new(rpod_physics::maneuver::Nominal);
     let n = spec.mean_motion_rad_s();
-    rpod::maneuver::fly(&plan, n, &mut rpod::maneuver::Linear::new(n), &mut log).unwrap();
+    rpod_physics::maneuver::fly(
+        &plan,
+        n,
+        &mut rpod_physics::maneuver::Linear::new(n),
+        &mut log,
+    )
+    .unwrap();
     log.burns[k].executed_kmps
 }
 
@@ -503,11 +517,11 @@ fn the_budget_and_lincov_are_drawn() {
     let dir = tmpdir("budget-figures");
     run_into(&m, &dir, 2, Shard::WHOLE, false);
     let ds = Dataset::new(&dir);
-    let b = rpod::analysis::sensitivity::write_budget(&m, &ds).unwrap();
+    let b = rpod_analysis::sensitivity::write_budget(&m, &ds).unwrap();
     assert_eq!(b.height(), 6 * 2 * 3, "cells × outputs × sources");
-    rpod::lincov::write(&m, &dir).unwrap();
-    let summary = rpod::analysis::summary::summary_frame(&m, &ds).unwrap();
-    let files = rpod::analysis::plot::plot_dataset(&ds, &summary, &[]).unwrap();
+    rpod_engine::lincov::write(&m, &dir).unwrap();
+    let summary = rpod_analysis::summary::summary_frame(&m, &ds).unwrap();
+    let files = rpod_analysis::plot::plot_dataset(&ds, &summary, &[]).unwrap();
     for stem in [
         "sensitivity-dv_total_mps",
         "sensitivity-miss_m",

@@ -1,6 +1,6 @@
 #![allow(dead_code)]
 
-use rpod::physics::{InertialState, Vec3};
+use rpod_physics::{InertialState, Vec3};
 
 pub fn assert_close(got: f64, want: f64, tol: f64, what: &str) {
     assert!(

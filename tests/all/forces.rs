@@ -4,12 +4,12 @@
 //! (docs/reference-cases.md, "Cases kept for the models to come").
 
 use crate::common::*;
-use rpod::maneuver::{Perturbed, Truth};
-use rpod::physics::consts::{J2_EARTH, MU_EARTH_KM3_S2 as MU, OMEGA_EARTH_RAD_S, R_EARTH_KM};
-use rpod::physics::forces::{Body, Drag, ForceModel, ForceTerm, GravityModel, density_kg_m3};
-use rpod::physics::ode::{Dop853, Dynamics};
-use rpod::physics::pair::{Pair, PairState};
-use rpod::physics::{HillState, InertialState, Vec3, kepler};
+use rpod_physics::consts::{J2_EARTH, MU_EARTH_KM3_S2 as MU, OMEGA_EARTH_RAD_S, R_EARTH_KM};
+use rpod_physics::forces::{Body, Drag, ForceModel, ForceTerm, GravityModel, density_kg_m3};
+use rpod_physics::maneuver::{Perturbed, Truth};
+use rpod_physics::ode::{Dop853, Dynamics};
+use rpod_physics::pair::{Pair, PairState};
+use rpod_physics::{HillState, InertialState, Vec3, kepler};
 use std::f64::consts::{PI, TAU};
 
 /// Complex numbers, for complex-step derivatives of the potential.
@@ -323,7 +323,7 @@ fn drag_decays_a_circular_orbit_as_the_small_decay_formula_and_takes_the_energy_
     for _ in 0..20_000 {
         let h1 = rng.uniform(150.0, 1100.0);
         let h2 = h1 + rng.uniform(-20.0, 20.0) * rng.uniform(0.0, 1.0).powi(3);
-        let (a, b) = rpod::physics::forces::densities_kg_m3(h1, h2);
+        let (a, b) = rpod_physics::forces::densities_kg_m3(h1, h2);
         assert_eq!(a, density_kg_m3(h1));
         let want = density_kg_m3(h2);
         assert!(

@@ -7,22 +7,22 @@
 
 use crate::common::*;
 use crate::sweep::{column_f64, manifest, run_into, tmpdir};
-use rpod::dataset::Dataset;
-use rpod::maneuver::{
+use rpod_engine::dataset::Dataset;
+use rpod_engine::record::TargetOrbit;
+use rpod_engine::sweep::Shard;
+use rpod_physics::consts::{MU_EARTH_KM3_S2, orbit_radius_km};
+use rpod_physics::cw::HillStm;
+use rpod_physics::forces::{Body, ForceModel, GravityModel};
+use rpod_physics::frames::CircularTarget;
+use rpod_physics::lambert;
+use rpod_physics::linear::{LinearModel, Ss, Ya};
+use rpod_physics::maneuver::{
     self, ExactGuidance, Kepler, Linear, LinearGuidance, Log, ManeuverKind, Nominal, Perturbed,
     Plan, Truth, TwoBody,
 };
-use rpod::physics::consts::{MU_EARTH_KM3_S2, orbit_radius_km};
-use rpod::physics::cw::HillStm;
-use rpod::physics::forces::{Body, ForceModel, GravityModel};
-use rpod::physics::frames::CircularTarget;
-use rpod::physics::lambert;
-use rpod::physics::linear::{LinearModel, Ss, Ya};
-use rpod::physics::ode::{Dop853, Dynamics};
-use rpod::physics::pair::Pair;
-use rpod::physics::{HillFrame, HillState, Vec3, kepler};
-use rpod::record::TargetOrbit;
-use rpod::sweep::Shard;
+use rpod_physics::ode::{Dop853, Dynamics};
+use rpod_physics::pair::Pair;
+use rpod_physics::{HillFrame, HillState, Vec3, kepler};
 
 /// The 6x6 matrix of a Hill STM, rows and columns [x, y, z, ẋ, ẏ, ż].
 fn full(m: &HillStm) -> [[f64; 6]; 6] {
@@ -374,8 +374,8 @@ fn lambert_matches_vallado_7_5_and_the_kepler_truth() {
     }
 }
 
-fn common_state(r: Vec3, v: Vec3) -> rpod::physics::InertialState {
-    rpod::physics::InertialState::new(r, v)
+fn common_state(r: Vec3, v: Vec3) -> rpod_physics::InertialState {
+    rpod_physics::InertialState::new(r, v)
 }
 
 fn circle(kind: ManeuverKind, size_km: f64, impulses: u32, n: f64) -> Plan {

@@ -1,9 +1,9 @@
 //! The four maneuvers against closed forms, scaling laws and the seed study's recomputed trends.
 
-use rpod::maneuver::{self, Failure, Linear, ManeuverKind, Nominal, Plan, TwoBody};
-use rpod::physics::Vec3;
-use rpod::physics::consts::{mean_motion_rad_s, orbit_radius_km};
-use rpod::physics::frames::CircularTarget;
+use rpod_physics::Vec3;
+use rpod_physics::consts::{mean_motion_rad_s, orbit_radius_km};
+use rpod_physics::frames::CircularTarget;
+use rpod_physics::maneuver::{self, Failure, Linear, ManeuverKind, Nominal, Plan, TwoBody};
 
 fn circle(kind: ManeuverKind, size_km: f64, impulses: u32, altitude_km: f64) -> (Plan, f64) {
     let n = mean_motion_rad_s(orbit_radius_km(altitude_km));

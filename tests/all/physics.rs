@@ -2,12 +2,12 @@
 //! laws and independent methods.
 
 use crate::common::*;
-use rpod::physics::consts::MU_EARTH_KM3_S2 as MU;
-use rpod::physics::cw::{self, CwTransfer};
-use rpod::physics::frames::{CircularOrbit, CircularTarget};
-use rpod::physics::kepler::{self, leg_min_radius_km};
-use rpod::physics::ode::{CwDynamics, Dop853, Gravity};
-use rpod::physics::{HillFrame, HillState, InertialState, Vec3};
+use rpod_physics::consts::MU_EARTH_KM3_S2 as MU;
+use rpod_physics::cw::{self, CwTransfer};
+use rpod_physics::frames::{CircularOrbit, CircularTarget};
+use rpod_physics::kepler::{self, leg_min_radius_km};
+use rpod_physics::ode::{CwDynamics, Dop853, Gravity};
+use rpod_physics::{HillFrame, HillState, InertialState, Vec3};
 use std::f64::consts::{PI, TAU};
 
 fn to_y(s: &InertialState) -> [f64; 6] {

@@ -4,9 +4,9 @@
 
 use crate::common::*;
 use crate::sweep::{column_f64, manifest, run_into, tmpdir};
-use rpod::analysis::stats::{clopper_pearson, quantile_ci_ranks};
-use rpod::dataset::Dataset;
-use rpod::sweep::Shard;
+use rpod_analysis::stats::{clopper_pearson, quantile_ci_ranks};
+use rpod_engine::dataset::Dataset;
+use rpod_engine::sweep::Shard;
 
 /// P(B <= k) for B ~ Binomial(n, p), summed term by term in logs (independent of statrs).
 fn binom_cdf(k: i64, n: u64, p: f64) -> f64 {
@@ -147,7 +147,7 @@ burn_magnitude = 0.01
     let out = tmpdir("budget");
     run_into(&m, &out, 2, Shard::WHOLE, false);
     let runs = Dataset::new(&out).read_runs().unwrap();
-    let summary = rpod::analysis::table::read_parquet(&out.join("summary.parquet")).unwrap();
+    let summary = rpod_analysis::table::read_parquet(&out.join("summary.parquet")).unwrap();
     let dv = column_f64(&runs, "dv_total_mps");
     let col = |c: &str| column_f64(&summary, c);
     for (cell, budget) in [0.9, 1.1].into_iter().enumerate() {
@@ -214,8 +214,8 @@ altitude_km = 500
     let ds = Dataset::new(&out);
     let chunks: Vec<u64> = ds.present_chunks().unwrap().into_iter().collect();
     let budget = |_| Some(20.0);
-    let small = rpod::analysis::cellstats::cell_stats(&ds, &chunks, budget, |_| 3000).unwrap();
-    let large = rpod::analysis::cellstats::cell_stats(&ds, &chunks, budget, |_| u64::MAX).unwrap();
+    let small = rpod_analysis::cellstats::cell_stats(&ds, &chunks, budget, |_| 3000).unwrap();
+    let large = rpod_analysis::cellstats::cell_stats(&ds, &chunks, budget, |_| u64::MAX).unwrap();
     assert_eq!(small.height(), 4);
     assert_eq!(small.get_column_names(), large.get_column_names());
     let n_failed = small.column("n_failed").unwrap().u64().unwrap().clone();

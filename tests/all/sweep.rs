@@ -3,13 +3,13 @@
 
 use crate::common::*;
 use polars::prelude::*;
-use rpod::dataset::Dataset;
-use rpod::maneuver::{self, Dispersed, Linear, ManeuverKind, Perturb, Plan, Sigmas, Truth};
-use rpod::manifest::Manifest;
-use rpod::physics::cw::HillStm;
-use rpod::physics::{HillState, Vec3};
-use rpod::record::{RunIds, Status};
-use rpod::sweep::{self, RunOptions, Shard, seeds};
+use rpod_engine::dataset::Dataset;
+use rpod_engine::manifest::Manifest;
+use rpod_engine::record::{RunIds, Status};
+use rpod_engine::sweep::{self, RunOptions, Shard, seeds};
+use rpod_physics::cw::HillStm;
+use rpod_physics::maneuver::{self, Dispersed, Linear, ManeuverKind, Perturb, Plan, Sigmas, Truth};
+use rpod_physics::{HillState, Vec3};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
@@ -48,7 +48,7 @@ pub fn run_into(
         shard,
         quiet: true,
     };
-    rpod::pipeline::run(m, &opts, &AtomicBool::new(false)).unwrap()
+    rpod_analysis::pipeline::run(m, &opts, &AtomicBool::new(false)).unwrap()
 }
 
 pub fn column_f64(df: &DataFrame, name: &str) -> Vec<f64> {
@@ -252,9 +252,9 @@ burn_magnitude = {sigma}
     let dv = column_f64(&df, "dv_total_mps");
     let (_, s) = mean_std(&dv);
     // First order: total = |v1| (1 + e1) + |a + (1 + e1) b| (1 + e2), a = Phi_vr rho0, b = Phi_vv v1.
-    let n = rpod::physics::consts::mean_motion_rad_s(6878.137);
+    let n = rpod_physics::consts::mean_motion_rad_s(6878.137);
     let rho0 = Vec3::new(0.0, -10.0, 0.0);
-    let v1 = rpod::physics::cw::target_velocity(n, rho0, Vec3::ZERO, 1800.0).unwrap();
+    let v1 = rpod_physics::cw::target_velocity(n, rho0, Vec3::ZERO, 1800.0).unwrap();
     let stm = HillStm::new(n, 1800.0);
     let (a, b) = (stm.vr.mul_vec(rho0), stm.vv.mul_vec(v1));
     let g1 = v1.norm() + (a + b).dot(b) / (a + b).norm();
@@ -391,7 +391,7 @@ fn same_dataset_bit_for_bit_whatever_threads_or_shards() {
     );
     // The summary, built part by part, counts and averages a cell that straddles the two parts
     // (cell 2: runs 8000 to 8999, the boundary at 8192) like one read whole.
-    let summary = rpod::analysis::table::read_parquet(&one.join("summary.parquet")).unwrap();
+    let summary = rpod_analysis::table::read_parquet(&one.join("summary.parquet")).unwrap();
     let n: Vec<u64> = summary
         .column("n")
         .unwrap()
@@ -463,7 +463,7 @@ fn shards_started_at_the_same_moment_all_succeed() {
                             quiet: true,
                         };
                         start.wait();
-                        rpod::pipeline::run(m, &opts, &AtomicBool::new(false)).map(|_| ())
+                        rpod_analysis::pipeline::run(m, &opts, &AtomicBool::new(false)).map(|_| ())
                     })
                 })
                 .collect();
@@ -873,12 +873,17 @@ fn same_rows_as_polars_writer(m: &Manifest, lists: bool) {
     let dir = tmpdir(&format!("encodings-{lists}"));
     let ds = Dataset::new(&dir);
     std::fs::create_dir_all(ds.runs_dir()).unwrap();
-    ds.write_part(0, &records, lists, rpod::manifest::Compression::Snappy)
-        .unwrap();
+    ds.write_part(
+        0,
+        &records,
+        lists,
+        rpod_engine::manifest::Compression::Snappy,
+    )
+    .unwrap();
     let reference = dir.join("reference.parquet");
-    rpod::dataset::write_frame(
+    rpod_engine::dataset::write_frame(
         &reference,
-        &mut rpod::dataset::runs_frame(&records, lists).unwrap(),
+        &mut rpod_engine::dataset::runs_frame(&records, lists).unwrap(),
     )
     .unwrap();
     let read = |p: &Path| {
@@ -1003,7 +1008,7 @@ fn the_default_experiment_keeps_the_committed_baseline_bit_for_bit() {
     run_into(&m, &out, 2, Shard::WHOLE, false);
     let baseline = top.join("data/baselines/paper");
     let read = |dir: &Path, file: &str| {
-        rpod::analysis::table::read_parquet(&dir.join(file)).unwrap_or_else(|e| panic!("{e}"))
+        rpod_analysis::table::read_parquet(&dir.join(file)).unwrap_or_else(|e| panic!("{e}"))
     };
     let sixty_minutes = |df: DataFrame| {
         df.lazy()

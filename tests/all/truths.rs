@@ -4,14 +4,14 @@
 
 use crate::sweep::{manifest, run_into, tmpdir};
 use polars::prelude::*;
-use rpod::dataset::Dataset;
-use rpod::maneuver::{self, ManeuverKind, Nominal, Perturbed, Plan};
-use rpod::physics::Vec3;
-use rpod::physics::forces::{Body, ForceModel, GravityModel};
-use rpod::physics::ode::Dop853;
-use rpod::physics::pair::Pair;
-use rpod::record::TargetOrbit;
-use rpod::sweep::Shard;
+use rpod_engine::dataset::Dataset;
+use rpod_engine::record::TargetOrbit;
+use rpod_engine::sweep::Shard;
+use rpod_physics::Vec3;
+use rpod_physics::forces::{Body, ForceModel, GravityModel};
+use rpod_physics::maneuver::{self, ManeuverKind, Nominal, Perturbed, Plan};
+use rpod_physics::ode::Dop853;
+use rpod_physics::pair::Pair;
 
 fn runs(text: &str, name: &str) -> DataFrame {
     let m = manifest(text);
@@ -116,7 +116,7 @@ fn flown(plan: &Plan, orbit: &TargetOrbit, gravity: GravityModel, drag: bool, ti
 /// The same, the chaser flown beside the target's track (as a sweep flies a cell whose target is
 /// shared by its runs).
 fn flown_on_track(plan: &Plan, orbit: &TargetOrbit, gravity: GravityModel, drag: bool) -> f64 {
-    use rpod::physics::pair::TargetTrack;
+    use rpod_physics::pair::TargetTrack;
     let body = |b: f64| Body { ballistic_m2_kg: b };
     let pair = Pair::earth(ForceModel::earth(gravity, drag), body(0.01), body(0.012));
     let target0 = orbit.initial_state();
@@ -310,16 +310,16 @@ fn the_seed_sweeps_flown_through_the_numerical_propagator_with_point_mass_gravit
     // Every run of paper.toml, flown through the numerical pair with point-mass gravity only (at
     // 1e-13), against the same run flown over exact two-body truth, which is what the dataset holds:
     // to 1e-8, or 1e-10 m/s where a 1 km NMC's few mm/s meet the rounding of inertial velocities.
-    use rpod::maneuver::TwoBody;
-    use rpod::physics::frames::CircularTarget;
+    use rpod_physics::frames::CircularTarget;
+    use rpod_physics::maneuver::TwoBody;
     let top = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let m = rpod::manifest::Manifest::load(&top.join("experiments/paper.toml")).unwrap();
+    let m = rpod_engine::manifest::Manifest::load(&top.join("experiments/paper.toml")).unwrap();
     for run in 0..m.run_count() {
         let at = m.locate(run);
-        let spec = rpod::sweep::run::resolve(
+        let spec = rpod_engine::sweep::run::resolve(
             &m.scenarios[at.scenario],
             at.local_cell,
-            rpod::record::StreamSeeds::single(0),
+            rpod_engine::record::StreamSeeds::single(0),
         )
         .unwrap();
         let (plan, n) = (spec.plan(), spec.mean_motion_rad_s());
@@ -386,7 +386,8 @@ burn_magnitude = 0.01
     let dv = f64s(&df, "dv_total_mps");
     for run in [0u64, 5555, 8399] {
         let at = m.locate(run);
-        let r = rpod::sweep::run::replay(&m.scenarios[at.scenario], &at, run, m.seed).unwrap();
+        let r =
+            rpod_engine::sweep::run::replay(&m.scenarios[at.scenario], &at, run, m.seed).unwrap();
         let flown = r.outcome.unwrap().dv_total_kmps * 1e3;
         assert_eq!(flown, dv[run as usize].unwrap(), "run {run} replayed");
     }

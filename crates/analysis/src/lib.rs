@@ -1,0 +1,63 @@
+//! rpod-analysis: what a dataset says. Per-cell summaries, power-law trends, regression tests,
+//! error budgets, figures, and [`pipeline`]: a sweep, then its dataset finalized.
+
+// `!(x > 0.0)` is how this crate says "not positive, or NaN": the negation is the point.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+#![warn(missing_docs)]
+#![warn(clippy::too_many_lines)]
+
+pub mod cellstats;
+pub mod pipeline;
+pub mod plot;
+pub mod regress;
+pub mod sensitivity;
+pub mod stats;
+pub mod summary;
+pub mod table;
+pub mod trends;
+
+use rpod_engine::dataset::{Dataset, Layout, write_atomic};
+use rpod_engine::error::Result;
+use rpod_engine::manifest::Manifest;
+
+/// Builds `summary.parquet` and `trends.parquet` from the parts present and, when every part is there,
+/// marks the dataset complete. Returns the summary, the trends and whether the dataset is complete.
+pub fn finalize(
+    m: &Manifest,
+    ds: &Dataset,
+) -> Result<(polars::prelude::DataFrame, Vec<trends::Trend>, bool)> {
+    let summary = summary::write_summary(m, ds)?;
+    let t = trends::trends(&summary)?;
+    rpod_engine::dataset::write_frame(&ds.trends_path(), &mut trends::trends_frame(&t)?)?;
+    let layout = Layout::of(m);
+    let complete = rpod_engine::sweep::stopping::completeness(ds, &layout)?.complete();
+    if complete {
+        let present = ds.present_chunks()?;
+        let runs: u64 = present
+            .iter()
+            .map(|c| {
+                let r = layout.chunk_range(*c);
+                r.end - r.start
+            })
+            .sum();
+        write_atomic(
+            &ds.complete_path(),
+            format!(
+                "runs = {}\nparts = {}\nfingerprint = \"{}\"\n",
+                runs,
+                present.len(),
+                m.fingerprint()
+            )
+            .as_bytes(),
+        )?;
+    }
+    Ok((summary, t, complete))
+}
+
+/// When every part of the dataset is present: [`finalize`]. Returns whether it is complete.
+pub fn finalize_if_complete(m: &Manifest, ds: &Dataset) -> Result<bool> {
+    if !rpod_engine::sweep::stopping::completeness(ds, &Layout::of(m))?.complete() {
+        return Ok(false);
+    }
+    Ok(finalize(m, ds)?.2)
+}

@@ -1,0 +1,376 @@
+//! Drawing a figure of panels (PNG and SVG, by plotters with a built-in font: no system libraries).
+//!
+//! Log axes are drawn as linear axes over log10 of the data, labelled with the values themselves.
+
+use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
+use plotters::element::DashedPathElement;
+use plotters::prelude::*;
+use rpod_engine::error::{Error, Result};
+use std::path::{Path, PathBuf};
+
+const PALETTE: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+];
+
+fn color(i: usize) -> RGBColor {
+    PALETTE[i % PALETTE.len()]
+}
+
+/// A curve of a panel.
+#[derive(Clone, Debug, Default)]
+pub struct Line {
+    /// Its legend entry, if any.
+    pub label: Option<String>,
+    /// Its colour's index in the palette.
+    pub color: usize,
+    /// Dashed rather than solid.
+    pub dashed: bool,
+    /// A marker at each point as well.
+    pub markers: bool,
+    /// Markers alone, no line through them.
+    pub no_line: bool,
+    /// (x, y) in data units.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// A shaded band between two curves.
+#[derive(Clone, Debug, Default)]
+pub struct Band {
+    /// Its colour's index in the palette.
+    pub color: usize,
+    /// (x, low, high), sorted by x.
+    pub points: Vec<(f64, f64, f64)>,
+}
+
+/// One chart of a figure.
+#[derive(Clone, Debug, Default)]
+pub struct Panel {
+    /// The chart's caption.
+    pub title: String,
+    /// The x axis' description.
+    pub x_label: String,
+    /// The y axis' description.
+    pub y_label: String,
+    /// A log x axis.
+    pub log_x: bool,
+    /// A log y axis.
+    pub log_y: bool,
+    /// The curves.
+    pub lines: Vec<Line>,
+    /// The bands, drawn under the curves.
+    pub bands: Vec<Band>,
+    /// Histogram bars: (left, right, count).
+    pub bars: Vec<(f64, f64, f64)>,
+    /// Put the legend at the lower right instead of the upper left.
+    pub legend_lower_right: bool,
+}
+
+fn register_fonts() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold());
+    });
+}
+
+fn tx(v: f64, log: bool) -> Option<f64> {
+    if log {
+        if v > 0.0 { Some(v.log10()) } else { None }
+    } else if v.is_finite() {
+        Some(v)
+    } else {
+        None
+    }
+}
+
+fn label_value(v: f64, log: bool) -> String {
+    let x = if log { 10f64.powf(v) } else { v };
+    let a = x.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if !(1e-3..1e5).contains(&a) {
+        format!("{x:.0e}")
+    } else if a >= 100.0 {
+        format!("{x:.0}")
+    } else if log {
+        let digits = (1 - a.log10().floor() as i32).max(0) as usize;
+        format!("{x:.digits$}")
+    } else {
+        let s = format!("{x:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
+}
+
+/// The data's extent in drawn (log where asked) coordinates, padded; `None` for an empty panel.
+fn extent(p: &Panel) -> Option<((f64, f64), (f64, f64))> {
+    let (lx, ly) = (p.log_x, p.log_y);
+    let mut xs = Vec::new();
+    let mut ys = Vec::new();
+    for l in &p.lines {
+        for &(x, y) in &l.points {
+            if let (Some(x), Some(y)) = (tx(x, lx), tx(y, ly)) {
+                xs.push(x);
+                ys.push(y);
+            }
+        }
+    }
+    for b in &p.bands {
+        for &(x, lo, hi) in &b.points {
+            if let (Some(x), Some(lo), Some(hi)) = (tx(x, lx), tx(lo, ly), tx(hi, ly)) {
+                xs.push(x);
+                ys.extend([lo, hi]);
+            }
+        }
+    }
+    for &(a, b, c) in &p.bars {
+        xs.extend([a, b]);
+        ys.extend([0.0, c]);
+    }
+    if xs.is_empty() {
+        return None;
+    }
+    let span = |v: &[f64]| {
+        let lo = v.iter().cloned().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        let pad = if hi > lo { 0.04 * (hi - lo) } else { 0.5 };
+        (lo - pad, hi + pad)
+    };
+    let x = span(&xs);
+    let (mut y0, y1) = span(&ys);
+    if !p.bars.is_empty() {
+        y0 = 0.0;
+    }
+    Some((x, (y0, y1)))
+}
+
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel,
+) -> std::result::Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    let (lx, ly) = (p.log_x, p.log_y);
+    let Some(((x0, x1), (y0, y1))) = extent(p) else {
+        return Ok(());
+    };
+    let mut chart = ChartBuilder::on(area)
+        .caption(&p.title, ("sans-serif", fitted(area, &p.title, 18.0)))
+        .margin(10)
+        .x_label_area_size(42)
+        .y_label_area_size(62)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc(&p.x_label)
+        .y_desc(&p.y_label)
+        .x_labels(8)
+        .y_labels(8)
+        .x_label_formatter(&|v| label_value(*v, lx))
+        .y_label_formatter(&|v| label_value(*v, ly))
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 15))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(e)?;
+    draw_areas(&mut chart, p)?;
+    if draw_lines(&mut chart, p)? {
+        chart
+            .configure_series_labels()
+            .position(if p.legend_lower_right {
+                SeriesLabelPosition::LowerRight
+            } else {
+                SeriesLabelPosition::UpperLeft
+            })
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(180, 180, 180))
+            .label_font(("sans-serif", 12))
+            .draw()
+            .map_err(e)?;
+    }
+    Ok(())
+}
+
+/// The panel's bands and histogram bars.
+fn draw_areas<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    p: &Panel,
+) -> std::result::Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    let (lx, ly) = (p.log_x, p.log_y);
+    for b in &p.bands {
+        let c = color(b.color);
+        let mut poly: Vec<(f64, f64)> = Vec::new();
+        for &(x, lo, _) in &b.points {
+            if let (Some(x), Some(lo)) = (tx(x, lx), tx(lo, ly)) {
+                poly.push((x, lo));
+            }
+        }
+        for &(x, _, hi) in b.points.iter().rev() {
+            if let (Some(x), Some(hi)) = (tx(x, lx), tx(hi, ly)) {
+                poly.push((x, hi));
+            }
+        }
+        if poly.len() >= 3 {
+            chart
+                .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18).filled())))
+                .map_err(e)?;
+        }
+    }
+    if !p.bars.is_empty() {
+        chart
+            .draw_series(
+                p.bars.iter().map(|&(a, b, c)| {
+                    Rectangle::new([(a, 0.0), (b, c)], color(0).mix(0.7).filled())
+                }),
+            )
+            .map_err(e)?;
+    }
+    Ok(())
+}
+
+/// The panel's lines and markers; returns whether any has a legend entry.
+fn draw_lines<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    p: &Panel,
+) -> std::result::Result<bool, String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    let (lx, ly) = (p.log_x, p.log_y);
+    let mut any_label = false;
+    for l in &p.lines {
+        let c = color(l.color);
+        let pts: Vec<(f64, f64)> = l
+            .points
+            .iter()
+            .filter_map(|&(x, y)| Some((tx(x, lx)?, tx(y, ly)?)))
+            .collect();
+        let style = ShapeStyle::from(&c).stroke_width(2);
+        if l.no_line {
+            let drawn = chart
+                .draw_series(pts.iter().map(|&(x, y)| Circle::new((x, y), 3, c.filled())))
+                .map_err(e)?;
+            if let (Some(label), false) = (&l.label, pts.is_empty()) {
+                any_label = true;
+                drawn
+                    .label(label)
+                    .legend(move |(x, y)| Circle::new((x + 9, y), 3, c.filled()));
+            }
+            continue;
+        }
+        let drawn = if l.dashed {
+            chart
+                .draw_series(DashedLineSeries::new(pts.clone(), 8, 5, style))
+                .map_err(e)?
+        } else {
+            chart
+                .draw_series(LineSeries::new(pts.clone(), style))
+                .map_err(e)?
+        };
+        if let Some(label) = &l.label {
+            any_label = true;
+            let dashed = l.dashed;
+            // The legend's sample drawn as its curve is: dashes for dashed curves.
+            drawn.label(label).legend(move |(x, y)| {
+                let (dash, gap) = if dashed { (5, 3) } else { (18, 0) };
+                DashedPathElement::new(
+                    vec![(x, y), (x + 18, y)],
+                    dash,
+                    gap,
+                    ShapeStyle::from(&c).stroke_width(2),
+                )
+            });
+        }
+        if l.markers {
+            chart
+                .draw_series(pts.iter().map(|&(x, y)| Circle::new((x, y), 3, c.filled())))
+                .map_err(e)?;
+        }
+    }
+    Ok(any_label)
+}
+
+/// The font size, at most `size`, at which `text` fits the width of `area` (a title is one line, and
+/// plotters clips it at the edges).
+fn fitted<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, text: &str, size: f64) -> f64 {
+    let width = area.dim_in_pixel().0 as f64 - 16.0;
+    match area.estimate_text_size(text, &TextStyle::from(("sans-serif", size).into_font())) {
+        Ok((w, _)) if w as f64 > width => (size * width / w as f64).max(10.0),
+        _ => size,
+    }
+}
+
+fn render<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    panels: &[Panel],
+    cols: usize,
+) -> std::result::Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let root = if title.is_empty() {
+        root
+    } else {
+        let size = fitted(&root, title, 22.0);
+        root.titled(title, ("sans-serif", size))
+            .map_err(|e| e.to_string())?
+    };
+    let rows = panels.len().div_ceil(cols);
+    let areas = root.split_evenly((rows, cols));
+    for (a, p) in areas.iter().zip(panels) {
+        draw_panel(a, p)?;
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+/// Writes `stem.png` and `stem.svg`.
+pub fn save(stem: &Path, title: &str, panels: &[Panel], cols: usize) -> Result<Vec<PathBuf>> {
+    register_fonts();
+    let cols = cols.max(1).min(panels.len().max(1));
+    let rows = panels.len().div_ceil(cols) as u32;
+    let size = (
+        560 * cols as u32,
+        440 * rows + if title.is_empty() { 0 } else { 30 },
+    );
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    let fail = |p: &Path, m: String| Error::Data(format!("{}: {m}", p.display()));
+    render(
+        BitMapBackend::new(&png, size).into_drawing_area(),
+        title,
+        panels,
+        cols,
+    )
+    .map_err(|m| fail(&png, m))?;
+    render(
+        SVGBackend::new(&svg, size).into_drawing_area(),
+        title,
+        panels,
+        cols,
+    )
+    .map_err(|m| fail(&svg, m))?;
+    Ok(vec![png, svg])
+}

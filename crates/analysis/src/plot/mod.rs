@@ -1,0 +1,233 @@
+//! Figures of a dataset: the seed paper's Figures 2–4, the mismatch cost with its fitted power laws
+//! ([`figures`]), and for Monte Carlo datasets the Δv bands, histograms and running means
+//! ([`monte_carlo`]), and error budgets and LinCov beside the Monte Carlo ([`budget`]).
+//!
+//! Each figure is one function over the summary's cells, read once into one [`Cell`] a row; cells
+//! that share everything but maneuver, size and burns (a group) draw into one figure.
+
+mod budget;
+mod draw;
+mod figures;
+mod guidance;
+mod monte_carlo;
+
+pub use draw::{Band, Line, Panel, save};
+
+use super::table::{f64s, strings};
+use super::trends::Trend;
+use polars::prelude::DataFrame;
+use rpod_engine::dataset::Dataset;
+use rpod_engine::error::{Error, Result};
+use std::path::PathBuf;
+
+/// One summary row, as the figures read it.
+#[derive(Clone, Debug)]
+pub(crate) struct Cell {
+    id: Option<f64>,
+    maneuver: Option<String>,
+    size_km: Option<f64>,
+    impulses: Option<f64>,
+    altitude_km: Option<f64>,
+    /// An intercept's start (x, y, z), where it is known.
+    start_km: [Option<f64>; 3],
+    dv_mean_mps: Option<f64>,
+    dv_mismatch_mean_mps: Option<f64>,
+    n_ok: Option<f64>,
+    /// The figure it draws into: everything that sets it apart but maneuver, size and burns.
+    group: String,
+    /// The group as a title shows it.
+    label: String,
+    /// The truth it was flown in.
+    truth: Option<String>,
+    /// The guidance model it was flown with.
+    guidance: Option<String>,
+    /// Its group but for the truth: the cells one figure compares across truths.
+    world: String,
+    /// Its group but for truth and guidance: the cells the guidance figures compare.
+    base: String,
+    /// The base as a title shows it.
+    base_label: String,
+}
+
+/// The summary's cells, in order.
+fn cells(summary: &DataFrame) -> Result<Vec<Cell>> {
+    let column = |c: &str| f64s(summary, c);
+    let (maneuver, truth) = (strings(summary, "maneuver")?, strings(summary, "truth")?);
+    let guidance = strings(summary, "guidance")?;
+    let (size, impulses) = (column("size_km")?, column("impulses")?);
+    let (altitude, id) = (column("altitude_km")?, column("cell")?);
+    let start = [
+        column("start_x_km")?,
+        column("start_y_km")?,
+        column("start_z_km")?,
+    ];
+    let (dv, mismatch, n) = (
+        column("dv_mean_mps")?,
+        column("dv_mismatch_mean_mps")?,
+        column("n_ok")?,
+    );
+    let mut extra: Vec<&str> = ORBIT.iter().map(|(c, _)| *c).collect();
+    extra.extend(rpod_engine::manifest::Param::dispersions().map(|p| p.name()));
+    extra.extend(["revolutions", "span_s"]);
+    let extra_values: Vec<Vec<Option<f64>>> =
+        extra.iter().map(|c| column(c)).collect::<Result<_>>()?;
+    Ok((0..summary.height())
+        .map(|i| {
+            let values: Vec<(&str, Option<f64>)> = extra
+                .iter()
+                .zip(&extra_values)
+                .map(|(c, v)| (*c, v[i]))
+                .collect();
+            let g = guidance[i].as_deref();
+            let (group, label) = group_of(altitude[i], truth[i].as_deref(), g, &values);
+            let (world, _) = group_of(altitude[i], Some("two-body"), g, &values);
+            let (base, base_label) = group_of(altitude[i], Some("two-body"), Some("cw"), &values);
+            Cell {
+                id: id[i],
+                maneuver: maneuver[i].clone(),
+                size_km: size[i],
+                impulses: impulses[i],
+                altitude_km: altitude[i],
+                start_km: [start[0][i], start[1][i], start[2][i]],
+                dv_mean_mps: dv[i],
+                dv_mismatch_mean_mps: mismatch[i],
+                n_ok: n[i],
+                group,
+                label,
+                truth: truth[i].clone(),
+                guidance: guidance[i].clone(),
+                world,
+                base,
+                base_label,
+            }
+        })
+        .collect())
+}
+
+/// The target's orbit and the ballistic coefficients, as titles name them, and the value a title
+/// leaves unsaid.
+const ORBIT: [(&str, (&str, &str, f64)); 7] = [
+    ("eccentricity", ("e ", "", 0.0)),
+    ("inclination_deg", ("i ", "°", 0.0)),
+    ("raan_deg", ("node ", "°", 0.0)),
+    ("arg_periapsis_deg", ("ω ", "°", 0.0)),
+    ("arg_latitude_deg", ("u0 ", "°", 0.0)),
+    ("ballistic_chaser_m2_kg", ("chaser B ", " m²/kg", 0.01)),
+    ("ballistic_target_m2_kg", ("target B ", " m²/kg", 0.01)),
+];
+
+/// A cell's group and its title text, from its altitude, truth, guidance (CW's left unsaid),
+/// dispersions and revolutions.
+fn group_of(
+    altitude_km: Option<f64>,
+    truth: Option<&str>,
+    guidance: Option<&str>,
+    extra: &[(&str, Option<f64>)],
+) -> (String, String) {
+    let mut group = format!(
+        "{} altitude{}{}",
+        altitude_km
+            .map(|a| format!("{a} km"))
+            .unwrap_or("drawn".into()),
+        match truth {
+            Some("two-body") | None => String::new(),
+            Some(t) => format!(", {t} truth"),
+        },
+        match guidance {
+            Some("cw") | None => String::new(),
+            Some(g) => format!(", {g} guidance"),
+        }
+    );
+    let mut label = group.clone();
+    let mut dispersed = false;
+    for (c, v) in extra {
+        if let Some((_, (name, unit, unsaid))) = ORBIT.iter().find(|(o, _)| o == c) {
+            if let Some(x) = v.filter(|x| x != unsaid) {
+                group.push_str(&format!(", {c} {x}"));
+                label.push_str(&format!(", {name}{x}{unit}"));
+            }
+            continue;
+        }
+        if *c == "span_s" {
+            // Intercepts of different spans draw into figures of their own.
+            if let Some(x) = v {
+                group.push_str(&format!(", {c} {x}"));
+                label.push_str(&format!(", {} min", x / 60.0));
+            }
+            continue;
+        }
+        if let Some(x) = v.filter(|x| *x != 0.0) {
+            if *c != "revolutions" || x != 1.0 {
+                group.push_str(&format!(", {c} {x}"));
+                if *c == "revolutions" {
+                    label.push_str(&format!(", {x} revolutions"));
+                } else {
+                    dispersed = true;
+                }
+            }
+        }
+    }
+    // Titles name the dispersions only as such: eight sigmas do not fit a title's line (the
+    // manifest and the file name tell them apart).
+    if dispersed {
+        label.push_str(", dispersed");
+    }
+    (group, label)
+}
+
+/// The title text of group `g`.
+fn label_of<'a>(cells: &'a [Cell], g: &'a str) -> &'a str {
+    cells
+        .iter()
+        .find(|c| c.group == g)
+        .map(|c| c.label.as_str())
+        .unwrap_or(g)
+}
+
+fn slug(s: &str) -> String {
+    let mut out: String = s
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
+        .collect();
+    while out.contains("--") {
+        out = out.replace("--", "-");
+    }
+    out.trim_matches('-').to_string()
+}
+
+/// Writes every figure the dataset supports into `DIR/plots`; returns the files written.
+pub fn plot_dataset(ds: &Dataset, summary: &DataFrame, trends: &[Trend]) -> Result<Vec<PathBuf>> {
+    let dir = ds.plots_dir();
+    std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+    let cells = cells(summary)?;
+    let mut written = Vec::new();
+    let mut groups: Vec<&str> = cells.iter().map(|c| c.group.as_str()).collect();
+    groups.sort();
+    groups.dedup();
+    for g in &groups {
+        let suffix = if groups.len() > 1 {
+            format!("-{}", slug(g))
+        } else {
+            String::new()
+        };
+        let in_group: Vec<&Cell> = cells.iter().filter(|c| c.group == *g).collect();
+        let label = label_of(&cells, g);
+        let stem = |name: &str| dir.join(format!("{name}{suffix}"));
+        written.extend(figures::dv_against_size(&in_group, label, &stem)?);
+        written.extend(figures::intercepts(&in_group, label, &stem)?);
+        written.extend(figures::mismatch_power_laws(
+            &in_group, label, trends, &stem,
+        )?);
+    }
+    written.extend(figures::mismatch_by_truth(&cells, &dir)?);
+    written.extend(guidance::guidance_figures(&cells, &dir)?);
+    let n_max = cells.iter().filter_map(|c| c.n_ok).fold(0.0, f64::max);
+    if n_max >= 10.0 {
+        written.extend(monte_carlo::bands(ds)?);
+        written.extend(monte_carlo::histograms(ds, &cells)?);
+        written.extend(monte_carlo::convergence(ds, &cells)?);
+    }
+    written.extend(budget::sensitivity(ds)?);
+    written.extend(budget::lincov_vs_mc(ds, summary)?);
+    Ok(written)
+}

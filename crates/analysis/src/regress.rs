@@ -1,0 +1,546 @@
+//! `rpod regress`: did the statistical Δv trends move between a baseline and a candidate dataset?
+//!
+//! Per cell: Welch's test on the mean Δv, the Brown–Forsythe test on its spread (Welch on the absolute
+//! deviations from the median, robust to skewed Δv), Welch on the mean miss, and a two-proportion test
+//! on the failure rate; where the summaries have them, a z test on the 95th percentile of Δv with
+//! standard errors from its order-statistic intervals, and a two-proportion test on the share over
+//! budget. All p values are adjusted together by Holm's method; a change is a finding only
+//! when it is both significant and larger than its practical tolerance. Cells of single deterministic
+//! runs compare by the tolerance alone. Per trend: a change of exponent beyond the combined 95 %
+//! intervals and beyond the exponent tolerance; a crossover size that appears, vanishes or moves.
+
+use super::stats::{holm, welch};
+use super::summary::fmt_num;
+use super::table::{f64s, read_parquet, strings};
+use super::trends::Trend;
+use polars::prelude::*;
+use rpod_engine::dataset::Dataset;
+use rpod_engine::error::{InputError, Result};
+use statrs::distribution::{ContinuousCDF, Normal};
+
+/// How large and how significant a change must be to count as a regression.
+#[derive(Clone, Copy, Debug)]
+pub struct Tolerances {
+    /// Family-wise significance level after Holm's correction.
+    pub alpha: f64,
+    /// Relative change of a mean (Δv, miss) that matters.
+    pub mean: f64,
+    /// Relative change of the spread that matters.
+    pub spread: f64,
+    /// Absolute change of a power-law exponent that matters.
+    pub exponent: f64,
+    /// Change of a failure rate that matters.
+    pub failure_rate: f64,
+}
+
+impl Default for Tolerances {
+    fn default() -> Self {
+        Tolerances {
+            alpha: 0.01,
+            mean: 0.01,
+            spread: 0.05,
+            exponent: 0.01,
+            failure_rate: 0.01,
+        }
+    }
+}
+
+/// A change beyond tolerance.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Finding {
+    /// Which cell or trend moved.
+    pub scope: String,
+    /// What moved (a summary or trend column).
+    pub metric: &'static str,
+    /// The baseline's value.
+    pub baseline: f64,
+    /// The candidate's value.
+    pub candidate: f64,
+    /// Relative change (absolute for exponents and rates).
+    pub change: f64,
+    /// Holm-adjusted p value (None where the comparison is deterministic or by intervals).
+    pub p_adjusted: Option<f64>,
+}
+
+/// What a comparison found.
+#[derive(Clone, Debug, Default)]
+pub struct Outcome {
+    /// Cells compared.
+    pub cells: usize,
+    /// Tests made, cells' and trends'.
+    pub tests: usize,
+    /// The changes beyond tolerance.
+    pub findings: Vec<Finding>,
+    /// What could not be compared.
+    pub notes: Vec<String>,
+}
+
+/// Loads a dataset's summary and trends (built from its runs where the files are missing).
+pub fn load(dir: &std::path::Path) -> Result<(DataFrame, Vec<Trend>)> {
+    let ds = Dataset::new(dir);
+    let (m, _) = ds.stored_manifest()?.ok_or_else(|| {
+        InputError::new(format!(
+            "{} is not an rpod dataset (no manifest.toml)",
+            dir.display()
+        ))
+    })?;
+    let summary = if ds.summary_path().exists() {
+        read_parquet(&ds.summary_path())?
+    } else {
+        super::summary::summary_frame(&m, &ds)?
+    };
+    let trends = super::trends::trends(&summary)?;
+    Ok((summary, trends))
+}
+
+/// One test before Holm's adjustment.
+struct Candidate {
+    scope: String,
+    metric: &'static str,
+    baseline: f64,
+    candidate: f64,
+    change: f64,
+    p: f64,
+    matters: bool,
+}
+
+fn rel(b: f64, c: f64, floor: f64) -> f64 {
+    (c - b) / b.abs().max(floor)
+}
+
+/// A mean with its standard deviation.
+#[derive(Clone, Copy, Debug)]
+struct Moment {
+    mean: Option<f64>,
+    std: Option<f64>,
+}
+
+/// What regress reads of one cell of a summary.
+#[derive(Clone, Debug)]
+struct CellStats {
+    maneuver: Option<String>,
+    size_km: Option<f64>,
+    impulses: Option<f64>,
+    /// Runs flown to the end.
+    n_ok: f64,
+    /// All runs, and those that failed.
+    n: Option<f64>,
+    n_failed: Option<f64>,
+    dv: Moment,
+    /// The absolute deviations of Δv from the cell's median (Brown–Forsythe).
+    dv_absdev: Moment,
+    miss: Moment,
+    /// The 95th percentile of Δv with its order-statistic 95 % interval.
+    dv_p95: Option<(f64, f64, f64)>,
+    /// The share of flown runs over the cell's budget.
+    p_over_budget: Option<f64>,
+}
+
+impl CellStats {
+    /// Every cell of a summary, in order.
+    fn read(df: &DataFrame) -> Result<Vec<CellStats>> {
+        let g = |c: &str| f64s(df, c);
+        let moment = |m: &str, s: &str| -> Result<Vec<Moment>> {
+            let (mean, std) = (g(m)?, g(s)?);
+            Ok(mean
+                .into_iter()
+                .zip(std)
+                .map(|(mean, std)| Moment { mean, std })
+                .collect())
+        };
+        let maneuver = strings(df, "maneuver")?;
+        let (size, impulses, n_ok) = (g("size_km")?, g("impulses")?, g("n_ok")?);
+        let (n, n_failed) = (g("n")?, g("n_failed")?);
+        let dv = moment("dv_mean_mps", "dv_std_mps")?;
+        let absdev = moment("dv_absdev_mean_mps", "dv_absdev_std_mps")?;
+        let miss = moment("miss_mean_m", "miss_std_m")?;
+        let p95 = (
+            g("dv_p95_mps")?,
+            g("dv_p95_ci95_low_mps")?,
+            g("dv_p95_ci95_high_mps")?,
+        );
+        let over = g("p_over_budget")?;
+        Ok((0..df.height())
+            .map(|i| CellStats {
+                maneuver: maneuver[i].clone(),
+                size_km: size[i],
+                impulses: impulses[i],
+                n_ok: n_ok[i].unwrap_or(0.0),
+                n: n[i],
+                n_failed: n_failed[i],
+                dv: dv[i],
+                dv_absdev: absdev[i],
+                miss: miss[i],
+                dv_p95: match (p95.0[i], p95.1[i], p95.2[i]) {
+                    (Some(v), Some(lo), Some(hi)) => Some((v, lo, hi)),
+                    _ => None,
+                },
+                p_over_budget: over[i],
+            })
+            .collect())
+    }
+
+    /// How findings name the cell.
+    fn scope(&self, i: usize) -> String {
+        format!(
+            "cell {i} {}{}{}",
+            self.maneuver.clone().unwrap_or_default(),
+            self.size_km
+                .map(|s| format!(" {} km", fmt_num(s)))
+                .unwrap_or_default(),
+            self.impulses
+                .map(|k| format!(" {k} burns"))
+                .unwrap_or_default()
+        )
+    }
+}
+
+/// Welch's test of two cells' means of one metric (by the tolerance alone where a cell is one
+/// deterministic run); `None` where either has no value.
+fn compare_moments(
+    scope: &str,
+    metric: &'static str,
+    (b, nb): (Moment, f64),
+    (c, nc): (Moment, f64),
+    tol_rel: f64,
+    floor: f64,
+) -> Option<Candidate> {
+    let (bm, cm) = (b.mean?, c.mean?);
+    let change = rel(bm, cm, floor);
+    let (s1, s2) = (b.std.unwrap_or(0.0), c.std.unwrap_or(0.0));
+    let p = if nb >= 2.0 && nc >= 2.0 && (s1 > 0.0 || s2 > 0.0) {
+        welch(bm, s1, nb, cm, s2, nc).1
+    } else if bm == cm {
+        1.0
+    } else {
+        0.0 // deterministic cells: any difference is real; the tolerance decides
+    };
+    Some(Candidate {
+        scope: scope.to_string(),
+        metric,
+        baseline: bm,
+        candidate: cm,
+        change,
+        p,
+        matters: change.abs() > tol_rel,
+    })
+}
+
+/// The two-proportion test of the cells' failure rates.
+fn compare_failures(
+    scope: &str,
+    b: &CellStats,
+    c: &CellStats,
+    tol: &Tolerances,
+) -> Option<Candidate> {
+    let (na, nb, fa, fb) = (b.n?, c.n?, b.n_failed?, c.n_failed?);
+    let (ra, rb) = (fa / na, fb / nb);
+    let pooled = (fa + fb) / (na + nb);
+    let se = (pooled * (1.0 - pooled) * (1.0 / na + 1.0 / nb)).sqrt();
+    let p = two_sided_z(rb - ra, se);
+    Some(Candidate {
+        scope: scope.to_string(),
+        metric: "failure_rate",
+        baseline: ra,
+        candidate: rb,
+        change: rb - ra,
+        p,
+        matters: (rb - ra).abs() > tol.failure_rate,
+    })
+}
+
+/// The two-sided p value of a change `diff` of standard error `se` (a normal z test); without any
+/// spread, 1 for no change and 0 for any.
+fn two_sided_z(diff: f64, se: f64) -> f64 {
+    if se > 0.0 {
+        2.0 * Normal::new(0.0, 1.0)
+            .expect("unit normal")
+            .cdf(-(diff / se).abs())
+    } else if diff == 0.0 {
+        1.0
+    } else {
+        0.0
+    }
+}
+
+/// The test of the cells' 95th percentiles of Δv: a z test whose standard errors come from the
+/// order-statistic 95 % intervals (half their width over 1.96), so that a tail that moves while the
+/// mean holds is found. Where either cell has no interval (too few runs), no test.
+fn compare_p95(scope: &str, b: &CellStats, c: &CellStats, tol: &Tolerances) -> Option<Candidate> {
+    let ((bv, bl, bh), (cv, cl, ch)) = (b.dv_p95?, c.dv_p95?);
+    let se = (((bh - bl) / 3.92).powi(2) + ((ch - cl) / 3.92).powi(2)).sqrt();
+    let p = two_sided_z(cv - bv, se);
+    let change = rel(bv, cv, 1e-9);
+    Some(Candidate {
+        scope: scope.to_string(),
+        metric: "dv_p95_mps",
+        baseline: bv,
+        candidate: cv,
+        change,
+        p,
+        matters: change.abs() > tol.mean,
+    })
+}
+
+/// The two-proportion test of the cells' shares over budget.
+fn compare_budget(
+    scope: &str,
+    b: &CellStats,
+    c: &CellStats,
+    tol: &Tolerances,
+) -> Option<Candidate> {
+    let (ra, rb, na, nb) = (b.p_over_budget?, c.p_over_budget?, b.n_ok, c.n_ok);
+    let pooled = (ra * na + rb * nb) / (na + nb);
+    let se = (pooled * (1.0 - pooled) * (1.0 / na + 1.0 / nb)).sqrt();
+    let p = two_sided_z(rb - ra, se);
+    Some(Candidate {
+        scope: scope.to_string(),
+        metric: "p_over_budget",
+        baseline: ra,
+        candidate: rb,
+        change: rb - ra,
+        p,
+        matters: (rb - ra).abs() > tol.failure_rate,
+    })
+}
+
+/// The tests of one cell: mean Δv, its spread (where both cells have several runs), mean miss and
+/// failure rate.
+fn cell_tests(i: usize, b: &CellStats, c: &CellStats, tol: &Tolerances) -> Vec<Candidate> {
+    let scope = b.scope(i);
+    let (nb, nc) = (b.n_ok, c.n_ok);
+    let mut out = Vec::new();
+    out.extend(compare_moments(
+        &scope,
+        "dv_mean_mps",
+        (b.dv, nb),
+        (c.dv, nc),
+        tol.mean,
+        1e-9,
+    ));
+    if nb >= 2.0 && nc >= 2.0 {
+        out.extend(compare_moments(
+            &scope,
+            "dv_spread_mps",
+            (b.dv_absdev, nb),
+            (c.dv_absdev, nc),
+            tol.spread,
+            1e-9,
+        ));
+    }
+    out.extend(compare_moments(
+        &scope,
+        "miss_mean_m",
+        (b.miss, nb),
+        (c.miss, nc),
+        tol.mean,
+        1e-3,
+    ));
+    out.extend(compare_failures(&scope, b, c, tol));
+    out.extend(compare_p95(&scope, b, c, tol));
+    out.extend(compare_budget(&scope, b, c, tol));
+    out
+}
+
+/// Compares a candidate dataset's summary and trends with a baseline's.
+pub fn compare(
+    base: &(DataFrame, Vec<Trend>),
+    cand: &(DataFrame, Vec<Trend>),
+    tol: &Tolerances,
+) -> Result<Outcome> {
+    let (bs, bt) = base;
+    let (cs, ct) = cand;
+    if bs.height() != cs.height() {
+        return Err(InputError::new(format!(
+            "the datasets have {} and {} cells: regress compares two runs of one experiment's grid",
+            bs.height(),
+            cs.height()
+        ))
+        .into());
+    }
+    let (bcells, ccells) = (CellStats::read(bs)?, CellStats::read(cs)?);
+    if let Some(i) = (0..bcells.len()).find(|&i| bcells[i].maneuver != ccells[i].maneuver) {
+        return Err(InputError::new(format!(
+            "cell {i} is {} in the baseline and {} in the candidate: the grids differ",
+            bcells[i].maneuver.clone().unwrap_or_default(),
+            ccells[i].maneuver.clone().unwrap_or_default()
+        ))
+        .into());
+    }
+    let tests: Vec<Candidate> = bcells
+        .iter()
+        .zip(&ccells)
+        .enumerate()
+        .flat_map(|(i, (b, c))| cell_tests(i, b, c, tol))
+        .collect();
+    let adjusted = holm(&tests.iter().map(|c| c.p).collect::<Vec<_>>());
+    let mut out = Outcome {
+        cells: bs.height(),
+        tests: tests.len(),
+        ..Default::default()
+    };
+    for (c, p) in tests.iter().zip(&adjusted) {
+        if c.matters && *p < tol.alpha {
+            out.findings.push(Finding {
+                scope: c.scope.clone(),
+                metric: c.metric,
+                baseline: c.baseline,
+                candidate: c.candidate,
+                change: c.change,
+                p_adjusted: Some(*p),
+            });
+        }
+    }
+    compare_trends(bt, ct, tol, &mut out);
+    Ok(out)
+}
+
+/// Trends matched by kind, maneuver, direction, burns and metric, in order of appearance: an
+/// exponent that moved beyond the combined 95 % intervals and the tolerance, or a crossover size
+/// that appeared, vanished or moved.
+fn compare_trends(bt: &[Trend], ct: &[Trend], tol: &Tolerances, out: &mut Outcome) {
+    let key = |t: &Trend| {
+        (
+            t.kind,
+            t.maneuver.clone(),
+            t.direction.clone(),
+            t.impulses.map(|v| v as u64),
+            t.metric,
+        )
+    };
+    let mut used = vec![false; ct.len()];
+    for b in bt {
+        let Some(j) = (0..ct.len()).find(|&j| !used[j] && key(&ct[j]) == key(b)) else {
+            out.notes.push(format!(
+                "trend {} {} {:?} has no match in the candidate",
+                b.kind, b.maneuver, b.impulses
+            ));
+            continue;
+        };
+        used[j] = true;
+        let c = &ct[j];
+        let scope = format!(
+            "trend {}{}{}",
+            b.maneuver,
+            b.direction
+                .as_ref()
+                .map(|d| format!(" from {d}"))
+                .unwrap_or_default(),
+            b.impulses
+                .map(|k| format!(" {k} burns"))
+                .unwrap_or_default()
+        );
+        out.tests += 1;
+        if b.kind == "crossover" {
+            let (x, y) = (b.crossover_size_km, c.crossover_size_km);
+            let moved = match (x, y) {
+                (Some(x), Some(y)) => (y / x).ln().abs() > 5.0 * tol.mean,
+                (None, None) => false,
+                _ => true,
+            };
+            if moved {
+                out.findings.push(Finding {
+                    scope,
+                    metric: "crossover_size_km",
+                    baseline: x.unwrap_or(f64::NAN),
+                    candidate: y.unwrap_or(f64::NAN),
+                    change: match (x, y) {
+                        (Some(x), Some(y)) => y / x - 1.0,
+                        _ => f64::NAN,
+                    },
+                    p_adjusted: None,
+                });
+            }
+            continue;
+        }
+        let d = c.exponent - b.exponent;
+        let band = (b.exponent_ci95.powi(2) + c.exponent_ci95.powi(2)).sqrt();
+        if d.abs() > tol.exponent && !(d.abs() <= band) {
+            out.findings.push(Finding {
+                scope: format!("{scope} {}", b.metric),
+                metric: "exponent",
+                baseline: b.exponent,
+                candidate: c.exponent,
+                change: d,
+                p_adjusted: None,
+            });
+        }
+    }
+}
+
+/// Prints the outcome: one line when consistent, else a table of what moved.
+pub fn print(o: &Outcome, tol: &Tolerances) {
+    use std::io::Write;
+    let mut w = std::io::stdout().lock();
+    for n in &o.notes {
+        let _ = writeln!(w, "note: {n}");
+    }
+    if o.findings.is_empty() {
+        let _ = writeln!(
+            w,
+            "consistent: {} tests over {} cells and their trends; nothing moved beyond tolerance (alpha {} after Holm; means {} %, spread {} %, exponents {})",
+            o.tests,
+            o.cells,
+            tol.alpha,
+            tol.mean * 100.0,
+            tol.spread * 100.0,
+            tol.exponent
+        );
+        return;
+    }
+    let _ = writeln!(
+        w,
+        "regression: {} of {} tests moved beyond tolerance",
+        o.findings.len(),
+        o.tests
+    );
+    let rows: Vec<[String; 6]> = o
+        .findings
+        .iter()
+        .map(|f| {
+            let change = if f.metric == "exponent" || f.metric == "failure_rate" {
+                format!("{:+.4}", f.change)
+            } else {
+                format!("{:+.2} %", f.change * 100.0)
+            };
+            [
+                f.scope.clone(),
+                f.metric.to_string(),
+                fmt_num(f.baseline),
+                fmt_num(f.candidate),
+                change,
+                f.p_adjusted
+                    .map(|p| format!("{p:.2e}"))
+                    .unwrap_or_else(|| "-".into()),
+            ]
+        })
+        .collect();
+    let head = [
+        "where",
+        "what",
+        "baseline",
+        "candidate",
+        "change",
+        "p (Holm)",
+    ];
+    let widths: Vec<usize> = (0..6)
+        .map(|j| {
+            rows.iter()
+                .map(|r| r[j].len())
+                .chain([head[j].len()])
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    let line = |r: &[String]| {
+        r.iter()
+            .zip(&widths)
+            .map(|(s, wd)| format!("{s:<wd$}"))
+            .collect::<Vec<_>>()
+            .join("  ")
+    };
+    let _ = writeln!(w, "{}", line(&head.map(String::from)));
+    for r in &rows {
+        let _ = writeln!(w, "{}", line(r));
+    }
+}

@@ -1,0 +1,366 @@
+//! Linear covariance (LinCov): the dispersions of a CW-guided cell in one pass, in CW dynamics,
+//! after Geller (JGCD 29(6), 2006), for the errors the Monte Carlo draws.
+//!
+//! The state is the true relative state's deviation from the nominal, δx (Hill axes), with one more
+//! entry, s = Σ_k u_kᵀ δΔv_k, the first-order deviation of the total Δv (u_k the unit vector of
+//! burn k's nominal Δv), so that the burns' correlations are carried. At burn k the estimate is
+//! δx + n_k (n_k the navigation error, fresh at every burn), CW guidance commands
+//! δΔv = G_k (δx + n_k) with G_k = [−Φrv⁻¹Φrr, −I] (for the stop, [0, −I]), and the burn executes
+//! δΔv + e_k (e_k the Gates errors about the nominal burn):
+//!
+//!   z⁺ = M z + L n + K e,  M = [[I + B G, 0], [uᵀ G, 1]],  L = [B G; uᵀ G],  K = [B; uᵀ],
+//!
+//! B = [0; I]. Between burns z coasts by diag(Φ, 1). Where a nominal burn is zero, its magnitude has no
+//! first-order deviation: it adds nothing to s, and its `burn_dv_sigma_mps` is the RMS of its
+//! magnitude, sqrt(tr Cov(δΔv)).
+
+use crate::dataset::{Dataset, write_frame};
+use crate::error::{Error, InputError, Result};
+use crate::manifest::{Manifest, Param, Spec};
+use crate::record::{GuidanceModel, RunSpec, StreamSeeds};
+use faer::Mat;
+use polars::prelude::*;
+use rpod_physics::cw::{CwTransfer, HillStm};
+use rpod_physics::maneuver::{Aim, Plan, Sigmas};
+use rpod_physics::{HillState, Vec3};
+use std::path::Path;
+
+/// One cell's covariance results (m and m/s).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CellCovariance {
+    /// sqrt of the trace of the position covariance at the final waypoint, before its burn.
+    pub miss_sigma_m: f64,
+    /// The final position covariance (Hill axes, m²), at the final waypoint before its burn.
+    pub miss_covariance_m2: [[f64; 3]; 3],
+    /// First-order σ of the total Δv.
+    pub dv_total_sigma_mps: f64,
+    /// The nominal total Δv (CW dynamics, no errors).
+    pub dv_total_nominal_mps: f64,
+    /// Each burn's σ (first order; the RMS magnitude where the nominal burn is zero).
+    pub burn_dv_sigma_mps: Vec<f64>,
+    /// Each burn's nominal magnitude.
+    pub burn_dv_nominal_mps: Vec<f64>,
+    /// Burns whose nominal Δv is zero (their magnitude is not first-order).
+    pub zero_burns: u32,
+}
+
+/// The Gates covariance of the error of burn `c_kmps` (km²/s²), as the Monte Carlo draws it: σ_along
+/// along the burn, σ_perp on each axis across it (for a zero burn, x is its axis).
+pub fn gates_covariance(s: &Sigmas, c_kmps: Vec3) -> [[f64; 3]; 3] {
+    let c2 = c_kmps.norm2();
+    let (mf, mp) = (s.burn_magnitude_fixed_mps * 1e-3, s.burn_magnitude);
+    let (pf, pp) = (
+        s.burn_pointing_fixed_mps * 1e-3,
+        s.burn_pointing_deg.to_radians(),
+    );
+    let along2 = mf * mf + mp * mp * c2;
+    let perp2 = pf * pf + pp * pp * c2;
+    let u = if c2 > 0.0 {
+        c_kmps * (1.0 / c2.sqrt())
+    } else {
+        Vec3::new(1.0, 0.0, 0.0)
+    };
+    let u = u.to_array();
+    std::array::from_fn(|i| {
+        std::array::from_fn(|j| (if i == j { perp2 } else { 0.0 }) + (along2 - perp2) * u[i] * u[j])
+    })
+}
+
+/// The CW state-transition matrix over `t_s` as a 7×7 block diag(Φ, 1).
+fn coast(n: f64, t_s: f64) -> Mat<f64> {
+    let stm = HillStm::new(n, t_s);
+    let blocks = [[stm.rr, stm.rv], [stm.vr, stm.vv]];
+    Mat::from_fn(7, 7, |i, j| match (i, j) {
+        (6, 6) => 1.0,
+        (6, _) | (_, 6) => 0.0,
+        _ => blocks[i / 3][j / 3].0[i % 3][j % 3],
+    })
+}
+
+/// `a P aᵀ`.
+fn sandwich(a: &Mat<f64>, p: &Mat<f64>) -> Mat<f64> {
+    a * p * a.transpose()
+}
+
+/// The covariance of `plan` flown with CW guidance in CW dynamics at mean motion `n` with the errors
+/// of `s`. `Err`: the plan has a singular transfer.
+pub fn propagate(plan: &Plan, n: f64, s: &Sigmas) -> std::result::Result<CellCovariance, String> {
+    let km = |x: f64| x * 1e-3;
+    let mut p = Mat::<f64>::zeros(7, 7);
+    for i in 0..3 {
+        p[(i, i)] = km(s.initial_position_m).powi(2);
+        p[(i + 3, i + 3)] = km(s.initial_velocity_mps).powi(2);
+    }
+    let mut nav = Mat::<f64>::zeros(6, 6);
+    for i in 0..3 {
+        nav[(i, i)] = km(s.nav_position_m).powi(2);
+        nav[(i + 3, i + 3)] = km(s.nav_velocity_mps).powi(2);
+    }
+    let (p0, departure) = plan.start();
+    let v0 = match departure {
+        Some(Aim::Reach { rho_km, dt_s }) => CwTransfer::new(n, dt_s)
+            .and_then(|t| t.departure_velocity(p0, rho_km))
+            .map_err(|e| format!("the start's transfer: {e}"))?,
+        _ => Vec3::ZERO,
+    };
+    let mut nominal = HillState::new(p0, v0);
+    let burns = plan.burn_count();
+    let mut out = CellCovariance {
+        miss_sigma_m: 0.0,
+        miss_covariance_m2: [[0.0; 3]; 3],
+        dv_total_sigma_mps: 0.0,
+        dv_total_nominal_mps: 0.0,
+        burn_dv_sigma_mps: Vec::with_capacity(burns),
+        burn_dv_nominal_mps: Vec::with_capacity(burns),
+        zero_burns: 0,
+    };
+    let mut t_now = 0.0;
+    for (j, (t_s, aim)) in plan.schedule().enumerate() {
+        if t_s > t_now {
+            p = sandwich(&coast(n, t_s - t_now), &p);
+            nominal = rpod_physics::cw::propagate(n, &nominal, t_s - t_now);
+            t_now = t_s;
+        }
+        if j + 1 == burns {
+            out.miss_covariance_m2 =
+                std::array::from_fn(|a| std::array::from_fn(|b| p[(a, b)] * 1e6));
+            out.miss_sigma_m = (p[(0, 0)] + p[(1, 1)] + p[(2, 2)]).sqrt() * 1e3;
+        }
+        // G: the commanded Δv's derivative by the estimated state (3×6).
+        let mut g = Mat::<f64>::zeros(3, 6);
+        let wanted = match aim {
+            Aim::Reach { rho_km, dt_s } => {
+                let t = CwTransfer::new(n, dt_s).map_err(|e| format!("burn {j}: {e}"))?;
+                // v = Φrv⁻¹ (ρf − Φrr ρ), linear in ρ: its columns are the velocities wanted from the
+                // axes' unit vectors to the origin.
+                for a in 0..3 {
+                    let mut e = [0.0; 3];
+                    e[a] = 1.0;
+                    let col = t
+                        .departure_velocity(Vec3::from_array(e), Vec3::ZERO)
+                        .map_err(|e| format!("burn {j}: {e}"))?;
+                    for (r, x) in col.to_array().into_iter().enumerate() {
+                        g[(r, a)] = x;
+                    }
+                }
+                t.departure_velocity(nominal.rho_km, rho_km)
+                    .map_err(|e| format!("burn {j}: {e}"))?
+            }
+            Aim::Stop => Vec3::ZERO,
+        };
+        for a in 0..3 {
+            g[(a, a + 3)] = -1.0;
+        }
+        let dv = wanted - nominal.rhodot_kmps;
+        // Zero to rounding: an NMC's burns in CW dynamics come out at 1e-16 of its velocities.
+        let scale = wanted.norm() + nominal.rhodot_kmps.norm() + n * nominal.rho_km.norm();
+        let zero = dv.norm() <= 1e-9 * scale;
+        nominal.rhodot_kmps = wanted;
+        let mag = if zero { 0.0 } else { dv.norm() };
+        let u = if !zero {
+            dv * (1.0 / mag)
+        } else {
+            out.zero_burns += 1;
+            Vec3::ZERO
+        };
+        let u = u.to_array();
+        let gates = gates_covariance(s, dv);
+        let exec = Mat::from_fn(3, 3, |a, b| gates[a][b]);
+        // The burn's own covariance: G (P + N) Gᵀ + E.
+        let pxx = p.submatrix(0, 0, 6, 6).to_owned();
+        let cdv = sandwich(&g, &(&pxx + &nav)) + &exec;
+        let ug = Mat::from_fn(1, 6, |_, c| (0..3).map(|r| u[r] * g[(r, c)]).sum());
+        let m = Mat::from_fn(7, 7, |r, c| {
+            let id = if r == c { 1.0 } else { 0.0 };
+            match (r, c) {
+                (0..3, _) => id,
+                (3..6, 0..6) => id + g[(r - 3, c)],
+                (3..6, _) => 0.0,
+                (_, 0..6) => ug[(0, c)],
+                _ => 1.0,
+            }
+        });
+        let l = Mat::from_fn(7, 6, |r, c| match r {
+            0..3 => 0.0,
+            3..6 => g[(r - 3, c)],
+            _ => ug[(0, c)],
+        });
+        let k = Mat::from_fn(7, 3, |r, c| match r {
+            0..3 => 0.0,
+            3..6 => f64::from(u8::from(r - 3 == c)),
+            _ => u[c],
+        });
+        p = sandwich(&m, &p) + sandwich(&l, &nav) + sandwich(&k, &exec);
+        let var = if !zero {
+            (0..3)
+                .flat_map(|a| (0..3).map(move |b| (a, b)))
+                .map(|(a, b)| u[a] * cdv[(a, b)] * u[b])
+                .sum::<f64>()
+        } else {
+            cdv[(0, 0)] + cdv[(1, 1)] + cdv[(2, 2)]
+        };
+        out.burn_dv_sigma_mps.push(var.max(0.0).sqrt() * 1e3);
+        out.burn_dv_nominal_mps.push(mag * 1e3);
+        out.dv_total_nominal_mps += mag * 1e3;
+    }
+    out.dv_total_sigma_mps = p[(6, 6)].max(0.0).sqrt() * 1e3;
+    Ok(out)
+}
+
+/// Why LinCov cannot linearize a scenario's cells, if it cannot: a drawn value (it linearizes about
+/// one nominal plan) or a guidance model other than CW in some cell.
+fn unlinearizable(m: &Manifest) -> Option<String> {
+    for sc in &m.scenarios {
+        for p in Param::ALL {
+            if p != Param::DvBudgetMps && matches!(sc.specs[p.index()], Some(Spec::Drawn(_))) {
+                return Some(format!(
+                    "scenario[{}] (line {}) draws {} run by run: LinCov linearizes about one nominal plan (fix it, or make it a grid axis)",
+                    sc.index + 1,
+                    sc.line,
+                    p.name()
+                ));
+            }
+        }
+    }
+    None
+}
+
+/// The columns `rpod lincov` prints.
+pub const SHOWN: &[&str] = &[
+    "cell",
+    "maneuver",
+    "truth",
+    "size_km",
+    "impulses",
+    "dv_total_nominal_mps",
+    "dv_total_sigma_mps",
+    "miss_sigma_m",
+    "zero_burns",
+];
+
+/// LinCov of every cell of `m`: `lincov.parquet`'s rows. Refused (bad input) where a cell cannot be
+/// linearized, naming it.
+pub fn frame(m: &Manifest) -> Result<DataFrame> {
+    let bad = |msg: String| -> Error { InputError::new(msg).in_file(&m.path).into() };
+    if let Some(why) = unlinearizable(m) {
+        return Err(bad(why));
+    }
+    let mut c = Columns {
+        fingerprint: m.fingerprint(),
+        ..Default::default()
+    };
+    for (sc, sp) in m.scenarios.iter().zip(m.spans()) {
+        for local in 0..sp.cells {
+            let cell = sp.first_cell + local;
+            // No value LinCov takes is drawn: the cell's known values are its run's.
+            let spec = crate::sweep::run::resolve(sc, local, StreamSeeds::single(0))
+                .map_err(|e| bad(format!("cell {cell}: {e}")))?;
+            if spec.guidance != GuidanceModel::Cw {
+                return Err(bad(format!(
+                    "cell {cell} (scenario[{}], line {}) is guided by {}: LinCov propagates CW guidance in CW dynamics only",
+                    sc.index + 1,
+                    sc.line,
+                    spec.guidance.name()
+                )));
+            }
+            let cov = propagate(&spec.plan(), spec.mean_motion_rad_s(), &spec.sigmas)
+                .map_err(|e| bad(format!("cell {cell}: {e}")))?;
+            c.push(cell, sc.index, &spec, cov);
+        }
+    }
+    c.frame()
+}
+
+/// Writes `lincov.parquet` into `dir` (creating it where it is not there) and returns it. A folder
+/// holding the dataset of another manifest is refused.
+pub fn write(m: &Manifest, dir: &Path) -> Result<DataFrame> {
+    let ds = Dataset::new(dir);
+    if let Some((other, _)) = ds.stored_manifest()? {
+        if other.fingerprint() != m.fingerprint() {
+            return Err(InputError::new(format!(
+                "{} holds the dataset of another manifest ({}): LinCov's cells would not be its cells",
+                dir.display(),
+                other.path.display()
+            ))
+            .for_key("--out")
+            .into());
+        }
+    }
+    let mut df = frame(m)?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    write_frame(&ds.lincov_path(), &mut df)?;
+    Ok(df)
+}
+
+/// `lincov.parquet`'s columns as they are gathered.
+#[derive(Default)]
+struct Columns {
+    /// The manifest's fingerprint, so that a figure sets LinCov beside its own Monte Carlo only.
+    fingerprint: String,
+    cell: Vec<u32>,
+    scenario: Vec<u32>,
+    maneuver: Vec<&'static str>,
+    truth: Vec<&'static str>,
+    altitude_km: Vec<f64>,
+    size_km: Vec<Option<f64>>,
+    impulses: Vec<u32>,
+    span_s: Vec<Option<f64>>,
+    miss_sigma_m: Vec<f64>,
+    dv_total_sigma_mps: Vec<f64>,
+    dv_total_nominal_mps: Vec<f64>,
+    zero_burns: Vec<u32>,
+    burn_sigma: Vec<Series>,
+    burn_nominal: Vec<Series>,
+}
+
+impl Columns {
+    fn push(&mut self, cell: u64, scenario: usize, spec: &RunSpec, cov: CellCovariance) {
+        self.cell.push(cell as u32);
+        self.scenario.push(scenario as u32);
+        self.maneuver.push(spec.maneuver.name());
+        self.truth.push(spec.truth.name());
+        self.altitude_km.push(spec.orbit.altitude_km);
+        self.size_km.push(spec.size_km);
+        self.impulses.push(spec.impulses);
+        self.span_s.push(spec.span_s);
+        self.miss_sigma_m.push(cov.miss_sigma_m);
+        self.dv_total_sigma_mps.push(cov.dv_total_sigma_mps);
+        self.dv_total_nominal_mps.push(cov.dv_total_nominal_mps);
+        self.zero_burns.push(cov.zero_burns);
+        self.burn_sigma
+            .push(Series::new(PlSmallStr::EMPTY, cov.burn_dv_sigma_mps));
+        self.burn_nominal
+            .push(Series::new(PlSmallStr::EMPTY, cov.burn_dv_nominal_mps));
+    }
+
+    fn frame(self) -> Result<DataFrame> {
+        let list = |name: &str, v: Vec<Series>| -> Column {
+            let l: ListChunked = v.into_iter().map(Some).collect();
+            l.into_series().with_name(name.into()).into_column()
+        };
+        let h = self.cell.len();
+        Ok(DataFrame::new(
+            h,
+            vec![
+                Column::new("cell".into(), self.cell),
+                Column::new("scenario".into(), self.scenario),
+                Column::new("maneuver".into(), self.maneuver),
+                Column::new("truth".into(), self.truth),
+                Column::new("altitude_km".into(), self.altitude_km),
+                Column::new("size_km".into(), self.size_km),
+                Column::new("impulses".into(), self.impulses),
+                Column::new("span_s".into(), self.span_s),
+                Column::new("miss_sigma_m".into(), self.miss_sigma_m),
+                Column::new("dv_total_sigma_mps".into(), self.dv_total_sigma_mps),
+                Column::new("dv_total_nominal_mps".into(), self.dv_total_nominal_mps),
+                Column::new("zero_burns".into(), self.zero_burns),
+                list("burn_dv_sigma_mps", self.burn_sigma),
+                list("burn_dv_nominal_mps", self.burn_nominal),
+                Column::new(
+                    "manifest_fingerprint".into(),
+                    vec![self.fingerprint.as_str(); h],
+                ),
+            ],
+        )?)
+    }
+}

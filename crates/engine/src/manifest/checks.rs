@@ -1,0 +1,128 @@
+//! The checks a scenario's keys get together, once each is valid alone: what its maneuvers need,
+//! enough impulses for them, and guidance that can aim every leg.
+
+use super::parse::Ctx;
+use super::{Draw, Param, Spec, spec_values};
+use crate::error::InputError;
+use rpod_physics::maneuver::ManeuverKind;
+use std::ops::Range;
+
+/// Every parameter the scenario's maneuvers need is set.
+pub(super) fn check_required(
+    ctx: &Ctx,
+    label: &str,
+    span: &Range<usize>,
+    specs: &[Option<Spec>],
+    maneuvers: &[ManeuverKind],
+) -> Result<(), InputError> {
+    let circles = maneuvers.iter().any(|m| m.is_circumnavigation());
+    let intercepts = maneuvers.iter().any(|m| !m.is_circumnavigation());
+    let mut required = vec![Param::Impulses, Param::AltitudeKm];
+    if circles {
+        required.push(Param::SizeKm);
+    }
+    if intercepts {
+        required.extend([Param::StartKm, Param::SpanS]);
+    }
+    for p in required {
+        if specs[p.index()].is_none() {
+            let what = match p {
+                Param::StartKm => "an intercept needs a start position [x, y, z] in km".to_string(),
+                Param::SpanS => "an intercept needs its duration in s".to_string(),
+                Param::SizeKm => "a circumnavigation needs its size in km".to_string(),
+                Param::Impulses => "say how many burns (a revolution, for circles)".to_string(),
+                _ => format!("required for {}", p.name()),
+            };
+            return Err(ctx.err(
+                span,
+                &format!("{label}.{}", p.name()),
+                format!("missing: {what}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The fewest impulses the scenario can take is enough for each of its maneuvers.
+pub(super) fn check_impulses(
+    specs: &[Option<Spec>],
+    maneuvers: &[ManeuverKind],
+) -> Result<(), String> {
+    let Some(spec) = &specs[Param::Impulses.index()] else {
+        return Ok(());
+    };
+    let least = match spec {
+        Spec::Drawn(Draw::Uniform { low, .. }) => low[0] as u64,
+        s => spec_values(s)
+            .iter()
+            .map(|v| v.as_count())
+            .min()
+            .unwrap_or(0),
+    };
+    for m in maneuvers {
+        if least < m.min_impulses() as u64 {
+            return Err(format!(
+                "{least} is too few for {} (it needs at least {}{})",
+                m.name(),
+                m.min_impulses(),
+                if m.is_circumnavigation() {
+                    " a revolution: CW targeting is singular over half a revolution"
+                } else {
+                    ""
+                }
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Whether exact guidance can aim every leg: Lambert's solver takes up to 32 whole revolutions, so
+/// an intercept's longest leg (the whole span for `intercept-cw`, a leg of it for `intercept-line`)
+/// must be shorter than 33 periods of the lowest circular orbit the scenario's altitudes give.
+pub(super) fn check_guidance(
+    specs: &[Option<Spec>],
+    maneuvers: &[ManeuverKind],
+) -> Result<(), String> {
+    let values = |p: Param| {
+        specs[p.index()]
+            .as_ref()
+            .map(spec_values)
+            .unwrap_or_default()
+    };
+    if !values(Param::Guidance)
+        .iter()
+        .any(|v| v.as_text() == "exact")
+    {
+        return Ok(());
+    }
+    let reals = |p: Param| values(p).iter().map(|v| v.as_real()).collect::<Vec<_>>();
+    let (Some(span), Some(low)) = (
+        reals(Param::SpanS).into_iter().reduce(f64::max),
+        reals(Param::AltitudeKm).into_iter().reduce(f64::min),
+    ) else {
+        return Ok(());
+    };
+    let impulses = values(Param::Impulses)
+        .iter()
+        .map(|v| v.as_count())
+        .min()
+        .unwrap_or(1)
+        .max(1);
+    let period = std::f64::consts::TAU
+        / rpod_physics::consts::mean_motion_rad_s(rpod_physics::consts::orbit_radius_km(low));
+    for m in maneuvers {
+        let leg = match m {
+            ManeuverKind::InterceptCw => span,
+            ManeuverKind::InterceptLine => span / impulses as f64,
+            _ => continue,
+        };
+        let revs = leg / period;
+        if revs >= 33.0 {
+            return Err(format!(
+                "`exact` cannot aim {}: its leg of {leg} s is {revs:.1} revolutions at altitude_km = {low}, and Lambert's solver takes at most 32",
+                m.name()
+            ));
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,312 @@
+//! The experiment manifest (TOML): its types, parsing with line numbers and validation
+//! ([`parse`]), and the cells it defines ([`cells`]).
+//!
+//! Every scenario parameter takes one of three forms: a fixed value, a list (a grid axis; a scenario's
+//! cells are the product of its axes), or a table drawn afresh for every run. Mistakes are refused
+//! before anything runs, with the file, the line, the key and what is wrong.
+
+mod cells;
+mod checks;
+mod design;
+mod param;
+mod parse;
+mod samples;
+
+pub use cells::{RunLocation, ScenarioSpan, spec_values};
+pub use design::{Design, Role, Source};
+pub use param::{GRAVITY_TERMS, GUIDANCES, Kind, MANEUVERS, Param, TRUTHS};
+
+use crate::error::InputError;
+use rpod_physics::Vec3;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// A parameter's value.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    /// A real number.
+    Real(f64),
+    /// A whole number.
+    Count(u64),
+    /// A name.
+    Text(String),
+    /// A vector [x, y, z].
+    Vector(Vec3),
+}
+
+impl Value {
+    /// The value as a real number (NaN for text and vectors).
+    pub fn as_real(&self) -> f64 {
+        match self {
+            Value::Real(x) => *x,
+            Value::Count(n) => *n as f64,
+            _ => f64::NAN,
+        }
+    }
+    /// The value as a whole number (0 for anything else).
+    pub fn as_count(&self) -> u64 {
+        match self {
+            Value::Count(n) => *n,
+            _ => 0,
+        }
+    }
+    /// The value as text (empty for anything else).
+    pub fn as_text(&self) -> &str {
+        match self {
+            Value::Text(s) => s,
+            _ => "",
+        }
+    }
+    /// The value as a vector (NaNs for anything else).
+    pub fn as_vector(&self) -> Vec3 {
+        match self {
+            Value::Vector(v) => *v,
+            _ => Vec3::new(f64::NAN, f64::NAN, f64::NAN),
+        }
+    }
+}
+
+impl std::fmt::Display for Value {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Value::Real(x) => write!(f, "{x}"),
+            Value::Count(n) => write!(f, "{n}"),
+            Value::Text(s) => write!(f, "{s}"),
+            Value::Vector(v) => write!(f, "[{}, {}, {}]", v.x, v.y, v.z),
+        }
+    }
+}
+
+/// A value drawn afresh for every run. Real bounds hold one entry per component (3 for vectors).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Draw {
+    /// Normal, per component.
+    Normal {
+        /// Mean, per component.
+        mean: Vec<f64>,
+        /// Standard deviation, per component.
+        std: Vec<f64>,
+    },
+    /// Uniform between the bounds, per component (whole numbers for counts).
+    Uniform {
+        /// Lower bound, per component.
+        low: Vec<f64>,
+        /// Upper bound, per component.
+        high: Vec<f64>,
+    },
+    /// Log-uniform between positive bounds, per component.
+    LogUniform {
+        /// Lower bound, per component.
+        low: Vec<f64>,
+        /// Upper bound, per component.
+        high: Vec<f64>,
+    },
+    /// One of the values, each equally likely.
+    Choice(Vec<Value>),
+}
+
+impl std::fmt::Display for Draw {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = |x: &Vec<f64>| {
+            if x.len() == 1 {
+                format!("{}", x[0])
+            } else {
+                format!("{x:?}")
+            }
+        };
+        match self {
+            Draw::Normal { mean, std } => write!(f, "normal(mean {}, std {})", v(mean), v(std)),
+            Draw::Uniform { low, high } => write!(f, "uniform({}, {})", v(low), v(high)),
+            Draw::LogUniform { low, high } => write!(f, "loguniform({}, {})", v(low), v(high)),
+            Draw::Choice(c) => {
+                write!(f, "choice(")?;
+                for (i, x) in c.iter().enumerate() {
+                    write!(f, "{}{x}", if i > 0 { ", " } else { "" })?;
+                }
+                write!(f, ")")
+            }
+        }
+    }
+}
+
+/// How a scenario sets a parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Spec {
+    /// The same value in every cell.
+    Fixed(Value),
+    /// A grid axis: one cell a value.
+    Grid(Vec<Value>),
+    /// Drawn afresh for every run.
+    Drawn(Draw),
+}
+
+/// `samples = { ci95_rel, batch, max }`: a cell runs `batch` samples at a time until, from its second
+/// batch on, the Student-t 95 % half-width of its mean Δv over its `ok` runs is within `ci95_rel` of
+/// that mean, or until it has `max` samples.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stopping {
+    /// The half-width asked for, as a fraction of the mean.
+    pub ci95_rel: f64,
+    /// Samples a batch (one part file each).
+    pub batch: u64,
+    /// Samples a cell at most.
+    pub max: u64,
+}
+
+impl Stopping {
+    /// Batches a cell has at most.
+    pub fn max_batches(&self) -> u64 {
+        self.max.div_ceil(self.batch)
+    }
+
+    /// The rule in words, for `rpod check`.
+    pub fn describe(&self) -> String {
+        format!(
+            "batches of {} until the mean Δv's 95 % interval is within {} % of it (tested from the second batch on) or {} runs",
+            self.batch,
+            self.ci95_rel * 100.0,
+            self.max
+        )
+    }
+}
+
+/// One `[[scenario]]`: its parameters and its cells' layout.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// The scenario's position in the manifest.
+    pub index: usize,
+    /// Runs a cell: with a stopping rule, the most it may have (the run numbers it reserves).
+    pub samples: u64,
+    /// The stopping rule, where `samples` is one.
+    pub stopping: Option<Stopping>,
+    /// The error budget's design (`sensitivity = true`), where the scenario draws anything; then
+    /// `samples` is N (k + 2).
+    pub design: Option<Design>,
+    /// Indexed by [`Param::index`]; `None` where the parameter does not apply to any of its maneuvers.
+    pub specs: Vec<Option<Spec>>,
+    /// The line of the scenario's header, for messages.
+    pub line: usize,
+    /// For each grid axis, how many cells one step along it spans (the last axis varies fastest).
+    pub strides: Vec<u64>,
+}
+
+/// A validated experiment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Manifest {
+    /// The file it was read from, for messages.
+    pub path: PathBuf,
+    /// The dataset's name.
+    pub name: String,
+    /// What the experiment is for, in words.
+    pub description: Option<String>,
+    /// The master seed.
+    pub seed: u64,
+    /// The default runs a cell (with a stopping rule, its `max`).
+    pub samples: u64,
+    /// The default stopping rule.
+    pub stopping: Option<Stopping>,
+    /// Whether the cells run the error budget's Saltelli design (`sensitivity`).
+    pub sensitivity: bool,
+    /// Write every burn's draws (navigation and execution errors) and Δv as list columns.
+    pub record_burns: bool,
+    /// The part files' compression.
+    pub compression: Compression,
+    /// The scenarios, in order.
+    pub scenarios: Vec<Scenario>,
+    /// The manifest's own text, without any `[engine]` table a dataset copy carries.
+    pub text: String,
+}
+
+/// How the part files are compressed (`compression`). Snappy by default: on these columns zstd
+/// level 1 is 8 % smaller and costs a sweep about 4 % of its speed on one core.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[allow(missing_docs)] // each variant is the codec `name()` gives
+pub enum Compression {
+    #[default]
+    Snappy,
+    Zstd,
+    Lz4,
+    None,
+}
+
+impl Compression {
+    /// Every codec, in the order messages list them.
+    pub const ALL: [Compression; 4] = [
+        Compression::Snappy,
+        Compression::Zstd,
+        Compression::Lz4,
+        Compression::None,
+    ];
+    /// The manifest's name of the codec.
+    pub fn name(self) -> &'static str {
+        match self {
+            Compression::Snappy => "snappy",
+            Compression::Zstd => "zstd",
+            Compression::Lz4 => "lz4",
+            Compression::None => "none",
+        }
+    }
+}
+
+/// A parameter's value in a cell: known for the whole cell, or drawn per run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CellValue<'a> {
+    /// The same for every run of the cell.
+    Known(&'a Value),
+    /// Drawn afresh for every run.
+    Drawn(&'a Draw),
+}
+
+/// The marker that starts the engine's own section in a dataset's copy of a manifest.
+pub const ENGINE_MARKER: &str =
+    "# --- added by rpod when the run started; not part of the experiment ---";
+
+impl Manifest {
+    /// Reads and validates a manifest file.
+    pub fn load(path: &Path) -> Result<Manifest, InputError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| InputError::new(format!("cannot read the manifest: {e}")).in_file(path))?;
+        Manifest::parse(path, &text)
+    }
+
+    /// Validates manifest `text`; `path` names it in messages.
+    pub fn parse(path: &Path, text: &str) -> Result<Manifest, InputError> {
+        let m = parse::manifest(path, text)?;
+        m.cells_checked()?;
+        Ok(m)
+    }
+
+    /// A canonical description of everything that decides the dataset: equal for equal experiments.
+    pub fn canonical(&self) -> String {
+        let mut s = format!("name={}\nseed={}\n", self.name, self.seed);
+        if self.record_burns {
+            s.push_str("record_burns=true\n");
+        }
+        if self.compression != Compression::default() {
+            let _ = writeln!(s, "compression={}", self.compression.name());
+        }
+        for sc in &self.scenarios {
+            let _ = write!(s, "scenario {} samples={}", sc.index, sc.samples);
+            if let Some(st) = &sc.stopping {
+                let _ = write!(s, " stopping={st:?}");
+            }
+            s.push('\n');
+            for p in Param::ALL {
+                if let Some(spec) = &sc.specs[p.index()] {
+                    let _ = writeln!(s, "  {}={spec:?}", p.name());
+                }
+            }
+        }
+        s
+    }
+
+    /// A 64-bit FNV-1a hash of [`Manifest::canonical`], in hex.
+    pub fn fingerprint(&self) -> String {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in self.canonical().bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+        format!("{h:016x}")
+    }
+}

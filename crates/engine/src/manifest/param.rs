@@ -1,0 +1,215 @@
+//! The parameters a scenario can set: their names, the values each takes, and where each applies.
+
+use rpod_physics::maneuver::ManeuverKind;
+
+/// The parameters a scenario can set, in the canonical order of grid axes (last varies fastest).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[allow(missing_docs)] // each variant is the parameter `name()` gives; docs/conventions.md defines them
+pub enum Param {
+    Maneuver,
+    Guidance,
+    Truth,
+    AltitudeKm,
+    Eccentricity,
+    InclinationDeg,
+    RaanDeg,
+    ArgPeriapsisDeg,
+    ArgLatitudeDeg,
+    BallisticChaserM2Kg,
+    BallisticTargetM2Kg,
+    SizeKm,
+    Revolutions,
+    StartKm,
+    GoalKm,
+    SpanS,
+    Impulses,
+    DvBudgetMps,
+    InitialPositionM,
+    InitialVelocityMps,
+    BurnMagnitude,
+    BurnMagnitudeFixedMps,
+    BurnPointingDeg,
+    BurnPointingFixedMps,
+    NavPositionM,
+    NavVelocityMps,
+}
+
+/// What values a parameter takes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Kind {
+    /// One of these names.
+    Text(&'static [&'static str]),
+    /// A whole number at least this large.
+    Count(u64),
+    /// A real number; `strict` means > 0, else >= 0.
+    Real {
+        /// Whether zero is refused.
+        strict: bool,
+    },
+    /// A real number of any sign.
+    AnyReal,
+    /// A real number in [0, 1).
+    UnitInterval,
+    /// Three real numbers [x, y, z].
+    Vector,
+}
+
+/// The maneuvers (`maneuver`).
+pub const MANEUVERS: &[&str] = &["nmc", "forced-circle", "intercept-cw", "intercept-line"];
+/// The guidance models (`guidance`).
+pub const GUIDANCES: &[&str] = &["cw", "ss", "ya", "exact"];
+/// The truth models (`truth`): a gravity term, optionally with `+drag`, or CW dynamics.
+pub const TRUTHS: &[&str] = &[
+    "two-body",
+    "two-body+drag",
+    "j2",
+    "j2+drag",
+    "zonal",
+    "zonal+drag",
+    "cw",
+];
+/// The gravity terms a truth starts with.
+pub const GRAVITY_TERMS: &[&str] = &["two-body", "j2", "zonal"];
+
+impl Param {
+    /// How many parameters there are.
+    pub const COUNT: usize = 26;
+    /// Every parameter, in the canonical order.
+    pub const ALL: [Param; Param::COUNT] = [
+        Param::Maneuver,
+        Param::Guidance,
+        Param::Truth,
+        Param::AltitudeKm,
+        Param::Eccentricity,
+        Param::InclinationDeg,
+        Param::RaanDeg,
+        Param::ArgPeriapsisDeg,
+        Param::ArgLatitudeDeg,
+        Param::BallisticChaserM2Kg,
+        Param::BallisticTargetM2Kg,
+        Param::SizeKm,
+        Param::Revolutions,
+        Param::StartKm,
+        Param::GoalKm,
+        Param::SpanS,
+        Param::Impulses,
+        Param::DvBudgetMps,
+        Param::InitialPositionM,
+        Param::InitialVelocityMps,
+        Param::BurnMagnitude,
+        Param::BurnMagnitudeFixedMps,
+        Param::BurnPointingDeg,
+        Param::BurnPointingFixedMps,
+        Param::NavPositionM,
+        Param::NavVelocityMps,
+    ];
+
+    /// The manifest's (and the dataset's) name of the parameter.
+    pub fn name(self) -> &'static str {
+        match self {
+            Param::Maneuver => "maneuver",
+            Param::Guidance => "guidance",
+            Param::Truth => "truth",
+            Param::AltitudeKm => "altitude_km",
+            Param::Eccentricity => "eccentricity",
+            Param::InclinationDeg => "inclination_deg",
+            Param::RaanDeg => "raan_deg",
+            Param::ArgPeriapsisDeg => "arg_periapsis_deg",
+            Param::ArgLatitudeDeg => "arg_latitude_deg",
+            Param::BallisticChaserM2Kg => "ballistic_chaser_m2_kg",
+            Param::BallisticTargetM2Kg => "ballistic_target_m2_kg",
+            Param::SizeKm => "size_km",
+            Param::Revolutions => "revolutions",
+            Param::StartKm => "start_km",
+            Param::GoalKm => "goal_km",
+            Param::SpanS => "span_s",
+            Param::Impulses => "impulses",
+            Param::DvBudgetMps => "dv_budget_mps",
+            Param::InitialPositionM => "initial_position_m",
+            Param::InitialVelocityMps => "initial_velocity_mps",
+            Param::BurnMagnitude => "burn_magnitude",
+            Param::BurnMagnitudeFixedMps => "burn_magnitude_fixed_mps",
+            Param::BurnPointingDeg => "burn_pointing_deg",
+            Param::BurnPointingFixedMps => "burn_pointing_fixed_mps",
+            Param::NavPositionM => "nav_position_m",
+            Param::NavVelocityMps => "nav_velocity_mps",
+        }
+    }
+
+    /// The parameter's position in [`Param::ALL`] (and in a scenario's specs).
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// What values the parameter takes.
+    pub fn kind(self) -> Kind {
+        match self {
+            Param::Maneuver => Kind::Text(MANEUVERS),
+            Param::Guidance => Kind::Text(GUIDANCES),
+            Param::Truth => Kind::Text(TRUTHS),
+            Param::AltitudeKm | Param::SizeKm | Param::SpanS => Kind::Real { strict: true },
+            Param::Revolutions => Kind::Count(1),
+            Param::Impulses => Kind::Count(1),
+            Param::StartKm | Param::GoalKm => Kind::Vector,
+            Param::Eccentricity => Kind::UnitInterval,
+            Param::InclinationDeg
+            | Param::RaanDeg
+            | Param::ArgPeriapsisDeg
+            | Param::ArgLatitudeDeg => Kind::AnyReal,
+            _ => Kind::Real { strict: false },
+        }
+    }
+
+    /// Whether the parameter is a 1-sigma error of `[scenario.dispersion]`.
+    pub fn is_dispersion(self) -> bool {
+        self >= Param::InitialPositionM
+    }
+
+    /// Whether the parameter means something for a maneuver.
+    pub fn applies_to(self, m: ManeuverKind) -> bool {
+        match self {
+            Param::SizeKm | Param::Revolutions => m.is_circumnavigation(),
+            Param::StartKm | Param::GoalKm | Param::SpanS => !m.is_circumnavigation(),
+            _ => true,
+        }
+    }
+
+    /// The target's orbit and the ballistic coefficients, in order.
+    pub fn orbit() -> impl Iterator<Item = Param> {
+        (Param::Eccentricity.index()..=Param::BallisticTargetM2Kg.index()).map(|i| Param::ALL[i])
+    }
+
+    /// The dispersion parameters, in order.
+    pub fn dispersions() -> impl Iterator<Item = Param> {
+        Param::ALL.into_iter().filter(|p| p.is_dispersion())
+    }
+
+    /// The parameter of that name, among the dispersions or among the others.
+    pub fn from_name(s: &str, dispersion: bool) -> Option<Param> {
+        Param::ALL
+            .into_iter()
+            .find(|p| p.name() == s && p.is_dispersion() == dispersion)
+    }
+
+    /// The names of the dispersions (`true`) or of the other parameters (`false`), for messages.
+    pub fn names(dispersion: bool) -> Vec<&'static str> {
+        Param::ALL
+            .into_iter()
+            .filter(|p| p.is_dispersion() == dispersion)
+            .map(|p| p.name())
+            .collect()
+    }
+
+    /// What values the parameter takes, in words.
+    pub fn describe(self) -> String {
+        match self.kind() {
+            Kind::Text(options) => format!("one of: {}", options.join(", ")),
+            Kind::Count(min) => format!("a whole number of at least {min}"),
+            Kind::Real { strict: true } => "a number greater than zero".into(),
+            Kind::Real { strict: false } => "a number, zero or more".into(),
+            Kind::AnyReal => "a number".into(),
+            Kind::UnitInterval => "a number from 0 up to (not including) 1".into(),
+            Kind::Vector => "a vector [x, y, z] of numbers".into(),
+        }
+    }
+}

@@ -1,0 +1,756 @@
+//! Reading a manifest's TOML into a [`Manifest`]: every key checked, every mistake refused with the
+//! file, the line, the key and what is wrong.
+
+use super::checks::{check_guidance, check_impulses, check_required};
+use super::samples::{Samples, parse_samples};
+use super::{Compression, Draw, ENGINE_MARKER, Kind, MANEUVERS, Manifest, Param, Scenario, Spec};
+use super::{Value, spec_values};
+use crate::error::InputError;
+use rpod_physics::Vec3;
+use rpod_physics::maneuver::ManeuverKind;
+use std::ops::Range;
+use std::path::Path;
+use toml::Spanned;
+use toml::de::{DeTable, DeValue};
+
+/// The file being read, for messages.
+pub(super) struct Ctx<'a> {
+    path: &'a Path,
+    text: &'a str,
+}
+
+impl Ctx<'_> {
+    fn line_of(&self, span: &Range<usize>) -> usize {
+        self.text[..span.start.min(self.text.len())]
+            .matches('\n')
+            .count()
+            + 1
+    }
+
+    pub(super) fn err(&self, span: &Range<usize>, key: &str, msg: impl Into<String>) -> InputError {
+        InputError::new(msg)
+            .in_file(self.path)
+            .at_line(Some(self.line_of(span)))
+            .for_key(key)
+    }
+
+    /// "must be `want`, not <what `v` is>".
+    pub(super) fn wrong_type(
+        &self,
+        span: &Range<usize>,
+        key: &str,
+        want: &str,
+        v: &DeValue,
+    ) -> InputError {
+        self.err(span, key, format!("must be {want}, not {}", type_name(v)))
+    }
+}
+
+fn type_name(v: &DeValue) -> &'static str {
+    match v {
+        DeValue::String(_) => "a string",
+        DeValue::Integer(_) => "an integer",
+        DeValue::Float(_) => "a float",
+        DeValue::Boolean(_) => "a boolean",
+        DeValue::Datetime(_) => "a date",
+        DeValue::Array(_) => "a list",
+        DeValue::Table(_) => "a table",
+    }
+}
+
+pub(super) fn int_of(v: &DeValue) -> Option<i64> {
+    match v {
+        DeValue::Integer(i) => i64::from_str_radix(&i.as_str().replace('_', ""), i.radix()).ok(),
+        _ => None,
+    }
+}
+
+pub(super) fn num_of(v: &DeValue) -> Option<f64> {
+    match v {
+        DeValue::Integer(_) => int_of(v).map(|i| i as f64),
+        DeValue::Float(f) => f.as_str().replace('_', "").parse().ok(),
+        _ => None,
+    }
+}
+
+/// The top-level keys as they are read.
+#[derive(Default)]
+struct Top<'t> {
+    name: Option<String>,
+    description: Option<String>,
+    seed: Option<u64>,
+    samples: Option<Samples>,
+    record_burns: bool,
+    sensitivity: Option<Range<usize>>,
+    compression: Compression,
+    scenarios: Option<&'t Spanned<DeValue<'t>>>,
+}
+
+/// Reads and checks manifest `text` (`path` names it in messages).
+pub(super) fn manifest(path: &Path, text: &str) -> Result<Manifest, InputError> {
+    let own = match text.find(ENGINE_MARKER) {
+        Some(i) => text[..i].trim_end().to_string() + "\n",
+        None => text.to_string(),
+    };
+    let ctx = Ctx { path, text };
+    let doc = DeTable::parse(text).map_err(|e| {
+        let line = e.span().map(|s| ctx.line_of(&s));
+        let msg = e.message().trim().to_string();
+        InputError::new(format!("TOML syntax error: {msg}"))
+            .in_file(path)
+            .at_line(line)
+    })?;
+    let mut top = Top::default();
+    for (k, v) in doc.get_ref().iter() {
+        top_key(&ctx, &mut top, k.get_ref().as_ref(), &k.span(), v)?;
+    }
+    let at_top = 0..0;
+    let name = top
+        .name
+        .ok_or_else(|| ctx.err(&at_top, "name", "missing: every manifest names its dataset"))?;
+    let seed = top.seed.ok_or_else(|| {
+        ctx.err(
+            &at_top,
+            "seed",
+            "missing: the master seed makes the dataset reproducible",
+        )
+    })?;
+    let samples = top.samples.unwrap_or(Samples::Fixed(1));
+    let raw = top.scenarios.ok_or_else(|| {
+        ctx.err(
+            &at_top,
+            "scenario",
+            "missing: a manifest needs at least one [[scenario]]",
+        )
+    })?;
+    let mut scenarios = scenario_list(&ctx, raw)?
+        .into_iter()
+        .enumerate()
+        .map(|(i, (t, span))| parse_scenario(&ctx, i, t, &span, samples))
+        .collect::<Result<Vec<_>, _>>()?;
+    if let Some(span) = &top.sensitivity {
+        let mut any = false;
+        for sc in &mut scenarios {
+            any |= super::design::attach(sc).map_err(|why| {
+                ctx.err(
+                    span,
+                    "sensitivity",
+                    format!("scenario[{}] (line {}) {why}", sc.index + 1, sc.line),
+                )
+            })?;
+        }
+        if !any {
+            return Err(ctx.err(
+                span,
+                "sensitivity",
+                "no scenario has a random input (a dispersion or a drawn value) to apportion",
+            ));
+        }
+    }
+    Ok(Manifest {
+        path: path.to_path_buf(),
+        name,
+        description: top.description,
+        seed,
+        samples: samples.reserved(),
+        stopping: samples.stopping(),
+        record_burns: top.record_burns,
+        sensitivity: top.sensitivity.is_some(),
+        compression: top.compression,
+        scenarios,
+        text: own,
+    })
+}
+
+/// One top-level key into `top`.
+fn top_key<'t>(
+    ctx: &Ctx,
+    top: &mut Top<'t>,
+    key: &str,
+    span: &Range<usize>,
+    v: &'t Spanned<DeValue<'t>>,
+) -> Result<(), InputError> {
+    let value = v.get_ref();
+    match key {
+        "name" => top.name = Some(dataset_name(ctx, span, key, value)?),
+        "description" => {
+            let s = value
+                .as_str()
+                .ok_or_else(|| ctx.wrong_type(span, key, "a string", value))?;
+            top.description = Some(s.to_string());
+        }
+        "seed" => {
+            let i = whole(ctx, span, key, value)?;
+            if i < 0 {
+                return Err(ctx.err(span, key, format!("must be zero or positive (got {i})")));
+            }
+            top.seed = Some(i as u64);
+        }
+        "samples" => top.samples = Some(parse_samples(ctx, key, span, value)?),
+        "record_burns" => {
+            top.record_burns = value
+                .as_bool()
+                .ok_or_else(|| ctx.wrong_type(span, key, "true or false", value))?;
+        }
+        "sensitivity" => {
+            let on = value
+                .as_bool()
+                .ok_or_else(|| ctx.wrong_type(span, key, "true or false", value))?;
+            top.sensitivity = on.then(|| span.clone());
+        }
+        "compression" => {
+            let s = value.as_str();
+            top.compression = Compression::ALL
+                .into_iter()
+                .find(|c| Some(c.name()) == s)
+                .ok_or_else(|| {
+                    let names = Compression::ALL.map(|c| format!("\"{}\"", c.name()));
+                    ctx.err(span, key, format!("must be one of {}", names.join(", ")))
+                })?;
+        }
+        "scenario" => top.scenarios = Some(v),
+        "engine" => {} // the engine's own notes in a dataset's copy
+        _ => {
+            return Err(ctx.err(
+                span,
+                key,
+                "unknown key (expected one of: name, description, seed, samples, sensitivity, record_burns, compression, [[scenario]])",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A dataset name: a folder name that is safe everywhere.
+fn dataset_name(
+    ctx: &Ctx,
+    span: &Range<usize>,
+    key: &str,
+    v: &DeValue,
+) -> Result<String, InputError> {
+    let s = v
+        .as_str()
+        .ok_or_else(|| ctx.wrong_type(span, key, "a string", v))?;
+    let usable = |c: char| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.');
+    if s.is_empty() || !s.chars().all(usable) {
+        return Err(ctx.err(
+            span,
+            key,
+            format!("`{s}` is not a usable dataset name: use letters, digits, '-', '_' and '.'"),
+        ));
+    }
+    Ok(s.to_string())
+}
+
+/// A whole number of any sign.
+pub(super) fn whole(
+    ctx: &Ctx,
+    span: &Range<usize>,
+    key: &str,
+    v: &DeValue,
+) -> Result<i64, InputError> {
+    int_of(v).ok_or_else(|| ctx.wrong_type(span, key, "a whole number", v))
+}
+
+/// The `[[scenario]]` tables, with their spans.
+fn scenario_list<'t>(
+    ctx: &Ctx,
+    raw: &'t Spanned<DeValue<'t>>,
+) -> Result<Vec<(&'t DeTable<'t>, Range<usize>)>, InputError> {
+    let list = match raw.get_ref() {
+        DeValue::Array(a) if !a.is_empty() => a,
+        DeValue::Array(_) => return Err(ctx.err(&raw.span(), "scenario", "is empty")),
+        other => {
+            return Err(ctx.wrong_type(
+                &raw.span(),
+                "scenario",
+                "a list of tables ([[scenario]])",
+                other,
+            ));
+        }
+    };
+    list.iter()
+        .enumerate()
+        .map(|(i, item)| match item.get_ref() {
+            DeValue::Table(t) => Ok((t, item.span())),
+            other => Err(ctx.wrong_type(
+                &item.span(),
+                &format!("scenario[{}]", i + 1),
+                "a table",
+                other,
+            )),
+        })
+        .collect()
+}
+
+/// A scenario's parameters as read, each with the span of its key (the header's where unset).
+struct ScenarioKeys {
+    specs: Vec<Option<Spec>>,
+    spans: Vec<Range<usize>>,
+    samples: Samples,
+}
+
+impl ScenarioKeys {
+    fn set(&mut self, p: Param, spec: Spec, span: Range<usize>) {
+        self.specs[p.index()] = Some(spec);
+        self.spans[p.index()] = span;
+    }
+}
+
+fn parse_scenario(
+    ctx: &Ctx,
+    index: usize,
+    t: &DeTable,
+    span: &Range<usize>,
+    default_samples: Samples,
+) -> Result<Scenario, InputError> {
+    let label = format!("scenario[{}]", index + 1);
+    let mut keys = ScenarioKeys {
+        specs: vec![None; Param::COUNT],
+        spans: vec![span.clone(); Param::COUNT],
+        samples: default_samples,
+    };
+    for (k, v) in t.iter() {
+        scenario_key(ctx, &label, &mut keys, k, v)?;
+    }
+    let err_at = |p: Param, msg: String| {
+        ctx.err(
+            &keys.spans[p.index()],
+            &format!("{label}.{}", p.name()),
+            msg,
+        )
+    };
+    let maneuvers = scenario_maneuvers(ctx, &label, span, &keys.specs)?;
+    for p in Param::ALL {
+        if keys.specs[p.index()].is_some() && !maneuvers.iter().any(|m| p.applies_to(*m)) {
+            let names: Vec<&str> = maneuvers.iter().map(|m| m.name()).collect();
+            return Err(err_at(p, format!("does not apply to {}", names.join(", "))));
+        }
+    }
+    check_required(ctx, &label, span, &keys.specs, &maneuvers)?;
+    check_impulses(&keys.specs, &maneuvers).map_err(|msg| err_at(Param::Impulses, msg))?;
+    check_guidance(&keys.specs, &maneuvers).map_err(|msg| err_at(Param::Guidance, msg))?;
+    let mut specs = keys.specs;
+    fill_defaults(&mut specs, &maneuvers);
+    let strides = strides(&specs);
+    Ok(Scenario {
+        index,
+        samples: keys.samples.reserved(),
+        stopping: keys.samples.stopping(),
+        design: None,
+        specs,
+        line: ctx.line_of(span),
+        strides,
+    })
+}
+
+/// One key of a scenario table into `keys`.
+fn scenario_key(
+    ctx: &Ctx,
+    label: &str,
+    keys: &mut ScenarioKeys,
+    k: &Spanned<std::borrow::Cow<'_, str>>,
+    v: &Spanned<DeValue>,
+) -> Result<(), InputError> {
+    let key = k.get_ref().as_ref();
+    let kspan = k.span();
+    let full = format!("{label}.{key}");
+    if key == "samples" {
+        keys.samples = parse_samples(ctx, &full, &kspan, v.get_ref())?;
+        return Ok(());
+    }
+    if key == "dispersion" {
+        let DeValue::Table(d) = v.get_ref() else {
+            return Err(ctx.wrong_type(&kspan, &full, "a table", v.get_ref()));
+        };
+        for (dk, dv) in d.iter() {
+            let dkey = dk.get_ref().as_ref();
+            let dfull = format!("{full}.{dkey}");
+            let p = Param::from_name(dkey, true).ok_or_else(|| {
+                let names = Param::names(true).join(", ");
+                ctx.err(
+                    &dk.span(),
+                    &dfull,
+                    format!("unknown dispersion (expected one of: {names})"),
+                )
+            })?;
+            keys.set(p, parse_spec(ctx, &dfull, p, dv)?, dk.span());
+        }
+        return Ok(());
+    }
+    let p = Param::from_name(key, false).ok_or_else(|| {
+        let hint = if Param::from_name(key, true).is_some() {
+            " (it belongs in [scenario.dispersion])".to_string()
+        } else {
+            format!(
+                " (expected one of: {}, samples, [scenario.dispersion])",
+                Param::names(false).join(", ")
+            )
+        };
+        ctx.err(&kspan, &full, format!("unknown key{hint}"))
+    })?;
+    keys.set(p, parse_spec(ctx, &full, p, v)?, kspan);
+    Ok(())
+}
+
+/// The maneuvers a scenario flies (a scenario must say).
+fn scenario_maneuvers(
+    ctx: &Ctx,
+    label: &str,
+    span: &Range<usize>,
+    specs: &[Option<Spec>],
+) -> Result<Vec<ManeuverKind>, InputError> {
+    match &specs[Param::Maneuver.index()] {
+        None => Err(ctx.err(
+            span,
+            &format!("{label}.maneuver"),
+            format!("missing: say which maneuver ({})", MANEUVERS.join(" | ")),
+        )),
+        Some(spec) => Ok(spec_values(spec)
+            .iter()
+            .filter_map(|v| ManeuverKind::parse(v.as_text()))
+            .collect()),
+    }
+}
+
+/// The defaults of the parameters a scenario leaves unset, where they apply.
+fn fill_defaults(specs: &mut [Option<Spec>], maneuvers: &[ManeuverKind]) {
+    let defaults = [
+        (Param::Guidance, Value::Text("cw".into())),
+        (Param::Truth, Value::Text("two-body".into())),
+        (Param::Eccentricity, Value::Real(0.0)),
+        (Param::InclinationDeg, Value::Real(0.0)),
+        (Param::RaanDeg, Value::Real(0.0)),
+        (Param::ArgPeriapsisDeg, Value::Real(0.0)),
+        (Param::ArgLatitudeDeg, Value::Real(0.0)),
+        (Param::BallisticChaserM2Kg, Value::Real(0.01)),
+        (Param::BallisticTargetM2Kg, Value::Real(0.01)),
+        (Param::Revolutions, Value::Count(1)),
+        (Param::GoalKm, Value::Vector(Vec3::ZERO)),
+    ];
+    for (p, v) in defaults {
+        if specs[p.index()].is_none() && maneuvers.iter().any(|m| p.applies_to(*m)) {
+            specs[p.index()] = Some(Spec::Fixed(v));
+        }
+    }
+    for p in Param::dispersions() {
+        if specs[p.index()].is_none() {
+            specs[p.index()] = Some(Spec::Fixed(Value::Real(0.0)));
+        }
+    }
+}
+
+/// For each grid axis, how many cells one step along it spans (the last axis varies fastest).
+fn strides(specs: &[Option<Spec>]) -> Vec<u64> {
+    let mut strides = vec![0u64; Param::COUNT];
+    let mut stride = 1u64;
+    for p in Param::ALL.into_iter().rev() {
+        if let Some(Spec::Grid(v)) = &specs[p.index()] {
+            strides[p.index()] = stride;
+            stride = stride.saturating_mul(v.len() as u64);
+        }
+    }
+    strides
+}
+
+fn parse_scalar(ctx: &Ctx, key: &str, p: Param, v: &Spanned<DeValue>) -> Result<Value, InputError> {
+    let span = v.span();
+    let bad = |what: String| ctx.err(&span, key, what);
+    let want = p.describe();
+    match p.kind() {
+        Kind::Text(options) => {
+            let s = v
+                .get_ref()
+                .as_str()
+                .ok_or_else(|| ctx.wrong_type(&span, key, &want, v.get_ref()))?;
+            if p == Param::Truth && !options.contains(&s) {
+                return Err(bad(unknown_truth(s)));
+            }
+            if p == Param::Guidance && !options.contains(&s) {
+                return Err(bad(format!(
+                    "unknown guidance model `{s}` (expected cw: Clohessy–Wiltshire, ss: Schweighart–Sedwick, ya: Yamanaka–Ankersen, or exact: targeting through the truth)"
+                )));
+            }
+            if !options.contains(&s) {
+                return Err(bad(format!("unknown value `{s}` (expected {want})")));
+            }
+            Ok(Value::Text(s.to_string()))
+        }
+        Kind::Count(min) => {
+            let i = int_of(v.get_ref())
+                .ok_or_else(|| ctx.wrong_type(&span, key, &want, v.get_ref()))?;
+            if i < min as i64 {
+                return Err(bad(format!("must be at least {min} (got {i})")));
+            }
+            Ok(Value::Count(i as u64))
+        }
+        Kind::Real { strict } => {
+            let x = real(ctx, key, v)?;
+            if p == Param::AltitudeKm && x <= 0.0 {
+                return Err(bad(format!(
+                    "must be greater than zero (got {x}): it is the target's periapsis altitude, and the periapsis would be at or below the surface"
+                )));
+            }
+            if strict && x <= 0.0 {
+                return Err(bad(format!("must be greater than zero (got {x})")));
+            }
+            if !strict && x < 0.0 {
+                return Err(bad(format!("must not be negative (got {x})")));
+            }
+            Ok(Value::Real(x))
+        }
+        Kind::AnyReal => Ok(Value::Real(real(ctx, key, v)?)),
+        Kind::UnitInterval => {
+            let x = real(ctx, key, v)?;
+            if !(0.0..1.0).contains(&x) {
+                return Err(bad(format!(
+                    "must be at least 0 and below 1 (got {x}): rpod flies closed orbits"
+                )));
+            }
+            Ok(Value::Real(x))
+        }
+        Kind::Vector => Ok(Value::Vector(vector(ctx, key, v)?)),
+    }
+}
+
+/// Why `s` is not a truth model: which term is unknown.
+fn unknown_truth(s: &str) -> String {
+    let expected = format!(
+        "a gravity term ({}), optionally followed by +drag, or cw",
+        super::GRAVITY_TERMS.join(", ")
+    );
+    let mut terms = s.split('+');
+    let gravity = terms.next().unwrap_or("");
+    if !super::GRAVITY_TERMS.contains(&gravity) {
+        return format!("unknown truth term `{gravity}` in `{s}` (a truth is {expected})");
+    }
+    match terms.find(|t| *t != "drag") {
+        Some(t) => format!("unknown truth term `{t}` in `{s}` (a truth is {expected})"),
+        None => format!("`{s}` is not a truth model (a truth is {expected})"),
+    }
+}
+
+fn real(ctx: &Ctx, key: &str, v: &Spanned<DeValue>) -> Result<f64, InputError> {
+    let x = num_of(v.get_ref())
+        .ok_or_else(|| ctx.wrong_type(&v.span(), key, "a number", v.get_ref()))?;
+    if !x.is_finite() {
+        return Err(ctx.err(&v.span(), key, format!("must be a finite number (got {x})")));
+    }
+    Ok(x)
+}
+
+fn vector(ctx: &Ctx, key: &str, v: &Spanned<DeValue>) -> Result<Vec3, InputError> {
+    match v.get_ref() {
+        DeValue::Array(a) if a.len() == 3 => Ok(Vec3::new(
+            real(ctx, key, &a[0])?,
+            real(ctx, key, &a[1])?,
+            real(ctx, key, &a[2])?,
+        )),
+        DeValue::Array(a) => Err(ctx.err(
+            &v.span(),
+            key,
+            format!("a vector needs 3 components [x, y, z], not {}", a.len()),
+        )),
+        other => Err(ctx.wrong_type(&v.span(), key, "a vector [x, y, z] of numbers", other)),
+    }
+}
+
+fn parse_spec(ctx: &Ctx, key: &str, p: Param, v: &Spanned<DeValue>) -> Result<Spec, InputError> {
+    match v.get_ref() {
+        DeValue::Table(_) if p == Param::DvBudgetMps => Err(ctx.err(
+            &v.span(),
+            key,
+            "a budget is fixed or a grid axis, not drawn: it is what each cell's runs are held against",
+        )),
+        DeValue::Table(t) => Ok(Spec::Drawn(parse_draw(ctx, key, p, t, &v.span())?)),
+        DeValue::Array(a) => {
+            let is_grid = match p.kind() {
+                Kind::Vector => a.iter().all(|x| x.get_ref().is_array()) || a.is_empty(),
+                _ => true,
+            };
+            if !is_grid {
+                return Ok(Spec::Fixed(parse_scalar(ctx, key, p, v)?));
+            }
+            if a.is_empty() {
+                return Err(ctx.err(
+                    &v.span(),
+                    key,
+                    "an empty list is an empty grid: give at least one value",
+                ));
+            }
+            let values = a
+                .iter()
+                .map(|x| parse_scalar(ctx, key, p, x))
+                .collect::<Result<Vec<_>, _>>()?;
+            Ok(Spec::Grid(values))
+        }
+        _ => Ok(Spec::Fixed(parse_scalar(ctx, key, p, v)?)),
+    }
+}
+
+/// A drawn value's table as it is read: its key in the manifest and its entries.
+struct DrawTable<'a, 't> {
+    ctx: &'a Ctx<'a>,
+    key: &'a str,
+    t: &'a DeTable<'t>,
+    span: &'a Range<usize>,
+}
+
+impl DrawTable<'_, '_> {
+    fn get(&self, name: &str) -> Option<&Spanned<DeValue<'_>>> {
+        self.t
+            .iter()
+            .find(|(k, _)| k.get_ref().as_ref() == name)
+            .map(|(_, v)| v)
+    }
+
+    /// The error at entry `name` (at the table where it is absent).
+    fn err_at(&self, name: &str, msg: impl Into<String>) -> InputError {
+        let span = self
+            .get(name)
+            .map(|v| v.span())
+            .unwrap_or(self.span.clone());
+        self.ctx.err(&span, &format!("{}.{name}", self.key), msg)
+    }
+
+    fn err(&self, msg: impl Into<String>) -> InputError {
+        self.ctx.err(self.span, self.key, msg)
+    }
+}
+
+fn parse_draw(
+    ctx: &Ctx,
+    key: &str,
+    p: Param,
+    t: &DeTable,
+    span: &Range<usize>,
+) -> Result<Draw, InputError> {
+    let d = DrawTable { ctx, key, t, span };
+    if let Some(choice) = d.get("choice") {
+        return parse_choice(&d, p, choice);
+    }
+    let dist = d.get("dist").ok_or_else(|| {
+        d.err("a drawn value needs `dist = \"normal\" | \"uniform\" | \"loguniform\"` or `choice = [...]`")
+    })?;
+    let dname = dist.get_ref().as_str().ok_or_else(|| {
+        d.err_at(
+            "dist",
+            format!("must be a string, not {}", type_name(dist.get_ref())),
+        )
+    })?;
+    let fields: &[&str] = match dname {
+        "normal" => &["mean", "std"],
+        "uniform" | "loguniform" => &["low", "high"],
+        other => {
+            return Err(d.err_at(
+                "dist",
+                format!("unknown distribution `{other}` (expected normal, uniform or loguniform)"),
+            ));
+        }
+    };
+    for (k, _) in t.iter() {
+        let kn = k.get_ref().as_ref();
+        if kn != "dist" && !fields.contains(&kn) {
+            return Err(d.err_at(
+                kn,
+                format!(
+                    "unknown key for a {dname} distribution (it takes {})",
+                    fields.join(" and ")
+                ),
+            ));
+        }
+    }
+    let dim = if p.kind() == Kind::Vector { 3 } else { 1 };
+    let comp = |name: &str| -> Result<Vec<f64>, InputError> {
+        let v = d.get(name).ok_or_else(|| {
+            d.err_at(
+                name,
+                format!(
+                    "missing: a {dname} distribution needs {}",
+                    fields.join(" and ")
+                ),
+            )
+        })?;
+        let k = format!("{key}.{name}");
+        match (dim, v.get_ref()) {
+            (3, DeValue::Array(_)) => Ok(vector(ctx, &k, v)?.to_array().to_vec()),
+            (3, _) => Ok(vec![real(ctx, &k, v)?; 3]),
+            _ => Ok(vec![real(ctx, &k, v)?]),
+        }
+    };
+    let (a, b) = (comp(fields[0])?, comp(fields[1])?);
+    check_drawn_kind(&d, p.kind(), dname, &a, &b)?;
+    finish_draw(&d, dname, a, b)
+}
+
+/// `choice = [...]`, alone in its table.
+fn parse_choice(d: &DrawTable, p: Param, choice: &Spanned<DeValue>) -> Result<Draw, InputError> {
+    if let Some((k, _)) = d.t.iter().find(|(k, _)| k.get_ref().as_ref() != "choice") {
+        return Err(d.err_at(k.get_ref().as_ref(), "a choice table takes only `choice`"));
+    }
+    let list = match choice.get_ref() {
+        DeValue::Array(a) if !a.is_empty() => a,
+        _ => return Err(d.err_at("choice", "must be a non-empty list of values")),
+    };
+    let key = format!("{}.choice", d.key);
+    let values = list
+        .iter()
+        .map(|x| parse_scalar(d.ctx, &key, p, x))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Draw::Choice(values))
+}
+
+/// Text is drawn only by choice; a whole number only uniformly between whole bounds.
+fn check_drawn_kind(
+    d: &DrawTable,
+    kind: Kind,
+    dname: &str,
+    low: &[f64],
+    high: &[f64],
+) -> Result<(), InputError> {
+    match kind {
+        Kind::Text(_) => Err(d.err("a text value can only be drawn with `choice = [...]`")),
+        Kind::Count(min) => {
+            if dname != "uniform" {
+                return Err(d.err(format!(
+                    "a whole number is drawn with `choice = [...]` or a uniform distribution over whole numbers, not {dname}"
+                )));
+            }
+            let (lo, hi) = (low[0], high[0]);
+            if lo.fract() != 0.0 || hi.fract() != 0.0 {
+                return Err(d.err("uniform bounds of a whole number must be whole numbers"));
+            }
+            if lo < min as f64 {
+                return Err(d.err_at("low", format!("must be at least {min} (got {lo})")));
+            }
+            Ok(())
+        }
+        _ => Ok(()),
+    }
+}
+
+/// The distribution, its bounds or spread checked.
+fn finish_draw(d: &DrawTable, dname: &str, a: Vec<f64>, b: Vec<f64>) -> Result<Draw, InputError> {
+    if dname == "normal" {
+        if b.iter().any(|s| *s < 0.0) {
+            return Err(d.err_at("std", "a standard deviation must not be negative"));
+        }
+        return Ok(Draw::Normal { mean: a, std: b });
+    }
+    for (lo, hi) in a.iter().zip(&b) {
+        if lo > hi {
+            return Err(d.err_at("high", format!("must not be below low ({hi} < {lo})")));
+        }
+        if dname == "loguniform" && *lo <= 0.0 {
+            return Err(d.err_at(
+                "low",
+                format!("a loguniform distribution needs low > 0 (got {lo})"),
+            ));
+        }
+    }
+    Ok(if dname == "uniform" {
+        Draw::Uniform { low: a, high: b }
+    } else {
+        Draw::LogUniform { low: a, high: b }
+    })
+}

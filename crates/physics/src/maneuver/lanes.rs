@@ -1,0 +1,180 @@
+//! Several dispersed runs flown side by side in two-body truth: [`fly`](super::fly) with the
+//! chasers' Kepler solves computed together ([`kepler::coast_lanes`]) and every later stage of a
+//! burn done for all runs before the next, one lane a run. Each lane gives the same bits as its
+//! run flown alone; a lane that fails stops, the others go on.
+
+use super::truth::LegClock;
+use super::{Aim, CwGuidance, Failure, Flight, Perturb, Plan};
+use crate::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
+use crate::frames::{CircularFrame, CircularTarget};
+use crate::kepler::{self, AngleHint, LANES, StateLanes};
+use crate::{HillState, Vec3};
+
+/// One run of a side-by-side flight: its plan, the mean motion its guidance uses, its target, and
+/// its errors.
+pub struct Lane<'a, P: Perturb> {
+    /// The lane's plan.
+    pub plan: &'a Plan,
+    /// The target's mean motion.
+    pub n_rad_s: f64,
+    /// The lane's target orbit.
+    pub target: CircularTarget,
+    /// The lane's own errors.
+    pub perturb: &'a mut P,
+}
+
+/// Flies up to [`LANES`] plans of one burn count, as [`super::fly`] flies each over
+/// [`super::TwoBody`]; gives each lane's outcome, in order (`None` past `lanes.len()`).
+#[inline(always)]
+pub fn fly_two_body<P: Perturb>(
+    lanes: &mut [Lane<'_, P>],
+) -> [Option<Result<Flight, Failure>>; LANES] {
+    let k = lanes.len();
+    assert!((1..=LANES).contains(&k), "1 to {LANES} lanes");
+    let burns = lanes[0].plan.burn_count();
+    assert!(lanes.iter().all(|l| l.plan.burn_count() == burns));
+    let mut out: [Option<Result<Flight, Failure>>; LANES] = [None; LANES];
+    let mut live = [false; LANES];
+    let mut transfers: [CwGuidance; LANES] =
+        std::array::from_fn(|l| CwGuidance::new(lanes[l.min(k - 1)].n_rad_s));
+    let mut schedules: [_; LANES] = std::array::from_fn(|l| lanes[l.min(k - 1)].plan.schedule());
+    let mut frames: [CircularFrame; LANES] =
+        std::array::from_fn(|l| lanes[l.min(k - 1)].target.circular_frame(0.0, 1.0));
+    let mut clocks = [LegClock::default(); LANES];
+    let mut flights = [Flight::default(); LANES];
+    let mut last_dv_norm2 = [0.0; LANES];
+    let mut states = StateLanes::default();
+    for l in 0..k {
+        let lane = &mut lanes[l];
+        let (p0, departure) = lane.plan.start();
+        let v0 = departure.map_or(Ok(Vec3::ZERO), |aim| {
+            aim_velocity(aim, &mut transfers[l], p0, 0)
+        });
+        let v0 = match v0 {
+            Ok(v) => v,
+            Err(f) => {
+                out[l] = Some(Err(f));
+                continue;
+            }
+        };
+        let e = lane.perturb.initial_error();
+        let initial = HillState::new(p0 + e.rho_km, v0 + e.rhodot_kmps);
+        states.set(l, &frames[l].to_inertial(&initial));
+        flights[l].burns = burns as u32;
+        live[l] = true;
+    }
+    for j in 0..burns {
+        if !live.iter().any(|l| *l) {
+            break;
+        }
+        let mut aims = [Aim::Stop; LANES];
+        let mut coasting = [false; LANES];
+        let mut t_next = [0.0; LANES];
+        let mut dt = [0.0; LANES];
+        let mut hints = [AngleHint::ZERO; LANES];
+        for l in (0..k).filter(|l| live[*l]) {
+            let (t_s, aim) = schedules[l].next().expect("one entry a burn");
+            aims[l] = aim;
+            if t_s > clocks[l].t_s {
+                (dt[l], hints[l]) = clocks[l].step_to(t_s, lanes[l].target.mean_motion_rad_s);
+                coasting[l] = true;
+                t_next[l] = t_s;
+            }
+        }
+        if coasting.iter().any(|c| *c) {
+            let ends = kepler::coast_lanes(
+                MU_EARTH_KM3_S2,
+                &mut states,
+                &dt,
+                &hints,
+                R_EARTH_KM,
+                coasting,
+            );
+            for l in (0..k).filter(|l| coasting[*l]) {
+                match ends[l] {
+                    Ok(()) => {
+                        clocks[l].t_s = t_next[l];
+                        frames[l] = frames[l].advanced(hints[l].sin, hints[l].cos);
+                    }
+                    Err(e) => {
+                        out[l] = Some(Err(Failure::of_coast(e, j)));
+                        live[l] = false;
+                    }
+                }
+            }
+        }
+        // Each stage for every lane before the next, so that the lanes' chains overlap: the true
+        // relative state and what navigation makes of it, the velocity guidance wants, the burn
+        // as executed, and the burn applied.
+        let mut seen = [HillState::default(); LANES];
+        for l in (0..k).filter(|l| live[*l]) {
+            let state = frames[l].to_hill(&states.get(l));
+            if j + 1 == burns {
+                flights[l].miss_km = (state.rho_km - lanes[l].plan.final_point_km()).norm();
+            }
+            seen[l] = lanes[l].perturb.navigate(state);
+        }
+        let mut wanted = [Vec3::ZERO; LANES];
+        for l in 0..k {
+            if !live[l] {
+                continue;
+            }
+            match aim_velocity(aims[l], &mut transfers[l], seen[l].rho_km, j) {
+                Ok(w) => wanted[l] = w,
+                Err(f) => {
+                    out[l] = Some(Err(f));
+                    live[l] = false;
+                }
+            }
+        }
+        let mut dv = [Vec3::ZERO; LANES];
+        for l in (0..k).filter(|l| live[*l]) {
+            dv[l] = lanes[l].perturb.execute(wanted[l] - seen[l].rhodot_kmps);
+        }
+        for l in 0..k {
+            if !live[l] {
+                continue;
+            }
+            if !dv[l].is_finite() {
+                out[l] = Some(Err(Failure::NonFinite { burn: j }));
+                live[l] = false;
+                continue;
+            }
+            states.add_velocity(l, frames[l].vector_to_inertial(dv[l]));
+            // The last burn's magnitude, not this one's, as `Dispersed` tallies its errors: its
+            // square root does not wait at the end of this burn's chain.
+            tally(&mut flights[l], last_dv_norm2[l]);
+            last_dv_norm2[l] = dv[l].norm2();
+        }
+    }
+    for l in (0..k).filter(|l| live[*l]) {
+        tally(&mut flights[l], last_dv_norm2[l]);
+        out[l] = Some(Ok(flights[l]));
+    }
+    out
+}
+
+/// The velocity a burn wants in CW dynamics to go from `from_km` to its aim (zero for a stop).
+#[inline(always)]
+fn aim_velocity(
+    aim: Aim,
+    transfers: &mut CwGuidance,
+    from_km: Vec3,
+    burn: usize,
+) -> Result<Vec3, Failure> {
+    match aim {
+        Aim::Reach { rho_km, dt_s } => transfers
+            .transfer(dt_s)
+            .and_then(|t| t.departure_velocity(from_km, rho_km))
+            .map_err(|error| Failure::Guidance { burn, error }),
+        Aim::Stop => Ok(Vec3::ZERO),
+    }
+}
+
+/// Adds a burn of magnitude squared `dv_norm2` to a flight's totals (a zero one changes nothing).
+#[inline(always)]
+fn tally(flight: &mut Flight, dv_norm2: f64) {
+    let m = dv_norm2.sqrt();
+    flight.dv_total_kmps += m;
+    flight.dv_max_kmps = flight.dv_max_kmps.max(m);
+}

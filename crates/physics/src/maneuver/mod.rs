@@ -1,0 +1,155 @@
+//! Maneuvers: what one run flies ([`plan`]), the worlds it is flown in ([`truth`]), the errors it meets
+//! ([`dispersion`]), how each burn is aimed ([`guidance`]), and [`fly_with`], which flies a plan burn
+//! by burn ([`fly`]: with CW guidance).
+
+pub mod dispersion;
+pub mod guidance;
+pub mod lanes;
+pub mod plan;
+pub mod truth;
+
+pub use dispersion::{BurnLog, Dispersed, Log, Nominal, Perturb, Sigmas};
+pub use guidance::{CwGuidance, ExactGuidance, Guidance, LinearGuidance};
+pub use plan::{Aim, ManeuverKind, Plan};
+pub use truth::{Failure, Kepler, Linear, Perturbed, Truth, TwoBody};
+
+use crate::cw::CwTransfer;
+use crate::{HillState, Vec3};
+
+/// What a flight cost and how well it arrived.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Flight {
+    /// Burns made.
+    pub burns: u32,
+    /// Sum of the executed burns' magnitudes (km/s).
+    pub dv_total_kmps: f64,
+    /// The largest executed burn (km/s).
+    pub dv_max_kmps: f64,
+    /// True position error at the final waypoint, before the burn there (km).
+    pub miss_km: f64,
+}
+
+/// Flies `plan` about a target of mean motion `n_rad_s` with CW guidance: the chaser starts at the
+/// plan's first point (plus the initial error), coasts each leg in `truth`, and at each burn CW
+/// guidance computes, from the (navigated) relative state, the velocity that reaches the burn's aim;
+/// the burn as executed is applied to the truth.
+#[inline(always)]
+pub fn fly<T: Truth, P: Perturb>(
+    plan: &Plan,
+    n_rad_s: f64,
+    truth: &mut T,
+    perturb: &mut P,
+) -> Result<Flight, Failure> {
+    fly_with(plan, &mut CwGuidance::new(n_rad_s), truth, perturb)
+}
+
+/// [`fly`] with any guidance model. The start's velocity is the model's for the first leg (aimed
+/// from the truth at t = 0 where the model reads it).
+#[inline(always)]
+pub fn fly_with<T: Truth, G: Guidance, P: Perturb>(
+    plan: &Plan,
+    guidance: &mut G,
+    truth: &mut T,
+    perturb: &mut P,
+) -> Result<Flight, Failure> {
+    let (p0, departure) = plan.start();
+    let v0 = match departure {
+        Some(Aim::Reach { rho_km, dt_s }) => {
+            if G::READS_TRUTH {
+                truth.reset(HillState::new(p0, Vec3::ZERO));
+            }
+            guidance.velocity(truth, 0.0, p0, rho_km, dt_s, 0)?
+        }
+        _ => Vec3::ZERO,
+    };
+    let e = perturb.initial_error();
+    truth.reset(HillState::new(p0 + e.rho_km, v0 + e.rhodot_kmps));
+
+    let burns = plan.burn_count();
+    let mut flight = Flight {
+        burns: burns as u32,
+        ..Flight::default()
+    };
+    let mut t_now = 0.0;
+    for (j, (t_s, aim)) in plan.schedule().enumerate() {
+        if t_s > t_now {
+            truth.coast_to(t_s, j)?;
+            t_now = t_s;
+        }
+        let state = truth.hill();
+        if j + 1 == burns {
+            flight.miss_km = (state.rho_km - plan.final_point_km()).norm();
+        }
+        let seen = perturb.navigate(state);
+        let wanted = match aim {
+            Aim::Reach { rho_km, dt_s } => {
+                guidance.velocity(truth, t_s, seen.rho_km, rho_km, dt_s, j + 1)?
+            }
+            Aim::Stop => Vec3::ZERO,
+        };
+        let dv = perturb.execute(wanted - seen.rhodot_kmps);
+        if !dv.is_finite() {
+            return Err(Failure::NonFinite { burn: j });
+        }
+        truth.apply_dv(dv);
+        let m = dv.norm();
+        flight.dv_total_kmps += m;
+        flight.dv_max_kmps = flight.dv_max_kmps.max(m);
+    }
+    Ok(flight)
+}
+
+/// The Δv (km/s) an intercept costs flown in CW dynamics with CW guidance and no errors, in closed
+/// form: what [`fly`] gives over [`Linear`] with [`Nominal`], to rounding, without the flight.
+///
+/// - `intercept-line`: one transfer of one leg's length; each waypoint's burn is the next leg's
+///   departure velocity less the last leg's arrival velocity, the last one stops.
+/// - `intercept-cw`: in CW dynamics the first burn's transfer arrives on time, so every later
+///   re-targeting finds the velocity it wants (a burn of zero, to rounding) and the cost is the
+///   departure and the stop. The flight also checks every remaining time's transfer, which this
+///   cannot without its trigonometry; so `None` unless every remaining time lies in (0.01, π − 0.01)
+///   rad of phase, where no transfer is near singular (in-plane only at whole revolutions; cross-track
+///   at half ones): then fly it.
+///
+/// `None` for circles too (their ideal is CW's scale invariance, see the sweep).
+pub fn intercept_ideal_kmps(plan: &Plan, n_rad_s: f64) -> Option<Result<f64, Failure>> {
+    let Plan::Intercept {
+        kind,
+        start_km,
+        goal_km,
+        span_s,
+        impulses,
+    } = *plan
+    else {
+        return None;
+    };
+    let guidance = |burn: usize| move |error| Failure::Guidance { burn, error };
+    match kind {
+        ManeuverKind::InterceptCw => {
+            let phase = (n_rad_s * plan.leg_s(), n_rad_s * span_s);
+            if !(phase.0 >= 0.01 && phase.1 <= std::f64::consts::PI - 0.01) {
+                return None;
+            }
+            Some((|| {
+                let t = CwTransfer::new(n_rad_s, span_s).map_err(guidance(0))?;
+                let v0 = t
+                    .departure_velocity(start_km, goal_km)
+                    .map_err(guidance(0))?;
+                Ok(v0.norm() + t.arrival_velocity(start_km, v0).norm())
+            })())
+        }
+        _ => Some((|| {
+            let t = CwTransfer::new(n_rad_s, plan.leg_s()).map_err(guidance(0))?;
+            let mut total = 0.0;
+            let (mut arriving, mut rho) = (Vec3::ZERO, plan.waypoint_km(0));
+            for k in 0..impulses as usize {
+                let next = plan.waypoint_km(k + 1);
+                let leaving = t.departure_velocity(rho, next).map_err(guidance(k))?;
+                total += (leaving - arriving).norm();
+                arriving = t.arrival_velocity(rho, leaving);
+                rho = next;
+            }
+            Ok(total + arriving.norm())
+        })()),
+    }
+}

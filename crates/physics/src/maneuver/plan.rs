@@ -1,0 +1,325 @@
+//! What one run flies: the waypoints and burn schedule of the four maneuvers of the interface.
+
+use crate::Vec3;
+use std::f64::consts::TAU;
+
+/// What a run flies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ManeuverKind {
+    /// Natural motion circumnavigation rho(t) = b (cos nt, -2 sin nt, 0).
+    Nmc,
+    /// Forced circle rho(t) = b (cos nt, -sin nt, 0).
+    ForcedCircle,
+    /// CW transfer to the goal, re-targeted at every burn with the time that remains.
+    InterceptCw,
+    /// Forced straight line from start to goal through N equally spaced points.
+    InterceptLine,
+}
+
+impl ManeuverKind {
+    /// Every maneuver.
+    pub const ALL: [ManeuverKind; 4] = [
+        ManeuverKind::Nmc,
+        ManeuverKind::ForcedCircle,
+        ManeuverKind::InterceptCw,
+        ManeuverKind::InterceptLine,
+    ];
+
+    /// The manifest's name of the maneuver.
+    pub fn name(self) -> &'static str {
+        match self {
+            ManeuverKind::Nmc => "nmc",
+            ManeuverKind::ForcedCircle => "forced-circle",
+            ManeuverKind::InterceptCw => "intercept-cw",
+            ManeuverKind::InterceptLine => "intercept-line",
+        }
+    }
+
+    /// The maneuver of that name.
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == s)
+    }
+
+    /// Whether it circles the target (NMC or forced circle) rather than intercepting a point.
+    pub fn is_circumnavigation(self) -> bool {
+        matches!(self, ManeuverKind::Nmc | ManeuverKind::ForcedCircle)
+    }
+
+    /// The fewest burns a revolution (circles) or burns (intercepts) the maneuver is defined for.
+    /// Circles need legs shorter than half a revolution: CW targeting is singular cross-track at T/2.
+    pub fn min_impulses(self) -> u32 {
+        if self.is_circumnavigation() { 3 } else { 1 }
+    }
+}
+
+/// Where a burn sends the chaser.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Aim {
+    /// Reach `rho_km` after `dt_s` (CW targeting).
+    Reach {
+        /// The point aimed at, Hill axes.
+        rho_km: Vec3,
+        /// The time to reach it.
+        dt_s: f64,
+    },
+    /// Null the relative velocity.
+    Stop,
+}
+
+/// A maneuver with its numbers: enough to give every burn's time and aim without allocating.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Plan {
+    /// An NMC or forced circle: N waypoints a revolution over R revolutions.
+    Circle {
+        /// NMC or forced circle.
+        kind: ManeuverKind,
+        /// The radial semi-axis b.
+        size_km: f64,
+        /// The target's mean motion.
+        n_rad_s: f64,
+        /// Waypoints (burns) a revolution.
+        impulses: u32,
+        /// Revolutions flown.
+        revolutions: u32,
+    },
+    /// A CW or straight-line intercept of `goal_km` from `start_km` over `span_s`.
+    Intercept {
+        /// CW transfer or forced line.
+        kind: ManeuverKind,
+        /// The start, at rest in the Hill frame.
+        start_km: Vec3,
+        /// The goal.
+        goal_km: Vec3,
+        /// The time to reach it.
+        span_s: f64,
+        /// Re-targeting burns (one braking burn follows).
+        impulses: u32,
+    },
+}
+
+impl Plan {
+    /// The maneuver planned.
+    pub fn kind(&self) -> ManeuverKind {
+        match *self {
+            Plan::Circle { kind, .. } | Plan::Intercept { kind, .. } => kind,
+        }
+    }
+
+    /// Length of one leg (s).
+    pub fn leg_s(&self) -> f64 {
+        match *self {
+            Plan::Circle {
+                n_rad_s, impulses, ..
+            } => TAU / n_rad_s / impulses as f64,
+            Plan::Intercept {
+                span_s, impulses, ..
+            } => span_s / impulses as f64,
+        }
+    }
+
+    /// Burns the plan makes: N·R for circles, N + 1 for intercepts.
+    pub fn burn_count(&self) -> usize {
+        match *self {
+            Plan::Circle {
+                impulses,
+                revolutions,
+                ..
+            } => (impulses * revolutions) as usize,
+            Plan::Intercept { impulses, .. } => impulses as usize + 1,
+        }
+    }
+
+    /// Waypoint k of a circumnavigation (at t_k = k T / N).
+    pub fn waypoint_km(&self, k: usize) -> Vec3 {
+        match *self {
+            Plan::Circle {
+                kind,
+                size_km,
+                impulses,
+                ..
+            } => {
+                // The angle of waypoint k modulo a revolution: the last one is exactly the first.
+                let k = k % impulses as usize;
+                let (s, c) = match k {
+                    0 => (0.0, 1.0), // libm's sincos(0), without the call
+                    1 => circle_steps(impulses)[0],
+                    _ => libm::sincos(TAU * k as f64 / impulses as f64),
+                };
+                let along = if kind == ManeuverKind::Nmc {
+                    -2.0
+                } else {
+                    -1.0
+                };
+                Vec3::new(size_km * c, along * size_km * s, 0.0)
+            }
+            Plan::Intercept {
+                start_km,
+                goal_km,
+                impulses,
+                ..
+            } => start_km + (goal_km - start_km) * (k as f64 / impulses as f64),
+        }
+    }
+
+    /// The starting position, and where the initial velocity aims (`None`: at rest in the Hill frame).
+    pub fn start(&self) -> (Vec3, Option<Aim>) {
+        match *self {
+            Plan::Circle { .. } => (
+                self.waypoint_km(0),
+                Some(Aim::Reach {
+                    rho_km: self.waypoint_km(1),
+                    dt_s: self.leg_s(),
+                }),
+            ),
+            Plan::Intercept { start_km, .. } => (start_km, None),
+        }
+    }
+
+    /// Burn j (0-based): its time and aim.
+    pub fn burn(&self, j: usize) -> (f64, Aim) {
+        self.burn_with_leg(j, self.leg_s())
+    }
+
+    /// [`Plan::burn`] given the plan's [`Plan::leg_s`].
+    #[inline(always)]
+    fn burn_with_leg(&self, j: usize, leg: f64) -> (f64, Aim) {
+        match *self {
+            Plan::Circle { .. } => {
+                let k = j + 1;
+                (
+                    k as f64 * leg,
+                    Aim::Reach {
+                        rho_km: self.waypoint_km(k + 1),
+                        dt_s: leg,
+                    },
+                )
+            }
+            Plan::Intercept {
+                kind,
+                goal_km,
+                impulses,
+                ..
+            } => {
+                let n = impulses as usize;
+                let t = j as f64 * leg;
+                if j == n {
+                    (t, Aim::Stop)
+                } else if kind == ManeuverKind::InterceptCw {
+                    (
+                        t,
+                        Aim::Reach {
+                            rho_km: goal_km,
+                            dt_s: (n - j) as f64 * leg,
+                        },
+                    )
+                } else {
+                    (
+                        t,
+                        Aim::Reach {
+                            rho_km: self.waypoint_km(j + 1),
+                            dt_s: leg,
+                        },
+                    )
+                }
+            }
+        }
+    }
+
+    /// Where the chaser should be at the last burn, before it: the miss is measured against it.
+    pub fn final_point_km(&self) -> Vec3 {
+        match *self {
+            Plan::Circle {
+                impulses,
+                revolutions,
+                ..
+            } => self.waypoint_km((impulses * revolutions) as usize),
+            Plan::Intercept { goal_km, .. } => goal_km,
+        }
+    }
+}
+
+/// An impulse count and its [`circle_steps`].
+type Steps = Option<(u32, [(f64, f64); 2])>;
+
+thread_local! {
+    /// The last impulse count's [`circle_steps`]: a sweep's runs come cell by cell.
+    static STEPS: std::cell::Cell<Steps> = const { std::cell::Cell::new(None) };
+}
+
+/// sin and cos of 2π/N and 2·2π/N, the angles of a circle's first two waypoints (libm's, computed
+/// once for each impulse count in a row).
+#[inline(always)]
+fn circle_steps(impulses: u32) -> [(f64, f64); 2] {
+    if let Some((n, v)) = STEPS.get() {
+        if n == impulses {
+            return v;
+        }
+    }
+    let d = TAU / impulses as f64;
+    let v = [libm::sincos(d), libm::sincos(2.0 * d)];
+    STEPS.set(Some((impulses, v)));
+    v
+}
+
+/// The burns of a plan in order, as [`Plan::burn`] gives them, but stepping a circle's waypoint angle
+/// by angle addition instead of a libm call a burn.
+pub struct Schedule<'a> {
+    plan: &'a Plan,
+    j: usize,
+    burns: usize,
+    /// The plan's [`Plan::leg_s`], computed once (two divisions a burn were a stall).
+    leg: f64,
+    /// sin and cos of one leg's angle 2 pi / N, and of the next aim's angle.
+    step: (f64, f64),
+    aim: (f64, f64),
+}
+
+impl Plan {
+    /// The plan's burns in order, with their times and aims.
+    pub fn schedule(&self) -> Schedule<'_> {
+        let (step, aim) = match *self {
+            Plan::Circle { impulses, .. } => {
+                let [step, aim] = circle_steps(impulses);
+                (step, aim)
+            }
+            Plan::Intercept { .. } => ((0.0, 1.0), (0.0, 1.0)),
+        };
+        Schedule {
+            plan: self,
+            j: 0,
+            burns: self.burn_count(),
+            leg: self.leg_s(),
+            step,
+            aim,
+        }
+    }
+}
+
+impl Iterator for Schedule<'_> {
+    type Item = (f64, Aim);
+
+    #[inline(always)]
+    fn next(&mut self) -> Option<(f64, Aim)> {
+        if self.j >= self.burns {
+            return None;
+        }
+        let j = self.j;
+        self.j += 1;
+        match *self.plan {
+            Plan::Circle { kind, size_km, .. } => {
+                let leg = self.leg;
+                let (s, c) = self.aim;
+                let along = if kind == ManeuverKind::Nmc {
+                    -2.0
+                } else {
+                    -1.0
+                };
+                let rho_km = Vec3::new(size_km * c, along * size_km * s, 0.0);
+                let (ss, cs) = self.step;
+                self.aim = (s * cs + c * ss, c * cs - s * ss);
+                Some(((j + 1) as f64 * leg, Aim::Reach { rho_km, dt_s: leg }))
+            }
+            Plan::Intercept { .. } => Some(self.plan.burn_with_leg(j, self.leg)),
+        }
+    }
+}

@@ -1,0 +1,387 @@
+//! The two-body truths: a circular equatorial target in closed form ([`TwoBody`]) and any target
+//! orbit by Kepler's equation ([`Kepler`]), with exact guidance shot through their own propagation.
+
+use super::{Failure, Truth, guidance_failure, lambert_hill, period_of};
+use crate::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
+use crate::cw::CwTransfer;
+use crate::frames::{CircularFrame, CircularOrbit, CircularTarget};
+use crate::kepler::{self, AngleHint};
+use crate::{HillFrame, HillState, InertialState, Vec3};
+use std::cell::{Cell, RefCell};
+
+/// Kepler shooting stops once the chaser arrives this near the aim (km): 10 µm, a hundredth of
+/// [`super::EXACT_TOLERANCE_KM`].
+const SHOT_TOLERANCE_KM: f64 = 1e-8;
+
+/// What the shots over legs of one length share: the target's mean-anomaly advance over the leg (the
+/// first guess of every Kepler solve over it) and CW's transfer over it (the shot's first guess and
+/// Jacobian), so that equal legs pay their trigonometry once.
+#[derive(Clone, Copy, Debug)]
+struct Leg {
+    dt_s: f64,
+    hint: AngleHint,
+    transfer: Option<CwTransfer>,
+}
+
+impl Leg {
+    fn new(n_rad_s: f64, dt_s: f64, hint: AngleHint) -> Self {
+        Leg {
+            dt_s,
+            hint,
+            transfer: CwTransfer::with_sincos(n_rad_s, dt_s, hint.sin, hint.cos).ok(),
+        }
+    }
+
+    /// The leg `cached` holds if it is `dt_s` long (to the rounding of k T / N differences), else a
+    /// new one put there, its hint from `clock` where the clock's last leg is that long.
+    fn for_length<'a>(
+        cached: &'a mut Option<Leg>,
+        clock: &LegClock,
+        n_rad_s: f64,
+        dt_s: f64,
+    ) -> &'a Leg {
+        match cached {
+            Some(l) if same_length(l.dt_s, dt_s) => {}
+            _ => *cached = Some(Leg::new(n_rad_s, dt_s, clock.hint_for(dt_s, n_rad_s))),
+        }
+        cached.as_ref().expect("set above")
+    }
+}
+
+/// Whether a span of `dt_s` is the span `d_s`: the plan's schedule gives k T / N, whose differences
+/// vary in the last bits.
+#[inline(always)]
+fn same_length(d_s: f64, dt_s: f64) -> bool {
+    (dt_s - d_s).abs() <= 1e-12 * d_s
+}
+
+/// Below this miss of CW's first guess (km) CW's Φrv is Jacobian enough: a step gains about 1e-5 per
+/// kilometre of separation, and the guess misses by about 1e-5 km per square kilometre, so one step
+/// reaches [`SHOT_TOLERANCE_KM`]. Above it the propagation's own Jacobian saves steps.
+const CW_JACOBIAN_MISS_KM: f64 = 1e-4;
+
+/// Exact guidance through the two-body truth's own propagation: Newton's method on the departure
+/// velocity from CW's targeting. The Jacobian is CW's Φrv where the first guess misses by little
+/// (near the target the truth's differs from it by about the separation over the radius), else the
+/// Kepler propagation's own ∂r/∂v0 at the first guess (closed form), kept for the later steps, which
+/// are far shorter. `now` is the target's frame at departure, `now_axes` and `then_axes` turn an
+/// inertial vector into its Hill axes at departure and arrival; `r2_km` is the aim, inertial; `leg`
+/// the leg's CW transfer and the first guess of its Kepler solves. Gives the relative departure
+/// velocity (Hill axes), or `None` where a step does not gain a factor of ten or the transfer found
+/// is not prograde about `pole` (an aim far behind, where Lambert's prograde solution goes the long
+/// way round), and Lambert answers.
+#[allow(clippy::too_many_arguments)]
+fn kepler_shot(
+    now: &impl Fn(&HillState) -> InertialState,
+    now_axes: &impl Fn(Vec3) -> Vec3,
+    then_axes: &impl Fn(Vec3) -> Vec3,
+    rho_km: Vec3,
+    aim_km: Vec3,
+    r2_km: Vec3,
+    pole: Vec3,
+    leg: &Leg,
+) -> Option<Vec3> {
+    let cw = leg.transfer.as_ref()?;
+    let mut v_rel = cw.departure_velocity(rho_km, aim_km).ok()?;
+    let mut start = now(&HillState::new(rho_km, v_rel));
+    let (end, jacobian) =
+        kepler::propagate_with_jacobian(MU_EARTH_KM3_S2, &start, leg.dt_s, Some(leg.hint), |end| {
+            (end.r_km - r2_km).norm() > CW_JACOBIAN_MISS_KM
+        })
+        .ok()?;
+    let mut miss = end.r_km - r2_km;
+    let mut last = f64::INFINITY;
+    for _ in 0..8 {
+        let m = miss.norm();
+        if m <= SHOT_TOLERANCE_KM {
+            return (start.angular_momentum().dot(pole) > 0.0).then_some(v_rel);
+        }
+        if !(m < 0.1 * last) {
+            return None;
+        }
+        last = m;
+        v_rel -= match &jacobian {
+            // The start position is held, so the inertial velocity's change is the Hill one turned.
+            Some(j) => now_axes(j.solve(miss)?),
+            None => cw.departure_velocity(Vec3::ZERO, then_axes(miss)).ok()?,
+        };
+        start = now(&HillState::new(rho_km, v_rel));
+        let end =
+            kepler::propagate_hinted(MU_EARTH_KM3_S2, &start, leg.dt_s, Some(leg.hint)).ok()?;
+        miss = end.r_km - r2_km;
+    }
+    None
+}
+
+/// Two-body truth: a circular target (closed form) and the chaser propagated exactly by Kepler.
+#[derive(Clone, Debug)]
+pub struct TwoBody {
+    target: CircularTarget,
+    chaser: InertialState,
+    frame: CircularFrame,
+    clock: LegClock,
+    floor_km: f64,
+    /// The leg exact guidance last aimed over.
+    aimed: RefCell<Option<Leg>>,
+}
+
+/// The time a two-body flight has reached, and the target's phase advance over the last leg length:
+/// it steps the phase (by angle addition) and gives the chaser's Kepler solve its first guess, so that
+/// equal legs cost no libm call.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct LegClock {
+    pub t_s: f64,
+    step: Option<(f64, AngleHint)>,
+}
+
+impl LegClock {
+    /// The coast to `t_s` at mean motion `n_rad_s`: its length and the target's phase advance over it.
+    /// A leg within 1e-12 of the last one's length (schedules give k T / N, whose differences vary in
+    /// the last bits) is flown as exactly that length, so that it reuses the phase step, and no libm
+    /// call is made.
+    #[inline(always)]
+    pub fn step_to(&mut self, t_s: f64, n_rad_s: f64) -> (f64, AngleHint) {
+        let dt = t_s - self.t_s;
+        match self.step {
+            Some((d, h)) if same_length(d, dt) => (d, h),
+            _ => {
+                let h = AngleHint::new(n_rad_s * dt);
+                self.step = Some((dt, h));
+                (dt, h)
+            }
+        }
+    }
+
+    /// The phase advance over a leg of `dt_s`: the last leg's where it is that long.
+    fn hint_for(&self, dt_s: f64, n_rad_s: f64) -> AngleHint {
+        match self.step {
+            Some((d, h)) if same_length(d, dt_s) => h,
+            _ => AngleHint::new(n_rad_s * dt_s),
+        }
+    }
+}
+
+impl TwoBody {
+    /// Two-body truth about a target on `target`'s circle.
+    pub fn new(target: CircularTarget) -> Self {
+        TwoBody {
+            target,
+            chaser: target.state_at(0.0),
+            frame: target.circular_frame(0.0, 1.0),
+            clock: LegClock::default(),
+            floor_km: R_EARTH_KM,
+            aimed: RefCell::new(None),
+        }
+    }
+    /// The chaser's inertial state.
+    pub fn chaser(&self) -> InertialState {
+        self.chaser
+    }
+    /// The target's Hill frame now.
+    pub fn frame(&self) -> &CircularFrame {
+        &self.frame
+    }
+}
+
+impl Truth for TwoBody {
+    fn reset(&mut self, initial: HillState) {
+        self.clock.t_s = 0.0;
+        self.frame = self.target.circular_frame(0.0, 1.0);
+        self.chaser = self.frame.to_inertial(&initial);
+    }
+
+    #[inline(always)]
+    fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), Failure> {
+        let (dt, h) = self.clock.step_to(t_s, self.target.mean_motion_rad_s);
+        self.chaser = kepler::coast(MU_EARTH_KM3_S2, &self.chaser, dt, Some(h), self.floor_km)
+            .map_err(|e| Failure::of_coast(e, leg))?;
+        self.clock.t_s = t_s;
+        self.frame = self.frame.advanced(h.sin, h.cos);
+        Ok(())
+    }
+
+    #[inline(always)]
+    fn hill(&self) -> HillState {
+        self.frame.to_hill(&self.chaser)
+    }
+
+    #[inline(always)]
+    fn apply_dv(&mut self, dv_hill_kmps: Vec3) {
+        self.chaser.v_kmps += self.frame.vector_to_inertial(dv_hill_kmps);
+    }
+
+    fn exact_velocity(
+        &self,
+        rho_km: Vec3,
+        aim_km: Vec3,
+        dt_s: f64,
+        leg: usize,
+    ) -> Result<Vec3, Failure> {
+        let n = self.target.mean_motion_rad_s;
+        let mut aimed = self.aimed.borrow_mut();
+        let l = Leg::for_length(&mut aimed, &self.clock, n, dt_s);
+        let then = self.frame.advanced(l.hint.sin, l.hint.cos);
+        let r2 = then.to_inertial(&HillState::new(aim_km, Vec3::ZERO)).r_km;
+        let now = |h: &HillState| self.frame.to_inertial(h);
+        let now_axes = |v: Vec3| self.frame.vector_to_hill(v);
+        let then_axes = |v: Vec3| then.vector_to_hill(v);
+        let (pole, period) = (Vec3::new(0.0, 0.0, 1.0), self.target.period_s());
+        if let Some(v) = kepler_shot(&now, &now_axes, &then_axes, rho_km, aim_km, r2, pole, l) {
+            return Ok(v);
+        }
+        let here = self.frame.to_inertial(&HillState::new(rho_km, Vec3::ZERO));
+        lambert_hill(here, r2, dt_s, pole, period, |s| self.frame.to_hill(s))
+            .map_err(guidance_failure(leg))
+    }
+}
+
+/// The target of a [`Kepler`] flight at one time: its Hill frame (which holds its state), and its
+/// mean-anomaly advance since t = 0 (the first guess of the next solve from t = 0).
+#[derive(Clone, Copy, Debug)]
+struct TargetAt {
+    t_s: f64,
+    frame: HillFrame,
+    phase: AngleHint,
+}
+
+/// Legs after which the target's phase is computed afresh rather than by angle addition, so that
+/// its sine and cosine stay within a few ulps of its angle over any flight.
+const PHASE_REFRESH_LEGS: u32 = 32;
+
+/// Two-body truth about any target orbit: target and chaser each propagated exactly by Kepler's
+/// equation, the relative state formed from the two at every burn in the target's Hill frame.
+#[derive(Clone, Debug)]
+pub struct Kepler {
+    target0: InertialState,
+    /// The target's mean motion (rad/s) and period (s), fixed in two-body motion.
+    n_rad_s: f64,
+    period_s: f64,
+    /// The target's orbit where it is circular: its frame at any time is then a closed form.
+    circle: Option<CircularOrbit>,
+    target: TargetAt,
+    /// Legs flown since the target's phase was last computed afresh.
+    phase_legs: u32,
+    chaser: InertialState,
+    clock: LegClock,
+    floor_km: f64,
+    /// The target at the end of the leg exact guidance last aimed through, which the coast to that
+    /// time reuses, and that leg.
+    ahead: Cell<Option<TargetAt>>,
+    aimed: RefCell<Option<Leg>>,
+}
+
+impl Kepler {
+    /// Two-body truth about a target in state `target0` at t = 0.
+    pub fn new(target0: InertialState) -> Self {
+        let period_s = period_of(&target0);
+        Kepler {
+            target0,
+            n_rad_s: std::f64::consts::TAU / period_s,
+            period_s,
+            circle: CircularOrbit::of(&target0, MU_EARTH_KM3_S2),
+            target: Self::start(target0),
+            phase_legs: 0,
+            chaser: target0,
+            clock: LegClock::default(),
+            floor_km: R_EARTH_KM,
+            ahead: Cell::new(None),
+            aimed: RefCell::new(None),
+        }
+    }
+
+    fn start(target0: InertialState) -> TargetAt {
+        TargetAt {
+            t_s: 0.0,
+            frame: HillFrame::of_target(target0),
+            phase: AngleHint::ZERO,
+        }
+    }
+
+    /// The target at `t_s`, one leg (of phase advance `step`) after now: propagated from t = 0 each
+    /// time, so that its errors do not add up leg by leg.
+    fn target_at(&self, t_s: f64, step: &AngleHint, leg: usize) -> Result<TargetAt, Failure> {
+        let phase = if self.phase_legs + 1 >= PHASE_REFRESH_LEGS {
+            AngleHint::reduced(self.n_rad_s * t_s)
+        } else {
+            self.target.phase.plus(step)
+        };
+        let frame = match &self.circle {
+            Some(c) => c.frame(phase.sin, phase.cos),
+            None => HillFrame::of_target(
+                kepler::propagate_hinted(MU_EARTH_KM3_S2, &self.target0, t_s, Some(phase))
+                    .map_err(|error| Failure::Propagation { leg, error })?,
+            ),
+        };
+        Ok(TargetAt { t_s, frame, phase })
+    }
+}
+
+impl Truth for Kepler {
+    fn reset(&mut self, initial: HillState) {
+        self.clock.t_s = 0.0;
+        self.target = Self::start(self.target0);
+        self.phase_legs = 0;
+        self.ahead.set(None);
+        self.chaser = self.target.frame.to_inertial(&initial);
+    }
+
+    fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), Failure> {
+        let (dt, h) = self.clock.step_to(t_s, self.n_rad_s);
+        self.chaser = kepler::coast(MU_EARTH_KM3_S2, &self.chaser, dt, Some(h), self.floor_km)
+            .map_err(|e| Failure::of_coast(e, leg))?;
+        self.target = match self.ahead.take() {
+            // The plan's burn times and the leg lengths aimed over agree to rounding.
+            Some(a) if (a.t_s - t_s).abs() <= 1e-12 * t_s.abs() => a,
+            _ => self.target_at(t_s, &h, leg)?,
+        };
+        self.phase_legs = (self.phase_legs + 1) % PHASE_REFRESH_LEGS;
+        self.clock.t_s = t_s;
+        Ok(())
+    }
+
+    fn hill(&self) -> HillState {
+        self.target.frame.to_hill(&self.chaser)
+    }
+
+    fn apply_dv(&mut self, dv_hill_kmps: Vec3) {
+        self.chaser.v_kmps += self.target.frame.vector_to_inertial(dv_hill_kmps);
+    }
+
+    fn exact_velocity(
+        &self,
+        rho_km: Vec3,
+        aim_km: Vec3,
+        dt_s: f64,
+        leg: usize,
+    ) -> Result<Vec3, Failure> {
+        let mut aimed = self.aimed.borrow_mut();
+        let l = Leg::for_length(&mut aimed, &self.clock, self.n_rad_s, dt_s);
+        let then = self.target_at(self.clock.t_s + dt_s, &l.hint, leg)?;
+        self.ahead.set(Some(then));
+        let r2 = then
+            .frame
+            .to_inertial(&HillState::new(aim_km, Vec3::ZERO))
+            .r_km;
+        let now = self.target.frame;
+        let to_inertial = |h: &HillState| now.to_inertial(h);
+        let now_axes = |v: Vec3| now.vector_to_hill(v);
+        let then_axes = |v: Vec3| then.frame.vector_to_hill(v);
+        let pole = now.target().angular_momentum();
+        let shot = kepler_shot(
+            &to_inertial,
+            &now_axes,
+            &then_axes,
+            rho_km,
+            aim_km,
+            r2,
+            pole,
+            l,
+        );
+        if let Some(v) = shot {
+            return Ok(v);
+        }
+        let here = now.to_inertial(&HillState::new(rho_km, Vec3::ZERO));
+        lambert_hill(here, r2, dt_s, pole, self.period_s, |s| now.to_hill(s))
+            .map_err(guidance_failure(leg))
+    }
+}
