@@ -34,22 +34,20 @@ pub fn cells_frame(m: &Manifest) -> Result<DataFrame> {
         for local in 0..sp.cells {
             cell.push((sp.first_cell + local) as u32);
             scenario.push(s as u32);
-            let maneuver = sc
-                .known(Param::Maneuver, local)
-                .and_then(|v| rpod_physics::maneuver::ManeuverKind::parse(v.as_text()));
+            let maneuver = sc.known(Param::Maneuver, local).and_then(Value::maneuver);
             let applies = |p: Param| maneuver.map(|k| p.applies_to(k)).unwrap_or(true);
             let known = |p: Param| sc.known(p, local).filter(|_| applies(p));
             for (i, p) in text_p.iter().enumerate() {
-                text[i].push(known(*p).map(|v| v.as_text().to_string()));
+                text[i].push(known(*p).and_then(Value::name).map(str::to_string));
             }
             for (i, p) in real_p.iter().enumerate() {
-                reals[i].push(known(*p).map(Value::as_real));
+                reals[i].push(known(*p).and_then(Value::real));
             }
             for (i, p) in count_p.iter().enumerate() {
-                counts[i].push(known(*p).map(|v| v.as_count() as u32));
+                counts[i].push(known(*p).and_then(Value::count).map(|n| n as u32));
             }
             for (j, p) in [Param::StartKm, Param::GoalKm].iter().enumerate() {
-                let v = known(*p).map(Value::as_vector);
+                let v = known(*p).and_then(Value::vector);
                 vecs[3 * j].push(v.map(|v| v.x));
                 vecs[3 * j + 1].push(v.map(|v| v.y));
                 vecs[3 * j + 2].push(v.map(|v| v.z));

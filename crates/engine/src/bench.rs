@@ -2,7 +2,7 @@
 //! comparison script can run them from the release binary). Each reports the median over batches.
 
 use crate::manifest::Manifest;
-use crate::record::{GuidanceModel, RunIds, RunSpec, TargetOrbit, TruthModel};
+use crate::record::{GuidanceModel, RunIds, RunSpec, Shape, TargetOrbit, TruthModel};
 use crate::sweep::{run, seeds};
 use rpod_physics::consts::{MU_EARTH_KM3_S2, mean_motion_rad_s, orbit_radius_km};
 use rpod_physics::cw::CwTransfer;
@@ -72,11 +72,18 @@ fn run_spec(maneuver: ManeuverKind, dispersed: bool) -> RunSpec {
     RunSpec {
         maneuver,
         orbit: TargetOrbit::circular(2000.0),
-        size_km: circle.then_some(10.0),
-        revolutions: circle.then_some(1),
-        start_km: (!circle).then_some(Vec3::new(0.0, -10.0, 0.0)),
-        goal_km: (!circle).then_some(Vec3::ZERO),
-        span_s: (!circle).then_some(3600.0),
+        shape: if circle {
+            Shape::Circle {
+                size_km: 10.0,
+                revolutions: 1,
+            }
+        } else {
+            Shape::Intercept {
+                start_km: Vec3::new(0.0, -10.0, 0.0),
+                goal_km: Vec3::ZERO,
+                span_s: 3600.0,
+            }
+        },
         impulses: 16,
         truth: TruthModel::TwoBody,
         guidance: GuidanceModel::Cw,

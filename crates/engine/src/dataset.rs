@@ -364,10 +364,10 @@ fn orbit(r: &RunRecord) -> Option<crate::record::TargetOrbit> {
     spec(r).map(|s| s.orbit)
 }
 fn start(r: &RunRecord) -> Option<rpod_physics::Vec3> {
-    spec(r).and_then(|s| s.start_km)
+    spec(r).and_then(|s| s.shape.start_km())
 }
 fn goal(r: &RunRecord) -> Option<rpod_physics::Vec3> {
-    spec(r).and_then(|s| s.goal_km)
+    spec(r).and_then(|s| s.shape.goal_km())
 }
 fn sigmas(r: &RunRecord) -> Option<rpod_physics::maneuver::Sigmas> {
     spec(r).map(|s| s.sigmas)
@@ -412,15 +412,18 @@ const RUN_COLUMNS: [(&str, Getter); 53] = {
             "ballistic_target_m2_kg",
             F64(|r| spec(r).map(|s| s.ballistic_target_m2_kg)),
         ),
-        ("size_km", F64(|r| spec(r).and_then(|s| s.size_km))),
-        ("revolutions", U32(|r| spec(r).and_then(|s| s.revolutions))),
+        ("size_km", F64(|r| spec(r).and_then(|s| s.shape.size_km()))),
+        (
+            "revolutions",
+            U32(|r| spec(r).and_then(|s| s.shape.revolutions())),
+        ),
         ("start_x_km", F64(|r| start(r).map(|v| v.x))),
         ("start_y_km", F64(|r| start(r).map(|v| v.y))),
         ("start_z_km", F64(|r| start(r).map(|v| v.z))),
         ("goal_x_km", F64(|r| goal(r).map(|v| v.x))),
         ("goal_y_km", F64(|r| goal(r).map(|v| v.y))),
         ("goal_z_km", F64(|r| goal(r).map(|v| v.z))),
-        ("span_s", F64(|r| spec(r).and_then(|s| s.span_s))),
+        ("span_s", F64(|r| spec(r).and_then(|s| s.shape.span_s()))),
         ("impulses", U32(|r| spec(r).map(|s| s.impulses))),
         (
             "initial_position_m",

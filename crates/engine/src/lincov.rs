@@ -320,9 +320,9 @@ impl Columns {
         self.maneuver.push(spec.maneuver.name());
         self.truth.push(spec.truth.name());
         self.altitude_km.push(spec.orbit.altitude_km);
-        self.size_km.push(spec.size_km);
+        self.size_km.push(spec.shape.size_km());
         self.impulses.push(spec.impulses);
-        self.span_s.push(spec.span_s);
+        self.span_s.push(spec.shape.span_s());
         self.miss_sigma_m.push(cov.miss_sigma_m);
         self.dv_total_sigma_mps.push(cov.dv_total_sigma_mps);
         self.dv_total_nominal_mps.push(cov.dv_total_nominal_mps);

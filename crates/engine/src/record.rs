@@ -5,169 +5,9 @@
 //! the maneuvers and the manifest below it.
 
 use crate::manifest::{Role, RunLocation, Source};
-use rpod_physics::consts::{MU_EARTH_KM3_S2, mean_motion_rad_s, orbit_radius_km};
-use rpod_physics::elements::Elements;
-use rpod_physics::forces::GravityModel;
 use rpod_physics::maneuver::{self, ManeuverKind, Plan, Sigmas};
-use rpod_physics::{HillState, InertialState, Vec3};
-
-/// The world a run's plan is flown in (`truth`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum TruthModel {
-    /// Point-mass gravity on target and chaser, each propagated exactly (Kepler).
-    TwoBody,
-    /// CW dynamics themselves: the control with no model mismatch.
-    Cw,
-    /// Target and chaser integrated numerically through a force model.
-    Numerical {
-        /// The gravity field.
-        gravity: GravityModel,
-        /// Whether drag acts.
-        drag: bool,
-    },
-}
-
-impl TruthModel {
-    /// The manifest's and the dataset's name of the model.
-    pub fn name(self) -> &'static str {
-        match self {
-            TruthModel::TwoBody => "two-body",
-            TruthModel::Cw => "cw",
-            TruthModel::Numerical { gravity, drag } => match (gravity, drag) {
-                (GravityModel::PointMass, false) => "two-body",
-                (GravityModel::PointMass, true) => "two-body+drag",
-                (GravityModel::J2, false) => "j2",
-                (GravityModel::J2, true) => "j2+drag",
-                (GravityModel::Zonal, false) => "zonal",
-                (GravityModel::Zonal, true) => "zonal+drag",
-            },
-        }
-    }
-
-    /// The model of that name (`two-body` is the exact Kepler truth).
-    pub fn parse(name: &str) -> Option<TruthModel> {
-        let (gravity, drag) = match name.strip_suffix("+drag") {
-            Some(g) => (g, true),
-            None => (name, false),
-        };
-        let gravity = match gravity {
-            "cw" if !drag => return Some(TruthModel::Cw),
-            "two-body" if !drag => return Some(TruthModel::TwoBody),
-            "two-body" => GravityModel::PointMass,
-            "j2" => GravityModel::J2,
-            "zonal" => GravityModel::Zonal,
-            _ => return None,
-        };
-        Some(TruthModel::Numerical { gravity, drag })
-    }
-}
-
-/// How each burn is aimed (`guidance`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum GuidanceModel {
-    /// Clohessy–Wiltshire's state-transition matrix.
-    Cw,
-    /// Schweighart–Sedwick's J2-linearized model.
-    Ss,
-    /// Yamanaka–Ankersen's eccentric-target model.
-    Ya,
-    /// The truth itself: Lambert under two-body, shooting through the numerical truths.
-    Exact,
-}
-
-impl GuidanceModel {
-    /// Every model, in the manifest's order.
-    pub const ALL: [GuidanceModel; 4] = [
-        GuidanceModel::Cw,
-        GuidanceModel::Ss,
-        GuidanceModel::Ya,
-        GuidanceModel::Exact,
-    ];
-
-    /// The manifest's and the dataset's name of the model.
-    pub fn name(self) -> &'static str {
-        match self {
-            GuidanceModel::Cw => "cw",
-            GuidanceModel::Ss => "ss",
-            GuidanceModel::Ya => "ya",
-            GuidanceModel::Exact => "exact",
-        }
-    }
-
-    /// The model of that name.
-    pub fn parse(name: &str) -> Option<GuidanceModel> {
-        Self::ALL.into_iter().find(|g| g.name() == name)
-    }
-}
-
-/// The target's orbit at t = 0: osculating elements in the Earth-centred inertial frame whose z axis
-/// is the Earth's rotation axis.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TargetOrbit {
-    /// The altitude of periapsis (for a circle, its altitude).
-    pub altitude_km: f64,
-    /// Eccentricity, 0 ≤ e < 1.
-    pub eccentricity: f64,
-    /// Inclination.
-    pub inclination_deg: f64,
-    /// Right ascension of the ascending node.
-    pub raan_deg: f64,
-    /// Argument of periapsis.
-    pub arg_periapsis_deg: f64,
-    /// Argument of latitude u = ω + ν.
-    pub arg_latitude_deg: f64,
-}
-
-impl TargetOrbit {
-    /// The circular equatorial orbit at `altitude_km`, at phase zero.
-    pub fn circular(altitude_km: f64) -> TargetOrbit {
-        TargetOrbit {
-            altitude_km,
-            eccentricity: 0.0,
-            inclination_deg: 0.0,
-            raan_deg: 0.0,
-            arg_periapsis_deg: 0.0,
-            arg_latitude_deg: 0.0,
-        }
-    }
-
-    /// a = (R + altitude) / (1 − e).
-    pub fn semi_major_axis_km(&self) -> f64 {
-        orbit_radius_km(self.altitude_km) / (1.0 - self.eccentricity)
-    }
-
-    /// n = sqrt(μ / a³): the mean motion every plan and guidance model uses.
-    pub fn mean_motion_rad_s(&self) -> f64 {
-        mean_motion_rad_s(self.semi_major_axis_km())
-    }
-
-    /// Whether it is the circular equatorial orbit at phase zero, which two-body truth flies in
-    /// closed form.
-    pub fn is_circular_equatorial(&self) -> bool {
-        self.eccentricity == 0.0
-            && self.inclination_deg == 0.0
-            && self.raan_deg == 0.0
-            && self.arg_latitude_deg == 0.0
-    }
-
-    /// The osculating elements.
-    pub fn elements(&self) -> Elements {
-        let rad = |d: f64| d.to_radians();
-        Elements {
-            a_km: self.semi_major_axis_km(),
-            e: self.eccentricity,
-            i_rad: rad(self.inclination_deg),
-            raan_rad: rad(self.raan_deg),
-            arg_periapsis_rad: rad(self.arg_periapsis_deg),
-            true_anomaly_rad: rad(self.arg_latitude_deg - self.arg_periapsis_deg),
-        }
-    }
-
-    /// The target's inertial state at t = 0.
-    pub fn initial_state(&self) -> InertialState {
-        self.elements().state(MU_EARTH_KM3_S2)
-    }
-}
+pub use rpod_physics::models::{GuidanceModel, TargetOrbit, TruthModel};
+use rpod_physics::{HillState, Vec3};
 
 /// Everything one run flies with, resolved from its cell and its draws.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -176,16 +16,8 @@ pub struct RunSpec {
     pub maneuver: ManeuverKind,
     /// The target's orbit.
     pub orbit: TargetOrbit,
-    /// A circumnavigation's size (its radial semi-axis); `None` for intercepts.
-    pub size_km: Option<f64>,
-    /// A circumnavigation's revolutions; `None` for intercepts.
-    pub revolutions: Option<u32>,
-    /// An intercept's start in the Hill frame; `None` for circumnavigations.
-    pub start_km: Option<Vec3>,
-    /// An intercept's goal in the Hill frame; `None` for circumnavigations.
-    pub goal_km: Option<Vec3>,
-    /// An intercept's duration; `None` for circumnavigations.
-    pub span_s: Option<f64>,
+    /// The path's numbers: a circle's or an intercept's.
+    pub shape: Shape,
     /// Burns a revolution (circles) or re-targeting burns (intercepts).
     pub impulses: u32,
     /// The world the plan is flown in.
@@ -232,22 +64,87 @@ impl RunSpec {
     /// The plan the run flies (the CW waypoints and burn times).
     pub fn plan(&self) -> Plan {
         let n = self.mean_motion_rad_s();
-        if self.maneuver.is_circumnavigation() {
-            Plan::Circle {
+        match self.shape {
+            Shape::Circle {
+                size_km,
+                revolutions,
+            } => Plan::Circle {
                 kind: self.maneuver,
-                size_km: self.size_km.unwrap_or(f64::NAN),
+                size_km,
                 n_rad_s: n,
                 impulses: self.impulses,
-                revolutions: self.revolutions.unwrap_or(1),
-            }
-        } else {
-            Plan::Intercept {
+                revolutions,
+            },
+            Shape::Intercept {
+                start_km,
+                goal_km,
+                span_s,
+            } => Plan::Intercept {
                 kind: self.maneuver,
-                start_km: self.start_km.unwrap_or_default(),
-                goal_km: self.goal_km.unwrap_or_default(),
-                span_s: self.span_s.unwrap_or(f64::NAN),
+                start_km,
+                goal_km,
+                span_s,
                 impulses: self.impulses,
-            }
+            },
+        }
+    }
+}
+
+/// A run's path: a circumnavigation's size and revolutions, or an intercept's start, goal and span.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shape {
+    /// An NMC or forced circle.
+    Circle {
+        /// Its radial semi-axis.
+        size_km: f64,
+        /// Revolutions flown.
+        revolutions: u32,
+    },
+    /// A CW or straight-line intercept.
+    Intercept {
+        /// The start, at rest in the Hill frame.
+        start_km: Vec3,
+        /// The goal, Hill frame.
+        goal_km: Vec3,
+        /// The time to reach it.
+        span_s: f64,
+    },
+}
+
+impl Shape {
+    /// A circle's size.
+    pub fn size_km(&self) -> Option<f64> {
+        match *self {
+            Shape::Circle { size_km, .. } => Some(size_km),
+            Shape::Intercept { .. } => None,
+        }
+    }
+    /// A circle's revolutions.
+    pub fn revolutions(&self) -> Option<u32> {
+        match *self {
+            Shape::Circle { revolutions, .. } => Some(revolutions),
+            Shape::Intercept { .. } => None,
+        }
+    }
+    /// An intercept's start.
+    pub fn start_km(&self) -> Option<Vec3> {
+        match *self {
+            Shape::Intercept { start_km, .. } => Some(start_km),
+            Shape::Circle { .. } => None,
+        }
+    }
+    /// An intercept's goal.
+    pub fn goal_km(&self) -> Option<Vec3> {
+        match *self {
+            Shape::Intercept { goal_km, .. } => Some(goal_km),
+            Shape::Circle { .. } => None,
+        }
+    }
+    /// An intercept's span.
+    pub fn span_s(&self) -> Option<f64> {
+        match *self {
+            Shape::Intercept { span_s, .. } => Some(span_s),
+            Shape::Circle { .. } => None,
         }
     }
 }

@@ -17,6 +17,7 @@ pub mod kepler;
 pub mod lambert;
 pub mod linear;
 pub mod maneuver;
+pub mod models;
 pub mod ode;
 pub mod pair;
 pub mod vec3;

@@ -2,9 +2,10 @@
 //! enough impulses for them, and guidance that can aim every leg.
 
 use super::parse::Ctx;
-use super::{Draw, Param, Spec, spec_values};
+use super::{Draw, Param, Spec, Value, spec_values};
 use crate::error::InputError;
 use rpod_physics::maneuver::ManeuverKind;
+use rpod_physics::models::GuidanceModel;
 use std::ops::Range;
 
 /// Every parameter the scenario's maneuvers need is set.
@@ -55,7 +56,7 @@ pub(super) fn check_impulses(
         Spec::Drawn(Draw::Uniform { low, .. }) => low[0] as u64,
         s => spec_values(s)
             .iter()
-            .map(|v| v.as_count())
+            .filter_map(Value::count)
             .min()
             .unwrap_or(0),
     };
@@ -91,11 +92,11 @@ pub(super) fn check_guidance(
     };
     if !values(Param::Guidance)
         .iter()
-        .any(|v| v.as_text() == "exact")
+        .any(|v| v.guidance() == Some(GuidanceModel::Exact))
     {
         return Ok(());
     }
-    let reals = |p: Param| values(p).iter().map(|v| v.as_real()).collect::<Vec<_>>();
+    let reals = |p: Param| values(p).iter().filter_map(Value::real).collect::<Vec<_>>();
     let (Some(span), Some(low)) = (
         reals(Param::SpanS).into_iter().reduce(f64::max),
         reals(Param::AltitudeKm).into_iter().reduce(f64::min),
@@ -104,7 +105,7 @@ pub(super) fn check_guidance(
     };
     let impulses = values(Param::Impulses)
         .iter()
-        .map(|v| v.as_count())
+        .filter_map(Value::count)
         .min()
         .unwrap_or(1)
         .max(1);

@@ -99,8 +99,8 @@ fn may_be_positive(sc: &Scenario, p: Param) -> bool {
     match &sc.specs[p.index()] {
         None => false,
         Some(Spec::Drawn(_)) => true,
-        Some(Spec::Fixed(v)) => v.as_real() > 0.0,
-        Some(Spec::Grid(vs)) => vs.iter().any(|v: &Value| v.as_real() > 0.0),
+        Some(Spec::Fixed(v)) => v.real().is_some_and(|x| x > 0.0),
+        Some(Spec::Grid(vs)) => vs.iter().any(|v: &Value| v.real().is_some_and(|x| x > 0.0)),
     }
 }
 

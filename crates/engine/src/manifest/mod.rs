@@ -14,54 +14,100 @@ mod samples;
 
 pub use cells::{RunLocation, ScenarioSpan, spec_values};
 pub use design::{Design, Role, Source};
-pub use param::{GRAVITY_TERMS, GUIDANCES, Kind, MANEUVERS, Param, TRUTHS};
+pub use param::{Kind, Names, Param};
 
 use crate::error::InputError;
 use rpod_physics::Vec3;
+use rpod_physics::maneuver::ManeuverKind;
+use rpod_physics::models::{GuidanceModel, TruthModel};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// A parameter's value.
-#[derive(Clone, Debug, PartialEq)]
+/// A parameter's value, of the type its [`Kind`] says: the parser gives no other.
+#[derive(Clone, Copy, PartialEq)]
 pub enum Value {
     /// A real number.
     Real(f64),
     /// A whole number.
     Count(u64),
-    /// A name.
-    Text(String),
+    /// A maneuver (`maneuver`).
+    Maneuver(ManeuverKind),
+    /// A guidance model (`guidance`).
+    Guidance(GuidanceModel),
+    /// A truth model (`truth`).
+    Truth(TruthModel),
     /// A vector [x, y, z].
     Vector(Vec3),
 }
 
 impl Value {
-    /// The value as a real number (NaN for text and vectors).
-    pub fn as_real(&self) -> f64 {
+    /// The value as a real number (a whole number is one too).
+    pub fn real(&self) -> Option<f64> {
         match self {
-            Value::Real(x) => *x,
-            Value::Count(n) => *n as f64,
-            _ => f64::NAN,
+            Value::Real(x) => Some(*x),
+            Value::Count(n) => Some(*n as f64),
+            _ => None,
         }
     }
-    /// The value as a whole number (0 for anything else).
-    pub fn as_count(&self) -> u64 {
+    /// The value as a whole number.
+    pub fn count(&self) -> Option<u64> {
         match self {
-            Value::Count(n) => *n,
-            _ => 0,
+            Value::Count(n) => Some(*n),
+            _ => None,
         }
     }
-    /// The value as text (empty for anything else).
-    pub fn as_text(&self) -> &str {
+    /// The value as a vector.
+    pub fn vector(&self) -> Option<Vec3> {
         match self {
-            Value::Text(s) => s,
-            _ => "",
+            Value::Vector(v) => Some(*v),
+            _ => None,
         }
     }
-    /// The value as a vector (NaNs for anything else).
-    pub fn as_vector(&self) -> Vec3 {
+    /// The value as a maneuver.
+    pub fn maneuver(&self) -> Option<ManeuverKind> {
         match self {
-            Value::Vector(v) => *v,
-            _ => Vec3::new(f64::NAN, f64::NAN, f64::NAN),
+            Value::Maneuver(m) => Some(*m),
+            _ => None,
+        }
+    }
+    /// The value as a guidance model.
+    pub fn guidance(&self) -> Option<GuidanceModel> {
+        match self {
+            Value::Guidance(g) => Some(*g),
+            _ => None,
+        }
+    }
+    /// The value as a truth model.
+    pub fn truth(&self) -> Option<TruthModel> {
+        match self {
+            Value::Truth(t) => Some(*t),
+            _ => None,
+        }
+    }
+    /// The manifest's name of a named value (a maneuver, a guidance or a truth model).
+    pub fn name(&self) -> Option<&'static str> {
+        match self {
+            Value::Maneuver(m) => Some(m.name()),
+            Value::Guidance(g) => Some(g.name()),
+            Value::Truth(t) => Some(t.name()),
+            _ => None,
+        }
+    }
+}
+
+/// The manifest's canonical form, which [`Manifest::fingerprint`] hashes: a named value prints as
+/// the text it was read from (`Text("cw")`), as it did before names were typed, so that a dataset's
+/// fingerprint does not change with the engine's types.
+impl std::fmt::Debug for Value {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Value::Real(x) => f.debug_tuple("Real").field(x).finish(),
+            Value::Count(n) => f.debug_tuple("Count").field(n).finish(),
+            Value::Vector(v) => f.debug_tuple("Vector").field(v).finish(),
+            named => f
+                .debug_tuple("Text")
+                .field(&named.name().expect("a named value"))
+                .finish(),
         }
     }
 }
@@ -71,8 +117,8 @@ impl std::fmt::Display for Value {
         match self {
             Value::Real(x) => write!(f, "{x}"),
             Value::Count(n) => write!(f, "{n}"),
-            Value::Text(s) => write!(f, "{s}"),
             Value::Vector(v) => write!(f, "[{}, {}, {}]", v.x, v.y, v.z),
+            named => f.write_str(named.name().expect("a named value")),
         }
     }
 }

@@ -1,6 +1,8 @@
 //! The parameters a scenario can set: their names, the values each takes, and where each applies.
 
+use super::Value;
 use rpod_physics::maneuver::ManeuverKind;
+use rpod_physics::models::{GuidanceModel, TruthModel};
 
 /// The parameters a scenario can set, in the canonical order of grid axes (last varies fastest).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -37,8 +39,8 @@ pub enum Param {
 /// What values a parameter takes.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Kind {
-    /// One of these names.
-    Text(&'static [&'static str]),
+    /// One of a set of names.
+    Name(Names),
     /// A whole number at least this large.
     Count(u64),
     /// A real number; `strict` means > 0, else >= 0.
@@ -54,22 +56,41 @@ pub enum Kind {
     Vector,
 }
 
-/// The maneuvers (`maneuver`).
-pub const MANEUVERS: &[&str] = &["nmc", "forced-circle", "intercept-cw", "intercept-line"];
-/// The guidance models (`guidance`).
-pub const GUIDANCES: &[&str] = &["cw", "ss", "ya", "exact"];
-/// The truth models (`truth`): a gravity term, optionally with `+drag`, or CW dynamics.
-pub const TRUTHS: &[&str] = &[
-    "two-body",
-    "two-body+drag",
-    "j2",
-    "j2+drag",
-    "zonal",
-    "zonal+drag",
-    "cw",
-];
-/// The gravity terms a truth starts with.
-pub const GRAVITY_TERMS: &[&str] = &["two-body", "j2", "zonal"];
+/// The sets of names a parameter may take, each read once into its type.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Names {
+    /// The maneuvers (`maneuver`).
+    Maneuver,
+    /// The guidance models (`guidance`).
+    Guidance,
+    /// The truth models (`truth`): a gravity term, optionally with `+drag`, or CW dynamics.
+    Truth,
+}
+
+impl Names {
+    /// Every value of the set, in the manifest's order.
+    pub fn values(self) -> Vec<Value> {
+        match self {
+            Names::Maneuver => ManeuverKind::ALL.map(Value::Maneuver).to_vec(),
+            Names::Guidance => GuidanceModel::ALL.map(Value::Guidance).to_vec(),
+            Names::Truth => TruthModel::ALL.map(Value::Truth).to_vec(),
+        }
+    }
+
+    /// The names of the set, in the manifest's order.
+    pub fn names(self) -> Vec<&'static str> {
+        self.values().iter().filter_map(Value::name).collect()
+    }
+
+    /// The value of that name.
+    pub fn parse(self, name: &str) -> Option<Value> {
+        match self {
+            Names::Maneuver => ManeuverKind::parse(name).map(Value::Maneuver),
+            Names::Guidance => GuidanceModel::parse(name).map(Value::Guidance),
+            Names::Truth => TruthModel::parse(name).map(Value::Truth),
+        }
+    }
+}
 
 impl Param {
     /// How many parameters there are.
@@ -144,9 +165,9 @@ impl Param {
     /// What values the parameter takes.
     pub fn kind(self) -> Kind {
         match self {
-            Param::Maneuver => Kind::Text(MANEUVERS),
-            Param::Guidance => Kind::Text(GUIDANCES),
-            Param::Truth => Kind::Text(TRUTHS),
+            Param::Maneuver => Kind::Name(Names::Maneuver),
+            Param::Guidance => Kind::Name(Names::Guidance),
+            Param::Truth => Kind::Name(Names::Truth),
             Param::AltitudeKm | Param::SizeKm | Param::SpanS => Kind::Real { strict: true },
             Param::Revolutions => Kind::Count(1),
             Param::Impulses => Kind::Count(1),
@@ -203,7 +224,7 @@ impl Param {
     /// What values the parameter takes, in words.
     pub fn describe(self) -> String {
         match self.kind() {
-            Kind::Text(options) => format!("one of: {}", options.join(", ")),
+            Kind::Name(names) => format!("one of: {}", names.names().join(", ")),
             Kind::Count(min) => format!("a whole number of at least {min}"),
             Kind::Real { strict: true } => "a number greater than zero".into(),
             Kind::Real { strict: false } => "a number, zero or more".into(),

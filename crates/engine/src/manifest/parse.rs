@@ -3,11 +3,12 @@
 
 use super::checks::{check_guidance, check_impulses, check_required};
 use super::samples::{Samples, parse_samples};
-use super::{Compression, Draw, ENGINE_MARKER, Kind, MANEUVERS, Manifest, Param, Scenario, Spec};
+use super::{Compression, Draw, ENGINE_MARKER, Kind, Manifest, Names, Param, Scenario, Spec};
 use super::{Value, spec_values};
 use crate::error::InputError;
 use rpod_physics::Vec3;
 use rpod_physics::maneuver::ManeuverKind;
+use rpod_physics::models::{GuidanceModel, TruthModel};
 use std::ops::Range;
 use std::path::Path;
 use toml::Spanned;
@@ -404,11 +405,14 @@ fn scenario_maneuvers(
         None => Err(ctx.err(
             span,
             &format!("{label}.maneuver"),
-            format!("missing: say which maneuver ({})", MANEUVERS.join(" | ")),
+            format!(
+                "missing: say which maneuver ({})",
+                Names::Maneuver.names().join(" | ")
+            ),
         )),
         Some(spec) => Ok(spec_values(spec)
             .iter()
-            .filter_map(|v| ManeuverKind::parse(v.as_text()))
+            .filter_map(|v| v.maneuver())
             .collect()),
     }
 }
@@ -416,8 +420,8 @@ fn scenario_maneuvers(
 /// The defaults of the parameters a scenario leaves unset, where they apply.
 fn fill_defaults(specs: &mut [Option<Spec>], maneuvers: &[ManeuverKind]) {
     let defaults = [
-        (Param::Guidance, Value::Text("cw".into())),
-        (Param::Truth, Value::Text("two-body".into())),
+        (Param::Guidance, Value::Guidance(GuidanceModel::Cw)),
+        (Param::Truth, Value::Truth(TruthModel::TwoBody)),
         (Param::Eccentricity, Value::Real(0.0)),
         (Param::InclinationDeg, Value::Real(0.0)),
         (Param::RaanDeg, Value::Real(0.0)),
@@ -458,23 +462,20 @@ fn parse_scalar(ctx: &Ctx, key: &str, p: Param, v: &Spanned<DeValue>) -> Result<
     let bad = |what: String| ctx.err(&span, key, what);
     let want = p.describe();
     match p.kind() {
-        Kind::Text(options) => {
+        Kind::Name(names) => {
             let s = v
                 .get_ref()
                 .as_str()
                 .ok_or_else(|| ctx.wrong_type(&span, key, &want, v.get_ref()))?;
-            if p == Param::Truth && !options.contains(&s) {
-                return Err(bad(unknown_truth(s)));
-            }
-            if p == Param::Guidance && !options.contains(&s) {
-                return Err(bad(format!(
-                    "unknown guidance model `{s}` (expected cw: Clohessy–Wiltshire, ss: Schweighart–Sedwick, ya: Yamanaka–Ankersen, or exact: targeting through the truth)"
-                )));
-            }
-            if !options.contains(&s) {
-                return Err(bad(format!("unknown value `{s}` (expected {want})")));
-            }
-            Ok(Value::Text(s.to_string()))
+            names.parse(s).ok_or_else(|| {
+                bad(match names {
+                    Names::Truth => unknown_truth(s),
+                    Names::Guidance => format!(
+                        "unknown guidance model `{s}` (expected cw: Clohessy–Wiltshire, ss: Schweighart–Sedwick, ya: Yamanaka–Ankersen, or exact: targeting through the truth)"
+                    ),
+                    Names::Maneuver => format!("unknown value `{s}` (expected {want})"),
+                })
+            })
         }
         Kind::Count(min) => {
             let i = int_of(v.get_ref())
@@ -517,11 +518,11 @@ fn parse_scalar(ctx: &Ctx, key: &str, p: Param, v: &Spanned<DeValue>) -> Result<
 fn unknown_truth(s: &str) -> String {
     let expected = format!(
         "a gravity term ({}), optionally followed by +drag, or cw",
-        super::GRAVITY_TERMS.join(", ")
+        TruthModel::GRAVITY_TERMS.join(", ")
     );
     let mut terms = s.split('+');
     let gravity = terms.next().unwrap_or("");
-    if !super::GRAVITY_TERMS.contains(&gravity) {
+    if !TruthModel::GRAVITY_TERMS.contains(&gravity) {
         return format!("unknown truth term `{gravity}` in `{s}` (a truth is {expected})");
     }
     match terms.find(|t| *t != "drag") {
@@ -709,7 +710,7 @@ fn check_drawn_kind(
     high: &[f64],
 ) -> Result<(), InputError> {
     match kind {
-        Kind::Text(_) => Err(d.err("a text value can only be drawn with `choice = [...]`")),
+        Kind::Name(_) => Err(d.err("a named value can only be drawn with `choice = [...]`")),
         Kind::Count(min) => {
             if dname != "uniform" {
                 return Err(d.err(format!(

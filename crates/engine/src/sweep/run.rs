@@ -5,7 +5,7 @@ use super::seeds::RunRng;
 use super::seeds::{self, Stream};
 use crate::manifest::{CellValue, Draw, Kind, Param, Role, RunLocation, Scenario, Source, Value};
 use crate::record::{
-    BurnLists, GuidanceModel, RunIds, RunRecord, RunSpec, Status, StreamSeeds, TargetOrbit,
+    BurnLists, GuidanceModel, RunIds, RunRecord, RunSpec, Shape, Status, StreamSeeds, TargetOrbit,
     TruthModel,
 };
 use rand::RngExt;
@@ -77,59 +77,71 @@ pub fn resolve(sc: &Scenario, local_cell: u64, streams: StreamSeeds) -> Result<R
         }
     }
     let get = |p: Param| known[p.index()].or(drawn[p.index()].as_ref());
-    let maneuver = ManeuverKind::parse(get(Param::Maneuver).map(|v| v.as_text()).unwrap_or(""))
+    // The parser gives each parameter a value of its kind (and its default where it has one); a
+    // value of another type is a defect, reported as the run's status, never read as a number.
+    let typed = |p: Param, v: Option<&Value>, x: Option<f64>| match (v, x) {
+        (Some(_), None) => Err(format!("{} has a value of the wrong type", p.name())),
+        (_, x) => Ok(x),
+    };
+    let real = |p: Param| typed(p, get(p), get(p).and_then(Value::real));
+    let need = |p: Param| real(p)?.ok_or_else(|| format!("no {}", p.name()));
+    let maneuver = get(Param::Maneuver)
+        .and_then(Value::maneuver)
         .ok_or("no maneuver")?;
-    let applies = |p: Param| p.applies_to(maneuver);
-    let real = |p: Param| get(p).filter(|_| applies(p)).map(|v| v.as_real());
-    let sig = |p: Param| get(p).map(|v| v.as_real()).unwrap_or(0.0);
-    let impulses = get(Param::Impulses).map(|v| v.as_count()).unwrap_or(0);
+    let vector = |p: Param| -> Result<Vec3, String> {
+        get(p)
+            .and_then(Value::vector)
+            .ok_or_else(|| format!("no vector {}", p.name()))
+    };
+    let count = |p: Param| get(p).and_then(Value::count);
+    let impulses = count(Param::Impulses).unwrap_or(0);
     if impulses < maneuver.min_impulses() as u64 || impulses > u32::MAX as u64 {
         return Err(format!(
             "impulses = {impulses} is too few for {}",
             maneuver.name()
         ));
     }
-    let angle = |p: Param| get(p).map(|v| v.as_real()).unwrap_or(0.0);
     let orbit = TargetOrbit {
-        altitude_km: real(Param::AltitudeKm).ok_or("no altitude")?,
-        eccentricity: angle(Param::Eccentricity),
-        inclination_deg: angle(Param::InclinationDeg),
-        raan_deg: angle(Param::RaanDeg),
-        arg_periapsis_deg: angle(Param::ArgPeriapsisDeg),
-        arg_latitude_deg: angle(Param::ArgLatitudeDeg),
+        altitude_km: need(Param::AltitudeKm)?,
+        eccentricity: need(Param::Eccentricity)?,
+        inclination_deg: need(Param::InclinationDeg)?,
+        raan_deg: need(Param::RaanDeg)?,
+        arg_periapsis_deg: need(Param::ArgPeriapsisDeg)?,
+        arg_latitude_deg: need(Param::ArgLatitudeDeg)?,
     };
     Ok(RunSpec {
         maneuver,
         orbit,
-        size_km: real(Param::SizeKm),
-        revolutions: get(Param::Revolutions)
-            .filter(|_| applies(Param::Revolutions))
-            .map(|v| v.as_count() as u32),
-        start_km: get(Param::StartKm)
-            .filter(|_| applies(Param::StartKm))
-            .map(|v| v.as_vector()),
-        goal_km: get(Param::GoalKm)
-            .filter(|_| applies(Param::GoalKm))
-            .map(|v| v.as_vector()),
-        span_s: real(Param::SpanS),
+        shape: if maneuver.is_circumnavigation() {
+            Shape::Circle {
+                size_km: need(Param::SizeKm)?,
+                revolutions: count(Param::Revolutions).ok_or("no revolutions")? as u32,
+            }
+        } else {
+            Shape::Intercept {
+                start_km: vector(Param::StartKm)?,
+                goal_km: vector(Param::GoalKm)?,
+                span_s: need(Param::SpanS)?,
+            }
+        },
         impulses: impulses as u32,
         truth: get(Param::Truth)
-            .and_then(|v| TruthModel::parse(v.as_text()))
-            .unwrap_or(TruthModel::TwoBody),
+            .and_then(Value::truth)
+            .ok_or("no truth model")?,
         guidance: get(Param::Guidance)
-            .and_then(|v| GuidanceModel::parse(v.as_text()))
-            .unwrap_or(GuidanceModel::Cw),
-        ballistic_chaser_m2_kg: sig(Param::BallisticChaserM2Kg),
-        ballistic_target_m2_kg: sig(Param::BallisticTargetM2Kg),
+            .and_then(Value::guidance)
+            .ok_or("no guidance model")?,
+        ballistic_chaser_m2_kg: need(Param::BallisticChaserM2Kg)?,
+        ballistic_target_m2_kg: need(Param::BallisticTargetM2Kg)?,
         sigmas: Sigmas {
-            initial_position_m: sig(Param::InitialPositionM),
-            initial_velocity_mps: sig(Param::InitialVelocityMps),
-            burn_magnitude: sig(Param::BurnMagnitude),
-            burn_magnitude_fixed_mps: sig(Param::BurnMagnitudeFixedMps),
-            burn_pointing_deg: sig(Param::BurnPointingDeg),
-            burn_pointing_fixed_mps: sig(Param::BurnPointingFixedMps),
-            nav_position_m: sig(Param::NavPositionM),
-            nav_velocity_mps: sig(Param::NavVelocityMps),
+            initial_position_m: need(Param::InitialPositionM)?,
+            initial_velocity_mps: need(Param::InitialVelocityMps)?,
+            burn_magnitude: need(Param::BurnMagnitude)?,
+            burn_magnitude_fixed_mps: need(Param::BurnMagnitudeFixedMps)?,
+            burn_pointing_deg: need(Param::BurnPointingDeg)?,
+            burn_pointing_fixed_mps: need(Param::BurnPointingFixedMps)?,
+            nav_position_m: need(Param::NavPositionM)?,
+            nav_velocity_mps: need(Param::NavVelocityMps)?,
         },
     })
 }

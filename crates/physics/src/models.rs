@@ -1,0 +1,195 @@
+//! The choices a run is made of: where the target flies ([`TargetOrbit`]), the world the plan is
+//! flown in ([`TruthModel`]) and how each burn is aimed ([`GuidanceModel`]). Each has the name the
+//! manifest and the dataset give it, and is parsed from it once.
+
+use crate::InertialState;
+use crate::consts::{MU_EARTH_KM3_S2, mean_motion_rad_s, orbit_radius_km};
+use crate::elements::Elements;
+use crate::forces::GravityModel;
+
+/// The world a run's plan is flown in (`truth`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TruthModel {
+    /// Point-mass gravity on target and chaser, each propagated exactly (Kepler).
+    TwoBody,
+    /// CW dynamics themselves: the control with no model mismatch.
+    Cw,
+    /// Target and chaser integrated numerically through a force model.
+    Numerical {
+        /// The gravity field.
+        gravity: GravityModel,
+        /// Whether drag acts.
+        drag: bool,
+    },
+}
+
+impl TruthModel {
+    /// The manifest's and the dataset's name of the model.
+    pub fn name(self) -> &'static str {
+        match self {
+            TruthModel::TwoBody => "two-body",
+            TruthModel::Cw => "cw",
+            TruthModel::Numerical { gravity, drag } => match (gravity, drag) {
+                (GravityModel::PointMass, false) => "two-body",
+                (GravityModel::PointMass, true) => "two-body+drag",
+                (GravityModel::J2, false) => "j2",
+                (GravityModel::J2, true) => "j2+drag",
+                (GravityModel::Zonal, false) => "zonal",
+                (GravityModel::Zonal, true) => "zonal+drag",
+            },
+        }
+    }
+
+    /// Every model, in the manifest's order: each gravity term alone and with drag, then CW's.
+    pub const ALL: [TruthModel; 7] = [
+        TruthModel::TwoBody,
+        TruthModel::Numerical {
+            gravity: GravityModel::PointMass,
+            drag: true,
+        },
+        TruthModel::Numerical {
+            gravity: GravityModel::J2,
+            drag: false,
+        },
+        TruthModel::Numerical {
+            gravity: GravityModel::J2,
+            drag: true,
+        },
+        TruthModel::Numerical {
+            gravity: GravityModel::Zonal,
+            drag: false,
+        },
+        TruthModel::Numerical {
+            gravity: GravityModel::Zonal,
+            drag: true,
+        },
+        TruthModel::Cw,
+    ];
+
+    /// The gravity terms a truth's name starts with.
+    pub const GRAVITY_TERMS: [&'static str; 3] = ["two-body", "j2", "zonal"];
+
+    /// The model of that name (`two-body` is the exact Kepler truth).
+    pub fn parse(name: &str) -> Option<TruthModel> {
+        let (gravity, drag) = match name.strip_suffix("+drag") {
+            Some(g) => (g, true),
+            None => (name, false),
+        };
+        let gravity = match gravity {
+            "cw" if !drag => return Some(TruthModel::Cw),
+            "two-body" if !drag => return Some(TruthModel::TwoBody),
+            "two-body" => GravityModel::PointMass,
+            "j2" => GravityModel::J2,
+            "zonal" => GravityModel::Zonal,
+            _ => return None,
+        };
+        Some(TruthModel::Numerical { gravity, drag })
+    }
+}
+
+/// How each burn is aimed (`guidance`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum GuidanceModel {
+    /// Clohessy–Wiltshire's state-transition matrix.
+    Cw,
+    /// Schweighart–Sedwick's J2-linearized model.
+    Ss,
+    /// Yamanaka–Ankersen's eccentric-target model.
+    Ya,
+    /// The truth itself: Lambert under two-body, shooting through the numerical truths.
+    Exact,
+}
+
+impl GuidanceModel {
+    /// Every model, in the manifest's order.
+    pub const ALL: [GuidanceModel; 4] = [
+        GuidanceModel::Cw,
+        GuidanceModel::Ss,
+        GuidanceModel::Ya,
+        GuidanceModel::Exact,
+    ];
+
+    /// The manifest's and the dataset's name of the model.
+    pub fn name(self) -> &'static str {
+        match self {
+            GuidanceModel::Cw => "cw",
+            GuidanceModel::Ss => "ss",
+            GuidanceModel::Ya => "ya",
+            GuidanceModel::Exact => "exact",
+        }
+    }
+
+    /// The model of that name.
+    pub fn parse(name: &str) -> Option<GuidanceModel> {
+        Self::ALL.into_iter().find(|g| g.name() == name)
+    }
+}
+
+/// The target's orbit at t = 0: osculating elements in the Earth-centred inertial frame whose z axis
+/// is the Earth's rotation axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TargetOrbit {
+    /// The altitude of periapsis (for a circle, its altitude).
+    pub altitude_km: f64,
+    /// Eccentricity, 0 ≤ e < 1.
+    pub eccentricity: f64,
+    /// Inclination.
+    pub inclination_deg: f64,
+    /// Right ascension of the ascending node.
+    pub raan_deg: f64,
+    /// Argument of periapsis.
+    pub arg_periapsis_deg: f64,
+    /// Argument of latitude u = ω + ν.
+    pub arg_latitude_deg: f64,
+}
+
+impl TargetOrbit {
+    /// The circular equatorial orbit at `altitude_km`, at phase zero.
+    pub fn circular(altitude_km: f64) -> TargetOrbit {
+        TargetOrbit {
+            altitude_km,
+            eccentricity: 0.0,
+            inclination_deg: 0.0,
+            raan_deg: 0.0,
+            arg_periapsis_deg: 0.0,
+            arg_latitude_deg: 0.0,
+        }
+    }
+
+    /// a = (R + altitude) / (1 − e).
+    pub fn semi_major_axis_km(&self) -> f64 {
+        orbit_radius_km(self.altitude_km) / (1.0 - self.eccentricity)
+    }
+
+    /// n = sqrt(μ / a³): the mean motion every plan and guidance model uses.
+    pub fn mean_motion_rad_s(&self) -> f64 {
+        mean_motion_rad_s(self.semi_major_axis_km())
+    }
+
+    /// Whether it is the circular equatorial orbit at phase zero, which two-body truth flies in
+    /// closed form.
+    pub fn is_circular_equatorial(&self) -> bool {
+        self.eccentricity == 0.0
+            && self.inclination_deg == 0.0
+            && self.raan_deg == 0.0
+            && self.arg_latitude_deg == 0.0
+    }
+
+    /// The osculating elements.
+    pub fn elements(&self) -> Elements {
+        let rad = |d: f64| d.to_radians();
+        Elements {
+            a_km: self.semi_major_axis_km(),
+            e: self.eccentricity,
+            i_rad: rad(self.inclination_deg),
+            raan_rad: rad(self.raan_deg),
+            arg_periapsis_rad: rad(self.arg_periapsis_deg),
+            true_anomaly_rad: rad(self.arg_latitude_deg - self.arg_periapsis_deg),
+        }
+    }
+
+    /// The target's inertial state at t = 0.
+    pub fn initial_state(&self) -> InertialState {
+        self.elements().state(MU_EARTH_KM3_S2)
+    }
+}
