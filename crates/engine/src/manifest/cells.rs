@@ -151,7 +151,7 @@ impl Scenario {
 /// The values a fixed, grid or choice spec can take (empty for continuous draws).
 pub fn spec_values(spec: &Spec) -> Vec<Value> {
     match spec {
-        Spec::Fixed(v) => vec![v.clone()],
+        Spec::Fixed(v) => vec![*v],
         Spec::Grid(v) => v.clone(),
         Spec::Drawn(super::Draw::Choice(v)) => v.clone(),
         Spec::Drawn(_) => vec![],

@@ -38,7 +38,7 @@ fn draw_value(d: &Draw, kind: Kind, rng: &mut RunRng) -> Value {
         }
     };
     match (d, kind) {
-        (Draw::Choice(options), _) => options[rng.random_range(0..options.len())].clone(),
+        (Draw::Choice(options), _) => options[rng.random_range(0..options.len())],
         (Draw::Uniform { low, high }, Kind::Count(_)) => {
             Value::Count(rng.random_range(low[0] as u64..=high[0] as u64))
         }
