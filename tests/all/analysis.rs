@@ -150,8 +150,11 @@ fn regress_exit_status_through_the_command_line() {
     }
 }
 
+/// A summary of cells `rows` (maneuver, size, burns, mean Δv as mean and mismatch), every other
+/// column of the summary's schema null.
 fn frame(rows: &[(&str, f64, u32, f64)]) -> DataFrame {
-    df!(
+    let n = rows.len();
+    let given = df!(
         "maneuver" => rows.iter().map(|r| r.0).collect::<Vec<_>>(),
         "size_km" => rows.iter().map(|r| r.1).collect::<Vec<_>>(),
         "impulses" => rows.iter().map(|r| r.2).collect::<Vec<_>>(),
@@ -159,7 +162,15 @@ fn frame(rows: &[(&str, f64, u32, f64)]) -> DataFrame {
         "dv_mean_mps" => rows.iter().map(|r| r.3).collect::<Vec<_>>(),
         "dv_mismatch_mean_mps" => rows.iter().map(|r| r.3).collect::<Vec<_>>(),
     )
-    .unwrap()
+    .unwrap();
+    let columns = rpod_engine::schema::summary_columns()
+        .into_iter()
+        .map(|c| match given.column(c.name) {
+            Ok(col) => col.clone(),
+            Err(_) => Column::full_null(c.name.into(), n, &DataType::Float64),
+        })
+        .collect();
+    DataFrame::new(n, columns).unwrap()
 }
 
 #[test]

@@ -10,6 +10,7 @@ mod forces;
 mod guidance;
 mod maneuvers;
 mod physics;
+mod schema;
 mod signoff;
 mod stopping;
 mod sweep;

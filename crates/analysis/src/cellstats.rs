@@ -15,6 +15,7 @@ use polars::prelude::*;
 use rpod_engine::dataset::Dataset;
 use rpod_engine::error::Result;
 use rpod_engine::record::Status;
+use rpod_engine::schema::{self, runs, summary};
 use rpod_engine::sweep::stopping::Moments;
 use std::collections::BTreeMap;
 
@@ -191,16 +192,21 @@ impl Cell {
 
 /// The columns a pass reads (the last only for a dataset of the error budget's design).
 const FIRST: [&str; 8] = [
-    "cell",
-    "status",
-    "dv_total_mps",
-    "dv_ideal_mps",
-    "dv_mismatch_mps",
-    "dv_max_mps",
-    "miss_m",
-    "sobol_matrix",
+    runs::CELL.name,
+    runs::STATUS.name,
+    runs::DV_TOTAL_MPS.name,
+    runs::DV_IDEAL_MPS.name,
+    runs::DV_MISMATCH_MPS.name,
+    runs::DV_MAX_MPS.name,
+    runs::MISS_M.name,
+    runs::SOBOL_MATRIX.name,
 ];
-const AGAIN: [&str; 4] = ["cell", "dv_total_mps", "miss_m", "sobol_matrix"];
+const AGAIN: [&str; 4] = [
+    runs::CELL.name,
+    runs::DV_TOTAL_MPS.name,
+    runs::MISS_M.name,
+    runs::SOBOL_MATRIX.name,
+];
 
 /// Which of a part's rows are summarized: all, or under the error budget's design only the A and B
 /// rows, which are independent draws (a swapped row shares all but one source with its A row).
@@ -209,7 +215,7 @@ fn summarized(part: &DataFrame, design: bool) -> Result<Vec<bool>> {
         return Ok(vec![true; part.height()]);
     }
     Ok(part
-        .column("sobol_matrix")?
+        .column(runs::SOBOL_MATRIX.name)?
         .str()?
         .iter()
         .map(|m| matches!(m, None | Some("A") | Some("B")))
@@ -267,14 +273,14 @@ pub fn cell_stats_of(
     };
     stream(ds, chunks, first, |part| {
         let keep = summarized(part, design)?;
-        let id = part.column("cell")?.u32()?.clone();
-        let status = part.column("status")?.str()?.clone();
+        let id = part.column(runs::CELL.name)?.u32()?.clone();
+        let status = part.column(runs::STATUS.name)?.str()?.clone();
         let (dv, ideal, mismatch, burn, miss) = (
-            f64_col(part, "dv_total_mps")?,
-            f64_col(part, "dv_ideal_mps")?,
-            f64_col(part, "dv_mismatch_mps")?,
-            f64_col(part, "dv_max_mps")?,
-            f64_col(part, "miss_m")?,
+            f64_col(part, runs::DV_TOTAL_MPS.name)?,
+            f64_col(part, runs::DV_IDEAL_MPS.name)?,
+            f64_col(part, runs::DV_MISMATCH_MPS.name)?,
+            f64_col(part, runs::DV_MAX_MPS.name)?,
+            f64_col(part, runs::MISS_M.name)?,
         );
         for i in 0..part.height() {
             if !keep[i] {
@@ -354,8 +360,11 @@ fn large_cells(
     for pass in 2..=4 {
         stream(ds, chunks, columns, |part| {
             let keep = summarized(part, design)?;
-            let id = part.column("cell")?.u32()?.clone();
-            let (dv, miss) = (f64_col(part, "dv_total_mps")?, f64_col(part, "miss_m")?);
+            let id = part.column(runs::CELL.name)?.u32()?.clone();
+            let (dv, miss) = (
+                f64_col(part, runs::DV_TOTAL_MPS.name)?,
+                f64_col(part, runs::MISS_M.name)?,
+            );
             for r in 0..part.height() {
                 let Some(&i) = id.get(r).and_then(|c| index.get(&c)).filter(|_| keep[r]) else {
                     continue;
@@ -401,76 +410,64 @@ fn large_cells(
     Ok(())
 }
 
+/// The count of a cell's `ok` runs over its budget: a column of the frame [`cell_stats`] gives, which
+/// the summary turns into `p_over_budget` and its interval.
+pub const N_OVER_BUDGET: &str = "n_over_budget";
+
 /// The cells' statistics as the summary's columns.
 fn frame(cells: &[Cell]) -> Result<DataFrame> {
+    use summary as s;
     let f = |g: &dyn Fn(&Cell) -> Option<f64>| cells.iter().map(g).collect::<Vec<Option<f64>>>();
     let u = |g: &dyn Fn(&Cell) -> u64| cells.iter().map(g).collect::<Vec<u64>>();
-    let mut cols = vec![
+    let some = |n: u64, x: f64| (n > 0).then_some(x);
+    let col = |c: schema::Column, v: Vec<Option<f64>>| Column::new(c.name.into(), v);
+    let cols = vec![
         Column::new(
-            "cell".into(),
+            s::CELL.name.into(),
             cells.iter().map(|c| c.id).collect::<Vec<u32>>(),
         ),
-        Column::new("n".into(), u(&|c| c.n)),
-        Column::new("n_failed".into(), u(&|c| c.n_failed)),
-        Column::new("n_ok".into(), u(&|c| c.dv.moments.n)),
-        Column::new("dv_mean_mps".into(), f(&|c| c.dv.moments.mean())),
-        Column::new("dv_std_mps".into(), f(&|c| c.dv.moments.std())),
+        Column::new(s::N.name.into(), u(&|c| c.n)),
+        Column::new(s::N_FAILED.name.into(), u(&|c| c.n_failed)),
+        Column::new(s::N_OK.name.into(), u(&|c| c.dv.moments.n)),
+        col(s::DV_MEAN_MPS, f(&|c| c.dv.moments.mean())),
+        col(s::DV_STD_MPS, f(&|c| c.dv.moments.std())),
+        col(s::DV_MIN_MPS, f(&|c| some(c.dv.moments.n, c.dv.min))),
+        col(s::DV_P05_MPS, f(&|c| c.dv.quantile(DV_Q[0]))),
+        col(s::DV_P50_MPS, f(&|c| c.dv.quantile(DV_Q[1]))),
+        col(s::DV_P95_MPS, f(&|c| c.dv.quantile(DV_Q[2]))),
+        col(s::DV_MAX_MPS, f(&|c| some(c.dv.moments.n, c.dv.max))),
+        col(s::DV_ABSDEV_MEAN_MPS, f(&|c| c.absdev.mean())),
+        col(s::DV_ABSDEV_STD_MPS, f(&|c| c.absdev.std())),
+        col(s::DV_IDEAL_MEAN_MPS, f(&|c| c.ideal.mean())),
+        col(s::DV_MISMATCH_MEAN_MPS, f(&|c| c.mismatch.mean())),
+        col(s::DV_MISMATCH_STD_MPS, f(&|c| c.mismatch.std())),
+        col(s::DV_BURN_MAX_MPS, f(&|c| c.burn_max)),
+        col(s::MISS_MEAN_M, f(&|c| c.miss.moments.mean())),
+        col(s::MISS_STD_M, f(&|c| c.miss.moments.std())),
+        col(s::MISS_P95_M, f(&|c| c.miss.quantile(MISS_Q[0]))),
+        col(s::MISS_MAX_M, f(&|c| some(c.miss.moments.n, c.miss.max))),
+        Column::new(N_OVER_BUDGET.into(), u(&|c| c.n_over_budget)),
         Column::new(
-            "dv_min_mps".into(),
-            f(&|c| (c.dv.moments.n > 0).then_some(c.dv.min)),
-        ),
-    ];
-    for (q, name) in DV_Q.iter().zip(["dv_p05_mps", "dv_p50_mps", "dv_p95_mps"]) {
-        cols.push(Column::new(name.into(), f(&|c| c.dv.quantile(*q))));
-    }
-    cols.extend([
-        Column::new(
-            "dv_max_mps".into(),
-            f(&|c| (c.dv.moments.n > 0).then_some(c.dv.max)),
-        ),
-        Column::new("dv_absdev_mean_mps".into(), f(&|c| c.absdev.mean())),
-        Column::new("dv_absdev_std_mps".into(), f(&|c| c.absdev.std())),
-        Column::new("dv_ideal_mean_mps".into(), f(&|c| c.ideal.mean())),
-        Column::new("dv_mismatch_mean_mps".into(), f(&|c| c.mismatch.mean())),
-        Column::new("dv_mismatch_std_mps".into(), f(&|c| c.mismatch.std())),
-        Column::new("dv_burn_max_mps".into(), f(&|c| c.burn_max)),
-        Column::new("miss_mean_m".into(), f(&|c| c.miss.moments.mean())),
-        Column::new("miss_std_m".into(), f(&|c| c.miss.moments.std())),
-        Column::new("miss_p95_m".into(), f(&|c| c.miss.quantile(0.95))),
-        Column::new(
-            "miss_max_m".into(),
-            f(&|c| (c.miss.moments.n > 0).then_some(c.miss.max)),
-        ),
-        Column::new("n_over_budget".into(), u(&|c| c.n_over_budget)),
-        Column::new(
-            "first_failure".into(),
+            s::FIRST_FAILURE.name.into(),
             cells
                 .iter()
                 .map(|c| c.first_failure.clone())
                 .collect::<Vec<Option<String>>>(),
         ),
-    ]);
-    for (q, name) in DV_Q.iter().zip(["dv_p05", "dv_p50", "dv_p95"]) {
-        let ci: Vec<(Option<f64>, Option<f64>)> =
-            cells.iter().map(|c| c.dv.quantile_ci(*q)).collect();
-        cols.push(Column::new(
-            format!("{name}_ci95_low_mps").into(),
-            ci.iter().map(|x| x.0).collect::<Vec<_>>(),
-        ));
-        cols.push(Column::new(
-            format!("{name}_ci95_high_mps").into(),
-            ci.iter().map(|x| x.1).collect::<Vec<_>>(),
-        ));
-    }
-    let ci: Vec<(Option<f64>, Option<f64>)> =
-        cells.iter().map(|c| c.miss.quantile_ci(0.95)).collect();
-    cols.push(Column::new(
-        "miss_p95_ci95_low_m".into(),
-        ci.iter().map(|x| x.0).collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new(
-        "miss_p95_ci95_high_m".into(),
-        ci.iter().map(|x| x.1).collect::<Vec<_>>(),
-    ));
+        col(s::DV_P05_CI95_LOW_MPS, f(&|c| c.dv.quantile_ci(DV_Q[0]).0)),
+        col(s::DV_P05_CI95_HIGH_MPS, f(&|c| c.dv.quantile_ci(DV_Q[0]).1)),
+        col(s::DV_P50_CI95_LOW_MPS, f(&|c| c.dv.quantile_ci(DV_Q[1]).0)),
+        col(s::DV_P50_CI95_HIGH_MPS, f(&|c| c.dv.quantile_ci(DV_Q[1]).1)),
+        col(s::DV_P95_CI95_LOW_MPS, f(&|c| c.dv.quantile_ci(DV_Q[2]).0)),
+        col(s::DV_P95_CI95_HIGH_MPS, f(&|c| c.dv.quantile_ci(DV_Q[2]).1)),
+        col(
+            s::MISS_P95_CI95_LOW_M,
+            f(&|c| c.miss.quantile_ci(MISS_Q[0]).0),
+        ),
+        col(
+            s::MISS_P95_CI95_HIGH_M,
+            f(&|c| c.miss.quantile_ci(MISS_Q[0]).1),
+        ),
+    ];
     Ok(DataFrame::new(cells.len(), cols)?)
 }

@@ -11,11 +11,12 @@
 
 use super::stats::{holm, welch};
 use super::summary::fmt_num;
-use super::table::{f64s, read_parquet, strings};
+use super::table::{f64s, f64s_if_present, read_parquet, strings};
 use super::trends::Trend;
 use polars::prelude::*;
 use rpod_engine::dataset::Dataset;
 use rpod_engine::error::{InputError, Result};
+use rpod_engine::schema::{runs, summary};
 use statrs::distribution::{ContinuousCDF, Normal};
 
 /// How large and how significant a change must be to count as a regression.
@@ -140,6 +141,10 @@ impl CellStats {
     /// Every cell of a summary, in order.
     fn read(df: &DataFrame) -> Result<Vec<CellStats>> {
         let g = |c: &str| f64s(df, c);
+        // Columns a summary of an older engine may lack: their tests are not run (see `compare`).
+        let maybe = |c: &str| -> Result<Vec<Option<f64>>> {
+            Ok(f64s_if_present(df, c)?.unwrap_or_else(|| vec![None; df.height()]))
+        };
         let moment = |m: &str, s: &str| -> Result<Vec<Moment>> {
             let (mean, std) = (g(m)?, g(s)?);
             Ok(mean
@@ -148,18 +153,25 @@ impl CellStats {
                 .map(|(mean, std)| Moment { mean, std })
                 .collect())
         };
-        let maneuver = strings(df, "maneuver")?;
-        let (size, impulses, n_ok) = (g("size_km")?, g("impulses")?, g("n_ok")?);
-        let (n, n_failed) = (g("n")?, g("n_failed")?);
-        let dv = moment("dv_mean_mps", "dv_std_mps")?;
-        let absdev = moment("dv_absdev_mean_mps", "dv_absdev_std_mps")?;
-        let miss = moment("miss_mean_m", "miss_std_m")?;
-        let p95 = (
-            g("dv_p95_mps")?,
-            g("dv_p95_ci95_low_mps")?,
-            g("dv_p95_ci95_high_mps")?,
+        let maneuver = strings(df, runs::MANEUVER.name)?;
+        let (size, impulses, n_ok) = (
+            g(runs::SIZE_KM.name)?,
+            g(runs::IMPULSES.name)?,
+            g(summary::N_OK.name)?,
         );
-        let over = g("p_over_budget")?;
+        let (n, n_failed) = (g(summary::N.name)?, g(summary::N_FAILED.name)?);
+        let dv = moment(summary::DV_MEAN_MPS.name, summary::DV_STD_MPS.name)?;
+        let absdev = moment(
+            summary::DV_ABSDEV_MEAN_MPS.name,
+            summary::DV_ABSDEV_STD_MPS.name,
+        )?;
+        let miss = moment(summary::MISS_MEAN_M.name, summary::MISS_STD_M.name)?;
+        let p95 = (
+            g(summary::DV_P95_MPS.name)?,
+            maybe(summary::DV_P95_CI95_LOW_MPS.name)?,
+            maybe(summary::DV_P95_CI95_HIGH_MPS.name)?,
+        );
+        let over = maybe(summary::P_OVER_BUDGET.name)?;
         Ok((0..df.height())
             .map(|i| CellStats {
                 maneuver: maneuver[i].clone(),
@@ -273,7 +285,7 @@ fn compare_p95(scope: &str, b: &CellStats, c: &CellStats, tol: &Tolerances) -> O
     let change = rel(bv, cv, 1e-9);
     Some(Candidate {
         scope: scope.to_string(),
-        metric: "dv_p95_mps",
+        metric: summary::DV_P95_MPS.name,
         baseline: bv,
         candidate: cv,
         change,
@@ -295,7 +307,7 @@ fn compare_budget(
     let p = two_sided_z(rb - ra, se);
     Some(Candidate {
         scope: scope.to_string(),
-        metric: "p_over_budget",
+        metric: summary::P_OVER_BUDGET.name,
         baseline: ra,
         candidate: rb,
         change: rb - ra,
@@ -312,7 +324,7 @@ fn cell_tests(i: usize, b: &CellStats, c: &CellStats, tol: &Tolerances) -> Vec<C
     let mut out = Vec::new();
     out.extend(compare_moments(
         &scope,
-        "dv_mean_mps",
+        summary::DV_MEAN_MPS.name,
         (b.dv, nb),
         (c.dv, nc),
         tol.mean,
@@ -330,7 +342,7 @@ fn cell_tests(i: usize, b: &CellStats, c: &CellStats, tol: &Tolerances) -> Vec<C
     }
     out.extend(compare_moments(
         &scope,
-        "miss_mean_m",
+        summary::MISS_MEAN_M.name,
         (b.miss, nb),
         (c.miss, nc),
         tol.mean,

@@ -14,6 +14,7 @@ use rpod_engine::dataset::Dataset;
 use rpod_engine::error::Result;
 use rpod_engine::manifest::Manifest;
 use rpod_engine::record::Status;
+use rpod_engine::schema::{runs, summary};
 use std::collections::BTreeMap;
 
 /// Bootstrap resamples an interval is taken from.
@@ -96,7 +97,7 @@ pub fn sobol(a: &[f64], b: &[f64], ab: &[Vec<f64>], resamples: usize, seed: u64)
 }
 
 /// The outputs the budget apportions.
-pub const OUTPUTS: [&str; 2] = ["dv_total_mps", "miss_m"];
+pub const OUTPUTS: [&str; 2] = [runs::DV_TOTAL_MPS.name, runs::MISS_M.name];
 
 /// One cell's design rows as read: by base sample, each row's outputs (None: failed or absent).
 type Rows = BTreeMap<u64, Vec<Option<[f64; 2]>>>;
@@ -117,14 +118,20 @@ pub fn budget(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
         &m.scenarios[sc]
     };
     let mut cells: BTreeMap<u32, Rows> = BTreeMap::new();
-    let names = ["cell", "status", "sample", "dv_total_mps", "miss_m"];
+    let names = [
+        runs::CELL.name,
+        runs::STATUS.name,
+        runs::SAMPLE.name,
+        runs::DV_TOTAL_MPS.name,
+        runs::MISS_M.name,
+    ];
     for c in ds.present_chunks()? {
         let part = super::table::read_parquet_columns(&ds.part_path(c), &names)?;
-        let cell = part.column("cell")?.u32()?.clone();
-        let status = part.column("status")?.str()?.clone();
-        let sample = part.column("sample")?.u64()?.clone();
-        let dv = part.column("dv_total_mps")?.f64()?.clone();
-        let miss = part.column("miss_m")?.f64()?.clone();
+        let cell = part.column(runs::CELL.name)?.u32()?.clone();
+        let status = part.column(runs::STATUS.name)?.str()?.clone();
+        let sample = part.column(runs::SAMPLE.name)?.u64()?.clone();
+        let dv = part.column(runs::DV_TOTAL_MPS.name)?.f64()?.clone();
+        let miss = part.column(runs::MISS_M.name)?.f64()?.clone();
         for i in 0..part.height() {
             let (Some(cell), Some(sample)) = (cell.get(i), sample.get(i)) else {
                 continue;
@@ -215,11 +222,11 @@ impl Columns {
         Ok(DataFrame::new(
             h,
             vec![
-                Column::new("cell".into(), self.cell),
-                Column::new("scenario".into(), self.scenario),
+                Column::new(runs::CELL.name.into(), self.cell),
+                Column::new(runs::SCENARIO.name.into(), self.scenario),
                 Column::new("output".into(), self.output),
                 Column::new("source".into(), self.source),
-                Column::new("n".into(), self.n),
+                Column::new(summary::N.name.into(), self.n),
                 Column::new("first_order".into(), self.first_order),
                 Column::new("total".into(), self.total),
                 Column::new("first_order_ci95".into(), self.first_order_ci95),
@@ -236,17 +243,17 @@ pub fn with_cells(budget: DataFrame, summary: Option<&DataFrame>) -> Result<Data
         return Ok(budget);
     };
     let wanted: Vec<Expr> = [
-        "cell",
-        "maneuver",
-        "guidance",
-        "truth",
-        "altitude_km",
-        "size_km",
-        "start_x_km",
-        "start_y_km",
-        "start_z_km",
-        "impulses",
-        "span_s",
+        runs::CELL.name,
+        runs::MANEUVER.name,
+        runs::GUIDANCE.name,
+        runs::TRUTH.name,
+        runs::ALTITUDE_KM.name,
+        runs::SIZE_KM.name,
+        runs::START_X_KM.name,
+        runs::START_Y_KM.name,
+        runs::START_Z_KM.name,
+        runs::IMPULSES.name,
+        runs::SPAN_S.name,
     ]
     .iter()
     .filter(|c| s.column(c).is_ok())
@@ -256,8 +263,8 @@ pub fn with_cells(budget: DataFrame, summary: Option<&DataFrame>) -> Result<Data
         .lazy()
         .join(
             s.clone().lazy().select(wanted),
-            [col("cell")],
-            [col("cell")],
+            [col(runs::CELL.name)],
+            [col(runs::CELL.name)],
             JoinArgs::new(JoinType::Left),
         )
         .collect()?)
@@ -281,7 +288,7 @@ pub fn write_budget(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
 pub fn print_ranked(df: &DataFrame) -> Result<()> {
     use super::table::{f64s, strings};
     let (cell, output, source) = (
-        f64s(df, "cell")?,
+        f64s(df, runs::CELL.name)?,
         strings(df, "output")?,
         strings(df, "source")?,
     );
@@ -292,15 +299,15 @@ pub fn print_ranked(df: &DataFrame) -> Result<()> {
         f64s(df, "total_ci95")?,
     );
     let (maneuver, size, impulses, n) = (
-        strings(df, "maneuver")?,
-        f64s(df, "size_km")?,
-        f64s(df, "impulses")?,
-        f64s(df, "n")?,
+        strings(df, runs::MANEUVER.name)?,
+        f64s(df, runs::SIZE_KM.name)?,
+        f64s(df, runs::IMPULSES.name)?,
+        f64s(df, summary::N.name)?,
     );
     let start = [
-        f64s(df, "start_x_km")?,
-        f64s(df, "start_y_km")?,
-        f64s(df, "start_z_km")?,
+        f64s(df, runs::START_X_KM.name)?,
+        f64s(df, runs::START_Y_KM.name)?,
+        f64s(df, runs::START_Z_KM.name)?,
     ];
     let mut groups: BTreeMap<(u64, String), Vec<usize>> = BTreeMap::new();
     for i in 0..df.height() {

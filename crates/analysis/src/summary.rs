@@ -5,61 +5,32 @@ use super::stats::mean_ci95;
 use polars::prelude::*;
 use rpod_engine::dataset::{Dataset, write_frame};
 use rpod_engine::error::Result;
-use rpod_engine::manifest::{Manifest, Param, Value};
+use rpod_engine::manifest::{CellValue, Manifest, Param, Value};
+use rpod_engine::schema::{self, DType, runs, summary};
 
 /// The cells of a manifest as a frame: one row a cell, its fixed and grid values (drawn ones null),
-/// and `drawn`, the names of the parameters drawn per run.
+/// and `drawn`, the names of the parameters drawn per run. The columns are the schema's
+/// ([`schema::CELL_VALUES`]), each of its type.
 pub fn cells_frame(m: &Manifest) -> Result<DataFrame> {
-    let spans = m.spans();
     let mut cell = Vec::new();
     let mut scenario = Vec::new();
-    let mut text: Vec<Vec<Option<String>>> = vec![Vec::new(); 3];
-
-    let mut vecs: Vec<Vec<Option<f64>>> = vec![Vec::new(); 6];
-    let mut counts: Vec<Vec<Option<u32>>> = vec![Vec::new(); 2];
+    let mut values: Vec<Vec<Option<Value>>> = vec![Vec::new(); schema::CELL_VALUES.len() + 1];
     let mut drawn = Vec::new();
-    let text_p = [Param::Maneuver, Param::Guidance, Param::Truth];
-    // Altitude, size and span first (they have places of their own), then the target's orbit and
-    // ballistic coefficients, then the dispersions.
-    let real_p: Vec<Param> = [Param::AltitudeKm, Param::SizeKm, Param::SpanS]
-        .into_iter()
-        .chain(Param::orbit())
-        .chain(Param::dispersions())
-        .chain([Param::DvBudgetMps])
-        .collect();
-    let mut reals: Vec<Vec<Option<f64>>> = vec![Vec::new(); real_p.len()];
-    let count_p = [Param::Revolutions, Param::Impulses];
-    for (s, sp) in spans.iter().enumerate() {
+    for (s, sp) in m.spans().iter().enumerate() {
         let sc = &m.scenarios[s];
         for local in 0..sp.cells {
             cell.push((sp.first_cell + local) as u32);
             scenario.push(s as u32);
             let maneuver = sc.known(Param::Maneuver, local).and_then(Value::maneuver);
             let applies = |p: Param| maneuver.map(|k| p.applies_to(k)).unwrap_or(true);
-            let known = |p: Param| sc.known(p, local).filter(|_| applies(p));
-            for (i, p) in text_p.iter().enumerate() {
-                text[i].push(known(*p).and_then(Value::name).map(str::to_string));
+            let known = |p: Param| sc.known(p, local).filter(|_| applies(p)).copied();
+            for (i, v) in schema::CELL_VALUES.iter().enumerate() {
+                values[i].push(known(v.param));
             }
-            for (i, p) in real_p.iter().enumerate() {
-                reals[i].push(known(*p).and_then(Value::real));
-            }
-            for (i, p) in count_p.iter().enumerate() {
-                counts[i].push(known(*p).and_then(Value::count).map(|n| n as u32));
-            }
-            for (j, p) in [Param::StartKm, Param::GoalKm].iter().enumerate() {
-                let v = known(*p).and_then(Value::vector);
-                vecs[3 * j].push(v.map(|v| v.x));
-                vecs[3 * j + 1].push(v.map(|v| v.y));
-                vecs[3 * j + 2].push(v.map(|v| v.z));
-            }
+            values[schema::CELL_VALUES.len()].push(known(Param::DvBudgetMps));
             let names: Vec<&str> = Param::ALL
                 .iter()
-                .filter(|p| {
-                    matches!(
-                        sc.value(**p, local),
-                        Some(rpod_engine::manifest::CellValue::Drawn(_))
-                    )
-                })
+                .filter(|p| matches!(sc.value(**p, local), Some(CellValue::Drawn(_))))
                 .map(|p| p.name())
                 .collect();
             drawn.push(names.join(","));
@@ -67,52 +38,58 @@ pub fn cells_frame(m: &Manifest) -> Result<DataFrame> {
     }
     let n = cell.len();
     let mut cols = vec![
-        Column::new("cell".into(), cell),
-        Column::new("scenario".into(), scenario),
+        Column::new(summary::CELL.name.into(), cell),
+        Column::new(summary::SCENARIO.name.into(), scenario),
     ];
-    for (i, p) in text_p.iter().enumerate() {
-        cols.push(Column::new(p.name().into(), std::mem::take(&mut text[i])));
+    let budget = schema::CellValue {
+        column: summary::DV_BUDGET_MPS,
+        param: Param::DvBudgetMps,
+        axis: None,
+    };
+    for (v, col) in schema::CELL_VALUES.iter().chain([&budget]).zip(values) {
+        cols.push(value_column(v, &col));
     }
-    cols.push(Column::new(
-        "altitude_km".into(),
-        std::mem::take(&mut reals[0]),
-    ));
-    cols.push(Column::new("size_km".into(), std::mem::take(&mut reals[1])));
-    cols.push(Column::new(
-        "revolutions".into(),
-        std::mem::take(&mut counts[0]),
-    ));
-    for (j, name) in [
-        "start_x_km",
-        "start_y_km",
-        "start_z_km",
-        "goal_x_km",
-        "goal_y_km",
-        "goal_z_km",
-    ]
-    .iter()
-    .enumerate()
-    {
-        cols.push(Column::new((*name).into(), std::mem::take(&mut vecs[j])));
-    }
-    cols.push(Column::new("span_s".into(), std::mem::take(&mut reals[2])));
-    cols.push(Column::new(
-        "impulses".into(),
-        std::mem::take(&mut counts[1]),
-    ));
-    for (i, p) in real_p.iter().enumerate().skip(3) {
-        cols.push(Column::new(p.name().into(), std::mem::take(&mut reals[i])));
-    }
-    cols.push(Column::new("drawn".into(), drawn));
+    cols.push(Column::new(summary::DRAWN.name.into(), drawn));
     Ok(DataFrame::new(n, cols)?)
+}
+
+/// A cell-value column of its schema type from the cells' values.
+fn value_column(v: &schema::CellValue, values: &[Option<Value>]) -> Column {
+    let name = v.column.name.into();
+    match v.column.dtype {
+        DType::Text => Column::new(
+            name,
+            values
+                .iter()
+                .map(|x| x.as_ref().and_then(Value::name))
+                .collect::<Vec<_>>(),
+        ),
+        DType::U32 => Column::new(
+            name,
+            values
+                .iter()
+                .map(|x| x.as_ref().and_then(Value::count).map(|n| n as u32))
+                .collect::<Vec<_>>(),
+        ),
+        _ => Column::new(
+            name,
+            values
+                .iter()
+                .map(|x| match v.axis {
+                    Some(i) => x.as_ref().and_then(Value::vector).map(|w| w.to_array()[i]),
+                    None => x.as_ref().and_then(Value::real),
+                })
+                .collect::<Vec<_>>(),
+        ),
+    }
 }
 
 /// The share of each cell's flown runs over its budget and its Clopper–Pearson 95 % interval
 /// (`p_over_budget`, `p_over_budget_ci95_low`, `p_over_budget_ci95_high`; null without a budget).
 fn budget_columns(out: &mut DataFrame) -> Result<()> {
     let budget = out.column("dv_budget_mps")?.f64()?.clone();
-    let over = out.column("n_over_budget")?.u64()?.clone();
-    let n_ok = out.column("n_ok")?.u64()?.clone();
+    let over = out.column(super::cellstats::N_OVER_BUDGET)?.u64()?.clone();
+    let n_ok = out.column(summary::N_OK.name)?.u64()?.clone();
     let mut cols: [Vec<Option<f64>>; 3] = Default::default();
     for ((b, k), n) in budget.iter().zip(over.iter()).zip(n_ok.iter()) {
         let ci = match (b, k, n) {
@@ -125,11 +102,14 @@ fn budget_columns(out: &mut DataFrame) -> Result<()> {
         cols[1].push(ci.map(|c| c.1));
         cols[2].push(ci.map(|c| c.2));
     }
-    let _ = out.drop_in_place("n_over_budget")?;
+    let _ = out.drop_in_place(super::cellstats::N_OVER_BUDGET)?;
     let [p, lo, hi] = cols;
-    out.with_column(Column::new("p_over_budget".into(), p))?;
-    out.with_column(Column::new("p_over_budget_ci95_low".into(), lo))?;
-    out.with_column(Column::new("p_over_budget_ci95_high".into(), hi))?;
+    out.with_column(Column::new(summary::P_OVER_BUDGET.name.into(), p))?;
+    out.with_column(Column::new(summary::P_OVER_BUDGET_CI95_LOW.name.into(), lo))?;
+    out.with_column(Column::new(
+        summary::P_OVER_BUDGET_CI95_HIGH.name.into(),
+        hi,
+    ))?;
     Ok(())
 }
 
@@ -161,14 +141,14 @@ pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
         .lazy()
         .join(
             stats.lazy(),
-            [col("cell")],
-            [col("cell")],
+            [col(summary::CELL.name)],
+            [col(summary::CELL.name)],
             JoinArgs::new(JoinType::Inner),
         )
-        .sort(["cell"], Default::default())
+        .sort([summary::CELL.name], Default::default())
         .collect()?;
-    let n_ok = out.column("n_ok")?.u64()?.clone();
-    let std = out.column("dv_std_mps")?.f64()?.clone();
+    let n_ok = out.column(summary::N_OK.name)?.u64()?.clone();
+    let std = out.column(summary::DV_STD_MPS.name)?.f64()?.clone();
     let ci: Vec<Option<f64>> = n_ok
         .iter()
         .zip(std.iter())
@@ -178,21 +158,24 @@ pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
         })
         .collect();
     let pos = out
-        .get_column_index("dv_max_mps")
+        .get_column_index(summary::DV_MAX_MPS.name)
         .map(|i| i + 1)
         .unwrap_or(out.width());
-    out.insert_column(pos, Column::new("dv_mean_ci95_mps".into(), ci))?;
+    out.insert_column(pos, Column::new(summary::DV_MEAN_CI95_MPS.name.into(), ci))?;
     let layout = rpod_engine::dataset::Layout::of(m);
     if layout.has_batches() {
         let present = ds.present_chunks()?;
         let progress = rpod_engine::sweep::stopping::progress(ds, &layout, &present, |_| true)?;
         let converged: Vec<Option<bool>> = out
-            .column("cell")?
+            .column(summary::CELL.name)?
             .u32()?
             .iter()
             .map(|c| progress.get(&(c? as u64)).map(|p| p.converged))
             .collect();
-        out.insert_column(pos + 1, Column::new("converged".into(), converged))?;
+        out.insert_column(
+            pos + 1,
+            Column::new(summary::CONVERGED.name.into(), converged),
+        )?;
     }
     budget_columns(&mut out)?;
     Ok(out)
@@ -271,13 +254,13 @@ pub fn print_columns(df: &DataFrame, names: &[&str], limit: usize) -> Result<()>
 pub fn print_table(df: &DataFrame) -> Result<()> {
     // The target's orbit and the ballistic coefficients where a cell sets them apart from the default.
     let defaults = [
-        ("eccentricity", 0.0),
-        ("inclination_deg", 0.0),
-        ("raan_deg", 0.0),
-        ("arg_periapsis_deg", 0.0),
-        ("arg_latitude_deg", 0.0),
-        ("ballistic_chaser_m2_kg", 0.01),
-        ("ballistic_target_m2_kg", 0.01),
+        (runs::ECCENTRICITY.name, 0.0),
+        (runs::INCLINATION_DEG.name, 0.0),
+        (runs::RAAN_DEG.name, 0.0),
+        (runs::ARG_PERIAPSIS_DEG.name, 0.0),
+        (runs::ARG_LATITUDE_DEG.name, 0.0),
+        (runs::BALLISTIC_CHASER_M2_KG.name, 0.01),
+        (runs::BALLISTIC_TARGET_M2_KG.name, 0.01),
     ];
     let orbit: Vec<&str> = defaults
         .iter()
@@ -291,7 +274,7 @@ pub fn print_table(df: &DataFrame) -> Result<()> {
         .collect();
     // The guidance column where a model other than CW flies.
     let guided = df
-        .column("guidance")
+        .column(runs::GUIDANCE.name)
         .ok()
         .and_then(|c| {
             c.str()
@@ -299,10 +282,16 @@ pub fn print_table(df: &DataFrame) -> Result<()> {
                 .map(|v| v.iter().any(|g| g.is_some_and(|g| g != "cw")))
         })
         .unwrap_or(false);
-    let head = ["cell", "maneuver", "guidance", "truth", "altitude_km"];
+    let head = [
+        summary::CELL.name,
+        runs::MANEUVER.name,
+        runs::GUIDANCE.name,
+        runs::TRUTH.name,
+        runs::ALTITUDE_KM.name,
+    ];
     let names: Vec<&str> = head
         .into_iter()
-        .filter(|c| guided || *c != "guidance")
+        .filter(|c| guided || *c != runs::GUIDANCE.name)
         .chain(orbit)
         .chain(TABLE_TAIL.iter().copied())
         .collect();
@@ -311,29 +300,29 @@ pub fn print_table(df: &DataFrame) -> Result<()> {
 
 /// The summary table's columns after the cell's orbit.
 const TABLE_TAIL: [&str; 23] = [
-    "size_km",
-    "start_x_km",
-    "start_y_km",
-    "start_z_km",
-    "span_s",
-    "impulses",
-    "revolutions",
-    "drawn",
-    "n",
-    "n_failed",
-    "dv_mean_mps",
-    "dv_mean_ci95_mps",
-    "converged",
-    "dv_p05_mps",
-    "dv_p50_mps",
-    "dv_p95_mps",
+    runs::SIZE_KM.name,
+    runs::START_X_KM.name,
+    runs::START_Y_KM.name,
+    runs::START_Z_KM.name,
+    runs::SPAN_S.name,
+    runs::IMPULSES.name,
+    runs::REVOLUTIONS.name,
+    summary::DRAWN.name,
+    summary::N.name,
+    summary::N_FAILED.name,
+    summary::DV_MEAN_MPS.name,
+    summary::DV_MEAN_CI95_MPS.name,
+    summary::CONVERGED.name,
+    summary::DV_P05_MPS.name,
+    summary::DV_P50_MPS.name,
+    summary::DV_P95_MPS.name,
     "dv_budget_mps",
-    "p_over_budget",
-    "dv_ideal_mean_mps",
-    "dv_mismatch_mean_mps",
-    "miss_mean_m",
-    "miss_p95_m",
-    "first_failure",
+    summary::P_OVER_BUDGET.name,
+    summary::DV_IDEAL_MEAN_MPS.name,
+    summary::DV_MISMATCH_MEAN_MPS.name,
+    summary::MISS_MEAN_M.name,
+    summary::MISS_P95_M.name,
+    summary::FIRST_FAILURE.name,
 ];
 
 /// The cells of a manifest, for `rpod check`.
@@ -381,23 +370,23 @@ pub fn print_cells(m: &Manifest, cells: &DataFrame) -> Result<()> {
     print_columns(
         cells,
         &[
-            "cell",
-            "scenario",
-            "maneuver",
-            "guidance",
-            "truth",
-            "altitude_km",
-            "size_km",
-            "start_x_km",
-            "start_y_km",
-            "start_z_km",
-            "span_s",
-            "impulses",
-            "revolutions",
-            "burn_magnitude",
-            "nav_position_m",
+            summary::CELL.name,
+            summary::SCENARIO.name,
+            runs::MANEUVER.name,
+            runs::GUIDANCE.name,
+            runs::TRUTH.name,
+            runs::ALTITUDE_KM.name,
+            runs::SIZE_KM.name,
+            runs::START_X_KM.name,
+            runs::START_Y_KM.name,
+            runs::START_Z_KM.name,
+            runs::SPAN_S.name,
+            runs::IMPULSES.name,
+            runs::REVOLUTIONS.name,
+            runs::BURN_MAGNITUDE.name,
+            runs::NAV_POSITION_M.name,
             "dv_budget_mps",
-            "drawn",
+            summary::DRAWN.name,
         ],
         40,
     )

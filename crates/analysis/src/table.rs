@@ -1,33 +1,48 @@
 //! Reading frames into plain vectors: the analysis works on rows, polars does the scanning and grouping.
+//! A column that is not there is an error that names it ([`f64s`], [`strings`]); a column that only
+//! some datasets have (one an older engine did not write) is read with [`f64s_if_present`].
 
 use polars::prelude::*;
 use rpod_engine::error::{Error, Result};
 
-/// A column as optional f64s (any numeric type; absent column: all null).
+fn missing(name: &str) -> Error {
+    Error::MissingColumn {
+        column: name.to_string(),
+        within: String::new(),
+    }
+}
+
+/// A column as optional f64s (any numeric type), or an error naming it where the frame lacks it.
 pub fn f64s(df: &DataFrame, name: &str) -> Result<Vec<Option<f64>>> {
-    match df.column(name) {
-        Ok(c) => Ok(c.cast(&DataType::Float64)?.f64()?.iter().collect()),
-        Err(_) => Ok(vec![None; df.height()]),
-    }
+    let c = df.column(name).map_err(|_| missing(name))?;
+    Ok(c.cast(&DataType::Float64)?.f64()?.iter().collect())
 }
 
-/// A column as optional strings (absent column: all null).
+/// A column as optional f64s where the frame has it.
+pub fn f64s_if_present(df: &DataFrame, name: &str) -> Result<Option<Vec<Option<f64>>>> {
+    if df.column(name).is_err() {
+        return Ok(None);
+    }
+    f64s(df, name).map(Some)
+}
+
+/// A column as optional strings, or an error naming it where the frame lacks it.
 pub fn strings(df: &DataFrame, name: &str) -> Result<Vec<Option<String>>> {
-    match df.column(name) {
-        Ok(c) => Ok(c
-            .cast(&DataType::String)?
-            .str()?
-            .iter()
-            .map(|s| s.map(str::to_string))
-            .collect()),
-        Err(_) => Ok(vec![None; df.height()]),
-    }
+    let c = df.column(name).map_err(|_| missing(name))?;
+    Ok(c.cast(&DataType::String)?
+        .str()?
+        .iter()
+        .map(|s| s.map(str::to_string))
+        .collect())
 }
 
-/// A column that must be there, as f64s.
+/// A column that must be there, as f64s, named with what holds it in the error.
 pub fn required_f64s(df: &DataFrame, name: &str, what: &str) -> Result<Vec<Option<f64>>> {
     if df.column(name).is_err() {
-        return Err(Error::Data(format!("{what} has no column `{name}`")));
+        return Err(Error::MissingColumn {
+            column: name.to_string(),
+            within: what.to_string(),
+        });
     }
     f64s(df, name)
 }
@@ -43,7 +58,7 @@ pub fn read_parquet(path: &std::path::Path) -> Result<DataFrame> {
 /// The named columns of one Parquet file, read eagerly (a lazy scan's planning costs more than a
 /// small part's columns).
 pub fn read_parquet_columns(path: &std::path::Path, columns: &[&str]) -> Result<DataFrame> {
-    let file = std::fs::File::open(path).map_err(|e| rpod_engine::error::Error::io(path, e))?;
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     Ok(ParquetReader::new(file)
         .with_columns(Some(columns.iter().map(|c| c.to_string()).collect()))
         .finish()?)

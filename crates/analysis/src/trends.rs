@@ -3,15 +3,22 @@
 //! has several altitudes; and the size at which the forced circle becomes cheaper than the NMC.
 
 use super::stats::least_squares;
-use super::table::{f64s, strings};
+use super::table::{f64s, f64s_if_present, strings};
 use polars::prelude::*;
 use rpod_engine::error::Result;
+use rpod_engine::schema::{runs, summary};
 use std::collections::BTreeMap;
 
 /// The cell values that identify a family of cells along the size axis: truth, altitude, revolutions,
 /// span, burns, and every dispersion.
 fn key_columns() -> Vec<&'static str> {
-    let mut k = vec!["truth", "altitude_km", "revolutions", "span_s", "impulses"];
+    let mut k = vec![
+        runs::TRUTH.name,
+        runs::ALTITUDE_KM.name,
+        runs::REVOLUTIONS.name,
+        runs::SPAN_S.name,
+        runs::IMPULSES.name,
+    ];
     k.extend(rpod_engine::manifest::Param::dispersions().map(|p| p.name()));
     k.extend(rpod_engine::manifest::Param::orbit().map(|p| p.name()));
     k
@@ -119,10 +126,12 @@ fn power_laws(families: &Families, family_meta: &Meta) -> Vec<Trend> {
         let (impulses, altitude) = family_meta[&(m.clone(), direction.clone(), key.clone())];
         for (metric, get) in [
             (
-                "dv_mean_mps",
+                summary::DV_MEAN_MPS.name,
                 (|p: &Point| p.dv_mean) as fn(&Point) -> Option<f64>,
             ),
-            ("dv_mismatch_mean_mps", |p: &Point| p.dv_mismatch),
+            (summary::DV_MISMATCH_MEAN_MPS.name, |p: &Point| {
+                p.dv_mismatch
+            }),
         ] {
             // Failed cells (no value) drop out; a metric not positive everywhere has no power law.
             let data: Vec<(f64, f64, f64)> = pts
@@ -168,27 +177,28 @@ fn power_laws(families: &Families, family_meta: &Meta) -> Vec<Trend> {
 
 /// Fits every family of a summary frame.
 pub fn trends(summary: &DataFrame) -> Result<Vec<Trend>> {
-    let maneuver = strings(summary, "maneuver")?;
-    let size = f64s(summary, "size_km")?;
+    let maneuver = strings(summary, runs::MANEUVER.name)?;
+    let size = f64s(summary, runs::SIZE_KM.name)?;
     let (sx, sy, sz) = (
-        f64s(summary, "start_x_km")?,
-        f64s(summary, "start_y_km")?,
-        f64s(summary, "start_z_km")?,
+        f64s(summary, runs::START_X_KM.name)?,
+        f64s(summary, runs::START_Y_KM.name)?,
+        f64s(summary, runs::START_Z_KM.name)?,
     );
     let (gx, gy, gz) = (
-        f64s(summary, "goal_x_km")?,
-        f64s(summary, "goal_y_km")?,
-        f64s(summary, "goal_z_km")?,
+        f64s(summary, runs::GOAL_X_KM.name)?,
+        f64s(summary, runs::GOAL_Y_KM.name)?,
+        f64s(summary, runs::GOAL_Z_KM.name)?,
     );
-    let dv = f64s(summary, "dv_mean_mps")?;
-    let mis = f64s(summary, "dv_mismatch_mean_mps")?;
-    let truth = strings(summary, "truth")?;
-    let guidance = strings(summary, "guidance")?;
+    let dv = f64s(summary, summary::DV_MEAN_MPS.name)?;
+    let mis = f64s(summary, summary::DV_MISMATCH_MEAN_MPS.name)?;
+    let truth = strings(summary, runs::TRUTH.name)?;
+    let guidance = strings(summary, runs::GUIDANCE.name)?;
     let key_names = key_columns();
     let keys: Vec<Vec<Option<f64>>> = key_names
         .iter()
         .skip(1)
-        .map(|c| f64s(summary, c))
+        // A summary of an older engine may lack the target orbit's columns: they are the defaults.
+        .map(|c| Ok(f64s_if_present(summary, c)?.unwrap_or_else(|| vec![None; summary.height()])))
         .collect::<Result<_>>()?;
     // family -> points
     let mut families: Families = BTreeMap::new();
@@ -304,7 +314,7 @@ fn joint_altitude_fits(families: &Families, meta: &Meta) -> Vec<Trend> {
             key,
             impulses,
             altitude_km: None,
-            metric: "dv_mismatch_mean_mps",
+            metric: summary::DV_MISMATCH_MEAN_MPS.name,
             n_points: data.len(),
             size_min_km: sizes.iter().cloned().fold(f64::INFINITY, f64::min),
             size_max_km: sizes.iter().cloned().fold(0.0, f64::max),
@@ -363,7 +373,7 @@ fn crossovers(families: &Families, meta: &Meta) -> Vec<Trend> {
             key: key.clone(),
             impulses,
             altitude_km: altitude,
-            metric: "dv_mean_mps",
+            metric: summary::DV_MEAN_MPS.name,
             n_points: pairs.len(),
             size_min_km: pairs[0].0,
             size_max_km: pairs.last().unwrap().0,
@@ -386,7 +396,7 @@ pub fn trends_frame(t: &[Trend]) -> Result<DataFrame> {
     let cols = vec![
         Column::new("kind".into(), t.iter().map(|x| x.kind).collect::<Vec<_>>()),
         Column::new(
-            "maneuver".into(),
+            runs::MANEUVER.name.into(),
             t.iter().map(|x| x.maneuver.as_str()).collect::<Vec<_>>(),
         ),
         Column::new(
@@ -394,13 +404,13 @@ pub fn trends_frame(t: &[Trend]) -> Result<DataFrame> {
             t.iter().map(|x| x.direction.as_deref()).collect::<Vec<_>>(),
         ),
         Column::new(
-            "impulses".into(),
+            runs::IMPULSES.name.into(),
             t.iter()
                 .map(|x| x.impulses.map(|v| v as u32))
                 .collect::<Vec<_>>(),
         ),
         Column::new(
-            "altitude_km".into(),
+            runs::ALTITUDE_KM.name.into(),
             t.iter().map(|x| x.altitude_km).collect::<Vec<_>>(),
         ),
         Column::new(

@@ -7,7 +7,9 @@
 
 use crate::error::{Error, InputError, Result};
 use crate::manifest::{Compression, ENGINE_MARKER, Manifest};
-use crate::record::{BurnLists, RunRecord, RunSpec};
+use crate::record::{BurnLists, RunRecord};
+use crate::schema::runs;
+use crate::schema::{self, Values, runs_columns};
 use polars::prelude::*;
 use std::collections::BTreeSet;
 use std::fs;
@@ -238,11 +240,14 @@ impl Dataset {
         let file = fs::File::open(&p).map_err(|e| Error::io(&p, e))?;
         // Read eagerly: a lazy scan's planning costs more than a small part's two columns.
         let df = ParquetReader::new(file)
-            .with_columns(Some(vec!["status".into(), "dv_total_mps".into()]))
+            .with_columns(Some(vec![
+                runs::STATUS.name.into(),
+                runs::DV_TOTAL_MPS.name.into(),
+            ]))
             .finish()?;
         let ok = crate::record::Status::Ok.as_str();
-        let status = df.column("status")?.str()?;
-        let dv = df.column("dv_total_mps")?.f64()?;
+        let status = df.column(runs::STATUS.name)?.str()?;
+        let dv = df.column(runs::DV_TOTAL_MPS.name)?.f64()?;
         Ok(status
             .iter()
             .zip(dv.iter())
@@ -255,7 +260,7 @@ impl Dataset {
     pub fn run_value(&self, run: u64, column: &str) -> Result<Option<f64>> {
         let row = self
             .scan_runs()?
-            .filter(col("run").eq(lit(run)))
+            .filter(col(runs::RUN.name).eq(lit(run)))
             .select([col(column)])
             .collect()?;
         Ok(row.column(column).ok().and_then(|c| c.f64().ok()?.get(0)))
@@ -336,220 +341,16 @@ fn parquet_compression(compression: Compression) -> ParquetCompression {
     }
 }
 
-/// One column of `runs` as gathered from a batch of records, before it is a polars or Arrow column.
-pub enum Values<'a> {
-    /// A u64 column.
-    U64(Vec<u64>),
-    /// A u32 column with nulls.
-    U32(Vec<Option<u32>>),
-    /// An f64 column with nulls.
-    F64(Vec<Option<f64>>),
-    /// A text column with nulls.
-    Text(Vec<Option<&'a str>>),
-}
-
-/// How one column of `runs` is read off a record.
-#[derive(Clone, Copy)]
-enum Getter {
-    U64(fn(&RunRecord) -> u64),
-    U32(fn(&RunRecord) -> Option<u32>),
-    F64(fn(&RunRecord) -> Option<f64>),
-    Text(for<'r> fn(&'r RunRecord) -> Option<&'r str>),
-}
-
-fn spec(r: &RunRecord) -> Option<&RunSpec> {
-    r.spec.as_ref()
-}
-fn orbit(r: &RunRecord) -> Option<crate::record::TargetOrbit> {
-    spec(r).map(|s| s.orbit)
-}
-fn start(r: &RunRecord) -> Option<rpod_physics::Vec3> {
-    spec(r).and_then(|s| s.shape.start_km())
-}
-fn goal(r: &RunRecord) -> Option<rpod_physics::Vec3> {
-    spec(r).and_then(|s| s.shape.goal_km())
-}
-fn sigmas(r: &RunRecord) -> Option<rpod_physics::maneuver::Sigmas> {
-    spec(r).map(|s| s.sigmas)
-}
-/// The drawn initial error, km and km/s (its columns are in m and m/s).
-fn error(r: &RunRecord) -> Option<rpod_physics::HillState> {
-    r.initial_error
-}
-
-/// The `runs` columns without the per-burn lists, in order.
-const RUN_COLUMNS: [(&str, Getter); 53] = {
-    use Getter::*;
-    [
-        ("run", U64(|r| r.ids.run)),
-        ("cell", U32(|r| Some(r.ids.cell))),
-        ("scenario", U32(|r| Some(r.ids.scenario))),
-        ("sample", U64(|r| r.ids.sample)),
-        ("seed", U64(|r| r.seed)),
-        ("maneuver", Text(|r| spec(r).map(|s| s.maneuver.name()))),
-        ("guidance", Text(|r| spec(r).map(|s| s.guidance.name()))),
-        ("truth", Text(|r| spec(r).map(|s| s.truth.name()))),
-        ("altitude_km", F64(|r| orbit(r).map(|o| o.altitude_km))),
-        ("eccentricity", F64(|r| orbit(r).map(|o| o.eccentricity))),
-        (
-            "inclination_deg",
-            F64(|r| orbit(r).map(|o| o.inclination_deg)),
-        ),
-        ("raan_deg", F64(|r| orbit(r).map(|o| o.raan_deg))),
-        (
-            "arg_periapsis_deg",
-            F64(|r| orbit(r).map(|o| o.arg_periapsis_deg)),
-        ),
-        (
-            "arg_latitude_deg",
-            F64(|r| orbit(r).map(|o| o.arg_latitude_deg)),
-        ),
-        (
-            "ballistic_chaser_m2_kg",
-            F64(|r| spec(r).map(|s| s.ballistic_chaser_m2_kg)),
-        ),
-        (
-            "ballistic_target_m2_kg",
-            F64(|r| spec(r).map(|s| s.ballistic_target_m2_kg)),
-        ),
-        ("size_km", F64(|r| spec(r).and_then(|s| s.shape.size_km()))),
-        (
-            "revolutions",
-            U32(|r| spec(r).and_then(|s| s.shape.revolutions())),
-        ),
-        ("start_x_km", F64(|r| start(r).map(|v| v.x))),
-        ("start_y_km", F64(|r| start(r).map(|v| v.y))),
-        ("start_z_km", F64(|r| start(r).map(|v| v.z))),
-        ("goal_x_km", F64(|r| goal(r).map(|v| v.x))),
-        ("goal_y_km", F64(|r| goal(r).map(|v| v.y))),
-        ("goal_z_km", F64(|r| goal(r).map(|v| v.z))),
-        ("span_s", F64(|r| spec(r).and_then(|s| s.shape.span_s()))),
-        ("impulses", U32(|r| spec(r).map(|s| s.impulses))),
-        (
-            "initial_position_m",
-            F64(|r| sigmas(r).map(|s| s.initial_position_m)),
-        ),
-        (
-            "initial_velocity_mps",
-            F64(|r| sigmas(r).map(|s| s.initial_velocity_mps)),
-        ),
-        (
-            "burn_magnitude",
-            F64(|r| sigmas(r).map(|s| s.burn_magnitude)),
-        ),
-        (
-            "burn_magnitude_fixed_mps",
-            F64(|r| sigmas(r).map(|s| s.burn_magnitude_fixed_mps)),
-        ),
-        (
-            "burn_pointing_deg",
-            F64(|r| sigmas(r).map(|s| s.burn_pointing_deg)),
-        ),
-        (
-            "burn_pointing_fixed_mps",
-            F64(|r| sigmas(r).map(|s| s.burn_pointing_fixed_mps)),
-        ),
-        (
-            "nav_position_m",
-            F64(|r| sigmas(r).map(|s| s.nav_position_m)),
-        ),
-        (
-            "nav_velocity_mps",
-            F64(|r| sigmas(r).map(|s| s.nav_velocity_mps)),
-        ),
-        (
-            "initial_error_x_m",
-            F64(|r| error(r).map(|e| e.rho_km.x * 1e3)),
-        ),
-        (
-            "initial_error_y_m",
-            F64(|r| error(r).map(|e| e.rho_km.y * 1e3)),
-        ),
-        (
-            "initial_error_z_m",
-            F64(|r| error(r).map(|e| e.rho_km.z * 1e3)),
-        ),
-        (
-            "initial_error_vx_mps",
-            F64(|r| error(r).map(|e| e.rhodot_kmps.x * 1e3)),
-        ),
-        (
-            "initial_error_vy_mps",
-            F64(|r| error(r).map(|e| e.rhodot_kmps.y * 1e3)),
-        ),
-        (
-            "initial_error_vz_mps",
-            F64(|r| error(r).map(|e| e.rhodot_kmps.z * 1e3)),
-        ),
-        ("burns", U32(|r| r.burns)),
-        ("dv_total_mps", F64(|r| r.dv_total_mps)),
-        ("dv_max_mps", F64(|r| r.dv_max_mps)),
-        ("dv_ideal_mps", F64(|r| r.dv_ideal_mps)),
-        ("dv_mismatch_mps", F64(|r| r.dv_mismatch_mps())),
-        ("miss_m", F64(|r| r.miss_m)),
-        ("burn_error_mps", F64(|r| r.burn_error_mps)),
-        ("nav_error_position_rms_m", F64(|r| r.nav_position_rms_m)),
-        (
-            "nav_error_velocity_rms_mps",
-            F64(|r| r.nav_velocity_rms_mps),
-        ),
-        ("status", Text(|r| Some(r.status.as_str()))),
-        ("status_detail", Text(|r| r.status_detail.as_deref())),
-        ("sobol_sample", U32(|r| r.design.map(|d| d.0 as u32))),
-        ("sobol_matrix", Text(|r| r.design.map(|d| d.1.name()))),
-    ]
-};
-
-/// Records gathered at a time: a block stays in the core's cache while every column reads it (a
-/// part's records are a few MB; read column by column whole, they came from memory 44 times).
-const GATHER_BLOCK: usize = 256;
-
-/// The `runs` columns without the per-burn lists, in order, for a batch of records.
-pub fn runs_columns(records: &[RunRecord]) -> Vec<(&'static str, Values<'_>)> {
-    let n = records.len();
-    let mut columns: Vec<(&'static str, Values<'_>)> = RUN_COLUMNS
-        .iter()
-        .map(|(name, get)| {
-            let values = match get {
-                Getter::U64(_) => Values::U64(Vec::with_capacity(n)),
-                Getter::U32(_) => Values::U32(Vec::with_capacity(n)),
-                Getter::F64(_) => Values::F64(Vec::with_capacity(n)),
-                Getter::Text(_) => Values::Text(Vec::with_capacity(n)),
-            };
-            (*name, values)
-        })
-        .collect();
-    // Column by column with the column's index a constant, so that its getter is inlined (through
-    // the table's function pointer, a call a value).
-    macro_rules! each_column {
-        ($block:ident: $($i:literal)*) => { $( gather::<$i>($block, &mut columns[$i].1); )* };
-    }
-    for block in records.chunks(GATHER_BLOCK) {
-        each_column!(block: 0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28
-            29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52);
-    }
-    columns
-}
-
-/// Column `I`'s values of `block`, appended.
-#[inline(always)]
-fn gather<'a, const I: usize>(block: &'a [RunRecord], values: &mut Values<'a>) {
-    match (values, RUN_COLUMNS[I].1) {
-        (Values::U64(v), Getter::U64(g)) => v.extend(block.iter().map(g)),
-        (Values::U32(v), Getter::U32(g)) => v.extend(block.iter().map(g)),
-        (Values::F64(v), Getter::F64(g)) => v.extend(block.iter().map(g)),
-        (Values::Text(v), Getter::Text(g)) => v.extend(block.iter().map(g)),
-        _ => unreachable!("a column's values are of its getter's type"),
-    }
-}
-
 /// The per-burn list columns (`record_burns`), after the others.
 fn list_columns(records: &[RunRecord]) -> Result<Vec<Column>> {
+    use schema::burn_lists as b;
     Ok(vec![
-        list_col(records, "burn_dv_mps", |l| &l.dv_mps)?,
-        list_col(records, "nav_error_position_m", |l| &l.nav_position_m)?,
-        list_col(records, "nav_error_velocity_mps", |l| &l.nav_velocity_mps)?,
-        list_col(records, "burn_execution_error_mps", |l| {
+        list_col(records, b::BURN_DV_MPS.name, |l| &l.dv_mps)?,
+        list_col(records, b::NAV_ERROR_POSITION_M.name, |l| &l.nav_position_m)?,
+        list_col(records, b::NAV_ERROR_VELOCITY_MPS.name, |l| {
+            &l.nav_velocity_mps
+        })?,
+        list_col(records, b::BURN_EXECUTION_ERROR_MPS.name, |l| {
             &l.execution_error_mps
         })?,
     ])

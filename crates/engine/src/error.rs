@@ -77,6 +77,13 @@ pub enum Error {
     },
     /// A dataset or computation is not as it should be.
     Data(String),
+    /// A table lacks a column it must have.
+    MissingColumn {
+        /// The column.
+        column: String,
+        /// What lacks it (a file, a frame), for the message.
+        within: String,
+    },
 }
 
 impl Error {
@@ -104,6 +111,12 @@ impl fmt::Display for Error {
             Error::Interrupted(m) => write!(f, "interrupted: {m}"),
             Error::Io { path, source } => write!(f, "{}: {source}", path.display()),
             Error::Data(m) => write!(f, "{m}"),
+            Error::MissingColumn { column, within } if within.is_empty() => {
+                write!(f, "no column `{column}`")
+            }
+            Error::MissingColumn { column, within } => {
+                write!(f, "{within} has no column `{column}`")
+            }
         }
     }
 }

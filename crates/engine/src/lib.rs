@@ -2,6 +2,7 @@
 //! - [`error`]: what can go wrong, with the file, line and key of bad input.
 //! - [`manifest`]: the experiment description (TOML), its validation and its cells.
 //! - [`record`]: what one run is and produced: its values, ids, status and row.
+//! - [`schema`]: every column of a dataset, declared once.
 //! - [`dataset`]: the Parquet dataset folder (runs in parts, summary, trends).
 //! - [`sweep`]: manifest → cells → runs, seeds, parallel execution, shards, resume.
 //! - [`lincov`]: linear covariance of a manifest's CW-guided cells, beside the Monte Carlo.
@@ -19,6 +20,7 @@ pub mod error;
 pub mod lincov;
 pub mod manifest;
 pub mod record;
+pub mod schema;
 pub mod sweep;
 
 pub use error::{Error, InputError};

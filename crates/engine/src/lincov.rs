@@ -18,6 +18,7 @@ use crate::dataset::{Dataset, write_frame};
 use crate::error::{Error, InputError, Result};
 use crate::manifest::{Manifest, Param, Spec};
 use crate::record::{GuidanceModel, RunSpec, StreamSeeds};
+use crate::schema::runs;
 use faer::Mat;
 use polars::prelude::*;
 use rpod_physics::cw::{CwTransfer, HillStm};
@@ -227,11 +228,11 @@ fn unlinearizable(m: &Manifest) -> Option<String> {
 
 /// The columns `rpod lincov` prints.
 pub const SHOWN: &[&str] = &[
-    "cell",
-    "maneuver",
-    "truth",
-    "size_km",
-    "impulses",
+    runs::CELL.name,
+    runs::MANEUVER.name,
+    runs::TRUTH.name,
+    runs::SIZE_KM.name,
+    runs::IMPULSES.name,
     "dv_total_nominal_mps",
     "dv_total_sigma_mps",
     "miss_sigma_m",
@@ -342,14 +343,14 @@ impl Columns {
         Ok(DataFrame::new(
             h,
             vec![
-                Column::new("cell".into(), self.cell),
-                Column::new("scenario".into(), self.scenario),
-                Column::new("maneuver".into(), self.maneuver),
-                Column::new("truth".into(), self.truth),
-                Column::new("altitude_km".into(), self.altitude_km),
-                Column::new("size_km".into(), self.size_km),
-                Column::new("impulses".into(), self.impulses),
-                Column::new("span_s".into(), self.span_s),
+                Column::new(runs::CELL.name.into(), self.cell),
+                Column::new(runs::SCENARIO.name.into(), self.scenario),
+                Column::new(runs::MANEUVER.name.into(), self.maneuver),
+                Column::new(runs::TRUTH.name.into(), self.truth),
+                Column::new(runs::ALTITUDE_KM.name.into(), self.altitude_km),
+                Column::new(runs::SIZE_KM.name.into(), self.size_km),
+                Column::new(runs::IMPULSES.name.into(), self.impulses),
+                Column::new(runs::SPAN_S.name.into(), self.span_s),
                 Column::new("miss_sigma_m".into(), self.miss_sigma_m),
                 Column::new("dv_total_sigma_mps".into(), self.dv_total_sigma_mps),
                 Column::new("dv_total_nominal_mps".into(), self.dv_total_nominal_mps),

@@ -7,6 +7,7 @@ use crate::table::{f64s, read_parquet, strings};
 use polars::prelude::DataFrame;
 use rpod_engine::dataset::Dataset;
 use rpod_engine::error::Result;
+use rpod_engine::schema::{runs, summary};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -47,7 +48,7 @@ pub fn sensitivity(ds: &Dataset) -> Result<Vec<PathBuf>> {
     }
     let df = read_parquet(&path)?;
     let (cell, output, source) = (
-        f64s(&df, "cell")?,
+        f64s(&df, summary::CELL.name)?,
         strings(&df, "output")?,
         strings(&df, "source")?,
     );
@@ -57,14 +58,14 @@ pub fn sensitivity(ds: &Dataset) -> Result<Vec<PathBuf>> {
         f64s(&df, "total")?,
     );
     let (maneuver, size, burns) = (
-        strings(&df, "maneuver")?,
-        f64s(&df, "size_km")?,
-        f64s(&df, "impulses")?,
+        strings(&df, runs::MANEUVER.name)?,
+        f64s(&df, runs::SIZE_KM.name)?,
+        f64s(&df, runs::IMPULSES.name)?,
     );
     let start = [
-        f64s(&df, "start_x_km")?,
-        f64s(&df, "start_y_km")?,
-        f64s(&df, "start_z_km")?,
+        f64s(&df, runs::START_X_KM.name)?,
+        f64s(&df, runs::START_Y_KM.name)?,
+        f64s(&df, runs::START_Z_KM.name)?,
     ];
     // (output, cell) → its rows and title.
     let mut by: BTreeMap<(String, u64), (String, Vec<Row>)> = BTreeMap::new();
@@ -73,9 +74,13 @@ pub fn sensitivity(ds: &Dataset) -> Result<Vec<PathBuf>> {
         let (Some(o), Some(c), Some(s)) = (&output[i], cell[i], &source[i]) else {
             continue;
         };
-        if let (true, Some(m), Some(size), Some(k), Some(total)) =
-            (o == "dv_total_mps", &maneuver[i], size[i], burns[i], st[i])
-        {
+        if let (true, Some(m), Some(size), Some(k), Some(total)) = (
+            o == runs::DV_TOTAL_MPS.name,
+            &maneuver[i],
+            size[i],
+            burns[i],
+            st[i],
+        ) {
             let by_source = series.entry((m.clone(), k as u64)).or_default();
             by_source.entry(s.clone()).or_default().push((size, total));
         }
@@ -286,22 +291,22 @@ pub fn lincov_vs_mc(ds: &Dataset, summary: &DataFrame) -> Result<Vec<PathBuf>> {
         );
         return Ok(vec![]);
     }
-    let lc_cell = f64s(&lc, "cell")?;
+    let lc_cell = f64s(&lc, summary::CELL.name)?;
     let (lc_dv, lc_miss) = (f64s(&lc, "dv_total_sigma_mps")?, f64s(&lc, "miss_sigma_m")?);
     let lincov: BTreeMap<u64, (Option<f64>, Option<f64>)> = (0..lc.height())
         .filter_map(|i| lc_cell[i].map(|c| (c as u64, (lc_dv[i], lc_miss[i]))))
         .collect();
     let (cell, maneuver, size, burns) = (
-        f64s(summary, "cell")?,
-        strings(summary, "maneuver")?,
-        f64s(summary, "size_km")?,
-        f64s(summary, "impulses")?,
+        f64s(summary, summary::CELL.name)?,
+        strings(summary, runs::MANEUVER.name)?,
+        f64s(summary, runs::SIZE_KM.name)?,
+        f64s(summary, runs::IMPULSES.name)?,
     );
     let (sd, mm, ms, n) = (
-        f64s(summary, "dv_std_mps")?,
-        f64s(summary, "miss_mean_m")?,
-        f64s(summary, "miss_std_m")?,
-        f64s(summary, "n_ok")?,
+        f64s(summary, summary::DV_STD_MPS.name)?,
+        f64s(summary, summary::MISS_MEAN_M.name)?,
+        f64s(summary, summary::MISS_STD_M.name)?,
+        f64s(summary, summary::N_OK.name)?,
     );
     let mut circles = Circles::new();
     let (mut dv_ratio, mut miss_ratio) = (Vec::new(), Vec::new());
@@ -334,7 +339,7 @@ pub fn lincov_vs_mc(ds: &Dataset, summary: &DataFrame) -> Result<Vec<PathBuf>> {
     let mut panels = circle_panels(&circles);
     panels.push(Panel {
         title: "Every cell: Monte Carlo / LinCov".into(),
-        x_label: "cell".into(),
+        x_label: summary::CELL.label.into(),
         y_label: "ratio (1: LinCov describes the Monte Carlo)".into(),
         log_y: true,
         bands: vec![Band {

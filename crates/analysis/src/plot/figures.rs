@@ -4,6 +4,7 @@
 use super::{Cell, Line, Panel, save};
 use crate::trends::Trend;
 use rpod_engine::error::Result;
+use rpod_engine::schema::summary;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -166,7 +167,7 @@ pub(super) fn mismatch_power_laws(
             }
             let fit = trends.iter().find(|t| {
                 t.kind == "power-law"
-                    && t.metric == "dv_mismatch_mean_mps"
+                    && t.metric == summary::DV_MISMATCH_MEAN_MPS.name
                     && t.maneuver == maneuver
                     && t.impulses.map(|v| (v as u64).to_string()).as_deref() == Some(k)
                     && t.altitude_km == alt

@@ -18,6 +18,7 @@ use super::trends::Trend;
 use polars::prelude::DataFrame;
 use rpod_engine::dataset::Dataset;
 use rpod_engine::error::{Error, Result};
+use rpod_engine::schema::{runs, summary};
 use std::path::PathBuf;
 
 /// One summary row, as the figures read it.
@@ -52,23 +53,26 @@ pub(crate) struct Cell {
 /// The summary's cells, in order.
 fn cells(summary: &DataFrame) -> Result<Vec<Cell>> {
     let column = |c: &str| f64s(summary, c);
-    let (maneuver, truth) = (strings(summary, "maneuver")?, strings(summary, "truth")?);
-    let guidance = strings(summary, "guidance")?;
-    let (size, impulses) = (column("size_km")?, column("impulses")?);
-    let (altitude, id) = (column("altitude_km")?, column("cell")?);
+    let (maneuver, truth) = (
+        strings(summary, runs::MANEUVER.name)?,
+        strings(summary, runs::TRUTH.name)?,
+    );
+    let guidance = strings(summary, runs::GUIDANCE.name)?;
+    let (size, impulses) = (column(runs::SIZE_KM.name)?, column(runs::IMPULSES.name)?);
+    let (altitude, id) = (column(runs::ALTITUDE_KM.name)?, column(summary::CELL.name)?);
     let start = [
-        column("start_x_km")?,
-        column("start_y_km")?,
-        column("start_z_km")?,
+        column(runs::START_X_KM.name)?,
+        column(runs::START_Y_KM.name)?,
+        column(runs::START_Z_KM.name)?,
     ];
     let (dv, mismatch, n) = (
-        column("dv_mean_mps")?,
-        column("dv_mismatch_mean_mps")?,
-        column("n_ok")?,
+        column(summary::DV_MEAN_MPS.name)?,
+        column(summary::DV_MISMATCH_MEAN_MPS.name)?,
+        column(summary::N_OK.name)?,
     );
     let mut extra: Vec<&str> = ORBIT.iter().map(|(c, _)| *c).collect();
     extra.extend(rpod_engine::manifest::Param::dispersions().map(|p| p.name()));
-    extra.extend(["revolutions", "span_s"]);
+    extra.extend([runs::REVOLUTIONS.name, runs::SPAN_S.name]);
     let extra_values: Vec<Vec<Option<f64>>> =
         extra.iter().map(|c| column(c)).collect::<Result<_>>()?;
     Ok((0..summary.height())
@@ -107,13 +111,19 @@ fn cells(summary: &DataFrame) -> Result<Vec<Cell>> {
 /// The target's orbit and the ballistic coefficients, as titles name them, and the value a title
 /// leaves unsaid.
 const ORBIT: [(&str, (&str, &str, f64)); 7] = [
-    ("eccentricity", ("e ", "", 0.0)),
-    ("inclination_deg", ("i ", "°", 0.0)),
-    ("raan_deg", ("node ", "°", 0.0)),
-    ("arg_periapsis_deg", ("ω ", "°", 0.0)),
-    ("arg_latitude_deg", ("u0 ", "°", 0.0)),
-    ("ballistic_chaser_m2_kg", ("chaser B ", " m²/kg", 0.01)),
-    ("ballistic_target_m2_kg", ("target B ", " m²/kg", 0.01)),
+    (runs::ECCENTRICITY.name, ("e ", "", 0.0)),
+    (runs::INCLINATION_DEG.name, ("i ", "°", 0.0)),
+    (runs::RAAN_DEG.name, ("node ", "°", 0.0)),
+    (runs::ARG_PERIAPSIS_DEG.name, ("ω ", "°", 0.0)),
+    (runs::ARG_LATITUDE_DEG.name, ("u0 ", "°", 0.0)),
+    (
+        runs::BALLISTIC_CHASER_M2_KG.name,
+        ("chaser B ", " m²/kg", 0.01),
+    ),
+    (
+        runs::BALLISTIC_TARGET_M2_KG.name,
+        ("target B ", " m²/kg", 0.01),
+    ),
 ];
 
 /// A cell's group and its title text, from its altitude, truth, guidance (CW's left unsaid),
@@ -128,7 +138,7 @@ fn group_of(
         "{} altitude{}{}",
         altitude_km
             .map(|a| format!("{a} km"))
-            .unwrap_or("drawn".into()),
+            .unwrap_or(summary::DRAWN.name.into()),
         match truth {
             Some("two-body") | None => String::new(),
             Some(t) => format!(", {t} truth"),
@@ -148,7 +158,7 @@ fn group_of(
             }
             continue;
         }
-        if *c == "span_s" {
+        if *c == runs::SPAN_S.name {
             // Intercepts of different spans draw into figures of their own.
             if let Some(x) = v {
                 group.push_str(&format!(", {c} {x}"));
@@ -157,9 +167,9 @@ fn group_of(
             continue;
         }
         if let Some(x) = v.filter(|x| *x != 0.0) {
-            if *c != "revolutions" || x != 1.0 {
+            if *c != runs::REVOLUTIONS.name || x != 1.0 {
                 group.push_str(&format!(", {c} {x}"));
-                if *c == "revolutions" {
+                if *c == runs::REVOLUTIONS.name {
                     label.push_str(&format!(", {x} revolutions"));
                 } else {
                     dispersed = true;

@@ -8,6 +8,7 @@ use polars::prelude::*;
 use rpod_engine::dataset::Dataset;
 use rpod_engine::error::Result;
 use rpod_engine::record::Status;
+use rpod_engine::schema::runs;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -37,22 +38,22 @@ fn size_bins(ds: &Dataset) -> Result<Vec<BinStats>> {
     let runs = ds
         .scan_runs()?
         .filter(
-            col("status")
+            col(runs::STATUS.name)
                 .eq(lit(Status::Ok.as_str()))
-                .and(col("size_km").is_not_null()),
+                .and(col(runs::SIZE_KM.name).is_not_null()),
         )
         .select([
-            col("maneuver"),
-            col("impulses"),
-            col("size_km"),
-            col("dv_total_mps"),
+            col(runs::MANEUVER.name),
+            col(runs::IMPULSES.name),
+            col(runs::SIZE_KM.name),
+            col(runs::DV_TOTAL_MPS.name),
         ])
         .collect()?;
     let (rm, rk, rs, rdv) = (
-        strings(&runs, "maneuver")?,
-        f64s(&runs, "impulses")?,
-        f64s(&runs, "size_km")?,
-        f64s(&runs, "dv_total_mps")?,
+        strings(&runs, runs::MANEUVER.name)?,
+        f64s(&runs, runs::IMPULSES.name)?,
+        f64s(&runs, runs::SIZE_KM.name)?,
+        f64s(&runs, runs::DV_TOTAL_MPS.name)?,
     );
     let mut bins = Bins::new();
     for i in 0..rdv.len() {
@@ -171,19 +172,27 @@ fn spread_cells(cells: &[Cell], min_runs: f64, most: usize) -> Vec<(u32, String)
 fn dv_of_cells(ds: &Dataset, chosen: &[(u32, String)]) -> Result<Vec<Vec<f64>>> {
     let Some(pick) = chosen
         .iter()
-        .map(|(id, _)| col("cell").eq(lit(*id)))
+        .map(|(id, _)| col(runs::CELL.name).eq(lit(*id)))
         .reduce(|a, b| a.or(b))
     else {
         return Ok(vec![]);
     };
     let runs = ds
         .scan_runs()?
-        .filter(col("status").eq(lit(Status::Ok.as_str())).and(pick))
-        .select([col("cell"), col("sample"), col("dv_total_mps")])
-        .sort(["cell", "sample"], Default::default())
+        .filter(
+            col(runs::STATUS.name)
+                .eq(lit(Status::Ok.as_str()))
+                .and(pick),
+        )
+        .select([
+            col(runs::CELL.name),
+            col(runs::SAMPLE.name),
+            col(runs::DV_TOTAL_MPS.name),
+        ])
+        .sort([runs::CELL.name, runs::SAMPLE.name], Default::default())
         .collect()?;
-    let cell_col = f64s(&runs, "cell")?;
-    let dv = f64s(&runs, "dv_total_mps")?;
+    let cell_col = f64s(&runs, runs::CELL.name)?;
+    let dv = f64s(&runs, runs::DV_TOTAL_MPS.name)?;
     Ok(chosen
         .iter()
         .map(|(id, _)| {

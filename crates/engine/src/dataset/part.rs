@@ -6,9 +6,10 @@
 //! metadata; same rows): dictionary pages for few-valued columns, plain pages for the rest, one row
 //! group, min and max statistics for every column.
 
-use super::{Values, list_columns, runs_columns};
+use super::list_columns;
 use crate::error::Result;
 use crate::record::RunRecord;
+use crate::schema::{Values, runs_columns};
 use polars::prelude::{ArrowField, ArrowSchema, CompatLevel, PolarsError};
 use polars_arrow::array::{Array, DictionaryArray, PrimitiveArray, Utf8ViewArray};
 use polars_arrow::bitmap::Bitmap;

@@ -126,7 +126,7 @@ impl Param {
     ];
 
     /// The manifest's (and the dataset's) name of the parameter.
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             Param::Maneuver => "maneuver",
             Param::Guidance => "guidance",

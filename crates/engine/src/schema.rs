@@ -1,0 +1,550 @@
+//! The dataset's columns, each declared once: its name, type, unit, a short label for figures and
+//! tables, what it means, and (for `runs`) how a run's record fills it. The part writer, the summary,
+//! the figures' labels, `rpod check` and the column tables of docs/conventions.md all read them here;
+//! a column's name is written nowhere else. A column that is one of the manifest's parameters takes
+//! the parameter's name ([`Param::name`]), so a parameter and its column are one declaration too.
+//!
+//! Reading goes through [`Column`] as well: [`Column::f64s`] and its kin fail with the column's name
+//! when a frame lacks it, where a typo used to read as a column of nulls.
+
+use crate::error::{Error, Result};
+use crate::manifest::Param;
+use crate::record::{RunRecord, RunSpec, TargetOrbit};
+use polars::prelude::{DataFrame, DataType};
+use rpod_physics::maneuver::Sigmas;
+use rpod_physics::{HillState, Vec3};
+
+/// A column's type in the Parquet files.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DType {
+    /// Unsigned 64-bit, never null.
+    U64,
+    /// Unsigned 32-bit, null where it does not apply.
+    U32,
+    /// A float, null where it does not apply.
+    F64,
+    /// Text, null where it does not apply.
+    Text,
+    /// True or false, null where it does not apply.
+    Bool,
+    /// A list of floats a row.
+    ListF64,
+}
+
+impl DType {
+    /// Its name in the docs' tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            DType::U64 => "u64",
+            DType::U32 => "u32",
+            DType::F64 => "f64",
+            DType::Text => "text",
+            DType::Bool => "bool",
+            DType::ListF64 => "list of f64",
+        }
+    }
+}
+
+/// One column of a dataset's table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Column {
+    /// Its name in the Parquet file.
+    pub name: &'static str,
+    /// Its type.
+    pub dtype: DType,
+    /// Its unit (`""`: a count, a name or a pure number).
+    pub unit: &'static str,
+    /// A few words for a figure's axis or a table's header.
+    pub label: &'static str,
+    /// What it means, for the docs.
+    pub meaning: &'static str,
+}
+
+impl Column {
+    /// The label with its unit: `total Δv (m/s)`.
+    pub fn axis(&self) -> String {
+        if self.unit.is_empty() {
+            self.label.to_string()
+        } else {
+            format!("{} ({})", self.label, self.unit)
+        }
+    }
+
+    /// This column of `df`, as floats (any numeric type), or an error naming it and `what` holds it.
+    pub fn f64s(&self, df: &DataFrame, what: &str) -> Result<Vec<Option<f64>>> {
+        let c = self.of(df, what)?;
+        Ok(c.cast(&DataType::Float64)?.f64()?.iter().collect())
+    }
+
+    /// This column of `df` as texts, or an error naming it.
+    pub fn strings(&self, df: &DataFrame, what: &str) -> Result<Vec<Option<String>>> {
+        let c = self.of(df, what)?;
+        Ok(c.cast(&DataType::String)?
+            .str()?
+            .iter()
+            .map(|s| s.map(str::to_string))
+            .collect())
+    }
+
+    /// This column of `df` where the frame has it (a column that datasets of older engines lack).
+    pub fn f64s_if_present(&self, df: &DataFrame) -> Result<Option<Vec<Option<f64>>>> {
+        match df.column(self.name) {
+            Ok(_) => self.f64s(df, "").map(Some),
+            Err(_) => Ok(None),
+        }
+    }
+
+    /// The column itself, or an error naming it and `what` holds it.
+    pub fn of<'a>(&self, df: &'a DataFrame, what: &str) -> Result<&'a polars::prelude::Column> {
+        df.column(self.name).map_err(|_| Error::MissingColumn {
+            column: self.name.to_string(),
+            within: what.to_string(),
+        })
+    }
+}
+
+/// One column of `runs` as gathered from a batch of records, before it is a polars or Arrow column.
+pub enum Values<'a> {
+    /// A u64 column.
+    U64(Vec<u64>),
+    /// A u32 column with nulls.
+    U32(Vec<Option<u32>>),
+    /// An f64 column with nulls.
+    F64(Vec<Option<f64>>),
+    /// A text column with nulls.
+    Text(Vec<Option<&'a str>>),
+}
+
+impl Values<'_> {
+    /// Empty values of `dtype`, with room for `n`.
+    fn with_capacity(dtype: DType, n: usize) -> Self {
+        match dtype {
+            DType::U64 => Values::U64(Vec::with_capacity(n)),
+            DType::U32 => Values::U32(Vec::with_capacity(n)),
+            DType::F64 => Values::F64(Vec::with_capacity(n)),
+            DType::Text => Values::Text(Vec::with_capacity(n)),
+            DType::Bool | DType::ListF64 => unreachable!("no run column gathered so"),
+        }
+    }
+}
+
+fn spec(r: &RunRecord) -> Option<&RunSpec> {
+    r.spec.as_ref()
+}
+fn orbit(r: &RunRecord) -> Option<TargetOrbit> {
+    spec(r).map(|s| s.orbit)
+}
+fn start(r: &RunRecord) -> Option<Vec3> {
+    spec(r).and_then(|s| s.shape.start_km())
+}
+fn goal(r: &RunRecord) -> Option<Vec3> {
+    spec(r).and_then(|s| s.shape.goal_km())
+}
+fn sigmas(r: &RunRecord) -> Option<Sigmas> {
+    spec(r).map(|s| s.sigmas)
+}
+/// The drawn initial error, km and km/s (its columns are in m and m/s).
+fn error(r: &RunRecord) -> Option<HillState> {
+    r.initial_error
+}
+
+/// Declares the `runs` columns (module [`runs`]) and [`gather_block`], which fills them from records
+/// column by column, each column's getter inlined where it is used.
+macro_rules! run_columns {
+    ($($id:ident: $ty:ident, $name:expr, $unit:literal, $label:literal, $meaning:literal, |$r:ident| $get:expr;)*) => {
+        /// The columns of `runs` but the burn lists, in the order they are written.
+        pub mod runs {
+            use super::{Column, DType, Param};
+            $(
+                #[doc = $meaning]
+                pub const $id: Column = Column {
+                    name: $name,
+                    dtype: DType::$ty,
+                    unit: $unit,
+                    label: $label,
+                    meaning: $meaning,
+                };
+            )*
+            /// Every one, in order.
+            pub const ALL: &[Column] = &[$($id),*];
+        }
+
+        /// Appends `block`'s values of every column of [`runs::ALL`] to `columns`, in order.
+        #[inline(always)]
+        fn gather_block<'a>(block: &'a [RunRecord], columns: &mut [Values<'a>]) {
+            let mut i = 0;
+            $(
+                match &mut columns[i] {
+                    Values::$ty(v) => v.extend(block.iter().map(|$r: &'a RunRecord| $get)),
+                    _ => unreachable!("a column's values are of its type"),
+                }
+                i += 1;
+            )*
+            debug_assert_eq!(i, columns.len());
+        }
+    };
+}
+
+run_columns! {
+    RUN: U64, "run", "", "run", "the run's global index", |r| r.ids.run;
+    CELL: U32, "cell", "", "cell", "the cell, counted across the manifest", |r| Some(r.ids.cell);
+    SCENARIO: U32, "scenario", "", "scenario", "the scenario, 0-based in the manifest's order", |r| Some(r.ids.scenario);
+    SAMPLE: U64, "sample", "", "sample", "the run's sample within its cell", |r| r.ids.sample;
+    SEED: U64, "seed", "", "seed", "the run's own seed, from the master seed and the run's index", |r| r.seed;
+    MANEUVER: Text, Param::Maneuver.name(), "", "maneuver", "what the run flies", |r| spec(r).map(|s| s.maneuver.name());
+    GUIDANCE: Text, Param::Guidance.name(), "", "guidance", "how each burn is aimed", |r| spec(r).map(|s| s.guidance.name());
+    TRUTH: Text, Param::Truth.name(), "", "truth", "the world the plan is flown in", |r| spec(r).map(|s| s.truth.name());
+    ALTITUDE_KM: F64, Param::AltitudeKm.name(), "km", "altitude", "the target's periapsis altitude", |r| orbit(r).map(|o| o.altitude_km);
+    ECCENTRICITY: F64, Param::Eccentricity.name(), "", "eccentricity", "the target's eccentricity", |r| orbit(r).map(|o| o.eccentricity);
+    INCLINATION_DEG: F64, Param::InclinationDeg.name(), "deg", "inclination", "the target's inclination", |r| orbit(r).map(|o| o.inclination_deg);
+    RAAN_DEG: F64, Param::RaanDeg.name(), "deg", "RAAN", "the target's right ascension of the ascending node", |r| orbit(r).map(|o| o.raan_deg);
+    ARG_PERIAPSIS_DEG: F64, Param::ArgPeriapsisDeg.name(), "deg", "argument of periapsis", "the target's argument of periapsis", |r| orbit(r).map(|o| o.arg_periapsis_deg);
+    ARG_LATITUDE_DEG: F64, Param::ArgLatitudeDeg.name(), "deg", "argument of latitude", "the target's argument of latitude at t = 0", |r| orbit(r).map(|o| o.arg_latitude_deg);
+    BALLISTIC_CHASER_M2_KG: F64, Param::BallisticChaserM2Kg.name(), "m²/kg", "chaser Cd·A/m", "the chaser's ballistic coefficient, where drag acts", |r| spec(r).map(|s| s.ballistic_chaser_m2_kg);
+    BALLISTIC_TARGET_M2_KG: F64, Param::BallisticTargetM2Kg.name(), "m²/kg", "target Cd·A/m", "the target's ballistic coefficient, where drag acts", |r| spec(r).map(|s| s.ballistic_target_m2_kg);
+    SIZE_KM: F64, Param::SizeKm.name(), "km", "size", "a circle's size: its radial semi-axis", |r| spec(r).and_then(|s| s.shape.size_km());
+    REVOLUTIONS: U32, Param::Revolutions.name(), "", "revolutions", "a circle's revolutions flown", |r| spec(r).and_then(|s| s.shape.revolutions());
+    START_X_KM: F64, "start_x_km", "km", "start x", "an intercept's start, Hill x (radial)", |r| start(r).map(|v| v.x);
+    START_Y_KM: F64, "start_y_km", "km", "start y", "an intercept's start, Hill y (along-track)", |r| start(r).map(|v| v.y);
+    START_Z_KM: F64, "start_z_km", "km", "start z", "an intercept's start, Hill z (cross-track)", |r| start(r).map(|v| v.z);
+    GOAL_X_KM: F64, "goal_x_km", "km", "goal x", "an intercept's goal, Hill x", |r| goal(r).map(|v| v.x);
+    GOAL_Y_KM: F64, "goal_y_km", "km", "goal y", "an intercept's goal, Hill y", |r| goal(r).map(|v| v.y);
+    GOAL_Z_KM: F64, "goal_z_km", "km", "goal z", "an intercept's goal, Hill z", |r| goal(r).map(|v| v.z);
+    SPAN_S: F64, Param::SpanS.name(), "s", "span", "an intercept's duration", |r| spec(r).and_then(|s| s.shape.span_s());
+    IMPULSES: U32, Param::Impulses.name(), "", "burns", "burns a revolution (circles) or re-targeting burns (intercepts)", |r| spec(r).map(|s| s.impulses);
+    INITIAL_POSITION_M: F64, Param::InitialPositionM.name(), "m", "initial position σ", "1σ initial position error, per Hill axis", |r| sigmas(r).map(|s| s.initial_position_m);
+    INITIAL_VELOCITY_MPS: F64, Param::InitialVelocityMps.name(), "m/s", "initial velocity σ", "1σ initial velocity error, per Hill axis", |r| sigmas(r).map(|s| s.initial_velocity_mps);
+    BURN_MAGNITUDE: F64, Param::BurnMagnitude.name(), "", "burn magnitude σ", "Gates: 1σ proportional magnitude error (a fraction)", |r| sigmas(r).map(|s| s.burn_magnitude);
+    BURN_MAGNITUDE_FIXED_MPS: F64, Param::BurnMagnitudeFixedMps.name(), "m/s", "fixed magnitude σ", "Gates: 1σ fixed magnitude error", |r| sigmas(r).map(|s| s.burn_magnitude_fixed_mps);
+    BURN_POINTING_DEG: F64, Param::BurnPointingDeg.name(), "deg", "pointing σ", "Gates: 1σ proportional pointing error", |r| sigmas(r).map(|s| s.burn_pointing_deg);
+    BURN_POINTING_FIXED_MPS: F64, Param::BurnPointingFixedMps.name(), "m/s", "fixed pointing σ", "Gates: 1σ fixed pointing error, per perpendicular axis", |r| sigmas(r).map(|s| s.burn_pointing_fixed_mps);
+    NAV_POSITION_M: F64, Param::NavPositionM.name(), "m", "navigation position σ", "1σ navigation position error at each burn, per Hill axis", |r| sigmas(r).map(|s| s.nav_position_m);
+    NAV_VELOCITY_MPS: F64, Param::NavVelocityMps.name(), "m/s", "navigation velocity σ", "1σ navigation velocity error at each burn, per Hill axis", |r| sigmas(r).map(|s| s.nav_velocity_mps);
+    INITIAL_ERROR_X_M: F64, "initial_error_x_m", "m", "initial error x", "the drawn initial position error, Hill x", |r| error(r).map(|e| e.rho_km.x * 1e3);
+    INITIAL_ERROR_Y_M: F64, "initial_error_y_m", "m", "initial error y", "the drawn initial position error, Hill y", |r| error(r).map(|e| e.rho_km.y * 1e3);
+    INITIAL_ERROR_Z_M: F64, "initial_error_z_m", "m", "initial error z", "the drawn initial position error, Hill z", |r| error(r).map(|e| e.rho_km.z * 1e3);
+    INITIAL_ERROR_VX_MPS: F64, "initial_error_vx_mps", "m/s", "initial error vx", "the drawn initial velocity error, Hill x", |r| error(r).map(|e| e.rhodot_kmps.x * 1e3);
+    INITIAL_ERROR_VY_MPS: F64, "initial_error_vy_mps", "m/s", "initial error vy", "the drawn initial velocity error, Hill y", |r| error(r).map(|e| e.rhodot_kmps.y * 1e3);
+    INITIAL_ERROR_VZ_MPS: F64, "initial_error_vz_mps", "m/s", "initial error vz", "the drawn initial velocity error, Hill z", |r| error(r).map(|e| e.rhodot_kmps.z * 1e3);
+    BURNS: U32, "burns", "", "burns made", "the burns the plan makes", |r| r.burns;
+    DV_TOTAL_MPS: F64, "dv_total_mps", "m/s", "total Δv", "the sum of the executed burns' magnitudes", |r| r.dv_total_mps;
+    DV_MAX_MPS: F64, "dv_max_mps", "m/s", "largest burn", "the largest executed burn", |r| r.dv_max_mps;
+    DV_IDEAL_MPS: F64, "dv_ideal_mps", "m/s", "ideal Δv", "the plan flown in the guidance model's own dynamics, without dispersion", |r| r.dv_ideal_mps;
+    DV_MISMATCH_MPS: F64, "dv_mismatch_mps", "m/s", "mismatch Δv", "dv_total_mps − dv_ideal_mps: what the model mismatch cost", |r| r.dv_mismatch_mps();
+    MISS_M: F64, "miss_m", "m", "miss", "the true position error at the final waypoint, before the burn there", |r| r.miss_m;
+    BURN_ERROR_MPS: F64, "burn_error_mps", "m/s", "execution error", "the sum over the burns of |executed − commanded|", |r| r.burn_error_mps;
+    NAV_ERROR_POSITION_RMS_M: F64, "nav_error_position_rms_m", "m", "navigation position error", "the RMS over the burns of the navigation position error", |r| r.nav_position_rms_m;
+    NAV_ERROR_VELOCITY_RMS_MPS: F64, "nav_error_velocity_rms_mps", "m/s", "navigation velocity error", "the RMS over the burns of the navigation velocity error", |r| r.nav_velocity_rms_mps;
+    STATUS: Text, "status", "", "status", "`ok`, or why the run failed (docs/conventions.md, Statuses)", |r| Some(r.status.as_str());
+    STATUS_DETAIL: Text, "status_detail", "", "status detail", "why the run failed, in words", |r| r.status_detail.as_deref();
+    SOBOL_SAMPLE: U32, "sobol_sample", "", "Sobol sample", "the error budget's base sample (with `sensitivity`)", |r| r.design.map(|d| d.0 as u32);
+    SOBOL_MATRIX: Text, "sobol_matrix", "", "Sobol matrix", "the row's role in the error budget's design: `A`, `B` or the swapped source", |r| r.design.map(|d| d.1.name());
+}
+
+/// The per-burn list columns (`record_burns = true`), after the others: element 3k + axis of a
+/// vector list is burn k's Hill axis.
+pub mod burn_lists {
+    use super::{Column, DType};
+    /// Each executed burn's magnitude.
+    pub const BURN_DV_MPS: Column = Column {
+        name: "burn_dv_mps",
+        dtype: DType::ListF64,
+        unit: "m/s",
+        label: "burn Δv",
+        meaning: "each executed burn's magnitude, one a burn",
+    };
+    /// Each burn's navigation position error.
+    pub const NAV_ERROR_POSITION_M: Column = Column {
+        name: "nav_error_position_m",
+        dtype: DType::ListF64,
+        unit: "m",
+        label: "navigation position error",
+        meaning: "each burn's navigation position error (estimate − truth), Hill x, y, z a burn",
+    };
+    /// Each burn's navigation velocity error.
+    pub const NAV_ERROR_VELOCITY_MPS: Column = Column {
+        name: "nav_error_velocity_mps",
+        dtype: DType::ListF64,
+        unit: "m/s",
+        label: "navigation velocity error",
+        meaning: "each burn's navigation velocity error (estimate − truth), Hill x, y, z a burn",
+    };
+    /// Each burn's execution error.
+    pub const BURN_EXECUTION_ERROR_MPS: Column = Column {
+        name: "burn_execution_error_mps",
+        dtype: DType::ListF64,
+        unit: "m/s",
+        label: "execution error",
+        meaning: "each burn's execution error (executed − commanded), Hill x, y, z a burn",
+    };
+    /// Every one, in order.
+    pub const ALL: &[Column] = &[
+        BURN_DV_MPS,
+        NAV_ERROR_POSITION_M,
+        NAV_ERROR_VELOCITY_MPS,
+        BURN_EXECUTION_ERROR_MPS,
+    ];
+}
+
+/// Records gathered at a time: a block stays in the core's cache while every column reads it (a
+/// part's records are a few MB; read column by column whole, they came from memory 44 times).
+const GATHER_BLOCK: usize = 256;
+
+/// The `runs` columns without the per-burn lists, in order, for a batch of records.
+pub fn runs_columns(records: &[RunRecord]) -> Vec<(&'static str, Values<'_>)> {
+    let n = records.len();
+    let mut values: Vec<Values<'_>> = runs::ALL
+        .iter()
+        .map(|c| Values::with_capacity(c.dtype, n))
+        .collect();
+    for block in records.chunks(GATHER_BLOCK) {
+        gather_block(block, &mut values);
+    }
+    runs::ALL.iter().map(|c| c.name).zip(values).collect()
+}
+
+/// Declares a table's columns that a run does not fill (the summary's): a module of [`Column`]s.
+macro_rules! columns {
+    ($(#[$doc:meta])* $module:ident { $($id:ident: $ty:ident, $name:expr, $unit:literal, $label:literal, $meaning:literal;)* }) => {
+        $(#[$doc])*
+        pub mod $module {
+            use super::{Column, DType};
+            $(
+                #[doc = $meaning]
+                pub const $id: Column = Column {
+                    name: $name,
+                    dtype: DType::$ty,
+                    unit: $unit,
+                    label: $label,
+                    meaning: $meaning,
+                };
+            )*
+            /// Every one, in order.
+            pub const ALL: &[Column] = &[$($id),*];
+        }
+    };
+}
+
+columns! {
+    /// The summary's statistics of a cell, after the cell's own values (its run columns of the
+    /// manifest's parameters, null where drawn per run). Statistics are over the cell's `ok` runs.
+    summary {
+        CELL: U32, "cell", "", "cell", "the cell, counted across the manifest";
+        SCENARIO: U32, "scenario", "", "scenario", "the scenario, 0-based";
+        DV_BUDGET_MPS: F64, super::Param::DvBudgetMps.name(), "m/s", "Δv budget", "the cell's Δv budget, where the scenario sets one";
+        DRAWN: Text, "drawn", "", "drawn", "the parameters drawn per run, comma-separated";
+        N: U64, "n", "", "runs", "the cell's runs, flown or failed";
+        N_FAILED: U64, "n_failed", "", "failed runs", "the runs that failed";
+        N_OK: U64, "n_ok", "", "ok runs", "the runs flown to the end, which the statistics are over";
+        DV_MEAN_MPS: F64, "dv_mean_mps", "m/s", "mean total Δv", "the mean of dv_total_mps";
+        DV_STD_MPS: F64, "dv_std_mps", "m/s", "Δv standard deviation", "the sample standard deviation of dv_total_mps";
+        DV_MIN_MPS: F64, "dv_min_mps", "m/s", "smallest total Δv", "the smallest dv_total_mps";
+        DV_P05_MPS: F64, "dv_p05_mps", "m/s", "5th percentile of total Δv", "the 5th percentile of dv_total_mps (linear between order statistics)";
+        DV_P50_MPS: F64, "dv_p50_mps", "m/s", "median total Δv", "the median of dv_total_mps";
+        DV_P95_MPS: F64, "dv_p95_mps", "m/s", "95th percentile of total Δv", "the 95th percentile of dv_total_mps";
+        DV_MAX_MPS: F64, "dv_max_mps", "m/s", "largest total Δv", "the largest dv_total_mps";
+        DV_MEAN_CI95_MPS: F64, "dv_mean_ci95_mps", "m/s", "95 % half-width of the mean", "the Student-t 95 % half-width of dv_mean_mps";
+        CONVERGED: Bool, "converged", "", "converged", "under a stopping rule: whether the cell stopped on it";
+        DV_ABSDEV_MEAN_MPS: F64, "dv_absdev_mean_mps", "m/s", "mean absolute deviation", "the mean absolute deviation of dv_total_mps from its median";
+        DV_ABSDEV_STD_MPS: F64, "dv_absdev_std_mps", "m/s", "absolute deviations' spread", "the standard deviation of those absolute deviations (Brown–Forsythe)";
+        DV_IDEAL_MEAN_MPS: F64, "dv_ideal_mean_mps", "m/s", "mean ideal Δv", "the mean of dv_ideal_mps";
+        DV_MISMATCH_MEAN_MPS: F64, "dv_mismatch_mean_mps", "m/s", "mean mismatch Δv", "the mean of dv_mismatch_mps";
+        DV_MISMATCH_STD_MPS: F64, "dv_mismatch_std_mps", "m/s", "mismatch Δv spread", "the standard deviation of dv_mismatch_mps";
+        DV_BURN_MAX_MPS: F64, "dv_burn_max_mps", "m/s", "largest burn", "the largest single burn of any run";
+        MISS_MEAN_M: F64, "miss_mean_m", "m", "mean miss", "the mean of miss_m";
+        MISS_STD_M: F64, "miss_std_m", "m", "miss spread", "the standard deviation of miss_m";
+        MISS_P95_M: F64, "miss_p95_m", "m", "95th percentile of miss", "the 95th percentile of miss_m";
+        MISS_MAX_M: F64, "miss_max_m", "m", "largest miss", "the largest miss_m";
+        FIRST_FAILURE: Text, "first_failure", "", "first failure", "the status of the cell's first failed run";
+        DV_P05_CI95_LOW_MPS: F64, "dv_p05_ci95_low_mps", "m/s", "p05 lower bound", "the distribution-free 95 % interval of dv_p05_mps, lower end";
+        DV_P05_CI95_HIGH_MPS: F64, "dv_p05_ci95_high_mps", "m/s", "p05 upper bound", "the same, upper end";
+        DV_P50_CI95_LOW_MPS: F64, "dv_p50_ci95_low_mps", "m/s", "median lower bound", "the distribution-free 95 % interval of dv_p50_mps, lower end";
+        DV_P50_CI95_HIGH_MPS: F64, "dv_p50_ci95_high_mps", "m/s", "median upper bound", "the same, upper end";
+        DV_P95_CI95_LOW_MPS: F64, "dv_p95_ci95_low_mps", "m/s", "p95 lower bound", "the distribution-free 95 % interval of dv_p95_mps, lower end";
+        DV_P95_CI95_HIGH_MPS: F64, "dv_p95_ci95_high_mps", "m/s", "p95 upper bound", "the same, upper end: the Δv budget that holds at 95 % with 95 % confidence";
+        MISS_P95_CI95_LOW_M: F64, "miss_p95_ci95_low_m", "m", "miss p95 lower bound", "the distribution-free 95 % interval of miss_p95_m, lower end";
+        MISS_P95_CI95_HIGH_M: F64, "miss_p95_ci95_high_m", "m", "miss p95 upper bound", "the same, upper end";
+        P_OVER_BUDGET: F64, "p_over_budget", "", "share over budget", "with dv_budget_mps: the share of ok runs whose dv_total_mps exceeds it";
+        P_OVER_BUDGET_CI95_LOW: F64, "p_over_budget_ci95_low", "", "share over budget, lower bound", "its Clopper–Pearson 95 % interval, lower end";
+        P_OVER_BUDGET_CI95_HIGH: F64, "p_over_budget_ci95_high", "", "share over budget, upper bound", "its Clopper–Pearson 95 % interval, upper end";
+    }
+}
+
+/// A summary column that holds a cell's value of a parameter (one axis of a vector's), null where
+/// the cell draws it per run or its maneuver does not take it.
+#[derive(Clone, Copy, Debug)]
+pub struct CellValue {
+    /// The column.
+    pub column: Column,
+    /// The parameter.
+    pub param: Param,
+    /// A vector's axis (0, 1, 2), for a vector parameter.
+    pub axis: Option<usize>,
+}
+
+const fn value(column: Column, param: Param) -> CellValue {
+    CellValue {
+        column,
+        param,
+        axis: None,
+    }
+}
+
+const fn axis(column: Column, param: Param, axis: usize) -> CellValue {
+    CellValue {
+        column,
+        param,
+        axis: Some(axis),
+    }
+}
+
+/// The cell's values in the summary, after `cell` and `scenario`, in order: the names, the altitude,
+/// the path's numbers, the burns, the rest of the target's orbit and the ballistic coefficients, the
+/// dispersions and the budget.
+pub const CELL_VALUES: [CellValue; 29] = {
+    use runs as r;
+    [
+        value(r::MANEUVER, Param::Maneuver),
+        value(r::GUIDANCE, Param::Guidance),
+        value(r::TRUTH, Param::Truth),
+        value(r::ALTITUDE_KM, Param::AltitudeKm),
+        value(r::SIZE_KM, Param::SizeKm),
+        value(r::REVOLUTIONS, Param::Revolutions),
+        axis(r::START_X_KM, Param::StartKm, 0),
+        axis(r::START_Y_KM, Param::StartKm, 1),
+        axis(r::START_Z_KM, Param::StartKm, 2),
+        axis(r::GOAL_X_KM, Param::GoalKm, 0),
+        axis(r::GOAL_Y_KM, Param::GoalKm, 1),
+        axis(r::GOAL_Z_KM, Param::GoalKm, 2),
+        value(r::SPAN_S, Param::SpanS),
+        value(r::IMPULSES, Param::Impulses),
+        value(r::ECCENTRICITY, Param::Eccentricity),
+        value(r::INCLINATION_DEG, Param::InclinationDeg),
+        value(r::RAAN_DEG, Param::RaanDeg),
+        value(r::ARG_PERIAPSIS_DEG, Param::ArgPeriapsisDeg),
+        value(r::ARG_LATITUDE_DEG, Param::ArgLatitudeDeg),
+        value(r::BALLISTIC_CHASER_M2_KG, Param::BallisticChaserM2Kg),
+        value(r::BALLISTIC_TARGET_M2_KG, Param::BallisticTargetM2Kg),
+        value(r::INITIAL_POSITION_M, Param::InitialPositionM),
+        value(r::INITIAL_VELOCITY_MPS, Param::InitialVelocityMps),
+        value(r::BURN_MAGNITUDE, Param::BurnMagnitude),
+        value(r::BURN_MAGNITUDE_FIXED_MPS, Param::BurnMagnitudeFixedMps),
+        value(r::BURN_POINTING_DEG, Param::BurnPointingDeg),
+        value(r::BURN_POINTING_FIXED_MPS, Param::BurnPointingFixedMps),
+        value(r::NAV_POSITION_M, Param::NavPositionM),
+        value(r::NAV_VELOCITY_MPS, Param::NavVelocityMps),
+    ]
+};
+
+/// Every column of `summary.parquet` in the order it is written: `cell`, `scenario`, the cell's
+/// values ([`CELL_VALUES`] and the budget), `drawn`, then the statistics. Some appear only where they
+/// apply: `converged` under a stopping rule.
+pub fn summary_columns() -> Vec<Column> {
+    let head = [summary::CELL, summary::SCENARIO];
+    let values = CELL_VALUES
+        .iter()
+        .map(|v| v.column)
+        .chain([summary::DV_BUDGET_MPS, summary::DRAWN]);
+    let stats = summary::ALL
+        .iter()
+        .copied()
+        .filter(|c| !head.contains(c) && *c != summary::DV_BUDGET_MPS && *c != summary::DRAWN);
+    head.into_iter().chain(values).chain(stats).collect()
+}
+
+/// How `df` departs from `columns`: each column it lacks or holds with another type, then each it
+/// holds that `columns` does not name. Empty when the frame is the schema's.
+pub fn check_frame(columns: &[Column], df: &DataFrame) -> Vec<String> {
+    let mut out = Vec::new();
+    for c in columns {
+        match df.column(c.name) {
+            Err(_) => out.push(format!("no column `{}`", c.name)),
+            Ok(col) => {
+                let ok = match c.dtype {
+                    DType::U64 => col.dtype() == &DataType::UInt64,
+                    DType::U32 => col.dtype() == &DataType::UInt32,
+                    DType::F64 => col.dtype() == &DataType::Float64,
+                    DType::Text => col.dtype() == &DataType::String,
+                    DType::Bool => col.dtype() == &DataType::Boolean,
+                    DType::ListF64 => matches!(col.dtype(), DataType::List(_)),
+                };
+                if !ok {
+                    out.push(format!(
+                        "column `{}` is {}, not {}",
+                        c.name,
+                        col.dtype(),
+                        c.dtype.name()
+                    ));
+                }
+            }
+        }
+    }
+    for name in df.get_column_names() {
+        if !columns.iter().any(|c| c.name == name.as_str()) {
+            out.push(format!("a column `{name}` the schema does not name"));
+        }
+    }
+    out
+}
+
+/// A markdown table of `columns`: name, type, unit, meaning.
+pub fn markdown_table(columns: &[Column]) -> String {
+    let mut s = String::from("| column | type | unit | meaning |\n|---|---|---|---|\n");
+    for c in columns {
+        let unit = if c.unit.is_empty() { "" } else { c.unit };
+        s.push_str(&format!(
+            "| `{}` | {} | {} | {} |\n",
+            c.name,
+            c.dtype.name(),
+            unit,
+            c.meaning
+        ));
+    }
+    s
+}
+
+/// Where `doc` (docs/conventions.md's text) differs from the schema: each table between the markers
+/// `<!-- schema:NAME -->` and `<!-- /schema:NAME -->` against [`markdown_table`] of its columns.
+/// Empty when they agree.
+pub fn doc_mismatches(doc: &str, tables: &[(&str, Vec<Column>)]) -> Vec<String> {
+    let mut out = Vec::new();
+    for (name, columns) in tables {
+        let (open, close) = (
+            format!("<!-- schema:{name} -->"),
+            format!("<!-- /schema:{name} -->"),
+        );
+        let Some(body) = doc
+            .split_once(&open)
+            .and_then(|(_, rest)| rest.split_once(&close))
+            .map(|(b, _)| b.trim())
+        else {
+            out.push(format!("no table between {open} and {close}"));
+            continue;
+        };
+        let want = markdown_table(columns);
+        let (got, want) = (body.lines(), want.trim().lines());
+        for (i, (g, w)) in got.clone().zip(want.clone()).enumerate() {
+            if g.trim() != w.trim() {
+                out.push(format!(
+                    "table {name}, row {i}: the doc has `{g}`, the schema `{w}`"
+                ));
+            }
+        }
+        let (ng, nw) = (got.count(), want.count());
+        if ng != nw {
+            out.push(format!(
+                "table {name}: the doc has {ng} lines, the schema {nw}"
+            ));
+        }
+    }
+    out
+}
+
+/// The tables docs/conventions.md holds, by marker name.
+pub fn doc_tables() -> Vec<(&'static str, Vec<Column>)> {
+    vec![
+        ("runs", runs::ALL.to_vec()),
+        ("burn-lists", burn_lists::ALL.to_vec()),
+        ("summary", summary_columns()),
+    ]
+}
