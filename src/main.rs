@@ -269,7 +269,7 @@ fn summarize(dir: &Path) -> Result<ExitCode, Error> {
     rpod_analysis::trends::print_trends(&trends);
     if !complete {
         let layout = rpod_engine::dataset::Layout::of(&m);
-        let c = rpod_engine::sweep::stopping::completeness(&ds, &layout)?;
+        let c = rpod_engine::dataset::completeness(&ds, &layout)?;
         rpod_engine::outln!("(partial dataset: {})", c.describe());
     }
     Ok(ExitCode::SUCCESS)

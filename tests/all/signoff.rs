@@ -4,8 +4,8 @@
 
 use crate::common::*;
 use crate::sweep::{column_f64, manifest, run_into, tmpdir};
-use rpod_analysis::stats::{clopper_pearson, quantile_ci_ranks};
 use rpod_engine::dataset::Dataset;
+use rpod_engine::stats::{clopper_pearson, quantile_ci_ranks};
 use rpod_engine::sweep::Shard;
 
 /// P(B <= k) for B ~ Binomial(n, p), summed term by term in logs (independent of statrs).

@@ -8,8 +8,8 @@ use crate::sweep::{column_f64, manifest, part_bytes, run_into, tmpdir};
 use polars::prelude::*;
 use rpod_engine::dataset::Dataset;
 use rpod_engine::manifest::Stopping;
+use rpod_engine::stopping::Tally;
 use rpod_engine::sweep::Shard;
-use rpod_engine::sweep::stopping::Tally;
 
 /// Three dispersed NMC cells under a rule (16 burns; at 0.4 % the 1 and 10 km cells need more than
 /// their 3 500 runs, the 100 km one fewer), and a fixed-count scenario beside them.

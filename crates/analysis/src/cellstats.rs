@@ -10,13 +10,13 @@
 //! histograms of the large ones and the values of a few bins each: where a distribution puts most of a
 //! large cell in one bin (a point mass), that bin's values are held, at most the cell's own samples.
 
-use super::stats::quantile_ci_ranks;
 use polars::prelude::*;
 use rpod_engine::dataset::Dataset;
 use rpod_engine::error::Result;
 use rpod_engine::record::Status;
 use rpod_engine::schema::{self, runs, summary};
-use rpod_engine::sweep::stopping::Moments;
+use rpod_engine::stats::Moments;
+use rpod_engine::stats::quantile_ci_ranks;
 use std::collections::BTreeMap;
 
 /// Samples a cell may have and still be summarized from memory in one pass.

@@ -11,7 +11,6 @@ pub mod pipeline;
 pub mod plot;
 pub mod regress;
 pub mod sensitivity;
-pub mod stats;
 pub mod summary;
 pub mod table;
 pub mod trends;
@@ -30,7 +29,7 @@ pub fn finalize(
     let t = trends::trends(&summary)?;
     rpod_engine::dataset::write_frame(&ds.trends_path(), &mut trends::trends_frame(&t)?)?;
     let layout = Layout::of(m);
-    let complete = rpod_engine::sweep::stopping::completeness(ds, &layout)?.complete();
+    let complete = rpod_engine::dataset::completeness(ds, &layout)?.complete();
     if complete {
         let present = ds.present_chunks()?;
         let runs: u64 = present
@@ -56,7 +55,7 @@ pub fn finalize(
 
 /// When every part of the dataset is present: [`finalize`]. Returns whether it is complete.
 pub fn finalize_if_complete(m: &Manifest, ds: &Dataset) -> Result<bool> {
-    if !rpod_engine::sweep::stopping::completeness(ds, &Layout::of(m))?.complete() {
+    if !rpod_engine::dataset::completeness(ds, &Layout::of(m))?.complete() {
         return Ok(false);
     }
     Ok(finalize(m, ds)?.2)

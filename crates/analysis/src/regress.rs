@@ -9,7 +9,6 @@
 //! runs compare by the tolerance alone. Per trend: a change of exponent beyond the combined 95 %
 //! intervals and beyond the exponent tolerance; a crossover size that appears, vanishes or moves.
 
-use super::stats::{holm, welch};
 use super::summary::fmt_num;
 use super::table::{f64s, f64s_if_present, read_parquet, strings};
 use super::trends::Trend;
@@ -17,7 +16,7 @@ use polars::prelude::*;
 use rpod_engine::dataset::Dataset;
 use rpod_engine::error::{InputError, Result};
 use rpod_engine::schema::{runs, summary};
-use statrs::distribution::{ContinuousCDF, Normal};
+use rpod_engine::stats::{holm, two_proportions, two_sided_z, welch};
 
 /// How large and how significant a change must be to count as a regression.
 #[derive(Clone, Copy, Debug)]
@@ -247,9 +246,7 @@ fn compare_failures(
 ) -> Option<Candidate> {
     let (na, nb, fa, fb) = (b.n?, c.n?, b.n_failed?, c.n_failed?);
     let (ra, rb) = (fa / na, fb / nb);
-    let pooled = (fa + fb) / (na + nb);
-    let se = (pooled * (1.0 - pooled) * (1.0 / na + 1.0 / nb)).sqrt();
-    let p = two_sided_z(rb - ra, se);
+    let p = two_proportions(fa, na, fb, nb);
     Some(Candidate {
         scope: scope.to_string(),
         metric: "failure_rate",
@@ -259,20 +256,6 @@ fn compare_failures(
         p,
         matters: (rb - ra).abs() > tol.failure_rate,
     })
-}
-
-/// The two-sided p value of a change `diff` of standard error `se` (a normal z test); without any
-/// spread, 1 for no change and 0 for any.
-fn two_sided_z(diff: f64, se: f64) -> f64 {
-    if se > 0.0 {
-        2.0 * Normal::new(0.0, 1.0)
-            .expect("unit normal")
-            .cdf(-(diff / se).abs())
-    } else if diff == 0.0 {
-        1.0
-    } else {
-        0.0
-    }
 }
 
 /// The test of the cells' 95th percentiles of Δv: a z test whose standard errors come from the
@@ -302,9 +285,7 @@ fn compare_budget(
     tol: &Tolerances,
 ) -> Option<Candidate> {
     let (ra, rb, na, nb) = (b.p_over_budget?, c.p_over_budget?, b.n_ok, c.n_ok);
-    let pooled = (ra * na + rb * nb) / (na + nb);
-    let se = (pooled * (1.0 - pooled) * (1.0 / na + 1.0 / nb)).sqrt();
-    let p = two_sided_z(rb - ra, se);
+    let p = two_proportions(ra * na, na, rb * nb, nb);
     Some(Candidate {
         scope: scope.to_string(),
         metric: summary::P_OVER_BUDGET.name,

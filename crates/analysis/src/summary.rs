@@ -1,12 +1,12 @@
 //! Per-cell summaries of a dataset: the statistics of the interface, computed with polars, joined
 //! with the cell's grid values from the manifest.
 
-use super::stats::mean_ci95;
 use polars::prelude::*;
 use rpod_engine::dataset::{Dataset, write_frame};
 use rpod_engine::error::Result;
 use rpod_engine::manifest::{CellValue, Manifest, Param, Value};
 use rpod_engine::schema::{self, DType, runs, summary};
+use rpod_engine::stats::mean_ci95;
 
 /// The cells of a manifest as a frame: one row a cell, its fixed and grid values (drawn ones null),
 /// and `drawn`, the names of the parameters drawn per run. The columns are the schema's
@@ -93,9 +93,8 @@ fn budget_columns(out: &mut DataFrame) -> Result<()> {
     let mut cols: [Vec<Option<f64>>; 3] = Default::default();
     for ((b, k), n) in budget.iter().zip(over.iter()).zip(n_ok.iter()) {
         let ci = match (b, k, n) {
-            (Some(_), Some(k), Some(n)) if n > 0 => {
-                super::stats::clopper_pearson(k, n).map(|(lo, hi)| (k as f64 / n as f64, lo, hi))
-            }
+            (Some(_), Some(k), Some(n)) if n > 0 => rpod_engine::stats::clopper_pearson(k, n)
+                .map(|(lo, hi)| (k as f64 / n as f64, lo, hi)),
             _ => None,
         };
         cols[0].push(ci.map(|c| c.0));
@@ -165,7 +164,7 @@ pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
     let layout = rpod_engine::dataset::Layout::of(m);
     if layout.has_batches() {
         let present = ds.present_chunks()?;
-        let progress = rpod_engine::sweep::stopping::progress(ds, &layout, &present, |_| true)?;
+        let progress = rpod_engine::dataset::progress(ds, &layout, &present, |_| true)?;
         let converged: Vec<Option<bool>> = out
             .column(summary::CELL.name)?
             .u32()?

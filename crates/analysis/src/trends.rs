@@ -2,11 +2,11 @@
 //! other grid value), with confidence intervals; a joint fit over size and orbit radius where a dataset
 //! has several altitudes; and the size at which the forced circle becomes cheaper than the NMC.
 
-use super::stats::least_squares;
 use super::table::{f64s, f64s_if_present, strings};
 use polars::prelude::*;
 use rpod_engine::error::Result;
 use rpod_engine::schema::{runs, summary};
+use rpod_engine::stats::least_squares;
 use std::collections::BTreeMap;
 
 /// The cell values that identify a family of cells along the size axis: truth, altitude, revolutions,
@@ -94,7 +94,10 @@ fn direction_of(x: f64, y: f64, z: f64) -> String {
     }
 }
 
-fn fit(points: &[(f64, f64, f64)], with_radius: bool) -> Option<(super::stats::LinearFit, f64)> {
+fn fit(
+    points: &[(f64, f64, f64)],
+    with_radius: bool,
+) -> Option<(rpod_engine::stats::LinearFit, f64)> {
     let rows: Vec<Vec<f64>> = points
         .iter()
         .map(|(s, _, r)| {

@@ -15,9 +15,11 @@ use std::collections::BTreeSet;
 use std::fs;
 use std::path::{Path, PathBuf};
 
+mod completeness;
 mod layout;
 mod part;
 
+pub use completeness::{CellProgress, Completeness, completeness, progress};
 pub use layout::{Block, Layout};
 
 /// Runs per part file (and per row group).

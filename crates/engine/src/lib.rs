@@ -1,6 +1,8 @@
 //! rpod-engine: the experiment and its runs. Its modules, each importing only the ones before it:
 //! - [`error`]: what can go wrong, with the file, line and key of bad input.
+//! - [`stats`]: the statistics the stopping rule, the summary and the regression share.
 //! - [`manifest`]: the experiment description (TOML), its validation and its cells.
+//! - [`stopping`]: a cell's tally under a stopping rule.
 //! - [`record`]: what one run is and produced: its values, ids, status and row.
 //! - [`schema`]: every column of a dataset, declared once.
 //! - [`dataset`]: the Parquet dataset folder (runs in parts, summary, trends).
@@ -21,6 +23,8 @@ pub mod lincov;
 pub mod manifest;
 pub mod record;
 pub mod schema;
+pub mod stats;
+pub mod stopping;
 pub mod sweep;
 
 pub use error::{Error, InputError};

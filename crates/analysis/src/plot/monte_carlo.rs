@@ -306,7 +306,7 @@ fn running_mean(v: &[f64], first: usize, points: usize) -> Vec<(f64, f64, f64, f
     }
     let ratio = (v.len() as f64 / first as f64).powf(1.0 / points as f64);
     let (mut out, mut next) = (Vec::new(), first as f64);
-    let mut m = rpod_engine::sweep::stopping::Moments::default();
+    let mut m = rpod_engine::stats::Moments::default();
     for (i, x) in v.iter().enumerate() {
         m.add(*x);
         let n = (i + 1) as f64;

@@ -5,7 +5,6 @@
 
 pub mod run;
 pub mod seeds;
-pub mod stopping;
 
 use crate::dataset::{self, Dataset, Layout};
 use crate::error::{Error, InputError, Result};
@@ -368,7 +367,7 @@ pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Rep
     };
     // Cells under a stopping rule go first, one batch each, so that they run side by side; each
     // delivered batch queues its cell's next one until the cell is finished.
-    let mut cells = stopping::progress(&ds, &layout, &present, |cell| opts.shard.owns(cell))?;
+    let mut cells = dataset::progress(&ds, &layout, &present, |cell| opts.shard.owns(cell))?;
     cells.retain(|_, p| !p.finished);
     let mut ready: std::collections::VecDeque<u64> = cells
         .iter()
@@ -379,7 +378,7 @@ pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Rep
             .fixed_chunks()
             .filter(|c| owns(*c) && !present.contains(c)),
     );
-    let cell_runs_left = |cell: u64, p: &stopping::CellProgress| {
+    let cell_runs_left = |cell: u64, p: &dataset::CellProgress| {
         layout
             .rule_of(cell)
             .map_or(0, |r| r.max - (p.tally.batches * r.batch).min(r.max))
@@ -460,7 +459,7 @@ pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Rep
             ds.root.display()
         )));
     }
-    report.complete = stopping::completeness(&ds, &layout)?.complete();
+    report.complete = dataset::completeness(&ds, &layout)?.complete();
     Ok(report)
 }
 

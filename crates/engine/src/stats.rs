@@ -1,11 +1,62 @@
-//! Statistics the analysis needs: Student-t quantiles, Welch's test, Holm's correction, least-squares
-//! fits (by faer) with their confidence intervals, Clopper–Pearson intervals of a proportion and the
-//! distribution-free intervals of a quantile from order statistics.
+//! The statistics the engine and the analysis share: Welford's tally of moments, Student-t
+//! quantiles and the mean's interval (the stopping rule and the summary), Clopper–Pearson intervals
+//! of a proportion and the distribution-free intervals of a quantile from order statistics (the
+//! summary), Welch's test, z tests, Holm's correction (the regression) and least-squares fits by faer
+//! with their confidence intervals (the trends).
 
-use statrs::distribution::{Beta, Binomial, ContinuousCDF, DiscreteCDF, StudentsT};
+use statrs::distribution::{Beta, Binomial, ContinuousCDF, DiscreteCDF, Normal, StudentsT};
 
-// Student-t quantiles and the mean's interval live with the stopping rule, which the sweep tests.
-pub use rpod_engine::sweep::stopping::{mean_ci95, t_quantile};
+/// The `p` quantile of Student's t with `dof` degrees of freedom.
+pub fn t_quantile(p: f64, dof: f64) -> f64 {
+    if !(dof > 0.0) {
+        return f64::NAN;
+    }
+    if dof > 1e7 {
+        return Normal::new(0.0, 1.0).expect("unit normal").inverse_cdf(p);
+    }
+    StudentsT::new(0.0, 1.0, dof)
+        .expect("valid t")
+        .inverse_cdf(p)
+}
+
+/// Half-width of the 95 % confidence interval of a mean from `n` samples of standard deviation `std`.
+pub fn mean_ci95(std: f64, n: f64) -> f64 {
+    if n < 2.0 {
+        return f64::NAN;
+    }
+    t_quantile(0.975, n - 1.0) * std / n.sqrt()
+}
+
+/// Count, mean and sum of squared deviations, by Welford's update (free of cancellation).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Moments {
+    /// Values added.
+    pub n: u64,
+    mean: f64,
+    m2: f64,
+}
+
+impl Moments {
+    /// Adds one value.
+    pub fn add(&mut self, x: f64) {
+        self.n += 1;
+        let d = x - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d * (x - self.mean);
+    }
+    /// The mean so far: 0 before any value.
+    pub fn running_mean(&self) -> f64 {
+        self.mean
+    }
+    /// The mean, where there is a value.
+    pub fn mean(&self) -> Option<f64> {
+        (self.n > 0).then_some(self.mean)
+    }
+    /// The sample standard deviation, where there are two values.
+    pub fn std(&self) -> Option<f64> {
+        (self.n > 1).then(|| (self.m2 / (self.n - 1) as f64).sqrt())
+    }
+}
 
 /// The Clopper–Pearson (exact, equal-tailed) 95 % interval of a proportion from `k` successes in `n`
 /// trials: the Beta quantiles B(0.025; k, n − k + 1) and B(0.975; k + 1, n − k), 0 at k = 0 and 1 at
@@ -156,4 +207,25 @@ pub fn least_squares(rows: &[Vec<f64>], y: &[f64]) -> Option<LinearFit> {
         dof,
         residual_std: s2.sqrt(),
     })
+}
+
+/// The two-sided p value of a change `diff` of standard error `se` (a normal z test); without any
+/// spread, 1 for no change and 0 for any.
+pub fn two_sided_z(diff: f64, se: f64) -> f64 {
+    if se > 0.0 {
+        2.0 * Normal::new(0.0, 1.0)
+            .expect("unit normal")
+            .cdf(-(diff / se).abs())
+    } else if diff == 0.0 {
+        1.0
+    } else {
+        0.0
+    }
+}
+
+/// The pooled two-proportion z test of `ka` in `na` against `kb` in `nb`: the two-sided p value.
+pub fn two_proportions(ka: f64, na: f64, kb: f64, nb: f64) -> f64 {
+    let pooled = (ka + kb) / (na + nb);
+    let se = (pooled * (1.0 - pooled) * (1.0 / na + 1.0 / nb)).sqrt();
+    two_sided_z(kb / nb - ka / na, se)
 }
