@@ -379,13 +379,7 @@ fn common_state(r: Vec3, v: Vec3) -> rpod_physics::InertialState {
 }
 
 fn circle(kind: ManeuverKind, size_km: f64, impulses: u32, n: f64) -> Plan {
-    Plan::Circle {
-        kind,
-        size_km,
-        n_rad_s: n,
-        impulses,
-        revolutions: 1,
-    }
+    Plan::circle(kind, size_km, n, impulses, 1)
 }
 
 /// Every burn's true state is at its waypoint, within a millimetre.

@@ -7,16 +7,7 @@ use rpod_physics::maneuver::{self, Failure, Linear, ManeuverKind, Nominal, Plan,
 
 fn circle(kind: ManeuverKind, size_km: f64, impulses: u32, altitude_km: f64) -> (Plan, f64) {
     let n = mean_motion_rad_s(orbit_radius_km(altitude_km));
-    (
-        Plan::Circle {
-            kind,
-            size_km,
-            n_rad_s: n,
-            impulses,
-            revolutions: 1,
-        },
-        n,
-    )
+    (Plan::circle(kind, size_km, n, impulses, 1), n)
 }
 
 /// Δv (m/s) of a plan over two-body truth.

@@ -46,9 +46,8 @@ pub fn run_into(
         resume,
         threads: Some(threads),
         shard,
-        quiet: true,
     };
-    rpod_analysis::pipeline::run(m, &opts, &AtomicBool::new(false)).unwrap()
+    rpod_analysis::pipeline::run(m, &opts, &AtomicBool::new(false), &sweep::Silent).unwrap()
 }
 
 pub fn column_f64(df: &DataFrame, name: &str) -> Vec<f64> {
@@ -301,13 +300,7 @@ impl<T: Truth> Truth for Recorder<T> {
 #[test]
 fn drawn_initial_error_reaches_the_flown_state() {
     let n = 1e-3;
-    let plan = Plan::Circle {
-        kind: ManeuverKind::Nmc,
-        size_km: 2.0,
-        n_rad_s: n,
-        impulses: 8,
-        revolutions: 1,
-    };
+    let plan = Plan::circle(ManeuverKind::Nmc, 2.0, n, 8, 1);
     let sig = Sigmas {
         initial_position_m: 10.0,
         initial_velocity_mps: 0.01,
@@ -460,10 +453,15 @@ fn shards_started_at_the_same_moment_all_succeed() {
                             resume: true,
                             threads: Some(1),
                             shard: Shard { index, count: 4 },
-                            quiet: true,
                         };
                         start.wait();
-                        rpod_analysis::pipeline::run(m, &opts, &AtomicBool::new(false)).map(|_| ())
+                        rpod_analysis::pipeline::run(
+                            m,
+                            &opts,
+                            &AtomicBool::new(false),
+                            &sweep::Silent,
+                        )
+                        .map(|_| ())
                     })
                 })
                 .collect();
@@ -863,12 +861,7 @@ altitude_km = 2000
 
 fn same_rows_as_polars_writer(m: &Manifest, lists: bool) {
     let spans = m.spans();
-    let records = sweep::compute_runs(
-        m,
-        &spans,
-        0..m.run_count(),
-        &indicatif::ProgressBar::hidden(),
-    );
+    let records = sweep::compute_runs(m, &spans, 0..m.run_count(), &sweep::Silent);
     assert!(records.iter().any(|r| !r.ok()), "the sweep has failed runs");
     let dir = tmpdir(&format!("encodings-{lists}"));
     let ds = Dataset::new(&dir);

@@ -152,13 +152,7 @@ fn numerical_truths_give_every_dv_to_1e_4_of_the_world_integrated_at_1e_12() {
         let mut plans = Vec::new();
         for kind in [ManeuverKind::Nmc, ManeuverKind::ForcedCircle] {
             for (size_km, impulses) in [(1.0, 16), (10.0, 4), (10.0, 64), (100.0, 16), (300.0, 8)] {
-                plans.push(Plan::Circle {
-                    kind,
-                    size_km,
-                    n_rad_s: n,
-                    impulses,
-                    revolutions: 1,
-                });
+                plans.push(Plan::circle(kind, size_km, n, impulses, 1));
             }
         }
         for kind in [ManeuverKind::InterceptCw, ManeuverKind::InterceptLine] {

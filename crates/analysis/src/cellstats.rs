@@ -10,9 +10,9 @@
 //! histograms of the large ones and the values of a few bins each: where a distribution puts most of a
 //! large cell in one bin (a point mass), that bin's values are held, at most the cell's own samples.
 
+use crate::error::Result;
 use polars::prelude::*;
 use rpod_engine::dataset::Dataset;
-use rpod_engine::error::Result;
 use rpod_engine::record::Status;
 use rpod_engine::schema::{self, runs, summary};
 use rpod_engine::stats::Moments;

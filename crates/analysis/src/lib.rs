@@ -7,6 +7,7 @@
 #![warn(clippy::too_many_lines)]
 
 pub mod cellstats;
+pub mod error;
 pub mod pipeline;
 pub mod plot;
 pub mod regress;
@@ -15,8 +16,8 @@ pub mod summary;
 pub mod table;
 pub mod trends;
 
+pub use error::{Error, Result};
 use rpod_engine::dataset::{Dataset, Layout, write_atomic};
-use rpod_engine::error::Result;
 use rpod_engine::manifest::Manifest;
 
 /// Builds `summary.parquet` and `trends.parquet` from the parts present and, when every part is there,

@@ -12,9 +12,10 @@
 use super::summary::fmt_num;
 use super::table::{f64s, f64s_if_present, read_parquet, strings};
 use super::trends::Trend;
+use crate::error::Result;
 use polars::prelude::*;
 use rpod_engine::dataset::Dataset;
-use rpod_engine::error::{InputError, Result};
+use rpod_engine::error::InputError;
 use rpod_engine::schema::{runs, summary};
 use rpod_engine::stats::{holm, two_proportions, two_sided_z, welch};
 
@@ -461,10 +462,10 @@ fn compare_trends(bt: &[Trend], ct: &[Trend], tol: &Tolerances, out: &mut Outcom
     }
 }
 
-/// Prints the outcome: one line when consistent, else a table of what moved.
-pub fn print(o: &Outcome, tol: &Tolerances) {
-    use std::io::Write;
-    let mut w = std::io::stdout().lock();
+/// The outcome in words: one line when consistent, else a table of what moved.
+pub fn report(o: &Outcome, tol: &Tolerances) -> String {
+    use std::fmt::Write;
+    let mut w = String::new();
     for n in &o.notes {
         let _ = writeln!(w, "note: {n}");
     }
@@ -479,7 +480,7 @@ pub fn print(o: &Outcome, tol: &Tolerances) {
             tol.spread * 100.0,
             tol.exponent
         );
-        return;
+        return w;
     }
     let _ = writeln!(
         w,
@@ -536,4 +537,5 @@ pub fn print(o: &Outcome, tol: &Tolerances) {
     for r in &rows {
         let _ = writeln!(w, "{}", line(r));
     }
+    w
 }

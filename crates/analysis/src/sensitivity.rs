@@ -7,11 +7,11 @@
 //! (Jansen 1999): ST_i = mean((f_A − f_ABi)²) / (2 V). Intervals: the half-width of the bootstrap's
 //! 95 % percentile interval, base samples resampled with replacement.
 
+use crate::error::Result;
 use polars::prelude::*;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rpod_engine::dataset::Dataset;
-use rpod_engine::error::Result;
 use rpod_engine::manifest::Manifest;
 use rpod_engine::record::Status;
 use rpod_engine::schema::{runs, summary};
@@ -285,8 +285,10 @@ pub fn write_budget(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
 }
 
 /// The budget ranked, cell by cell and output by output: sources by total index, largest first.
-pub fn print_ranked(df: &DataFrame) -> Result<()> {
+pub fn ranked_text(df: &DataFrame) -> Result<String> {
     use super::table::{f64s, strings};
+    use std::fmt::Write;
+    let mut text = String::new();
     let (cell, output, source) = (
         f64s(df, runs::CELL.name)?,
         strings(df, "output")?,
@@ -329,7 +331,8 @@ pub fn print_ranked(df: &DataFrame) -> Result<()> {
             [Some(x), Some(y), Some(z)] => format!(" from [{x}, {y}, {z}] km"),
             _ => String::new(),
         };
-        rpod_engine::outln!(
+        let _ = writeln!(
+            text,
             "cell {c} {}{}{from}{} — {out} (n = {}):",
             maneuver[i0].as_deref().unwrap_or(""),
             size[i0].map_or(String::new(), |s| format!(" {s} km")),
@@ -337,7 +340,8 @@ pub fn print_ranked(df: &DataFrame) -> Result<()> {
             n[i0].unwrap_or(0.0)
         );
         for (rank, i) in rows.iter().enumerate() {
-            rpod_engine::outln!(
+            let _ = writeln!(
+                text,
                 "  {}. {:<24} first order {} ± {}   total {} ± {}",
                 rank + 1,
                 source[*i].as_deref().unwrap_or(""),
@@ -348,5 +352,5 @@ pub fn print_ranked(df: &DataFrame) -> Result<()> {
             );
         }
     }
-    Ok(())
+    Ok(text)
 }

@@ -1,9 +1,9 @@
 //! Per-cell summaries of a dataset: the statistics of the interface, computed with polars, joined
 //! with the cell's grid values from the manifest.
 
+use crate::error::Result;
 use polars::prelude::*;
 use rpod_engine::dataset::{Dataset, write_frame};
-use rpod_engine::error::Result;
 use rpod_engine::manifest::{CellValue, Manifest, Param, Value};
 use rpod_engine::schema::{self, DType, runs, summary};
 use rpod_engine::stats::mean_ci95;
@@ -215,8 +215,8 @@ fn cell_text(c: &Column, i: usize) -> String {
     }
 }
 
-/// Prints the named columns of `df` that hold any value, aligned; at most `limit` rows.
-pub fn print_columns(df: &DataFrame, names: &[&str], limit: usize) -> Result<()> {
+/// The named columns of `df` that hold any value, aligned; at most `limit` rows.
+pub fn columns_text(df: &DataFrame, names: &[&str], limit: usize) -> String {
     let cols: Vec<&Column> = names
         .iter()
         .filter_map(|n| df.column(n).ok())
@@ -240,27 +240,25 @@ pub fn print_columns(df: &DataFrame, names: &[&str], limit: usize) -> Result<()>
         out.push_str(line.join("  ").trim_end());
         out.push('\n');
     }
-    use std::io::Write;
-    let mut stdout = std::io::stdout().lock();
-    let _ = write!(stdout, "{out}");
     if df.height() > rows {
-        let _ = writeln!(stdout, "... {} more rows", df.height() - rows);
+        out.push_str(&format!("... {} more rows\n", df.height() - rows));
     }
-    Ok(())
+    out
 }
 
 /// The per-cell table of a summary.
-pub fn print_table(df: &DataFrame) -> Result<()> {
+pub fn table_text(df: &DataFrame) -> String {
     // The target's orbit and the ballistic coefficients where a cell sets them apart from the default.
     let defaults = [
-        (runs::ECCENTRICITY.name, 0.0),
-        (runs::INCLINATION_DEG.name, 0.0),
-        (runs::RAAN_DEG.name, 0.0),
-        (runs::ARG_PERIAPSIS_DEG.name, 0.0),
-        (runs::ARG_LATITUDE_DEG.name, 0.0),
-        (runs::BALLISTIC_CHASER_M2_KG.name, 0.01),
-        (runs::BALLISTIC_TARGET_M2_KG.name, 0.01),
-    ];
+        Param::Eccentricity,
+        Param::InclinationDeg,
+        Param::RaanDeg,
+        Param::ArgPeriapsisDeg,
+        Param::ArgLatitudeDeg,
+        Param::BallisticChaserM2Kg,
+        Param::BallisticTargetM2Kg,
+    ]
+    .map(|p| (p.name(), p.default_real().unwrap_or(0.0)));
     let orbit: Vec<&str> = defaults
         .iter()
         .filter(|(c, d)| {
@@ -294,7 +292,7 @@ pub fn print_table(df: &DataFrame) -> Result<()> {
         .chain(orbit)
         .chain(TABLE_TAIL.iter().copied())
         .collect();
-    print_columns(df, &names, usize::MAX)
+    columns_text(df, &names, usize::MAX)
 }
 
 /// The summary table's columns after the cell's orbit.
@@ -325,7 +323,9 @@ const TABLE_TAIL: [&str; 23] = [
 ];
 
 /// The cells of a manifest, for `rpod check`.
-pub fn print_cells(m: &Manifest, cells: &DataFrame) -> Result<()> {
+pub fn cells_text(m: &Manifest, cells: &DataFrame) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
     for sc in &m.scenarios {
         let axes = sc.axes();
         let described: Vec<String> = axes
@@ -336,7 +336,8 @@ pub fn print_cells(m: &Manifest, cells: &DataFrame) -> Result<()> {
             None => format!("{} samples", sc.samples),
             Some(_) => format!("up to {} samples", sc.samples),
         };
-        rpod_engine::outln!(
+        let _ = writeln!(
+            out,
             "scenario {} (line {}): {} cells x {samples}; grid axes: {}",
             sc.index + 1,
             sc.line,
@@ -348,7 +349,8 @@ pub fn print_cells(m: &Manifest, cells: &DataFrame) -> Result<()> {
             }
         );
         if let Some(rule) = &sc.stopping {
-            rpod_engine::outln!(
+            let _ = writeln!(
+                out,
                 "  stopping rule: {}: {} to {} runs a cell",
                 rule.describe(),
                 (2 * rule.batch).min(rule.max),
@@ -356,17 +358,20 @@ pub fn print_cells(m: &Manifest, cells: &DataFrame) -> Result<()> {
             );
         }
         if let Some(d) = &sc.design {
-            rpod_engine::outln!("  error budget: {}", d.describe());
+            let _ = writeln!(out, "  error budget: {}", d.describe());
         } else if m.sensitivity {
-            rpod_engine::outln!("  error budget: no random input; the cells run as they are");
+            let _ = writeln!(
+                out,
+                "  error budget: no random input; the cells run as they are"
+            );
         }
         for p in Param::ALL {
             if let Some(rpod_engine::manifest::Spec::Drawn(d)) = &sc.specs[p.index()] {
-                rpod_engine::outln!("  drawn per run: {} ~ {d}", p.name());
+                let _ = writeln!(out, "  drawn per run: {} ~ {d}", p.name());
             }
         }
     }
-    print_columns(
+    out.push_str(&columns_text(
         cells,
         &[
             summary::CELL.name,
@@ -384,9 +389,10 @@ pub fn print_cells(m: &Manifest, cells: &DataFrame) -> Result<()> {
             runs::REVOLUTIONS.name,
             runs::BURN_MAGNITUDE.name,
             runs::NAV_POSITION_M.name,
-            "dv_budget_mps",
+            summary::DV_BUDGET_MPS.name,
             summary::DRAWN.name,
         ],
         40,
-    )
+    ));
+    out
 }

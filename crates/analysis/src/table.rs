@@ -2,14 +2,11 @@
 //! A column that is not there is an error that names it ([`f64s`], [`strings`]); a column that only
 //! some datasets have (one an older engine did not write) is read with [`f64s_if_present`].
 
+use crate::error::{Error, Result};
 use polars::prelude::*;
-use rpod_engine::error::{Error, Result};
 
 fn missing(name: &str) -> Error {
-    Error::MissingColumn {
-        column: name.to_string(),
-        within: String::new(),
-    }
+    Error::missing_column(name, "")
 }
 
 /// A column as optional f64s (any numeric type), or an error naming it where the frame lacks it.
@@ -39,10 +36,7 @@ pub fn strings(df: &DataFrame, name: &str) -> Result<Vec<Option<String>>> {
 /// A column that must be there, as f64s, named with what holds it in the error.
 pub fn required_f64s(df: &DataFrame, name: &str, what: &str) -> Result<Vec<Option<f64>>> {
     if df.column(name).is_err() {
-        return Err(Error::MissingColumn {
-            column: name.to_string(),
-            within: what.to_string(),
-        });
+        return Err(Error::missing_column(name, what));
     }
     f64s(df, name)
 }

@@ -3,8 +3,8 @@
 //! has several altitudes; and the size at which the forced circle becomes cheaper than the NMC.
 
 use super::table::{f64s, f64s_if_present, strings};
+use crate::error::Result;
 use polars::prelude::*;
-use rpod_engine::error::Result;
 use rpod_engine::schema::{runs, summary};
 use rpod_engine::stats::least_squares;
 use std::collections::BTreeMap;
@@ -481,9 +481,9 @@ pub fn trends_frame(t: &[Trend]) -> Result<DataFrame> {
 }
 
 /// The trends as lines for the terminal.
-pub fn print_trends(t: &[Trend]) {
-    use std::io::Write;
-    let mut out = std::io::stdout().lock();
+pub fn trends_text(t: &[Trend]) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
     let fam = |x: &Trend| {
         let mut s = x.maneuver.clone();
         if let Some(d) = &x.direction {
@@ -547,4 +547,5 @@ pub fn print_trends(t: &[Trend]) {
             let _ = writeln!(out, "  {:<50} {what}", fam(x));
         }
     }
+    out
 }

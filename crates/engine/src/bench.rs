@@ -151,13 +151,7 @@ pub fn run_all(budget_s: f64) -> Vec<Measure> {
     });
     out.extend(numerical_legs(budget_s));
     // One leg as flown: coast both spacecraft, form the Hill state, target, burn (over a 64-burn NMC).
-    let plan = Plan::Circle {
-        kind: ManeuverKind::Nmc,
-        size_km: 10.0,
-        n_rad_s: n,
-        impulses: 64,
-        revolutions: 1,
-    };
+    let plan = Plan::circle(ManeuverKind::Nmc, 10.0, n, 64, 1);
     let target = CircularTarget::new(orbit_radius_km(2000.0));
     let ns = time(budget_s, || {
         let mut t = TwoBody::new(target);
@@ -296,13 +290,7 @@ fn numerical_legs(budget_s: f64) -> Vec<Measure> {
         inclination_deg: 51.6,
         ..TargetOrbit::circular(700.0)
     };
-    let plan = Plan::Circle {
-        kind: ManeuverKind::Nmc,
-        size_km: 10.0,
-        n_rad_s: orbit.mean_motion_rad_s(),
-        impulses: 16,
-        revolutions: 1,
-    };
+    let plan = Plan::circle(ManeuverKind::Nmc, 10.0, orbit.mean_motion_rad_s(), 16, 1);
     let pair = Pair::earth(ForceModel::earth(GravityModel::J2, false), body, body);
     let ns = time(budget_s, || {
         let mut t = Perturbed::new(pair, orbit.initial_state());

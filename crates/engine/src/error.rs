@@ -1,9 +1,13 @@
-//! Errors: bad input (exit status 2, with the file, line, key and what is wrong) and the rest.
+//! The engine's errors: bad input (with the file, line, key and what is wrong), a dataset folder that
+//! does not fit what was asked of it, an interrupted sweep, and the failures of the system (a file
+//! that could not be read or written, polars' own errors kept as sources). Each says what it is in
+//! values: the command line and the Python package each tell the user which of their options fixes
+//! it ([`Conflict`] names no flag), and [`Error::exit_code`] is the status the command line exits with.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-/// A mistake in what the user gave: a manifest, a flag, a dataset folder.
+/// A mistake in what the user gave: a manifest, an option, a dataset folder.
 #[derive(Clone, Debug, PartialEq)]
 pub struct InputError {
     /// The file at fault.
@@ -61,29 +65,150 @@ impl fmt::Display for InputError {
 
 impl std::error::Error for InputError {}
 
-/// Why a command failed.
-#[derive(Debug)]
+/// An output folder that does not fit the run asked of it. What would resolve it (overwriting,
+/// resuming, another folder) is the caller's to say in its own terms.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum Conflict {
+    /// The folder holds files, but no dataset.
+    #[error("{} exists and is not an rpod dataset", dir.display())]
+    NotADataset {
+        /// The folder.
+        dir: PathBuf,
+    },
+    /// The folder's `manifest.toml` does not read.
+    #[error("{} holds a manifest.toml that is not valid ({problem})", dir.display())]
+    BadManifest {
+        /// The folder.
+        dir: PathBuf,
+        /// What is wrong with it.
+        problem: InputError,
+    },
+    /// The folder holds a dataset already (and the run was to start one).
+    #[error("{} already holds a dataset", dir.display())]
+    Exists {
+        /// The folder.
+        dir: PathBuf,
+    },
+    /// The folder holds the dataset of another manifest than the one resumed, sharded or covaried.
+    #[error("{} holds a dataset of a different experiment (manifest `{name}`)", dir.display())]
+    OtherExperiment {
+        /// The folder.
+        dir: PathBuf,
+        /// The other manifest's dataset name.
+        name: String,
+    },
+    /// The folder's dataset was written by another engine version: its runs would not match.
+    #[error("{} was written by rpod {version}; this is rpod {}: runs would not match bit for bit", dir.display(), crate::VERSION)]
+    OtherEngine {
+        /// The folder.
+        dir: PathBuf,
+        /// The engine version that wrote it.
+        version: String,
+    },
+    /// A shard starting afresh finds one of its own parts written.
+    #[error("{} already has part {part} of shard {index}/{count}", dir.display())]
+    ShardPartPresent {
+        /// The folder.
+        dir: PathBuf,
+        /// The part.
+        part: u64,
+        /// The shard, 1-based.
+        index: u64,
+        /// Of how many.
+        count: u64,
+    },
+    /// There is no dataset to resume.
+    #[error("{} holds no dataset to resume", dir.display())]
+    NothingToResume {
+        /// The folder.
+        dir: PathBuf,
+    },
+}
+
+impl Conflict {
+    /// The folder at stake.
+    pub fn dir(&self) -> &Path {
+        match self {
+            Conflict::NotADataset { dir }
+            | Conflict::BadManifest { dir, .. }
+            | Conflict::Exists { dir }
+            | Conflict::OtherExperiment { dir, .. }
+            | Conflict::OtherEngine { dir, .. }
+            | Conflict::ShardPartPresent { dir, .. }
+            | Conflict::NothingToResume { dir } => dir,
+        }
+    }
+}
+
+/// A sweep stopped by its caller before every part was written: what is there, to resume from.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{written} of this run's {}{todo} runs are written in {}", if *.bounded { "at most " } else { "" }, dir.display())]
+pub struct Interrupted {
+    /// The dataset folder.
+    pub dir: PathBuf,
+    /// Runs written by this call.
+    pub written: u64,
+    /// Runs this call had to fly.
+    pub todo: u64,
+    /// Whether `todo` is a bound (cells under a stopping rule may stop sooner).
+    pub bounded: bool,
+}
+
+/// Why an engine call failed.
+#[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// Bad input or usage: exit status 2.
-    Input(InputError),
-    /// The run was interrupted (Ctrl-C or a termination signal) and left a resumable dataset.
-    Interrupted(String),
+    /// Bad input or usage.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// The output folder does not fit the run.
+    #[error(transparent)]
+    Conflict(#[from] Conflict),
+    /// The sweep was interrupted (Ctrl-C or a termination signal) and left a resumable dataset.
+    #[error("interrupted: {0}")]
+    Interrupted(#[from] Interrupted),
     /// A file could not be read or written.
+    #[error("{}: {source}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
         /// What the system said.
+        #[source]
         source: std::io::Error,
     },
-    /// A dataset or computation is not as it should be.
-    Data(String),
+    /// polars failed (reading, writing or computing a frame).
+    #[error("polars: {0}")]
+    Polars(#[from] polars::error::PolarsError),
     /// A table lacks a column it must have.
+    #[error("{}no column `{column}`", if within.is_empty() { String::new() } else { format!("{within} has ") })]
     MissingColumn {
         /// The column.
         column: String,
         /// What lacks it (a file, a frame), for the message.
         within: String,
     },
+    /// The compute threads could not be started.
+    #[error("thread pool: {0}")]
+    ThreadPool(#[from] rayon::ThreadPoolBuildError),
+    /// The thread writing the parts panicked.
+    #[error("the writer thread panicked")]
+    WriterPanicked,
+    /// A dataset or computation is not as it should be.
+    #[error("{0}")]
+    Data(String),
+}
+
+/// The exit statuses of the command line (docs/conventions.md, "Exit status").
+pub mod exit {
+    /// Done.
+    pub const OK: u8 = 0;
+    /// A finding: `rpod regress` found a change.
+    pub const FINDING: u8 = 1;
+    /// Bad input or usage: a manifest, an option, an output folder that does not fit; nothing written.
+    pub const INPUT: u8 = 2;
+    /// The system failed: a file could not be read or written, or the engine met a defect.
+    pub const SYSTEM: u8 = 3;
+    /// Interrupted: the finished parts are kept, and the dataset is resumable.
+    pub const INTERRUPTED: u8 = 130;
 }
 
 impl Error {
@@ -94,44 +219,14 @@ impl Error {
             source,
         }
     }
-    /// The process exit status for this error: 2 for bad input, 130 when interrupted, 1 otherwise.
-    pub fn exit_code(&self) -> i32 {
+
+    /// The process exit status for this error ([`exit`]).
+    pub fn exit_code(&self) -> u8 {
         match self {
-            Error::Input(_) => 2,
-            Error::Interrupted(_) => 130,
-            _ => 3,
+            Error::Input(_) | Error::Conflict(_) => exit::INPUT,
+            Error::Interrupted(_) => exit::INTERRUPTED,
+            _ => exit::SYSTEM,
         }
-    }
-}
-
-impl fmt::Display for Error {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Error::Input(e) => write!(f, "{e}"),
-            Error::Interrupted(m) => write!(f, "interrupted: {m}"),
-            Error::Io { path, source } => write!(f, "{}: {source}", path.display()),
-            Error::Data(m) => write!(f, "{m}"),
-            Error::MissingColumn { column, within } if within.is_empty() => {
-                write!(f, "no column `{column}`")
-            }
-            Error::MissingColumn { column, within } => {
-                write!(f, "{within} has no column `{column}`")
-            }
-        }
-    }
-}
-
-impl std::error::Error for Error {}
-
-impl From<InputError> for Error {
-    fn from(e: InputError) -> Self {
-        Error::Input(e)
-    }
-}
-
-impl From<polars::error::PolarsError> for Error {
-    fn from(e: polars::error::PolarsError) -> Self {
-        Error::Data(format!("polars: {e}"))
     }
 }
 

@@ -31,12 +31,3 @@ pub use error::{Error, InputError};
 
 /// The engine's version, written into every dataset's `manifest.toml`.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
-
-/// `println!` that ignores a closed stdout (`rpod summarize DIR | head` must not panic).
-#[macro_export]
-macro_rules! outln {
-    ($($t:tt)*) => {{
-        use std::io::Write as _;
-        let _ = writeln!(std::io::stdout(), $($t)*);
-    }};
-}

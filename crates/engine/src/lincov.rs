@@ -15,7 +15,7 @@
 //! magnitude, sqrt(tr Cov(δΔv)).
 
 use crate::dataset::{Dataset, write_frame};
-use crate::error::{Error, InputError, Result};
+use crate::error::{Conflict, Error, InputError, Result};
 use crate::manifest::{Manifest, Param, Spec};
 use crate::record::{GuidanceModel, RunSpec, StreamSeeds};
 use crate::schema::runs;
@@ -278,12 +278,10 @@ pub fn write(m: &Manifest, dir: &Path) -> Result<DataFrame> {
     let ds = Dataset::new(dir);
     if let Some((other, _)) = ds.stored_manifest()? {
         if other.fingerprint() != m.fingerprint() {
-            return Err(InputError::new(format!(
-                "{} holds the dataset of another manifest ({}): LinCov's cells would not be its cells",
-                dir.display(),
-                other.path.display()
-            ))
-            .for_key("--out")
+            return Err(Conflict::OtherExperiment {
+                dir: dir.to_path_buf(),
+                name: other.name,
+            }
             .into());
         }
     }

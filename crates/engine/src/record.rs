@@ -68,13 +68,7 @@ impl RunSpec {
             Shape::Circle {
                 size_km,
                 revolutions,
-            } => Plan::Circle {
-                kind: self.maneuver,
-                size_km,
-                n_rad_s: n,
-                impulses: self.impulses,
-                revolutions,
-            },
+            } => Plan::circle(self.maneuver, size_km, n, self.impulses, revolutions),
             Shape::Intercept {
                 start_km,
                 goal_km,

@@ -3,10 +3,10 @@
 //! beside the Monte Carlo's spread (`lincov-vs-mc`).
 
 use super::{Band, Line, Panel, save};
+use crate::error::Result;
 use crate::table::{f64s, read_parquet, strings};
 use polars::prelude::DataFrame;
 use rpod_engine::dataset::Dataset;
-use rpod_engine::error::Result;
 use rpod_engine::schema::{runs, summary};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -273,7 +273,11 @@ fn trend(ds: &Dataset, series: &Series) -> Result<Vec<PathBuf>> {
 
 /// The MC spread of each cell beside LinCov's, where the dataset has both: per circle maneuver,
 /// Δv σ and RMS miss against size (MC solid, LinCov dashed), and every cell's ratio MC / LinCov.
-pub fn lincov_vs_mc(ds: &Dataset, summary: &DataFrame) -> Result<Vec<PathBuf>> {
+pub fn lincov_vs_mc(
+    ds: &Dataset,
+    summary: &DataFrame,
+    notes: &mut Vec<String>,
+) -> Result<Vec<PathBuf>> {
     let path = ds.lincov_path();
     if !path.exists() {
         return Ok(vec![]);
@@ -286,8 +290,9 @@ pub fn lincov_vs_mc(ds: &Dataset, summary: &DataFrame) -> Result<Vec<PathBuf>> {
         .flatten()
         != own
     {
-        rpod_engine::outln!(
-            "(lincov.parquet is of another manifest than the dataset's: no lincov-vs-mc figure)"
+        notes.push(
+            "lincov.parquet is of another manifest than the dataset's: no lincov-vs-mc figure"
+                .into(),
         );
         return Ok(vec![]);
     }

@@ -2,11 +2,11 @@
 //!
 //! Log axes are drawn as linear axes over log10 of the data, labelled with the values themselves.
 
+use crate::error::{Error, Result};
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
-use rpod_engine::error::{Error, Result};
 use std::path::{Path, PathBuf};
 
 const PALETTE: [RGBColor; 8] = [
@@ -357,7 +357,10 @@ pub fn save(stem: &Path, title: &str, panels: &[Panel], cols: usize) -> Result<V
     );
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
-    let fail = |p: &Path, m: String| Error::Data(format!("{}: {m}", p.display()));
+    let fail = |p: &Path, message: String| Error::Figure {
+        file: p.to_path_buf(),
+        message,
+    };
     render(
         BitMapBackend::new(&png, size).into_drawing_area(),
         title,

@@ -2,8 +2,8 @@
 //! intercepts by start distance (its Figure 4), and the mismatch cost with its fitted power laws.
 
 use super::{Cell, Line, Panel, save};
+use crate::error::Result;
 use crate::trends::Trend;
-use rpod_engine::error::Result;
 use rpod_engine::schema::summary;
 use std::collections::BTreeMap;
 use std::path::PathBuf;

@@ -3,7 +3,7 @@
 //! split into the path's own cost, CW's linearization, J2's part and drag's part (`cw-cost-split`).
 
 use super::{Cell, Line, Panel, save};
-use rpod_engine::error::Result;
+use crate::error::Result;
 use std::path::{Path, PathBuf};
 
 /// The circle panels: (maneuver, its name in titles).

@@ -15,9 +15,10 @@ pub use draw::{Band, Line, Panel, save};
 
 use super::table::{f64s, strings};
 use super::trends::Trend;
+use crate::error::{Error, Result};
 use polars::prelude::DataFrame;
 use rpod_engine::dataset::Dataset;
-use rpod_engine::error::{Error, Result};
+use rpod_engine::manifest::Param;
 use rpod_engine::schema::{runs, summary};
 use std::path::PathBuf;
 
@@ -108,21 +109,30 @@ fn cells(summary: &DataFrame) -> Result<Vec<Cell>> {
         .collect())
 }
 
-/// The target's orbit and the ballistic coefficients, as titles name them, and the value a title
-/// leaves unsaid.
-const ORBIT: [(&str, (&str, &str, f64)); 7] = [
-    (runs::ECCENTRICITY.name, ("e ", "", 0.0)),
-    (runs::INCLINATION_DEG.name, ("i ", "°", 0.0)),
-    (runs::RAAN_DEG.name, ("node ", "°", 0.0)),
-    (runs::ARG_PERIAPSIS_DEG.name, ("ω ", "°", 0.0)),
-    (runs::ARG_LATITUDE_DEG.name, ("u0 ", "°", 0.0)),
+/// The target's orbit and the ballistic coefficients, as titles name them; a title leaves a
+/// parameter's default unsaid.
+const ORBIT: [(&str, (&str, &str, Param)); 7] = [
+    (runs::ECCENTRICITY.name, ("e ", "", Param::Eccentricity)),
+    (
+        runs::INCLINATION_DEG.name,
+        ("i ", "°", Param::InclinationDeg),
+    ),
+    (runs::RAAN_DEG.name, ("node ", "°", Param::RaanDeg)),
+    (
+        runs::ARG_PERIAPSIS_DEG.name,
+        ("ω ", "°", Param::ArgPeriapsisDeg),
+    ),
+    (
+        runs::ARG_LATITUDE_DEG.name,
+        ("u0 ", "°", Param::ArgLatitudeDeg),
+    ),
     (
         runs::BALLISTIC_CHASER_M2_KG.name,
-        ("chaser B ", " m²/kg", 0.01),
+        ("chaser B ", " m²/kg", Param::BallisticChaserM2Kg),
     ),
     (
         runs::BALLISTIC_TARGET_M2_KG.name,
-        ("target B ", " m²/kg", 0.01),
+        ("target B ", " m²/kg", Param::BallisticTargetM2Kg),
     ),
 ];
 
@@ -138,7 +148,7 @@ fn group_of(
         "{} altitude{}{}",
         altitude_km
             .map(|a| format!("{a} km"))
-            .unwrap_or(summary::DRAWN.name.into()),
+            .unwrap_or("drawn".into()),
         match truth {
             Some("two-body") | None => String::new(),
             Some(t) => format!(", {t} truth"),
@@ -151,8 +161,8 @@ fn group_of(
     let mut label = group.clone();
     let mut dispersed = false;
     for (c, v) in extra {
-        if let Some((_, (name, unit, unsaid))) = ORBIT.iter().find(|(o, _)| o == c) {
-            if let Some(x) = v.filter(|x| x != unsaid) {
+        if let Some((_, (name, unit, p))) = ORBIT.iter().find(|(o, _)| o == c) {
+            if let Some(x) = v.filter(|x| Some(*x) != p.default_real()) {
                 group.push_str(&format!(", {c} {x}"));
                 label.push_str(&format!(", {name}{x}{unit}"));
             }
@@ -205,8 +215,17 @@ fn slug(s: &str) -> String {
     out.trim_matches('-').to_string()
 }
 
+/// The figures [`plot_dataset`] wrote, and what it has to say about those it did not.
+#[derive(Clone, Debug, Default)]
+pub struct Figures {
+    /// The files written, PNG and SVG.
+    pub files: Vec<PathBuf>,
+    /// Why a figure that might have been drawn was not.
+    pub notes: Vec<String>,
+}
+
 /// Writes every figure the dataset supports into `DIR/plots`; returns the files written.
-pub fn plot_dataset(ds: &Dataset, summary: &DataFrame, trends: &[Trend]) -> Result<Vec<PathBuf>> {
+pub fn plot_dataset(ds: &Dataset, summary: &DataFrame, trends: &[Trend]) -> Result<Figures> {
     let dir = ds.plots_dir();
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     let cells = cells(summary)?;
@@ -238,6 +257,10 @@ pub fn plot_dataset(ds: &Dataset, summary: &DataFrame, trends: &[Trend]) -> Resu
         written.extend(monte_carlo::convergence(ds, &cells)?);
     }
     written.extend(budget::sensitivity(ds)?);
-    written.extend(budget::lincov_vs_mc(ds, summary)?);
-    Ok(written)
+    let mut notes = Vec::new();
+    written.extend(budget::lincov_vs_mc(ds, summary, &mut notes)?);
+    Ok(Figures {
+        files: written,
+        notes,
+    })
 }

@@ -3,10 +3,10 @@
 //! the sample count.
 
 use super::{Band, Cell, Line, Panel, save};
+use crate::error::Result;
 use crate::table::{f64s, strings};
 use polars::prelude::*;
 use rpod_engine::dataset::Dataset;
-use rpod_engine::error::Result;
 use rpod_engine::record::Status;
 use rpod_engine::schema::runs;
 use std::collections::BTreeMap;

@@ -181,6 +181,31 @@ impl Param {
         }
     }
 
+    /// The value a scenario that leaves the parameter unset flies with (where it applies), or
+    /// `None` where the parameter must be set (or, the budget, is simply absent). The one place a
+    /// default is written: the parser fills it in, and tables and titles leave it unsaid.
+    pub fn default_value(self) -> Option<Value> {
+        Some(match self {
+            Param::Guidance => Value::Guidance(GuidanceModel::Cw),
+            Param::Truth => Value::Truth(TruthModel::TwoBody),
+            Param::Eccentricity
+            | Param::InclinationDeg
+            | Param::RaanDeg
+            | Param::ArgPeriapsisDeg
+            | Param::ArgLatitudeDeg => Value::Real(0.0),
+            Param::BallisticChaserM2Kg | Param::BallisticTargetM2Kg => Value::Real(0.01),
+            Param::Revolutions => Value::Count(1),
+            Param::GoalKm => Value::Vector(rpod_physics::Vec3::ZERO),
+            p if p.is_dispersion() => Value::Real(0.0),
+            _ => return None,
+        })
+    }
+
+    /// [`Param::default_value`] as a number.
+    pub fn default_real(self) -> Option<f64> {
+        self.default_value().as_ref().and_then(Value::real)
+    }
+
     /// Whether the parameter is a 1-sigma error of `[scenario.dispersion]`.
     pub fn is_dispersion(self) -> bool {
         self >= Param::InitialPositionM

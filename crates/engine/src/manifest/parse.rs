@@ -8,7 +8,7 @@ use super::{Value, spec_values};
 use crate::error::InputError;
 use rpod_physics::Vec3;
 use rpod_physics::maneuver::ManeuverKind;
-use rpod_physics::models::{GuidanceModel, TruthModel};
+use rpod_physics::models::TruthModel;
 use std::ops::Range;
 use std::path::Path;
 use toml::Spanned;
@@ -419,27 +419,10 @@ fn scenario_maneuvers(
 
 /// The defaults of the parameters a scenario leaves unset, where they apply.
 fn fill_defaults(specs: &mut [Option<Spec>], maneuvers: &[ManeuverKind]) {
-    let defaults = [
-        (Param::Guidance, Value::Guidance(GuidanceModel::Cw)),
-        (Param::Truth, Value::Truth(TruthModel::TwoBody)),
-        (Param::Eccentricity, Value::Real(0.0)),
-        (Param::InclinationDeg, Value::Real(0.0)),
-        (Param::RaanDeg, Value::Real(0.0)),
-        (Param::ArgPeriapsisDeg, Value::Real(0.0)),
-        (Param::ArgLatitudeDeg, Value::Real(0.0)),
-        (Param::BallisticChaserM2Kg, Value::Real(0.01)),
-        (Param::BallisticTargetM2Kg, Value::Real(0.01)),
-        (Param::Revolutions, Value::Count(1)),
-        (Param::GoalKm, Value::Vector(Vec3::ZERO)),
-    ];
-    for (p, v) in defaults {
-        if specs[p.index()].is_none() && maneuvers.iter().any(|m| p.applies_to(*m)) {
+    for p in Param::ALL {
+        let applies = p.is_dispersion() || maneuvers.iter().any(|m| p.applies_to(*m));
+        if let (None, true, Some(v)) = (&specs[p.index()], applies, p.default_value()) {
             specs[p.index()] = Some(Spec::Fixed(v));
-        }
-    }
-    for p in Param::dispersions() {
-        if specs[p.index()].is_none() {
-            specs[p.index()] = Some(Spec::Fixed(Value::Real(0.0)));
         }
     }
 }

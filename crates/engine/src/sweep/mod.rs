@@ -3,21 +3,22 @@
 //! memory holds at most a few chunks, however many runs there are. The summary is not built here:
 //! the pipeline (`pipeline::run`) finalizes a complete dataset after the sweep.
 
+mod resolve;
 pub mod run;
 pub mod seeds;
+mod worker;
 
 use crate::dataset::{self, Dataset, Layout};
-use crate::error::{Error, InputError, Result};
+use crate::error::{Conflict, Error, InputError, Interrupted, Result};
 use crate::manifest::{Manifest, RunLocation, ScenarioSpan};
 use crate::record::{RunIds, RunRecord};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
-use run::RunJob;
+use run::{RunJob, Workers};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-/// `--shard I/N`: the I-th (1-based) of N disjoint slices. Parts are dealt round-robin, or under a
+/// Shard I of N: the I-th (1-based) of N disjoint slices of the runs. Parts are dealt round-robin, or under a
 /// stopping rule their cells ([`Layout::deal_key`]), whose batches run one after another.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Shard {
@@ -31,19 +32,12 @@ impl Shard {
     /// The whole sweep as one shard.
     pub const WHOLE: Shard = Shard { index: 1, count: 1 };
 
-    /// Reads `I/N`.
-    pub fn parse(s: &str) -> std::result::Result<Shard, InputError> {
-        let bad = || {
-            InputError::new(format!("`{s}` is not a shard: write I/N with 1 <= I <= N"))
-                .for_key("--shard")
-        };
-        let (i, n) = s.split_once('/').ok_or_else(bad)?;
-        let (index, count): (u64, u64) = (
-            i.trim().parse().map_err(|_| bad())?,
-            n.trim().parse().map_err(|_| bad())?,
-        );
+    /// Shard `index` (1-based) of `count`.
+    pub fn new(index: u64, count: u64) -> std::result::Result<Shard, InputError> {
         if count == 0 || index == 0 || index > count {
-            return Err(bad());
+            return Err(InputError::new(format!(
+                "shard {index} of {count} does not exist: a shard is I of N with 1 <= I <= N"
+            )));
         }
         Ok(Shard { index, count })
     }
@@ -67,9 +61,26 @@ pub struct RunOptions {
     pub threads: Option<usize>,
     /// The slice of the runs to run.
     pub shard: Shard,
-    /// No progress bar.
-    pub quiet: bool,
 }
+
+/// How a sweep reports its progress, from any of its threads: the command line draws a bar, the
+/// Python package its own, a test nothing ([`Silent`]).
+pub trait Progress: Sync {
+    /// The sweep will fly `runs` runs (with a stopping rule, at most).
+    fn start(&self, _runs: u64) {}
+    /// `runs` more are flown.
+    fn advance(&self, _runs: u64) {}
+    /// `runs` fewer will be flown than announced: a cell stopped on its rule.
+    fn skip(&self, _runs: u64) {}
+    /// The sweep is over.
+    fn finish(&self) {}
+}
+
+/// No progress shown.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Silent;
+
+impl Progress for Silent {}
 
 /// What a sweep did.
 #[derive(Clone, Debug, Default)]
@@ -98,7 +109,7 @@ pub struct Report {
 /// monte-carlo.toml), and with chunks pipelined (16 batches a chunk) the cores still balance.
 const BATCH: u64 = 512;
 
-/// Compute threads when `--threads` is not given: one a core and one more where there are several,
+/// Compute threads when none are asked for: one a core and one more where there are several,
 /// so that a core whose thread the writer thread has taken a turn from still has work. Over eight
 /// alternated sweeps on 2 cores: one a core a median 9.82 M legs/s, one more 9.94, two a core 9.86.
 /// With one core, one.
@@ -114,11 +125,12 @@ pub fn compute_runs(
     m: &Manifest,
     spans: &[ScenarioSpan],
     range: std::ops::Range<u64>,
-    pb: &ProgressBar,
+    progress: &dyn Progress,
 ) -> Vec<RunRecord> {
+    let workers = Workers::default();
     let batches: Vec<Vec<RunRecord>> = batch_ranges(range)
         .into_par_iter()
-        .map(|runs| compute_batch(m, spans, runs, pb))
+        .map(|runs| compute_batch(m, spans, runs, &workers, progress))
         .collect();
     concat_into(Vec::new(), batches)
 }
@@ -131,12 +143,13 @@ fn batch_ranges(range: std::ops::Range<u64>) -> Vec<std::ops::Range<u64>> {
         .collect()
 }
 
-/// The rows of one batch of runs, in order.
+/// The rows of one batch of runs, in order, flown by one of `workers`.
 fn compute_batch(
     m: &Manifest,
     spans: &[ScenarioSpan],
     range: std::ops::Range<u64>,
-    pb: &ProgressBar,
+    workers: &Workers,
+    progress: &dyn Progress,
 ) -> Vec<RunRecord> {
     let n = range.end - range.start;
     let runs: Vec<RunJob<'_>> = range
@@ -149,8 +162,8 @@ fn compute_batch(
             }
         })
         .collect();
-    let batch = run::simulate_many(&runs, m.seed, m.record_burns);
-    pb.inc(n);
+    let batch = workers.with(|w| w.simulate_many(&runs, m.seed, m.record_burns));
+    progress.advance(n);
     batch
 }
 
@@ -189,7 +202,7 @@ fn compute_chunks(
     spans: &[ScenarioSpan],
     layout: &Layout,
     mut ready: std::collections::VecDeque<u64>,
-    pb: &ProgressBar,
+    progress: &dyn Progress,
     stop: &AtomicBool,
     mut deliver: impl FnMut(u64, Vec<Vec<RunRecord>>, &mut std::collections::VecDeque<u64>) -> bool,
 ) -> bool {
@@ -197,6 +210,7 @@ fn compute_chunks(
     // The batch that completes a chunk says so: one message a chunk, not one a batch.
     let (done_tx, done_rx) = std::sync::mpsc::channel::<()>();
     let mut interrupted = false;
+    let workers = &Workers::default();
     pool.in_place_scope(|scope| {
         let mut flying: std::collections::VecDeque<(u64, Arc<ChunkInFlight>)> = Default::default();
         let (mut in_flight, mut go_on) = (0u64, true);
@@ -223,7 +237,7 @@ fn compute_chunks(
                         // A panic is carried to the loop below, which would otherwise wait for
                         // this batch forever.
                         let rows = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                            compute_batch(m, spans, runs, pb)
+                            compute_batch(m, spans, runs, workers, progress)
                         }));
                         *chunk.batches[b].lock().unwrap_or_else(|e| e.into_inner()) = Some(rows);
                         if chunk.missing.fetch_sub(1, Ordering::AcqRel) == 1 {
@@ -264,78 +278,73 @@ fn compute_chunks(
 
 /// Checks the output folder against the options before anything is written.
 fn prepare(m: &Manifest, ds: &Dataset, opts: &RunOptions) -> Result<()> {
-    let dir = ds.root.display();
-    if ds.exists_nonempty() {
-        let stored = ds.stored_manifest().map_err(|e| match e {
-            Error::Input(ie) => Error::Input(InputError::new(format!(
-                "{dir} holds a manifest.toml that is not valid ({ie}); choose another --out or remove it"
-            ))),
-            other => other,
-        })?;
-        match stored {
-            None if !opts.force => {
-                return Err(InputError::new(format!(
-                    "{dir} exists and is not an rpod dataset; choose another --out (or --force to write into it)"
-                ))
-                .for_key("--out")
+    let dir = || ds.root.clone();
+    if !ds.exists_nonempty() {
+        return Ok(());
+    }
+    let stored = ds.stored_manifest().map_err(|e| match e {
+        Error::Input(problem) => Conflict::BadManifest {
+            dir: dir(),
+            problem,
+        }
+        .into(),
+        other => other,
+    })?;
+    let Some((old, notes)) = stored else {
+        if opts.force {
+            return Ok(());
+        }
+        return Err(Conflict::NotADataset { dir: dir() }.into());
+    };
+    let sharded = opts.shard.count > 1;
+    if opts.resume || sharded {
+        if old.fingerprint() != m.fingerprint() {
+            return Err(Conflict::OtherExperiment {
+                dir: dir(),
+                name: old.name,
+            }
+            .into());
+        }
+        if let Some(n) = notes {
+            if n.version != crate::VERSION || n.chunk_runs != dataset::CHUNK_RUNS {
+                return Err(Conflict::OtherEngine {
+                    dir: dir(),
+                    version: n.version,
+                }
                 .into());
             }
-            None => {}
-            Some((old, notes)) => {
-                let same = old.fingerprint() == m.fingerprint();
-                let sharded = opts.shard.count > 1;
-                if opts.resume || sharded {
-                    if !same {
-                        return Err(InputError::new(format!(
-                            "{dir} holds a dataset of a different experiment (manifest `{}`); {} needs the same manifest",
-                            old.name,
-                            if opts.resume { "--resume" } else { "--shard" }
-                        ))
-                        .for_key("--out")
-                        .into());
-                    }
-                    if let Some(n) = notes {
-                        if n.version != crate::VERSION || n.chunk_runs != dataset::CHUNK_RUNS {
-                            return Err(InputError::new(format!(
-                                "{dir} was written by rpod {}; this is rpod {}: runs would not match bit for bit (use --force to start over)",
-                                n.version,
-                                crate::VERSION
-                            ))
-                            .for_key("--resume")
-                            .into());
-                        }
-                    }
-                } else if !opts.force {
-                    return Err(InputError::new(format!(
-                        "{dir} already holds a dataset; --force overwrites it, --resume completes it"
-                    ))
-                    .for_key("--out")
-                    .into());
-                }
-                if sharded && !opts.resume && !opts.force {
-                    let present = ds.present_chunks()?;
-                    let layout = Layout::of(m);
-                    if let Some(c) = present
-                        .iter()
-                        .find(|c| opts.shard.owns(layout.deal_key(**c)))
-                    {
-                        return Err(InputError::new(format!(
-                            "{dir} already has part {c} of shard {}/{}; --resume skips finished parts, --force rewrites them",
-                            opts.shard.index, opts.shard.count
-                        ))
-                        .for_key("--shard")
-                        .into());
-                    }
-                }
+        }
+    } else if !opts.force {
+        return Err(Conflict::Exists { dir: dir() }.into());
+    }
+    if sharded && !opts.resume && !opts.force {
+        let present = ds.present_chunks()?;
+        let layout = Layout::of(m);
+        if let Some(c) = present
+            .iter()
+            .find(|c| opts.shard.owns(layout.deal_key(**c)))
+        {
+            return Err(Conflict::ShardPartPresent {
+                dir: dir(),
+                part: *c,
+                index: opts.shard.index,
+                count: opts.shard.count,
             }
+            .into());
         }
     }
     Ok(())
 }
 
-/// Runs (this shard's share of) the manifest into `opts.out`. `stop` is raised by Ctrl-C: the chunk in
-/// flight is finished and written, then the run ends, resumable.
-pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Report> {
+/// Runs (this shard's share of) the manifest into `opts.out`, telling `progress` how far it is.
+/// `stop` is raised by Ctrl-C: the chunk in flight is finished and written, then the run ends,
+/// resumable.
+pub fn execute(
+    m: &Manifest,
+    opts: &RunOptions,
+    stop: &AtomicBool,
+    progress: &dyn Progress,
+) -> Result<Report> {
     let ds = Dataset::new(&opts.out);
     prepare(m, &ds, opts)?;
     let t0 = Instant::now();
@@ -403,11 +412,10 @@ pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Rep
         .map(|c| runs_of(*c))
         .sum();
 
-    let pb = progress_bar(opts.quiet, todo_runs);
+    progress.start(todo_runs);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads.unwrap_or_else(default_threads))
-        .build()
-        .map_err(|e| Error::Data(format!("thread pool: {e}")))?;
+        .build()?;
 
     let (tx, rx) = std::sync::mpsc::sync_channel::<(u64, Vec<RunRecord>)>(1);
     let writer_ds = ds.clone();
@@ -429,9 +437,7 @@ pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Rep
                 );
                 if p.tally.finished(&block.rule) {
                     p.finished = true;
-                    if let Some(len) = pb.length() {
-                        pb.set_length(len.saturating_sub(cell_runs_left(block.cell, p)));
-                    }
+                    progress.skip(cell_runs_left(block.cell, p));
                 } else if let Some(next) = layout.chunk_of(block.cell, p.tally.batches) {
                     ready.push_front(next);
                 }
@@ -439,47 +445,25 @@ pub fn execute(m: &Manifest, opts: &RunOptions, stop: &AtomicBool) -> Result<Rep
             // A send fails only when the writer failed; its error is reported below.
             tx.send((c, rows)).is_ok()
         };
-    let interrupted = compute_chunks(&pool, m, &spans, &layout, ready, &pb, stop, deliver);
+    let interrupted = compute_chunks(&pool, m, &spans, &layout, ready, progress, stop, deliver);
     drop(tx);
-    let (runs, failed, legs) = writer
-        .join()
-        .map_err(|_| Error::Data("the writer thread panicked".into()))??;
-    pb.finish_and_clear();
+    let (runs, failed, legs) = writer.join().map_err(|_| Error::WriterPanicked)??;
+    progress.finish();
     report.runs_done = runs;
     report.failed = failed;
     report.legs = legs;
     report.elapsed = t0.elapsed();
     if interrupted {
-        return Err(Error::Interrupted(format!(
-            "{} of this run's {}{} runs are written in {}; `rpod run --resume --out {}` completes it",
-            runs,
-            if layout.has_batches() { "at most " } else { "" },
-            todo_runs,
-            ds.root.display(),
-            ds.root.display()
-        )));
+        return Err(Interrupted {
+            dir: ds.root.clone(),
+            written: runs,
+            todo: todo_runs,
+            bounded: layout.has_batches(),
+        }
+        .into());
     }
     report.complete = dataset::completeness(&ds, &layout)?.complete();
     Ok(report)
-}
-
-/// The sweep's progress bar over `len` runs (hidden with `quiet`).
-fn progress_bar(quiet: bool, len: u64) -> ProgressBar {
-    if quiet {
-        ProgressBar::hidden()
-    } else {
-        let pb = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
-        pb.set_style(
-            ProgressStyle::with_template(
-                "{spinner} {bar:30} {human_pos}/{human_len} runs  {rate}  elapsed {elapsed}  left {eta}",
-            )
-            .expect("valid template")
-            .with_key("rate", |st: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
-                let _ = write!(w, "{:.0} runs/s", st.per_sec());
-            }),
-        );
-        pb
-    }
 }
 
 /// The writer thread: writes each part it is handed and hands its rows back, emptied; returns the

@@ -10,7 +10,7 @@ pub mod truth;
 
 pub use dispersion::{BurnLog, Dispersed, Log, Nominal, Perturb, Sigmas};
 pub use guidance::{CwGuidance, ExactGuidance, Guidance, LinearGuidance};
-pub use plan::{Aim, ManeuverKind, Plan};
+pub use plan::{Aim, CircleSteps, ManeuverKind, Plan};
 pub use truth::{Failure, Kepler, Linear, Perturbed, Truth, TwoBody};
 
 use crate::cw::CwTransfer;

@@ -81,6 +81,8 @@ pub enum Plan {
         impulses: u32,
         /// Revolutions flown.
         revolutions: u32,
+        /// sin and cos of the first two waypoints' angles.
+        steps: CircleSteps,
     },
     /// A CW or straight-line intercept of `goal_km` from `start_km` over `span_s`.
     Intercept {
@@ -97,7 +99,56 @@ pub enum Plan {
     },
 }
 
+/// sin and cos of 2π/N and 2·2π/N, the angles of a circle of N waypoints' first two (libm's): the
+/// schedule steps the rest by angle addition. A sweep computes them once for each impulse count
+/// ([`CircleSteps::for_impulses`] from the last ones) rather than once a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CircleSteps {
+    impulses: u32,
+    sincos: [(f64, f64); 2],
+}
+
+impl CircleSteps {
+    /// The steps of a circle of `impulses` waypoints.
+    pub fn new(impulses: u32) -> Self {
+        let d = TAU / impulses as f64;
+        CircleSteps {
+            impulses,
+            sincos: [libm::sincos(d), libm::sincos(2.0 * d)],
+        }
+    }
+
+    /// The steps of `impulses` waypoints: `last`'s where they are for that count (kept by a caller
+    /// that flies many plans), else new ones, which `last` then keeps.
+    #[inline(always)]
+    pub fn for_impulses(last: &mut Option<CircleSteps>, impulses: u32) -> CircleSteps {
+        match *last {
+            Some(s) if s.impulses == impulses => s,
+            _ => *last.insert(CircleSteps::new(impulses)),
+        }
+    }
+}
+
 impl Plan {
+    /// An NMC or forced circle (`kind`) of size `size_km` about a target of mean motion `n_rad_s`,
+    /// `impulses` waypoints a revolution over `revolutions`.
+    pub fn circle(
+        kind: ManeuverKind,
+        size_km: f64,
+        n_rad_s: f64,
+        impulses: u32,
+        revolutions: u32,
+    ) -> Plan {
+        Plan::Circle {
+            kind,
+            size_km,
+            n_rad_s,
+            impulses,
+            revolutions,
+            steps: CircleSteps::new(impulses),
+        }
+    }
+
     /// The maneuver planned.
     pub fn kind(&self) -> ManeuverKind {
         match *self {
@@ -136,13 +187,14 @@ impl Plan {
                 kind,
                 size_km,
                 impulses,
+                steps,
                 ..
             } => {
                 // The angle of waypoint k modulo a revolution: the last one is exactly the first.
                 let k = k % impulses as usize;
                 let (s, c) = match k {
                     0 => (0.0, 1.0), // libm's sincos(0), without the call
-                    1 => circle_steps(impulses)[0],
+                    1 => steps.sincos[0],
                     _ => libm::sincos(TAU * k as f64 / impulses as f64),
                 };
                 let along = if kind == ManeuverKind::Nmc {
@@ -238,29 +290,6 @@ impl Plan {
     }
 }
 
-/// An impulse count and its [`circle_steps`].
-type Steps = Option<(u32, [(f64, f64); 2])>;
-
-thread_local! {
-    /// The last impulse count's [`circle_steps`]: a sweep's runs come cell by cell.
-    static STEPS: std::cell::Cell<Steps> = const { std::cell::Cell::new(None) };
-}
-
-/// sin and cos of 2π/N and 2·2π/N, the angles of a circle's first two waypoints (libm's, computed
-/// once for each impulse count in a row).
-#[inline(always)]
-fn circle_steps(impulses: u32) -> [(f64, f64); 2] {
-    if let Some((n, v)) = STEPS.get() {
-        if n == impulses {
-            return v;
-        }
-    }
-    let d = TAU / impulses as f64;
-    let v = [libm::sincos(d), libm::sincos(2.0 * d)];
-    STEPS.set(Some((impulses, v)));
-    v
-}
-
 /// The burns of a plan in order, as [`Plan::burn`] gives them, but stepping a circle's waypoint angle
 /// by angle addition instead of a libm call a burn.
 pub struct Schedule<'a> {
@@ -278,10 +307,7 @@ impl Plan {
     /// The plan's burns in order, with their times and aims.
     pub fn schedule(&self) -> Schedule<'_> {
         let (step, aim) = match *self {
-            Plan::Circle { impulses, .. } => {
-                let [step, aim] = circle_steps(impulses);
-                (step, aim)
-            }
+            Plan::Circle { steps, .. } => (steps.sincos[0], steps.sincos[1]),
             Plan::Intercept { .. } => ((0.0, 1.0), (0.0, 1.0)),
         };
         Schedule {
