@@ -21,7 +21,7 @@ use crate::record::{GuidanceModel, RunSpec, StreamSeeds};
 use crate::schema::runs;
 use faer::Mat;
 use polars::prelude::*;
-use rpod_physics::cw::{CwTransfer, HillStm};
+use rpod_physics::cw::{CwTransfer, GuidanceError, HillStm};
 use rpod_physics::maneuver::{Aim, Plan, Sigmas};
 use rpod_physics::{HillState, Vec3};
 use std::path::Path;
@@ -83,9 +83,29 @@ fn sandwich(a: &Mat<f64>, p: &Mat<f64>) -> Mat<f64> {
     a * p * a.transpose()
 }
 
+/// A plan LinCov cannot propagate: a transfer of its CW guidance is singular.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum SingularPlan {
+    /// The start's transfer (the departure onto a circle).
+    #[error("the start's transfer: {0}")]
+    Start(GuidanceError),
+    /// Burn `burn`'s (0-based).
+    #[error("burn {burn}: {error}")]
+    Burn {
+        /// The burn.
+        burn: usize,
+        /// Why.
+        error: GuidanceError,
+    },
+}
+
 /// The covariance of `plan` flown with CW guidance in CW dynamics at mean motion `n` with the errors
 /// of `s`. `Err`: the plan has a singular transfer.
-pub fn propagate(plan: &Plan, n: f64, s: &Sigmas) -> std::result::Result<CellCovariance, String> {
+pub fn propagate(
+    plan: &Plan,
+    n: f64,
+    s: &Sigmas,
+) -> std::result::Result<CellCovariance, SingularPlan> {
     let km = |x: f64| x * 1e-3;
     let mut p = Mat::<f64>::zeros(7, 7);
     for i in 0..3 {
@@ -101,7 +121,7 @@ pub fn propagate(plan: &Plan, n: f64, s: &Sigmas) -> std::result::Result<CellCov
     let v0 = match departure {
         Some(Aim::Reach { rho_km, dt_s }) => CwTransfer::new(n, dt_s)
             .and_then(|t| t.departure_velocity(p0, rho_km))
-            .map_err(|e| format!("the start's transfer: {e}"))?,
+            .map_err(SingularPlan::Start)?,
         _ => Vec3::ZERO,
     };
     let mut nominal = HillState::new(p0, v0);
@@ -129,9 +149,10 @@ pub fn propagate(plan: &Plan, n: f64, s: &Sigmas) -> std::result::Result<CellCov
         }
         // G: the commanded Δv's derivative by the estimated state (3×6).
         let mut g = Mat::<f64>::zeros(3, 6);
+        let singular = |error| SingularPlan::Burn { burn: j, error };
         let wanted = match aim {
             Aim::Reach { rho_km, dt_s } => {
-                let t = CwTransfer::new(n, dt_s).map_err(|e| format!("burn {j}: {e}"))?;
+                let t = CwTransfer::new(n, dt_s).map_err(singular)?;
                 // v = Φrv⁻¹ (ρf − Φrr ρ), linear in ρ: its columns are the velocities wanted from the
                 // axes' unit vectors to the origin.
                 for a in 0..3 {
@@ -139,13 +160,13 @@ pub fn propagate(plan: &Plan, n: f64, s: &Sigmas) -> std::result::Result<CellCov
                     e[a] = 1.0;
                     let col = t
                         .departure_velocity(Vec3::from_array(e), Vec3::ZERO)
-                        .map_err(|e| format!("burn {j}: {e}"))?;
+                        .map_err(singular)?;
                     for (r, x) in col.to_array().into_iter().enumerate() {
                         g[(r, a)] = x;
                     }
                 }
                 t.departure_velocity(nominal.rho_km, rho_km)
-                    .map_err(|e| format!("burn {j}: {e}"))?
+                    .map_err(singular)?
             }
             Aim::Stop => Vec3::ZERO,
         };

@@ -20,6 +20,8 @@ pub enum GuidanceError {
     Lambert,
 }
 
+impl std::error::Error for GuidanceError {}
+
 impl std::fmt::Display for GuidanceError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {

@@ -32,6 +32,8 @@ pub enum OdeError {
     Stopped,
 }
 
+impl std::error::Error for OdeError {}
+
 impl std::fmt::Display for OdeError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {

@@ -9,6 +9,17 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
+/// What the drawing library said when a figure could not be drawn.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct DrawError(String);
+
+impl DrawError {
+    fn of(e: impl std::fmt::Display) -> Self {
+        DrawError(e.to_string())
+    }
+}
+
 const PALETTE: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
@@ -160,11 +171,11 @@ type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoor
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     p: &Panel,
-) -> std::result::Result<(), String>
+) -> std::result::Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
-    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| DrawError::of(x);
     let (lx, ly) = (p.log_x, p.log_y);
     let Some(((x0, x1), (y0, y1))) = extent(p) else {
         return Ok(());
@@ -211,11 +222,11 @@ where
 fn draw_areas<DB: DrawingBackend>(
     chart: &mut Chart<'_, DB>,
     p: &Panel,
-) -> std::result::Result<(), String>
+) -> std::result::Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
-    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| DrawError::of(x);
     let (lx, ly) = (p.log_x, p.log_y);
     for b in &p.bands {
         let c = color(b.color);
@@ -252,11 +263,11 @@ where
 fn draw_lines<DB: DrawingBackend>(
     chart: &mut Chart<'_, DB>,
     p: &Panel,
-) -> std::result::Result<bool, String>
+) -> std::result::Result<bool, DrawError>
 where
     DB::ErrorType: 'static,
 {
-    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| DrawError::of(x);
     let (lx, ly) = (p.log_x, p.log_y);
     let mut any_label = false;
     for l in &p.lines {
@@ -326,24 +337,24 @@ fn render<DB: DrawingBackend>(
     title: &str,
     panels: &[Panel],
     cols: usize,
-) -> std::result::Result<(), String>
+) -> std::result::Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    root.fill(&WHITE).map_err(DrawError::of)?;
     let root = if title.is_empty() {
         root
     } else {
         let size = fitted(&root, title, 22.0);
         root.titled(title, ("sans-serif", size))
-            .map_err(|e| e.to_string())?
+            .map_err(DrawError::of)?
     };
     let rows = panels.len().div_ceil(cols);
     let areas = root.split_evenly((rows, cols));
     for (a, p) in areas.iter().zip(panels) {
         draw_panel(a, p)?;
     }
-    root.present().map_err(|e| e.to_string())
+    root.present().map_err(DrawError::of)
 }
 
 /// Writes `stem.png` and `stem.svg`.
@@ -357,9 +368,9 @@ pub fn save(stem: &Path, title: &str, panels: &[Panel], cols: usize) -> Result<V
     );
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
-    let fail = |p: &Path, message: String| Error::Figure {
+    let fail = |p: &Path, e: DrawError| Error::Figure {
         file: p.to_path_buf(),
-        message,
+        message: e.0,
     };
     render(
         BitMapBackend::new(&png, size).into_drawing_area(),

@@ -48,7 +48,8 @@ pub(super) fn check_required(
 pub(super) fn check_impulses(
     specs: &[Option<Spec>],
     maneuvers: &[ManeuverKind],
-) -> Result<(), String> {
+    err_at: &dyn Fn(Param, String) -> InputError,
+) -> Result<(), InputError> {
     let Some(spec) = &specs[Param::Impulses.index()] else {
         return Ok(());
     };
@@ -62,15 +63,18 @@ pub(super) fn check_impulses(
     };
     for m in maneuvers {
         if least < m.min_impulses() as u64 {
-            return Err(format!(
-                "{least} is too few for {} (it needs at least {}{})",
-                m.name(),
-                m.min_impulses(),
-                if m.is_circumnavigation() {
-                    " a revolution: CW targeting is singular over half a revolution"
-                } else {
-                    ""
-                }
+            return Err(err_at(
+                Param::Impulses,
+                format!(
+                    "{least} is too few for {} (it needs at least {}{})",
+                    m.name(),
+                    m.min_impulses(),
+                    if m.is_circumnavigation() {
+                        " a revolution: CW targeting is singular over half a revolution"
+                    } else {
+                        ""
+                    }
+                ),
             ));
         }
     }
@@ -83,7 +87,8 @@ pub(super) fn check_impulses(
 pub(super) fn check_guidance(
     specs: &[Option<Spec>],
     maneuvers: &[ManeuverKind],
-) -> Result<(), String> {
+    err_at: &dyn Fn(Param, String) -> InputError,
+) -> Result<(), InputError> {
     let values = |p: Param| {
         specs[p.index()]
             .as_ref()
@@ -119,9 +124,12 @@ pub(super) fn check_guidance(
         };
         let revs = leg / period;
         if revs >= 33.0 {
-            return Err(format!(
-                "`exact` cannot aim {}: its leg of {leg} s is {revs:.1} revolutions at altitude_km = {low}, and Lambert's solver takes at most 32",
-                m.name()
+            return Err(err_at(
+                Param::Guidance,
+                format!(
+                    "`exact` cannot aim {}: its leg of {leg} s is {revs:.1} revolutions at altitude_km = {low}, and Lambert's solver takes at most 32",
+                    m.name()
+                ),
             ));
         }
     }

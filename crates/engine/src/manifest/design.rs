@@ -132,23 +132,32 @@ pub fn sources(sc: &Scenario) -> Vec<Source> {
     out
 }
 
+/// Why a scenario cannot run the error budget's design.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum DesignRefusal {
+    /// Its samples are a stopping rule.
+    #[error("needs a fixed sample count (the base samples N), not a stopping rule")]
+    StoppingRule,
+    /// Fewer than two base samples.
+    #[error("needs at least 2 base samples (samples = {0}; a few hundred give useful intervals)")]
+    TooFewSamples(u64),
+    /// N (k + 2) overflows.
+    #[error("too many runs")]
+    TooManyRuns,
+}
+
 /// Sets `sc` up for the design: its `samples` base samples become N (k + 2) runs. `Err` says why the
 /// scenario cannot have one; `Ok(false)`: it has no random input, and runs as it is.
-pub fn attach(sc: &mut Scenario) -> Result<bool, String> {
+pub fn attach(sc: &mut Scenario) -> Result<bool, DesignRefusal> {
     if sc.stopping.is_some() {
-        return Err(
-            "needs a fixed sample count (the base samples N), not a stopping rule".to_string(),
-        );
+        return Err(DesignRefusal::StoppingRule);
     }
     let sources = sources(sc);
     if sources.is_empty() {
         return Ok(false);
     }
     if sc.samples < 2 {
-        return Err(format!(
-            "needs at least 2 base samples (samples = {}; a few hundred give useful intervals)",
-            sc.samples
-        ));
+        return Err(DesignRefusal::TooFewSamples(sc.samples));
     }
     let design = Design {
         base: sc.samples,
@@ -157,7 +166,7 @@ pub fn attach(sc: &mut Scenario) -> Result<bool, String> {
     sc.samples = design
         .base
         .checked_mul(design.rows())
-        .ok_or("too many runs")?;
+        .ok_or(DesignRefusal::TooManyRuns)?;
     sc.design = Some(design);
     Ok(true)
 }

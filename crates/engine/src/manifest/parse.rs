@@ -329,8 +329,8 @@ fn parse_scenario(
         }
     }
     check_required(ctx, &label, span, &keys.specs, &maneuvers)?;
-    check_impulses(&keys.specs, &maneuvers).map_err(|msg| err_at(Param::Impulses, msg))?;
-    check_guidance(&keys.specs, &maneuvers).map_err(|msg| err_at(Param::Guidance, msg))?;
+    check_impulses(&keys.specs, &maneuvers, &err_at)?;
+    check_guidance(&keys.specs, &maneuvers, &err_at)?;
     let mut specs = keys.specs;
     fill_defaults(&mut specs, &maneuvers);
     let strides = strides(&specs);

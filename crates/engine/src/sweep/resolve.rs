@@ -7,6 +7,7 @@ use crate::record::{RunSpec, Shape, StreamSeeds, TargetOrbit};
 use rand::RngExt;
 use rand_distr::{Distribution, StandardNormal};
 use rpod_physics::Vec3;
+use rpod_physics::maneuver::ManeuverKind;
 use rpod_physics::maneuver::Sigmas;
 
 fn draw_value(d: &Draw, kind: Kind, rng: &mut RunRng) -> Value {
@@ -36,10 +37,48 @@ fn draw_value(d: &Draw, kind: Kind, rng: &mut RunRng) -> Value {
     }
 }
 
+/// Why a run's values could not be resolved: a drawn value outside its parameter's domain (the
+/// run's `invalid-draw` status), or a defect (a value of another type than its parameter's kind).
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum ResolveError {
+    /// A drawn value fell outside its parameter's domain.
+    #[error("drawn {} = {value} is out of its domain", param.name())]
+    OutOfDomain {
+        /// The parameter.
+        param: Param,
+        /// The value drawn.
+        value: Value,
+    },
+    /// A parameter the run needs has no value.
+    #[error("no {}", param.name())]
+    Missing {
+        /// The parameter.
+        param: Param,
+    },
+    /// A parameter's value is not of its kind.
+    #[error("{} has a value of the wrong type", param.name())]
+    WrongType {
+        /// The parameter.
+        param: Param,
+    },
+    /// Fewer impulses than the maneuver needs.
+    #[error("impulses = {impulses} is too few for {}", maneuver.name())]
+    TooFewImpulses {
+        /// The impulses.
+        impulses: u64,
+        /// The maneuver.
+        maneuver: ManeuverKind,
+    },
+}
+
 /// The run's values: the cell's known ones, and fresh draws (each drawn value from its own stream of
-/// the run's seeds) for the drawn ones. An out-of-domain draw is an error message for the run's status.
-pub fn resolve(sc: &Scenario, local_cell: u64, streams: StreamSeeds) -> Result<RunSpec, String> {
-    // Known values are borrowed from the manifest: a run allocates nothing unless it draws text.
+/// the run's seeds) for the drawn ones. An out-of-domain draw is the run's status.
+pub fn resolve(
+    sc: &Scenario,
+    local_cell: u64,
+    streams: StreamSeeds,
+) -> Result<RunSpec, ResolveError> {
+    // Known values are borrowed from the manifest: a run allocates nothing.
     let mut known: [Option<&Value>; Param::COUNT] = [None; Param::COUNT];
     let mut drawn: [Option<Value>; Param::COUNT] = Default::default();
     for p in Param::ALL {
@@ -56,78 +95,68 @@ pub fn resolve(sc: &Scenario, local_cell: u64, streams: StreamSeeds) -> Result<R
                     _ => false,
                 };
                 if bad {
-                    return Err(format!("drawn {} = {v} is out of its domain", p.name()));
+                    return Err(ResolveError::OutOfDomain { param: p, value: v });
                 }
                 drawn[p.index()] = Some(v);
             }
         }
     }
-    let get = |p: Param| known[p.index()].or(drawn[p.index()].as_ref());
     // The parser gives each parameter a value of its kind (and its default where it has one); a
     // value of another type is a defect, reported as the run's status, never read as a number.
-    let typed = |p: Param, v: Option<&Value>, x: Option<f64>| match (v, x) {
-        (Some(_), None) => Err(format!("{} has a value of the wrong type", p.name())),
-        (_, x) => Ok(x),
-    };
-    let real = |p: Param| typed(p, get(p), get(p).and_then(Value::real));
-    let need = |p: Param| real(p)?.ok_or_else(|| format!("no {}", p.name()));
-    let maneuver = get(Param::Maneuver)
-        .and_then(Value::maneuver)
-        .ok_or("no maneuver")?;
-    let vector = |p: Param| -> Result<Vec3, String> {
-        get(p)
-            .and_then(Value::vector)
-            .ok_or_else(|| format!("no vector {}", p.name()))
-    };
-    let count = |p: Param| get(p).and_then(Value::count);
-    let impulses = count(Param::Impulses).unwrap_or(0);
+    let get = |p: Param| known[p.index()].or(drawn[p.index()].as_ref());
+    fn typed<T>(
+        p: Param,
+        v: Option<&Value>,
+        of: fn(&Value) -> Option<T>,
+    ) -> Result<T, ResolveError> {
+        let v = v.ok_or(ResolveError::Missing { param: p })?;
+        of(v).ok_or(ResolveError::WrongType { param: p })
+    }
+    let real = |p: Param| typed(p, get(p), Value::real);
+    let vector = |p: Param| typed(p, get(p), Value::vector);
+    let maneuver = typed(Param::Maneuver, get(Param::Maneuver), Value::maneuver)?;
+    let impulses = typed(Param::Impulses, get(Param::Impulses), Value::count)?;
     if impulses < maneuver.min_impulses() as u64 || impulses > u32::MAX as u64 {
-        return Err(format!(
-            "impulses = {impulses} is too few for {}",
-            maneuver.name()
-        ));
+        return Err(ResolveError::TooFewImpulses { impulses, maneuver });
     }
     let orbit = TargetOrbit {
-        altitude_km: need(Param::AltitudeKm)?,
-        eccentricity: need(Param::Eccentricity)?,
-        inclination_deg: need(Param::InclinationDeg)?,
-        raan_deg: need(Param::RaanDeg)?,
-        arg_periapsis_deg: need(Param::ArgPeriapsisDeg)?,
-        arg_latitude_deg: need(Param::ArgLatitudeDeg)?,
+        altitude_km: real(Param::AltitudeKm)?,
+        eccentricity: real(Param::Eccentricity)?,
+        inclination_deg: real(Param::InclinationDeg)?,
+        raan_deg: real(Param::RaanDeg)?,
+        arg_periapsis_deg: real(Param::ArgPeriapsisDeg)?,
+        arg_latitude_deg: real(Param::ArgLatitudeDeg)?,
     };
     Ok(RunSpec {
         maneuver,
         orbit,
         shape: if maneuver.is_circumnavigation() {
             Shape::Circle {
-                size_km: need(Param::SizeKm)?,
-                revolutions: count(Param::Revolutions).ok_or("no revolutions")? as u32,
+                size_km: real(Param::SizeKm)?,
+                revolutions: typed(Param::Revolutions, get(Param::Revolutions), Value::count)?
+                    as u32,
             }
         } else {
             Shape::Intercept {
                 start_km: vector(Param::StartKm)?,
                 goal_km: vector(Param::GoalKm)?,
-                span_s: need(Param::SpanS)?,
+                span_s: real(Param::SpanS)?,
             }
         },
         impulses: impulses as u32,
-        truth: get(Param::Truth)
-            .and_then(Value::truth)
-            .ok_or("no truth model")?,
-        guidance: get(Param::Guidance)
-            .and_then(Value::guidance)
-            .ok_or("no guidance model")?,
-        ballistic_chaser_m2_kg: need(Param::BallisticChaserM2Kg)?,
-        ballistic_target_m2_kg: need(Param::BallisticTargetM2Kg)?,
+        truth: typed(Param::Truth, get(Param::Truth), Value::truth)?,
+        guidance: typed(Param::Guidance, get(Param::Guidance), Value::guidance)?,
+        ballistic_chaser_m2_kg: real(Param::BallisticChaserM2Kg)?,
+        ballistic_target_m2_kg: real(Param::BallisticTargetM2Kg)?,
         sigmas: Sigmas {
-            initial_position_m: need(Param::InitialPositionM)?,
-            initial_velocity_mps: need(Param::InitialVelocityMps)?,
-            burn_magnitude: need(Param::BurnMagnitude)?,
-            burn_magnitude_fixed_mps: need(Param::BurnMagnitudeFixedMps)?,
-            burn_pointing_deg: need(Param::BurnPointingDeg)?,
-            burn_pointing_fixed_mps: need(Param::BurnPointingFixedMps)?,
-            nav_position_m: need(Param::NavPositionM)?,
-            nav_velocity_mps: need(Param::NavVelocityMps)?,
+            initial_position_m: real(Param::InitialPositionM)?,
+            initial_velocity_mps: real(Param::InitialVelocityMps)?,
+            burn_magnitude: real(Param::BurnMagnitude)?,
+            burn_magnitude_fixed_mps: real(Param::BurnMagnitudeFixedMps)?,
+            burn_pointing_deg: real(Param::BurnPointingDeg)?,
+            burn_pointing_fixed_mps: real(Param::BurnPointingFixedMps)?,
+            nav_position_m: real(Param::NavPositionM)?,
+            nav_velocity_mps: real(Param::NavVelocityMps)?,
         },
     })
 }

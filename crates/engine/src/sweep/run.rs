@@ -2,7 +2,7 @@
 //! the guidance model's own dynamics (the ideal), and the row that records it. A worker
 //! ([`Worker`]) flies the runs of a batch, keeping what runs of a cell share.
 
-pub use super::resolve::{resolve, target_is_shared};
+pub use super::resolve::{ResolveError, resolve, target_is_shared};
 use super::seeds::{self, RunRng, Stream};
 pub use super::worker::{Worker, Workers};
 use crate::manifest::{Role, RunLocation, Scenario, Source};
@@ -59,7 +59,7 @@ pub fn replay(
     at: &RunLocation,
     run: u64,
     master_seed: u64,
-) -> Result<Replay, String> {
+) -> Result<Replay, ResolveError> {
     let row = blank_row(sc, RunIds::at(at, run), &seeds::RunSeeds::new(master_seed));
     let (local_cell, seed) = (at.local_cell, row.streams);
     let spec = resolve(sc, local_cell, seed)?;
@@ -104,7 +104,7 @@ fn prepare(w: &mut Worker, rec: &mut RunRecord, sc: &Scenario, local_cell: u64) 
         Ok(s) => s,
         Err(why) => {
             rec.status = Status::InvalidDraw;
-            rec.status_detail = Some(why);
+            rec.status_detail = Some(why.to_string());
             return None;
         }
     };

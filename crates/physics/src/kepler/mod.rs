@@ -19,6 +19,8 @@ pub enum KeplerError {
     NonFinite,
 }
 
+impl std::error::Error for KeplerError {}
+
 impl std::fmt::Display for KeplerError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
