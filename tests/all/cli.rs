@@ -107,6 +107,21 @@ fn unknown_keys_and_values() {
         "scenario[1].maneuver",
         "unknown value",
     );
+    // A model is a name: a number is refused when the manifest is read, never flown as a default.
+    refused(
+        "guidance-a-number",
+        &with("impulses = 8", "impulses = 8\nguidance = 3"),
+        Some(7),
+        "scenario[1].guidance",
+        "must be one of: cw, ss, ya, exact, not an integer",
+    );
+    refused(
+        "truth-a-list-of-numbers",
+        &with("impulses = 8", "impulses = 8\ntruth = [1, 2]"),
+        Some(7),
+        "scenario[1].truth",
+        "not an integer",
+    );
     refused(
         "unknown-dispersion",
         &format!("{GOOD}[scenario.dispersion]\nburn_magnitud = 0.1\n"),
@@ -754,4 +769,45 @@ fn bad_error_budgets_and_lincov_cells() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(dir.join("first/lincov.parquet").exists() && dir.join("first/COMPLETE").exists());
     let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Every exit status is the one docs/conventions.md's table gives it, and the engine's constants.
+#[test]
+fn every_exit_status_is_the_documented_one() {
+    use rpod_engine::error::exit;
+    let doc =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/conventions.md"))
+            .unwrap();
+    let table = doc.split("## Command line and exit status").nth(1).unwrap();
+    let documented: Vec<u8> = table
+        .lines()
+        .filter_map(|l| l.strip_prefix("| ")?.split(' ').next()?.parse().ok())
+        .collect();
+    assert_eq!(
+        documented,
+        vec![
+            exit::OK,
+            exit::FINDING,
+            exit::INPUT,
+            exit::SYSTEM,
+            exit::INTERRUPTED
+        ]
+    );
+    let dir = tmpdir("exit-statuses");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("good.toml"), GOOD).unwrap();
+    let code = |args: &[&str]| rpod(args, &dir).status.code();
+    assert_eq!(code(&["check", "good.toml"]), Some(exit::OK as i32));
+    assert_eq!(code(&["check", "missing.toml"]), Some(exit::INPUT as i32));
+    // A dataset folder that cannot be made (a file stands where its parent would be): the system.
+    std::fs::write(dir.join("a-file"), "x").unwrap();
+    let o = rpod(&["run", "good.toml", "--out", "a-file/ds", "--quiet"], &dir);
+    assert_eq!(o.status.code(), Some(exit::SYSTEM as i32), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("a-file"),
+        "names the folder: {}",
+        stderr(&o)
+    );
+    // A finding (1) and an interruption (130): analysis::regress_exit_status_through_the_command_line
+    // and ctrl_c_leaves_a_resumable_dataset.
 }
