@@ -148,14 +148,7 @@ fn print_report(report: &Report, out: &Path) {
 
 /// The dataset at `dir` and its manifest.
 pub fn open_dataset(dir: &Path) -> Result<(Dataset, Manifest), Failed> {
-    let ds = Dataset::new(dir);
-    let (m, _) = ds.stored_manifest()?.ok_or_else(|| {
-        InputError::new(format!(
-            "{} is not an rpod dataset (no manifest.toml)",
-            dir.display()
-        ))
-    })?;
-    Ok((ds, m))
+    Ok(Dataset::open(dir)?)
 }
 
 pub fn summarize(dir: &Path) -> Outcome {

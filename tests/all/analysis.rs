@@ -1,6 +1,7 @@
 //! Summaries, trends, regression tests and figures, against independent computations and known truths.
 
-use crate::sweep::{column_f64, manifest, mean_std, run_into, tmpdir};
+use crate::common::mean_std;
+use crate::sweep::{column_f64, manifest, run_into, tmpdir};
 use polars::prelude::*;
 use rpod_analysis::regress::{self, Tolerances};
 use rpod_analysis::trends::trends;

@@ -5,7 +5,7 @@
 //! dispersions the Monte Carlo draws against the ones LinCov assumes.
 
 use crate::common::*;
-use crate::sweep::{column_f64, list_f64 as lists, manifest, mean_std, run_into, tmpdir};
+use crate::sweep::{column_f64, list_f64 as lists, manifest, run_into, tmpdir};
 use polars::prelude::*;
 use rpod_analysis::sensitivity::{RESAMPLES, budget, sobol};
 use rpod_engine::dataset::Dataset;

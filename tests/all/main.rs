@@ -2,14 +2,18 @@
 //! outside the code: published cases (docs/reference-cases.md), closed forms, conservation laws,
 //! scaling laws, or an independent method.
 
+#![warn(clippy::too_many_lines)]
+
 mod analysis;
 mod budget;
 mod cli;
 mod common;
 mod forces;
 mod guidance;
+mod input;
 mod maneuvers;
 mod physics;
+mod sampling;
 mod schema;
 mod signoff;
 mod stopping;

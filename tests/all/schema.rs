@@ -8,24 +8,8 @@ use rpod_engine::dataset::Dataset;
 use rpod_engine::schema::{self, Column, runs, summary};
 use rpod_engine::sweep::Shard;
 
-const MANIFEST: &str = r#"
-name = "schema"
-seed = 3
-samples = 40
-record_burns = true
-[[scenario]]
-maneuver = ["nmc", "intercept-line"]
-size_km = 5.0
-start_km = [0.0, -5.0, 0.0]
-span_s = 1800.0
-impulses = 4
-altitude_km = 500.0
-dv_budget_mps = 1.0
-[scenario.dispersion]
-initial_position_m = 10.0
-nav_position_m = 2.0
-burn_magnitude = 0.01
-"#;
+/// Every kind of column: circles and intercepts, dispersions, a budget, the burn lists.
+const MANIFEST: &str = include_str!("../data/schema.toml");
 
 fn conventions() -> String {
     let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/conventions.md");

@@ -78,13 +78,7 @@ pub struct Outcome {
 
 /// Loads a dataset's summary and trends (built from its runs where the files are missing).
 pub fn load(dir: &std::path::Path) -> Result<(DataFrame, Vec<Trend>)> {
-    let ds = Dataset::new(dir);
-    let (m, _) = ds.stored_manifest()?.ok_or_else(|| {
-        InputError::new(format!(
-            "{} is not an rpod dataset (no manifest.toml)",
-            dir.display()
-        ))
-    })?;
+    let (ds, m) = Dataset::open(dir)?;
     let summary = if ds.summary_path().exists() {
         read_parquet(&ds.summary_path())?
     } else {

@@ -249,16 +249,9 @@ pub fn columns_text(df: &DataFrame, names: &[&str], limit: usize) -> String {
 /// The per-cell table of a summary.
 pub fn table_text(df: &DataFrame) -> String {
     // The target's orbit and the ballistic coefficients where a cell sets them apart from the default.
-    let defaults = [
-        Param::Eccentricity,
-        Param::InclinationDeg,
-        Param::RaanDeg,
-        Param::ArgPeriapsisDeg,
-        Param::ArgLatitudeDeg,
-        Param::BallisticChaserM2Kg,
-        Param::BallisticTargetM2Kg,
-    ]
-    .map(|p| (p.name(), p.default_real().unwrap_or(0.0)));
+    let defaults: Vec<(&str, f64)> = Param::orbit()
+        .map(|p| (p.name(), p.default_real().unwrap_or(0.0)))
+        .collect();
     let orbit: Vec<&str> = defaults
         .iter()
         .filter(|(c, d)| {
@@ -290,13 +283,14 @@ pub fn table_text(df: &DataFrame) -> String {
         .into_iter()
         .filter(|c| guided || *c != runs::GUIDANCE.name)
         .chain(orbit)
-        .chain(TABLE_TAIL.iter().copied())
+        .chain(PATH)
+        .chain(TABLE_TAIL)
         .collect();
     columns_text(df, &names, usize::MAX)
 }
 
-/// The summary table's columns after the cell's orbit.
-const TABLE_TAIL: [&str; 23] = [
+/// A cell's path: a circle's size, an intercept's start and span, the burns and revolutions.
+const PATH: [&str; 7] = [
     runs::SIZE_KM.name,
     runs::START_X_KM.name,
     runs::START_Y_KM.name,
@@ -304,6 +298,10 @@ const TABLE_TAIL: [&str; 23] = [
     runs::SPAN_S.name,
     runs::IMPULSES.name,
     runs::REVOLUTIONS.name,
+];
+
+/// The summary table's columns after the cell's orbit and path.
+const TABLE_TAIL: [&str; 16] = [
     summary::DRAWN.name,
     summary::N.name,
     summary::N_FAILED.name,
@@ -313,7 +311,7 @@ const TABLE_TAIL: [&str; 23] = [
     summary::DV_P05_MPS.name,
     summary::DV_P50_MPS.name,
     summary::DV_P95_MPS.name,
-    "dv_budget_mps",
+    summary::DV_BUDGET_MPS.name,
     summary::P_OVER_BUDGET.name,
     summary::DV_IDEAL_MEAN_MPS.name,
     summary::DV_MISMATCH_MEAN_MPS.name,
@@ -371,28 +369,21 @@ pub fn cells_text(m: &Manifest, cells: &DataFrame) -> String {
             }
         }
     }
-    out.push_str(&columns_text(
-        cells,
-        &[
-            summary::CELL.name,
-            summary::SCENARIO.name,
-            runs::MANEUVER.name,
-            runs::GUIDANCE.name,
-            runs::TRUTH.name,
-            runs::ALTITUDE_KM.name,
-            runs::SIZE_KM.name,
-            runs::START_X_KM.name,
-            runs::START_Y_KM.name,
-            runs::START_Z_KM.name,
-            runs::SPAN_S.name,
-            runs::IMPULSES.name,
-            runs::REVOLUTIONS.name,
-            runs::BURN_MAGNITUDE.name,
-            runs::NAV_POSITION_M.name,
-            summary::DV_BUDGET_MPS.name,
-            summary::DRAWN.name,
-        ],
-        40,
-    ));
+    let head = [
+        summary::CELL.name,
+        summary::SCENARIO.name,
+        runs::MANEUVER.name,
+        runs::GUIDANCE.name,
+        runs::TRUTH.name,
+        runs::ALTITUDE_KM.name,
+    ];
+    let tail = [
+        runs::BURN_MAGNITUDE.name,
+        runs::NAV_POSITION_M.name,
+        summary::DV_BUDGET_MPS.name,
+        summary::DRAWN.name,
+    ];
+    let names: Vec<&str> = head.into_iter().chain(PATH).chain(tail).collect();
+    out.push_str(&columns_text(cells, &names, 40));
     out
 }

@@ -177,6 +177,19 @@ impl Dataset {
         Ok(Some((m, notes)))
     }
 
+    /// The dataset at `root` and the manifest it was run from; bad input where the folder holds no
+    /// dataset.
+    pub fn open(root: impl Into<PathBuf>) -> Result<(Dataset, Manifest)> {
+        let ds = Dataset::new(root);
+        let (m, _) = ds.stored_manifest()?.ok_or_else(|| {
+            InputError::new(format!(
+                "{} is not an rpod dataset (no manifest.toml)",
+                ds.root.display()
+            ))
+        })?;
+        Ok((ds, m))
+    }
+
     /// Writes the manifest as run, with the engine's notes, atomically.
     pub fn write_manifest(&self, m: &Manifest) -> Result<()> {
         let notes = EngineNotes {

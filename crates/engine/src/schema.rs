@@ -148,12 +148,12 @@ fn error(r: &RunRecord) -> Option<HillState> {
     r.initial_error
 }
 
-/// Declares the `runs` columns (module [`runs`]) and [`gather_block`], which fills them from records
-/// column by column, each column's getter inlined where it is used.
-macro_rules! run_columns {
-    ($($id:ident: $ty:ident, $name:expr, $unit:literal, $label:literal, $meaning:literal, |$r:ident| $get:expr;)*) => {
-        /// The columns of `runs` but the burn lists, in the order they are written.
-        pub mod runs {
+/// Declares a table's columns: a module of [`Column`]s and `ALL`, every one in order.
+macro_rules! columns {
+    ($(#[$doc:meta])* $module:ident { $($id:ident: $ty:ident, $name:expr, $unit:literal, $label:literal, $meaning:literal;)* }) => {
+        $(#[$doc])*
+        pub mod $module {
+            #[allow(unused_imports)]
             use super::{Column, DType, Param};
             $(
                 #[doc = $meaning]
@@ -167,6 +167,17 @@ macro_rules! run_columns {
             )*
             /// Every one, in order.
             pub const ALL: &[Column] = &[$($id),*];
+        }
+    };
+}
+
+/// Declares the `runs` columns (module [`runs`]) and [`gather_block`], which fills them from records
+/// column by column, each column's getter inlined where it is used.
+macro_rules! run_columns {
+    ($($id:ident: $ty:ident, $name:expr, $unit:literal, $label:literal, $meaning:literal, |$r:ident| $get:expr;)*) => {
+        columns! {
+            /// The columns of `runs` but the burn lists, in the order they are written.
+            runs { $($id: $ty, $name, $unit, $label, $meaning;)* }
         }
 
         /// Appends `block`'s values of every column of [`runs::ALL`] to `columns`, in order.
@@ -241,49 +252,15 @@ run_columns! {
     SOBOL_MATRIX: Text, "sobol_matrix", "", "Sobol matrix", "the row's role in the error budget's design: `A`, `B` or the swapped source", |r| r.design.map(|d| d.1.name());
 }
 
-/// The per-burn list columns (`record_burns = true`), after the others: element 3k + axis of a
-/// vector list is burn k's Hill axis.
-pub mod burn_lists {
-    use super::{Column, DType};
-    /// Each executed burn's magnitude.
-    pub const BURN_DV_MPS: Column = Column {
-        name: "burn_dv_mps",
-        dtype: DType::ListF64,
-        unit: "m/s",
-        label: "burn Δv",
-        meaning: "each executed burn's magnitude, one a burn",
-    };
-    /// Each burn's navigation position error.
-    pub const NAV_ERROR_POSITION_M: Column = Column {
-        name: "nav_error_position_m",
-        dtype: DType::ListF64,
-        unit: "m",
-        label: "navigation position error",
-        meaning: "each burn's navigation position error (estimate − truth), Hill x, y, z a burn",
-    };
-    /// Each burn's navigation velocity error.
-    pub const NAV_ERROR_VELOCITY_MPS: Column = Column {
-        name: "nav_error_velocity_mps",
-        dtype: DType::ListF64,
-        unit: "m/s",
-        label: "navigation velocity error",
-        meaning: "each burn's navigation velocity error (estimate − truth), Hill x, y, z a burn",
-    };
-    /// Each burn's execution error.
-    pub const BURN_EXECUTION_ERROR_MPS: Column = Column {
-        name: "burn_execution_error_mps",
-        dtype: DType::ListF64,
-        unit: "m/s",
-        label: "execution error",
-        meaning: "each burn's execution error (executed − commanded), Hill x, y, z a burn",
-    };
-    /// Every one, in order.
-    pub const ALL: &[Column] = &[
-        BURN_DV_MPS,
-        NAV_ERROR_POSITION_M,
-        NAV_ERROR_VELOCITY_MPS,
-        BURN_EXECUTION_ERROR_MPS,
-    ];
+columns! {
+    /// The per-burn list columns (`record_burns = true`), after the others: element 3k + axis of a
+    /// vector list is burn k's Hill axis.
+    burn_lists {
+        BURN_DV_MPS: ListF64, "burn_dv_mps", "m/s", "burn Δv", "each executed burn's magnitude, one a burn";
+        NAV_ERROR_POSITION_M: ListF64, "nav_error_position_m", "m", "navigation position error", "each burn's navigation position error (estimate − truth), Hill x, y, z a burn";
+        NAV_ERROR_VELOCITY_MPS: ListF64, "nav_error_velocity_mps", "m/s", "navigation velocity error", "each burn's navigation velocity error (estimate − truth), Hill x, y, z a burn";
+        BURN_EXECUTION_ERROR_MPS: ListF64, "burn_execution_error_mps", "m/s", "execution error", "each burn's execution error (executed − commanded), Hill x, y, z a burn";
+    }
 }
 
 /// Records gathered at a time: a block stays in the core's cache while every column reads it (a
@@ -303,35 +280,13 @@ pub fn runs_columns(records: &[RunRecord]) -> Vec<(&'static str, Values<'_>)> {
     runs::ALL.iter().map(|c| c.name).zip(values).collect()
 }
 
-/// Declares a table's columns that a run does not fill (the summary's): a module of [`Column`]s.
-macro_rules! columns {
-    ($(#[$doc:meta])* $module:ident { $($id:ident: $ty:ident, $name:expr, $unit:literal, $label:literal, $meaning:literal;)* }) => {
-        $(#[$doc])*
-        pub mod $module {
-            use super::{Column, DType};
-            $(
-                #[doc = $meaning]
-                pub const $id: Column = Column {
-                    name: $name,
-                    dtype: DType::$ty,
-                    unit: $unit,
-                    label: $label,
-                    meaning: $meaning,
-                };
-            )*
-            /// Every one, in order.
-            pub const ALL: &[Column] = &[$($id),*];
-        }
-    };
-}
-
 columns! {
     /// The summary's statistics of a cell, after the cell's own values (its run columns of the
     /// manifest's parameters, null where drawn per run). Statistics are over the cell's `ok` runs.
     summary {
         CELL: U32, "cell", "", "cell", "the cell, counted across the manifest";
         SCENARIO: U32, "scenario", "", "scenario", "the scenario, 0-based";
-        DV_BUDGET_MPS: F64, super::Param::DvBudgetMps.name(), "m/s", "Δv budget", "the cell's Δv budget, where the scenario sets one";
+        DV_BUDGET_MPS: F64, Param::DvBudgetMps.name(), "m/s", "Δv budget", "the cell's Δv budget, where the scenario sets one";
         DRAWN: Text, "drawn", "", "drawn", "the parameters drawn per run, comma-separated";
         N: U64, "n", "", "runs", "the cell's runs, flown or failed";
         N_FAILED: U64, "n_failed", "", "failed runs", "the runs that failed";

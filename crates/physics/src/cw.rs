@@ -5,41 +5,23 @@ use super::frames::HillState;
 use super::vec3::{Mat3, Vec3};
 
 /// Why CW targeting has no answer.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum GuidanceError {
     /// Phi_rv is singular for this transfer time (a whole revolution in-plane, half a one cross-track).
+    #[error("targeting is singular for this transfer time")]
     Singular,
     /// The transfer time is zero, negative or not finite.
+    #[error("targeting needs a positive transfer time")]
     BadTransferTime,
     /// Exact guidance's shooting did not reach the aim within its tolerance.
+    #[error("exact guidance did not converge: {:.3e} m from the aim", miss_km * 1e3)]
     NoConvergence {
         /// The distance left to the aim (km).
         miss_km: f64,
     },
     /// Lambert's problem has no solution here (a transfer of 0 or 180 degrees, or no convergence).
+    #[error("exact guidance: Lambert's problem has no solution (a transfer of 0 or 180 degrees)")]
     Lambert,
-}
-
-impl std::error::Error for GuidanceError {}
-
-impl std::fmt::Display for GuidanceError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            GuidanceError::Singular => write!(f, "targeting is singular for this transfer time"),
-            GuidanceError::BadTransferTime => {
-                write!(f, "targeting needs a positive transfer time")
-            }
-            GuidanceError::NoConvergence { miss_km } => write!(
-                f,
-                "exact guidance did not converge: {:.3e} m from the aim",
-                miss_km * 1e3
-            ),
-            GuidanceError::Lambert => write!(
-                f,
-                "exact guidance: Lambert's problem has no solution (a transfer of 0 or 180 degrees)"
-            ),
-        }
-    }
 }
 
 /// The four 3x3 blocks of the CW state-transition matrix over `t_s` at mean motion `n_rad_s`.

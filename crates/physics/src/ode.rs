@@ -20,29 +20,20 @@ pub trait Dynamics<const N: usize> {
 }
 
 /// Why an integration failed.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum OdeError {
     /// More steps than `max_steps`.
+    #[error("integrator exceeded its step budget")]
     StepBudgetExceeded,
     /// The step size underflowed.
+    #[error("integrator step size underflow")]
     StepTooSmall,
     /// The state became non-finite.
+    #[error("integrator produced a non-finite state")]
     NonFinite,
     /// The observer stopped it.
+    #[error("integration stopped by its observer")]
     Stopped,
-}
-
-impl std::error::Error for OdeError {}
-
-impl std::fmt::Display for OdeError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            OdeError::StepBudgetExceeded => write!(f, "integrator exceeded its step budget"),
-            OdeError::StepTooSmall => write!(f, "integrator step size underflow"),
-            OdeError::NonFinite => write!(f, "integrator produced a non-finite state"),
-            OdeError::Stopped => write!(f, "integration stopped by its observer"),
-        }
-    }
 }
 
 /// An accepted step, as an observer sees it: where it ended, and its stages.

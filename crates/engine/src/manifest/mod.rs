@@ -40,6 +40,21 @@ pub enum Value {
     Vector(Vec3),
 }
 
+/// `fn name(&self) -> Option<T>` for each variant that holds a `T`.
+macro_rules! accessors {
+    ($($(#[$doc:meta])* $name:ident: $variant:ident($ty:ty),)*) => {
+        $(
+            $(#[$doc])*
+            pub fn $name(&self) -> Option<$ty> {
+                match self {
+                    Value::$variant(x) => Some(*x),
+                    _ => None,
+                }
+            }
+        )*
+    };
+}
+
 impl Value {
     /// The value as a real number (a whole number is one too).
     pub fn real(&self) -> Option<f64> {
@@ -49,40 +64,17 @@ impl Value {
             _ => None,
         }
     }
-    /// The value as a whole number.
-    pub fn count(&self) -> Option<u64> {
-        match self {
-            Value::Count(n) => Some(*n),
-            _ => None,
-        }
-    }
-    /// The value as a vector.
-    pub fn vector(&self) -> Option<Vec3> {
-        match self {
-            Value::Vector(v) => Some(*v),
-            _ => None,
-        }
-    }
-    /// The value as a maneuver.
-    pub fn maneuver(&self) -> Option<ManeuverKind> {
-        match self {
-            Value::Maneuver(m) => Some(*m),
-            _ => None,
-        }
-    }
-    /// The value as a guidance model.
-    pub fn guidance(&self) -> Option<GuidanceModel> {
-        match self {
-            Value::Guidance(g) => Some(*g),
-            _ => None,
-        }
-    }
-    /// The value as a truth model.
-    pub fn truth(&self) -> Option<TruthModel> {
-        match self {
-            Value::Truth(t) => Some(*t),
-            _ => None,
-        }
+    accessors! {
+        /// The value as a whole number.
+        count: Count(u64),
+        /// The value as a vector.
+        vector: Vector(Vec3),
+        /// The value as a maneuver.
+        maneuver: Maneuver(ManeuverKind),
+        /// The value as a guidance model.
+        guidance: Guidance(GuidanceModel),
+        /// The value as a truth model.
+        truth: Truth(TruthModel),
     }
     /// The manifest's name of a named value (a maneuver, a guidance or a truth model).
     pub fn name(&self) -> Option<&'static str> {

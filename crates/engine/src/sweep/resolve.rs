@@ -119,6 +119,11 @@ pub fn resolve(
     if impulses < maneuver.min_impulses() as u64 || impulses > u32::MAX as u64 {
         return Err(ResolveError::TooFewImpulses { impulses, maneuver });
     }
+    // The dispersions' parameters come in the order of Sigmas' fields.
+    let mut sigmas = [0.0; 8];
+    for (s, p) in sigmas.iter_mut().zip(Param::dispersions()) {
+        *s = real(p)?;
+    }
     let orbit = TargetOrbit {
         altitude_km: real(Param::AltitudeKm)?,
         eccentricity: real(Param::Eccentricity)?,
@@ -148,16 +153,7 @@ pub fn resolve(
         guidance: typed(Param::Guidance, get(Param::Guidance), Value::guidance)?,
         ballistic_chaser_m2_kg: real(Param::BallisticChaserM2Kg)?,
         ballistic_target_m2_kg: real(Param::BallisticTargetM2Kg)?,
-        sigmas: Sigmas {
-            initial_position_m: real(Param::InitialPositionM)?,
-            initial_velocity_mps: real(Param::InitialVelocityMps)?,
-            burn_magnitude: real(Param::BurnMagnitude)?,
-            burn_magnitude_fixed_mps: real(Param::BurnMagnitudeFixedMps)?,
-            burn_pointing_deg: real(Param::BurnPointingDeg)?,
-            burn_pointing_fixed_mps: real(Param::BurnPointingFixedMps)?,
-            nav_position_m: real(Param::NavPositionM)?,
-            nav_velocity_mps: real(Param::NavVelocityMps)?,
-        },
+        sigmas: Sigmas::from_array(sigmas),
     })
 }
 

@@ -67,23 +67,20 @@ pub fn replay(
     let plan = w.plan(&spec);
     let n = spec.mean_motion_rad_s();
     let share = target_is_shared(sc);
-    if spec.sigmas.any() {
+    let (burns, outcome) = if spec.sigmas.any() {
         let mut log = maneuver::Log::new(dispersion(&spec, seed));
         let outcome = w.fly_truth(&spec, &plan, n, share, &mut log);
-        Ok(Replay {
-            spec,
-            burns: log.burns,
-            outcome,
-        })
+        (log.burns, outcome)
     } else {
         let mut log = maneuver::Log::new(Nominal);
         let outcome = w.fly_truth(&spec, &plan, n, share, &mut log);
-        Ok(Replay {
-            spec,
-            burns: log.burns,
-            outcome,
-        })
-    }
+        (log.burns, outcome)
+    };
+    Ok(Replay {
+        spec,
+        burns,
+        outcome,
+    })
 }
 
 /// A run resolved and its ideal flown: what its flight in the truth needs.

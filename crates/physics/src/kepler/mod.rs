@@ -11,23 +11,14 @@ mod lanes;
 pub use lanes::{LANES, Lanes, StateLanes, coast_lanes};
 
 /// Why a Kepler propagation failed.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum KeplerError {
     /// The iteration did not converge within its budget.
+    #[error("Kepler solver did not converge")]
     NoConvergence,
     /// The state or the result is not finite (a collision with the centre, say).
+    #[error("Kepler propagation produced a non-finite state")]
     NonFinite,
-}
-
-impl std::error::Error for KeplerError {}
-
-impl std::fmt::Display for KeplerError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            KeplerError::NoConvergence => write!(f, "Kepler solver did not converge"),
-            KeplerError::NonFinite => write!(f, "Kepler propagation produced a non-finite state"),
-        }
-    }
 }
 
 /// Eccentricity above which the fast elliptic path hands over to the universal variable.

@@ -28,6 +28,21 @@ pub struct Sigmas {
 }
 
 impl Sigmas {
+    /// The sigmas in the order of the fields (and of the manifest's `[scenario.dispersion]` keys):
+    /// initial position and velocity, Gates' four, navigation position and velocity.
+    pub fn from_array(s: [f64; 8]) -> Self {
+        Sigmas {
+            initial_position_m: s[0],
+            initial_velocity_mps: s[1],
+            burn_magnitude: s[2],
+            burn_magnitude_fixed_mps: s[3],
+            burn_pointing_deg: s[4],
+            burn_pointing_fixed_mps: s[5],
+            nav_position_m: s[6],
+            nav_velocity_mps: s[7],
+        }
+    }
+
     /// Whether the initial state is dispersed.
     pub fn any_initial(&self) -> bool {
         self.initial_position_m > 0.0 || self.initial_velocity_mps > 0.0
