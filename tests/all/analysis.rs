@@ -164,7 +164,7 @@ fn frame(rows: &[(&str, f64, u32, f64)]) -> DataFrame {
         "dv_mismatch_mean_mps" => rows.iter().map(|r| r.3).collect::<Vec<_>>(),
     )
     .unwrap();
-    let columns = rpod_engine::schema::summary_columns()
+    let columns = rpod_engine::schema::summary_columns(Default::default())
         .into_iter()
         .map(|c| match given.column(c.name) {
             Ok(col) => col.clone(),

@@ -223,7 +223,15 @@ fn the_design_swaps_one_source_stream_and_nothing_else() {
     let ds = Dataset::new(&dir);
     let chunks: Vec<u64> = ds.present_chunks().unwrap().into_iter().collect();
     let stats = |samples: u64| {
-        rpod_analysis::cellstats::cell_stats_of(&ds, &chunks, |_| None, |_| samples, true).unwrap()
+        rpod_analysis::cellstats::cell_stats_of(
+            &ds,
+            &chunks,
+            |_| None,
+            |_| samples,
+            true,
+            Default::default(),
+        )
+        .unwrap()
     };
     assert!(stats(3000).equals_missing(&stats(u64::MAX)));
     let _ = std::fs::remove_dir_all(dir);

@@ -616,3 +616,68 @@ fn bad_error_budgets_and_lincov_cells() {
     assert!(dir.join("first/lincov.parquet").exists() && dir.join("first/COMPLETE").exists());
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn bad_safety_tables() {
+    let safety = |table: &str| format!("{GOOD}[scenario.safety]\n{table}\n");
+    refused(
+        "keep-out-zero",
+        &safety("keep_out_m = 0.0"),
+        Some(9),
+        "scenario[1].safety.keep_out_m",
+        "must be greater than zero",
+    );
+    refused(
+        "abort-negative",
+        &safety("abort_revs = -1.0"),
+        Some(9),
+        "scenario[1].safety.abort_revs",
+        "must not be negative",
+    );
+    refused(
+        "ellipsoid-flat",
+        &safety("keep_out_ellipsoid_m = [1000.0, 0.0, 1000.0]"),
+        Some(9),
+        "scenario[1].safety.keep_out_ellipsoid_m",
+        "every semi-axis must be greater than zero",
+    );
+    refused(
+        "corridor-right-angle",
+        &safety(
+            "corridor_axis = [0, -1, 0]\ncorridor_half_angle_deg = 90.0\ncorridor_range_m = 200",
+        ),
+        Some(10),
+        "scenario[1].safety.corridor_half_angle_deg",
+        "above 0 and below 90",
+    );
+    refused(
+        "corridor-without-range",
+        &safety("corridor_axis = [0, -1, 0]\ncorridor_half_angle_deg = 10.0"),
+        Some(9),
+        "scenario[1].safety.corridor_axis",
+        "corridor_range_m is missing",
+    );
+    refused(
+        "cross-track-negative",
+        &with("impulses = 8", "impulses = 8\ncross_track_km = -0.5"),
+        Some(7),
+        "scenario[1].cross_track_km",
+        "must not be negative",
+    );
+    refused(
+        "unknown-safety-key",
+        &safety("keep_out_km = 1.0"),
+        Some(9),
+        "scenario[1].safety.keep_out_km",
+        "unknown safety key",
+    );
+    refused(
+        "stop-on-an-absent-zone",
+        &format!(
+            "{GOOD}samples = {{ on = \"p_abort_violation\", below = 0.001, batch = 100, max = 1000 }}\n"
+        ),
+        None,
+        "samples",
+        "sets no abort_revs",
+    );
+}

@@ -229,6 +229,12 @@ impl<T: Truth> Truth for Recorder<T> {
     ) -> Result<Vec3, maneuver::Failure> {
         self.inner.exact_velocity(rho, aim, dt, leg)
     }
+    fn motion(&self, dt: f64) -> Result<Box<dyn maneuver::watch::Motion>, maneuver::Failure> {
+        self.inner.motion(dt)
+    }
+    fn now_s(&self) -> f64 {
+        self.inner.now_s()
+    }
 }
 
 #[test]

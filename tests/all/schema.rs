@@ -36,7 +36,7 @@ fn all_runs_columns() -> Vec<Column> {
 
 /// The summary's columns for a manifest without a stopping rule (no `converged`).
 fn summary_columns() -> Vec<Column> {
-    schema::summary_columns()
+    schema::summary_columns(Default::default())
         .into_iter()
         .filter(|c| *c != summary::CONVERGED)
         .collect()

@@ -76,11 +76,7 @@ fn by_cell(df: &DataFrame, cell: u32) -> DataFrame {
 
 #[test]
 fn cells_stop_where_the_rule_says_and_a_known_spread_predicts() {
-    let rule = Stopping {
-        ci95_rel: 0.004,
-        batch: 250,
-        max: 3500,
-    };
+    let rule = Stopping::on_mean(0.004, 250, 3500);
     let (stop, fixed) = (tmpdir("stop-rule"), tmpdir("stop-fixed"));
     let r = run_into(
         &manifest(&STOP.replace("SAMPLES", RULE)),
@@ -185,11 +181,7 @@ fn a_known_distribution_stops_where_its_spread_predicts_within_a_batch() {
         ("log-normal", ln_mean, ln_sd, |r| (0.5 * normal(r)).exp()),
     ];
     for (name, mean, sd, draw) in cases {
-        let rule = Stopping {
-            ci95_rel: 0.01,
-            batch: 200,
-            max: 100_000,
-        };
+        let rule = Stopping::on_mean(0.01, 200, 100_000);
         let predicted = (1.96 * sd / (0.01 * mean)).powi(2);
         for seed in 0..10 {
             let mut rng = TestRng(seed);

@@ -593,17 +593,21 @@ fn same_rows_as_polars_writer(m: &Manifest, lists: bool) {
     let dir = tmpdir(&format!("encodings-{lists}"));
     let ds = Dataset::new(&dir);
     std::fs::create_dir_all(ds.runs_dir()).unwrap();
+    let groups = rpod_engine::schema::Groups {
+        lists,
+        ..rpod_engine::schema::groups_of(m)
+    };
     ds.write_part(
         0,
         &records,
-        lists,
+        groups,
         rpod_engine::manifest::Compression::Snappy,
     )
     .unwrap();
     let reference = dir.join("reference.parquet");
     rpod_engine::dataset::write_frame(
         &reference,
-        &mut rpod_engine::dataset::runs_frame(&records, lists).unwrap(),
+        &mut rpod_engine::dataset::runs_frame(&records, groups).unwrap(),
     )
     .unwrap();
     let read = |p: &Path| {

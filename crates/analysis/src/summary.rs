@@ -14,7 +14,12 @@ use rpod_engine::stats::mean_ci95;
 pub fn cells_frame(m: &Manifest) -> Result<DataFrame> {
     let mut cell = Vec::new();
     let mut scenario = Vec::new();
-    let mut values: Vec<Vec<Option<Value>>> = vec![Vec::new(); schema::CELL_VALUES.len() + 1];
+    let groups = schema::groups_of(m);
+    let described: Vec<&schema::CellValue> = schema::CELL_VALUES
+        .iter()
+        .chain(schema::SAFETY_CELL_VALUES.iter().filter(|_| groups.safety))
+        .collect();
+    let mut values: Vec<Vec<Option<Value>>> = vec![Vec::new(); described.len() + 1];
     let mut drawn = Vec::new();
     for (s, sp) in m.spans().iter().enumerate() {
         let sc = &m.scenarios[s];
@@ -24,10 +29,10 @@ pub fn cells_frame(m: &Manifest) -> Result<DataFrame> {
             let maneuver = sc.known(Param::Maneuver, local).and_then(Value::maneuver);
             let applies = |p: Param| maneuver.map(|k| p.applies_to(k)).unwrap_or(true);
             let known = |p: Param| sc.known(p, local).filter(|_| applies(p)).copied();
-            for (i, v) in schema::CELL_VALUES.iter().enumerate() {
+            for (i, v) in described.iter().enumerate() {
                 values[i].push(known(v.param));
             }
-            values[schema::CELL_VALUES.len()].push(known(Param::DvBudgetMps));
+            values[described.len()].push(known(Param::DvBudgetMps));
             let names: Vec<&str> = Param::ALL
                 .iter()
                 .filter(|p| matches!(sc.value(**p, local), Some(CellValue::Drawn(_))))
@@ -46,7 +51,7 @@ pub fn cells_frame(m: &Manifest) -> Result<DataFrame> {
         param: Param::DvBudgetMps,
         axis: None,
     };
-    for (v, col) in schema::CELL_VALUES.iter().chain([&budget]).zip(values) {
+    for (v, col) in described.into_iter().chain([&budget]).zip(values) {
         cols.push(value_column(v, &col));
     }
     cols.push(Column::new(summary::DRAWN.name.into(), drawn));
@@ -135,6 +140,7 @@ pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
         |c| budget.get(c as usize).copied().flatten(),
         |c| samples.get(c as usize).copied().unwrap_or(0),
         m.sensitivity,
+        schema::groups_of(m),
     )?;
     let mut out = cells
         .lazy()

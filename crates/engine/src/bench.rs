@@ -76,6 +76,7 @@ fn run_spec(maneuver: ManeuverKind, dispersed: bool) -> RunSpec {
             Shape::Circle {
                 size_km: 10.0,
                 revolutions: 1,
+                cross_track: Default::default(),
             }
         } else {
             Shape::Intercept {
@@ -94,6 +95,7 @@ fn run_spec(maneuver: ManeuverKind, dispersed: bool) -> RunSpec {
         } else {
             Sigmas::default()
         },
+        safety: None,
     }
 }
 

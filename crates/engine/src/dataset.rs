@@ -6,10 +6,10 @@
 //! on the manifest, so whole runs, shards and resumed runs write the same bytes.
 
 use crate::error::{Error, InputError, Result};
-use crate::manifest::{Compression, ENGINE_MARKER, Manifest};
+use crate::manifest::{Compression, ENGINE_MARKER, Manifest, Zone};
 use crate::record::{BurnLists, RunRecord};
 use crate::schema::runs;
-use crate::schema::{self, Values, runs_columns};
+use crate::schema::{self, Groups, Values, runs_columns};
 use polars::prelude::*;
 use std::collections::BTreeSet;
 use std::fs;
@@ -213,19 +213,24 @@ impl Dataset {
 
     /// Writes one chunk's rows as a part file: to a temporary name, then renamed into place. The
     /// temporary name carries the chunk, so a resume can tell its own leftovers from a sibling shard's.
-    /// `lists`: the manifest records every burn (`record_burns`), and the part has the list columns.
+    /// `groups`: the optional columns the manifest's parts carry.
     pub fn write_part(
         &self,
         chunk: u64,
         records: &[RunRecord],
-        lists: bool,
+        groups: Groups,
         compression: Compression,
     ) -> Result<()> {
         let tmp = self
             .runs_dir()
             .join(format!(".tmp-{chunk:06}-{}", std::process::id()));
         write_through(&tmp, &self.part_path(chunk), |out| {
-            part::write(out, records, lists, parquet_compression(compression).into())
+            part::write(
+                out,
+                records,
+                groups,
+                parquet_compression(compression).into(),
+            )
         })
     }
 
@@ -268,6 +273,31 @@ impl Dataset {
             .zip(dv.iter())
             .filter(|(s, _)| *s == Some(ok))
             .map(|(_, x)| x.unwrap_or(f64::NAN))
+            .collect())
+    }
+
+    /// The `ok` runs' `dv_total_mps` of part `chunk`, each with its violation of `zone` (`None`
+    /// where the run does not have the zone), in run order.
+    pub fn read_ok_judged(&self, chunk: u64, zone: Zone) -> Result<Vec<(f64, Option<bool>)>> {
+        let p = self.part_path(chunk);
+        let file = fs::File::open(&p).map_err(|e| Error::io(&p, e))?;
+        let df = ParquetReader::new(file)
+            .with_columns(Some(vec![
+                runs::STATUS.name.into(),
+                runs::DV_TOTAL_MPS.name.into(),
+                zone.column_name().into(),
+            ]))
+            .finish()?;
+        let ok = crate::record::Status::Ok.as_str();
+        let status = df.column(runs::STATUS.name)?.str()?;
+        let dv = df.column(runs::DV_TOTAL_MPS.name)?.f64()?;
+        let broke = df.column(zone.column_name())?.bool()?;
+        Ok(status
+            .iter()
+            .zip(dv.iter())
+            .zip(broke.iter())
+            .filter(|((s, _), _)| *s == Some(ok))
+            .map(|((_, x), b)| (x.unwrap_or(f64::NAN), b))
             .collect())
     }
 
@@ -357,9 +387,9 @@ fn parquet_compression(compression: Compression) -> ParquetCompression {
 }
 
 /// The per-burn list columns (`record_burns`), after the others.
-fn list_columns(records: &[RunRecord]) -> Result<Vec<Column>> {
+fn list_columns(records: &[RunRecord], groups: Groups) -> Result<Vec<Column>> {
     use schema::burn_lists as b;
-    Ok(vec![
+    let mut out = vec![
         list_col(records, b::BURN_DV_MPS.name, |l| &l.dv_mps)?,
         list_col(records, b::NAV_ERROR_POSITION_M.name, |l| &l.nav_position_m)?,
         list_col(records, b::NAV_ERROR_VELOCITY_MPS.name, |l| {
@@ -368,22 +398,28 @@ fn list_columns(records: &[RunRecord]) -> Result<Vec<Column>> {
         list_col(records, b::BURN_EXECUTION_ERROR_MPS.name, |l| {
             &l.execution_error_mps
         })?,
-    ])
+    ];
+    if groups.safety {
+        let name = schema::safety_lists::ABORT_RANGE_MIN_BY_BURN_M.name;
+        out.push(list_col(records, name, |l| &l.abort_range_min_m)?);
+    }
+    Ok(out)
 }
 
 /// The `runs` columns, in order, for a batch of records.
-pub fn runs_frame(records: &[RunRecord], lists: bool) -> Result<DataFrame> {
-    let mut cols: Vec<Column> = runs_columns(records)
+pub fn runs_frame(records: &[RunRecord], groups: Groups) -> Result<DataFrame> {
+    let mut cols: Vec<Column> = runs_columns(records, groups)
         .into_iter()
         .map(|(name, values)| match values {
             Values::U64(v) => Column::new(name.into(), v),
             Values::U32(v) => Column::new(name.into(), v),
             Values::F64(v) => Column::new(name.into(), v),
             Values::Text(v) => Column::new(name.into(), v),
+            Values::Bool(v) => Column::new(name.into(), v),
         })
         .collect();
-    if lists {
-        cols.extend(list_columns(records)?);
+    if groups.lists {
+        cols.extend(list_columns(records, groups)?);
     }
     Ok(DataFrame::new(records.len(), cols)?)
 }

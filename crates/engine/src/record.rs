@@ -4,8 +4,11 @@
 //! This is the layer the sweep fills in and the dataset writes out; it imports only the physics,
 //! the maneuvers and the manifest below it.
 
-use crate::manifest::{Role, RunLocation, Source};
-use rpod_physics::maneuver::{self, ManeuverKind, Plan, Sigmas};
+use crate::manifest::{Role, RunLocation, Source, Zone};
+use rpod_physics::maneuver::watch::{Corridor, SpeedLimit};
+use rpod_physics::maneuver::{
+    self, Aborts, Closest, CrossTrack, ManeuverKind, Plan, Sigmas, Zones,
+};
 pub use rpod_physics::models::{GuidanceModel, TargetOrbit, TruthModel};
 use rpod_physics::{HillState, Vec3};
 
@@ -30,6 +33,43 @@ pub struct RunSpec {
     pub ballistic_target_m2_kg: f64,
     /// The 1-sigma errors drawn in flight.
     pub sigmas: Sigmas,
+    /// What the flight is watched for between burns, where its scenario has a safety table.
+    pub safety: Option<SafetySpec>,
+}
+
+/// A run's safety watch as the manifest gives it (metres, degrees); `None` where not set.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SafetySpec {
+    /// The keep-out sphere's radius.
+    pub keep_out_m: Option<f64>,
+    /// The keep-out ellipsoid's semi-axes along the Hill axes.
+    pub ellipsoid_m: Option<Vec3>,
+    /// The corridor: its axis (any length), half-angle and range.
+    pub corridor: Option<(Vec3, f64, f64)>,
+    /// The speed limit's v0 (m/s) and k.
+    pub speed_limit: Option<(f64, f64)>,
+    /// Each abort drift, in the target's revolutions (0: none).
+    pub abort_revs: f64,
+}
+
+impl SafetySpec {
+    /// The zones in the watch's units (km, radians), about a target of mean motion `n_rad_s`.
+    pub fn zones(&self, n_rad_s: f64) -> Zones {
+        Zones {
+            sphere_km: self.keep_out_m.map(|m| m * 1e-3),
+            ellipsoid_km: self.ellipsoid_m.map(|a| a * 1e-3),
+            corridor: self.corridor.map(|(axis, angle_deg, range_m)| Corridor {
+                axis: axis.unit(),
+                half_angle_rad: angle_deg.to_radians(),
+                range_km: range_m * 1e-3,
+            }),
+            speed: self.speed_limit.map(|(v0, k)| SpeedLimit {
+                v0_kmps: v0 * 1e-3,
+                k,
+                n_rad_s,
+            }),
+        }
+    }
 }
 
 impl RunSpec {
@@ -68,7 +108,9 @@ impl RunSpec {
             Shape::Circle {
                 size_km,
                 revolutions,
-            } => Plan::circle(self.maneuver, size_km, n, self.impulses, revolutions),
+                cross_track,
+            } => Plan::circle(self.maneuver, size_km, n, self.impulses, revolutions)
+                .with_cross_track(cross_track.cross_track()),
             Shape::Intercept {
                 start_km,
                 goal_km,
@@ -93,6 +135,8 @@ pub enum Shape {
         size_km: f64,
         /// Revolutions flown.
         revolutions: u32,
+        /// An NMC's cross-track motion (amplitude 0: none).
+        cross_track: CrossTrackSpec,
     },
     /// A CW or straight-line intercept.
     Intercept {
@@ -103,6 +147,22 @@ pub enum Shape {
         /// The time to reach it.
         span_s: f64,
     },
+}
+
+/// An NMC's cross-track motion as the manifest gives it: c sin(nt + φ).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CrossTrackSpec {
+    /// c (`cross_track_km`).
+    pub amplitude_km: f64,
+    /// φ (`cross_track_phase_deg`).
+    pub phase_deg: f64,
+}
+
+impl CrossTrackSpec {
+    /// The plan's cross-track motion; `None` without one.
+    pub fn cross_track(&self) -> Option<CrossTrack> {
+        CrossTrack::new(self.amplitude_km, self.phase_deg.to_radians())
+    }
 }
 
 impl Shape {
@@ -303,6 +363,18 @@ pub struct RunRecord {
     pub status_detail: Option<String>,
     /// Every burn's Δv and draws, where the manifest asks for them (`record_burns`).
     pub burn_lists: Option<Box<BurnLists>>,
+    /// What the flight's watch found, where its scenario has a safety table.
+    pub safety: Option<SafetyRow>,
+}
+
+/// What a watched flight found: its own closest approach and zones, and its abort drifts' where
+/// it drifts from its burns.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SafetyRow {
+    /// The flight's coasts.
+    pub flight: Closest,
+    /// The abort drifts, where the scenario asks for them.
+    pub aborts: Option<Aborts>,
 }
 
 /// One run's burns as list columns: Δv magnitudes (one a burn) and Hill-axis error vectors (x, y, z a burn).
@@ -316,6 +388,8 @@ pub struct BurnLists {
     pub nav_velocity_mps: Vec<f64>,
     /// Each burn's execution error (executed − commanded), x, y, z.
     pub execution_error_mps: Vec<f64>,
+    /// Each burn's abort drift's least range (m), where the flight drifts from its burns.
+    pub abort_range_min_m: Vec<f64>,
 }
 
 impl BurnLists {
@@ -356,12 +430,28 @@ impl RunRecord {
             status: Status::Ok,
             status_detail: None,
             burn_lists: None,
+            safety: None,
         }
     }
 
     /// `dv_total_mps − dv_ideal_mps`: what the model mismatch cost.
     pub fn dv_mismatch_mps(&self) -> Option<f64> {
         Some(self.dv_total_mps? - self.dv_ideal_mps?)
+    }
+
+    /// Whether the run broke `zone` (`None` where it does not have the zone, or was not flown).
+    pub fn violation(&self, zone: Zone) -> Option<bool> {
+        let spec = self.spec.as_ref()?;
+        let s = spec.safety?;
+        let row = self.safety?;
+        let (has, broke) = match zone {
+            Zone::KeepOut => (s.keep_out_m.is_some(), row.flight.sphere),
+            Zone::Ellipsoid => (s.ellipsoid_m.is_some(), row.flight.ellipsoid),
+            Zone::Corridor => (s.corridor.is_some(), row.flight.corridor),
+            Zone::Speed => (s.speed_limit.is_some(), row.flight.speed),
+            Zone::Abort => (row.aborts.is_some(), row.aborts.is_some_and(|a| a.violated)),
+        };
+        has.then_some(broke)
     }
 
     /// Whether the run was flown to the end.

@@ -8,10 +8,10 @@
 //! when a frame lacks it, where a typo used to read as a column of nulls.
 
 use crate::error::{Error, Result};
-use crate::manifest::Param;
+use crate::manifest::{Param, Zone};
 use crate::record::{RunRecord, RunSpec, TargetOrbit};
 use polars::prelude::{DataFrame, DataType};
-use rpod_physics::maneuver::Sigmas;
+use rpod_physics::maneuver::{Aborts, Closest, ManeuverKind, Sigmas, Zones};
 use rpod_physics::{HillState, Vec3};
 
 /// A column's type in the Parquet files.
@@ -113,6 +113,8 @@ pub enum Values<'a> {
     F64(Vec<Option<f64>>),
     /// A text column with nulls.
     Text(Vec<Option<&'a str>>),
+    /// A true-or-false column with nulls.
+    Bool(Vec<Option<bool>>),
 }
 
 impl Values<'_> {
@@ -123,7 +125,8 @@ impl Values<'_> {
             DType::U32 => Values::U32(Vec::with_capacity(n)),
             DType::F64 => Values::F64(Vec::with_capacity(n)),
             DType::Text => Values::Text(Vec::with_capacity(n)),
-            DType::Bool | DType::ListF64 => unreachable!("no run column gathered so"),
+            DType::Bool => Values::Bool(Vec::with_capacity(n)),
+            DType::ListF64 => unreachable!("no run column gathered so"),
         }
     }
 }
@@ -174,15 +177,15 @@ macro_rules! columns {
 /// Declares the `runs` columns (module [`runs`]) and [`gather_block`], which fills them from records
 /// column by column, each column's getter inlined where it is used.
 macro_rules! run_columns {
-    ($($id:ident: $ty:ident, $name:expr, $unit:literal, $label:literal, $meaning:literal, |$r:ident| $get:expr;)*) => {
+    ($(#[$doc:meta])* $module:ident, $gather:ident { $($id:ident: $ty:ident, $name:expr, $unit:literal, $label:literal, $meaning:literal, |$r:ident| $get:expr;)* }) => {
         columns! {
-            /// The columns of `runs` but the burn lists, in the order they are written.
-            runs { $($id: $ty, $name, $unit, $label, $meaning;)* }
+            $(#[$doc])*
+            $module { $($id: $ty, $name, $unit, $label, $meaning;)* }
         }
 
-        /// Appends `block`'s values of every column of [`runs::ALL`] to `columns`, in order.
+        /// Appends `block`'s values of every column of its module to `columns`, in order.
         #[inline(always)]
-        fn gather_block<'a>(block: &'a [RunRecord], columns: &mut [Values<'a>]) {
+        fn $gather<'a>(block: &'a [RunRecord], columns: &mut [Values<'a>]) {
             let mut i = 0;
             $(
                 match &mut columns[i] {
@@ -197,6 +200,8 @@ macro_rules! run_columns {
 }
 
 run_columns! {
+    /// The columns of `runs` every dataset has, in the order they are written.
+    runs, gather_block {
     RUN: U64, "run", "", "run", "the run's global index", |r| r.ids.run;
     CELL: U32, "cell", "", "cell", "the cell, counted across the manifest", |r| Some(r.ids.cell);
     SCENARIO: U32, "scenario", "", "scenario", "the scenario, 0-based in the manifest's order", |r| Some(r.ids.scenario);
@@ -251,6 +256,74 @@ run_columns! {
     SOBOL_SAMPLE: U32, "sobol_sample", "", "Sobol sample", "the error budget's base sample (with `sensitivity`)", |r| r.design.map(|d| d.0 as u32);
     SOBOL_MATRIX: Text, "sobol_matrix", "", "Sobol matrix", "the row's role in the error budget's design: `A`, `B` or the swapped source", |r| r.design.map(|d| d.1.name());
 }
+}
+
+fn safety_spec(r: &RunRecord) -> Option<crate::record::SafetySpec> {
+    spec(r).and_then(|s| s.safety)
+}
+fn zones(r: &RunRecord) -> Option<Zones> {
+    let s = spec(r)?;
+    s.safety.map(|z| z.zones(s.mean_motion_rad_s()))
+}
+fn cross_track(r: &RunRecord) -> Option<crate::record::CrossTrackSpec> {
+    match spec(r)?.shape {
+        crate::record::Shape::Circle { cross_track, .. }
+            if spec(r)?.maneuver == ManeuverKind::Nmc =>
+        {
+            Some(cross_track)
+        }
+        _ => None,
+    }
+}
+fn watched(r: &RunRecord) -> Option<Closest> {
+    r.safety.map(|s| s.flight)
+}
+fn aborts(r: &RunRecord) -> Option<Aborts> {
+    r.safety.and_then(|s| s.aborts)
+}
+fn m(km: Option<f64>) -> Option<f64> {
+    km.map(|x| x * 1e3)
+}
+
+run_columns! {
+    /// The columns of a watched flight (where any scenario has a `[scenario.safety]` table or flies
+    /// the NMC's cross-track motion), after the others: its safety parameters and what the watch
+    /// found.
+    safety, gather_safety {
+    CROSS_TRACK_KM: F64, Param::CrossTrackKm.name(), "km", "cross-track amplitude", "an NMC's cross-track amplitude c: z = c sin(nt + φ)", |r| cross_track(r).map(|c| c.amplitude_km);
+    CROSS_TRACK_PHASE_DEG: F64, Param::CrossTrackPhaseDeg.name(), "deg", "cross-track phase", "the cross-track motion's phase φ (0: the safety ellipse)", |r| cross_track(r).map(|c| c.phase_deg);
+    KEEP_OUT_M: F64, Param::KeepOutM.name(), "m", "keep-out radius", "the keep-out sphere's radius", |r| safety_spec(r).and_then(|s| s.keep_out_m);
+    KEEP_OUT_ELLIPSOID_X_M: F64, "keep_out_ellipsoid_x_m", "m", "ellipsoid x semi-axis", "the keep-out ellipsoid's radial semi-axis", |r| safety_spec(r).and_then(|s| s.ellipsoid_m).map(|a| a.x);
+    KEEP_OUT_ELLIPSOID_Y_M: F64, "keep_out_ellipsoid_y_m", "m", "ellipsoid y semi-axis", "the keep-out ellipsoid's along-track semi-axis", |r| safety_spec(r).and_then(|s| s.ellipsoid_m).map(|a| a.y);
+    KEEP_OUT_ELLIPSOID_Z_M: F64, "keep_out_ellipsoid_z_m", "m", "ellipsoid z semi-axis", "the keep-out ellipsoid's cross-track semi-axis", |r| safety_spec(r).and_then(|s| s.ellipsoid_m).map(|a| a.z);
+    CORRIDOR_AXIS_X: F64, "corridor_axis_x", "", "corridor axis x", "the approach corridor's axis (unit), Hill x", |r| zones(r).and_then(|z| z.corridor).map(|c| c.axis.x);
+    CORRIDOR_AXIS_Y: F64, "corridor_axis_y", "", "corridor axis y", "the approach corridor's axis, Hill y", |r| zones(r).and_then(|z| z.corridor).map(|c| c.axis.y);
+    CORRIDOR_AXIS_Z: F64, "corridor_axis_z", "", "corridor axis z", "the approach corridor's axis, Hill z", |r| zones(r).and_then(|z| z.corridor).map(|c| c.axis.z);
+    CORRIDOR_HALF_ANGLE_DEG: F64, Param::CorridorHalfAngleDeg.name(), "deg", "corridor half-angle", "the corridor cone's half-angle", |r| safety_spec(r).and_then(|s| s.corridor).map(|c| c.1);
+    CORRIDOR_RANGE_M: F64, Param::CorridorRangeM.name(), "m", "corridor range", "the range inside which the corridor holds", |r| safety_spec(r).and_then(|s| s.corridor).map(|c| c.2);
+    SPEED_LIMIT_MPS: F64, Param::SpeedLimitMps.name(), "m/s", "speed limit at the target", "v0 of the speed limit |ρ̇| ≤ v0 + k n |ρ|", |r| safety_spec(r).and_then(|s| s.speed_limit).map(|l| l.0);
+    SPEED_LIMIT_K: F64, Param::SpeedLimitK.name(), "", "speed limit slope", "k of the speed limit", |r| safety_spec(r).and_then(|s| s.speed_limit).map(|l| l.1);
+    ABORT_REVS: F64, Param::AbortRevs.name(), "", "abort drift", "each abort drift's length, in target revolutions (0: no aborts)", |r| safety_spec(r).map(|s| s.abort_revs);
+    RANGE_MIN_M: F64, "range_min_m", "m", "closest approach", "the least chaser–target distance at any instant of the flight (t = 0 to the last burn)", |r| m(watched(r).map(|c| c.range_km));
+    RANGE_MIN_TIME_S: F64, "range_min_time_s", "s", "time of closest approach", "when it was", |r| watched(r).map(|c| c.range_t_s);
+    RC_SEPARATION_MIN_M: F64, "rc_separation_min_m", "m", "least radial/cross-track separation", "the least sqrt(x² + z²) over the flight: what along-track uncertainty cannot erode", |r| m(watched(r).map(|c| c.rc_km));
+    KEEP_OUT_VIOLATION: Bool, "keep_out_violation", "", "keep-out sphere entered", "the chaser entered the keep-out sphere (a final approach to a goal inside it not charged)", |r| r.violation(Zone::KeepOut);
+    ELLIPSOID_VIOLATION: Bool, "ellipsoid_violation", "", "keep-out ellipsoid entered", "the chaser entered the keep-out ellipsoid (likewise)", |r| r.violation(Zone::Ellipsoid);
+    CORRIDOR_VIOLATION: Bool, "corridor_violation", "", "corridor left", "inside the corridor's range, the chaser was outside its cone", |r| r.violation(Zone::Corridor);
+    SPEED_VIOLATION: Bool, "speed_violation", "", "speed limit broken", "the chaser's speed exceeded v0 + k n |ρ|", |r| r.violation(Zone::Speed);
+    ABORT_RANGE_MIN_M: F64, "abort_range_min_m", "m", "closest approach of an abort drift", "the least range over every abort drift (a burn and all after it skipped)", |r| m(aborts(r).map(|a| a.range_km));
+    ABORT_WORST_BURN: U32, "abort_worst_burn", "", "worst abort", "the burn (0-based, in flight order) whose drift came closest", |r| aborts(r).and_then(|a| a.worst_burn).map(|b| b as u32);
+    ABORT_RC_SEPARATION_MIN_M: F64, "abort_rc_separation_min_m", "m", "least radial/cross-track separation of an abort drift", "the least sqrt(x² + z²) over every abort drift", |r| m(aborts(r).map(|a| a.rc_km));
+    ABORT_VIOLATION: Bool, "abort_violation", "", "an abort drift broke a zone", "some abort drift entered a keep-out zone, left the corridor or broke the speed limit", |r| r.violation(Zone::Abort);
+}
+}
+
+columns! {
+    /// The per-burn list of a watched flight with aborts (`record_burns = true`), after the others.
+    safety_lists {
+        ABORT_RANGE_MIN_BY_BURN_M: ListF64, "abort_range_min_by_burn_m", "m", "abort drift's closest approach", "each burn's abort drift's least range, one a burn";
+    }
+}
 
 columns! {
     /// The per-burn list columns (`record_burns = true`), after the others: element 3k + axis of a
@@ -267,17 +340,68 @@ columns! {
 /// part's records are a few MB; read column by column whole, they came from memory 44 times).
 const GATHER_BLOCK: usize = 256;
 
+/// The optional column groups a dataset's parts carry, as its manifest asks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Groups {
+    /// The safety columns ([`safety`]).
+    pub safety: bool,
+    /// The per-burn lists ([`burn_lists`], and [`safety_lists`] with the safety columns).
+    pub lists: bool,
+}
+
+/// The column groups the parts of `m`'s dataset carry: the safety columns where a scenario is
+/// watched or flies the cross-track motion, the lists where it records every burn.
+pub fn groups_of(m: &crate::manifest::Manifest) -> Groups {
+    Groups {
+        safety: m.scenarios.iter().any(|sc| {
+            sc.safety
+                || Param::ALL
+                    .iter()
+                    .any(|p| p.is_safety() && sc.specs[p.index()].is_some())
+        }),
+        lists: m.record_burns,
+    }
+}
+
+/// The columns of `runs` a dataset of `groups` has, in order.
+pub fn run_columns(groups: Groups) -> Vec<Column> {
+    let mut out = runs::ALL.to_vec();
+    if groups.safety {
+        out.extend(safety::ALL);
+    }
+    if groups.lists {
+        out.extend(burn_lists::ALL);
+        if groups.safety {
+            out.extend(safety_lists::ALL);
+        }
+    }
+    out
+}
+
 /// The `runs` columns without the per-burn lists, in order, for a batch of records.
-pub fn runs_columns(records: &[RunRecord]) -> Vec<(&'static str, Values<'_>)> {
-    let n = records.len();
-    let mut values: Vec<Values<'_>> = runs::ALL
+pub fn runs_columns(records: &[RunRecord], groups: Groups) -> Vec<(&'static str, Values<'_>)> {
+    let mut out = gathered(records, runs::ALL, gather_block);
+    if groups.safety {
+        out.extend(gathered(records, safety::ALL, gather_safety));
+    }
+    out
+}
+
+/// The columns `all` of `records`, filled block by block by `gather`.
+#[inline(always)]
+fn gathered<'a>(
+    records: &'a [RunRecord],
+    all: &'static [Column],
+    gather: impl Fn(&'a [RunRecord], &mut [Values<'a>]),
+) -> Vec<(&'static str, Values<'a>)> {
+    let mut values: Vec<Values<'a>> = all
         .iter()
-        .map(|c| Values::with_capacity(c.dtype, n))
+        .map(|c| Values::with_capacity(c.dtype, records.len()))
         .collect();
     for block in records.chunks(GATHER_BLOCK) {
-        gather_block(block, &mut values);
+        gather(block, &mut values);
     }
-    runs::ALL.iter().map(|c| c.name).zip(values).collect()
+    all.iter().map(|c| c.name).zip(values).collect()
 }
 
 columns! {
@@ -322,6 +446,37 @@ columns! {
         P_OVER_BUDGET: F64, "p_over_budget", "", "share over budget", "with dv_budget_mps: the share of ok runs whose dv_total_mps exceeds it";
         P_OVER_BUDGET_CI95_LOW: F64, "p_over_budget_ci95_low", "", "share over budget, lower bound", "its Clopper–Pearson 95 % interval, lower end";
         P_OVER_BUDGET_CI95_HIGH: F64, "p_over_budget_ci95_high", "", "share over budget, upper bound", "its Clopper–Pearson 95 % interval, upper end";
+    }
+}
+
+columns! {
+    /// A watched dataset's summary columns, after the others: each zone's share of the `ok` runs
+    /// that broke it (over the runs that have the zone) with its Clopper–Pearson 95 % interval, and
+    /// the near tail of the closest approaches with its distribution-free 95 % interval.
+    summary_safety {
+        P_KEEP_OUT_VIOLATION: F64, "p_keep_out_violation", "", "share entering the keep-out sphere", "the share of runs whose flight entered the keep-out sphere";
+        P_KEEP_OUT_VIOLATION_CI95_LOW: F64, "p_keep_out_violation_ci95_low", "", "lower bound", "its Clopper–Pearson 95 % interval, lower end";
+        P_KEEP_OUT_VIOLATION_CI95_HIGH: F64, "p_keep_out_violation_ci95_high", "", "upper bound", "its Clopper–Pearson 95 % interval, upper end";
+        P_ELLIPSOID_VIOLATION: F64, "p_ellipsoid_violation", "", "share entering the ellipsoid", "the share of runs whose flight entered the keep-out ellipsoid";
+        P_ELLIPSOID_VIOLATION_CI95_LOW: F64, "p_ellipsoid_violation_ci95_low", "", "lower bound", "its Clopper–Pearson 95 % interval, lower end";
+        P_ELLIPSOID_VIOLATION_CI95_HIGH: F64, "p_ellipsoid_violation_ci95_high", "", "upper bound", "its Clopper–Pearson 95 % interval, upper end";
+        P_CORRIDOR_VIOLATION: F64, "p_corridor_violation", "", "share leaving the corridor", "the share of runs that left the approach corridor";
+        P_CORRIDOR_VIOLATION_CI95_LOW: F64, "p_corridor_violation_ci95_low", "", "lower bound", "its Clopper–Pearson 95 % interval, lower end";
+        P_CORRIDOR_VIOLATION_CI95_HIGH: F64, "p_corridor_violation_ci95_high", "", "upper bound", "its Clopper–Pearson 95 % interval, upper end";
+        P_SPEED_VIOLATION: F64, "p_speed_violation", "", "share breaking the speed limit", "the share of runs that broke the speed limit";
+        P_SPEED_VIOLATION_CI95_LOW: F64, "p_speed_violation_ci95_low", "", "lower bound", "its Clopper–Pearson 95 % interval, lower end";
+        P_SPEED_VIOLATION_CI95_HIGH: F64, "p_speed_violation_ci95_high", "", "upper bound", "its Clopper–Pearson 95 % interval, upper end";
+        P_ABORT_VIOLATION: F64, "p_abort_violation", "", "share with a violating abort", "the share of runs some abort drift of which broke a zone";
+        P_ABORT_VIOLATION_CI95_LOW: F64, "p_abort_violation_ci95_low", "", "lower bound", "its Clopper–Pearson 95 % interval, lower end";
+        P_ABORT_VIOLATION_CI95_HIGH: F64, "p_abort_violation_ci95_high", "", "upper bound", "its Clopper–Pearson 95 % interval, upper end: the figure a sign-off holds below its threshold";
+        RANGE_MIN_P05_M: F64, "range_min_p05_m", "m", "5th percentile of the closest approach", "the 5th percentile of range_min_m";
+        RANGE_MIN_P05_CI95_LOW_M: F64, "range_min_p05_ci95_low_m", "m", "lower bound", "its distribution-free 95 % interval, lower end";
+        RANGE_MIN_P05_CI95_HIGH_M: F64, "range_min_p05_ci95_high_m", "m", "upper bound", "its distribution-free 95 % interval, upper end";
+        RANGE_MIN_MIN_M: F64, "range_min_min_m", "m", "closest approach of any run", "the least range_min_m of the cell";
+        ABORT_RANGE_MIN_P05_M: F64, "abort_range_min_p05_m", "m", "5th percentile of the abort drifts' closest approach", "the 5th percentile of abort_range_min_m";
+        ABORT_RANGE_MIN_P05_CI95_LOW_M: F64, "abort_range_min_p05_ci95_low_m", "m", "lower bound", "its distribution-free 95 % interval, lower end";
+        ABORT_RANGE_MIN_P05_CI95_HIGH_M: F64, "abort_range_min_p05_ci95_high_m", "m", "upper bound", "its distribution-free 95 % interval, upper end";
+        ABORT_RANGE_MIN_MIN_M: F64, "abort_range_min_min_m", "m", "closest abort drift of any run", "the least abort_range_min_m of the cell";
     }
 }
 
@@ -391,20 +546,54 @@ pub const CELL_VALUES: [CellValue; 29] = {
     ]
 };
 
+/// A watched dataset's cell values in the summary, after the others' (before the statistics).
+pub const SAFETY_CELL_VALUES: [CellValue; 14] = {
+    use safety as s;
+    [
+        value(s::CROSS_TRACK_KM, Param::CrossTrackKm),
+        value(s::CROSS_TRACK_PHASE_DEG, Param::CrossTrackPhaseDeg),
+        value(s::KEEP_OUT_M, Param::KeepOutM),
+        axis(s::KEEP_OUT_ELLIPSOID_X_M, Param::KeepOutEllipsoidM, 0),
+        axis(s::KEEP_OUT_ELLIPSOID_Y_M, Param::KeepOutEllipsoidM, 1),
+        axis(s::KEEP_OUT_ELLIPSOID_Z_M, Param::KeepOutEllipsoidM, 2),
+        axis(s::CORRIDOR_AXIS_X, Param::CorridorAxis, 0),
+        axis(s::CORRIDOR_AXIS_Y, Param::CorridorAxis, 1),
+        axis(s::CORRIDOR_AXIS_Z, Param::CorridorAxis, 2),
+        value(s::CORRIDOR_HALF_ANGLE_DEG, Param::CorridorHalfAngleDeg),
+        value(s::CORRIDOR_RANGE_M, Param::CorridorRangeM),
+        value(s::SPEED_LIMIT_MPS, Param::SpeedLimitMps),
+        value(s::SPEED_LIMIT_K, Param::SpeedLimitK),
+        value(s::ABORT_REVS, Param::AbortRevs),
+    ]
+};
+
 /// Every column of `summary.parquet` in the order it is written: `cell`, `scenario`, the cell's
 /// values ([`CELL_VALUES`] and the budget), `drawn`, then the statistics. Some appear only where they
 /// apply: `converged` under a stopping rule.
-pub fn summary_columns() -> Vec<Column> {
+pub fn summary_columns(groups: Groups) -> Vec<Column> {
     let head = [summary::CELL, summary::SCENARIO];
+    let safety_values = SAFETY_CELL_VALUES
+        .iter()
+        .filter(|_| groups.safety)
+        .map(|v| v.column);
     let values = CELL_VALUES
         .iter()
         .map(|v| v.column)
+        .chain(safety_values)
         .chain([summary::DV_BUDGET_MPS, summary::DRAWN]);
     let stats = summary::ALL
         .iter()
         .copied()
         .filter(|c| !head.contains(c) && *c != summary::DV_BUDGET_MPS && *c != summary::DRAWN);
-    head.into_iter().chain(values).chain(stats).collect()
+    let safety_stats = summary_safety::ALL
+        .iter()
+        .copied()
+        .filter(|_| groups.safety);
+    head.into_iter()
+        .chain(values)
+        .chain(stats)
+        .chain(safety_stats)
+        .collect()
 }
 
 /// How `df` departs from `columns`: each column it lacks or holds with another type, then each it
@@ -497,9 +686,14 @@ pub fn doc_mismatches(doc: &str, tables: &[(&str, Vec<Column>)]) -> Vec<String> 
 
 /// The tables docs/conventions.md holds, by marker name.
 pub fn doc_tables() -> Vec<(&'static str, Vec<Column>)> {
+    let safety_values: Vec<Column> = SAFETY_CELL_VALUES.iter().map(|v| v.column).collect();
     vec![
         ("runs", runs::ALL.to_vec()),
         ("burn-lists", burn_lists::ALL.to_vec()),
-        ("summary", summary_columns()),
+        ("summary", summary_columns(Groups::default())),
+        ("runs-safety", safety::ALL.to_vec()),
+        ("burn-lists-safety", safety_lists::ALL.to_vec()),
+        ("summary-safety", summary_safety::ALL.to_vec()),
+        ("summary-safety-values", safety_values),
     ]
 }

@@ -8,7 +8,7 @@ use super::cw::{GuidanceError, HillStm};
 use super::vec3::{Mat3, Vec3};
 
 /// A linear model of relative motion: the matrix that moves a Hill state from `t0_s` over `dt_s`.
-pub trait LinearModel: Copy {
+pub trait LinearModel: Copy + 'static {
     /// Whether the matrix depends on `dt_s` alone (then legs of equal length share one).
     const TIME_INVARIANT: bool;
     /// What one matrix leaves for the next one to start from (YA: the target's anomaly at the end).

@@ -170,6 +170,131 @@ impl Pair {
     }
 }
 
+/// One accepted step of a pair's integration with the state and rates at both its ends: for each
+/// body its position, velocity and acceleration at each end, which a quintic Hermite polynomial
+/// matches (error of the sixth order in the step, far inside the integration's own tolerance).
+#[derive(Clone, Copy, Debug)]
+pub struct DenseStep {
+    /// Where the step starts (s, from the integration's start).
+    pub t0: f64,
+    /// Its length (s).
+    pub h: f64,
+    y0: [f64; 12],
+    f0: [f64; 12],
+    y1: [f64; 12],
+    f1: [f64; 12],
+}
+
+/// A pair's integration, kept step by step, so that the pair can be read at any instant of it.
+#[derive(Clone, Debug, Default)]
+pub struct DensePath {
+    /// The steps, in order.
+    pub steps: Vec<DenseStep>,
+}
+
+/// The quintic Hermite polynomial of position `p`, velocity `v` and acceleration `a` at both ends
+/// of a step of `h`, at `u` (0 to 1) of it: position, velocity and acceleration there.
+fn quintic(
+    (p0, v0, a0): (Vec3, Vec3, Vec3),
+    (p1, v1, a1): (Vec3, Vec3, Vec3),
+    h: f64,
+    u: f64,
+) -> (Vec3, Vec3, Vec3) {
+    let (u2, u3) = (u * u, u * u * u);
+    let (u4, u5) = (u3 * u, u3 * u2);
+    let p = p0 * (1.0 - 10.0 * u3 + 15.0 * u4 - 6.0 * u5)
+        + v0 * (h * (u - 6.0 * u3 + 8.0 * u4 - 3.0 * u5))
+        + a0 * (h * h * 0.5 * (u2 - 3.0 * u3 + 3.0 * u4 - u5))
+        + p1 * (10.0 * u3 - 15.0 * u4 + 6.0 * u5)
+        + v1 * (h * (-4.0 * u3 + 7.0 * u4 - 3.0 * u5))
+        + a1 * (h * h * 0.5 * (u3 - 2.0 * u4 + u5));
+    let v = (p0 - p1) * ((-30.0 * u2 + 60.0 * u3 - 30.0 * u4) / h)
+        + v0 * (1.0 - 18.0 * u2 + 32.0 * u3 - 15.0 * u4)
+        + a0 * (h * 0.5 * (2.0 * u - 9.0 * u2 + 12.0 * u3 - 5.0 * u4))
+        + v1 * (-12.0 * u2 + 28.0 * u3 - 15.0 * u4)
+        + a1 * (h * 0.5 * (3.0 * u2 - 8.0 * u3 + 5.0 * u4));
+    let a = (p0 - p1) * ((-60.0 * u + 180.0 * u2 - 120.0 * u3) / (h * h))
+        + v0 * ((-36.0 * u + 96.0 * u2 - 60.0 * u3) / h)
+        + a0 * (0.5 * (2.0 - 18.0 * u + 36.0 * u2 - 20.0 * u3))
+        + v1 * ((-24.0 * u + 84.0 * u2 - 60.0 * u3) / h)
+        + a1 * (0.5 * (6.0 * u - 24.0 * u2 + 20.0 * u3));
+    (p, v, a)
+}
+
+impl DenseStep {
+    /// The pair at `t` (within the step), and the target's acceleration there.
+    fn at(&self, t: f64) -> (PairState, Vec3) {
+        let u = ((t - self.t0) / self.h).clamp(0.0, 1.0);
+        let v3 = |y: &[f64; 12], k: usize| Vec3::new(y[k], y[k + 1], y[k + 2]);
+        let body = |k: usize| {
+            quintic(
+                (v3(&self.y0, k), v3(&self.y0, k + 3), v3(&self.f0, k + 3)),
+                (v3(&self.y1, k), v3(&self.y1, k + 3), v3(&self.f1, k + 3)),
+                self.h,
+                u,
+            )
+        };
+        let ((rt, vt, at), (dr, dv, _)) = (body(0), body(6));
+        let s = PairState {
+            target: InertialState::new(rt, vt),
+            offset_r_km: dr,
+            offset_v_kmps: dv,
+        };
+        (s, at)
+    }
+}
+
+impl DensePath {
+    /// The pair at `t` (from the integration's start) and the target's acceleration there; the
+    /// ends of the path where `t` lies beyond them.
+    pub fn at(&self, t: f64) -> Option<(PairState, Vec3)> {
+        let i = self
+            .steps
+            .partition_point(|s| s.t0 + s.h < t)
+            .min(self.steps.len().checked_sub(1)?);
+        Some(self.steps[i].at(t))
+    }
+}
+
+impl Pair {
+    /// [`Pair::propagate_from`], keeping every step for reading the pair at any instant: the same
+    /// integration, the same end, one more force evaluation a step.
+    pub fn propagate_dense(
+        &self,
+        s: &PairState,
+        dt_s: f64,
+        first_step: Option<f64>,
+    ) -> Result<(PairState, f64, DensePath), PairError> {
+        let floor2 = self.floor_km * self.floor_km;
+        let mut low = None;
+        let mut path = DensePath::default();
+        let end =
+            self.integrator
+                .integrate_observed(self, 0.0, s.to_array(), dt_s, first_step, |step| {
+                    let y = step.y;
+                    let c = Vec3::new(y[0] + y[6], y[1] + y[7], y[2] + y[8]);
+                    let below = c.norm2() < floor2;
+                    if below {
+                        low = Some(c.norm());
+                    }
+                    path.steps.push(DenseStep {
+                        t0: step.t - step.h,
+                        h: step.h,
+                        y0: step.stages[0],
+                        f0: step.rates[0],
+                        y1: *y,
+                        f1: self.rate(step.t, y),
+                    });
+                    !below
+                });
+        match (end, low) {
+            (_, Some(radius_km)) => Err(PairError::BelowFloor { radius_km }),
+            (Ok(i), None) => Ok((PairState::from_array(&i.y), i.next_step, path)),
+            (Err(e), None) => Err(PairError::Integration(e)),
+        }
+    }
+}
+
 /// The target alone under its forces, for a [`TargetTrack`].
 struct Target<'a> {
     forces: &'a ForceModel,

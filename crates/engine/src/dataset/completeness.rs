@@ -4,6 +4,7 @@
 
 use super::{Dataset, Layout};
 use crate::error::Result;
+use crate::manifest::StopOn;
 use crate::stopping::Tally;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -39,7 +40,10 @@ pub fn progress(
             if !present.contains(&chunk) {
                 break;
             }
-            tally.add_batch(ds.read_ok_dv(chunk)?);
+            match rule.on {
+                StopOn::MeanDv => tally.add_batch(ds.read_ok_dv(chunk)?),
+                StopOn::Share(zone) => tally.add_batch_judged(ds.read_ok_judged(chunk, zone)?),
+            }
         }
         out.insert(
             cell,

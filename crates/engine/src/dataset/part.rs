@@ -9,9 +9,9 @@
 use super::list_columns;
 use crate::error::Result;
 use crate::record::RunRecord;
-use crate::schema::{Values, runs_columns};
+use crate::schema::{Groups, Values, runs_columns};
 use polars::prelude::{ArrowField, ArrowSchema, CompatLevel, PolarsError};
-use polars_arrow::array::{Array, DictionaryArray, PrimitiveArray, Utf8ViewArray};
+use polars_arrow::array::{Array, BooleanArray, DictionaryArray, PrimitiveArray, Utf8ViewArray};
 use polars_arrow::bitmap::Bitmap;
 use polars_arrow::datatypes::{ArrowDataType, IntegerType};
 use polars_arrow::types::NativeType;
@@ -26,21 +26,22 @@ use std::io::Write;
 /// A column with at most this many distinct values is dictionary-encoded.
 const DICTIONARY_MAX: usize = 64;
 
-/// Writes a part's records as one row group; `lists`: with the per-burn list columns.
+/// Writes a part's records as one row group, with the column groups `groups` asks for.
 pub fn write<W: Write>(
     out: W,
     records: &[RunRecord],
-    lists: bool,
+    groups: Groups,
     compression: CompressionOptions,
 ) -> Result<()> {
     let mut fields = Vec::new();
     let mut arrays: Vec<(Box<dyn Array>, Option<Encoding>, CompressionOptions)> = Vec::new();
-    for (name, values) in runs_columns(records) {
+    for (name, values) in runs_columns(records, groups) {
         let (dtype, array) = match values {
             Values::U64(v) => (ArrowDataType::UInt64, PrimitiveArray::from_vec(v).boxed()),
             Values::U32(v) => (ArrowDataType::UInt32, plain(&v)),
             Values::F64(v) => (ArrowDataType::Float64, floats(&v)),
             Values::Text(v) => (ArrowDataType::Utf8View, text(&v)),
+            Values::Bool(v) => (ArrowDataType::Boolean, BooleanArray::from(v).boxed()),
         };
         fields.push(ArrowField::new(name.into(), dtype, true));
         let encoding = match array.dtype() {
@@ -61,8 +62,8 @@ pub fn write<W: Write>(
         };
         arrays.push((array, encoding, compression));
     }
-    if lists {
-        for column in list_columns(records)? {
+    if groups.lists {
+        for column in list_columns(records, groups)? {
             let series = column.as_materialized_series().rechunk();
             fields.push(series.field().to_arrow(CompatLevel::newest()));
             arrays.push((series.to_arrow(0, CompatLevel::newest()), None, compression));

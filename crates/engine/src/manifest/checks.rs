@@ -135,3 +135,34 @@ pub(super) fn check_guidance(
     }
     Ok(())
 }
+
+/// A corridor is its axis, half-angle and range together; a speed limit's slope needs its speed.
+pub(super) fn check_safety(
+    specs: &[Option<Spec>],
+    err_at: &dyn Fn(Param, String) -> InputError,
+) -> Result<(), InputError> {
+    let set = |p: Param| specs[p.index()].is_some();
+    let corridor = [
+        Param::CorridorAxis,
+        Param::CorridorHalfAngleDeg,
+        Param::CorridorRangeM,
+    ];
+    if let Some(given) = corridor.iter().find(|p| set(**p)) {
+        if let Some(missing) = corridor.iter().find(|p| !set(**p)) {
+            return Err(err_at(
+                *given,
+                format!(
+                    "a corridor needs corridor_axis, corridor_half_angle_deg and corridor_range_m together ({} is missing)",
+                    missing.name()
+                ),
+            ));
+        }
+    }
+    if set(Param::SpeedLimitK) && !set(Param::SpeedLimitMps) {
+        return Err(err_at(
+            Param::SpeedLimitK,
+            "a speed limit's slope needs its speed at the target, speed_limit_mps".to_string(),
+        ));
+    }
+    Ok(())
+}

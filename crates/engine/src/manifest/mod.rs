@@ -14,7 +14,7 @@ mod samples;
 
 pub use cells::{RunLocation, ScenarioSpan, spec_values};
 pub use design::{Design, Role, Source};
-pub use param::{Kind, Names, Param};
+pub use param::{Kind, Names, Param, Section};
 
 use crate::error::InputError;
 use rpod_physics::Vec3;
@@ -180,18 +180,116 @@ pub enum Spec {
 
 /// `samples = { ci95_rel, batch, max }`: a cell runs `batch` samples at a time until, from its second
 /// batch on, the Student-t 95 % half-width of its mean Δv over its `ok` runs is within `ci95_rel` of
-/// that mean, or until it has `max` samples.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// that mean, or until it has `max` samples. `on = "p_abort_violation"` (or another zone's share)
+/// stops on that share instead: on its Clopper–Pearson interval's half-width within `ci95_rel` of
+/// it, or, with `below = x`, once the interval lies wholly below x (signed off) or above it.
+#[derive(Clone, Copy, PartialEq)]
 pub struct Stopping {
-    /// The half-width asked for, as a fraction of the mean.
+    /// What the rule watches.
+    pub on: StopOn,
+    /// The half-width asked for, as a fraction of the estimate (`NaN` with `below`).
     pub ci95_rel: f64,
+    /// With a share: the threshold the interval is to be decided against.
+    pub below: Option<f64>,
     /// Samples a batch (one part file each).
     pub batch: u64,
     /// Samples a cell at most.
     pub max: u64,
 }
 
+/// What a stopping rule watches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StopOn {
+    /// The mean Δv.
+    MeanDv,
+    /// The share of runs that broke a zone.
+    Share(Zone),
+}
+
+/// A zone a run may break, as its violation column names it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Zone {
+    /// The keep-out sphere (`keep_out_violation`).
+    KeepOut,
+    /// The keep-out ellipsoid.
+    Ellipsoid,
+    /// The approach corridor.
+    Corridor,
+    /// The speed limit.
+    Speed,
+    /// Any zone, in an abort drift.
+    Abort,
+}
+
+impl Zone {
+    /// Every zone.
+    pub const ALL: [Zone; 5] = [
+        Zone::KeepOut,
+        Zone::Ellipsoid,
+        Zone::Corridor,
+        Zone::Speed,
+        Zone::Abort,
+    ];
+
+    /// The summary's name of its share (`on = ...`).
+    pub fn share_name(self) -> &'static str {
+        match self {
+            Zone::KeepOut => "p_keep_out_violation",
+            Zone::Ellipsoid => "p_ellipsoid_violation",
+            Zone::Corridor => "p_corridor_violation",
+            Zone::Speed => "p_speed_violation",
+            Zone::Abort => "p_abort_violation",
+        }
+    }
+
+    /// The runs' column of its violation.
+    pub fn column_name(self) -> &'static str {
+        &self.share_name()[2..]
+    }
+
+    /// The parameter a scenario must set for runs to have the zone.
+    pub fn needs(self) -> Param {
+        match self {
+            Zone::KeepOut => Param::KeepOutM,
+            Zone::Ellipsoid => Param::KeepOutEllipsoidM,
+            Zone::Corridor => Param::CorridorRangeM,
+            Zone::Speed => Param::SpeedLimitMps,
+            Zone::Abort => Param::AbortRevs,
+        }
+    }
+}
+
+/// The rule on the mean Δv prints as it always did (a dataset's fingerprint hashes it).
+impl std::fmt::Debug for Stopping {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("Stopping");
+        if self.on != StopOn::MeanDv {
+            d.field("on", &self.on);
+        }
+        if let Some(x) = self.below {
+            d.field("below", &x);
+        } else {
+            d.field("ci95_rel", &self.ci95_rel);
+        }
+        d.field("batch", &self.batch)
+            .field("max", &self.max)
+            .finish()
+    }
+}
+
 impl Stopping {
+    /// The rule on the mean Δv: batches of `batch` until its 95 % half-width is within `ci95_rel`
+    /// of it, or `max` runs.
+    pub fn on_mean(ci95_rel: f64, batch: u64, max: u64) -> Self {
+        Stopping {
+            on: StopOn::MeanDv,
+            ci95_rel,
+            below: None,
+            batch,
+            max,
+        }
+    }
+
     /// Batches a cell has at most.
     pub fn max_batches(&self) -> u64 {
         self.max.div_ceil(self.batch)
@@ -199,11 +297,24 @@ impl Stopping {
 
     /// The rule in words, for `rpod check`.
     pub fn describe(&self) -> String {
+        let until = match (self.on, self.below) {
+            (StopOn::MeanDv, _) => format!(
+                "the mean Δv's 95 % interval is within {} % of it",
+                self.ci95_rel * 100.0
+            ),
+            (StopOn::Share(z), Some(x)) => format!(
+                "{}'s Clopper–Pearson 95 % interval lies below {x} (signed off) or above it",
+                z.share_name()
+            ),
+            (StopOn::Share(z), None) => format!(
+                "{}'s Clopper–Pearson 95 % interval is within {} % of it",
+                z.share_name(),
+                self.ci95_rel * 100.0
+            ),
+        };
         format!(
-            "batches of {} until the mean Δv's 95 % interval is within {} % of it (tested from the second batch on) or {} runs",
-            self.batch,
-            self.ci95_rel * 100.0,
-            self.max
+            "batches of {} until {until} (tested from the second batch on) or {} runs",
+            self.batch, self.max
         )
     }
 }
@@ -220,6 +331,8 @@ pub struct Scenario {
     /// The error budget's design (`sensitivity = true`), where the scenario draws anything; then
     /// `samples` is N (k + 2).
     pub design: Option<Design>,
+    /// Whether it has a `[scenario.safety]` table: its flights are watched between burns.
+    pub safety: bool,
     /// Indexed by [`Param::index`]; `None` where the parameter does not apply to any of its maneuvers.
     pub specs: Vec<Option<Spec>>,
     /// The line of the scenario's header, for messages.
@@ -327,6 +440,9 @@ impl Manifest {
             let _ = write!(s, "scenario {} samples={}", sc.index, sc.samples);
             if let Some(st) = &sc.stopping {
                 let _ = write!(s, " stopping={st:?}");
+            }
+            if sc.safety {
+                s.push_str(" safety");
             }
             s.push('\n');
             for p in Param::ALL {

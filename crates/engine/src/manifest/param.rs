@@ -34,6 +34,40 @@ pub enum Param {
     BurnPointingFixedMps,
     NavPositionM,
     NavVelocityMps,
+    // Later parameters come last, so that the earlier ones keep their places (a drawn value's
+    // random stream is its parameter's index).
+    CrossTrackKm,
+    CrossTrackPhaseDeg,
+    KeepOutM,
+    KeepOutEllipsoidM,
+    CorridorAxis,
+    CorridorHalfAngleDeg,
+    CorridorRangeM,
+    SpeedLimitMps,
+    SpeedLimitK,
+    AbortRevs,
+}
+
+/// Where a parameter is set: in the scenario's table, or in one of its sections.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Section {
+    /// `[[scenario]]` itself.
+    Scenario,
+    /// `[scenario.dispersion]`: the 1-sigma errors.
+    Dispersion,
+    /// `[scenario.safety]`: the zones and the aborts.
+    Safety,
+}
+
+impl Section {
+    /// The section's table name (`None`: the scenario's own).
+    pub fn table(self) -> Option<&'static str> {
+        match self {
+            Section::Scenario => None,
+            Section::Dispersion => Some("dispersion"),
+            Section::Safety => Some("safety"),
+        }
+    }
 }
 
 /// What values a parameter takes.
@@ -54,6 +88,19 @@ pub enum Kind {
     UnitInterval,
     /// Three real numbers [x, y, z].
     Vector,
+    /// Three numbers [x, y, z], each greater than zero.
+    PositiveVector,
+    /// A direction [x, y, z], not zero (used as its unit vector).
+    Direction,
+    /// An angle strictly between 0 and 90 degrees.
+    AcuteAngle,
+}
+
+impl Kind {
+    /// Whether a value of the kind is three numbers.
+    pub fn is_vector(self) -> bool {
+        matches!(self, Kind::Vector | Kind::PositiveVector | Kind::Direction)
+    }
 }
 
 /// The sets of names a parameter may take, each read once into its type.
@@ -94,7 +141,7 @@ impl Names {
 
 impl Param {
     /// How many parameters there are.
-    pub const COUNT: usize = 26;
+    pub const COUNT: usize = 36;
     /// Every parameter, in the canonical order.
     pub const ALL: [Param; Param::COUNT] = [
         Param::Maneuver,
@@ -123,6 +170,16 @@ impl Param {
         Param::BurnPointingFixedMps,
         Param::NavPositionM,
         Param::NavVelocityMps,
+        Param::CrossTrackKm,
+        Param::CrossTrackPhaseDeg,
+        Param::KeepOutM,
+        Param::KeepOutEllipsoidM,
+        Param::CorridorAxis,
+        Param::CorridorHalfAngleDeg,
+        Param::CorridorRangeM,
+        Param::SpeedLimitMps,
+        Param::SpeedLimitK,
+        Param::AbortRevs,
     ];
 
     /// The manifest's (and the dataset's) name of the parameter.
@@ -154,6 +211,16 @@ impl Param {
             Param::BurnPointingFixedMps => "burn_pointing_fixed_mps",
             Param::NavPositionM => "nav_position_m",
             Param::NavVelocityMps => "nav_velocity_mps",
+            Param::CrossTrackKm => "cross_track_km",
+            Param::CrossTrackPhaseDeg => "cross_track_phase_deg",
+            Param::KeepOutM => "keep_out_m",
+            Param::KeepOutEllipsoidM => "keep_out_ellipsoid_m",
+            Param::CorridorAxis => "corridor_axis",
+            Param::CorridorHalfAngleDeg => "corridor_half_angle_deg",
+            Param::CorridorRangeM => "corridor_range_m",
+            Param::SpeedLimitMps => "speed_limit_mps",
+            Param::SpeedLimitK => "speed_limit_k",
+            Param::AbortRevs => "abort_revs",
         }
     }
 
@@ -176,7 +243,12 @@ impl Param {
             Param::InclinationDeg
             | Param::RaanDeg
             | Param::ArgPeriapsisDeg
-            | Param::ArgLatitudeDeg => Kind::AnyReal,
+            | Param::ArgLatitudeDeg
+            | Param::CrossTrackPhaseDeg => Kind::AnyReal,
+            Param::KeepOutM | Param::CorridorRangeM => Kind::Real { strict: true },
+            Param::KeepOutEllipsoidM => Kind::PositiveVector,
+            Param::CorridorAxis => Kind::Direction,
+            Param::CorridorHalfAngleDeg => Kind::AcuteAngle,
             _ => Kind::Real { strict: false },
         }
     }
@@ -208,7 +280,38 @@ impl Param {
 
     /// Whether the parameter is a 1-sigma error of `[scenario.dispersion]`.
     pub fn is_dispersion(self) -> bool {
-        self >= Param::InitialPositionM
+        self.section() == Section::Dispersion
+    }
+
+    /// Where the parameter is set.
+    pub fn section(self) -> Section {
+        use Param as P;
+        match self {
+            P::InitialPositionM
+            | P::InitialVelocityMps
+            | P::BurnMagnitude
+            | P::BurnMagnitudeFixedMps
+            | P::BurnPointingDeg
+            | P::BurnPointingFixedMps
+            | P::NavPositionM
+            | P::NavVelocityMps => Section::Dispersion,
+            P::KeepOutM
+            | P::KeepOutEllipsoidM
+            | P::CorridorAxis
+            | P::CorridorHalfAngleDeg
+            | P::CorridorRangeM
+            | P::SpeedLimitMps
+            | P::SpeedLimitK
+            | P::AbortRevs => Section::Safety,
+            _ => Section::Scenario,
+        }
+    }
+
+    /// The parameters of `[scenario.safety]` and the NMC's cross-track motion, which only a
+    /// scenario watched for its safety (or flying the cross-track motion) sets.
+    pub fn is_safety(self) -> bool {
+        self.section() == Section::Safety
+            || matches!(self, Param::CrossTrackKm | Param::CrossTrackPhaseDeg)
     }
 
     /// Whether the parameter means something for a maneuver.
@@ -216,6 +319,7 @@ impl Param {
         match self {
             Param::SizeKm | Param::Revolutions => m.is_circumnavigation(),
             Param::StartKm | Param::GoalKm | Param::SpanS => !m.is_circumnavigation(),
+            Param::CrossTrackKm | Param::CrossTrackPhaseDeg => m == ManeuverKind::Nmc,
             _ => true,
         }
     }
@@ -230,18 +334,18 @@ impl Param {
         Param::ALL.into_iter().filter(|p| p.is_dispersion())
     }
 
-    /// The parameter of that name, among the dispersions or among the others.
-    pub fn from_name(s: &str, dispersion: bool) -> Option<Param> {
+    /// The parameter of that name in `section`.
+    pub fn from_name(s: &str, section: Section) -> Option<Param> {
         Param::ALL
             .into_iter()
-            .find(|p| p.name() == s && p.is_dispersion() == dispersion)
+            .find(|p| p.name() == s && p.section() == section)
     }
 
-    /// The names of the dispersions (`true`) or of the other parameters (`false`), for messages.
-    pub fn names(dispersion: bool) -> Vec<&'static str> {
+    /// The names of the parameters of `section`, for messages.
+    pub fn names(section: Section) -> Vec<&'static str> {
         Param::ALL
             .into_iter()
-            .filter(|p| p.is_dispersion() == dispersion)
+            .filter(|p| p.section() == section)
             .map(|p| p.name())
             .collect()
     }
@@ -256,6 +360,9 @@ impl Param {
             Kind::AnyReal => "a number".into(),
             Kind::UnitInterval => "a number from 0 up to (not including) 1".into(),
             Kind::Vector => "a vector [x, y, z] of numbers".into(),
+            Kind::PositiveVector => "a vector [x, y, z] of numbers greater than zero".into(),
+            Kind::Direction => "a direction [x, y, z], not zero".into(),
+            Kind::AcuteAngle => "an angle in degrees, above 0 and below 90".into(),
         }
     }
 }

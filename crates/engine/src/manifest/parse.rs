@@ -3,7 +3,9 @@
 
 use super::checks::{check_guidance, check_impulses, check_required};
 use super::samples::{Samples, parse_samples};
-use super::{Compression, Draw, ENGINE_MARKER, Kind, Manifest, Names, Param, Scenario, Spec};
+use super::{
+    Compression, Draw, ENGINE_MARKER, Kind, Manifest, Names, Param, Scenario, Section, Spec,
+};
 use super::{Value, spec_values};
 use crate::error::InputError;
 use rpod_physics::Vec3;
@@ -289,6 +291,8 @@ struct ScenarioKeys {
     specs: Vec<Option<Spec>>,
     spans: Vec<Range<usize>>,
     samples: Samples,
+    /// The scenario has a `[scenario.safety]` table.
+    safety: bool,
 }
 
 impl ScenarioKeys {
@@ -310,14 +314,19 @@ fn parse_scenario(
         specs: vec![None; Param::COUNT],
         spans: vec![span.clone(); Param::COUNT],
         samples: default_samples,
+        safety: false,
     };
     for (k, v) in t.iter() {
         scenario_key(ctx, &label, &mut keys, k, v)?;
     }
     let err_at = |p: Param, msg: String| {
+        let section = p
+            .section()
+            .table()
+            .map_or(String::new(), |t| format!("{t}."));
         ctx.err(
             &keys.spans[p.index()],
-            &format!("{label}.{}", p.name()),
+            &format!("{label}.{section}{}", p.name()),
             msg,
         )
     };
@@ -331,6 +340,20 @@ fn parse_scenario(
     check_required(ctx, &label, span, &keys.specs, &maneuvers)?;
     check_impulses(&keys.specs, &maneuvers, &err_at)?;
     check_guidance(&keys.specs, &maneuvers, &err_at)?;
+    super::checks::check_safety(&keys.specs, &err_at)?;
+    if let Some(super::StopOn::Share(zone)) = keys.samples.stopping().map(|r| r.on) {
+        if !keys.safety || keys.specs[zone.needs().index()].is_none() {
+            return Err(ctx.err(
+                span,
+                &format!("{label}.samples"),
+                format!(
+                    "the stopping rule watches {}, but the scenario sets no {} in [scenario.safety]",
+                    zone.share_name(),
+                    zone.needs().name()
+                ),
+            ));
+        }
+    }
     let mut specs = keys.specs;
     fill_defaults(&mut specs, &maneuvers);
     let strides = strides(&specs);
@@ -339,6 +362,7 @@ fn parse_scenario(
         samples: keys.samples.reserved(),
         stopping: keys.samples.stopping(),
         design: None,
+        safety: keys.safety,
         specs,
         line: ctx.line_of(span),
         strides,
@@ -360,33 +384,42 @@ fn scenario_key(
         keys.samples = parse_samples(ctx, &full, &kspan, v.get_ref())?;
         return Ok(());
     }
-    if key == "dispersion" {
+    let sections = [Section::Dispersion, Section::Safety];
+    if let Some(section) = sections.into_iter().find(|s| s.table() == Some(key)) {
         let DeValue::Table(d) = v.get_ref() else {
             return Err(ctx.wrong_type(&kspan, &full, "a table", v.get_ref()));
         };
+        keys.safety |= section == Section::Safety;
         for (dk, dv) in d.iter() {
             let dkey = dk.get_ref().as_ref();
             let dfull = format!("{full}.{dkey}");
-            let p = Param::from_name(dkey, true).ok_or_else(|| {
-                let names = Param::names(true).join(", ");
+            let p = Param::from_name(dkey, section).ok_or_else(|| {
+                let names = Param::names(section).join(", ");
+                let what = match section {
+                    Section::Dispersion => "unknown dispersion",
+                    _ => "unknown safety key",
+                };
                 ctx.err(
                     &dk.span(),
                     &dfull,
-                    format!("unknown dispersion (expected one of: {names})"),
+                    format!("{what} (expected one of: {names})"),
                 )
             })?;
             keys.set(p, parse_spec(ctx, &dfull, p, dv)?, dk.span());
         }
         return Ok(());
     }
-    let p = Param::from_name(key, false).ok_or_else(|| {
-        let hint = if Param::from_name(key, true).is_some() {
-            " (it belongs in [scenario.dispersion])".to_string()
-        } else {
-            format!(
-                " (expected one of: {}, samples, [scenario.dispersion])",
-                Param::names(false).join(", ")
-            )
+    let p = Param::from_name(key, Section::Scenario).ok_or_else(|| {
+        let home = sections
+            .into_iter()
+            .find(|s| Param::from_name(key, *s).is_some())
+            .and_then(Section::table);
+        let hint = match home {
+            Some(t) => format!(" (it belongs in [scenario.{t}])"),
+            None => format!(
+                " (expected one of: {}, samples, [scenario.dispersion], [scenario.safety])",
+                Param::names(Section::Scenario).join(", ")
+            ),
         };
         ctx.err(&kspan, &full, format!("unknown key{hint}"))
     })?;
@@ -484,6 +517,32 @@ fn parse_scalar(ctx: &Ctx, key: &str, p: Param, v: &Spanned<DeValue>) -> Result<
             Ok(Value::Real(x))
         }
         Kind::AnyReal => Ok(Value::Real(real(ctx, key, v)?)),
+        Kind::AcuteAngle => {
+            let x = real(ctx, key, v)?;
+            if !(x > 0.0 && x < 90.0) {
+                return Err(bad(format!(
+                    "must be above 0 and below 90 degrees (got {x}): a cone's half-angle"
+                )));
+            }
+            Ok(Value::Real(x))
+        }
+        Kind::PositiveVector => {
+            let x = vector(ctx, key, v)?;
+            if !(x.x > 0.0 && x.y > 0.0 && x.z > 0.0) {
+                return Err(bad(format!(
+                    "every semi-axis must be greater than zero (got [{}, {}, {}])",
+                    x.x, x.y, x.z
+                )));
+            }
+            Ok(Value::Vector(x))
+        }
+        Kind::Direction => {
+            let x = vector(ctx, key, v)?;
+            if !(x.norm() > 0.0) {
+                return Err(bad("a direction must not be zero".to_string()));
+            }
+            Ok(Value::Vector(x))
+        }
         Kind::UnitInterval => {
             let x = real(ctx, key, v)?;
             if !(0.0..1.0).contains(&x) {
@@ -549,7 +608,7 @@ fn parse_spec(ctx: &Ctx, key: &str, p: Param, v: &Spanned<DeValue>) -> Result<Sp
         DeValue::Table(t) => Ok(Spec::Drawn(parse_draw(ctx, key, p, t, &v.span())?)),
         DeValue::Array(a) => {
             let is_grid = match p.kind() {
-                Kind::Vector => a.iter().all(|x| x.get_ref().is_array()) || a.is_empty(),
+                k if k.is_vector() => a.iter().all(|x| x.get_ref().is_array()) || a.is_empty(),
                 _ => true,
             };
             if !is_grid {
@@ -644,7 +703,7 @@ fn parse_draw(
             ));
         }
     }
-    let dim = if p.kind() == Kind::Vector { 3 } else { 1 };
+    let dim = if p.kind().is_vector() { 3 } else { 1 };
     let comp = |name: &str| -> Result<Vec<f64>, InputError> {
         let v = d.get(name).ok_or_else(|| {
             d.err_at(

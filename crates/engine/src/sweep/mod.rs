@@ -10,7 +10,7 @@ mod worker;
 
 use crate::dataset::{self, Dataset, Layout};
 use crate::error::{Conflict, Error, InputError, Interrupted, Result};
-use crate::manifest::{Manifest, RunLocation, ScenarioSpan};
+use crate::manifest::{Manifest, RunLocation, ScenarioSpan, StopOn};
 use crate::record::{RunIds, RunRecord};
 use rayon::prelude::*;
 use run::{RunJob, Workers};
@@ -419,10 +419,10 @@ pub fn execute(
 
     let (tx, rx) = std::sync::mpsc::sync_channel::<(u64, Vec<RunRecord>)>(1);
     let writer_ds = ds.clone();
-    let (lists, compression) = (m.record_burns, m.compression);
+    let (groups, compression) = (crate::schema::groups_of(m), m.compression);
     // The writer hands each chunk's rows back, emptied, for a later chunk to fill.
     let (back_tx, back_rx) = std::sync::mpsc::channel::<Vec<RunRecord>>();
-    let writer = spawn_writer(writer_ds, lists, compression, rx, back_tx);
+    let writer = spawn_writer(writer_ds, groups, compression, rx, back_tx);
     let deliver =
         |c: u64, batches: Vec<Vec<RunRecord>>, ready: &mut std::collections::VecDeque<u64>| {
             let rows = concat_into(back_rx.try_recv().unwrap_or_default(), batches);
@@ -430,11 +430,13 @@ pub fn execute(
                 let p = cells
                     .get_mut(&block.cell)
                     .expect("a running cell's progress");
-                p.tally.add_batch(
-                    rows.iter()
-                        .filter(|r| r.ok())
-                        .filter_map(|r| r.dv_total_mps),
-                );
+                let ok = rows.iter().filter(|r| r.ok());
+                match block.rule.on {
+                    StopOn::MeanDv => p.tally.add_batch(ok.filter_map(|r| r.dv_total_mps)),
+                    StopOn::Share(zone) => p.tally.add_batch_judged(
+                        ok.filter_map(|r| Some((r.dv_total_mps?, r.violation(zone)))),
+                    ),
+                }
                 if p.tally.finished(&block.rule) {
                     p.finished = true;
                     progress.skip(cell_runs_left(block.cell, p));
@@ -470,7 +472,7 @@ pub fn execute(
 /// runs, failed runs and legs it wrote.
 fn spawn_writer(
     writer_ds: Dataset,
-    lists: bool,
+    groups: crate::schema::Groups,
     compression: crate::manifest::Compression,
     rx: std::sync::mpsc::Receiver<(u64, Vec<RunRecord>)>,
     back_tx: std::sync::mpsc::Sender<Vec<RunRecord>>,
@@ -478,7 +480,7 @@ fn spawn_writer(
     std::thread::spawn(move || -> Result<(u64, u64, u64)> {
         let (mut runs, mut failed, mut legs) = (0u64, 0u64, 0u64);
         for (chunk, mut records) in rx {
-            writer_ds.write_part(chunk, &records, lists, compression)?;
+            writer_ds.write_part(chunk, &records, groups, compression)?;
             runs += records.len() as u64;
             failed += records.iter().filter(|r| !r.ok()).count() as u64;
             legs += records

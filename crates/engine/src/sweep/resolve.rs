@@ -3,7 +3,7 @@
 
 use super::seeds::{self, RunRng};
 use crate::manifest::{CellValue, Draw, Kind, Param, Scenario, Source, Spec, Value};
-use crate::record::{RunSpec, Shape, StreamSeeds, TargetOrbit};
+use crate::record::{CrossTrackSpec, RunSpec, SafetySpec, Shape, StreamSeeds, TargetOrbit};
 use rand::RngExt;
 use rand_distr::{Distribution, StandardNormal};
 use rpod_physics::Vec3;
@@ -29,7 +29,7 @@ fn draw_value(d: &Draw, kind: Kind, rng: &mut RunRng) -> Value {
         (Draw::Uniform { low, high }, Kind::Count(_)) => {
             Value::Count(rng.random_range(low[0] as u64..=high[0] as u64))
         }
-        (_, Kind::Vector) => {
+        (_, k) if k.is_vector() => {
             let (x, y, z) = (comp(0, rng), comp(1, rng), comp(2, rng));
             Value::Vector(Vec3::new(x, y, z))
         }
@@ -80,7 +80,7 @@ pub fn resolve(
 ) -> Result<RunSpec, ResolveError> {
     // Known values are borrowed from the manifest: a run allocates nothing.
     let mut known: [Option<&Value>; Param::COUNT] = [None; Param::COUNT];
-    let mut drawn: [Option<Value>; Param::COUNT] = Default::default();
+    let mut drawn: [Option<Value>; Param::COUNT] = [None; Param::COUNT];
     for p in Param::ALL {
         match sc.value(p, local_cell) {
             None => {}
@@ -92,6 +92,11 @@ pub fn resolve(
                     (Value::Real(x), Kind::Real { strict: true }) => !(*x > 0.0),
                     (Value::Real(x), Kind::Real { strict: false }) => !(*x >= 0.0),
                     (Value::Real(x), Kind::UnitInterval) => !(0.0..1.0).contains(x),
+                    (Value::Real(x), Kind::AcuteAngle) => !(*x > 0.0 && *x < 90.0),
+                    (Value::Vector(v), Kind::PositiveVector) => {
+                        !(v.x > 0.0 && v.y > 0.0 && v.z > 0.0)
+                    }
+                    (Value::Vector(v), Kind::Direction) => !(v.norm() > 0.0),
                     _ => false,
                 };
                 if bad {
@@ -113,6 +118,8 @@ pub fn resolve(
         of(v).ok_or(ResolveError::WrongType { param: p })
     }
     let real = |p: Param| typed(p, get(p), Value::real);
+    // A parameter without a default: absent where the scenario does not set it.
+    let optional = |p: Param| get(p).map(|v| typed(p, Some(v), Value::real)).transpose();
     let vector = |p: Param| typed(p, get(p), Value::vector);
     let maneuver = typed(Param::Maneuver, get(Param::Maneuver), Value::maneuver)?;
     let impulses = typed(Param::Impulses, get(Param::Impulses), Value::count)?;
@@ -140,6 +147,10 @@ pub fn resolve(
                 size_km: real(Param::SizeKm)?,
                 revolutions: typed(Param::Revolutions, get(Param::Revolutions), Value::count)?
                     as u32,
+                cross_track: CrossTrackSpec {
+                    amplitude_km: optional(Param::CrossTrackKm)?.unwrap_or(0.0),
+                    phase_deg: optional(Param::CrossTrackPhaseDeg)?.unwrap_or(0.0),
+                },
             }
         } else {
             Shape::Intercept {
@@ -154,6 +165,38 @@ pub fn resolve(
         ballistic_chaser_m2_kg: real(Param::BallisticChaserM2Kg)?,
         ballistic_target_m2_kg: real(Param::BallisticTargetM2Kg)?,
         sigmas: Sigmas::from_array(sigmas),
+        safety: if sc.safety {
+            let vector = |p: Param| get(p).map(|v| typed(p, Some(v), Value::vector)).transpose();
+            Some(safety(&optional, &vector)?)
+        } else {
+            None
+        },
+    })
+}
+
+/// A run's safety watch from its values.
+fn safety(
+    real: &dyn Fn(Param) -> Result<Option<f64>, ResolveError>,
+    vector: &dyn Fn(Param) -> Result<Option<Vec3>, ResolveError>,
+) -> Result<SafetySpec, ResolveError> {
+    let corridor = match (
+        vector(Param::CorridorAxis)?,
+        real(Param::CorridorHalfAngleDeg)?,
+        real(Param::CorridorRangeM)?,
+    ) {
+        (Some(axis), Some(angle), Some(range)) => Some((axis, angle, range)),
+        _ => None,
+    };
+    let speed_limit = match real(Param::SpeedLimitMps)? {
+        Some(v0) => Some((v0, real(Param::SpeedLimitK)?.unwrap_or(0.0))),
+        None => None,
+    };
+    Ok(SafetySpec {
+        keep_out_m: real(Param::KeepOutM)?,
+        ellipsoid_m: vector(Param::KeepOutEllipsoidM)?,
+        corridor,
+        speed_limit,
+        abort_revs: real(Param::AbortRevs)?.unwrap_or(0.0),
     })
 }
 

@@ -6,12 +6,14 @@ pub use super::resolve::{ResolveError, resolve, target_is_shared};
 use super::seeds::{self, RunRng, Stream};
 pub use super::worker::{Worker, Workers};
 use crate::manifest::{Role, RunLocation, Scenario, Source};
-use crate::record::{BurnLists, GuidanceModel, RunIds, RunRecord, RunSpec, Status, StreamSeeds};
+use crate::record::{
+    BurnLists, GuidanceModel, RunIds, RunRecord, RunSpec, SafetyRow, Status, StreamSeeds,
+};
 use rpod_physics::consts::orbit_radius_km;
 use rpod_physics::frames::CircularTarget;
 use rpod_physics::kepler::LANES;
 use rpod_physics::maneuver::lanes::Lane;
-use rpod_physics::maneuver::{self, Dispersed, Nominal, Plan};
+use rpod_physics::maneuver::{self, Dispersed, Nominal, Observer, Plan, Safety, Unobserved};
 
 /// The run's errors, each kind on its own stream of the run's seeds.
 #[inline(always)]
@@ -160,9 +162,40 @@ fn record_outcome(rec: &mut RunRecord, outcome: Result<maneuver::Flight, maneuve
     }
 }
 
-/// Flies a ready run alone.
+/// Flies a ready run alone, watched where its scenario has a safety table.
 #[inline(always)]
 fn fly_ready(w: &mut Worker, rec: &mut RunRecord, r: &Ready, record_burns: bool) {
+    let Some(s) = r.spec.safety else {
+        return fly_ready_with(w, rec, r, record_burns, &mut Unobserved);
+    };
+    let period_s = std::f64::consts::TAU / r.n;
+    let abort_s = (s.abort_revs > 0.0).then_some(s.abort_revs * period_s);
+    let mut watch = Safety::new(&r.plan, s.zones(r.n), period_s, abort_s);
+    if record_burns && abort_s.is_some() {
+        watch = watch.keeping_drifts();
+    }
+    fly_ready_with(w, rec, r, record_burns, &mut watch);
+    if !rec.ok() {
+        return;
+    }
+    rec.safety = Some(SafetyRow {
+        flight: watch.flight.closest,
+        aborts: abort_s.map(|_| watch.aborts),
+    });
+    if let (Some(lists), Some(drifts)) = (rec.burn_lists.as_mut(), &watch.drifts) {
+        lists.abort_range_min_m = drifts.iter().map(|d| d.range_km * 1e3).collect();
+    }
+}
+
+/// [`fly_ready`], showing `observer` the flight.
+#[inline(always)]
+fn fly_ready_with<O: Observer>(
+    w: &mut Worker,
+    rec: &mut RunRecord,
+    r: &Ready,
+    record_burns: bool,
+    observer: &mut O,
+) {
     let Ready {
         spec,
         plan,
@@ -173,22 +206,22 @@ fn fly_ready(w: &mut Worker, rec: &mut RunRecord, r: &Ready, record_burns: bool)
     let outcome = if spec.sigmas.any() {
         let (out, d) = if record_burns {
             let mut log = maneuver::Log::new(dispersion(&spec, seed));
-            let out = w.fly_truth(&spec, &plan, n, share, &mut log);
+            let out = w.fly_observed(&spec, &plan, n, share, &mut log, observer);
             rec.burn_lists = Some(BurnLists::from_log(&log.burns));
             (out, log.inner)
         } else {
             let mut d = dispersion(&spec, seed);
-            (w.fly_truth(&spec, &plan, n, share, &mut d), d)
+            (w.fly_observed(&spec, &plan, n, share, &mut d, observer), d)
         };
         record_dispersion(rec, &spec, &d);
         out
     } else if record_burns {
         let mut log = maneuver::Log::new(Nominal);
-        let out = w.fly_truth(&spec, &plan, n, share, &mut log);
+        let out = w.fly_observed(&spec, &plan, n, share, &mut log, observer);
         rec.burn_lists = Some(BurnLists::from_log(&log.burns));
         out
     } else {
-        w.fly_truth(&spec, &plan, n, share, &mut Nominal)
+        w.fly_observed(&spec, &plan, n, share, &mut Nominal, observer)
     };
     record_outcome(rec, outcome);
 }
@@ -276,7 +309,8 @@ fn simulate_many_portable(
         let i = rows.len() - 1;
         let rec = &mut rows[i];
         if let Some(r) = prepare(w, rec, job.scenario, job.local_cell) {
-            if !record_burns && r.spec.is_closed_form_two_body() && r.spec.sigmas.any() {
+            let lanes = r.spec.is_closed_form_two_body() && r.spec.safety.is_none();
+            if !record_burns && lanes && r.spec.sigmas.any() {
                 waiting.push((i, r));
             } else {
                 fly_ready(w, rec, &r, record_burns);

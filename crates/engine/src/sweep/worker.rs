@@ -11,8 +11,8 @@ use rpod_physics::forces::{Body, ForceModel};
 use rpod_physics::frames::CircularTarget;
 use rpod_physics::linear::Ya;
 use rpod_physics::maneuver::{
-    self, CircleSteps, ExactGuidance, Failure, Flight, Kepler, Linear, LinearGuidance,
-    ManeuverKind, Nominal, Perturb, Perturbed, Plan, Sigmas, Truth, TwoBody,
+    self, CircleSteps, CwGuidance, ExactGuidance, Failure, Flight, Kepler, Linear, LinearGuidance,
+    ManeuverKind, Nominal, Observer, Perturb, Perturbed, Plan, Sigmas, Truth, TwoBody, Unobserved,
 };
 use rpod_physics::pair::{Pair, TargetTrack};
 use std::sync::{Arc, Mutex};
@@ -53,6 +53,7 @@ impl Worker {
             Shape::Circle {
                 size_km,
                 revolutions,
+                cross_track,
             } => Plan::Circle {
                 kind: spec.maneuver,
                 size_km,
@@ -60,6 +61,7 @@ impl Worker {
                 impulses: spec.impulses,
                 revolutions,
                 steps: CircleSteps::for_impulses(&mut self.steps, spec.impulses),
+                cross_track: cross_track.cross_track(),
             },
             Shape::Intercept { .. } => spec.plan(),
         }
@@ -94,21 +96,25 @@ impl Worker {
         track
     }
 
-    /// Flies the plan in `truth` with the run's guidance model.
+    /// Flies the plan in `truth` with the run's guidance model, showing `observer` the flight.
     #[inline(always)]
-    fn fly_guided<T: Truth, P: Perturb>(
+    fn fly_guided<T: Truth, P: Perturb, O: Observer>(
         &mut self,
         spec: &RunSpec,
         plan: &Plan,
         n: f64,
         truth: &mut T,
         perturb: &mut P,
+        observer: &mut O,
     ) -> Result<Flight, Failure> {
         match spec.guidance {
-            GuidanceModel::Cw => maneuver::fly(plan, n, truth, perturb),
+            GuidanceModel::Cw => {
+                let mut g = CwGuidance::new(n);
+                maneuver::fly_observed(plan, &mut g, truth, perturb, observer)
+            }
             GuidanceModel::Ss => {
                 let mut g = LinearGuidance::new(spec.ss_model());
-                maneuver::fly_with(plan, &mut g, truth, perturb)
+                maneuver::fly_observed(plan, &mut g, truth, perturb, observer)
             }
             GuidanceModel::Ya => {
                 let m = spec.ya_model();
@@ -116,9 +122,11 @@ impl Worker {
                     self.ya = Some(LinearGuidance::new(m));
                 }
                 let g = self.ya.as_mut().expect("set above");
-                maneuver::fly_with(plan, g, truth, perturb)
+                maneuver::fly_observed(plan, g, truth, perturb, observer)
             }
-            GuidanceModel::Exact => maneuver::fly_with(plan, &mut ExactGuidance, truth, perturb),
+            GuidanceModel::Exact => {
+                maneuver::fly_observed(plan, &mut ExactGuidance, truth, perturb, observer)
+            }
         }
     }
 
@@ -133,15 +141,29 @@ impl Worker {
         share_target: bool,
         perturb: &mut P,
     ) -> Result<Flight, Failure> {
+        self.fly_observed(spec, plan, n, share_target, perturb, &mut Unobserved)
+    }
+
+    /// [`Worker::fly_truth`], showing `observer` the flight.
+    #[inline(always)]
+    pub fn fly_observed<P: Perturb, O: Observer>(
+        &mut self,
+        spec: &RunSpec,
+        plan: &Plan,
+        n: f64,
+        share_target: bool,
+        perturb: &mut P,
+        observer: &mut O,
+    ) -> Result<Flight, Failure> {
         match spec.truth {
             TruthModel::TwoBody if spec.orbit.is_circular_equatorial() => {
                 let r = orbit_radius_km(spec.orbit.altitude_km);
                 let mut t = TwoBody::new(CircularTarget::new(r));
-                self.fly_guided(spec, plan, n, &mut t, perturb)
+                self.fly_guided(spec, plan, n, &mut t, perturb, observer)
             }
             TruthModel::TwoBody => {
                 let mut t = Kepler::new(spec.orbit.initial_state());
-                self.fly_guided(spec, plan, n, &mut t, perturb)
+                self.fly_guided(spec, plan, n, &mut t, perturb, observer)
             }
             TruthModel::Numerical { gravity, drag } => {
                 let pair = Pair::earth(
@@ -155,13 +177,16 @@ impl Worker {
                 );
                 let target0 = spec.orbit.initial_state();
                 let mut t = Perturbed::new(pair, target0);
-                if share_target {
+                // A watched flight integrates its coasts as pairs, to see them between steps.
+                if share_target && !O::WATCHES {
                     let track = self.target_track(spec, plan, &pair, t.first_step_s());
                     t = t.with_track(track);
                 }
-                self.fly_guided(spec, plan, n, &mut t, perturb)
+                self.fly_guided(spec, plan, n, &mut t, perturb, observer)
             }
-            TruthModel::Cw => self.fly_guided(spec, plan, n, &mut Linear::new(n), perturb),
+            TruthModel::Cw => {
+                self.fly_guided(spec, plan, n, &mut Linear::new(n), perturb, observer)
+            }
         }
     }
 
@@ -178,6 +203,7 @@ impl Worker {
             impulses,
             revolutions,
             steps,
+            cross_track: None,
             ..
         } = *plan
         {
@@ -197,6 +223,7 @@ impl Worker {
                         impulses,
                         revolutions,
                         steps,
+                        cross_track: None,
                     };
                     let v = maneuver::fly(&p, 1.0, &mut Linear::new(1.0), &mut Nominal)
                         .map(|f| f.dv_total_kmps);

@@ -7,11 +7,13 @@ pub mod guidance;
 pub mod lanes;
 pub mod plan;
 pub mod truth;
+pub mod watch;
 
 pub use dispersion::{BurnLog, Dispersed, Log, Nominal, Perturb, Sigmas};
 pub use guidance::{CwGuidance, ExactGuidance, Guidance, LinearGuidance};
-pub use plan::{Aim, CircleSteps, ManeuverKind, Plan};
+pub use plan::{Aim, CircleSteps, CrossTrack, ManeuverKind, Plan};
 pub use truth::{Failure, Kepler, Linear, Perturbed, Truth, TwoBody};
+pub use watch::{Aborts, Closest, Watch, Zones};
 
 use crate::cw::CwTransfer;
 use crate::{HillState, Vec3};
@@ -52,6 +54,136 @@ pub fn fly_with<T: Truth, G: Guidance, P: Perturb>(
     truth: &mut T,
     perturb: &mut P,
 ) -> Result<Flight, Failure> {
+    fly_observed(plan, guidance, truth, perturb, &mut Unobserved)
+}
+
+/// What a flight shows beyond its burns: nothing ([`Unobserved`]), or every instant of its coasts
+/// and the drift that follows each burn that does not happen ([`Safety`]).
+pub trait Observer {
+    /// Whether it looks at all (a constant, so that a flight that is not watched pays nothing).
+    const WATCHES: bool;
+    /// Coasts `truth` to `t_s` as leg `leg` (0-based) of `legs`, watching it.
+    fn coast<T: Truth>(
+        &mut self,
+        truth: &mut T,
+        t_s: f64,
+        leg: usize,
+        legs: usize,
+    ) -> Result<(), Failure>;
+    /// Before burn `burn` (0-based) of `burns`, with `truth` at the state just before it.
+    fn before_burn<T: Truth>(
+        &mut self,
+        truth: &T,
+        burn: usize,
+        burns: usize,
+    ) -> Result<(), Failure>;
+}
+
+/// A flight that shows nothing but its burns.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Unobserved;
+
+impl Observer for Unobserved {
+    const WATCHES: bool = false;
+    #[inline(always)]
+    fn coast<T: Truth>(
+        &mut self,
+        truth: &mut T,
+        t_s: f64,
+        leg: usize,
+        _: usize,
+    ) -> Result<(), Failure> {
+        truth.coast_to(t_s, leg)
+    }
+    #[inline(always)]
+    fn before_burn<T: Truth>(&mut self, _: &T, _: usize, _: usize) -> Result<(), Failure> {
+        Ok(())
+    }
+}
+
+/// A flight watched for its safety: every instant of its coasts, and, where `abort_s` is set, a
+/// free drift of that long from the state before each burn as if that burn and every later one did
+/// not happen.
+#[derive(Clone, Debug)]
+pub struct Safety {
+    /// The flight's coasts.
+    pub flight: Watch,
+    /// How long each abort drift lasts (s); `None`: no aborts.
+    pub abort_s: Option<f64>,
+    /// What the drifts found.
+    pub aborts: Aborts,
+    /// Each burn's own drift, where kept (`record_burns`).
+    pub drifts: Option<Vec<Closest>>,
+    /// Whether the plan's goal lies inside a keep-out zone, so that its final approach (the last leg,
+    /// and the drift from the last burn) is not charged against it.
+    pub goal_inside: bool,
+}
+
+impl Safety {
+    /// Watches a flight of `plan` against `zones` about a target of period `period_s`.
+    pub fn new(plan: &Plan, zones: Zones, period_s: f64, abort_s: Option<f64>) -> Self {
+        let (sphere, ellipsoid) = zones.inside(plan.final_point_km());
+        Safety {
+            flight: Watch::new(zones, period_s),
+            abort_s: abort_s.filter(|s| *s > 0.0),
+            aborts: Aborts::default(),
+            drifts: None,
+            goal_inside: sphere || ellipsoid,
+        }
+    }
+
+    /// Keeps each burn's drift.
+    pub fn keeping_drifts(mut self) -> Self {
+        self.drifts = Some(Vec::new());
+        self
+    }
+}
+
+impl Observer for Safety {
+    const WATCHES: bool = true;
+    fn coast<T: Truth>(
+        &mut self,
+        truth: &mut T,
+        t_s: f64,
+        leg: usize,
+        legs: usize,
+    ) -> Result<(), Failure> {
+        let charged = !(self.goal_inside && leg + 1 == legs);
+        truth.coast_watched(t_s, leg, &mut self.flight, charged)
+    }
+
+    fn before_burn<T: Truth>(
+        &mut self,
+        truth: &T,
+        burn: usize,
+        burns: usize,
+    ) -> Result<(), Failure> {
+        let Some(span) = self.abort_s else {
+            return Ok(());
+        };
+        let mut w = Watch {
+            closest: Closest::default(),
+            ..self.flight.clone()
+        };
+        let charged = !(self.goal_inside && burn + 1 == burns);
+        truth.drift(span, &mut w, charged)?;
+        self.aborts.add(burn, &w.closest);
+        if let Some(d) = self.drifts.as_mut() {
+            d.push(w.closest);
+        }
+        Ok(())
+    }
+}
+
+/// [`fly_with`], showing `observer` every coast and every burn's state before it.
+#[inline(always)]
+pub fn fly_observed<T: Truth, G: Guidance, P: Perturb, O: Observer>(
+    plan: &Plan,
+    guidance: &mut G,
+    truth: &mut T,
+    perturb: &mut P,
+    observer: &mut O,
+) -> Result<Flight, Failure> {
     let (p0, departure) = plan.start();
     let v0 = match departure {
         Some(Aim::Reach { rho_km, dt_s }) => {
@@ -73,8 +205,15 @@ pub fn fly_with<T: Truth, G: Guidance, P: Perturb>(
     let mut t_now = 0.0;
     for (j, (t_s, aim)) in plan.schedule().enumerate() {
         if t_s > t_now {
-            truth.coast_to(t_s, j)?;
+            if O::WATCHES {
+                observer.coast(truth, t_s, j, burns)?;
+            } else {
+                truth.coast_to(t_s, j)?;
+            }
             t_now = t_s;
+        }
+        if O::WATCHES {
+            observer.before_burn(truth, j, burns)?;
         }
         let state = truth.hill();
         if j + 1 == burns {

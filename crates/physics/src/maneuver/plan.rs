@@ -83,6 +83,8 @@ pub enum Plan {
         revolutions: u32,
         /// sin and cos of the first two waypoints' angles.
         steps: CircleSteps,
+        /// An NMC's cross-track motion c sin(nt + φ), where it has one.
+        cross_track: Option<CrossTrack>,
     },
     /// A CW or straight-line intercept of `goal_km` from `start_km` over `span_s`.
     Intercept {
@@ -106,6 +108,40 @@ pub enum Plan {
 pub struct CircleSteps {
     impulses: u32,
     sincos: [(f64, f64); 2],
+}
+
+/// An NMC's cross-track motion z(t) = c sin(nt + φ): c and the sine and cosine of φ. With φ = 0 the
+/// radial and cross-track motions are a quarter period apart (the safety ellipse: the chaser never
+/// crosses the along-track axis); with φ = 90° they are in phase and it crosses it twice a
+/// revolution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CrossTrack {
+    /// The amplitude c (km).
+    pub amplitude_km: f64,
+    /// sin φ.
+    pub sin_phase: f64,
+    /// cos φ.
+    pub cos_phase: f64,
+}
+
+impl CrossTrack {
+    /// The motion of amplitude `amplitude_km` and phase `phase_rad`; `None` where the amplitude is 0.
+    pub fn new(amplitude_km: f64, phase_rad: f64) -> Option<Self> {
+        (amplitude_km != 0.0).then(|| {
+            let (s, c) = libm::sincos(phase_rad);
+            CrossTrack {
+                amplitude_km,
+                sin_phase: s,
+                cos_phase: c,
+            }
+        })
+    }
+
+    /// z at the angle whose sine and cosine are `s`, `c`: c sin(θ + φ).
+    #[inline(always)]
+    fn z(&self, s: f64, c: f64) -> f64 {
+        self.amplitude_km * (s * self.cos_phase + c * self.sin_phase)
+    }
 }
 
 impl CircleSteps {
@@ -146,6 +182,32 @@ impl Plan {
             impulses,
             revolutions,
             steps: CircleSteps::new(impulses),
+            cross_track: None,
+        }
+    }
+
+    /// This circle with the cross-track motion `cross` (an NMC's).
+    pub fn with_cross_track(self, cross: Option<CrossTrack>) -> Plan {
+        match self {
+            Plan::Circle { .. } if cross.is_none() => self,
+            Plan::Circle {
+                kind,
+                size_km,
+                n_rad_s,
+                impulses,
+                revolutions,
+                steps,
+                ..
+            } => Plan::Circle {
+                kind,
+                size_km,
+                n_rad_s,
+                impulses,
+                revolutions,
+                steps,
+                cross_track: cross,
+            },
+            other => other,
         }
     }
 
@@ -188,6 +250,7 @@ impl Plan {
                 size_km,
                 impulses,
                 steps,
+                cross_track,
                 ..
             } => {
                 // The angle of waypoint k modulo a revolution: the last one is exactly the first.
@@ -202,7 +265,8 @@ impl Plan {
                 } else {
                     -1.0
                 };
-                Vec3::new(size_km * c, along * size_km * s, 0.0)
+                let z = cross_track.map_or(0.0, |x| x.z(s, c));
+                Vec3::new(size_km * c, along * size_km * s, z)
             }
             Plan::Intercept {
                 start_km,
@@ -332,7 +396,12 @@ impl Iterator for Schedule<'_> {
         let j = self.j;
         self.j += 1;
         match *self.plan {
-            Plan::Circle { kind, size_km, .. } => {
+            Plan::Circle {
+                kind,
+                size_km,
+                cross_track,
+                ..
+            } => {
                 let leg = self.leg;
                 let (s, c) = self.aim;
                 let along = if kind == ManeuverKind::Nmc {
@@ -340,7 +409,11 @@ impl Iterator for Schedule<'_> {
                 } else {
                     -1.0
                 };
-                let rho_km = Vec3::new(size_km * c, along * size_km * s, 0.0);
+                let z = match cross_track {
+                    None => 0.0,
+                    Some(x) => x.z(s, c),
+                };
+                let rho_km = Vec3::new(size_km * c, along * size_km * s, z);
                 let (ss, cs) = self.step;
                 self.aim = (s * cs + c * ss, c * cs - s * ss);
                 Some(((j + 1) as f64 * leg, Aim::Reach { rho_km, dt_s: leg }))

@@ -3,13 +3,14 @@
 //! chaser integrated through a force model ([`Perturbed`]: J2, zonal harmonics, drag), or CW
 //! dynamics itself ([`Linear`], which gives the ideal cost of a plan, with no model mismatch).
 
+use super::watch::{Motion, Watch};
 use crate::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
 use crate::cw::{GuidanceError, HillStm};
 use crate::kepler::{self, CoastError, KeplerError};
 use crate::lambert;
 use crate::linear::{Cw, LinearModel};
 use crate::ode::OdeError;
-use crate::pair::{Pair, PairError, PairState, TargetTrack};
+use crate::pair::{DensePath, Pair, PairError, PairState, TargetTrack};
 use crate::{HillFrame, HillState, InertialState, Vec3};
 
 mod two_body;
@@ -106,6 +107,30 @@ pub trait Truth {
         dt_s: f64,
         leg: usize,
     ) -> Result<Vec3, Failure>;
+    /// The free motion of target and chaser from now over `dt_s`, this world left where it is:
+    /// the relative state at any instant of it.
+    fn motion(&self, dt_s: f64) -> Result<Box<dyn Motion>, Failure>;
+    /// [`Truth::coast_to`], showing `watch` every instant of the coast (`charged`: against the
+    /// keep-out zones too).
+    fn coast_watched(
+        &mut self,
+        t_s: f64,
+        leg: usize,
+        watch: &mut Watch,
+        charged: bool,
+    ) -> Result<(), Failure> {
+        watch.observe(&*self.motion(t_s - self.now_s())?, charged);
+        self.coast_to(t_s, leg)
+    }
+    /// A free drift of target and chaser from now over `dt_s`, this world left where it is:
+    /// `watch` sees every instant of it. Gives the relative state at its end.
+    fn drift(&self, dt_s: f64, watch: &mut Watch, charged: bool) -> Result<HillState, Failure> {
+        let m = self.motion(dt_s)?;
+        watch.observe(&*m, charged);
+        Ok(m.at(m.span().1))
+    }
+    /// The time the world has reached (s).
+    fn now_s(&self) -> f64;
 }
 
 /// How near the aim exact guidance's shooting must arrive (km): a millimetre.
@@ -217,6 +242,38 @@ impl<M: LinearModel> Truth for Linear<M> {
         self.model
             .target_velocity(self.t_s, dt_s, rho_km, aim_km)
             .map_err(guidance_failure(leg))
+    }
+
+    fn motion(&self, dt_s: f64) -> Result<Box<dyn Motion>, Failure> {
+        Ok(Box::new(LinearMotion {
+            model: self.model,
+            t0: self.t_s,
+            t1: self.t_s + dt_s,
+            start: self.state,
+        }))
+    }
+
+    fn now_s(&self) -> f64 {
+        self.t_s
+    }
+}
+
+/// A linear model's motion from a state: its transition matrix from the start to any instant.
+struct LinearMotion<M: LinearModel> {
+    model: M,
+    t0: f64,
+    t1: f64,
+    start: HillState,
+}
+
+impl<M: LinearModel> Motion for LinearMotion<M> {
+    fn span(&self) -> (f64, f64) {
+        (self.t0, self.t1)
+    }
+    fn at(&self, t_s: f64) -> HillState {
+        self.model
+            .stm(self.t0, t_s - self.t0)
+            .propagate(&self.start)
     }
 }
 
@@ -406,6 +463,79 @@ impl Truth for Perturbed {
             Shot::Flight(f) => f,
             Shot::Guidance(error) => guidance_failure(leg)(error),
         })
+    }
+
+    /// The pair integrated as such (not on a shared track), every step kept for the watch.
+    fn coast_watched(
+        &mut self,
+        t_s: f64,
+        leg: usize,
+        watch: &mut Watch,
+        charged: bool,
+    ) -> Result<(), Failure> {
+        let (state, step, path) = self
+            .pair
+            .propagate_dense(&self.state, t_s - self.t_s, self.step_s)
+            .map_err(|e| pair_failure(e, leg))?;
+        watch.observe(&self.pair_motion(path, t_s), charged);
+        self.step_s = Some(step);
+        self.state = state;
+        self.frame = Self::frame_of(&self.pair, &self.state);
+        self.t_s = t_s;
+        Ok(())
+    }
+
+    fn motion(&self, dt_s: f64) -> Result<Box<dyn Motion>, Failure> {
+        let (_, _, path) = self
+            .pair
+            .propagate_dense(&self.state, dt_s, self.step_s)
+            .map_err(|e| pair_failure(e, usize::MAX))?;
+        Ok(Box::new(self.pair_motion(path, self.t_s + dt_s)))
+    }
+
+    fn now_s(&self) -> f64 {
+        self.t_s
+    }
+}
+
+/// A pair's failure on leg `leg` as a flight's.
+fn pair_failure(e: PairError, leg: usize) -> Failure {
+    match e {
+        PairError::BelowFloor { radius_km } => Failure::BelowSurface {
+            leg,
+            min_radius_km: radius_km,
+        },
+        PairError::Integration(error) => Failure::Integration { leg, error },
+    }
+}
+
+/// A numerical world's motion over a kept integration, from its start at `t0`.
+struct PairMotion {
+    t0: f64,
+    t1: f64,
+    path: DensePath,
+}
+
+impl Motion for PairMotion {
+    fn span(&self) -> (f64, f64) {
+        (self.t0, self.t1)
+    }
+    fn at(&self, t_s: f64) -> HillState {
+        let (s, a) = self
+            .path
+            .at(t_s - self.t0)
+            .expect("a path of at least one step");
+        HillFrame::of_accelerated_target(s.target, a).offset_to_hill(s.offset_r_km, s.offset_v_kmps)
+    }
+}
+
+impl Perturbed {
+    fn pair_motion(&self, path: DensePath, t1: f64) -> PairMotion {
+        PairMotion {
+            t0: self.t_s,
+            t1,
+            path,
+        }
     }
 }
 

@@ -6,6 +6,7 @@ use crate::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
 use crate::cw::CwTransfer;
 use crate::frames::{CircularFrame, CircularOrbit, CircularTarget};
 use crate::kepler::{self, AngleHint};
+use crate::maneuver::watch::Motion;
 use crate::{HillFrame, HillState, InertialState, Vec3};
 use std::cell::{Cell, RefCell};
 
@@ -233,6 +234,73 @@ impl Truth for TwoBody {
         lambert_hill(here, r2, dt_s, pole, period, |s| self.frame.to_hill(s))
             .map_err(guidance_failure(leg))
     }
+
+    fn motion(&self, dt_s: f64) -> Result<Box<dyn Motion>, Failure> {
+        Ok(Box::new(self.kepler_motion(self.clock.t_s + dt_s)))
+    }
+
+    fn now_s(&self) -> f64 {
+        self.clock.t_s
+    }
+}
+
+/// A two-body world's motion from now: the chaser by Kepler's equation from its state now, the
+/// target on its circle, or by Kepler's equation too.
+struct KeplerMotion {
+    t0: f64,
+    t1: f64,
+    chaser: InertialState,
+    target: TargetMotion,
+}
+
+/// Where a [`KeplerMotion`]'s target is at any time.
+enum TargetMotion {
+    /// On a circle in the equator's plane.
+    Circle(CircularTarget),
+    /// On a circle in any plane, at mean motion n.
+    Orbit(CircularOrbit, f64),
+    /// On any conic, from its state at t = 0.
+    Conic(InertialState),
+}
+
+impl Motion for KeplerMotion {
+    fn span(&self) -> (f64, f64) {
+        (self.t0, self.t1)
+    }
+    fn at(&self, t_s: f64) -> HillState {
+        let chaser = if t_s == self.t0 {
+            self.chaser
+        } else {
+            kepler::propagate(MU_EARTH_KM3_S2, &self.chaser, t_s - self.t0).unwrap_or_else(|_| {
+                InertialState::new(Vec3::new(f64::NAN, f64::NAN, f64::NAN), Vec3::ZERO)
+            })
+        };
+        let frame = match &self.target {
+            TargetMotion::Circle(c) => c.frame_at(t_s),
+            TargetMotion::Orbit(o, n) => {
+                let (s, c) = libm::sincos(n * t_s);
+                o.frame(s, c)
+            }
+            TargetMotion::Conic(t0) => match kepler::propagate(MU_EARTH_KM3_S2, t0, t_s) {
+                Ok(t) => HillFrame::of_target(t),
+                Err(_) => {
+                    return HillState::new(Vec3::new(f64::NAN, f64::NAN, f64::NAN), Vec3::ZERO);
+                }
+            },
+        };
+        frame.to_hill(&chaser)
+    }
+}
+
+impl TwoBody {
+    fn kepler_motion(&self, t1: f64) -> KeplerMotion {
+        KeplerMotion {
+            t0: self.clock.t_s,
+            t1,
+            chaser: self.chaser,
+            target: TargetMotion::Circle(self.target),
+        }
+    }
 }
 
 /// The target of a [`Kepler`] flight at one time: its Hill frame (which holds its state), and its
@@ -383,5 +451,27 @@ impl Truth for Kepler {
         let here = now.to_inertial(&HillState::new(rho_km, Vec3::ZERO));
         lambert_hill(here, r2, dt_s, pole, self.period_s, |s| now.to_hill(s))
             .map_err(guidance_failure(leg))
+    }
+
+    fn motion(&self, dt_s: f64) -> Result<Box<dyn Motion>, Failure> {
+        Ok(Box::new(self.kepler_motion(self.clock.t_s + dt_s)))
+    }
+
+    fn now_s(&self) -> f64 {
+        self.clock.t_s
+    }
+}
+
+impl Kepler {
+    fn kepler_motion(&self, t1: f64) -> KeplerMotion {
+        KeplerMotion {
+            t0: self.clock.t_s,
+            t1,
+            chaser: self.chaser,
+            target: match self.circle {
+                Some(c) => TargetMotion::Orbit(c, self.n_rad_s),
+                None => TargetMotion::Conic(self.target0),
+            },
+        }
     }
 }

@@ -1,0 +1,409 @@
+//! Watching a flight between its burns: the closest approach, the least radial/cross-track
+//! separation and the zones a chaser must keep out of (or inside), over every instant of each coast,
+//! and the free drift that follows a burn that does not happen.
+//!
+//! A coast is sampled no more than [`Watch::step_s`] apart (a small fraction of the target's
+//! period), and between samples each watched quantity's minimum is found where its rate changes sign
+//! from falling to rising (for the range, the roots of ρ·ρ̇), bracketed by the samples and refined to
+//! the root; the coast's ends count too. A minimum between two samples is not stepped over: it is a
+//! root of the rate, which the bracket holds.
+
+use crate::{HillState, Vec3};
+
+/// The relative motion over a span of time, evaluated at any instant within it.
+pub trait Motion {
+    /// The span (s).
+    fn span(&self) -> (f64, f64);
+    /// The relative state at `t_s`, within the span.
+    fn at(&self, t_s: f64) -> HillState;
+}
+
+/// An approach corridor: inside `range_km` of the target the chaser stays within `half_angle_rad`
+/// of `axis` (a unit vector, Hill axes).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Corridor {
+    /// The docking axis, from the target outwards (unit, Hill axes).
+    pub axis: Vec3,
+    /// The cone's half-angle.
+    pub half_angle_rad: f64,
+    /// The range inside which the corridor holds (km).
+    pub range_km: f64,
+}
+
+/// A range-dependent speed limit: |ρ̇| ≤ v0 + k n |ρ|.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpeedLimit {
+    /// The speed allowed at the target (km/s).
+    pub v0_kmps: f64,
+    /// The slope, in units of the mean motion.
+    pub k: f64,
+    /// The target's mean motion (rad/s).
+    pub n_rad_s: f64,
+}
+
+/// The zones a flight is held to; `None`: not watched.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Zones {
+    /// A keep-out sphere's radius (km).
+    pub sphere_km: Option<f64>,
+    /// A keep-out ellipsoid's semi-axes along the Hill axes (km).
+    pub ellipsoid_km: Option<Vec3>,
+    /// An approach corridor.
+    pub corridor: Option<Corridor>,
+    /// A speed limit.
+    pub speed: Option<SpeedLimit>,
+}
+
+impl Zones {
+    /// Whether `rho_km` lies inside the keep-out sphere and ellipsoid (each `false` where absent).
+    pub fn inside(&self, rho_km: Vec3) -> (bool, bool) {
+        (
+            self.sphere_km.is_some_and(|r| rho_km.norm() < r),
+            self.ellipsoid_km
+                .is_some_and(|a| ellipsoid(rho_km, a) < 1.0),
+        )
+    }
+}
+
+fn ellipsoid(r: Vec3, a: Vec3) -> f64 {
+    (r.x / a.x).powi(2) + (r.y / a.y).powi(2) + (r.z / a.z).powi(2)
+}
+
+/// What a watch found: the least range and radial/cross-track separation with their times, and
+/// which zones were broken.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Closest {
+    /// The least range (km).
+    pub range_km: f64,
+    /// When (s).
+    pub range_t_s: f64,
+    /// The least radial/cross-track separation sqrt(x² + z²) (km).
+    pub rc_km: f64,
+    /// When (s).
+    pub rc_t_s: f64,
+    /// The chaser entered the keep-out sphere.
+    pub sphere: bool,
+    /// It entered the keep-out ellipsoid.
+    pub ellipsoid: bool,
+    /// It was inside the corridor's range outside its cone.
+    pub corridor: bool,
+    /// It broke the speed limit.
+    pub speed: bool,
+}
+
+impl Default for Closest {
+    fn default() -> Self {
+        Closest {
+            range_km: f64::INFINITY,
+            range_t_s: f64::NAN,
+            rc_km: f64::INFINITY,
+            rc_t_s: f64::NAN,
+            sphere: false,
+            ellipsoid: false,
+            corridor: false,
+            speed: false,
+        }
+    }
+}
+
+impl Closest {
+    /// Whether any zone was broken.
+    pub fn violated(&self) -> bool {
+        self.sphere || self.ellipsoid || self.corridor || self.speed
+    }
+}
+
+/// The quantities a watch minimizes, by the sign changes of their rates.
+#[derive(Clone, Copy, Debug)]
+enum Quantity {
+    /// |ρ|², rate 2 ρ·ρ̇.
+    Range,
+    /// x² + z², rate 2 (x ẋ + z ż).
+    RadialCrossTrack,
+    /// Σ (ρᵢ / aᵢ)², below 1 inside the ellipsoid.
+    Ellipsoid(Vec3),
+    /// The cosine of the angle between ρ and the corridor's axis.
+    CorridorCosine(Vec3),
+}
+
+impl Quantity {
+    fn rate(self, s: &HillState) -> f64 {
+        let (r, v) = (s.rho_km, s.rhodot_kmps);
+        match self {
+            Quantity::Range => 2.0 * r.dot(v),
+            Quantity::RadialCrossTrack => 2.0 * (r.x * v.x + r.z * v.z),
+            Quantity::Ellipsoid(a) => {
+                2.0 * (r.x * v.x / (a.x * a.x) + r.y * v.y / (a.y * a.y) + r.z * v.z / (a.z * a.z))
+            }
+            Quantity::CorridorCosine(axis) => {
+                let n = r.norm();
+                v.dot(axis) / n - r.dot(axis) * r.dot(v) / (n * n * n)
+            }
+        }
+    }
+}
+
+/// Refinements of a bracketed root before it is taken: far more than the bracket's width needs.
+const ROOT_ITERATIONS: usize = 60;
+
+/// A root of `rate` between `a` and `b` (`rate(a)` and `rate(b)` of opposite signs), by the
+/// Illinois method with bisection where it stalls, to a relative width of 1e-12 of the span: the
+/// time and the state there.
+fn root<M: Motion + ?Sized>(
+    m: &M,
+    q: Quantity,
+    (mut a, mut fa): (f64, f64),
+    (mut b, mut fb): (f64, f64),
+) -> (f64, HillState) {
+    let tol = 1e-12 * (b - a).abs().max(1e-9);
+    let mut best = if fa.abs() < fb.abs() { a } else { b };
+    let mut side = 0i8;
+    for _ in 0..ROOT_ITERATIONS {
+        if (b - a).abs() <= tol {
+            break;
+        }
+        let mut t = b - fb * (b - a) / (fb - fa);
+        if !(t > a.min(b) && t < a.max(b)) {
+            t = 0.5 * (a + b);
+        }
+        let s = m.at(t);
+        let ft = q.rate(&s);
+        best = t;
+        if ft == 0.0 {
+            return (t, s);
+        }
+        if (ft > 0.0) == (fb > 0.0) {
+            (b, fb) = (t, ft);
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+        } else {
+            (a, fa) = (t, ft);
+            if side == 1 {
+                fb *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    (best, m.at(best))
+}
+
+/// The golden-section maximum of `f` on [a, b], to a relative width of 1e-10.
+fn golden_max<M: Motion + ?Sized>(
+    m: &M,
+    f: impl Fn(&HillState) -> f64,
+    mut a: f64,
+    mut b: f64,
+) -> f64 {
+    const R: f64 = 0.618_033_988_749_894_8;
+    let tol = 1e-10 * (b - a).abs().max(1e-9);
+    let (mut c, mut d) = (b - R * (b - a), a + R * (b - a));
+    let (mut fc, mut fd) = (f(&m.at(c)), f(&m.at(d)));
+    while (b - a).abs() > tol {
+        if fc > fd {
+            (b, d, fd) = (d, c, fc);
+            c = b - R * (b - a);
+            fc = f(&m.at(c));
+        } else {
+            (a, c, fc) = (c, d, fd);
+            d = a + R * (b - a);
+            fd = f(&m.at(d));
+        }
+    }
+    fc.max(fd)
+}
+
+/// Watches coasts and drifts, keeping what it found.
+#[derive(Clone, Debug)]
+pub struct Watch {
+    /// The zones it holds the flight to.
+    pub zones: Zones,
+    /// The longest time between two samples of a coast (s): a small fraction of the target's period.
+    pub step_s: f64,
+    /// What it has found so far.
+    pub closest: Closest,
+}
+
+/// Samples a revolution of the target at the least: CW-like relative motion turns at the orbital
+/// rate, so that a rate's sign changes lie at least about a sixteenth of a period apart; a
+/// thirty-second keeps every one in a bracket of its own.
+pub const SAMPLES_PER_REVOLUTION: f64 = 32.0;
+
+impl Watch {
+    /// A watch of `zones` about a target of period `period_s`.
+    pub fn new(zones: Zones, period_s: f64) -> Self {
+        Watch {
+            zones,
+            step_s: period_s / SAMPLES_PER_REVOLUTION,
+            closest: Closest::default(),
+        }
+    }
+
+    /// Watches every instant of `m`. `charged`: whether its time counts against the keep-out
+    /// sphere and ellipsoid (a final approach to a goal inside them does not).
+    pub fn observe<M: Motion + ?Sized>(&mut self, m: &M, charged: bool) {
+        let (t0, t1) = m.span();
+        let k = if t1 > t0 {
+            ((t1 - t0) / self.step_s).ceil().max(1.0) as usize
+        } else {
+            0
+        };
+        let mut quantities: [Option<Quantity>; 4] = [
+            Some(Quantity::Range),
+            Some(Quantity::RadialCrossTrack),
+            None,
+            None,
+        ];
+        if charged {
+            quantities[2] = self.zones.ellipsoid_km.map(Quantity::Ellipsoid);
+        }
+        quantities[3] = self
+            .zones
+            .corridor
+            .map(|c| Quantity::CorridorCosine(c.axis));
+        let mut prev = (t0, m.at(t0));
+        self.point(prev.0, &prev.1, charged);
+        // The speed limit's excess at the last two samples: where the middle one of three is the
+        // largest, its maximum lies between its neighbours.
+        let excess = |s: &HillState, l: &SpeedLimit| {
+            s.rhodot_kmps.norm() - (l.v0_kmps + l.k * l.n_rad_s * s.rho_km.norm())
+        };
+        let mut speeds: Option<[(f64, f64); 2]> = self
+            .zones
+            .speed
+            .map(|l| [(f64::NAN, f64::NEG_INFINITY), (t0, excess(&prev.1, &l))]);
+        for i in 1..=k {
+            let t = if i == k {
+                t1
+            } else {
+                t0 + (t1 - t0) * (i as f64 / k as f64)
+            };
+            let s = m.at(t);
+            self.point(t, &s, charged);
+            for q in quantities.iter().flatten() {
+                let (ra, rb) = (q.rate(&prev.1), q.rate(&s));
+                if ra < 0.0 && rb > 0.0 {
+                    let (tr, sr) = root(m, *q, (prev.0, ra), (t, rb));
+                    self.point(tr, &sr, charged);
+                }
+            }
+            if let Some(c) = self.zones.corridor {
+                self.corridor_entry(m, c, (prev.0, &prev.1), (t, &s));
+            }
+            if let (Some(l), Some([a, b])) = (self.zones.speed, speeds.as_mut()) {
+                let e = excess(&s, &l);
+                if b.1 >= a.1 && b.1 >= e && !self.closest.speed {
+                    let from = if a.0.is_nan() { b.0 } else { a.0 };
+                    self.closest.speed |= golden_max(m, |s| excess(s, &l), from, t) > 0.0;
+                }
+                (*a, *b) = (*b, (t, e));
+            }
+            prev = (t, s);
+        }
+        if let (Some(l), Some([a, b])) = (self.zones.speed, speeds) {
+            // The coast's end, where the excess was still rising.
+            if b.1 > a.1 && !self.closest.speed && !a.0.is_nan() {
+                self.closest.speed |= golden_max(m, |s| excess(s, &l), a.0, b.0) > 0.0;
+            }
+        }
+    }
+
+    /// What one instant shows.
+    fn point(&mut self, t: f64, s: &HillState, charged: bool) {
+        let r = s.rho_km;
+        let range = r.norm();
+        let c = &mut self.closest;
+        if range < c.range_km {
+            (c.range_km, c.range_t_s) = (range, t);
+        }
+        let rc = (r.x * r.x + r.z * r.z).sqrt();
+        if rc < c.rc_km {
+            (c.rc_km, c.rc_t_s) = (rc, t);
+        }
+        if charged {
+            let (sphere, ellipsoid) = self.zones.inside(r);
+            c.sphere |= sphere;
+            c.ellipsoid |= ellipsoid;
+        }
+        if let Some(k) = self.zones.corridor {
+            // Inside the range and off the cone; at the target itself the angle means nothing.
+            if range < k.range_km && range > 1e-9 * k.range_km {
+                c.corridor |= r.dot(k.axis) / range < k.half_angle_rad.cos();
+            }
+        }
+        if let Some(l) = self.zones.speed {
+            c.speed |= s.rhodot_kmps.norm() > l.v0_kmps + l.k * l.n_rad_s * range;
+        }
+    }
+
+    /// Where the chaser crosses into the corridor's range between two samples, the angle there.
+    fn corridor_entry<M: Motion + ?Sized>(
+        &mut self,
+        m: &M,
+        c: Corridor,
+        (ta, sa): (f64, &HillState),
+        (tb, sb): (f64, &HillState),
+    ) {
+        let inside = |s: &HillState| s.rho_km.norm() < c.range_km;
+        if inside(sa) == inside(sb) {
+            return;
+        }
+        // The range's square less the range's: a root where it crosses, by the same bracket.
+        let g = |s: &HillState| s.rho_km.norm2() - c.range_km * c.range_km;
+        let (mut a, mut b) = (ta, tb);
+        let ga = g(sa);
+        for _ in 0..ROOT_ITERATIONS {
+            let t = 0.5 * (a + b);
+            if (b - a).abs() <= 1e-12 * (tb - ta) {
+                break;
+            }
+            if (g(&m.at(t)) > 0.0) == (ga > 0.0) {
+                a = t;
+            } else {
+                b = t;
+            }
+        }
+        let s = m.at(0.5 * (a + b));
+        let r = s.rho_km;
+        if r.norm() > 0.0 {
+            self.closest.corridor |= r.dot(c.axis) / r.norm() < c.half_angle_rad.cos();
+        }
+    }
+}
+
+/// What the drifts that follow burns that do not happen found, over all of a flight's burns.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aborts {
+    /// The least range over every drift (km).
+    pub range_km: f64,
+    /// The burn (0-based) whose drift came closest.
+    pub worst_burn: Option<usize>,
+    /// The least radial/cross-track separation over every drift (km).
+    pub rc_km: f64,
+    /// Whether any drift broke a zone.
+    pub violated: bool,
+}
+
+impl Default for Aborts {
+    fn default() -> Self {
+        Aborts {
+            range_km: f64::INFINITY,
+            worst_burn: None,
+            rc_km: f64::INFINITY,
+            violated: false,
+        }
+    }
+}
+
+impl Aborts {
+    /// Adds burn `burn`'s drift.
+    pub fn add(&mut self, burn: usize, drift: &Closest) {
+        if drift.range_km < self.range_km {
+            self.range_km = drift.range_km;
+            self.worst_burn = Some(burn);
+        }
+        self.rc_km = self.rc_km.min(drift.rc_km);
+        self.violated |= drift.violated();
+    }
+}

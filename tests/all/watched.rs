@@ -1,0 +1,163 @@
+//! Watched sweeps as users meet them: every safety parameter reaching the flight, the summary's
+//! shares equal to the runs' flags with their Clopper–Pearson intervals, a stopping rule on a share
+//! that stops where its recomputed interval says, bit for bit on any thread count and as shards.
+
+use crate::sweep::{manifest, part_bytes, run_into, tmpdir};
+use polars::prelude::*;
+use rpod_engine::dataset::Dataset;
+use rpod_engine::stats::clopper_pearson;
+use rpod_engine::sweep::Shard;
+
+/// NMCs of 250 m in CW dynamics, dispersed, held out of a sphere of 240 m and an ellipsoid: some
+/// runs break them; abort drifts of half a revolution.
+const WATCHED: &str = r#"name = "watched"
+seed = 77
+samples = SAMPLES
+[[scenario]]
+maneuver = "nmc"
+size_km = [0.25, 0.3]
+impulses = 8
+altitude_km = 500
+truth = "cw"
+cross_track_km = 0.1
+[scenario.safety]
+keep_out_m = 240.0
+keep_out_ellipsoid_m = [245.0, 480.0, 200.0]
+abort_revs = 0.5
+[scenario.dispersion]
+initial_position_m = 10.0
+initial_velocity_mps = 0.01
+nav_position_m = 5.0
+burn_magnitude = 0.01
+"#;
+
+fn bools(df: &DataFrame, name: &str) -> Vec<Option<bool>> {
+    df.column(name).unwrap().bool().unwrap().iter().collect()
+}
+
+#[test]
+fn the_summary_shares_are_the_runs_flags_with_their_clopper_pearson_intervals() {
+    let dir = tmpdir("watched-shares");
+    run_into(
+        &manifest(&WATCHED.replace("SAMPLES", "600")),
+        &dir,
+        2,
+        Shard::WHOLE,
+        false,
+    );
+    let ds = Dataset::new(&dir);
+    let runs = ds.read_runs().unwrap();
+    let summary = rpod_analysis::table::read_parquet(&ds.summary_path()).unwrap();
+    let cells: Vec<u32> = runs
+        .column("cell")
+        .unwrap()
+        .u32()
+        .unwrap()
+        .into_no_null_iter()
+        .collect();
+    for (flag, share) in [
+        ("keep_out_violation", "p_keep_out_violation"),
+        ("ellipsoid_violation", "p_ellipsoid_violation"),
+        ("abort_violation", "p_abort_violation"),
+    ] {
+        let f = bools(&runs, flag);
+        for cell in 0..2u32 {
+            let of: Vec<bool> = cells
+                .iter()
+                .zip(&f)
+                .filter(|(c, _)| **c == cell)
+                .filter_map(|(_, b)| *b)
+                .collect();
+            let k = of.iter().filter(|b| **b).count() as u64;
+            let n = of.len() as u64;
+            assert_eq!(n, 600, "{flag}: every run of cell {cell} has the zone");
+            let col = |c: &str| summary.column(c).unwrap().f64().unwrap().get(cell as usize);
+            assert_eq!(
+                col(share),
+                Some(k as f64 / n as f64),
+                "{share} of cell {cell}"
+            );
+            let (lo, hi) = clopper_pearson(k, n).unwrap();
+            assert_eq!(col(&format!("{share}_ci95_low")), Some(lo));
+            assert_eq!(col(&format!("{share}_ci95_high")), Some(hi));
+        }
+        let any = f.iter().flatten().filter(|b| **b).count();
+        assert!(
+            any > 0 && any < 1200,
+            "{flag}: some runs break the zone, not all ({any})"
+        );
+    }
+    // Each parameter reaches the flight: the rows carry the values, and the cross-track motion
+    // moves the chaser out of the orbit's plane.
+    let col = |c: &str| runs.column(c).unwrap().f64().unwrap().get(0).unwrap();
+    assert_eq!(col("keep_out_m"), 240.0);
+    assert_eq!(col("keep_out_ellipsoid_y_m"), 480.0);
+    assert_eq!(col("abort_revs"), 0.5);
+    assert_eq!(col("cross_track_km"), 0.1);
+    let rc: Vec<f64> = runs
+        .column("rc_separation_min_m")
+        .unwrap()
+        .f64()
+        .unwrap()
+        .into_no_null_iter()
+        .collect();
+    // min(b, c) = 100 m for the safety ellipse, give or take the dispersions' few metres; without
+    // the cross-track motion the chaser would cross the along-track axis (0 m).
+    assert!(
+        rc.iter().all(|r| (80.0..=120.0).contains(r)),
+        "{:?}",
+        &rc[..5]
+    );
+}
+
+#[test]
+fn a_rule_on_a_share_stops_where_its_interval_says_bit_for_bit_on_threads_and_shards() {
+    let rule = "{ on = \"p_keep_out_violation\", ci95_rel = 0.25, batch = 200, max = 3000 }";
+    let m = manifest(&WATCHED.replace("SAMPLES", rule));
+    let (one, two, sharded) = (tmpdir("share-1"), tmpdir("share-2"), tmpdir("share-shards"));
+    run_into(&m, &one, 1, Shard::WHOLE, false);
+    run_into(&m, &two, 2, Shard::WHOLE, false);
+    for i in 1..=2 {
+        run_into(&m, &sharded, 2, Shard::new(i, 2).unwrap(), false);
+    }
+    assert!(part_bytes(&one) == part_bytes(&two), "1 vs 2 threads");
+    assert!(
+        part_bytes(&one) == part_bytes(&sharded),
+        "whole vs 2 shards"
+    );
+    let runs = Dataset::new(&one).read_runs().unwrap();
+    let cells: Vec<u32> = runs
+        .column("cell")
+        .unwrap()
+        .u32()
+        .unwrap()
+        .into_no_null_iter()
+        .collect();
+    let f = bools(&runs, "keep_out_violation");
+    for cell in 0..2u32 {
+        let flags: Vec<bool> = cells
+            .iter()
+            .zip(&f)
+            .filter(|(c, _)| **c == cell)
+            .filter_map(|(_, b)| *b)
+            .collect();
+        // Recomputed: the first whole batch from the second on whose interval's half-width is
+        // within a quarter of the share.
+        let mut want = 3000;
+        for n in (400..=3000).step_by(200) {
+            let k = flags[..n.min(flags.len())].iter().filter(|b| **b).count() as u64;
+            let (lo, hi) = clopper_pearson(k, n as u64).unwrap();
+            let p = k as f64 / n as f64;
+            if p > 0.0 && 0.5 * (hi - lo) <= 0.25 * p {
+                want = n;
+                break;
+            }
+        }
+        assert_eq!(
+            flags.len(),
+            want,
+            "cell {cell} stopped at {} runs",
+            flags.len()
+        );
+    }
+}
