@@ -219,7 +219,7 @@ pub fn plot(dir: &Path) -> Outcome {
     let (ds, m) = open_dataset(dir)?;
     let summary = rpod_analysis::summary::summary_frame(&m, &ds)?;
     let trends = rpod_analysis::trends::trends(&summary)?;
-    let figures = rpod_analysis::plot::plot_dataset(&ds, &summary, &trends)?;
+    let figures = rpod_analysis::plot::plot_dataset(&m, &ds, &summary, &trends)?;
     for note in &figures.notes {
         outln!("({note})");
     }

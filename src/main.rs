@@ -49,6 +49,9 @@ enum Command {
         dir: PathBuf,
         /// The run's global index (the `run` column).
         run: u64,
+        /// Also draw its flight (and its abort drifts) in the Hill frame into DIR/plots.
+        #[arg(long)]
+        plot: bool,
     },
     /// The error budget of a dataset run with `sensitivity = true`: Sobol indices per random
     /// source, written to DIR/sensitivity.parquet and printed ranked.
@@ -173,7 +176,7 @@ fn main() -> ExitCode {
         Some(Command::Summarize { dir }) => commands::summarize(&dir),
         Some(Command::Check { manifest }) => commands::check(&manifest),
         Some(Command::Plot { dir }) => commands::plot(&dir),
-        Some(Command::Replay { dir, run }) => replay::replay(&dir, run),
+        Some(Command::Replay { dir, run, plot }) => replay::replay(&dir, run, plot),
         Some(Command::Sensitivity { dir }) => commands::sensitivity(&dir),
         Some(Command::Lincov { manifest, out }) => commands::lincov(&manifest, out),
         Some(Command::Schema { markdown }) => commands::schema(markdown),

@@ -4,13 +4,16 @@ use crate::commands::open_dataset;
 use crate::{Failed, Outcome, outln};
 use rpod_engine::InputError;
 use rpod_engine::error::exit;
+use rpod_engine::record::SafetyRow;
 use rpod_engine::record::Status;
 use rpod_engine::sweep::run::Replay;
+use rpod_physics::maneuver::Closest;
 use std::path::Path;
 use std::process::ExitCode;
 
-/// Flies run `run` of the dataset at `dir` again and prints it.
-pub fn replay(dir: &Path, run: u64) -> Outcome {
+/// Flies run `run` of the dataset at `dir` again and prints it; `plot`: draws its flight (and its
+/// abort drifts) in the Hill frame into DIR/plots.
+pub fn replay(dir: &Path, run: u64, plot: bool) -> Outcome {
     let (ds, m) = open_dataset(dir)?;
     if run >= m.run_count() {
         return Err(InputError::new(format!(
@@ -21,12 +24,17 @@ pub fn replay(dir: &Path, run: u64) -> Outcome {
         .into());
     }
     let at = m.locate(run);
+    let sc = &m.scenarios[at.scenario];
+    let failed = |e: rpod_engine::sweep::run::ResolveError| {
+        Failed::new(format!("run {run}: {e}"), exit::SYSTEM)
+    };
     let Replay {
         spec,
         burns,
         outcome,
-    } = rpod_engine::sweep::run::replay(&m.scenarios[at.scenario], &at, run, m.seed)
-        .map_err(|e| Failed::new(format!("run {run}: {e}"), exit::SYSTEM))?;
+        safety,
+        drifts,
+    } = rpod_engine::sweep::run::replay(sc, &at, run, m.seed).map_err(failed)?;
     outln!(
         "run {run}: cell {}, scenario {}, {} {} burns at {} km altitude",
         at.cell,
@@ -70,6 +78,9 @@ pub fn replay(dir: &Path, run: u64) -> Outcome {
         ),
         Err(f) => outln!("failed: {} ({f})", Status::of(&f)),
     }
+    if let Some(s) = safety {
+        print_safety(&s, &drifts);
+    }
     if let Some(v) = ds.run_value(run, "dv_total_mps")? {
         let same = (v - total * 1e3).abs() <= 1e-9 * v.abs().max(1e-12);
         outln!(
@@ -81,5 +92,56 @@ pub fn replay(dir: &Path, run: u64) -> Outcome {
             }
         );
     }
+    if plot {
+        let (_, trace) = rpod_engine::sweep::run::trace(sc, &at, run, m.seed).map_err(failed)?;
+        let files = rpod_analysis::plot::flight_figure(&ds, run, &spec, &trace)?;
+        for f in files {
+            outln!("{}", f.display());
+        }
+    }
     Ok(ExitCode::SUCCESS)
+}
+
+/// What the watch found, in words.
+fn print_safety(s: &SafetyRow, drifts: &[Closest]) {
+    let c = s.flight;
+    outln!(
+        "closest approach {:.3} m at t = {:.1} s; least radial/cross-track separation {:.3} m",
+        c.range_km * 1e3,
+        c.range_t_s,
+        c.rc_km * 1e3
+    );
+    let zones = [
+        ("keep-out sphere", c.sphere),
+        ("keep-out ellipsoid", c.ellipsoid),
+        ("corridor", c.corridor),
+        ("speed limit", c.speed),
+    ];
+    let broken: Vec<&str> = zones.iter().filter(|z| z.1).map(|z| z.0).collect();
+    outln!(
+        "zones broken: {}",
+        if broken.is_empty() {
+            "none".to_string()
+        } else {
+            broken.join(", ")
+        }
+    );
+    if let Some(a) = s.aborts {
+        outln!(
+            "aborts: the closest drift {:.3} m (burn {}), least radial/cross-track {:.3} m; a zone broken: {}",
+            a.range_km * 1e3,
+            a.worst_burn
+                .map_or("-".to_string(), |b| (b + 1).to_string()),
+            a.rc_km * 1e3,
+            if a.violated { "yes" } else { "no" }
+        );
+        let each: Vec<String> = drifts
+            .iter()
+            .map(|d| format!("{:.1}", d.range_km * 1e3))
+            .collect();
+        outln!(
+            "each burn's drift, closest approach (m): {}",
+            each.join(" ")
+        );
+    }
 }

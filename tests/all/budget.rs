@@ -529,7 +529,7 @@ fn the_budget_and_lincov_are_drawn() {
     assert_eq!(b.height(), 6 * 2 * 3, "cells × outputs × sources");
     rpod_engine::lincov::write(&m, &dir).unwrap();
     let summary = rpod_analysis::summary::summary_frame(&m, &ds).unwrap();
-    let files = rpod_analysis::plot::plot_dataset(&ds, &summary, &[])
+    let files = rpod_analysis::plot::plot_dataset(&m, &ds, &summary, &[])
         .unwrap()
         .files;
     for stem in [

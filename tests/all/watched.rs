@@ -161,3 +161,50 @@ fn a_rule_on_a_share_stops_where_its_interval_says_bit_for_bit_on_threads_and_sh
         );
     }
 }
+
+#[test]
+fn a_watched_dataset_draws_its_safety_figures_and_replays_a_flight_with_its_drifts() {
+    let dir = tmpdir("watched-figures");
+    let m = manifest(&WATCHED.replace("SAMPLES", "50"));
+    run_into(&m, &dir, 2, Shard::WHOLE, false);
+    let ds = Dataset::new(&dir);
+    let summary = rpod_analysis::summary::summary_frame(&m, &ds).unwrap();
+    let files = rpod_analysis::plot::plot_dataset(&m, &ds, &summary, &[])
+        .unwrap()
+        .files;
+    for stem in ["closest-approach", "abort-violations"] {
+        let png = dir.join("plots").join(format!("{stem}.png"));
+        assert!(files.contains(&png), "{stem}.png among {files:?}");
+        assert!(
+            std::fs::metadata(&png).unwrap().len() > 10_000,
+            "{stem}.png has content"
+        );
+    }
+    let flights = files.iter().filter(|f| {
+        let name = f.file_name().unwrap().to_string_lossy().to_string();
+        name.starts_with("flight-run-") && name.ends_with(".png")
+    });
+    assert_eq!(
+        flights.count(),
+        2,
+        "a flight picture for each of the two cells"
+    );
+    // The trace is the replayed flight: its burns are the replay's, its drifts one a burn.
+    let at = m.locate(7);
+    let sc = &m.scenarios[at.scenario];
+    let (replay, trace) = rpod_engine::sweep::run::trace(sc, &at, 7, m.seed).unwrap();
+    assert_eq!(trace.burns.len(), replay.burns.len());
+    assert_eq!(trace.drifts.len(), replay.burns.len());
+    for (b, p) in replay.burns.iter().zip(&trace.burns) {
+        assert_eq!(b.truth.rho_km, *p, "the trace's burns are the flight's");
+    }
+    let row = rpod_engine::sweep::run::replay(sc, &at, 7, m.seed).unwrap();
+    let dv = ds.run_value(7, "dv_total_mps").unwrap().unwrap();
+    assert_eq!(
+        row.outcome.unwrap().dv_total_kmps * 1e3,
+        dv,
+        "replay flies the dataset's run"
+    );
+    let abort = ds.run_value(7, "abort_range_min_m").unwrap().unwrap();
+    assert_eq!(row.safety.unwrap().aborts.unwrap().range_km * 1e3, abort);
+}

@@ -291,9 +291,22 @@ pub fn table_text(df: &DataFrame) -> String {
         .chain(orbit)
         .chain(PATH)
         .chain(TABLE_TAIL)
+        .chain(SAFETY_TAIL)
         .collect();
     columns_text(df, &names, usize::MAX)
 }
+
+/// A watched dataset's sign-off figures in the table (absent columns drop out).
+const SAFETY_TAIL: [&str; 8] = [
+    rpod_engine::schema::summary_safety::RANGE_MIN_P05_M.name,
+    rpod_engine::schema::summary_safety::RANGE_MIN_P05_CI95_LOW_M.name,
+    rpod_engine::schema::summary_safety::P_KEEP_OUT_VIOLATION.name,
+    rpod_engine::schema::summary_safety::P_KEEP_OUT_VIOLATION_CI95_HIGH.name,
+    rpod_engine::schema::summary_safety::ABORT_RANGE_MIN_P05_M.name,
+    rpod_engine::schema::summary_safety::ABORT_RANGE_MIN_P05_CI95_LOW_M.name,
+    rpod_engine::schema::summary_safety::P_ABORT_VIOLATION.name,
+    rpod_engine::schema::summary_safety::P_ABORT_VIOLATION_CI95_HIGH.name,
+];
 
 /// A cell's path: a circle's size, an intercept's start and span, the burns and revolutions.
 const PATH: [&str; 7] = [

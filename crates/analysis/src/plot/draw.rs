@@ -82,6 +82,8 @@ pub struct Panel {
     pub bars: Vec<(f64, f64, f64)>,
     /// Put the legend at the lower right instead of the upper left.
     pub legend_lower_right: bool,
+    /// One unit the same length on both axes (a picture in the Hill frame).
+    pub equal_aspect: bool,
 }
 
 fn register_fonts() {
@@ -109,7 +111,8 @@ fn tx(v: f64, log: bool) -> Option<f64> {
 fn label_value(v: f64, log: bool) -> String {
     let x = if log { 10f64.powf(v) } else { v };
     let a = x.abs();
-    if a == 0.0 {
+    // A tick at zero, give or take the rounding of its placement.
+    if a < 1e-9 {
         "0".into()
     } else if !(1e-3..1e5).contains(&a) {
         format!("{x:.0e}")
@@ -177,9 +180,19 @@ where
 {
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| DrawError::of(x);
     let (lx, ly) = (p.log_x, p.log_y);
-    let Some(((x0, x1), (y0, y1))) = extent(p) else {
+    let Some(((mut x0, mut x1), (mut y0, mut y1))) = extent(p) else {
         return Ok(());
     };
+    if p.equal_aspect {
+        // The plotting area less the label areas and margins: widen the narrower range about its
+        // middle until a unit spans as many pixels on both axes.
+        let (w, h) = area.dim_in_pixel();
+        let (pw, ph) = ((w as f64 - 82.0).max(1.0), (h as f64 - 92.0).max(1.0));
+        let scale = ((x1 - x0) / pw).max((y1 - y0) / ph);
+        let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+        (x0, x1) = (cx - 0.5 * scale * pw, cx + 0.5 * scale * pw);
+        (y0, y1) = (cy - 0.5 * scale * ph, cy + 0.5 * scale * ph);
+    }
     let mut chart = ChartBuilder::on(area)
         .caption(&p.title, ("sans-serif", fitted(area, &p.title, 18.0)))
         .margin(10)

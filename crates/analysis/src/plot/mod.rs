@@ -10,6 +10,9 @@ mod draw;
 mod figures;
 mod guidance;
 mod monte_carlo;
+mod safety;
+
+pub use safety::flight_figure;
 
 pub use draw::{Band, Line, Panel, save};
 
@@ -18,6 +21,7 @@ use super::trends::Trend;
 use crate::error::{Error, Result};
 use polars::prelude::DataFrame;
 use rpod_engine::dataset::Dataset;
+use rpod_engine::manifest::Manifest;
 use rpod_engine::manifest::Param;
 use rpod_engine::schema::{runs, summary};
 use std::path::PathBuf;
@@ -225,7 +229,12 @@ pub struct Figures {
 }
 
 /// Writes every figure the dataset supports into `DIR/plots`; returns the files written.
-pub fn plot_dataset(ds: &Dataset, summary: &DataFrame, trends: &[Trend]) -> Result<Figures> {
+pub fn plot_dataset(
+    m: &Manifest,
+    ds: &Dataset,
+    summary: &DataFrame,
+    trends: &[Trend],
+) -> Result<Figures> {
     let dir = ds.plots_dir();
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     let cells = cells(summary)?;
@@ -255,6 +264,11 @@ pub fn plot_dataset(ds: &Dataset, summary: &DataFrame, trends: &[Trend]) -> Resu
         written.extend(monte_carlo::bands(ds)?);
         written.extend(monte_carlo::histograms(ds, &cells)?);
         written.extend(monte_carlo::convergence(ds, &cells)?);
+    }
+    if rpod_engine::schema::groups_of(m).safety {
+        written.extend(safety::closest_approach(ds)?);
+        written.extend(safety::abort_violations(ds, summary)?);
+        written.extend(safety::worst_flights(m, ds)?);
     }
     written.extend(budget::sensitivity(ds)?);
     let mut notes = Vec::new();

@@ -13,6 +13,7 @@ use rpod_physics::consts::orbit_radius_km;
 use rpod_physics::frames::CircularTarget;
 use rpod_physics::kepler::LANES;
 use rpod_physics::maneuver::lanes::Lane;
+use rpod_physics::maneuver::watch::Trace;
 use rpod_physics::maneuver::{self, Dispersed, Nominal, Observer, Plan, Safety, Unobserved};
 
 /// The run's errors, each kind on its own stream of the run's seeds.
@@ -52,6 +53,10 @@ pub struct Replay {
     pub burns: Vec<maneuver::BurnLog>,
     /// The flight, or why it stopped.
     pub outcome: Result<maneuver::Flight, maneuver::Failure>,
+    /// What the watch found, where the run's scenario has a safety table.
+    pub safety: Option<SafetyRow>,
+    /// Each burn's abort drift, where it has them.
+    pub drifts: Vec<maneuver::Closest>,
 }
 
 /// Flies a run again from its seed, recording every burn: its true and estimated state and its
@@ -63,6 +68,51 @@ pub fn replay(
     master_seed: u64,
 ) -> Result<Replay, ResolveError> {
     let row = blank_row(sc, RunIds::at(at, run), &seeds::RunSeeds::new(master_seed));
+    let spec = resolve(sc, at.local_cell, row.streams)?;
+    let Some(s) = spec.safety else {
+        return replay_observed(sc, at, run, master_seed, &mut Unobserved);
+    };
+    // Watched as the sweep watched it: the same flight, and what the watch found.
+    let n = spec.mean_motion_rad_s();
+    let period_s = std::f64::consts::TAU / n;
+    let abort_s = (s.abort_revs > 0.0).then_some(s.abort_revs * period_s);
+    let mut watch = Safety::new(&spec.plan(), s.zones(n), period_s, abort_s).keeping_drifts();
+    let mut r = replay_observed(sc, at, run, master_seed, &mut watch)?;
+    if r.outcome.is_ok() {
+        r.safety = Some(SafetyRow {
+            flight: watch.flight.closest,
+            aborts: abort_s.map(|_| watch.aborts),
+        });
+        r.drifts = watch.drifts.unwrap_or_default();
+    }
+    Ok(r)
+}
+
+/// [`replay`], with the flight's path for a picture: every coast sampled, and where its scenario
+/// asks for aborts, the drift from each burn.
+pub fn trace(
+    sc: &Scenario,
+    at: &RunLocation,
+    run: u64,
+    master_seed: u64,
+) -> Result<(Replay, Trace), ResolveError> {
+    let row = blank_row(sc, RunIds::at(at, run), &seeds::RunSeeds::new(master_seed));
+    let spec = resolve(sc, at.local_cell, row.streams)?;
+    let period_s = std::f64::consts::TAU / spec.mean_motion_rad_s();
+    let abort_s = spec.safety.map(|s| s.abort_revs * period_s);
+    let mut t = Trace::new(period_s, abort_s);
+    let replay = replay_observed(sc, at, run, master_seed, &mut t)?;
+    Ok((replay, t))
+}
+
+fn replay_observed<O: Observer>(
+    sc: &Scenario,
+    at: &RunLocation,
+    run: u64,
+    master_seed: u64,
+    observer: &mut O,
+) -> Result<Replay, ResolveError> {
+    let row = blank_row(sc, RunIds::at(at, run), &seeds::RunSeeds::new(master_seed));
     let (local_cell, seed) = (at.local_cell, row.streams);
     let spec = resolve(sc, local_cell, seed)?;
     let mut w = Worker::default();
@@ -71,17 +121,19 @@ pub fn replay(
     let share = target_is_shared(sc);
     let (burns, outcome) = if spec.sigmas.any() {
         let mut log = maneuver::Log::new(dispersion(&spec, seed));
-        let outcome = w.fly_truth(&spec, &plan, n, share, &mut log);
+        let outcome = w.fly_observed(&spec, &plan, n, share, &mut log, observer);
         (log.burns, outcome)
     } else {
         let mut log = maneuver::Log::new(Nominal);
-        let outcome = w.fly_truth(&spec, &plan, n, share, &mut log);
+        let outcome = w.fly_observed(&spec, &plan, n, share, &mut log, observer);
         (log.burns, outcome)
     };
     Ok(Replay {
         spec,
         burns,
         outcome,
+        safety: None,
+        drifts: Vec::new(),
     })
 }
 

@@ -407,3 +407,78 @@ impl Aborts {
         self.violated |= drift.violated();
     }
 }
+
+/// A flight's path for a picture: its coasts sampled in the Hill frame, the chaser at each burn, and
+/// where `abort_s` is set the drift from each burn as if it did not happen.
+#[derive(Clone, Debug, Default)]
+pub struct Trace {
+    /// How long each abort drift lasts (s); `None`: no drifts.
+    pub abort_s: Option<f64>,
+    /// The target's period (s): a coast is sampled at least [`TRACE_PER_REVOLUTION`] times in one.
+    pub period_s: f64,
+    /// The flight: time (s) and position (km, Hill axes), coast after coast.
+    pub flight: Vec<(f64, Vec3)>,
+    /// The chaser at each burn, before it (km, Hill axes).
+    pub burns: Vec<Vec3>,
+    /// Each burn's abort drift (km, Hill axes).
+    pub drifts: Vec<Vec<Vec3>>,
+}
+
+/// Points a revolution of a traced coast.
+pub const TRACE_PER_REVOLUTION: f64 = 96.0;
+
+impl Trace {
+    /// A trace of a flight about a target of period `period_s`, drifting `abort_s` from each burn.
+    pub fn new(period_s: f64, abort_s: Option<f64>) -> Self {
+        Trace {
+            abort_s: abort_s.filter(|s| *s > 0.0),
+            period_s,
+            ..Default::default()
+        }
+    }
+
+    fn sample(&self, m: &dyn Motion) -> Vec<(f64, Vec3)> {
+        let (t0, t1) = m.span();
+        let k = ((t1 - t0) / self.period_s * TRACE_PER_REVOLUTION)
+            .ceil()
+            .max(8.0) as usize;
+        (0..=k)
+            .map(|i| {
+                let t = t0 + (t1 - t0) * i as f64 / k as f64;
+                (t, m.at(t).rho_km)
+            })
+            .collect()
+    }
+}
+
+impl super::Observer for Trace {
+    const WATCHES: bool = true;
+    fn coast<T: super::Truth>(
+        &mut self,
+        truth: &mut T,
+        t_s: f64,
+        leg: usize,
+        _legs: usize,
+    ) -> Result<(), super::Failure> {
+        let m = truth.motion(t_s - truth.now_s())?;
+        let points = self.sample(&*m);
+        self.flight.extend(points);
+        truth.coast_to(t_s, leg)
+    }
+
+    fn before_burn<T: super::Truth>(
+        &mut self,
+        truth: &T,
+        _burn: usize,
+        _burns: usize,
+    ) -> Result<(), super::Failure> {
+        self.burns.push(truth.hill().rho_km);
+        if let Some(span) = self.abort_s {
+            let m = truth.motion(span)?;
+            let points = self.sample(&*m);
+            self.drifts
+                .push(points.into_iter().map(|(_, p)| p).collect());
+        }
+        Ok(())
+    }
+}
