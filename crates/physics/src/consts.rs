@@ -20,11 +20,13 @@ pub const ZONAL_EARTH: [f64; 7] = [
 pub const OMEGA_EARTH_RAD_S: f64 = 7.292_115e-5;
 
 /// Radius of a circular orbit at `altitude_km`.
+#[inline]
 pub fn orbit_radius_km(altitude_km: f64) -> f64 {
     R_EARTH_KM + altitude_km
 }
 
 /// Mean motion (rad/s) of a circular orbit of radius `r_km`: sqrt(mu / r^3).
+#[inline]
 pub fn mean_motion_rad_s(r_km: f64) -> f64 {
     (MU_EARTH_KM3_S2 / (r_km * r_km * r_km)).sqrt()
 }

@@ -39,6 +39,7 @@ pub struct HillStm {
 
 impl HillStm {
     /// The matrix over `t_s` at mean motion `n_rad_s`.
+    #[inline]
     pub fn new(n_rad_s: f64, t_s: f64) -> Self {
         let (s, c) = libm::sincos(n_rad_s * t_s);
         Self::with_sincos(n_rad_s, t_s, s, c)
@@ -74,6 +75,7 @@ impl HillStm {
     }
 
     /// The state after the matrix's time.
+    #[inline]
     pub fn propagate(&self, s: &HillState) -> HillState {
         HillState {
             rho_km: self.rr.mul_vec(s.rho_km) + self.rv.mul_vec(s.rhodot_kmps),
@@ -83,6 +85,7 @@ impl HillStm {
 }
 
 /// CW propagation of a Hill state over `t_s`.
+#[inline]
 pub fn propagate(n_rad_s: f64, s: &HillState, t_s: f64) -> HillState {
     HillStm::new(n_rad_s, t_s).propagate(s)
 }
@@ -165,12 +168,14 @@ impl CwTransfer {
     }
 
     /// The CW velocity on arrival for a departure from `rho0_km` with `v0_kmps`.
+    #[inline]
     pub fn arrival_velocity(&self, rho0_km: Vec3, v0_kmps: Vec3) -> Vec3 {
         self.stm.vr.mul_vec(rho0_km) + self.stm.vv.mul_vec(v0_kmps)
     }
 }
 
 /// The velocity needed at `rho0_km` to reach `rhof_km` after `dt_s` in CW dynamics.
+#[inline]
 pub fn target_velocity(
     n_rad_s: f64,
     rho0_km: Vec3,

@@ -21,6 +21,7 @@ pub struct Elements {
 
 impl Elements {
     /// The inertial state on the orbit, about a body of gravitational parameter `mu`.
+    #[inline]
     pub fn state(&self, mu: f64) -> InertialState {
         let p = self.a_km * (1.0 - self.e * self.e);
         let (sn, cn) = self.true_anomaly_rad.sin_cos();

@@ -52,6 +52,7 @@ pub struct Zonal {
 
 impl Zonal {
     /// The Earth's J2 alone.
+    #[inline]
     pub fn earth_j2() -> Zonal {
         Zonal {
             mu: MU_EARTH_KM3_S2,
@@ -62,6 +63,7 @@ impl Zonal {
     }
 
     /// The Earth's J2 … J6.
+    #[inline]
     pub fn earth_j2_j6() -> Zonal {
         Zonal {
             degree: 6,
@@ -71,6 +73,7 @@ impl Zonal {
 
     /// The zonal part of the potential, −μ Σ J_k R^k P_k(z / r) / r^(k+1) (km²/s²): the potential of
     /// the whole field is μ / r plus this.
+    #[inline]
     pub fn potential(&self, r: Vec3) -> f64 {
         let rn = r.norm();
         let (p, _) = legendre(r.z / rn, self.degree);
@@ -280,6 +283,7 @@ pub struct Drag {
 
 impl Drag {
     /// The Earth's atmosphere.
+    #[inline]
     pub fn earth() -> Drag {
         Drag {
             omega_rad_s: OMEGA_EARTH_RAD_S,
@@ -288,6 +292,7 @@ impl Drag {
     }
 
     /// The velocity relative to the atmosphere at `r`.
+    #[inline]
     pub fn relative_velocity(&self, r: Vec3, v: Vec3) -> Vec3 {
         Vec3::new(
             v.x + self.omega_rad_s * r.y,
@@ -347,6 +352,7 @@ pub struct ForceModel {
 
 impl ForceModel {
     /// The Earth's forces for `gravity`, with drag where `drag`.
+    #[inline]
     pub fn earth(gravity: GravityModel, drag: bool) -> ForceModel {
         ForceModel {
             point_mass: PointMass {

@@ -26,14 +26,17 @@ pub struct HillState {
 
 impl InertialState {
     /// The state of position `r_km` and velocity `v_kmps`.
+    #[inline]
     pub fn new(r_km: Vec3, v_kmps: Vec3) -> Self {
         InertialState { r_km, v_kmps }
     }
     /// Specific orbital energy, km^2/s^2.
+    #[inline]
     pub fn energy(&self, mu: f64) -> f64 {
         0.5 * self.v_kmps.norm2() - mu / self.r_km.norm()
     }
     /// Specific angular momentum vector, km^2/s.
+    #[inline]
     pub fn angular_momentum(&self) -> Vec3 {
         self.r_km.cross(self.v_kmps)
     }
@@ -41,6 +44,7 @@ impl InertialState {
 
 impl HillState {
     /// The relative state of position `rho_km` and velocity `rhodot_kmps`.
+    #[inline]
     pub fn new(rho_km: Vec3, rhodot_kmps: Vec3) -> Self {
         HillState {
             rho_km,
@@ -60,6 +64,7 @@ pub struct HillFrame {
 
 impl HillFrame {
     /// The Hill frame of any target on a Keplerian orbit (its rotation rate is h / r^2).
+    #[inline]
     pub fn of_target(target: InertialState) -> Self {
         let r = target.r_km;
         let h = target.angular_momentum();
@@ -75,6 +80,7 @@ impl HillFrame {
 
     /// The Hill frame of a target whose total acceleration is `accel_kmps2`: the frame turns at
     /// ω = (|r| (a · z) / |h|) x + (|h| / |r|²) z, where the first term is zero for a central force.
+    #[inline]
     pub fn of_accelerated_target(target: InertialState, accel_kmps2: Vec3) -> Self {
         let r = target.r_km;
         let h = target.angular_momentum();
@@ -91,11 +97,13 @@ impl HillFrame {
     }
 
     /// The frame's angular velocity (inertial axes, rad/s).
+    #[inline]
     pub fn omega_rad_s(&self) -> Vec3 {
         self.omega_rad_s
     }
 
     /// The relative state of a chaser offset from the target by (`dr_km`, `dv_kmps`), inertial axes.
+    #[inline]
     pub fn offset_to_hill(&self, dr_km: Vec3, dv_kmps: Vec3) -> HillState {
         HillState {
             rho_km: self.rotate_in(dr_km),
@@ -104,6 +112,7 @@ impl HillFrame {
     }
 
     /// The chaser's offset from the target (position, velocity; inertial axes) of a relative state.
+    #[inline]
     pub fn hill_to_offset(&self, hill: &HillState) -> (Vec3, Vec3) {
         let dr = self.vector_to_inertial(hill.rho_km);
         let dv = self.vector_to_inertial(hill.rhodot_kmps) + self.omega_rad_s.cross(dr);
@@ -111,10 +120,12 @@ impl HillFrame {
     }
 
     /// The target's inertial state.
+    #[inline]
     pub fn target(&self) -> InertialState {
         self.target
     }
 
+    #[inline]
     fn rotate_in(&self, v: Vec3) -> Vec3 {
         Vec3::new(
             self.axes[0].dot(v),
@@ -124,16 +135,19 @@ impl HillFrame {
     }
 
     /// Hill-frame components of an inertial vector difference (no transport term).
+    #[inline]
     pub fn vector_to_hill(&self, v: Vec3) -> Vec3 {
         self.rotate_in(v)
     }
 
     /// Inertial components of a Hill-frame vector (a velocity change, say: no transport term).
+    #[inline]
     pub fn vector_to_inertial(&self, v: Vec3) -> Vec3 {
         self.axes[0] * v.x + self.axes[1] * v.y + self.axes[2] * v.z
     }
 
     /// A chaser's inertial state as a relative state in this frame.
+    #[inline]
     pub fn to_hill(&self, chaser: &InertialState) -> HillState {
         let dr = chaser.r_km - self.target.r_km;
         let dv = chaser.v_kmps - self.target.v_kmps - self.omega_rad_s.cross(dr);
@@ -144,6 +158,7 @@ impl HillFrame {
     }
 
     /// A relative state in this frame as the chaser's inertial state.
+    #[inline]
     pub fn to_inertial(&self, hill: &HillState) -> InertialState {
         let dr = self.vector_to_inertial(hill.rho_km);
         let dv = self.vector_to_inertial(hill.rhodot_kmps) + self.omega_rad_s.cross(dr);
@@ -171,6 +186,7 @@ impl CircularOrbit {
     /// The orbit of `s` about a body of `mu` if it is circular to rounding (eccentricity below 1e-13:
     /// the turned frame then stays within 2e-13 of the radius of Kepler's solution at any phase),
     /// else `None`.
+    #[inline]
     pub fn of(s: &InertialState, mu: f64) -> Option<Self> {
         let (r, v) = (s.r_km.norm(), s.v_kmps.norm());
         let e_vec = (s.r_km * (v * v - mu / r) - s.v_kmps * s.r_km.dot(s.v_kmps)) * (1.0 / mu);
@@ -214,6 +230,7 @@ pub struct CircularTarget {
 
 impl CircularTarget {
     /// The circular orbit of radius `radius_km` about the Earth.
+    #[inline]
     pub fn new(radius_km: f64) -> Self {
         CircularTarget {
             radius_km,
@@ -222,11 +239,13 @@ impl CircularTarget {
     }
 
     /// The orbit's period.
+    #[inline]
     pub fn period_s(&self) -> f64 {
         std::f64::consts::TAU / self.mean_motion_rad_s
     }
 
     /// The target's inertial state at `t_s`.
+    #[inline]
     pub fn state_at(&self, t_s: f64) -> InertialState {
         let (s, c) = libm::sincos(self.mean_motion_rad_s * t_s);
         let r = self.radius_km;
@@ -235,6 +254,7 @@ impl CircularTarget {
     }
 
     /// The target's Hill frame at `t_s`.
+    #[inline]
     pub fn frame_at(&self, t_s: f64) -> HillFrame {
         let (s, c) = libm::sincos(self.mean_motion_rad_s * t_s);
         let r = self.radius_km;
@@ -251,6 +271,7 @@ impl CircularTarget {
     }
 
     /// The Hill frame where the target's phase n t has sine `s` and cosine `c`, in closed form.
+    #[inline]
     pub fn circular_frame(&self, s: f64, c: f64) -> CircularFrame {
         CircularFrame {
             sin: s,
@@ -318,6 +339,7 @@ impl CircularFrame {
     }
 
     /// A relative state in this frame as the chaser's inertial state.
+    #[inline]
     pub fn to_inertial(&self, hill: &HillState) -> InertialState {
         let (s, c, n) = (self.sin, self.cos, self.n_rad_s);
         let dr = self.vector_to_inertial(hill.rho_km);

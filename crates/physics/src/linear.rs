@@ -14,6 +14,7 @@ pub trait LinearModel: Copy + 'static {
     /// What one matrix leaves for the next one to start from (YA: the target's anomaly at the end).
     type Memo: Copy + Default + PartialEq;
     /// [`LinearModel::stm`], starting from what the last matrix left in `memo` and leaving its own.
+    #[inline]
     fn stm_memo(&self, t0_s: f64, dt_s: f64, memo: &mut Self::Memo) -> HillStm {
         let _ = memo;
         self.stm(t0_s, dt_s)
@@ -23,6 +24,7 @@ pub trait LinearModel: Copy + 'static {
     /// The state-transition matrix from `t0_s` over `dt_s`.
     fn stm(&self, t0_s: f64, dt_s: f64) -> HillStm;
     /// The velocity needed at `rho0_km` at `t0_s` to reach `rhof_km` after `dt_s`.
+    #[inline]
     fn target_velocity(
         &self,
         t0_s: f64,
@@ -45,13 +47,16 @@ pub struct Cw {
 impl LinearModel for Cw {
     const TIME_INVARIANT: bool = true;
     type Memo = ();
+    #[inline]
     fn mean_motion_rad_s(&self) -> f64 {
         self.n_rad_s
     }
+    #[inline]
     fn stm(&self, _t0_s: f64, dt_s: f64) -> HillStm {
         HillStm::new(self.n_rad_s, dt_s)
     }
     /// CW guidance's own solve, bit for bit.
+    #[inline]
     fn target_velocity(
         &self,
         _t0_s: f64,
@@ -80,6 +85,7 @@ pub struct Ss {
 
 impl Ss {
     /// SS about an orbit of semi-major axis `a_km`, inclination `inclination_deg`, mean motion `n_rad_s`.
+    #[inline]
     pub fn new(n_rad_s: f64, a_km: f64, inclination_deg: f64) -> Ss {
         let s = Self::s(a_km, inclination_deg);
         Ss {
@@ -89,6 +95,7 @@ impl Ss {
     }
 
     /// s = 3 J2 R² / (8 a²) (1 + 3 cos 2i).
+    #[inline]
     pub fn s(a_km: f64, inclination_deg: f64) -> f64 {
         let ratio = R_EARTH_KM / a_km;
         3.0 * J2_EARTH * ratio * ratio / 8.0
@@ -99,6 +106,7 @@ impl Ss {
 impl LinearModel for Ss {
     const TIME_INVARIANT: bool = true;
     type Memo = ();
+    #[inline]
     fn mean_motion_rad_s(&self) -> f64 {
         self.n_rad_s
     }
@@ -106,6 +114,7 @@ impl LinearModel for Ss {
     /// In closed form: y' + B x = C is kept (B = 2 n c), so x'' = B C − ω² x with
     /// ω² = B² − (5c² − 2) n² = (2 − c²) n², a harmonic oscillator about x_p = B C / ω²; y follows
     /// by integrating y' = C − B x. With c = 1 these are CW's blocks.
+    #[inline]
     fn stm(&self, _t0_s: f64, t: f64) -> HillStm {
         let n = self.n_rad_s;
         let b = 2.0 * n * self.c;
@@ -138,6 +147,7 @@ impl LinearModel for Ss {
 
 /// The eccentric anomaly at mean anomaly `m_rad` (reduced to [−π, π)) on an orbit of eccentricity
 /// `e`, by Newton's method from `guess` (in the same range), to 1e-14 rad; with its sine and cosine.
+#[inline]
 fn eccentric_anomaly(e: f64, m_rad: f64, guess: f64) -> (f64, f64, f64) {
     let mut big_e = guess;
     let (mut s, mut c) = libm::sincos(big_e);
@@ -153,12 +163,14 @@ fn eccentric_anomaly(e: f64, m_rad: f64, guess: f64) -> (f64, f64, f64) {
 }
 
 /// `m` reduced to [−π, π).
+#[inline]
 fn reduce(m: f64) -> f64 {
     m - std::f64::consts::TAU * ((m + std::f64::consts::PI) / std::f64::consts::TAU).floor()
 }
 
 /// The true anomaly at mean anomaly `m_rad` on an orbit of eccentricity `e` (Kepler's equation by
 /// Newton's method), in [−π, π].
+#[inline]
 pub fn true_anomaly(e: f64, m_rad: f64) -> f64 {
     let m = reduce(m_rad);
     let (big_e, _, _) = eccentric_anomaly(e, m, m + e * m.sin());
@@ -167,6 +179,7 @@ pub fn true_anomaly(e: f64, m_rad: f64) -> f64 {
 }
 
 /// The mean anomaly at true anomaly `nu_rad` on an orbit of eccentricity `e`.
+#[inline]
 pub fn mean_anomaly(e: f64, nu_rad: f64) -> f64 {
     let (s, c) = libm::sincos(nu_rad / 2.0);
     let big_e = 2.0 * ((1.0 - e).sqrt() * s).atan2((1.0 + e).sqrt() * c);
@@ -190,6 +203,7 @@ pub struct Ya {
 
 impl Ya {
     /// YA about a target of semi-major axis `a_km`, eccentricity `e`, true anomaly `nu0_rad` at t = 0.
+    #[inline]
     pub fn new(a_km: f64, e: f64, nu0_rad: f64) -> Ya {
         let p = a_km * (1.0 - e * e);
         let h = (MU_EARTH_KM3_S2 * p).sqrt();
@@ -202,6 +216,7 @@ impl Ya {
     }
 
     /// The target's true anomaly at `t_s`.
+    #[inline]
     pub fn anomaly_at(&self, t_s: f64) -> f64 {
         true_anomaly(self.e, self.m0_rad + self.n_rad_s * t_s)
     }
@@ -209,6 +224,7 @@ impl Ya {
     /// The sine and cosine of the target's true anomaly at `t_s`, and its eccentric anomaly there
     /// (with its mean anomaly reduced to [−π, π)), Newton's method started from `from`: the
     /// eccentric anomaly at an earlier time `t_from` (or, without one, the usual first guess).
+    #[inline]
     fn anomaly_trig(&self, t_s: f64, from: Option<(f64, f64)>) -> ((f64, f64), f64) {
         let e = self.e;
         let m = reduce(self.m0_rad + self.n_rad_s * t_s);
@@ -231,6 +247,7 @@ impl Ya {
     /// The in-plane matrix over [θ0, θ] (given as their sines and cosines) in YA's own axes
     /// (x along-track, z = −radial), state [x, z, ẋ, ż], and the cross-track one over the same span,
     /// state [y, ẏ].
+    #[inline]
     fn blocks(
         &self,
         (s0n, c0n): (f64, f64),
@@ -312,6 +329,7 @@ impl Ya {
     }
 }
 
+#[inline]
 fn mul4(a: &[[f64; 4]; 4], b: &[[f64; 4]; 4]) -> [[f64; 4]; 4] {
     let mut out = [[0.0; 4]; 4];
     for i in 0..4 {
@@ -322,6 +340,7 @@ fn mul4(a: &[[f64; 4]; 4], b: &[[f64; 4]; 4]) -> [[f64; 4]; 4] {
     out
 }
 
+#[inline]
 fn mul2(a: &[[f64; 2]; 2], b: &[[f64; 2]; 2]) -> [[f64; 2]; 2] {
     [
         [
@@ -339,10 +358,12 @@ impl LinearModel for Ya {
     const TIME_INVARIANT: bool = false;
     /// The time and eccentric anomaly the last matrix ended at.
     type Memo = Option<(f64, f64)>;
+    #[inline]
     fn mean_motion_rad_s(&self) -> f64 {
         self.n_rad_s
     }
 
+    #[inline]
     fn stm(&self, t0_s: f64, dt_s: f64) -> HillStm {
         self.stm_memo(t0_s, dt_s, &mut None)
     }
@@ -350,6 +371,7 @@ impl LinearModel for Ya {
     /// Only the anomalies' sines and cosines enter (the secular part is in k² dt), so they need no
     /// unwrapping; a leg that starts where the last one ended starts from its anomaly, and each
     /// anomaly's Kepler solve from the one before it.
+    #[inline]
     fn stm_memo(&self, t0_s: f64, dt_s: f64, memo: &mut Self::Memo) -> HillStm {
         let (trig0, e0) = match *memo {
             Some((t, big_e)) if t == t0_s => {
@@ -389,6 +411,7 @@ impl LinearModel for Ya {
 
 /// The velocity a linear model says is needed at `rho0_km` to reach `rhof_km` over the matrix's
 /// span: v0 = Φrv⁻¹ (ρf − Φrr ρ0), refused where Φrv is singular (measured against (n dt)², as CW's).
+#[inline]
 pub fn target_velocity(
     stm: &HillStm,
     n_rad_s: f64,

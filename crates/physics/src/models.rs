@@ -25,6 +25,7 @@ pub enum TruthModel {
 
 impl TruthModel {
     /// The manifest's and the dataset's name of the model.
+    #[inline]
     pub fn name(self) -> &'static str {
         match self {
             TruthModel::TwoBody => "two-body",
@@ -70,6 +71,7 @@ impl TruthModel {
     pub const GRAVITY_TERMS: [&'static str; 3] = ["two-body", "j2", "zonal"];
 
     /// The model of that name (`two-body` is the exact Kepler truth).
+    #[inline]
     pub fn parse(name: &str) -> Option<TruthModel> {
         let (gravity, drag) = match name.strip_suffix("+drag") {
             Some(g) => (g, true),
@@ -110,6 +112,7 @@ impl GuidanceModel {
     ];
 
     /// The manifest's and the dataset's name of the model.
+    #[inline]
     pub fn name(self) -> &'static str {
         match self {
             GuidanceModel::Cw => "cw",
@@ -120,6 +123,7 @@ impl GuidanceModel {
     }
 
     /// The model of that name.
+    #[inline]
     pub fn parse(name: &str) -> Option<GuidanceModel> {
         Self::ALL.into_iter().find(|g| g.name() == name)
     }
@@ -145,6 +149,7 @@ pub struct TargetOrbit {
 
 impl TargetOrbit {
     /// The circular equatorial orbit at `altitude_km`, at phase zero.
+    #[inline]
     pub fn circular(altitude_km: f64) -> TargetOrbit {
         TargetOrbit {
             altitude_km,
@@ -157,17 +162,20 @@ impl TargetOrbit {
     }
 
     /// a = (R + altitude) / (1 − e).
+    #[inline]
     pub fn semi_major_axis_km(&self) -> f64 {
         orbit_radius_km(self.altitude_km) / (1.0 - self.eccentricity)
     }
 
     /// n = sqrt(μ / a³): the mean motion every plan and guidance model uses.
+    #[inline]
     pub fn mean_motion_rad_s(&self) -> f64 {
         mean_motion_rad_s(self.semi_major_axis_km())
     }
 
     /// Whether it is the circular equatorial orbit at phase zero, which two-body truth flies in
     /// closed form.
+    #[inline]
     pub fn is_circular_equatorial(&self) -> bool {
         self.eccentricity == 0.0
             && self.inclination_deg == 0.0
@@ -176,6 +184,7 @@ impl TargetOrbit {
     }
 
     /// The osculating elements.
+    #[inline]
     pub fn elements(&self) -> Elements {
         let rad = |d: f64| d.to_radians();
         Elements {
@@ -189,6 +198,7 @@ impl TargetOrbit {
     }
 
     /// The target's inertial state at t = 0.
+    #[inline]
     pub fn initial_state(&self) -> InertialState {
         self.elements().state(MU_EARTH_KM3_S2)
     }

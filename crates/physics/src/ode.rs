@@ -94,6 +94,7 @@ pub struct Integration<const N: usize> {
 }
 
 impl Default for Dop853 {
+    #[inline]
     fn default() -> Self {
         Dop853 {
             rtol: 1e-12,
@@ -170,6 +171,7 @@ const WEIGHT_TERMS: [usize; 8] = [0, 5, 6, 7, 8, 9, 10, 11];
 
 impl Dop853 {
     /// The integrator at these tolerances.
+    #[inline]
     pub fn new(rtol: f64, atol: f64) -> Self {
         Dop853 {
             rtol,
@@ -179,6 +181,7 @@ impl Dop853 {
     }
 
     /// Integrates from (t0, y0) to t1 (either direction) and returns the state at t1.
+    #[inline]
     pub fn integrate<const N: usize, D: Dynamics<N>>(
         &self,
         f: &D,
@@ -321,6 +324,7 @@ impl Dop853 {
     }
 
     /// Hairer's starting step: a step whose explicit-Euler error is about the tolerance.
+    #[inline]
     fn initial_step<const N: usize, D: Dynamics<N>>(
         &self,
         f: &D,
@@ -366,10 +370,12 @@ pub struct Gravity {
 
 impl Gravity {
     /// Point-mass gravity.
+    #[inline]
     pub fn point_mass(mu: f64) -> Self {
         Gravity { mu, j2: None }
     }
     /// Point mass and the Earth's J2.
+    #[inline]
     pub fn earth_j2(mu: f64) -> Self {
         Gravity {
             mu,
@@ -379,6 +385,7 @@ impl Gravity {
 }
 
 impl Dynamics<6> for Gravity {
+    #[inline]
     fn rate(&self, _t: f64, y: &[f64; 6]) -> [f64; 6] {
         let (x, yy, z) = (y[0], y[1], y[2]);
         let r2 = x * x + yy * yy + z * z;
@@ -404,6 +411,7 @@ pub struct CwDynamics {
 }
 
 impl Dynamics<6> for CwDynamics {
+    #[inline]
     fn rate(&self, _t: f64, y: &[f64; 6]) -> [f64; 6] {
         let n = self.n_rad_s;
         [

@@ -20,6 +20,7 @@ pub struct PairState {
 
 impl PairState {
     /// The chaser's inertial state.
+    #[inline]
     pub fn chaser(&self) -> InertialState {
         InertialState::new(
             self.target.r_km + self.offset_r_km,
@@ -27,6 +28,7 @@ impl PairState {
         )
     }
 
+    #[inline]
     fn to_array(self) -> [f64; 12] {
         let mut y = [0.0; 12];
         for (k, v) in [
@@ -43,6 +45,7 @@ impl PairState {
         y
     }
 
+    #[inline]
     fn from_array(y: &[f64; 12]) -> PairState {
         let v = |k: usize| Vec3::new(y[3 * k], y[3 * k + 1], y[3 * k + 2]);
         PairState {
@@ -119,6 +122,7 @@ pub const ATOL: f64 = 1e-12;
 
 impl Pair {
     /// The Earth's `forces` on target and chaser, integrated at [`RTOL`], the floor at the surface.
+    #[inline]
     pub fn earth(forces: ForceModel, target: Body, chaser: Body) -> Pair {
         Pair {
             forces,
@@ -130,12 +134,14 @@ impl Pair {
     }
 
     /// The target's acceleration in state `s` (for its Hill frame's rotation rate).
+    #[inline]
     pub fn target_acceleration(&self, s: &PairState) -> Vec3 {
         self.forces
             .acceleration(s.target.r_km, s.target.v_kmps, &self.target)
     }
 
     /// The pair propagated by `dt_s`; fails where the chaser goes below the floor at a step.
+    #[inline]
     pub fn propagate(&self, s: &PairState, dt_s: f64) -> Result<PairState, PairError> {
         self.propagate_from(s, dt_s, None).map(|(s, _)| s)
     }
@@ -194,6 +200,7 @@ pub struct DensePath {
 
 /// The quintic Hermite polynomial of position `p`, velocity `v` and acceleration `a` at both ends
 /// of a step of `h`, at `u` (0 to 1) of it: position, velocity and acceleration there.
+#[inline]
 fn quintic(
     (p0, v0, a0): (Vec3, Vec3, Vec3),
     (p1, v1, a1): (Vec3, Vec3, Vec3),
@@ -223,6 +230,7 @@ fn quintic(
 
 impl DenseStep {
     /// The pair at `t` (within the step), and the target's acceleration there.
+    #[inline]
     fn at(&self, t: f64) -> (PairState, Vec3) {
         let u = ((t - self.t0) / self.h).clamp(0.0, 1.0);
         let v3 = |y: &[f64; 12], k: usize| Vec3::new(y[k], y[k + 1], y[k + 2]);
@@ -247,6 +255,7 @@ impl DenseStep {
 impl DensePath {
     /// The pair at `t` (from the integration's start) and the target's acceleration there; the
     /// ends of the path where `t` lies beyond them.
+    #[inline]
     pub fn at(&self, t: f64) -> Option<(PairState, Vec3)> {
         let i = self
             .steps
@@ -259,6 +268,7 @@ impl DensePath {
 impl Pair {
     /// [`Pair::propagate_from`], keeping every step for reading the pair at any instant: the same
     /// integration, the same end, one more force evaluation a step.
+    #[inline]
     pub fn propagate_dense(
         &self,
         s: &PairState,
@@ -352,6 +362,7 @@ impl TargetTrack {
     /// The target of `pair` from `target0` at t = 0 over the legs ending at `ends_s` (one a burn,
     /// not decreasing; a burn with no coast before it has an empty leg), each leg starting from the
     /// last one's step (the first from `first_step_s`).
+    #[inline]
     pub fn build(pair: &Pair, target0: InertialState, ends_s: &[f64], first_step_s: f64) -> Self {
         let f = Target {
             forces: &pair.forces,

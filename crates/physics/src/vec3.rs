@@ -26,18 +26,22 @@ impl Vec3 {
         Vec3 { x, y, z }
     }
     /// The vector of an array.
+    #[inline]
     pub fn from_array(a: [f64; 3]) -> Self {
         Vec3::new(a[0], a[1], a[2])
     }
     /// The vector as an array.
+    #[inline]
     pub fn to_array(self) -> [f64; 3] {
         [self.x, self.y, self.z]
     }
     /// Dot product.
+    #[inline]
     pub fn dot(self, o: Vec3) -> f64 {
         self.x * o.x + self.y * o.y + self.z * o.z
     }
     /// Cross product.
+    #[inline]
     pub fn cross(self, o: Vec3) -> Vec3 {
         Vec3::new(
             self.y * o.z - self.z * o.y,
@@ -46,22 +50,27 @@ impl Vec3 {
         )
     }
     /// Squared length.
+    #[inline]
     pub fn norm2(self) -> f64 {
         self.dot(self)
     }
     /// Length.
+    #[inline]
     pub fn norm(self) -> f64 {
         self.norm2().sqrt()
     }
     /// The unit vector along it.
+    #[inline]
     pub fn unit(self) -> Vec3 {
         self / self.norm()
     }
     /// Whether every component is finite.
+    #[inline]
     pub fn is_finite(self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.z.is_finite()
     }
     /// The largest absolute component.
+    #[inline]
     pub fn max_abs(self) -> f64 {
         self.x.abs().max(self.y.abs()).max(self.z.abs())
     }
@@ -69,52 +78,61 @@ impl Vec3 {
 
 impl Add for Vec3 {
     type Output = Vec3;
+    #[inline]
     fn add(self, o: Vec3) -> Vec3 {
         Vec3::new(self.x + o.x, self.y + o.y, self.z + o.z)
     }
 }
 impl AddAssign for Vec3 {
+    #[inline]
     fn add_assign(&mut self, o: Vec3) {
         *self = *self + o;
     }
 }
 impl Sub for Vec3 {
     type Output = Vec3;
+    #[inline]
     fn sub(self, o: Vec3) -> Vec3 {
         Vec3::new(self.x - o.x, self.y - o.y, self.z - o.z)
     }
 }
 impl SubAssign for Vec3 {
+    #[inline]
     fn sub_assign(&mut self, o: Vec3) {
         *self = *self - o;
     }
 }
 impl Neg for Vec3 {
     type Output = Vec3;
+    #[inline]
     fn neg(self) -> Vec3 {
         Vec3::new(-self.x, -self.y, -self.z)
     }
 }
 impl Mul<f64> for Vec3 {
     type Output = Vec3;
+    #[inline]
     fn mul(self, s: f64) -> Vec3 {
         Vec3::new(self.x * s, self.y * s, self.z * s)
     }
 }
 impl Mul<Vec3> for f64 {
     type Output = Vec3;
+    #[inline]
     fn mul(self, v: Vec3) -> Vec3 {
         v * self
     }
 }
 impl Div<f64> for Vec3 {
     type Output = Vec3;
+    #[inline]
     fn div(self, s: f64) -> Vec3 {
         Vec3::new(self.x / s, self.y / s, self.z / s)
     }
 }
 impl Index<usize> for Vec3 {
     type Output = f64;
+    #[inline]
     fn index(&self, i: usize) -> &f64 {
         match i {
             0 => &self.x,
@@ -131,6 +149,7 @@ pub struct Mat3(pub [[f64; 3]; 3]);
 
 impl Mat3 {
     /// The matrix times `v`.
+    #[inline]
     pub fn mul_vec(&self, v: Vec3) -> Vec3 {
         let m = &self.0;
         Vec3::new(

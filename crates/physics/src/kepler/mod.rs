@@ -45,12 +45,14 @@ impl AngleHint {
         cos: 1.0,
     };
     /// The hint of `angle`, its sine and cosine computed.
+    #[inline]
     pub fn new(angle: f64) -> Self {
         let (sin, cos) = libm::sincos(angle);
         AngleHint { angle, sin, cos }
     }
 
     /// The hint of `angle` reduced to within pi (as the solver reduces a span's mean-anomaly change).
+    #[inline]
     pub fn reduced(angle: f64) -> Self {
         AngleHint::new(within_pi(angle))
     }
@@ -79,6 +81,7 @@ fn within_pi(angle: f64) -> f64 {
 }
 
 /// Propagates `s` by `dt_s` seconds under point-mass gravity `mu` (km^3/s^2). Any conic, any span.
+#[inline]
 pub fn propagate(mu: f64, s: &InertialState, dt_s: f64) -> Result<InertialState, KeplerError> {
     propagate_hinted(mu, s, dt_s, None)
 }
@@ -116,6 +119,7 @@ pub struct PositionFromVelocity {
 
 impl PositionFromVelocity {
     /// The end position's change (km) for a start velocity change `dv` (km/s), to first order.
+    #[inline]
     pub fn apply(&self, dv: Vec3) -> Vec3 {
         dv * self.g + self.r0 * self.w1.dot(dv) + self.v0 * self.w2.dot(dv)
     }
@@ -123,6 +127,7 @@ impl PositionFromVelocity {
     /// The start velocity change that moves the end position by `dr_km`, to first order: the
     /// matrix is g I plus a rank-two part, so its inverse needs a 2x2 solve (Woodbury). `None` where
     /// it is singular (a span of whole revolutions).
+    #[inline]
     pub fn solve(&self, dr_km: Vec3) -> Option<Vec3> {
         let g = self.g;
         // With c1 = w1 · dv and c2 = w2 · dv: g dv = dr - r0 c1 - v0 c2.
@@ -143,6 +148,7 @@ impl PositionFromVelocity {
 
 /// [`propagate_hinted`] and, where `wanted` says so of the end state, how the end position moves
 /// with the start velocity ([`PositionFromVelocity`]; on the elliptic fast path only, else `None`).
+#[inline]
 pub fn propagate_with_jacobian(
     mu: f64,
     s: &InertialState,
@@ -386,6 +392,7 @@ impl Elliptic {
     /// g = dt - (x - sin x) / n depend on v0 through alpha = 1 / a (∂alpha/∂v0 = -2 v0 / mu) and
     /// s = r0 · v0 (∂s/∂v0 = r0), directly and through x, which Kepler's equation
     /// K = x + esin (1 - cos x) - ecos sin x - n dt = 0 ties to them (esin = s q, ecos = 1 - r0 alpha).
+    #[inline]
     fn position_from_velocity(
         &self,
         mu: f64,
@@ -492,6 +499,7 @@ fn near_sincos(d: f64) -> Option<(f64, f64)> {
 }
 
 /// Stumpff functions C(z) and S(z).
+#[inline]
 pub fn stumpff(z: f64) -> (f64, f64) {
     if z > 1.0 {
         let sz = z.sqrt();
@@ -518,6 +526,7 @@ pub fn stumpff(z: f64) -> (f64, f64) {
 
 /// Kepler's problem by the universal variable with Laguerre–Conway iteration: elliptic, parabolic
 /// and hyperbolic orbits alike.
+#[inline]
 pub fn propagate_universal(
     mu: f64,
     s: &InertialState,
@@ -584,6 +593,7 @@ pub fn propagate_universal(
 }
 
 /// Periapsis radius of the conic through `s` (km).
+#[inline]
 pub fn periapsis_radius_km(mu: f64, s: &InertialState) -> f64 {
     let h2 = s.angular_momentum().norm2();
     let p = h2 / mu;
@@ -595,6 +605,7 @@ pub fn periapsis_radius_km(mu: f64, s: &InertialState) -> f64 {
 /// The smallest distance from the centre reached on the leg from `s0` (at its start) to `s1`
 /// (the same conic `dt_s` later, dt_s > 0): the periapsis radius when the leg passes periapsis,
 /// else the smaller of the two end radii.
+#[inline]
 pub fn leg_min_radius_km(mu: f64, s0: &InertialState, dt_s: f64, s1: &InertialState) -> f64 {
     let ends = s0.r_km.norm().min(s1.r_km.norm());
     let rp = periapsis_radius_km(mu, s0);
@@ -606,6 +617,7 @@ pub fn leg_min_radius_km(mu: f64, s0: &InertialState, dt_s: f64, s1: &InertialSt
 
 /// Whether the leg from `s0` to `s1` (`dt_s` later) comes closer to the centre than `floor_km`, and if so
 /// how close: the cheap test first (a periapsis above the floor clears the whole conic).
+#[inline]
 pub fn leg_dips_below(
     mu: f64,
     s0: &InertialState,
@@ -626,6 +638,7 @@ pub fn leg_dips_below(
     (min < floor_km).then_some(min)
 }
 
+#[inline]
 fn min_radius_passing(
     mu: f64,
     s0: &InertialState,
@@ -650,6 +663,7 @@ fn min_radius_passing(
 }
 
 /// The state of a circular orbit of radius `r_km` in the x-y plane at phase `theta` (tests, examples).
+#[inline]
 pub fn circular_state(mu: f64, r_km: f64, theta: f64) -> InertialState {
     let v = (mu / r_km).sqrt();
     let (s, c) = theta.sin_cos();

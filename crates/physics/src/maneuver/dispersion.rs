@@ -30,6 +30,7 @@ pub struct Sigmas {
 impl Sigmas {
     /// The sigmas in the order of the fields (and of the manifest's `[scenario.dispersion]` keys):
     /// initial position and velocity, Gates' four, navigation position and velocity.
+    #[inline]
     pub fn from_array(s: [f64; 8]) -> Self {
         Sigmas {
             initial_position_m: s[0],
@@ -44,14 +45,17 @@ impl Sigmas {
     }
 
     /// Whether the initial state is dispersed.
+    #[inline]
     pub fn any_initial(&self) -> bool {
         self.initial_position_m > 0.0 || self.initial_velocity_mps > 0.0
     }
     /// Whether navigation is dispersed.
+    #[inline]
     pub fn any_nav(&self) -> bool {
         self.nav_position_m > 0.0 || self.nav_velocity_mps > 0.0
     }
     /// Whether burns are executed with errors.
+    #[inline]
     pub fn any_execution(&self) -> bool {
         self.burn_magnitude > 0.0
             || self.burn_magnitude_fixed_mps > 0.0
@@ -59,6 +63,7 @@ impl Sigmas {
             || self.burn_pointing_fixed_mps > 0.0
     }
     /// Whether anything is dispersed.
+    #[inline]
     pub fn any(&self) -> bool {
         self.any_initial() || self.any_nav() || self.any_execution()
     }
@@ -79,12 +84,15 @@ pub trait Perturb {
 pub struct Nominal;
 
 impl Perturb for Nominal {
+    #[inline]
     fn initial_error(&mut self) -> HillState {
         HillState::default()
     }
+    #[inline]
     fn navigate(&mut self, truth: HillState) -> HillState {
         truth
     }
+    #[inline]
     fn execute(&mut self, commanded_kmps: Vec3) -> Vec3 {
         commanded_kmps
     }
@@ -159,6 +167,7 @@ fn off_the_fast_path<R: Rng>(rng: &mut R) -> Vec3 {
 
 impl<R: Rng + Clone> Dispersed<R> {
     /// The errors of `s`, each kind drawn from its own stream.
+    #[inline]
     pub fn new(s: &Sigmas, rng_initial: R, rng_nav: R, rng_exec: R) -> Self {
         Dispersed {
             init_pos_km: s.initial_position_m * 1e-3,
@@ -185,12 +194,14 @@ impl<R: Rng + Clone> Dispersed<R> {
 
 impl<R: Rng> Dispersed<R> {
     /// Sum over burns of |executed - commanded| (km/s).
+    #[inline]
     pub fn execution_error_kmps(&self) -> f64 {
         self.execution_error_sum_kmps + self.last_error_norm2.sqrt()
     }
 }
 
 impl<R: Rng + Clone> Perturb for Dispersed<R> {
+    #[inline]
     fn initial_error(&mut self) -> HillState {
         // Position then velocity, always both, so the velocity draws do not depend on the position sigma.
         let p = normal3(&mut self.rng_initial, self.init_pos_km);
@@ -270,6 +281,7 @@ pub struct Log<P: Perturb> {
 
 impl<P: Perturb> Log<P> {
     /// Logs `inner`'s draws.
+    #[inline]
     pub fn new(inner: P) -> Self {
         Log {
             inner,
@@ -280,10 +292,12 @@ impl<P: Perturb> Log<P> {
 }
 
 impl<P: Perturb> Perturb for Log<P> {
+    #[inline]
     fn initial_error(&mut self) -> HillState {
         self.initial_error = self.inner.initial_error();
         self.initial_error
     }
+    #[inline]
     fn navigate(&mut self, truth: HillState) -> HillState {
         let estimate = self.inner.navigate(truth);
         self.burns.push(BurnLog {
@@ -293,6 +307,7 @@ impl<P: Perturb> Perturb for Log<P> {
         });
         estimate
     }
+    #[inline]
     fn execute(&mut self, commanded_kmps: Vec3) -> Vec3 {
         let executed = self.inner.execute(commanded_kmps);
         if let Some(b) = self.burns.last_mut() {

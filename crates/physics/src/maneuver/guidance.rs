@@ -25,6 +25,7 @@ pub trait Guidance {
     ) -> Result<Vec3, Failure>;
 }
 
+#[inline]
 fn failure(leg: usize) -> impl Fn(GuidanceError) -> Failure {
     move |error| Failure::Guidance {
         burn: leg.saturating_sub(1),
@@ -41,6 +42,7 @@ pub struct CwGuidance {
 
 impl CwGuidance {
     /// CW guidance at mean motion `n_rad_s`.
+    #[inline]
     pub fn new(n_rad_s: f64) -> Self {
         CwGuidance {
             n_rad_s,
@@ -95,6 +97,7 @@ type LegStm<Memo> = (f64, f64, Memo, HillStm, Memo);
 
 impl<M: LinearModel> LinearGuidance<M> {
     /// Guidance by `model`.
+    #[inline]
     pub fn new(model: M) -> Self {
         LinearGuidance {
             model,
@@ -105,11 +108,13 @@ impl<M: LinearModel> LinearGuidance<M> {
     }
 
     /// The model it guides by.
+    #[inline]
     pub fn model(&self) -> &M {
         &self.model
     }
 
     /// The matrix of leg `leg`, over [t0, t0 + dt], from the one kept where it fits.
+    #[inline]
     fn leg_stm(&mut self, leg: usize, t0_s: f64, dt_s: f64) -> HillStm {
         if leg == 0 {
             // A run starts its anomalies afresh: its matrices depend on its own legs alone.
@@ -164,6 +169,7 @@ pub struct ExactGuidance;
 
 impl Guidance for ExactGuidance {
     const READS_TRUTH: bool = true;
+    #[inline]
     fn velocity<T: Truth>(
         &mut self,
         truth: &T,

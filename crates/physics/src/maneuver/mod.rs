@@ -121,6 +121,7 @@ pub struct Safety {
 
 impl Safety {
     /// Watches a flight of `plan` against `zones` about a target of period `period_s`.
+    #[inline]
     pub fn new(plan: &Plan, zones: Zones, period_s: f64, abort_s: Option<f64>) -> Self {
         let (sphere, ellipsoid) = zones.inside(plan.final_point_km());
         Safety {
@@ -133,6 +134,7 @@ impl Safety {
     }
 
     /// Keeps each burn's drift.
+    #[inline]
     pub fn keeping_drifts(mut self) -> Self {
         self.drifts = Some(Vec::new());
         self
@@ -141,6 +143,7 @@ impl Safety {
 
 impl Observer for Safety {
     const WATCHES: bool = true;
+    #[inline]
     fn coast<T: Truth>(
         &mut self,
         truth: &mut T,
@@ -152,6 +155,7 @@ impl Observer for Safety {
         truth.coast_watched(t_s, leg, &mut self.flight, charged)
     }
 
+    #[inline]
     fn before_burn<T: Truth>(
         &mut self,
         truth: &T,
@@ -251,6 +255,7 @@ pub fn fly_observed<T: Truth, G: Guidance, P: Perturb, O: Observer>(
 ///   at half ones): then fly it.
 ///
 /// `None` for circles too (their ideal is CW's scale invariance, see the sweep).
+#[inline]
 pub fn intercept_ideal_kmps(plan: &Plan, n_rad_s: f64) -> Option<Result<f64, Failure>> {
     let Plan::Intercept {
         kind,

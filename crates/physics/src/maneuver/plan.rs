@@ -26,6 +26,7 @@ impl ManeuverKind {
     ];
 
     /// The manifest's name of the maneuver.
+    #[inline]
     pub fn name(self) -> &'static str {
         match self {
             ManeuverKind::Nmc => "nmc",
@@ -36,17 +37,20 @@ impl ManeuverKind {
     }
 
     /// The maneuver of that name.
+    #[inline]
     pub fn parse(s: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|k| k.name() == s)
     }
 
     /// Whether it circles the target (NMC or forced circle) rather than intercepting a point.
+    #[inline]
     pub fn is_circumnavigation(self) -> bool {
         matches!(self, ManeuverKind::Nmc | ManeuverKind::ForcedCircle)
     }
 
     /// The fewest burns a revolution (circles) or burns (intercepts) the maneuver is defined for.
     /// Circles need legs shorter than half a revolution: CW targeting is singular cross-track at T/2.
+    #[inline]
     pub fn min_impulses(self) -> u32 {
         if self.is_circumnavigation() { 3 } else { 1 }
     }
@@ -126,6 +130,7 @@ pub struct CrossTrack {
 
 impl CrossTrack {
     /// The motion of amplitude `amplitude_km` and phase `phase_rad`; `None` where the amplitude is 0.
+    #[inline]
     pub fn new(amplitude_km: f64, phase_rad: f64) -> Option<Self> {
         (amplitude_km != 0.0).then(|| {
             let (s, c) = libm::sincos(phase_rad);
@@ -146,6 +151,7 @@ impl CrossTrack {
 
 impl CircleSteps {
     /// The steps of a circle of `impulses` waypoints.
+    #[inline]
     pub fn new(impulses: u32) -> Self {
         let d = TAU / impulses as f64;
         CircleSteps {
@@ -168,6 +174,7 @@ impl CircleSteps {
 impl Plan {
     /// An NMC or forced circle (`kind`) of size `size_km` about a target of mean motion `n_rad_s`,
     /// `impulses` waypoints a revolution over `revolutions`.
+    #[inline]
     pub fn circle(
         kind: ManeuverKind,
         size_km: f64,
@@ -187,6 +194,7 @@ impl Plan {
     }
 
     /// This circle with the cross-track motion `cross` (an NMC's).
+    #[inline]
     pub fn with_cross_track(self, cross: Option<CrossTrack>) -> Plan {
         match self {
             Plan::Circle { .. } if cross.is_none() => self,
@@ -212,6 +220,7 @@ impl Plan {
     }
 
     /// The maneuver planned.
+    #[inline]
     pub fn kind(&self) -> ManeuverKind {
         match *self {
             Plan::Circle { kind, .. } | Plan::Intercept { kind, .. } => kind,
@@ -219,6 +228,7 @@ impl Plan {
     }
 
     /// Length of one leg (s).
+    #[inline]
     pub fn leg_s(&self) -> f64 {
         match *self {
             Plan::Circle {
@@ -231,6 +241,7 @@ impl Plan {
     }
 
     /// Burns the plan makes: N·R for circles, N + 1 for intercepts.
+    #[inline]
     pub fn burn_count(&self) -> usize {
         match *self {
             Plan::Circle {
@@ -243,6 +254,7 @@ impl Plan {
     }
 
     /// Waypoint k of a circumnavigation (at t_k = k T / N).
+    #[inline]
     pub fn waypoint_km(&self, k: usize) -> Vec3 {
         match *self {
             Plan::Circle {
@@ -278,6 +290,7 @@ impl Plan {
     }
 
     /// The starting position, and where the initial velocity aims (`None`: at rest in the Hill frame).
+    #[inline]
     pub fn start(&self) -> (Vec3, Option<Aim>) {
         match *self {
             Plan::Circle { .. } => (
@@ -292,6 +305,7 @@ impl Plan {
     }
 
     /// Burn j (0-based): its time and aim.
+    #[inline]
     pub fn burn(&self, j: usize) -> (f64, Aim) {
         self.burn_with_leg(j, self.leg_s())
     }
@@ -342,6 +356,7 @@ impl Plan {
     }
 
     /// Where the chaser should be at the last burn, before it: the miss is measured against it.
+    #[inline]
     pub fn final_point_km(&self) -> Vec3 {
         match *self {
             Plan::Circle {
@@ -369,6 +384,7 @@ pub struct Schedule<'a> {
 
 impl Plan {
     /// The plan's burns in order, with their times and aims.
+    #[inline]
     pub fn schedule(&self) -> Schedule<'_> {
         let (step, aim) = match *self {
             Plan::Circle { steps, .. } => (steps.sincos[0], steps.sincos[1]),

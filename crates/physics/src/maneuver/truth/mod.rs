@@ -58,6 +58,7 @@ pub enum Failure {
 
 impl Failure {
     /// The failure of leg `leg` whose coast failed so.
+    #[inline]
     pub(crate) fn of_coast(e: CoastError, leg: usize) -> Failure {
         match e {
             CoastError::Kepler(error) => Failure::Propagation { leg, error },
@@ -71,6 +72,7 @@ impl Failure {
 impl std::error::Error for Failure {}
 
 impl std::fmt::Display for Failure {
+    #[inline]
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Failure::BelowSurface { leg, min_radius_km } => write!(
@@ -112,6 +114,7 @@ pub trait Truth {
     fn motion(&self, dt_s: f64) -> Result<Box<dyn Motion>, Failure>;
     /// [`Truth::coast_to`], showing `watch` every instant of the coast (`charged`: against the
     /// keep-out zones too).
+    #[inline]
     fn coast_watched(
         &mut self,
         t_s: f64,
@@ -124,6 +127,7 @@ pub trait Truth {
     }
     /// A free drift of target and chaser from now over `dt_s`, this world left where it is:
     /// `watch` sees every instant of it. Gives the relative state at its end.
+    #[inline]
     fn drift(&self, dt_s: f64, watch: &mut Watch, charged: bool) -> Result<HillState, Failure> {
         let m = self.motion(dt_s)?;
         watch.observe(&*m, charged);
@@ -139,6 +143,7 @@ pub const EXACT_TOLERANCE_KM: f64 = 1e-6;
 /// Lambert's answer as a relative velocity: from `rho_km` in the frame `now` (its target's state
 /// `target_now`) to the inertial point `r2_km` in `dt_s`, prograde about `pole`. `to_hill` turns an
 /// inertial state into the frame's relative one.
+#[inline]
 fn lambert_hill(
     from_km: InertialState,
     r2_km: Vec3,
@@ -159,6 +164,7 @@ fn lambert_hill(
     Ok(to_hill(&InertialState::new(from_km.r_km, v1)).rhodot_kmps)
 }
 
+#[inline]
 fn guidance_failure(leg: usize) -> impl Fn(GuidanceError) -> Failure {
     move |error| Failure::Guidance {
         burn: leg.saturating_sub(1),
@@ -179,6 +185,7 @@ pub struct Linear<M: LinearModel = Cw> {
 
 impl Linear<Cw> {
     /// CW dynamics of mean motion `n_rad_s`.
+    #[inline]
     pub fn new(n_rad_s: f64) -> Self {
         Linear::of(Cw { n_rad_s })
     }
@@ -186,6 +193,7 @@ impl Linear<Cw> {
 
 impl<M: LinearModel> Linear<M> {
     /// The dynamics of `model`.
+    #[inline]
     pub fn of(model: M) -> Self {
         Linear {
             model,
@@ -198,12 +206,14 @@ impl<M: LinearModel> Linear<M> {
 }
 
 impl<M: LinearModel> Truth for Linear<M> {
+    #[inline]
     fn reset(&mut self, initial: HillState) {
         self.state = initial;
         self.t_s = 0.0;
         self.memo = M::Memo::default();
     }
 
+    #[inline]
     fn coast_to(&mut self, t_s: f64, _leg: usize) -> Result<(), Failure> {
         let dt = t_s - self.t_s;
         if M::TIME_INVARIANT {
@@ -223,15 +233,18 @@ impl<M: LinearModel> Truth for Linear<M> {
         Ok(())
     }
 
+    #[inline]
     fn hill(&self) -> HillState {
         self.state
     }
 
+    #[inline]
     fn apply_dv(&mut self, dv_hill_kmps: Vec3) {
         self.state.rhodot_kmps += dv_hill_kmps;
     }
 
     /// The model's own targeting (for CW, CW guidance's, bit for bit).
+    #[inline]
     fn exact_velocity(
         &self,
         rho_km: Vec3,
@@ -244,6 +257,7 @@ impl<M: LinearModel> Truth for Linear<M> {
             .map_err(guidance_failure(leg))
     }
 
+    #[inline]
     fn motion(&self, dt_s: f64) -> Result<Box<dyn Motion>, Failure> {
         Ok(Box::new(LinearMotion {
             model: self.model,
@@ -253,6 +267,7 @@ impl<M: LinearModel> Truth for Linear<M> {
         }))
     }
 
+    #[inline]
     fn now_s(&self) -> f64 {
         self.t_s
     }
@@ -267,9 +282,11 @@ struct LinearMotion<M: LinearModel> {
 }
 
 impl<M: LinearModel> Motion for LinearMotion<M> {
+    #[inline]
     fn span(&self) -> (f64, f64) {
         (self.t0, self.t1)
     }
+    #[inline]
     fn at(&self, t_s: f64) -> HillState {
         self.model
             .stm(self.t0, t_s - self.t0)
@@ -278,6 +295,7 @@ impl<M: LinearModel> Motion for LinearMotion<M> {
 }
 
 /// The period of the osculating orbit of `s` (s).
+#[inline]
 fn period_of(s: &InertialState) -> f64 {
     let a = -MU_EARTH_KM3_S2 / (2.0 * s.energy(MU_EARTH_KM3_S2));
     std::f64::consts::TAU * (a * a * a / MU_EARTH_KM3_S2).sqrt()
@@ -303,6 +321,7 @@ pub struct Perturbed {
 
 impl Perturbed {
     /// The world of `pair` about a target in state `target0` at t = 0.
+    #[inline]
     pub fn new(pair: Pair, target0: InertialState) -> Self {
         let state = PairState {
             target: target0,
@@ -328,6 +347,7 @@ impl Perturbed {
     }
 
     /// The first step a numerical flight about this target starts from: a twentieth of its period.
+    #[inline]
     pub fn first_step_s(&self) -> f64 {
         self.first_step_s
     }
@@ -335,6 +355,7 @@ impl Perturbed {
     /// This world with the chaser flown beside `track` (the same target's, from the same start),
     /// leg by leg, integrating only itself; a leg whose steps do not hold the chaser's error within
     /// the tolerance is integrated as a pair.
+    #[inline]
     pub fn with_track(self, track: std::sync::Arc<TargetTrack>) -> Self {
         Perturbed {
             track: Some(track),
@@ -342,22 +363,26 @@ impl Perturbed {
         }
     }
 
+    #[inline]
     fn frame_of(pair: &Pair, s: &PairState) -> HillFrame {
         HillFrame::of_accelerated_target(s.target, pair.target_acceleration(s))
     }
 
     /// The target's Hill frame now.
+    #[inline]
     pub fn frame(&self) -> HillFrame {
         self.frame
     }
 
     /// Both spacecraft now.
+    #[inline]
     pub fn state(&self) -> &PairState {
         &self.state
     }
 }
 
 impl Truth for Perturbed {
+    #[inline]
     fn reset(&mut self, initial: HillState) {
         self.t_s = 0.0;
         self.step_s = Some(self.first_step_s);
@@ -409,11 +434,13 @@ impl Truth for Perturbed {
         Ok(())
     }
 
+    #[inline]
     fn hill(&self) -> HillState {
         self.frame
             .offset_to_hill(self.state.offset_r_km, self.state.offset_v_kmps)
     }
 
+    #[inline]
     fn apply_dv(&mut self, dv_hill_kmps: Vec3) {
         self.state.offset_v_kmps += self.frame.vector_to_inertial(dv_hill_kmps);
     }
@@ -422,6 +449,7 @@ impl Truth for Perturbed {
     /// Each trial is a copy of this world flying the leg as the flight itself will (on the shared
     /// track where there is one, from the same first step), so that the velocity found is the one
     /// that arrives.
+    #[inline]
     fn exact_velocity(
         &self,
         rho_km: Vec3,
@@ -466,6 +494,7 @@ impl Truth for Perturbed {
     }
 
     /// The pair integrated as such (not on a shared track), every step kept for the watch.
+    #[inline]
     fn coast_watched(
         &mut self,
         t_s: f64,
@@ -485,6 +514,7 @@ impl Truth for Perturbed {
         Ok(())
     }
 
+    #[inline]
     fn motion(&self, dt_s: f64) -> Result<Box<dyn Motion>, Failure> {
         let (_, _, path) = self
             .pair
@@ -493,12 +523,14 @@ impl Truth for Perturbed {
         Ok(Box::new(self.pair_motion(path, self.t_s + dt_s)))
     }
 
+    #[inline]
     fn now_s(&self) -> f64 {
         self.t_s
     }
 }
 
 /// A pair's failure on leg `leg` as a flight's.
+#[inline]
 fn pair_failure(e: PairError, leg: usize) -> Failure {
     match e {
         PairError::BelowFloor { radius_km } => Failure::BelowSurface {
@@ -517,9 +549,11 @@ struct PairMotion {
 }
 
 impl Motion for PairMotion {
+    #[inline]
     fn span(&self) -> (f64, f64) {
         (self.t0, self.t1)
     }
+    #[inline]
     fn at(&self, t_s: f64) -> HillState {
         let (s, a) = self
             .path
@@ -530,6 +564,7 @@ impl Motion for PairMotion {
 }
 
 impl Perturbed {
+    #[inline]
     fn pair_motion(&self, path: DensePath, t1: f64) -> PairMotion {
         PairMotion {
             t0: self.t_s,
@@ -554,6 +589,7 @@ const SHOTS: usize = 12;
 /// (a response of metres over a leg, far above the integration's noise, far below its curvature),
 /// factored by faer (partial-pivoting LU) and kept while each step gains a factor of ten (a chord
 /// method: the Lambert guess is near), computed afresh where one does not.
+#[inline]
 fn shoot(miss: impl Fn(Vec3) -> Result<Vec3, Failure>, guess: Vec3) -> Result<Vec3, Shot> {
     use faer::Mat;
     use faer::linalg::solvers::{PartialPivLu, Solve};

@@ -25,6 +25,7 @@ struct Leg {
 }
 
 impl Leg {
+    #[inline]
     fn new(n_rad_s: f64, dt_s: f64, hint: AngleHint) -> Self {
         Leg {
             dt_s,
@@ -35,6 +36,7 @@ impl Leg {
 
     /// The leg `cached` holds if it is `dt_s` long (to the rounding of k T / N differences), else a
     /// new one put there, its hint from `clock` where the clock's last leg is that long.
+    #[inline]
     fn for_length<'a>(
         cached: &'a mut Option<Leg>,
         clock: &LegClock,
@@ -72,6 +74,7 @@ const CW_JACOBIAN_MISS_KM: f64 = 1e-4;
 /// is not prograde about `pole` (an aim far behind, where Lambert's prograde solution goes the long
 /// way round), and Lambert answers.
 #[allow(clippy::too_many_arguments)]
+#[inline]
 fn kepler_shot(
     now: &impl Fn(&HillState) -> InertialState,
     now_axes: &impl Fn(Vec3) -> Vec3,
@@ -154,6 +157,7 @@ impl LegClock {
     }
 
     /// The phase advance over a leg of `dt_s`: the last leg's where it is that long.
+    #[inline]
     fn hint_for(&self, dt_s: f64, n_rad_s: f64) -> AngleHint {
         match self.step {
             Some((d, h)) if same_length(d, dt_s) => h,
@@ -164,6 +168,7 @@ impl LegClock {
 
 impl TwoBody {
     /// Two-body truth about a target on `target`'s circle.
+    #[inline]
     pub fn new(target: CircularTarget) -> Self {
         TwoBody {
             target,
@@ -175,16 +180,19 @@ impl TwoBody {
         }
     }
     /// The chaser's inertial state.
+    #[inline]
     pub fn chaser(&self) -> InertialState {
         self.chaser
     }
     /// The target's Hill frame now.
+    #[inline]
     pub fn frame(&self) -> &CircularFrame {
         &self.frame
     }
 }
 
 impl Truth for TwoBody {
+    #[inline]
     fn reset(&mut self, initial: HillState) {
         self.clock.t_s = 0.0;
         self.frame = self.target.circular_frame(0.0, 1.0);
@@ -211,6 +219,7 @@ impl Truth for TwoBody {
         self.chaser.v_kmps += self.frame.vector_to_inertial(dv_hill_kmps);
     }
 
+    #[inline]
     fn exact_velocity(
         &self,
         rho_km: Vec3,
@@ -235,10 +244,12 @@ impl Truth for TwoBody {
             .map_err(guidance_failure(leg))
     }
 
+    #[inline]
     fn motion(&self, dt_s: f64) -> Result<Box<dyn Motion>, Failure> {
         Ok(Box::new(self.kepler_motion(self.clock.t_s + dt_s)))
     }
 
+    #[inline]
     fn now_s(&self) -> f64 {
         self.clock.t_s
     }
@@ -264,9 +275,11 @@ enum TargetMotion {
 }
 
 impl Motion for KeplerMotion {
+    #[inline]
     fn span(&self) -> (f64, f64) {
         (self.t0, self.t1)
     }
+    #[inline]
     fn at(&self, t_s: f64) -> HillState {
         let chaser = if t_s == self.t0 {
             self.chaser
@@ -293,6 +306,7 @@ impl Motion for KeplerMotion {
 }
 
 impl TwoBody {
+    #[inline]
     fn kepler_motion(&self, t1: f64) -> KeplerMotion {
         KeplerMotion {
             t0: self.clock.t_s,
@@ -340,6 +354,7 @@ pub struct Kepler {
 
 impl Kepler {
     /// Two-body truth about a target in state `target0` at t = 0.
+    #[inline]
     pub fn new(target0: InertialState) -> Self {
         let period_s = period_of(&target0);
         Kepler {
@@ -357,6 +372,7 @@ impl Kepler {
         }
     }
 
+    #[inline]
     fn start(target0: InertialState) -> TargetAt {
         TargetAt {
             t_s: 0.0,
@@ -367,6 +383,7 @@ impl Kepler {
 
     /// The target at `t_s`, one leg (of phase advance `step`) after now: propagated from t = 0 each
     /// time, so that its errors do not add up leg by leg.
+    #[inline]
     fn target_at(&self, t_s: f64, step: &AngleHint, leg: usize) -> Result<TargetAt, Failure> {
         let phase = if self.phase_legs + 1 >= PHASE_REFRESH_LEGS {
             AngleHint::reduced(self.n_rad_s * t_s)
@@ -385,6 +402,7 @@ impl Kepler {
 }
 
 impl Truth for Kepler {
+    #[inline]
     fn reset(&mut self, initial: HillState) {
         self.clock.t_s = 0.0;
         self.target = Self::start(self.target0);
@@ -393,6 +411,7 @@ impl Truth for Kepler {
         self.chaser = self.target.frame.to_inertial(&initial);
     }
 
+    #[inline]
     fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), Failure> {
         let (dt, h) = self.clock.step_to(t_s, self.n_rad_s);
         self.chaser = kepler::coast(MU_EARTH_KM3_S2, &self.chaser, dt, Some(h), self.floor_km)
@@ -407,14 +426,17 @@ impl Truth for Kepler {
         Ok(())
     }
 
+    #[inline]
     fn hill(&self) -> HillState {
         self.target.frame.to_hill(&self.chaser)
     }
 
+    #[inline]
     fn apply_dv(&mut self, dv_hill_kmps: Vec3) {
         self.chaser.v_kmps += self.target.frame.vector_to_inertial(dv_hill_kmps);
     }
 
+    #[inline]
     fn exact_velocity(
         &self,
         rho_km: Vec3,
@@ -453,16 +475,19 @@ impl Truth for Kepler {
             .map_err(guidance_failure(leg))
     }
 
+    #[inline]
     fn motion(&self, dt_s: f64) -> Result<Box<dyn Motion>, Failure> {
         Ok(Box::new(self.kepler_motion(self.clock.t_s + dt_s)))
     }
 
+    #[inline]
     fn now_s(&self) -> f64 {
         self.clock.t_s
     }
 }
 
 impl Kepler {
+    #[inline]
     fn kepler_motion(&self, t1: f64) -> KeplerMotion {
         KeplerMotion {
             t0: self.clock.t_s,
