@@ -32,6 +32,7 @@ pub fn replay(dir: &Path, run: u64, plot: bool) -> Outcome {
         spec,
         burns,
         outcome,
+        watch,
         safety,
         drifts,
     } = rpod_engine::sweep::run::replay(sc, &at, run, m.seed).map_err(failed)?;
@@ -94,7 +95,8 @@ pub fn replay(dir: &Path, run: u64, plot: bool) -> Outcome {
     }
     if plot {
         let (_, trace) = rpod_engine::sweep::run::trace(sc, &at, run, m.seed).map_err(failed)?;
-        let files = rpod_analysis::plot::flight_figure(&ds, run, &spec, &trace)?;
+        let keep_out_km = watch.and_then(|w| w.keep_out_m).map(|m| m * 1e-3);
+        let files = rpod_analysis::plot::flight_figure(&ds, run, &spec, keep_out_km, &trace)?;
         for f in files {
             outln!("{}", f.display());
         }

@@ -95,7 +95,6 @@ fn run_spec(maneuver: ManeuverKind, dispersed: bool) -> RunSpec {
         } else {
             Sigmas::default()
         },
-        safety: None,
     }
 }
 

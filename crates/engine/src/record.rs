@@ -33,8 +33,6 @@ pub struct RunSpec {
     pub ballistic_target_m2_kg: f64,
     /// The 1-sigma errors drawn in flight.
     pub sigmas: Sigmas,
-    /// What the flight is watched for between burns, where its scenario has a safety table.
-    pub safety: Option<SafetySpec>,
 }
 
 /// A run's safety watch as the manifest gives it (metres, degrees); `None` where not set.
@@ -363,8 +361,18 @@ pub struct RunRecord {
     pub status_detail: Option<String>,
     /// Every burn's Δv and draws, where the manifest asks for them (`record_burns`).
     pub burn_lists: Option<Box<BurnLists>>,
-    /// What the flight's watch found, where its scenario has a safety table.
-    pub safety: Option<SafetyRow>,
+    /// The flight's watch and what it found, where its scenario has a safety table.
+    pub safety: Option<Box<Watched>>,
+}
+
+/// A watched run's safety watch and what it found (kept out of line: most runs are not watched, and
+/// a run's row stays small).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Watched {
+    /// What the flight is watched for.
+    pub spec: SafetySpec,
+    /// What the watch found, where the run was flown to the end.
+    pub found: Option<SafetyRow>,
 }
 
 /// What a watched flight found: its own closest approach and zones, and its abort drifts' where
@@ -441,9 +449,8 @@ impl RunRecord {
 
     /// Whether the run broke `zone` (`None` where it does not have the zone, or was not flown).
     pub fn violation(&self, zone: Zone) -> Option<bool> {
-        let spec = self.spec.as_ref()?;
-        let s = spec.safety?;
-        let row = self.safety?;
+        let w = self.safety.as_ref()?;
+        let (s, row) = (w.spec, w.found?);
         let (has, broke) = match zone {
             Zone::KeepOut => (s.keep_out_m.is_some(), row.flight.sphere),
             Zone::Ellipsoid => (s.ellipsoid_m.is_some(), row.flight.ellipsoid),

@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 use crate::manifest::{Param, Zone};
 use crate::record::{RunRecord, RunSpec, TargetOrbit};
 use polars::prelude::{DataFrame, DataType};
-use rpod_physics::maneuver::{Aborts, Closest, ManeuverKind, Sigmas, Zones};
+use rpod_physics::maneuver::{Aborts, Closest, ManeuverKind, Sigmas};
 use rpod_physics::{HillState, Vec3};
 
 /// A column's type in the Parquet files.
@@ -259,11 +259,7 @@ run_columns! {
 }
 
 fn safety_spec(r: &RunRecord) -> Option<crate::record::SafetySpec> {
-    spec(r).and_then(|s| s.safety)
-}
-fn zones(r: &RunRecord) -> Option<Zones> {
-    let s = spec(r)?;
-    s.safety.map(|z| z.zones(s.mean_motion_rad_s()))
+    r.safety.as_ref().map(|w| w.spec)
 }
 fn cross_track(r: &RunRecord) -> Option<crate::record::CrossTrackSpec> {
     match spec(r)?.shape {
@@ -276,10 +272,10 @@ fn cross_track(r: &RunRecord) -> Option<crate::record::CrossTrackSpec> {
     }
 }
 fn watched(r: &RunRecord) -> Option<Closest> {
-    r.safety.map(|s| s.flight)
+    r.safety.as_ref()?.found.map(|s| s.flight)
 }
 fn aborts(r: &RunRecord) -> Option<Aborts> {
-    r.safety.and_then(|s| s.aborts)
+    r.safety.as_ref()?.found?.aborts
 }
 fn m(km: Option<f64>) -> Option<f64> {
     km.map(|x| x * 1e3)
@@ -296,9 +292,9 @@ run_columns! {
     KEEP_OUT_ELLIPSOID_X_M: F64, "keep_out_ellipsoid_x_m", "m", "ellipsoid x semi-axis", "the keep-out ellipsoid's radial semi-axis", |r| safety_spec(r).and_then(|s| s.ellipsoid_m).map(|a| a.x);
     KEEP_OUT_ELLIPSOID_Y_M: F64, "keep_out_ellipsoid_y_m", "m", "ellipsoid y semi-axis", "the keep-out ellipsoid's along-track semi-axis", |r| safety_spec(r).and_then(|s| s.ellipsoid_m).map(|a| a.y);
     KEEP_OUT_ELLIPSOID_Z_M: F64, "keep_out_ellipsoid_z_m", "m", "ellipsoid z semi-axis", "the keep-out ellipsoid's cross-track semi-axis", |r| safety_spec(r).and_then(|s| s.ellipsoid_m).map(|a| a.z);
-    CORRIDOR_AXIS_X: F64, "corridor_axis_x", "", "corridor axis x", "the approach corridor's axis (unit), Hill x", |r| zones(r).and_then(|z| z.corridor).map(|c| c.axis.x);
-    CORRIDOR_AXIS_Y: F64, "corridor_axis_y", "", "corridor axis y", "the approach corridor's axis, Hill y", |r| zones(r).and_then(|z| z.corridor).map(|c| c.axis.y);
-    CORRIDOR_AXIS_Z: F64, "corridor_axis_z", "", "corridor axis z", "the approach corridor's axis, Hill z", |r| zones(r).and_then(|z| z.corridor).map(|c| c.axis.z);
+    CORRIDOR_AXIS_X: F64, "corridor_axis_x", "", "corridor axis x", "the approach corridor's axis (unit), Hill x", |r| safety_spec(r).and_then(|s| s.corridor).map(|c| c.0.unit().x);
+    CORRIDOR_AXIS_Y: F64, "corridor_axis_y", "", "corridor axis y", "the approach corridor's axis, Hill y", |r| safety_spec(r).and_then(|s| s.corridor).map(|c| c.0.unit().y);
+    CORRIDOR_AXIS_Z: F64, "corridor_axis_z", "", "corridor axis z", "the approach corridor's axis, Hill z", |r| safety_spec(r).and_then(|s| s.corridor).map(|c| c.0.unit().z);
     CORRIDOR_HALF_ANGLE_DEG: F64, Param::CorridorHalfAngleDeg.name(), "deg", "corridor half-angle", "the corridor cone's half-angle", |r| safety_spec(r).and_then(|s| s.corridor).map(|c| c.1);
     CORRIDOR_RANGE_M: F64, Param::CorridorRangeM.name(), "m", "corridor range", "the range inside which the corridor holds", |r| safety_spec(r).and_then(|s| s.corridor).map(|c| c.2);
     SPEED_LIMIT_MPS: F64, Param::SpeedLimitMps.name(), "m/s", "speed limit at the target", "v0 of the speed limit |ρ̇| ≤ v0 + k n |ρ|", |r| safety_spec(r).and_then(|s| s.speed_limit).map(|l| l.0);

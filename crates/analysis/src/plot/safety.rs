@@ -360,10 +360,10 @@ pub fn flight_figure(
     ds: &Dataset,
     run: u64,
     spec: &RunSpec,
+    keep_out_km: Option<f64>,
     trace: &Trace,
 ) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(ds.plots_dir()).map_err(|e| crate::Error::io(&ds.plots_dir(), e))?;
-    let keep_out_km = spec.safety.and_then(|s| s.keep_out_m).map(|m| m * 1e-3);
     let all = || {
         trace
             .flight
@@ -446,7 +446,8 @@ pub(super) fn worst_flights(m: &Manifest, ds: &Dataset) -> Result<Vec<PathBuf>> 
         else {
             continue;
         };
-        out.extend(flight_figure(ds, run, &replay.spec, &trace)?);
+        let keep_out_km = replay.watch.and_then(|w| w.keep_out_m).map(|m| m * 1e-3);
+        out.extend(flight_figure(ds, run, &replay.spec, keep_out_km, &trace)?);
     }
     Ok(out)
 }

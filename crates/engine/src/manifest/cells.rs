@@ -126,6 +126,7 @@ impl Scenario {
     }
 
     /// The value of `p` in the scenario's `local_cell`-th cell (`None`: not set, not applicable).
+    #[inline]
     pub fn value(&self, p: Param, local_cell: u64) -> Option<CellValue<'_>> {
         match self.specs[p.index()].as_ref()? {
             Spec::Fixed(v) => Some(CellValue::Known(v)),

@@ -78,6 +78,15 @@ pub fn resolve(
     local_cell: u64,
     streams: StreamSeeds,
 ) -> Result<RunSpec, ResolveError> {
+    resolve_watched(sc, local_cell, streams).map(|r| r.0)
+}
+
+/// [`resolve`], with the run's safety watch where its scenario has a safety table.
+pub fn resolve_watched(
+    sc: &Scenario,
+    local_cell: u64,
+    streams: StreamSeeds,
+) -> Result<(RunSpec, Option<SafetySpec>), ResolveError> {
     // Known values are borrowed from the manifest: a run allocates nothing.
     let mut known: [Option<&Value>; Param::COUNT] = [None; Param::COUNT];
     let mut drawn: [Option<Value>; Param::COUNT] = [None; Param::COUNT];
@@ -139,7 +148,13 @@ pub fn resolve(
         arg_periapsis_deg: real(Param::ArgPeriapsisDeg)?,
         arg_latitude_deg: real(Param::ArgLatitudeDeg)?,
     };
-    Ok(RunSpec {
+    let safety = if sc.safety {
+        let vector = |p: Param| get(p).map(|v| typed(p, Some(v), Value::vector)).transpose();
+        Some(safety(&optional, &vector)?)
+    } else {
+        None
+    };
+    let spec = RunSpec {
         maneuver,
         orbit,
         shape: if maneuver.is_circumnavigation() {
@@ -165,13 +180,8 @@ pub fn resolve(
         ballistic_chaser_m2_kg: real(Param::BallisticChaserM2Kg)?,
         ballistic_target_m2_kg: real(Param::BallisticTargetM2Kg)?,
         sigmas: Sigmas::from_array(sigmas),
-        safety: if sc.safety {
-            let vector = |p: Param| get(p).map(|v| typed(p, Some(v), Value::vector)).transpose();
-            Some(safety(&optional, &vector)?)
-        } else {
-            None
-        },
-    })
+    };
+    Ok((spec, safety))
 }
 
 /// A run's safety watch from its values.

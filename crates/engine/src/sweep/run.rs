@@ -2,12 +2,13 @@
 //! the guidance model's own dynamics (the ideal), and the row that records it. A worker
 //! ([`Worker`]) flies the runs of a batch, keeping what runs of a cell share.
 
-pub use super::resolve::{ResolveError, resolve, target_is_shared};
+pub use super::resolve::{ResolveError, resolve, resolve_watched, target_is_shared};
 use super::seeds::{self, RunRng, Stream};
 pub use super::worker::{Worker, Workers};
 use crate::manifest::{Role, RunLocation, Scenario, Source};
 use crate::record::{
-    BurnLists, GuidanceModel, RunIds, RunRecord, RunSpec, SafetyRow, Status, StreamSeeds,
+    BurnLists, GuidanceModel, RunIds, RunRecord, RunSpec, SafetyRow, SafetySpec, Status,
+    StreamSeeds, Watched,
 };
 use rpod_physics::consts::orbit_radius_km;
 use rpod_physics::frames::CircularTarget;
@@ -53,7 +54,9 @@ pub struct Replay {
     pub burns: Vec<maneuver::BurnLog>,
     /// The flight, or why it stopped.
     pub outcome: Result<maneuver::Flight, maneuver::Failure>,
-    /// What the watch found, where the run's scenario has a safety table.
+    /// What the flight is watched for, where the run's scenario has a safety table.
+    pub watch: Option<SafetySpec>,
+    /// What the watch found.
     pub safety: Option<SafetyRow>,
     /// Each burn's abort drift, where it has them.
     pub drifts: Vec<maneuver::Closest>,
@@ -68,8 +71,8 @@ pub fn replay(
     master_seed: u64,
 ) -> Result<Replay, ResolveError> {
     let row = blank_row(sc, RunIds::at(at, run), &seeds::RunSeeds::new(master_seed));
-    let spec = resolve(sc, at.local_cell, row.streams)?;
-    let Some(s) = spec.safety else {
+    let (spec, safety) = resolve_watched(sc, at.local_cell, row.streams)?;
+    let Some(s) = safety else {
         return replay_observed(sc, at, run, master_seed, &mut Unobserved);
     };
     // Watched as the sweep watched it: the same flight, and what the watch found.
@@ -78,6 +81,7 @@ pub fn replay(
     let abort_s = (s.abort_revs > 0.0).then_some(s.abort_revs * period_s);
     let mut watch = Safety::new(&spec.plan(), s.zones(n), period_s, abort_s).keeping_drifts();
     let mut r = replay_observed(sc, at, run, master_seed, &mut watch)?;
+    r.watch = Some(s);
     if r.outcome.is_ok() {
         r.safety = Some(SafetyRow {
             flight: watch.flight.closest,
@@ -97,11 +101,12 @@ pub fn trace(
     master_seed: u64,
 ) -> Result<(Replay, Trace), ResolveError> {
     let row = blank_row(sc, RunIds::at(at, run), &seeds::RunSeeds::new(master_seed));
-    let spec = resolve(sc, at.local_cell, row.streams)?;
+    let (spec, safety) = resolve_watched(sc, at.local_cell, row.streams)?;
     let period_s = std::f64::consts::TAU / spec.mean_motion_rad_s();
-    let abort_s = spec.safety.map(|s| s.abort_revs * period_s);
+    let abort_s = safety.map(|s| s.abort_revs * period_s);
     let mut t = Trace::new(period_s, abort_s);
-    let replay = replay_observed(sc, at, run, master_seed, &mut t)?;
+    let mut replay = replay_observed(sc, at, run, master_seed, &mut t)?;
+    replay.watch = safety;
     Ok((replay, t))
 }
 
@@ -132,6 +137,7 @@ fn replay_observed<O: Observer>(
         spec,
         burns,
         outcome,
+        watch: None,
         safety: None,
         drifts: Vec::new(),
     })
@@ -151,7 +157,7 @@ struct Ready {
 /// (an invalid draw, a failed ideal).
 #[inline(always)]
 fn prepare(w: &mut Worker, rec: &mut RunRecord, sc: &Scenario, local_cell: u64) -> Option<Ready> {
-    let spec = match resolve(sc, local_cell, rec.streams) {
+    let (spec, safety) = match resolve_watched(sc, local_cell, rec.streams) {
         Ok(s) => s,
         Err(why) => {
             rec.status = Status::InvalidDraw;
@@ -160,6 +166,7 @@ fn prepare(w: &mut Worker, rec: &mut RunRecord, sc: &Scenario, local_cell: u64) 
         }
     };
     rec.spec = Some(spec);
+    rec.safety = safety.map(|spec| Box::new(Watched { spec, found: None }));
     let plan = w.plan(&spec);
     let n = spec.mean_motion_rad_s();
     rec.burns = Some(plan.burn_count() as u32);
@@ -217,7 +224,7 @@ fn record_outcome(rec: &mut RunRecord, outcome: Result<maneuver::Flight, maneuve
 /// Flies a ready run alone, watched where its scenario has a safety table.
 #[inline(always)]
 fn fly_ready(w: &mut Worker, rec: &mut RunRecord, r: &Ready, record_burns: bool) {
-    let Some(s) = r.spec.safety else {
+    let Some(s) = rec.safety.as_ref().map(|w| w.spec) else {
         return fly_ready_with(w, rec, r, record_burns, &mut Unobserved);
     };
     let period_s = std::f64::consts::TAU / r.n;
@@ -230,10 +237,13 @@ fn fly_ready(w: &mut Worker, rec: &mut RunRecord, r: &Ready, record_burns: bool)
     if !rec.ok() {
         return;
     }
-    rec.safety = Some(SafetyRow {
-        flight: watch.flight.closest,
-        aborts: abort_s.map(|_| watch.aborts),
-    });
+    rec.safety = Some(Box::new(Watched {
+        spec: s,
+        found: Some(SafetyRow {
+            flight: watch.flight.closest,
+            aborts: abort_s.map(|_| watch.aborts),
+        }),
+    }));
     if let (Some(lists), Some(drifts)) = (rec.burn_lists.as_mut(), &watch.drifts) {
         lists.abort_range_min_m = drifts.iter().map(|d| d.range_km * 1e3).collect();
     }
@@ -361,7 +371,7 @@ fn simulate_many_portable(
         let i = rows.len() - 1;
         let rec = &mut rows[i];
         if let Some(r) = prepare(w, rec, job.scenario, job.local_cell) {
-            let lanes = r.spec.is_closed_form_two_body() && r.spec.safety.is_none();
+            let lanes = r.spec.is_closed_form_two_body() && rec.safety.is_none();
             if !record_burns && lanes && r.spec.sigmas.any() {
                 waiting.push((i, r));
             } else {
