@@ -203,8 +203,10 @@ pub fn run_all(budget_s: f64) -> Vec<Measure> {
         let legs = spec.plan().burn_count() as f64;
         let manifest = bench_manifest(&spec);
         let sc = &manifest.scenarios[0];
-        // Sweeps fly dispersed runs side by side: time a full set of lanes, and count per run.
+        // Sweeps fly dispersed runs side by side, a worker keeping what the runs of a cell share:
+        // time a full set of lanes, and count per run.
         let mut r = 0u64;
+        let mut worker = run::Worker::default();
         let ns = time(budget_s, || {
             let jobs: [run::RunJob<'_>; LANES] = std::array::from_fn(|i| {
                 let id = r + i as u64;
@@ -220,7 +222,7 @@ pub fn run_all(budget_s: f64) -> Vec<Measure> {
                 }
             });
             r += LANES as u64;
-            black_box(run::simulate_many(&jobs, 7, false));
+            black_box(worker.simulate_many(&jobs, 7, false));
         }) / LANES as f64;
         out.push(Measure {
             name,
