@@ -591,3 +591,37 @@ fn linearization_error_scales_as_published() {
         );
     }
 }
+
+#[test]
+fn a_track_stepped_at_a_watch_s_samples_agrees_with_fresh_propagation() {
+    // The watch samples a coast at T/32 by stepping Kepler's equation from the sample before; each
+    // state must be the universal-variable solution from the start (an independent method), and a
+    // fresh solve from the track must be propagate()'s to the bit.
+    for (name, s0, period) in test_orbits() {
+        let track = kepler::Track::new(MU, &s0);
+        let k = 96; // three revolutions
+        let mut prev = Some(track.first_step());
+        let mut stepped = 0;
+        for i in 1..=k {
+            let dt = 3.0 * period * (i as f64 / k as f64);
+            let (s, next) = match prev.and_then(|p| track.step(dt, &p)) {
+                Some((s, n)) => {
+                    stepped += 1;
+                    (s, Some(n))
+                }
+                None => track.at(dt).unwrap(),
+            };
+            prev = next;
+            let u = kepler::propagate_universal(MU, &s0, dt).unwrap();
+            let rel = ((s.r_km - u.r_km).norm() / u.r_km.norm())
+                .max((s.v_kmps - u.v_kmps).norm() / u.v_kmps.norm());
+            assert!(rel < 1e-12, "{name} sample {i}: {rel:e}");
+            let (fresh, _) = track.at(dt).unwrap();
+            assert_eq!(fresh, kepler::propagate(MU, &s0, dt).unwrap(), "{name} {i}");
+        }
+        // The near-circular orbits step at every sample (that is the point of the track).
+        if name != "Molniya" {
+            assert_eq!(stepped, k, "{name}");
+        }
+    }
+}

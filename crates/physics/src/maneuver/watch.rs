@@ -16,6 +16,28 @@ pub trait Motion {
     fn span(&self) -> (f64, f64);
     /// The relative state at `t_s`, within the span.
     fn at(&self, t_s: f64) -> HillState;
+    /// The states at `k + 1` evenly spaced instants of the span, its ends included ([`grid_time`]),
+    /// given to `f` in order: what a watch samples. By default [`Motion::at`] at each; a motion that
+    /// can step from one instant to the next more cheaply than it can start afresh does so.
+    fn sample(&self, k: usize, f: &mut dyn FnMut(f64, &HillState)) {
+        let span = self.span();
+        for i in 0..=k {
+            let t = grid_time(span, i, k);
+            f(t, &self.at(t));
+        }
+    }
+}
+
+/// The `i`-th of `k + 1` evenly spaced instants of `span`, its ends exactly.
+#[inline(always)]
+pub fn grid_time((t0, t1): (f64, f64), i: usize, k: usize) -> f64 {
+    if i == 0 {
+        t0
+    } else if i == k {
+        t1
+    } else {
+        t0 + (t1 - t0) * (i as f64 / k as f64)
+    }
 }
 
 /// An approach corridor: inside `range_km` of the target the chaser stays within `half_angle_rad`
@@ -127,6 +149,18 @@ enum Quantity {
 }
 
 impl Quantity {
+    fn value(self, s: &HillState) -> f64 {
+        let r = s.rho_km;
+        match self {
+            Quantity::Range => r.norm2(),
+            Quantity::RadialCrossTrack => r.x * r.x + r.z * r.z,
+            Quantity::Ellipsoid(a) => {
+                (r.x / a.x).powi(2) + (r.y / a.y).powi(2) + (r.z / a.z).powi(2)
+            }
+            Quantity::CorridorCosine(axis) => r.dot(axis) / r.norm(),
+        }
+    }
+
     fn rate(self, s: &HillState) -> f64 {
         let (r, v) = (s.rho_km, s.rhodot_kmps);
         match self {
@@ -169,7 +203,11 @@ fn root<M: Motion + ?Sized>(
         let s = m.at(t);
         let ft = q.rate(&s);
         best = t;
-        if ft == 0.0 {
+        // Near its minimum a quantity stands above it by rate² / (2 q''), q'' about the bracket's
+        // slope of the rate: once that is below 1e-14 of the quantity, the time may still move but
+        // the minimum no longer does.
+        let curvature = (fb - fa) / (b - a);
+        if ft == 0.0 || ft * ft <= 2e-14 * (curvature * q.value(&s)).abs() {
             return (t, s);
         }
         if (ft > 0.0) == (fb > 0.0) {
@@ -262,45 +300,43 @@ impl Watch {
             .zones
             .corridor
             .map(|c| Quantity::CorridorCosine(c.axis));
-        let mut prev = (t0, m.at(t0));
-        self.point(prev.0, &prev.1, charged);
         // The speed limit's excess at the last two samples: where the middle one of three is the
         // largest, its maximum lies between its neighbours.
         let excess = |s: &HillState, l: &SpeedLimit| {
             s.rhodot_kmps.norm() - (l.v0_kmps + l.k * l.n_rad_s * s.rho_km.norm())
         };
-        let mut speeds: Option<[(f64, f64); 2]> = self
-            .zones
-            .speed
-            .map(|l| [(f64::NAN, f64::NEG_INFINITY), (t0, excess(&prev.1, &l))]);
-        for i in 1..=k {
-            let t = if i == k {
-                t1
-            } else {
-                t0 + (t1 - t0) * (i as f64 / k as f64)
+        let mut speeds: Option<[(f64, f64); 2]> = None;
+        let mut prev: Option<(f64, HillState)> = None;
+        m.sample(k, &mut |t, s| {
+            self.point(t, s, charged);
+            let Some((tp, sp)) = prev else {
+                speeds = self
+                    .zones
+                    .speed
+                    .map(|l| [(f64::NAN, f64::NEG_INFINITY), (t, excess(s, &l))]);
+                prev = Some((t, *s));
+                return;
             };
-            let s = m.at(t);
-            self.point(t, &s, charged);
             for q in quantities.iter().flatten() {
-                let (ra, rb) = (q.rate(&prev.1), q.rate(&s));
+                let (ra, rb) = (q.rate(&sp), q.rate(s));
                 if ra < 0.0 && rb > 0.0 {
-                    let (tr, sr) = root(m, *q, (prev.0, ra), (t, rb));
+                    let (tr, sr) = root(m, *q, (tp, ra), (t, rb));
                     self.point(tr, &sr, charged);
                 }
             }
             if let Some(c) = self.zones.corridor {
-                self.corridor_entry(m, c, (prev.0, &prev.1), (t, &s));
+                self.corridor_entry(m, c, (tp, &sp), (t, s));
             }
             if let (Some(l), Some([a, b])) = (self.zones.speed, speeds.as_mut()) {
-                let e = excess(&s, &l);
+                let e = excess(s, &l);
                 if b.1 >= a.1 && b.1 >= e && !self.closest.speed {
                     let from = if a.0.is_nan() { b.0 } else { a.0 };
                     self.closest.speed |= golden_max(m, |s| excess(s, &l), from, t) > 0.0;
                 }
                 (*a, *b) = (*b, (t, e));
             }
-            prev = (t, s);
-        }
+            prev = Some((t, *s));
+        });
         if let (Some(l), Some([a, b])) = (self.zones.speed, speeds) {
             // The coast's end, where the excess was still rising.
             if b.1 > a.1 && !self.closest.speed && !a.0.is_nan() {

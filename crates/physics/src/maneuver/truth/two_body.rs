@@ -5,8 +5,8 @@ use super::{Failure, Truth, guidance_failure, lambert_hill, period_of};
 use crate::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
 use crate::cw::CwTransfer;
 use crate::frames::{CircularFrame, CircularOrbit, CircularTarget};
-use crate::kepler::{self, AngleHint};
-use crate::maneuver::watch::Motion;
+use crate::kepler::{self, AngleHint, Track, TrackStep};
+use crate::maneuver::watch::{Motion, grid_time};
 use crate::{HillFrame, HillState, InertialState, Vec3};
 use std::cell::{Cell, RefCell};
 
@@ -260,7 +260,7 @@ impl Truth for TwoBody {
 struct KeplerMotion {
     t0: f64,
     t1: f64,
-    chaser: InertialState,
+    chaser: Track,
     target: TargetMotion,
 }
 
@@ -271,7 +271,91 @@ enum TargetMotion {
     /// On a circle in any plane, at mean motion n.
     Orbit(CircularOrbit, f64),
     /// On any conic, from its state at t = 0.
-    Conic(InertialState),
+    Conic(Track),
+}
+
+const NAN_STATE: HillState = HillState {
+    rho_km: Vec3::new(f64::NAN, f64::NAN, f64::NAN),
+    rhodot_kmps: Vec3::ZERO,
+};
+
+/// What a [`KeplerMotion`] carries from one sample to the next, so that the next is a step.
+#[derive(Clone, Copy)]
+struct Hints {
+    chaser: Option<TrackStep>,
+    target: Option<AngleHint>,
+    target_step: Option<TrackStep>,
+}
+
+const NO_HINTS: Hints = Hints {
+    chaser: None,
+    target: None,
+    target_step: None,
+};
+
+/// A track's state at `dt_s`, stepped from `prev` where it can be, else solved afresh.
+#[inline(always)]
+fn track_at(
+    track: &Track,
+    dt_s: f64,
+    prev: Option<TrackStep>,
+) -> Option<(InertialState, Option<TrackStep>)> {
+    if let Some((s, next)) = prev.and_then(|p| track.step(dt_s, &p)) {
+        return Some((s, Some(next)));
+    }
+    track.at(dt_s).ok()
+}
+
+impl KeplerMotion {
+    /// The relative state at `t_s`, stepped from `hints` where they are given, and the hints for
+    /// the next instant.
+    #[inline(always)]
+    fn at_hinted(&self, t_s: f64, hints: Hints) -> (HillState, Hints) {
+        let Some((chaser, ch)) = track_at(&self.chaser, t_s - self.t0, hints.chaser) else {
+            return (NAN_STATE, NO_HINTS);
+        };
+        let phase_of = |phase: f64| match hints.target {
+            Some(h) => h.toward(phase),
+            None => AngleHint::new(phase),
+        };
+        match &self.target {
+            TargetMotion::Circle(c) => {
+                let h = phase_of(c.mean_motion_rad_s * t_s);
+                let s = c.circular_frame(h.sin, h.cos).to_hill(&chaser);
+                (
+                    s,
+                    Hints {
+                        chaser: ch,
+                        target: Some(h),
+                        target_step: None,
+                    },
+                )
+            }
+            TargetMotion::Orbit(o, n) => {
+                let h = phase_of(n * t_s);
+                let s = o.frame(h.sin, h.cos).to_hill(&chaser);
+                (
+                    s,
+                    Hints {
+                        chaser: ch,
+                        target: Some(h),
+                        target_step: None,
+                    },
+                )
+            }
+            TargetMotion::Conic(t0) => match track_at(t0, t_s, hints.target_step) {
+                Some((t, th)) => (
+                    HillFrame::of_target(t).to_hill(&chaser),
+                    Hints {
+                        chaser: ch,
+                        target: None,
+                        target_step: th,
+                    },
+                ),
+                None => (NAN_STATE, NO_HINTS),
+            },
+        }
+    }
 }
 
 impl Motion for KeplerMotion {
@@ -281,27 +365,17 @@ impl Motion for KeplerMotion {
     }
     #[inline]
     fn at(&self, t_s: f64) -> HillState {
-        let chaser = if t_s == self.t0 {
-            self.chaser
-        } else {
-            kepler::propagate(MU_EARTH_KM3_S2, &self.chaser, t_s - self.t0).unwrap_or_else(|_| {
-                InertialState::new(Vec3::new(f64::NAN, f64::NAN, f64::NAN), Vec3::ZERO)
-            })
-        };
-        let frame = match &self.target {
-            TargetMotion::Circle(c) => c.frame_at(t_s),
-            TargetMotion::Orbit(o, n) => {
-                let (s, c) = libm::sincos(n * t_s);
-                o.frame(s, c)
-            }
-            TargetMotion::Conic(t0) => match kepler::propagate(MU_EARTH_KM3_S2, t0, t_s) {
-                Ok(t) => HillFrame::of_target(t),
-                Err(_) => {
-                    return HillState::new(Vec3::new(f64::NAN, f64::NAN, f64::NAN), Vec3::ZERO);
-                }
-            },
-        };
-        frame.to_hill(&chaser)
+        self.at_hinted(t_s, NO_HINTS).0
+    }
+    fn sample(&self, k: usize, f: &mut dyn FnMut(f64, &HillState)) {
+        let span = (self.t0, self.t1);
+        let mut hints = NO_HINTS;
+        for i in 0..=k {
+            let t = grid_time(span, i, k);
+            let (s, next) = self.at_hinted(t, hints);
+            hints = next;
+            f(t, &s);
+        }
     }
 }
 
@@ -311,7 +385,7 @@ impl TwoBody {
         KeplerMotion {
             t0: self.clock.t_s,
             t1,
-            chaser: self.chaser,
+            chaser: Track::new(MU_EARTH_KM3_S2, &self.chaser),
             target: TargetMotion::Circle(self.target),
         }
     }
@@ -492,10 +566,10 @@ impl Kepler {
         KeplerMotion {
             t0: self.clock.t_s,
             t1,
-            chaser: self.chaser,
+            chaser: Track::new(MU_EARTH_KM3_S2, &self.chaser),
             target: match self.circle {
                 Some(c) => TargetMotion::Orbit(c, self.n_rad_s),
-                None => TargetMotion::Conic(self.target0),
+                None => TargetMotion::Conic(Track::new(MU_EARTH_KM3_S2, &self.target0)),
             },
         }
     }
