@@ -302,3 +302,54 @@ fn figures_are_written_as_png_and_svg() {
     }
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn figures_of_groups_with_many_keys_get_names_a_file_system_takes() {
+    // Two groups told apart by a dozen dispersion keys: the name that spells them all out is longer
+    // than the 255 bytes a file name may have, and plotting once stopped at it.
+    let text = r#"
+name = "long-names"
+seed = 3
+samples = 4
+[[scenario]]
+maneuver = "intercept-cw"
+start_km = [0.0, -10.0, 0.0]
+span_s = 3600
+impulses = [2, 4]
+altitude_km = 400
+inclination_deg = 51.6
+[[scenario]]
+maneuver = "intercept-cw"
+start_km = [0.0, -10.0, 0.0]
+span_s = 3600
+impulses = [2, 4]
+altitude_km = 400
+inclination_deg = 51.6
+[scenario.dispersion]
+initial_position_m = 10.0
+initial_velocity_mps = 0.01
+burn_magnitude = 0.0067
+burn_magnitude_fixed_mps = 0.001
+burn_pointing_deg = 0.5
+burn_pointing_fixed_mps = 0.001
+nav_position_m = 5.0
+nav_velocity_mps = 0.005
+"#;
+    let dir = tmpdir("long-names");
+    run_into(&manifest(text), &dir, 2, Shard::WHOLE, false);
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_rpod"))
+        .arg("plot")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let names: Vec<String> = std::fs::read_dir(dir.join("plots"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    let intercepts: Vec<&String> = names.iter().filter(|n| n.starts_with("fig4-")).collect();
+    // Each group's PNG and SVG, and the two groups apart.
+    assert_eq!(intercepts.len(), 4, "{names:?}");
+    assert!(names.iter().all(|n| n.len() <= 255), "{names:?}");
+    let _ = std::fs::remove_dir_all(dir);
+}

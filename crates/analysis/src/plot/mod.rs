@@ -216,7 +216,17 @@ fn slug(s: &str) -> String {
     while out.contains("--") {
         out = out.replace("--", "-");
     }
-    out.trim_matches('-').to_string()
+    let out = out.trim_matches('-').to_string();
+    // A group of many dispersion keys makes a name longer than file systems allow (255 bytes): keep
+    // its start and tell the rest apart by a hash of the whole (FNV-1a: stable across runs).
+    const KEEP: usize = 80;
+    if out.len() <= KEEP {
+        return out;
+    }
+    let hash = out.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
+    });
+    format!("{}-{:08x}", out[..KEEP].trim_end_matches('-'), hash as u32)
 }
 
 /// The figures [`plot_dataset`] wrote, and what it has to say about those it did not.

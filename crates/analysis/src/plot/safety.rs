@@ -23,6 +23,13 @@ struct Key {
     /// Burns (circles) or the start distance in metres (intercepts).
     what: u64,
     truth: String,
+    /// The scenario: the manifest's scenarios are told apart even where the rest is alike.
+    scenario: u64,
+    /// What else tells it apart: cross-track motion, dispersions.
+    note: String,
+    /// Whether its runs are dispersed (else each cell is one run, and a share's interval says
+    /// nothing).
+    dispersed: bool,
 }
 
 impl Key {
@@ -37,9 +44,26 @@ impl Key {
         } else {
             String::new()
         };
-        format!("{}, {what}{truth}", self.maneuver)
+        format!("{}, {what}{}{truth}", self.maneuver, self.note)
     }
 }
+
+/// What a series key reads from its frame (runs or summary).
+const KEY_COLUMNS: [&str; 13] = [
+    runs::MANEUVER.name,
+    runs::TRUTH.name,
+    runs::IMPULSES.name,
+    runs::SIZE_KM.name,
+    runs::START_X_KM.name,
+    runs::START_Y_KM.name,
+    runs::START_Z_KM.name,
+    runs::SCENARIO.name,
+    runs::INITIAL_POSITION_M.name,
+    runs::NAV_POSITION_M.name,
+    runs::BURN_MAGNITUDE.name,
+    safety::CROSS_TRACK_KM.name,
+    safety::CROSS_TRACK_PHASE_DEG.name,
+];
 
 /// The rows of a frame (runs or summary) as series: each row's key and x, or `None`.
 fn keys(df: &DataFrame) -> Result<Vec<Option<(Key, f64)>>> {
@@ -52,13 +76,40 @@ fn keys(df: &DataFrame) -> Result<Vec<Option<(Key, f64)>>> {
         f64s(df, runs::START_Y_KM.name)?,
         f64s(df, runs::START_Z_KM.name)?,
     ];
-    Ok((0..df.height())
+    let n = df.height();
+    let or_none = |name: &str| -> Result<Vec<Option<f64>>> {
+        Ok(crate::table::f64s_if_present(df, name)?.unwrap_or_else(|| vec![None; n]))
+    };
+    let scenario = or_none(runs::SCENARIO.name)?;
+    let sigmas = [
+        or_none(runs::INITIAL_POSITION_M.name)?,
+        or_none(runs::NAV_POSITION_M.name)?,
+        or_none(runs::BURN_MAGNITUDE.name)?,
+    ];
+    let (ct, phase) = (
+        or_none(safety::CROSS_TRACK_KM.name)?,
+        or_none(safety::CROSS_TRACK_PHASE_DEG.name)?,
+    );
+    Ok((0..n)
         .map(|i| {
             let (m, t, k) = (m[i].clone()?, t[i].clone().unwrap_or_default(), k[i]?);
             let start = || {
                 let (x, y, z) = (st[0][i]?, st[1][i]?, st[2][i]?);
                 Some((x * x + y * y + z * z).sqrt())
             };
+            let mut note = String::new();
+            if let Some(c) = ct[i].filter(|c| *c > 0.0) {
+                note += &format!(
+                    ", cross-track {} m at {}°",
+                    c * 1e3,
+                    phase[i].unwrap_or(0.0)
+                );
+            }
+            let dispersed = sigmas.iter().any(|v| v[i].is_some_and(|x| x > 0.0));
+            if dispersed {
+                note += ", dispersed";
+            }
+            let scenario = scenario[i].unwrap_or(0.0) as u64;
             Some(match s[i] {
                 Some(size) => (
                     Key {
@@ -66,6 +117,9 @@ fn keys(df: &DataFrame) -> Result<Vec<Option<(Key, f64)>>> {
                         maneuver: m,
                         what: k as u64,
                         truth: t,
+                        scenario,
+                        note,
+                        dispersed,
                     },
                     size,
                 ),
@@ -75,6 +129,9 @@ fn keys(df: &DataFrame) -> Result<Vec<Option<(Key, f64)>>> {
                         maneuver: m,
                         what: (start()? * 1e3).round() as u64,
                         truth: t,
+                        scenario,
+                        note,
+                        dispersed,
                     },
                     k,
                 ),
@@ -92,17 +149,12 @@ fn series(ds: &Dataset, column: &str) -> Result<Series> {
         .scan_runs()?
         .filter(col(runs::STATUS.name).eq(lit(Status::Ok.as_str())))
         .select(
-            [
-                runs::MANEUVER.name,
-                runs::TRUTH.name,
-                runs::IMPULSES.name,
-                runs::SIZE_KM.name,
-                runs::START_X_KM.name,
-                runs::START_Y_KM.name,
-                runs::START_Z_KM.name,
-                column,
-            ]
-            .map(col),
+            KEY_COLUMNS
+                .iter()
+                .copied()
+                .chain([column])
+                .map(col)
+                .collect::<Vec<_>>(),
         )
         .collect()?;
     let v = f64s(&df, column)?;
@@ -119,6 +171,29 @@ fn series(ds: &Dataset, column: &str) -> Result<Series> {
             .push((x, y));
     }
     Ok(out)
+}
+
+/// Each series' colour and dash: one colour for what is flown (maneuver, burns or start, what else
+/// tells it apart), solid for the first truth and dashed for the others, so that a truth's twin
+/// keeps its colour.
+fn styles<'a>(keys: impl Iterator<Item = &'a Key>) -> BTreeMap<Key, (usize, bool)> {
+    let keys: Vec<&Key> = keys.collect();
+    let first_truth: Option<&String> = keys.iter().map(|k| &k.truth).min();
+    let mut colours: BTreeMap<(bool, &str, u64, u64, &str), usize> = BTreeMap::new();
+    let mut out = BTreeMap::new();
+    for k in &keys {
+        let flown = (
+            k.circle,
+            k.maneuver.as_str(),
+            k.what,
+            k.scenario,
+            k.note.as_str(),
+        );
+        let next = colours.len();
+        let c = *colours.entry(flown).or_insert(next);
+        out.insert((*k).clone(), (c, Some(&k.truth) != first_truth));
+    }
+    out
 }
 
 fn quantile(v: &mut [f64], p: f64) -> f64 {
@@ -151,13 +226,12 @@ fn tail_panels(ds: &Dataset, column: &str, what: &str) -> Result<Vec<Panel>> {
             y_label: format!("{} (m)", safety::RANGE_MIN_M.label),
             log_x: true,
             log_y: true,
+            legend_lower_right: circle,
             ..Default::default()
         };
-        for (ci, (key, bins)) in series
-            .iter()
-            .filter(|(k, _)| k.circle == circle)
-            .enumerate()
-        {
+        let style = styles(series.keys().filter(|k| k.circle == circle));
+        for (key, bins) in series.iter().filter(|(k, _)| k.circle == circle) {
+            let (ci, dashed) = style[key];
             let pts: Vec<(f64, f64, f64)> = bins
                 .values()
                 .map(|b| {
@@ -177,6 +251,7 @@ fn tail_panels(ds: &Dataset, column: &str, what: &str) -> Result<Vec<Panel>> {
             panel.lines.push(Line {
                 label: Some(key.label(truths)),
                 color: ci,
+                dashed,
                 markers: true,
                 points: pts.iter().map(|p| (p.0, p.2)).collect(),
                 ..Default::default()
@@ -251,19 +326,20 @@ pub(super) fn abort_violations(ds: &Dataset, summary_df: &DataFrame) -> Result<V
             log_x: true,
             ..Default::default()
         };
-        for (ci, (key, pts)) in by
-            .iter_mut()
-            .filter(|(k, _)| k.circle == circle)
-            .enumerate()
-        {
+        let style = styles(by.keys().filter(|k| k.circle == circle));
+        for (key, pts) in by.iter_mut().filter(|(k, _)| k.circle == circle) {
+            let (ci, dashed) = style[key];
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-            panel.bands.push(Band {
-                color: ci,
-                points: pts.iter().map(|p| (p.0, p.2, p.3)).collect(),
-            });
+            if key.dispersed {
+                panel.bands.push(Band {
+                    color: ci,
+                    points: pts.iter().map(|p| (p.0, p.2, p.3)).collect(),
+                });
+            }
             panel.lines.push(Line {
                 label: Some(key.label(truths)),
                 color: ci,
+                dashed,
                 markers: true,
                 points: pts.iter().map(|p| (p.0, p.1)).collect(),
                 ..Default::default()
