@@ -114,6 +114,16 @@ e2e() { # manifest threads|default [pin] -> "runs/s legs/s MiB"; pin: run on cor
   read -r r l m < <(e2e bench/j2-fixed.toml default)
   echo "| j2, one target shared by the runs (bench/j2-fixed.toml) | $r | $l | $m |"
   echo
+  echo "## Safety's cost: bench/safety-{off,watch,abort}.toml (40 000 dispersed 16-burn circles, two-body)"
+  echo
+  echo "| safety | runs/s, 1 thread | runs/s, 2 threads | peak MiB |"
+  echo "|---|---|---|---|"
+  for f in off watch abort; do
+    read -r r1 _ _ < <(e2e "bench/safety-$f.toml" 1)
+    read -r r2 _ m < <(e2e "bench/safety-$f.toml" 2)
+    echo "| $f | $r1 | $r2 | $m |"
+  done
+  echo
   echo "## Guidance models end to end: bench/guidance.toml (150 003 dispersed NMC runs, 2.55 M legs)"
   echo
   echo "The same runs guided by each model about inclined targets at 400, 800 and 1200 km (the Kepler truth"

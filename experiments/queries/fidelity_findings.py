@@ -12,8 +12,8 @@ import polars as pl
 
 root = sys.argv[1] if len(sys.argv) > 1 else "data/runs/fidelity"
 runs = pl.read_parquet(f"{root}/runs/*.parquet")
-if "truth" not in runs.columns or runs.filter(pl.col("truth") == "j2").height == 0:
-    print("(not a dataset of experiments/fidelity.toml: no j2 runs)")
+if "truth" not in runs.columns or not {"j2", "j2+drag"} <= set(runs["truth"].unique().to_list()):
+    print("(not a dataset of experiments/fidelity.toml: no j2 and j2+drag runs)")
     sys.exit(0)
 if "guidance" in runs.columns and runs.filter(pl.col("guidance") != "cw").height > 0:
     print("(not a dataset of experiments/fidelity.toml: it is flown with guidance models other than cw)")
