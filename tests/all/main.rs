@@ -12,6 +12,7 @@ mod forces;
 mod guidance;
 mod input;
 mod maneuvers;
+mod nav;
 mod physics;
 mod safety;
 mod sampling;

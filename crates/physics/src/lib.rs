@@ -125,6 +125,7 @@ pub mod lambert;
 pub mod linear;
 pub mod maneuver;
 pub mod models;
+pub mod nav;
 pub mod ode;
 pub mod pair;
 pub mod vec3;
