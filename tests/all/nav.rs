@@ -328,3 +328,81 @@ fn a_matched_linear_filter_is_consistent() {
         "mean NEES {mean} outside 6 ± {half}"
     );
 }
+
+/// A 1 km NMC of 4 burns in CW truth, navigated by the matched CW filter with a position sensor
+/// every 60 s, realistic initial and execution errors: run `seed`.
+fn filtered_nmc(seed: u64, sensor: Sensor) -> rpod_physics::maneuver::Filtered<RunRng> {
+    use rpod_physics::maneuver::{self, Filtered, Linear, ManeuverKind, NavSpec, Plan, Sigmas};
+    let n = (398600.4418_f64 / (6378.137_f64 + 2000.0).powi(3)).sqrt();
+    let plan = Plan::circle(ManeuverKind::Nmc, 1.0, n, 4, 1);
+    let sigmas = Sigmas {
+        initial_position_m: 10.0,
+        initial_velocity_mps: 0.01,
+        burn_magnitude: 0.0067,
+        burn_magnitude_fixed_mps: 0.001,
+        burn_pointing_deg: 0.5,
+        burn_pointing_fixed_mps: 0.001,
+        ..Sigmas::default()
+    };
+    let spec = NavSpec {
+        sensor,
+        rate_s: 60.0,
+        angle_bias_rad: 0.0,
+        bias_tau_s: 1.0,
+        process_noise_kmps2: 0.0,
+        max_range_km: 100.0,
+    };
+    let mut f = Filtered::new(
+        &sigmas,
+        spec,
+        n,
+        seeds::stream(seed, seeds::Stream::Initial),
+        seeds::stream(seed, seeds::Stream::Navigation),
+        seeds::stream(seed, seeds::Stream::Execution),
+    )
+    .keeping_burns();
+    maneuver::fly(&plan, n, &mut Linear::new(n), &mut f).unwrap();
+    f
+}
+
+use rpod_engine::sweep::seeds::{self, RunRng};
+
+#[test]
+fn a_matched_filter_in_the_loop_is_consistent_and_its_covariance_is_the_monte_carlo_s() {
+    // CW truth, CW filter, a position sensor, no process noise: the filter is the exact linear
+    // estimator, so each run's mean NEES has expectation 6, and at each burn the Monte Carlo's
+    // spread of the estimate's error is the filter's own σ (to sampling error: 2000 runs give σ
+    // to 1.6 %, and 5 % is three of that).
+    let sensor = Sensor::Position { sigma_km: 2e-3 };
+    let runs: Vec<_> = (0..2000u64)
+        .map(|s| filtered_nmc(1000 + s, sensor))
+        .collect();
+    let means: Vec<f64> = runs
+        .iter()
+        .map(|f| f.tally.nees_sum / f.tally.nees_count as f64)
+        .collect();
+    let (m, sd) = crate::common::mean_std(&means);
+    let se = sd / (means.len() as f64).sqrt();
+    eprintln!("mean NEES {m} ± {se}");
+    assert!((m - 6.0).abs() <= 3.0 * se, "mean NEES {m} ± {se}");
+    assert!(runs.iter().all(|f| f.tally.measurements > 100));
+    let burns = runs[0].burns.as_ref().unwrap().len();
+    for j in 1..burns {
+        for axis in 0..3 {
+            let e: Vec<f64> = runs
+                .iter()
+                .map(|f| f.burns.as_ref().unwrap()[j].error_km[axis])
+                .collect();
+            let (_, spread) = crate::common::mean_std(&e);
+            let sigma = runs
+                .iter()
+                .map(|f| f.burns.as_ref().unwrap()[j].sigma_km[axis])
+                .sum::<f64>()
+                / runs.len() as f64;
+            assert!(
+                (spread / sigma - 1.0).abs() <= 0.05,
+                "burn {j} axis {axis}: Monte Carlo σ {spread:e} against the filter's {sigma:e}"
+            );
+        }
+    }
+}

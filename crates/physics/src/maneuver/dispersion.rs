@@ -71,6 +71,12 @@ impl Sigmas {
 
 /// How errors enter a flight.
 pub trait Perturb {
+    /// Whether it is shown each coast before the coast is flown (a filter measures along them): a
+    /// constant, so that a flight navigated otherwise pays nothing.
+    const MEASURES: bool = false;
+    /// The coast about to be flown: the truth's free motion over it.
+    #[inline(always)]
+    fn coast(&mut self, _motion: &dyn super::watch::Motion) {}
     /// The error added to the planned initial state.
     fn initial_error(&mut self) -> HillState;
     /// What guidance believes the relative state is.
@@ -292,6 +298,11 @@ impl<P: Perturb> Log<P> {
 }
 
 impl<P: Perturb> Perturb for Log<P> {
+    const MEASURES: bool = P::MEASURES;
+    #[inline]
+    fn coast(&mut self, motion: &dyn super::watch::Motion) {
+        self.inner.coast(motion);
+    }
     #[inline]
     fn initial_error(&mut self) -> HillState {
         self.initial_error = self.inner.initial_error();

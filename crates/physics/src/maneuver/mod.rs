@@ -5,12 +5,14 @@
 pub mod dispersion;
 pub mod guidance;
 pub mod lanes;
+pub mod navigated;
 pub mod plan;
 pub mod truth;
 pub mod watch;
 
 pub use dispersion::{BurnLog, Dispersed, Log, Nominal, Perturb, Sigmas};
 pub use guidance::{CwGuidance, ExactGuidance, Guidance, LinearGuidance};
+pub use navigated::{Filtered, NavSpec, NavTally};
 pub use plan::{Aim, CircleSteps, CrossTrack, ManeuverKind, Plan};
 pub use truth::{Failure, Kepler, Linear, Perturbed, Truth, TwoBody};
 pub use watch::{Aborts, Closest, Watch, Zones};
@@ -209,6 +211,9 @@ pub fn fly_observed<T: Truth, G: Guidance, P: Perturb, O: Observer>(
     let mut t_now = 0.0;
     for (j, (t_s, aim)) in plan.schedule().enumerate() {
         if t_s > t_now {
+            if P::MEASURES {
+                perturb.coast(&*truth.motion(t_s - t_now)?);
+            }
             if O::WATCHES {
                 observer.coast(truth, t_s, j, burns)?;
             } else {
