@@ -12,6 +12,9 @@ use crate::{HillState, Vec3};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 
+/// A 6×6 block: a transition or a process noise.
+type Block6 = [[f64; 6]; 6];
+
 /// A run's sensor and filter, in the crate's units (km, s, rad).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NavSpec {
@@ -73,7 +76,7 @@ pub struct Filtered<R: Rng> {
     bias_t_s: f64,
     initial: HillState,
     /// The transition and process noise over one measurement interval, kept.
-    step: Option<(f64, [[f64; 6]; 6], [[f64; 6]; 6])>,
+    step: Option<(f64, Block6, Block6)>,
     /// What the row records.
     pub tally: NavTally,
     /// Each burn's estimate, where kept.
@@ -213,8 +216,9 @@ impl<R: Rng + Clone> Filtered<R> {
         let sensor = self.spec.sensor;
         let mut z: Measured = sensor.measure(s.rho_km, self.bias);
         let sig = sensor.sigmas(range);
-        for k in 0..z.len {
-            z.values[k] += sig[k] * self.normal();
+        for (v, s) in z.values.iter_mut().zip(sig).take(z.len) {
+            let w: f64 = StandardNormal.sample(&mut self.rng);
+            *v += s * w;
         }
         let Some(f) = self.ekf.as_mut() else {
             return;
