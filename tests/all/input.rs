@@ -681,3 +681,59 @@ fn bad_safety_tables() {
         "sets no abort_revs",
     );
 }
+
+#[test]
+fn bad_navigation_tables() {
+    let navigation = |table: &str| format!("{GOOD}[scenario.navigation]\n{table}\n");
+    refused(
+        "unknown-sensor",
+        &navigation("sensor = \"radar\""),
+        Some(9),
+        "scenario[1].navigation.sensor",
+        "unknown sensor `radar`",
+    );
+    refused(
+        "unknown-filter",
+        &navigation("filter = \"ukf\""),
+        Some(9),
+        "scenario[1].navigation.filter",
+        "unknown filter `ukf`",
+    );
+    refused(
+        "rate-zero",
+        &navigation("rate_s = 0.0"),
+        Some(9),
+        "scenario[1].navigation.rate_s",
+        "must be greater than zero",
+    );
+    refused(
+        "noise-negative",
+        &navigation("angle_sigma_deg = -0.01"),
+        Some(9),
+        "scenario[1].navigation.angle_sigma_deg",
+        "must not be negative",
+    );
+    refused(
+        "correlation-time-zero",
+        &navigation("bias_tau_s = 0"),
+        Some(9),
+        "scenario[1].navigation.bias_tau_s",
+        "must be greater than zero",
+    );
+    refused(
+        "unknown-navigation-key",
+        &navigation("rate_hz = 1.0"),
+        Some(9),
+        "scenario[1].navigation.rate_hz",
+        "unknown navigation key",
+    );
+    refused(
+        "white-errors-and-a-filter",
+        &format!(
+            "{GOOD}[scenario.dispersion]\nnav_position_m = 5.0\n[scenario.navigation]\nrate_s = 10.0\n"
+        ),
+        Some(9),
+        "scenario[1].dispersion.nav_position_m",
+        "replaces the white navigation errors",
+    );
+}

@@ -406,3 +406,60 @@ fn a_matched_filter_in_the_loop_is_consistent_and_its_covariance_is_the_monte_ca
         }
     }
 }
+
+const NAVIGATED: &str = r#"
+name = "navigated"
+seed = 9
+samples = 300
+[[scenario]]
+maneuver = ["nmc", "intercept-cw"]
+size_km = 1.0
+start_km = [0.0, -5.0, 0.0]
+span_s = 3600
+impulses = 8
+altitude_km = 2000
+[scenario.dispersion]
+initial_position_m = 10.0
+initial_velocity_mps = 0.01
+burn_magnitude = 0.0067
+burn_pointing_deg = 0.5
+[scenario.navigation]
+sensor = ["position", "range-angles", "angles"]
+rate_s = 30.0
+angle_bias_deg = { dist = "uniform", low = 0.0, high = 0.02 }
+process_noise_mps2 = 1e-6
+"#;
+
+#[test]
+fn navigated_sweeps_are_the_same_bit_for_bit_on_threads_and_shards_and_replay_their_rows() {
+    use crate::sweep::{manifest, part_bytes, run_into, tmpdir};
+    use rpod_engine::sweep::Shard;
+    let m = manifest(NAVIGATED);
+    let (one, two, sharded) = (tmpdir("nav-1"), tmpdir("nav-2"), tmpdir("nav-shards"));
+    run_into(&m, &one, 1, Shard::WHOLE, false);
+    run_into(&m, &two, 2, Shard::WHOLE, false);
+    for i in 1..=2 {
+        run_into(&m, &sharded, 2, Shard { index: i, count: 2 }, false);
+    }
+    let base = part_bytes(&one);
+    assert!(base == part_bytes(&two), "1 vs 2 threads");
+    assert!(base == part_bytes(&sharded), "whole vs 2 shards");
+    let runs = rpod_engine::dataset::Dataset::new(&one)
+        .read_runs()
+        .unwrap();
+    let col = |c: &str| crate::sweep::column_f64(&runs, c);
+    let (nees, dv) = (col("nees_mean"), col("dv_total_mps"));
+    assert!(nees.iter().all(|x| x.is_finite() && *x > 0.0));
+    assert!(dv.iter().all(|x| x.is_finite()));
+    // Any run flown again alone is its row.
+    for run in [0u64, 457, 1799] {
+        let at = m.locate(run);
+        let r =
+            rpod_engine::sweep::run::replay(&m.scenarios[at.scenario], &at, run, m.seed).unwrap();
+        let flown = r.outcome.unwrap().dv_total_kmps * 1e3;
+        assert_eq!(flown, dv[run as usize], "run {run}");
+    }
+    for d in [one, two, sharded] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}

@@ -18,6 +18,11 @@ pub fn cells_frame(m: &Manifest) -> Result<DataFrame> {
     let described: Vec<&schema::CellValue> = schema::CELL_VALUES
         .iter()
         .chain(schema::SAFETY_CELL_VALUES.iter().filter(|_| groups.safety))
+        .chain(
+            schema::NAVIGATION_CELL_VALUES
+                .iter()
+                .filter(|_| groups.navigation),
+        )
         .collect();
     let mut values: Vec<Vec<Option<Value>>> = vec![Vec::new(); described.len() + 1];
     let mut drawn = Vec::new();
@@ -290,6 +295,7 @@ pub fn table_text(df: &DataFrame) -> String {
         .filter(|c| guided || *c != runs::GUIDANCE.name)
         .chain(orbit)
         .chain(PATH)
+        .chain(NAVIGATION_HEAD)
         .chain(TABLE_TAIL)
         .chain(SAFETY_TAIL)
         .collect();
@@ -306,6 +312,12 @@ const SAFETY_TAIL: [&str; 8] = [
     rpod_engine::schema::summary_safety::ABORT_RANGE_MIN_P05_CI95_LOW_M.name,
     rpod_engine::schema::summary_safety::P_ABORT_VIOLATION.name,
     rpod_engine::schema::summary_safety::P_ABORT_VIOLATION_CI95_HIGH.name,
+];
+
+/// A navigated cell's sensor and rate (absent columns drop out).
+const NAVIGATION_HEAD: [&str; 2] = [
+    rpod_engine::schema::navigation::SENSOR.name,
+    rpod_engine::schema::navigation::RATE_S.name,
 ];
 
 /// A cell's path: a circle's size, an intercept's start and span, the burns and revolutions.

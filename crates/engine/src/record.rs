@@ -7,9 +7,10 @@
 use crate::manifest::{Role, RunLocation, Source, Zone};
 use rpod_physics::maneuver::watch::{Corridor, SpeedLimit};
 use rpod_physics::maneuver::{
-    self, Aborts, Closest, CrossTrack, ManeuverKind, Plan, Sigmas, Zones,
+    self, Aborts, Closest, CrossTrack, ManeuverKind, NavSpec, NavTally, Plan, Sigmas, Zones,
 };
 pub use rpod_physics::models::{GuidanceModel, TargetOrbit, TruthModel};
+use rpod_physics::nav::{FilterKind, Sensor, SensorKind};
 use rpod_physics::{HillState, Vec3};
 
 /// Everything one run flies with, resolved from its cell and its draws.
@@ -48,6 +49,72 @@ pub struct SafetySpec {
     pub speed_limit: Option<(f64, f64)>,
     /// Each abort drift, in the target's revolutions (0: none).
     pub abort_revs: f64,
+}
+
+/// A run's sensor and filter as the manifest gives them (metres, degrees, seconds).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NavigationSpec {
+    /// The filter.
+    pub filter: FilterKind,
+    /// The sensor.
+    pub sensor: SensorKind,
+    /// One measurement every this many seconds.
+    pub rate_s: f64,
+    /// `position`: noise per axis.
+    pub position_sigma_m: f64,
+    /// `range-angles`: the range noise's fixed part.
+    pub range_sigma_m: f64,
+    /// And its part proportional to the range.
+    pub range_sigma_frac: f64,
+    /// The angles' noise.
+    pub angle_sigma_deg: f64,
+    /// The angles' Gauss–Markov bias (1σ).
+    pub angle_bias_deg: f64,
+    /// Its correlation time.
+    pub bias_tau_s: f64,
+    /// The filter's white acceleration noise (m/s²/√Hz).
+    pub process_noise_mps2: f64,
+    /// No measurement beyond this range.
+    pub max_range_km: f64,
+}
+
+impl NavigationSpec {
+    /// The physics' form (km, rad).
+    pub fn nav_spec(&self) -> NavSpec {
+        let angle = self.angle_sigma_deg.to_radians();
+        NavSpec {
+            sensor: match self.sensor {
+                SensorKind::Position => Sensor::Position {
+                    sigma_km: self.position_sigma_m * 1e-3,
+                },
+                SensorKind::RangeAngles => Sensor::RangeAngles {
+                    range_sigma_km: self.range_sigma_m * 1e-3,
+                    range_sigma_frac: self.range_sigma_frac,
+                    angle_sigma_rad: angle,
+                },
+                SensorKind::Angles => Sensor::Angles {
+                    angle_sigma_rad: angle,
+                },
+            },
+            rate_s: self.rate_s,
+            angle_bias_rad: match self.sensor {
+                SensorKind::Position => 0.0,
+                _ => self.angle_bias_deg.to_radians(),
+            },
+            bias_tau_s: self.bias_tau_s,
+            process_noise_kmps2: self.process_noise_mps2 * 1e-3,
+            max_range_km: self.max_range_km,
+        }
+    }
+}
+
+/// A navigated run's sensor and filter and what they did (out of line, as [`Watched`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Navigated {
+    /// The sensor and filter.
+    pub spec: NavigationSpec,
+    /// What the filter tallied, where the run was flown.
+    pub tally: Option<NavTally>,
 }
 
 impl SafetySpec {
@@ -363,6 +430,8 @@ pub struct RunRecord {
     pub burn_lists: Option<Box<BurnLists>>,
     /// The flight's watch and what it found, where its scenario has a safety table.
     pub safety: Option<Box<Watched>>,
+    /// The run's navigation filter and what it tallied, where its scenario has a navigation table.
+    pub navigation: Option<Box<Navigated>>,
 }
 
 /// A watched run's safety watch and what it found (kept out of line: most runs are not watched, and
@@ -439,6 +508,7 @@ impl RunRecord {
             status_detail: None,
             burn_lists: None,
             safety: None,
+            navigation: None,
         }
     }
 

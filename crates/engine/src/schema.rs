@@ -314,6 +314,33 @@ run_columns! {
 }
 }
 
+fn nav_spec(r: &RunRecord) -> Option<crate::record::NavigationSpec> {
+    r.navigation.as_ref().map(|n| n.spec)
+}
+fn nav_tally(r: &RunRecord) -> Option<rpod_physics::maneuver::NavTally> {
+    r.navigation.as_ref()?.tally
+}
+
+run_columns! {
+    /// The columns of a navigated flight (where any scenario has a `[scenario.navigation]` table),
+    /// after the safety columns: its sensor and filter, and the filter's consistency.
+    navigation, gather_navigation {
+    FILTER: Text, Param::Filter.name(), "", "filter", "the navigation filter", |r| nav_spec(r).map(|s| s.filter.name());
+    SENSOR: Text, Param::Sensor.name(), "", "sensor", "what the sensor measures", |r| nav_spec(r).map(|s| s.sensor.name());
+    RATE_S: F64, Param::RateS.name(), "s", "measurement interval", "one measurement every rate_s seconds", |r| nav_spec(r).map(|s| s.rate_s);
+    POSITION_SIGMA_M: F64, Param::PositionSigmaM.name(), "m", "position noise", "`position`: the noise per Hill axis (1σ)", |r| nav_spec(r).map(|s| s.position_sigma_m);
+    RANGE_SIGMA_M: F64, Param::RangeSigmaM.name(), "m", "range noise", "`range-angles`: the range noise's fixed part (1σ)", |r| nav_spec(r).map(|s| s.range_sigma_m);
+    RANGE_SIGMA_FRAC: F64, Param::RangeSigmaFrac.name(), "", "proportional range noise", "its part proportional to the range", |r| nav_spec(r).map(|s| s.range_sigma_frac);
+    ANGLE_SIGMA_DEG: F64, Param::AngleSigmaDeg.name(), "deg", "angle noise", "the azimuth's and elevation's noise (1σ)", |r| nav_spec(r).map(|s| s.angle_sigma_deg);
+    ANGLE_BIAS_DEG: F64, Param::AngleBiasDeg.name(), "deg", "angle bias", "each angle's first-order Gauss–Markov bias (1σ; 0: none)", |r| nav_spec(r).map(|s| s.angle_bias_deg);
+    BIAS_TAU_S: F64, Param::BiasTauS.name(), "s", "bias correlation time", "the bias's correlation time", |r| nav_spec(r).map(|s| s.bias_tau_s);
+    PROCESS_NOISE_MPS2: F64, Param::ProcessNoiseMps2.name(), "m/s²/√Hz", "process noise", "the filter's white acceleration noise (its spectral density's square root)", |r| nav_spec(r).map(|s| s.process_noise_mps2);
+    MAX_RANGE_KM: F64, Param::MaxRangeKm.name(), "km", "sensor range", "no measurement beyond this range", |r| nav_spec(r).map(|s| s.max_range_km);
+    MEASUREMENTS: U32, "measurements", "", "measurements", "the measurements the filter took", |r| nav_tally(r).map(|t| t.measurements);
+    NEES_MEAN: F64, "nees_mean", "", "mean NEES", "the mean normalized estimation error squared of the six relative-state components after each measurement (6 for a consistent filter)", |r| nav_tally(r).filter(|t| t.nees_count > 0).map(|t| t.nees_sum / f64::from(t.nees_count));
+}
+}
+
 columns! {
     /// The per-burn list of a watched flight with aborts (`record_burns = true`), after the others.
     safety_lists {
@@ -341,6 +368,8 @@ const GATHER_BLOCK: usize = 256;
 pub struct Groups {
     /// The safety columns ([`safety`]).
     pub safety: bool,
+    /// The navigation columns ([`navigation`]).
+    pub navigation: bool,
     /// The per-burn lists ([`burn_lists`], and [`safety_lists`] with the safety columns).
     pub lists: bool,
 }
@@ -355,6 +384,7 @@ pub fn groups_of(m: &crate::manifest::Manifest) -> Groups {
                     .iter()
                     .any(|p| p.is_safety() && sc.specs[p.index()].is_some())
         }),
+        navigation: m.scenarios.iter().any(|sc| sc.navigation),
         lists: m.record_burns,
     }
 }
@@ -364,6 +394,9 @@ pub fn run_columns(groups: Groups) -> Vec<Column> {
     let mut out = runs::ALL.to_vec();
     if groups.safety {
         out.extend(safety::ALL);
+    }
+    if groups.navigation {
+        out.extend(navigation::ALL);
     }
     if groups.lists {
         out.extend(burn_lists::ALL);
@@ -379,6 +412,9 @@ pub fn runs_columns(records: &[RunRecord], groups: Groups) -> Vec<(&'static str,
     let mut out = gathered(records, runs::ALL, gather_block);
     if groups.safety {
         out.extend(gathered(records, safety::ALL, gather_safety));
+    }
+    if groups.navigation {
+        out.extend(gathered(records, navigation::ALL, gather_navigation));
     }
     out
 }
@@ -563,6 +599,24 @@ pub const SAFETY_CELL_VALUES: [CellValue; 14] = {
     ]
 };
 
+/// A navigated dataset's cell values in the summary, after the safety ones.
+pub const NAVIGATION_CELL_VALUES: [CellValue; 11] = {
+    use navigation as v;
+    [
+        value(v::FILTER, Param::Filter),
+        value(v::SENSOR, Param::Sensor),
+        value(v::RATE_S, Param::RateS),
+        value(v::POSITION_SIGMA_M, Param::PositionSigmaM),
+        value(v::RANGE_SIGMA_M, Param::RangeSigmaM),
+        value(v::RANGE_SIGMA_FRAC, Param::RangeSigmaFrac),
+        value(v::ANGLE_SIGMA_DEG, Param::AngleSigmaDeg),
+        value(v::ANGLE_BIAS_DEG, Param::AngleBiasDeg),
+        value(v::BIAS_TAU_S, Param::BiasTauS),
+        value(v::PROCESS_NOISE_MPS2, Param::ProcessNoiseMps2),
+        value(v::MAX_RANGE_KM, Param::MaxRangeKm),
+    ]
+};
+
 /// Every column of `summary.parquet` in the order it is written: `cell`, `scenario`, the cell's
 /// values ([`CELL_VALUES`] and the budget), `drawn`, then the statistics. Some appear only where they
 /// apply: `converged` under a stopping rule.
@@ -572,10 +626,15 @@ pub fn summary_columns(groups: Groups) -> Vec<Column> {
         .iter()
         .filter(|_| groups.safety)
         .map(|v| v.column);
+    let navigation_values = NAVIGATION_CELL_VALUES
+        .iter()
+        .filter(|_| groups.navigation)
+        .map(|v| v.column);
     let values = CELL_VALUES
         .iter()
         .map(|v| v.column)
         .chain(safety_values)
+        .chain(navigation_values)
         .chain([summary::DV_BUDGET_MPS, summary::DRAWN]);
     let stats = summary::ALL
         .iter()
@@ -691,5 +750,10 @@ pub fn doc_tables() -> Vec<(&'static str, Vec<Column>)> {
         ("burn-lists-safety", safety_lists::ALL.to_vec()),
         ("summary-safety", summary_safety::ALL.to_vec()),
         ("summary-safety-values", safety_values),
+        ("runs-navigation", navigation::ALL.to_vec()),
+        (
+            "summary-navigation-values",
+            NAVIGATION_CELL_VALUES.iter().map(|v| v.column).collect(),
+        ),
     ]
 }

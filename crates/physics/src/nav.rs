@@ -449,3 +449,61 @@ fn invert_spd(
     }
     Some(inv)
 }
+
+/// The sensors a manifest names (`sensor`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SensorKind {
+    /// The relative position per Hill axis.
+    Position,
+    /// Range, azimuth and elevation (LIDAR-like).
+    RangeAngles,
+    /// Azimuth and elevation alone.
+    Angles,
+}
+
+impl SensorKind {
+    /// Every sensor, in the manifest's order.
+    pub const ALL: [SensorKind; 3] = [
+        SensorKind::Position,
+        SensorKind::RangeAngles,
+        SensorKind::Angles,
+    ];
+
+    /// Its manifest name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            SensorKind::Position => "position",
+            SensorKind::RangeAngles => "range-angles",
+            SensorKind::Angles => "angles",
+        }
+    }
+
+    /// The sensor of that name.
+    pub fn parse(name: &str) -> Option<SensorKind> {
+        SensorKind::ALL.into_iter().find(|s| s.name() == name)
+    }
+}
+
+/// The filters a manifest names (`filter`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FilterKind {
+    /// The extended Kalman filter of [`Ekf`].
+    Ekf,
+}
+
+impl FilterKind {
+    /// Every filter, in the manifest's order.
+    pub const ALL: [FilterKind; 1] = [FilterKind::Ekf];
+
+    /// Its manifest name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            FilterKind::Ekf => "ekf",
+        }
+    }
+
+    /// The filter of that name.
+    pub fn parse(name: &str) -> Option<FilterKind> {
+        FilterKind::ALL.into_iter().find(|s| s.name() == name)
+    }
+}

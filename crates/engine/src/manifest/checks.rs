@@ -5,7 +5,7 @@ use super::parse::Ctx;
 use super::{Draw, Param, Spec, Value, spec_values};
 use crate::error::InputError;
 use rpod_physics::maneuver::ManeuverKind;
-use rpod_physics::models::GuidanceModel;
+use rpod_physics::models::{GuidanceModel, TruthModel};
 use std::ops::Range;
 
 /// Every parameter the scenario's maneuvers need is set.
@@ -165,4 +165,41 @@ pub(super) fn check_safety(
         ));
     }
     Ok(())
+}
+
+/// A navigation table replaces the white navigation errors: a scenario sets one or the other.
+pub(super) fn check_navigation(
+    specs: &[Option<Spec>],
+    navigation: bool,
+    err_at: &dyn Fn(Param, String) -> InputError,
+) -> Result<(), InputError> {
+    if !navigation {
+        return Ok(());
+    }
+    for p in [Param::NavPositionM, Param::NavVelocityMps] {
+        if specs[p.index()].is_some() {
+            return Err(err_at(
+                p,
+                "a [scenario.navigation] table replaces the white navigation errors: set one or the other".into(),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// What is wrong with truth `s`, in words.
+pub(super) fn unknown_truth(s: &str) -> String {
+    let expected = format!(
+        "a gravity term ({}), optionally followed by +drag, or cw",
+        TruthModel::GRAVITY_TERMS.join(", ")
+    );
+    let mut terms = s.split('+');
+    let gravity = terms.next().unwrap_or("");
+    if !TruthModel::GRAVITY_TERMS.contains(&gravity) {
+        return format!("unknown truth term `{gravity}` in `{s}` (a truth is {expected})");
+    }
+    match terms.find(|t| *t != "drag") {
+        Some(t) => format!("unknown truth term `{t}` in `{s}` (a truth is {expected})"),
+        None => format!("`{s}` is not a truth model (a truth is {expected})"),
+    }
 }

@@ -20,6 +20,7 @@ use crate::error::InputError;
 use rpod_physics::Vec3;
 use rpod_physics::maneuver::ManeuverKind;
 use rpod_physics::models::{GuidanceModel, TruthModel};
+use rpod_physics::nav::{FilterKind, SensorKind};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -36,6 +37,10 @@ pub enum Value {
     Guidance(GuidanceModel),
     /// A truth model (`truth`).
     Truth(TruthModel),
+    /// A navigation filter (`filter`).
+    Filter(FilterKind),
+    /// A navigation sensor (`sensor`).
+    Sensor(SensorKind),
     /// A vector [x, y, z].
     Vector(Vec3),
 }
@@ -75,6 +80,10 @@ impl Value {
         guidance: Guidance(GuidanceModel),
         /// The value as a truth model.
         truth: Truth(TruthModel),
+        /// The value as a navigation filter.
+        filter: Filter(FilterKind),
+        /// The value as a navigation sensor.
+        sensor: Sensor(SensorKind),
     }
     /// The manifest's name of a named value (a maneuver, a guidance or a truth model).
     pub fn name(&self) -> Option<&'static str> {
@@ -82,6 +91,8 @@ impl Value {
             Value::Maneuver(m) => Some(m.name()),
             Value::Guidance(g) => Some(g.name()),
             Value::Truth(t) => Some(t.name()),
+            Value::Filter(f) => Some(f.name()),
+            Value::Sensor(s) => Some(s.name()),
             _ => None,
         }
     }
@@ -333,6 +344,8 @@ pub struct Scenario {
     pub design: Option<Design>,
     /// Whether it has a `[scenario.safety]` table: its flights are watched between burns.
     pub safety: bool,
+    /// Whether it has a `[scenario.navigation]` table: its chasers navigate by a filter.
+    pub navigation: bool,
     /// Indexed by [`Param::index`]; `None` where the parameter does not apply to any of its maneuvers.
     pub specs: Vec<Option<Spec>>,
     /// The line of the scenario's header, for messages.
@@ -440,6 +453,9 @@ impl Manifest {
             let _ = write!(s, "scenario {} samples={}", sc.index, sc.samples);
             if let Some(st) = &sc.stopping {
                 let _ = write!(s, " stopping={st:?}");
+            }
+            if sc.navigation {
+                s.push_str(" navigation");
             }
             if sc.safety {
                 s.push_str(" safety");

@@ -3,6 +3,7 @@
 use super::Value;
 use rpod_physics::maneuver::ManeuverKind;
 use rpod_physics::models::{GuidanceModel, TruthModel};
+use rpod_physics::nav::{FilterKind, SensorKind};
 
 /// The parameters a scenario can set, in the canonical order of grid axes (last varies fastest).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -46,6 +47,17 @@ pub enum Param {
     SpeedLimitMps,
     SpeedLimitK,
     AbortRevs,
+    Filter,
+    Sensor,
+    RateS,
+    PositionSigmaM,
+    RangeSigmaM,
+    RangeSigmaFrac,
+    AngleSigmaDeg,
+    AngleBiasDeg,
+    BiasTauS,
+    ProcessNoiseMps2,
+    MaxRangeKm,
 }
 
 /// Where a parameter is set: in the scenario's table, or in one of its sections.
@@ -57,6 +69,8 @@ pub enum Section {
     Dispersion,
     /// `[scenario.safety]`: the zones and the aborts.
     Safety,
+    /// `[scenario.navigation]`: the sensor and the filter.
+    Navigation,
 }
 
 impl Section {
@@ -66,6 +80,7 @@ impl Section {
             Section::Scenario => None,
             Section::Dispersion => Some("dispersion"),
             Section::Safety => Some("safety"),
+            Section::Navigation => Some("navigation"),
         }
     }
 }
@@ -112,6 +127,10 @@ pub enum Names {
     Guidance,
     /// The truth models (`truth`): a gravity term, optionally with `+drag`, or CW dynamics.
     Truth,
+    /// The navigation filters (`filter`).
+    Filter,
+    /// The navigation sensors (`sensor`).
+    Sensor,
 }
 
 impl Names {
@@ -121,6 +140,8 @@ impl Names {
             Names::Maneuver => ManeuverKind::ALL.map(Value::Maneuver).to_vec(),
             Names::Guidance => GuidanceModel::ALL.map(Value::Guidance).to_vec(),
             Names::Truth => TruthModel::ALL.map(Value::Truth).to_vec(),
+            Names::Filter => FilterKind::ALL.map(Value::Filter).to_vec(),
+            Names::Sensor => SensorKind::ALL.map(Value::Sensor).to_vec(),
         }
     }
 
@@ -135,13 +156,15 @@ impl Names {
             Names::Maneuver => ManeuverKind::parse(name).map(Value::Maneuver),
             Names::Guidance => GuidanceModel::parse(name).map(Value::Guidance),
             Names::Truth => TruthModel::parse(name).map(Value::Truth),
+            Names::Filter => FilterKind::parse(name).map(Value::Filter),
+            Names::Sensor => SensorKind::parse(name).map(Value::Sensor),
         }
     }
 }
 
 impl Param {
     /// How many parameters there are.
-    pub const COUNT: usize = 36;
+    pub const COUNT: usize = 47;
     /// Every parameter, in the canonical order.
     pub const ALL: [Param; Param::COUNT] = [
         Param::Maneuver,
@@ -180,6 +203,17 @@ impl Param {
         Param::SpeedLimitMps,
         Param::SpeedLimitK,
         Param::AbortRevs,
+        Param::Filter,
+        Param::Sensor,
+        Param::RateS,
+        Param::PositionSigmaM,
+        Param::RangeSigmaM,
+        Param::RangeSigmaFrac,
+        Param::AngleSigmaDeg,
+        Param::AngleBiasDeg,
+        Param::BiasTauS,
+        Param::ProcessNoiseMps2,
+        Param::MaxRangeKm,
     ];
 
     /// The manifest's (and the dataset's) name of the parameter.
@@ -221,6 +255,17 @@ impl Param {
             Param::SpeedLimitMps => "speed_limit_mps",
             Param::SpeedLimitK => "speed_limit_k",
             Param::AbortRevs => "abort_revs",
+            Param::Filter => "filter",
+            Param::Sensor => "sensor",
+            Param::RateS => "rate_s",
+            Param::PositionSigmaM => "position_sigma_m",
+            Param::RangeSigmaM => "range_sigma_m",
+            Param::RangeSigmaFrac => "range_sigma_frac",
+            Param::AngleSigmaDeg => "angle_sigma_deg",
+            Param::AngleBiasDeg => "angle_bias_deg",
+            Param::BiasTauS => "bias_tau_s",
+            Param::ProcessNoiseMps2 => "process_noise_mps2",
+            Param::MaxRangeKm => "max_range_km",
         }
     }
 
@@ -249,6 +294,9 @@ impl Param {
             Param::KeepOutEllipsoidM => Kind::PositiveVector,
             Param::CorridorAxis => Kind::Direction,
             Param::CorridorHalfAngleDeg => Kind::AcuteAngle,
+            Param::Filter => Kind::Name(Names::Filter),
+            Param::Sensor => Kind::Name(Names::Sensor),
+            Param::RateS | Param::BiasTauS | Param::MaxRangeKm => Kind::Real { strict: true },
             _ => Kind::Real { strict: false },
         }
     }
@@ -269,6 +317,16 @@ impl Param {
             Param::Revolutions => Value::Count(1),
             Param::GoalKm => Value::Vector(rpod_physics::Vec3::ZERO),
             p if p.is_dispersion() => Value::Real(0.0),
+            Param::Filter => Value::Filter(FilterKind::Ekf),
+            Param::Sensor => Value::Sensor(SensorKind::RangeAngles),
+            Param::RateS => Value::Real(10.0),
+            Param::PositionSigmaM => Value::Real(1.0),
+            Param::RangeSigmaM => Value::Real(0.5),
+            Param::RangeSigmaFrac => Value::Real(0.001),
+            Param::AngleSigmaDeg => Value::Real(0.05),
+            Param::AngleBiasDeg | Param::ProcessNoiseMps2 => Value::Real(0.0),
+            Param::BiasTauS => Value::Real(1800.0),
+            Param::MaxRangeKm => Value::Real(100.0),
             _ => return None,
         })
     }
@@ -303,6 +361,17 @@ impl Param {
             | P::SpeedLimitMps
             | P::SpeedLimitK
             | P::AbortRevs => Section::Safety,
+            P::Filter
+            | P::Sensor
+            | P::RateS
+            | P::PositionSigmaM
+            | P::RangeSigmaM
+            | P::RangeSigmaFrac
+            | P::AngleSigmaDeg
+            | P::AngleBiasDeg
+            | P::BiasTauS
+            | P::ProcessNoiseMps2
+            | P::MaxRangeKm => Section::Navigation,
             _ => Section::Scenario,
         }
     }

@@ -10,7 +10,6 @@ use super::{Value, spec_values};
 use crate::error::InputError;
 use rpod_physics::Vec3;
 use rpod_physics::maneuver::ManeuverKind;
-use rpod_physics::models::TruthModel;
 use std::ops::Range;
 use std::path::Path;
 use toml::Spanned;
@@ -293,6 +292,8 @@ struct ScenarioKeys {
     samples: Samples,
     /// The scenario has a `[scenario.safety]` table.
     safety: bool,
+    /// The scenario has a `[scenario.navigation]` table.
+    navigation: bool,
 }
 
 impl ScenarioKeys {
@@ -315,6 +316,7 @@ fn parse_scenario(
         spans: vec![span.clone(); Param::COUNT],
         samples: default_samples,
         safety: false,
+        navigation: false,
     };
     for (k, v) in t.iter() {
         scenario_key(ctx, &label, &mut keys, k, v)?;
@@ -354,8 +356,9 @@ fn parse_scenario(
             ));
         }
     }
+    super::checks::check_navigation(&keys.specs, keys.navigation, &err_at)?;
     let mut specs = keys.specs;
-    fill_defaults(&mut specs, &maneuvers);
+    fill_defaults(&mut specs, &maneuvers, keys.navigation);
     let strides = strides(&specs);
     Ok(Scenario {
         index,
@@ -363,6 +366,7 @@ fn parse_scenario(
         stopping: keys.samples.stopping(),
         design: None,
         safety: keys.safety,
+        navigation: keys.navigation,
         specs,
         line: ctx.line_of(span),
         strides,
@@ -384,12 +388,13 @@ fn scenario_key(
         keys.samples = parse_samples(ctx, &full, &kspan, v.get_ref())?;
         return Ok(());
     }
-    let sections = [Section::Dispersion, Section::Safety];
+    let sections = [Section::Dispersion, Section::Safety, Section::Navigation];
     if let Some(section) = sections.into_iter().find(|s| s.table() == Some(key)) {
         let DeValue::Table(d) = v.get_ref() else {
             return Err(ctx.wrong_type(&kspan, &full, "a table", v.get_ref()));
         };
         keys.safety |= section == Section::Safety;
+        keys.navigation |= section == Section::Navigation;
         for (dk, dv) in d.iter() {
             let dkey = dk.get_ref().as_ref();
             let dfull = format!("{full}.{dkey}");
@@ -397,6 +402,7 @@ fn scenario_key(
                 let names = Param::names(section).join(", ");
                 let what = match section {
                     Section::Dispersion => "unknown dispersion",
+                    Section::Navigation => "unknown navigation key",
                     _ => "unknown safety key",
                 };
                 ctx.err(
@@ -417,7 +423,7 @@ fn scenario_key(
         let hint = match home {
             Some(t) => format!(" (it belongs in [scenario.{t}])"),
             None => format!(
-                " (expected one of: {}, samples, [scenario.dispersion], [scenario.safety])",
+                " (expected one of: {}, samples, [scenario.dispersion], [scenario.safety], [scenario.navigation])",
                 Param::names(Section::Scenario).join(", ")
             ),
         };
@@ -450,9 +456,13 @@ fn scenario_maneuvers(
     }
 }
 
-/// The defaults of the parameters a scenario leaves unset, where they apply.
-fn fill_defaults(specs: &mut [Option<Spec>], maneuvers: &[ManeuverKind]) {
+/// The defaults of the parameters a scenario leaves unset, where they apply (navigation's only with
+/// its table).
+fn fill_defaults(specs: &mut [Option<Spec>], maneuvers: &[ManeuverKind], navigation: bool) {
     for p in Param::ALL {
+        if p.section() == Section::Navigation && !navigation {
+            continue;
+        }
         let applies = p.is_dispersion() || maneuvers.iter().any(|m| p.applies_to(*m));
         if let (None, true, Some(v)) = (&specs[p.index()], applies, p.default_value()) {
             specs[p.index()] = Some(Spec::Fixed(v));
@@ -485,11 +495,15 @@ fn parse_scalar(ctx: &Ctx, key: &str, p: Param, v: &Spanned<DeValue>) -> Result<
                 .ok_or_else(|| ctx.wrong_type(&span, key, &want, v.get_ref()))?;
             names.parse(s).ok_or_else(|| {
                 bad(match names {
-                    Names::Truth => unknown_truth(s),
+                    Names::Truth => super::checks::unknown_truth(s),
                     Names::Guidance => format!(
                         "unknown guidance model `{s}` (expected cw: Clohessy–Wiltshire, ss: Schweighart–Sedwick, ya: Yamanaka–Ankersen, or exact: targeting through the truth)"
                     ),
                     Names::Maneuver => format!("unknown value `{s}` (expected {want})"),
+                    Names::Filter => format!("unknown filter `{s}` (expected {want})"),
+                    Names::Sensor => format!(
+                        "unknown sensor `{s}` (expected position: the relative position per Hill axis, range-angles: range, azimuth and elevation, or angles: azimuth and elevation alone)"
+                    ),
                 })
             })
         }
@@ -557,22 +571,6 @@ fn parse_scalar(ctx: &Ctx, key: &str, p: Param, v: &Spanned<DeValue>) -> Result<
 }
 
 /// Why `s` is not a truth model: which term is unknown.
-fn unknown_truth(s: &str) -> String {
-    let expected = format!(
-        "a gravity term ({}), optionally followed by +drag, or cw",
-        TruthModel::GRAVITY_TERMS.join(", ")
-    );
-    let mut terms = s.split('+');
-    let gravity = terms.next().unwrap_or("");
-    if !TruthModel::GRAVITY_TERMS.contains(&gravity) {
-        return format!("unknown truth term `{gravity}` in `{s}` (a truth is {expected})");
-    }
-    match terms.find(|t| *t != "drag") {
-        Some(t) => format!("unknown truth term `{t}` in `{s}` (a truth is {expected})"),
-        None => format!("`{s}` is not a truth model (a truth is {expected})"),
-    }
-}
-
 fn real(ctx: &Ctx, key: &str, v: &Spanned<DeValue>) -> Result<f64, InputError> {
     let x = num_of(v.get_ref())
         .ok_or_else(|| ctx.wrong_type(&v.span(), key, "a number", v.get_ref()))?;

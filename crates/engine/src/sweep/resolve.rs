@@ -3,7 +3,9 @@
 
 use super::seeds::{self, RunRng};
 use crate::manifest::{CellValue, Draw, Kind, Param, Scenario, Source, Spec, Value};
-use crate::record::{CrossTrackSpec, RunSpec, SafetySpec, Shape, StreamSeeds, TargetOrbit};
+use crate::record::{
+    CrossTrackSpec, NavigationSpec, RunSpec, SafetySpec, Shape, StreamSeeds, TargetOrbit,
+};
 use rand::RngExt;
 use rand_distr::{Distribution, StandardNormal};
 use rpod_physics::Vec3;
@@ -81,12 +83,12 @@ pub fn resolve(
     resolve_watched(sc, local_cell, streams).map(|r| r.0)
 }
 
-/// [`resolve`], with the run's safety watch where its scenario has a safety table.
+/// [`resolve`], with the run's safety watch and navigation filter where its scenario has their tables.
 pub fn resolve_watched(
     sc: &Scenario,
     local_cell: u64,
     streams: StreamSeeds,
-) -> Result<(RunSpec, Option<SafetySpec>), ResolveError> {
+) -> Result<(RunSpec, Extras), ResolveError> {
     // Known values are borrowed from the manifest: a run allocates nothing.
     let mut known: [Option<&Value>; Param::COUNT] = [None; Param::COUNT];
     let mut drawn: [Option<Value>; Param::COUNT] = [None; Param::COUNT];
@@ -148,6 +150,23 @@ pub fn resolve_watched(
         arg_periapsis_deg: real(Param::ArgPeriapsisDeg)?,
         arg_latitude_deg: real(Param::ArgLatitudeDeg)?,
     };
+    let navigation = if sc.navigation {
+        Some(NavigationSpec {
+            filter: typed(Param::Filter, get(Param::Filter), Value::filter)?,
+            sensor: typed(Param::Sensor, get(Param::Sensor), Value::sensor)?,
+            rate_s: real(Param::RateS)?,
+            position_sigma_m: real(Param::PositionSigmaM)?,
+            range_sigma_m: real(Param::RangeSigmaM)?,
+            range_sigma_frac: real(Param::RangeSigmaFrac)?,
+            angle_sigma_deg: real(Param::AngleSigmaDeg)?,
+            angle_bias_deg: real(Param::AngleBiasDeg)?,
+            bias_tau_s: real(Param::BiasTauS)?,
+            process_noise_mps2: real(Param::ProcessNoiseMps2)?,
+            max_range_km: real(Param::MaxRangeKm)?,
+        })
+    } else {
+        None
+    };
     let safety = if sc.safety {
         let vector = |p: Param| get(p).map(|v| typed(p, Some(v), Value::vector)).transpose();
         Some(safety(&optional, &vector)?)
@@ -181,7 +200,16 @@ pub fn resolve_watched(
         ballistic_target_m2_kg: real(Param::BallisticTargetM2Kg)?,
         sigmas: Sigmas::from_array(sigmas),
     };
-    Ok((spec, safety))
+    Ok((spec, Extras { safety, navigation }))
+}
+
+/// What a run has beyond its [`RunSpec`], where its scenario asks for it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Extras {
+    /// Its safety watch.
+    pub safety: Option<SafetySpec>,
+    /// Its navigation filter.
+    pub navigation: Option<NavigationSpec>,
 }
 
 /// A run's safety watch from its values.

@@ -7,15 +7,35 @@ use super::seeds::{self, RunRng, Stream};
 pub use super::worker::{Worker, Workers};
 use crate::manifest::{Role, RunLocation, Scenario, Source};
 use crate::record::{
-    BurnLists, GuidanceModel, RunIds, RunRecord, RunSpec, SafetyRow, SafetySpec, Status,
-    StreamSeeds, Watched,
+    BurnLists, GuidanceModel, Navigated, NavigationSpec, RunIds, RunRecord, RunSpec, SafetyRow,
+    SafetySpec, Status, StreamSeeds, Watched,
 };
 use rpod_physics::consts::orbit_radius_km;
 use rpod_physics::frames::CircularTarget;
 use rpod_physics::kepler::LANES;
 use rpod_physics::maneuver::lanes::Lane;
 use rpod_physics::maneuver::watch::Trace;
-use rpod_physics::maneuver::{self, Dispersed, Nominal, Observer, Plan, Safety, Unobserved};
+use rpod_physics::maneuver::{
+    self, Dispersed, Filtered, Nominal, Observer, Plan, Safety, Unobserved,
+};
+
+/// The run's errors and its navigation filter, each kind on its own stream of the run's seeds.
+#[inline(always)]
+fn filtered(
+    spec: &RunSpec,
+    nav: &NavigationSpec,
+    n_rad_s: f64,
+    seeds: StreamSeeds,
+) -> Filtered<RunRng> {
+    Filtered::new(
+        &spec.sigmas,
+        nav.nav_spec(),
+        n_rad_s,
+        seeds::stream(seeds.of(Source::Initial), Stream::Initial),
+        seeds::stream(seeds.of(Source::Navigation), Stream::Navigation),
+        seeds::stream(seeds.of(Source::Execution), Stream::Execution),
+    )
+}
 
 /// The run's errors, each kind on its own stream of the run's seeds.
 #[inline(always)]
@@ -71,8 +91,8 @@ pub fn replay(
     master_seed: u64,
 ) -> Result<Replay, ResolveError> {
     let row = blank_row(sc, RunIds::at(at, run), &seeds::RunSeeds::new(master_seed));
-    let (spec, safety) = resolve_watched(sc, at.local_cell, row.streams)?;
-    let Some(s) = safety else {
+    let (spec, extras) = resolve_watched(sc, at.local_cell, row.streams)?;
+    let Some(s) = extras.safety else {
         return replay_observed(sc, at, run, master_seed, &mut Unobserved);
     };
     // Watched as the sweep watched it: the same flight, and what the watch found.
@@ -101,7 +121,8 @@ pub fn trace(
     master_seed: u64,
 ) -> Result<(Replay, Trace), ResolveError> {
     let row = blank_row(sc, RunIds::at(at, run), &seeds::RunSeeds::new(master_seed));
-    let (spec, safety) = resolve_watched(sc, at.local_cell, row.streams)?;
+    let (spec, extras) = resolve_watched(sc, at.local_cell, row.streams)?;
+    let safety = extras.safety;
     let period_s = std::f64::consts::TAU / spec.mean_motion_rad_s();
     let abort_s = safety.map(|s| s.abort_revs * period_s);
     let mut t = Trace::new(period_s, abort_s);
@@ -119,12 +140,16 @@ fn replay_observed<O: Observer>(
 ) -> Result<Replay, ResolveError> {
     let row = blank_row(sc, RunIds::at(at, run), &seeds::RunSeeds::new(master_seed));
     let (local_cell, seed) = (at.local_cell, row.streams);
-    let spec = resolve(sc, local_cell, seed)?;
+    let (spec, extras) = resolve_watched(sc, local_cell, seed)?;
     let mut w = Worker::default();
     let plan = w.plan(&spec);
     let n = spec.mean_motion_rad_s();
     let share = target_is_shared(sc);
-    let (burns, outcome) = if spec.sigmas.any() {
+    let (burns, outcome) = if let Some(nav) = extras.navigation {
+        let mut log = maneuver::Log::new(filtered(&spec, &nav, n, seed));
+        let outcome = w.fly_observed(&spec, &plan, n, share, &mut log, observer);
+        (log.burns, outcome)
+    } else if spec.sigmas.any() {
         let mut log = maneuver::Log::new(dispersion(&spec, seed));
         let outcome = w.fly_observed(&spec, &plan, n, share, &mut log, observer);
         (log.burns, outcome)
@@ -157,7 +182,7 @@ struct Ready {
 /// (an invalid draw, a failed ideal).
 #[inline(always)]
 fn prepare(w: &mut Worker, rec: &mut RunRecord, sc: &Scenario, local_cell: u64) -> Option<Ready> {
-    let (spec, safety) = match resolve_watched(sc, local_cell, rec.streams) {
+    let (spec, extras) = match resolve_watched(sc, local_cell, rec.streams) {
         Ok(s) => s,
         Err(why) => {
             rec.status = Status::InvalidDraw;
@@ -166,7 +191,12 @@ fn prepare(w: &mut Worker, rec: &mut RunRecord, sc: &Scenario, local_cell: u64) 
         }
     };
     rec.spec = Some(spec);
-    rec.safety = safety.map(|spec| Box::new(Watched { spec, found: None }));
+    rec.safety = extras
+        .safety
+        .map(|spec| Box::new(Watched { spec, found: None }));
+    rec.navigation = extras
+        .navigation
+        .map(|spec| Box::new(Navigated { spec, tally: None }));
     let plan = w.plan(&spec);
     let n = spec.mean_motion_rad_s();
     rec.burns = Some(plan.burn_count() as u32);
@@ -202,6 +232,25 @@ fn record_dispersion(rec: &mut RunRecord, spec: &RunSpec, d: &Dispersed<RunRng>)
         let k = d.burns_seen as f64;
         rec.nav_position_rms_m = Some((d.nav_pos_sq_km2 / k).sqrt() * 1e3);
         rec.nav_velocity_rms_mps = Some((d.nav_vel_sq_km2s2 / k).sqrt() * 1e3);
+    }
+}
+
+/// The row's tallies of a navigated run.
+fn record_navigation(rec: &mut RunRecord, spec: &RunSpec, f: &Filtered<RunRng>) {
+    if spec.sigmas.any_initial() {
+        rec.initial_error = Some(f.drawn_initial());
+    }
+    if spec.sigmas.any_execution() {
+        rec.burn_error_mps = Some(f.execution_error_kmps() * 1e3);
+    }
+    let t = f.tally;
+    if t.burns > 0 {
+        let k = f64::from(t.burns);
+        rec.nav_position_rms_m = Some((t.pos_sq_km2 / k).sqrt() * 1e3);
+        rec.nav_velocity_rms_mps = Some((t.vel_sq_km2s2 / k).sqrt() * 1e3);
+    }
+    if let Some(n) = rec.navigation.as_mut() {
+        n.tally = Some(t);
     }
 }
 
@@ -265,7 +314,19 @@ fn fly_ready_with<O: Observer>(
         share_target: share,
     } = *r;
     let seed = rec.streams;
-    let outcome = if spec.sigmas.any() {
+    let outcome = if let Some(nav) = rec.navigation.as_ref().map(|n| n.spec) {
+        let (out, f) = if record_burns {
+            let mut log = maneuver::Log::new(filtered(&spec, &nav, n, seed));
+            let out = w.fly_observed(&spec, &plan, n, share, &mut log, observer);
+            rec.burn_lists = Some(BurnLists::from_log(&log.burns));
+            (out, log.inner)
+        } else {
+            let mut f = filtered(&spec, &nav, n, seed);
+            (w.fly_observed(&spec, &plan, n, share, &mut f, observer), f)
+        };
+        record_navigation(rec, &spec, &f);
+        out
+    } else if spec.sigmas.any() {
         let (out, d) = if record_burns {
             let mut log = maneuver::Log::new(dispersion(&spec, seed));
             let out = w.fly_observed(&spec, &plan, n, share, &mut log, observer);
@@ -371,7 +432,9 @@ fn simulate_many_portable(
         let i = rows.len() - 1;
         let rec = &mut rows[i];
         if let Some(r) = prepare(w, rec, job.scenario, job.local_cell) {
-            let lanes = r.spec.is_closed_form_two_body() && rec.safety.is_none();
+            let lanes = r.spec.is_closed_form_two_body()
+                && rec.safety.is_none()
+                && rec.navigation.is_none();
             if !record_burns && lanes && r.spec.sigmas.any() {
                 waiting.push((i, r));
             } else {

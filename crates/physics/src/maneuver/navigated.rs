@@ -123,6 +123,11 @@ impl<R: Rng + Clone> Filtered<R> {
         self
     }
 
+    /// The initial state error drawn (km, km/s).
+    pub fn drawn_initial(&self) -> HillState {
+        self.initial
+    }
+
     /// Execution's errors: the sum of |executed − commanded| (km/s).
     pub fn execution_error_kmps(&self) -> f64 {
         self.errors.execution_error_kmps()
