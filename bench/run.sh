@@ -124,6 +124,15 @@ e2e() { # manifest threads|default [pin] -> "runs/s legs/s MiB"; pin: run on cor
     echo "| $f | $r1 | $r2 | $m |"
   done
   echo
+  echo "## Navigation's cost: bench/navigation.toml (20 000 dispersed 16-burn NMCs, a filter with 762 updates a run)"
+  echo
+  echo "| threads | runs/s | M updates/s | peak MiB |"
+  echo "|---|---|---|---|"
+  for t in 1 2; do
+    read -r r _ m < <(e2e bench/navigation.toml "$t")
+    echo "| $t | $r | $(calc "round($r * 762 / 1e6, 2)") | $m |"
+  done
+  echo
   echo "## Guidance models end to end: bench/guidance.toml (150 003 dispersed NMC runs, 2.55 M legs)"
   echo
   echo "The same runs guided by each model about inclined targets at 400, 800 and 1200 km (the Kepler truth"

@@ -463,3 +463,45 @@ fn navigated_sweeps_are_the_same_bit_for_bit_on_threads_and_shards_and_replay_th
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+#[test]
+fn angles_alone_do_not_observe_range_at_a_hold_and_do_once_the_chaser_maneuvers() {
+    // In CW dynamics a relative state scaled by any factor gives the same angles for ever: at rest
+    // on the V-bar, angles leave the range unobserved (its variance stays the prior's), and a known
+    // burn breaks the scaling (Woffinden & Geller 2009), after which the range is observed. (An
+    // estimate off the line of sight is not an equilibrium; linearized along its own drift an EKF
+    // then believes it observes the range: a known failing of the EKF with angles alone.)
+    let n = (398600.4418_f64 / (6378.137_f64 + 2000.0).powi(3)).sqrt();
+    let sensor = Sensor::Angles {
+        angle_sigma_rad: 1e-4,
+    };
+    let dt = 10.0;
+    let stm = HillStm::new(n, dt);
+    let phi = stm_of(&stm);
+    let none = [[0.0; 6]; 6];
+    let fly = |burn: Option<Vec3>| {
+        let mut truth = rpod_physics::HillState::new(Vec3::new(0.0, -0.2, 0.0), Vec3::ZERO);
+        let mut p = diagonal([1e-4, 1e-4, 1e-4, 1e-10, 1e-10, 1e-10, 0.0, 0.0]);
+        p[6][6] = 0.0;
+        // Off along the line of sight: the estimate is a scaled truth, as angles leave it.
+        let mut f = Ekf::new([0.0, -0.21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], p);
+        let steps = (std::f64::consts::TAU / n / dt) as usize;
+        for k in 0..steps {
+            if k == steps / 4 {
+                if let Some(dv) = burn {
+                    truth.rhodot_kmps += dv;
+                    f.burn(dv, &[[0.0; 3]; 3]);
+                }
+            }
+            truth = stm.propagate(&truth);
+            f.predict(&phi, &none, 1.0, 0.0);
+            let z = sensor.measure(truth.rho_km, [0.0, 0.0]);
+            f.update(sensor, &z).unwrap();
+        }
+        f.p[1][1] / 1e-4
+    };
+    let hold = fly(None);
+    let approach = fly(Some(Vec3::new(0.0005, 0.0, 0.0)));
+    assert!(hold > 0.98, "at the hold the range variance fell to {hold} of the prior's");
+    assert!(approach < 0.1, "after the burn it is still {approach} of the prior's");
+}
