@@ -35,6 +35,8 @@ pub fn replay(dir: &Path, run: u64, plot: bool) -> Outcome {
         watch,
         safety,
         drifts,
+        estimates,
+        navigation,
     } = rpod_engine::sweep::run::replay(sc, &at, run, m.seed).map_err(failed)?;
     outln!(
         "run {run}: cell {}, scenario {}, {} {} burns at {} km altitude",
@@ -82,6 +84,9 @@ pub fn replay(dir: &Path, run: u64, plot: bool) -> Outcome {
     if let Some(s) = safety {
         print_safety(&s, &drifts);
     }
+    if let Some(nav) = navigation {
+        print_estimates(nav.sensor.name(), &estimates);
+    }
     if let Some(v) = ds.run_value(run, "dv_total_mps")? {
         let same = (v - total * 1e3).abs() <= 1e-9 * v.abs().max(1e-12);
         outln!(
@@ -96,12 +101,44 @@ pub fn replay(dir: &Path, run: u64, plot: bool) -> Outcome {
     if plot {
         let (_, trace) = rpod_engine::sweep::run::trace(sc, &at, run, m.seed).map_err(failed)?;
         let keep_out_km = watch.and_then(|w| w.keep_out_m).map(|m| m * 1e-3);
-        let files = rpod_analysis::plot::flight_figure(&ds, run, &spec, keep_out_km, &trace)?;
+        let mut files = rpod_analysis::plot::flight_figure(&ds, run, &spec, keep_out_km, &trace)?;
+        if let Some(nav) = navigation {
+            files.extend(rpod_analysis::plot::estimate_figure(
+                &ds,
+                run,
+                &spec,
+                nav.sensor.name(),
+                &estimates,
+            )?);
+        }
         for f in files {
             outln!("{}", f.display());
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Each burn's estimation error against the filter's own σ (3σ, the norm of the per-axis σ).
+fn print_estimates(sensor: &str, estimates: &[rpod_physics::maneuver::navigated::BurnEstimate]) {
+    outln!("navigated by {sensor}: each burn's estimate error and the filter's 3σ (m, mm/s)");
+    outln!(
+        "{:>5} {:>12} {:>12} {:>12} {:>12}",
+        "burn",
+        "pos_err_m",
+        "pos_3sigma_m",
+        "vel_err_mmps",
+        "vel_3sigma"
+    );
+    for (k, e) in estimates.iter().enumerate() {
+        outln!(
+            "{:>5} {:>12.4} {:>12.4} {:>12.4} {:>12.4}",
+            k + 1,
+            e.error_km.norm() * 1e3,
+            3.0 * e.sigma_km.norm() * 1e3,
+            e.error_kmps.norm() * 1e6,
+            3.0 * e.sigma_kmps.norm() * 1e6
+        );
+    }
 }
 
 /// What the watch found, in words.

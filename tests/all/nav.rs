@@ -502,6 +502,12 @@ fn angles_alone_do_not_observe_range_at_a_hold_and_do_once_the_chaser_maneuvers(
     };
     let hold = fly(None);
     let approach = fly(Some(Vec3::new(0.0005, 0.0, 0.0)));
-    assert!(hold > 0.98, "at the hold the range variance fell to {hold} of the prior's");
-    assert!(approach < 0.1, "after the burn it is still {approach} of the prior's");
+    assert!(
+        hold > 0.98,
+        "at the hold the range variance fell to {hold} of the prior's"
+    );
+    assert!(
+        approach < 0.1,
+        "after the burn it is still {approach} of the prior's"
+    );
 }

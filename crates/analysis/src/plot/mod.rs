@@ -10,8 +10,10 @@ mod draw;
 mod figures;
 mod guidance;
 mod monte_carlo;
+mod navigation;
 mod safety;
 
+pub use navigation::estimate_figure;
 pub use safety::flight_figure;
 
 pub use draw::{Band, Line, Panel, save};
@@ -279,6 +281,9 @@ pub fn plot_dataset(
         written.extend(safety::closest_approach(ds)?);
         written.extend(safety::abort_violations(ds, summary)?);
         written.extend(safety::worst_flights(m, ds)?);
+    }
+    if rpod_engine::schema::groups_of(m).navigation {
+        written.extend(navigation::navigated_runs(m, ds)?);
     }
     written.extend(budget::sensitivity(ds)?);
     let mut notes = Vec::new();

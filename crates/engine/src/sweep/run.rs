@@ -80,6 +80,10 @@ pub struct Replay {
     pub safety: Option<SafetyRow>,
     /// Each burn's abort drift, where it has them.
     pub drifts: Vec<maneuver::Closest>,
+    /// Each burn's navigation estimate and the filter's σ, where the run navigates by a filter.
+    pub estimates: Vec<maneuver::navigated::BurnEstimate>,
+    /// The run's sensor and filter, where it navigates by one.
+    pub navigation: Option<NavigationSpec>,
 }
 
 /// Flies a run again from its seed, recording every burn: its true and estimated state and its
@@ -145,9 +149,11 @@ fn replay_observed<O: Observer>(
     let plan = w.plan(&spec);
     let n = spec.mean_motion_rad_s();
     let share = target_is_shared(sc);
+    let mut estimates = Vec::new();
     let (burns, outcome) = if let Some(nav) = extras.navigation {
-        let mut log = maneuver::Log::new(filtered(&spec, &nav, n, seed));
+        let mut log = maneuver::Log::new(filtered(&spec, &nav, n, seed).keeping_burns());
         let outcome = w.fly_observed(&spec, &plan, n, share, &mut log, observer);
+        estimates = log.inner.burns.take().unwrap_or_default();
         (log.burns, outcome)
     } else if spec.sigmas.any() {
         let mut log = maneuver::Log::new(dispersion(&spec, seed));
@@ -165,6 +171,8 @@ fn replay_observed<O: Observer>(
         watch: None,
         safety: None,
         drifts: Vec::new(),
+        estimates,
+        navigation: extras.navigation,
     })
 }
 
