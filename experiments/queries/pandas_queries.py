@@ -18,7 +18,7 @@ assert (runs["dv_mismatch_mps"].dropna() == (runs["dv_total_mps"] - runs["dv_ide
 
 ok = runs[runs["status"] == "ok"]
 intercepts = ok[ok["maneuver"].isin(["intercept-cw", "intercept-line"])]
-if len(intercepts):
+if intercepts["maneuver"].nunique() == 2:
     table = intercepts.pivot_table(
         index=["start_x_km", "start_y_km", "impulses"], columns="maneuver", values="dv_total_mps", aggfunc="mean"
     )
