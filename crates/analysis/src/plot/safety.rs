@@ -196,6 +196,31 @@ fn styles<'a>(keys: impl Iterator<Item = &'a Key>) -> BTreeMap<Key, (usize, bool
     out
 }
 
+/// Whether the series fly more than one truth (their labels then name it).
+fn several_truths<'a>(keys: impl Iterator<Item = &'a Key>) -> bool {
+    keys.map(|k| &k.truth)
+        .collect::<std::collections::BTreeSet<_>>()
+        .len()
+        > 1
+}
+
+/// A series' curve in its colour and dash, markers at its points.
+fn series_line(
+    key: &Key,
+    truths: bool,
+    (color, dashed): (usize, bool),
+    points: Vec<(f64, f64)>,
+) -> Line {
+    Line {
+        label: Some(key.label(truths)),
+        color,
+        dashed,
+        markers: true,
+        points,
+        ..Default::default()
+    }
+}
+
 fn quantile(v: &mut [f64], p: f64) -> f64 {
     v.sort_by(f64::total_cmp);
     let x = p * (v.len() - 1) as f64;
@@ -207,12 +232,7 @@ fn quantile(v: &mut [f64], p: f64) -> f64 {
 /// intercepts against their burns.
 fn tail_panels(ds: &Dataset, column: &str, what: &str) -> Result<Vec<Panel>> {
     let series = series(ds, column)?;
-    let truths = series
-        .keys()
-        .map(|k| &k.truth)
-        .collect::<std::collections::BTreeSet<_>>()
-        .len()
-        > 1;
+    let truths = several_truths(series.keys());
     let mut panels = Vec::new();
     for circle in [true, false] {
         let mut panel = Panel {
@@ -248,14 +268,10 @@ fn tail_panels(ds: &Dataset, column: &str, what: &str) -> Result<Vec<Panel>> {
                 color: ci,
                 points: pts.clone(),
             });
-            panel.lines.push(Line {
-                label: Some(key.label(truths)),
-                color: ci,
-                dashed,
-                markers: true,
-                points: pts.iter().map(|p| (p.0, p.2)).collect(),
-                ..Default::default()
-            });
+            let points = pts.iter().map(|p| (p.0, p.2)).collect();
+            panel
+                .lines
+                .push(series_line(key, truths, (ci, dashed), points));
         }
         if !panel.lines.is_empty() {
             panels.push(panel);
@@ -305,12 +321,7 @@ pub(super) fn abort_violations(ds: &Dataset, summary_df: &DataFrame) -> Result<V
         };
         by.entry(key).or_default().push((x, p, l, h));
     }
-    let truths = by
-        .keys()
-        .map(|k| &k.truth)
-        .collect::<std::collections::BTreeSet<_>>()
-        .len()
-        > 1;
+    let truths = several_truths(by.keys());
     let mut panels = Vec::new();
     for circle in [true, false] {
         let mut panel = Panel {
@@ -336,14 +347,10 @@ pub(super) fn abort_violations(ds: &Dataset, summary_df: &DataFrame) -> Result<V
                     points: pts.iter().map(|p| (p.0, p.2, p.3)).collect(),
                 });
             }
-            panel.lines.push(Line {
-                label: Some(key.label(truths)),
-                color: ci,
-                dashed,
-                markers: true,
-                points: pts.iter().map(|p| (p.0, p.1)).collect(),
-                ..Default::default()
-            });
+            let points = pts.iter().map(|p| (p.0, p.1)).collect();
+            panel
+                .lines
+                .push(series_line(key, truths, (ci, dashed), points));
         }
         if !panel.lines.is_empty() {
             panels.push(panel);

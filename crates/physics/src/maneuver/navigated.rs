@@ -271,7 +271,9 @@ impl<R: Rng + Clone> Perturb for Filtered<R> {
 
     fn coast(&mut self, motion: &dyn Motion) {
         let (t0, t1) = motion.span();
-        self.started(&motion.at(t0), t0);
+        if self.ekf.is_none() {
+            self.started(&motion.at(t0), t0);
+        }
         let rate = self.spec.rate_s;
         let mut k = (self.t_s / rate).floor() + 1.0;
         loop {
