@@ -238,7 +238,7 @@ fn the_design_swaps_one_source_stream_and_nothing_else() {
 }
 
 /// The budget's rows for `output`, ranked by total index: (source, first order, total).
-fn ranked(df: &DataFrame, output: &str) -> Vec<(String, f64, f64)> {
+pub fn ranked(df: &DataFrame, output: &str) -> Vec<(String, f64, f64)> {
     let d = df
         .clone()
         .lazy()
@@ -463,7 +463,7 @@ fn the_monte_carlo_draws_the_dispersions_lincov_assumes() {
             1e-9,
             "the nominal burn's magnitude",
         );
-        let want = rpod_engine::lincov::gates_covariance(&sig, burn);
+        let want = sig.gates_covariance(burn);
         let want_m: [[f64; 3]; 3] =
             std::array::from_fn(|a| std::array::from_fn(|b| want[a][b] * 1e6));
         same_covariance(

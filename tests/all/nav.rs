@@ -332,6 +332,8 @@ fn a_matched_linear_filter_is_consistent() {
 /// A 1 km NMC of 4 burns in CW truth, navigated by the matched CW filter with a position sensor
 /// every 60 s, realistic initial and execution errors: run `seed`.
 fn filtered_nmc(seed: u64, sensor: Sensor) -> rpod_physics::maneuver::Filtered<RunRng> {
+    use rpod_physics::linear::Cw;
+    use rpod_physics::maneuver::navigated::FilterDynamics;
     use rpod_physics::maneuver::{self, Filtered, Linear, ManeuverKind, NavSpec, Plan, Sigmas};
     let n = (398600.4418_f64 / (6378.137_f64 + 2000.0).powi(3)).sqrt();
     let plan = Plan::circle(ManeuverKind::Nmc, 1.0, n, 4, 1);
@@ -355,9 +357,10 @@ fn filtered_nmc(seed: u64, sensor: Sensor) -> rpod_physics::maneuver::Filtered<R
     let mut f = Filtered::new(
         &sigmas,
         spec,
-        n,
+        FilterDynamics::Cw(Cw { n_rad_s: n }),
         seeds::stream(seed, seeds::Stream::Initial),
         seeds::stream(seed, seeds::Stream::Navigation),
+        seeds::stream(seed, seeds::Stream::SensorBias),
         seeds::stream(seed, seeds::Stream::Execution),
     )
     .keeping_burns();

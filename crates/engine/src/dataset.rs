@@ -403,6 +403,15 @@ fn list_columns(records: &[RunRecord], groups: Groups) -> Result<Vec<Column>> {
         let name = schema::safety_lists::ABORT_RANGE_MIN_BY_BURN_M.name;
         out.push(list_col(records, name, |l| &l.abort_range_min_m)?);
     }
+    if groups.navigation {
+        use schema::navigation_lists as n;
+        out.push(list_col(records, n::NAV_SIGMA3_POSITION_M.name, |l| {
+            &l.nav_sigma3_position_m
+        })?);
+        out.push(list_col(records, n::NAV_SIGMA3_VELOCITY_MPS.name, |l| {
+            &l.nav_sigma3_velocity_mps
+        })?);
+    }
     Ok(out)
 }
 

@@ -166,6 +166,20 @@ impl RunSpec {
         rpod_physics::linear::Ya::new(el.a_km, el.e, el.true_anomaly_rad)
     }
 
+    /// The dynamics a navigation filter propagates with: the guidance model's (CW's for `exact`).
+    pub fn filter_dynamics(&self) -> rpod_physics::maneuver::navigated::FilterDynamics {
+        use rpod_physics::maneuver::navigated::FilterDynamics;
+        match self.guidance {
+            GuidanceModel::Ss => FilterDynamics::Ss(self.ss_model()),
+            GuidanceModel::Ya => FilterDynamics::Ya(self.ya_model()),
+            GuidanceModel::Cw | GuidanceModel::Exact => {
+                FilterDynamics::Cw(rpod_physics::linear::Cw {
+                    n_rad_s: self.mean_motion_rad_s(),
+                })
+            }
+        }
+    }
+
     /// The plan the run flies (the CW waypoints and burn times).
     pub fn plan(&self) -> Plan {
         let n = self.mean_motion_rad_s();
@@ -467,6 +481,10 @@ pub struct BurnLists {
     pub execution_error_mps: Vec<f64>,
     /// Each burn's abort drift's least range (m), where the flight drifts from its burns.
     pub abort_range_min_m: Vec<f64>,
+    /// The navigation filter's 3σ of the position at each burn, x, y, z (m), where it has one.
+    pub nav_sigma3_position_m: Vec<f64>,
+    /// Its 3σ of the velocity, x, y, z (m/s).
+    pub nav_sigma3_velocity_mps: Vec<f64>,
 }
 
 impl BurnLists {
@@ -483,6 +501,20 @@ impl BurnLists {
                 .extend(((b.executed_kmps - b.commanded_kmps) * 1e3).to_array());
         }
         Box::new(l)
+    }
+
+    /// The filter's 3σ at each burn, from its burn estimates.
+    pub fn with_filter(
+        mut self: Box<Self>,
+        burns: &[maneuver::navigated::BurnEstimate],
+    ) -> Box<Self> {
+        for b in burns {
+            self.nav_sigma3_position_m
+                .extend((b.sigma_km * 3e3).to_array());
+            self.nav_sigma3_velocity_mps
+                .extend((b.sigma_kmps * 3e3).to_array());
+        }
+        self
     }
 }
 

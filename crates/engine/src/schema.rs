@@ -349,6 +349,14 @@ columns! {
 }
 
 columns! {
+    /// The per-burn lists of a navigated flight (`record_burns = true`), after the safety lists.
+    navigation_lists {
+        NAV_SIGMA3_POSITION_M: ListF64, "nav_sigma3_position_m", "m", "filter's 3σ of position", "the navigation filter's 3σ of the position at each burn, Hill x, y, z a burn (empty where the run navigates without a filter)";
+        NAV_SIGMA3_VELOCITY_MPS: ListF64, "nav_sigma3_velocity_mps", "m/s", "filter's 3σ of velocity", "its 3σ of the velocity at each burn, Hill x, y, z a burn";
+    }
+}
+
+columns! {
     /// The per-burn list columns (`record_burns = true`), after the others: element 3k + axis of a
     /// vector list is burn k's Hill axis.
     burn_lists {
@@ -370,7 +378,8 @@ pub struct Groups {
     pub safety: bool,
     /// The navigation columns ([`navigation`]).
     pub navigation: bool,
-    /// The per-burn lists ([`burn_lists`], and [`safety_lists`] with the safety columns).
+    /// The per-burn lists ([`burn_lists`], and [`safety_lists`] and [`navigation_lists`] with
+    /// those groups).
     pub lists: bool,
 }
 
@@ -402,6 +411,9 @@ pub fn run_columns(groups: Groups) -> Vec<Column> {
         out.extend(burn_lists::ALL);
         if groups.safety {
             out.extend(safety_lists::ALL);
+        }
+        if groups.navigation {
+            out.extend(navigation_lists::ALL);
         }
     }
     out
@@ -751,6 +763,7 @@ pub fn doc_tables() -> Vec<(&'static str, Vec<Column>)> {
         ("summary-safety", summary_safety::ALL.to_vec()),
         ("summary-safety-values", safety_values),
         ("runs-navigation", navigation::ALL.to_vec()),
+        ("burn-lists-navigation", navigation_lists::ALL.to_vec()),
         (
             "summary-navigation-values",
             NAVIGATION_CELL_VALUES.iter().map(|v| v.column).collect(),

@@ -67,6 +67,15 @@ impl Sensor {
         }
     }
 
+    /// How many quantities the sensor measures.
+    #[inline]
+    pub fn measured(self) -> usize {
+        match self {
+            Sensor::Position { .. } | Sensor::RangeAngles { .. } => 3,
+            Sensor::Angles { .. } => 2,
+        }
+    }
+
     /// The quantities a sensor at the chaser reads of `rho_km`, with the angle biases `bias_rad`
     /// (azimuth, elevation) added; no noise.
     #[inline]
@@ -167,6 +176,21 @@ pub struct Ekf {
     pub x: [f64; STATES],
     /// Its covariance.
     pub p: Cov,
+}
+
+/// One measurement update's linearization: its gain, Jacobian and noise.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Gain {
+    /// How many quantities the sensor measures (the rows that count).
+    pub len: usize,
+    /// The Kalman gain K (states × measured).
+    pub k: [[f64; MAX_MEASURED]; STATES],
+    /// The measurement's Jacobian H by the state.
+    pub h: [[f64; STATES]; MAX_MEASURED],
+    /// The noise variances, R's diagonal.
+    pub r: [f64; MAX_MEASURED],
+    /// S⁻¹, the innovation's inverse covariance.
+    pub s_inv: [[f64; MAX_MEASURED]; MAX_MEASURED],
 }
 
 /// The 6×6 CW state-transition matrix's blocks as the filter's (the biases' rows and columns left
@@ -273,16 +297,42 @@ impl Ekf {
     pub fn update(&mut self, sensor: Sensor, z: &Measured) -> Option<f64> {
         let rho = self.position_km();
         let predicted = sensor.measure(rho, [self.x[6], self.x[7]]);
-        let hj = sensor.jacobian(rho);
-        let sig = sensor.sigmas(rho.norm());
-        let m = z.len;
+        let g = self.gain(sensor, rho)?;
+        let m = g.len;
         let first_angle = sensor.angles_from();
         let mut nu = [0.0; MAX_MEASURED];
         for k in 0..m {
             let d = z.values[k] - predicted.values[k];
             nu[k] = if k >= first_angle { wrap(d) } else { d };
         }
-        // S = H P Hᵀ + R, and P Hᵀ.
+        let mut nis = 0.0;
+        for a in 0..m {
+            for b in 0..m {
+                nis += nu[a] * g.s_inv[a][b] * nu[b];
+            }
+        }
+        for (i, xi) in self.x.iter_mut().enumerate() {
+            *xi += (0..m).map(|b| g.k[i][b] * nu[b]).sum::<f64>();
+        }
+        self.correct(&g);
+        Some(nis)
+    }
+
+    /// The covariance update alone of a measurement of `sensor` linearized at `rho_km` (its noise
+    /// σ taken at that range), as linear covariance analysis makes it about a nominal path; gives
+    /// the update's gain, Jacobian and noise, or `None` as [`Ekf::update`].
+    pub fn update_covariance(&mut self, sensor: Sensor, rho_km: Vec3) -> Option<Gain> {
+        let g = self.gain(sensor, rho_km)?;
+        self.correct(&g);
+        Some(g)
+    }
+
+    /// The Kalman gain of a measurement of `sensor` linearized at `rho_km`: K = P Hᵀ S⁻¹ with
+    /// S = H P Hᵀ + R.
+    fn gain(&self, sensor: Sensor, rho_km: Vec3) -> Option<Gain> {
+        let hj = sensor.jacobian(rho_km);
+        let sig = sensor.sigmas(rho_km.norm());
+        let m = sensor.measured();
         let mut pht = [[0.0; MAX_MEASURED]; STATES];
         for (i, row) in pht.iter_mut().enumerate() {
             for (k, v) in row.iter_mut().enumerate().take(m) {
@@ -297,40 +347,38 @@ impl Ekf {
             s[a][a] += sig[a] * sig[a];
         }
         let s_inv = invert_spd(&s, m)?;
-        // K = P Hᵀ S⁻¹.
         let mut k = [[0.0; MAX_MEASURED]; STATES];
         for i in 0..STATES {
             for b in 0..m {
                 k[i][b] = (0..m).map(|a| pht[i][a] * s_inv[a][b]).sum();
             }
         }
-        let mut nis = 0.0;
-        for a in 0..m {
-            for b in 0..m {
-                nis += nu[a] * s_inv[a][b] * nu[b];
-            }
-        }
-        for (i, xi) in self.x.iter_mut().enumerate() {
-            *xi += (0..m).map(|b| k[i][b] * nu[b]).sum::<f64>();
-        }
-        // Joseph: (I − K H) P (I − K H)ᵀ + K R Kᵀ, which stays symmetric and positive.
+        Some(Gain {
+            len: m,
+            k,
+            h: hj,
+            r: std::array::from_fn(|a| sig[a] * sig[a]),
+            s_inv,
+        })
+    }
+
+    /// Joseph's form: (I − K H) P (I − K H)ᵀ + K R Kᵀ, which stays symmetric and positive.
+    fn correct(&mut self, g: &Gain) {
+        let m = g.len;
         let mut a = [[0.0; STATES]; STATES];
         for i in 0..STATES {
             for j in 0..STATES {
-                let kh: f64 = (0..m).map(|b| k[i][b] * hj[b][j]).sum();
+                let kh: f64 = (0..m).map(|b| g.k[i][b] * g.h[b][j]).sum();
                 a[i][j] = if i == j { 1.0 } else { 0.0 } - kh;
             }
         }
         let mut p = mul_t(&mul(&a, &self.p), &a);
         for i in 0..STATES {
             for j in 0..STATES {
-                p[i][j] += (0..m)
-                    .map(|b| k[i][b] * sig[b] * sig[b] * k[j][b])
-                    .sum::<f64>();
+                p[i][j] += (0..m).map(|b| g.k[i][b] * g.r[b] * g.k[j][b]).sum::<f64>();
             }
         }
         self.p = symmetric(p);
-        Some(nis)
     }
 
     /// The normalized estimation error squared of the relative state against the truth (ρ, ρ̇):

@@ -11,8 +11,10 @@ use super::{Param, Scenario, Spec, Value};
 pub enum Source {
     /// The initial state error.
     Initial,
-    /// The navigation errors at every burn.
+    /// The navigation errors at every burn; with a navigation filter, its sensor's noise.
     Navigation,
+    /// A navigation sensor's angle biases.
+    SensorBias,
     /// The burns' execution errors.
     Execution,
     /// A drawn scenario value.
@@ -20,12 +22,13 @@ pub enum Source {
 }
 
 impl Source {
-    /// Its name in the dataset and the budget: `initial`, `navigation`, `execution`, or the drawn
-    /// value's manifest name.
+    /// Its name in the dataset and the budget: `initial`, `navigation`, `sensor-bias`,
+    /// `execution`, or the drawn value's manifest name.
     pub fn name(self) -> &'static str {
         match self {
             Source::Initial => "initial",
             Source::Navigation => "navigation",
+            Source::SensorBias => "sensor-bias",
             Source::Execution => "execution",
             Source::Drawn(p) => p.name(),
         }
@@ -112,8 +115,11 @@ pub fn sources(sc: &Scenario) -> Vec<Source> {
     if any(&[Param::InitialPositionM, Param::InitialVelocityMps]) {
         out.push(Source::Initial);
     }
-    if any(&[Param::NavPositionM, Param::NavVelocityMps]) {
+    if sc.navigation || any(&[Param::NavPositionM, Param::NavVelocityMps]) {
         out.push(Source::Navigation);
+    }
+    if sc.navigation && any(&[Param::AngleBiasDeg]) {
+        out.push(Source::SensorBias);
     }
     if any(&[
         Param::BurnMagnitude,

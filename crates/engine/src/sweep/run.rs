@@ -21,18 +21,14 @@ use rpod_physics::maneuver::{
 
 /// The run's errors and its navigation filter, each kind on its own stream of the run's seeds.
 #[inline(always)]
-fn filtered(
-    spec: &RunSpec,
-    nav: &NavigationSpec,
-    n_rad_s: f64,
-    seeds: StreamSeeds,
-) -> Filtered<RunRng> {
+fn filtered(spec: &RunSpec, nav: &NavigationSpec, seeds: StreamSeeds) -> Filtered<RunRng> {
     Filtered::new(
         &spec.sigmas,
         nav.nav_spec(),
-        n_rad_s,
+        spec.filter_dynamics(),
         seeds::stream(seeds.of(Source::Initial), Stream::Initial),
         seeds::stream(seeds.of(Source::Navigation), Stream::Navigation),
+        seeds::stream(seeds.of(Source::SensorBias), Stream::SensorBias),
         seeds::stream(seeds.of(Source::Execution), Stream::Execution),
     )
 }
@@ -151,7 +147,7 @@ fn replay_observed<O: Observer>(
     let share = target_is_shared(sc);
     let mut estimates = Vec::new();
     let (burns, outcome) = if let Some(nav) = extras.navigation {
-        let mut log = maneuver::Log::new(filtered(&spec, &nav, n, seed).keeping_burns());
+        let mut log = maneuver::Log::new(filtered(&spec, &nav, seed).keeping_burns());
         let outcome = w.fly_observed(&spec, &plan, n, share, &mut log, observer);
         estimates = log.inner.burns.take().unwrap_or_default();
         (log.burns, outcome)
@@ -324,12 +320,13 @@ fn fly_ready_with<O: Observer>(
     let seed = rec.streams;
     let outcome = if let Some(nav) = rec.navigation.as_ref().map(|n| n.spec) {
         let (out, f) = if record_burns {
-            let mut log = maneuver::Log::new(filtered(&spec, &nav, n, seed));
+            let mut log = maneuver::Log::new(filtered(&spec, &nav, seed).keeping_burns());
             let out = w.fly_observed(&spec, &plan, n, share, &mut log, observer);
-            rec.burn_lists = Some(BurnLists::from_log(&log.burns));
+            let estimates = log.inner.burns.take().unwrap_or_default();
+            rec.burn_lists = Some(BurnLists::from_log(&log.burns).with_filter(&estimates));
             (out, log.inner)
         } else {
-            let mut f = filtered(&spec, &nav, n, seed);
+            let mut f = filtered(&spec, &nav, seed);
             (w.fly_observed(&spec, &plan, n, share, &mut f, observer), f)
         };
         record_navigation(rec, &spec, &f);

@@ -20,6 +20,8 @@ pub enum Stream {
     Navigation = 3,
     /// Burn execution errors.
     Execution = 4,
+    /// A navigation sensor's angle biases.
+    SensorBias = 5,
 }
 
 /// The seed of run `run` under master seed `master`.

@@ -44,6 +44,31 @@ impl Sigmas {
         }
     }
 
+    /// Gates' covariance of the execution error of a burn commanded as `c_kmps` (km²/s²), as
+    /// [`Dispersed`] draws it: σ_along along the burn, σ_perp on each axis across it (for a zero
+    /// burn, x is its axis).
+    pub fn gates_covariance(&self, c_kmps: Vec3) -> [[f64; 3]; 3] {
+        let c2 = c_kmps.norm2();
+        let (mf, mp) = (self.burn_magnitude_fixed_mps * 1e-3, self.burn_magnitude);
+        let (pf, pp) = (
+            self.burn_pointing_fixed_mps * 1e-3,
+            self.burn_pointing_deg.to_radians(),
+        );
+        let along2 = mf * mf + mp * mp * c2;
+        let perp2 = pf * pf + pp * pp * c2;
+        let u = if c2 > 0.0 {
+            c_kmps * (1.0 / c2.sqrt())
+        } else {
+            Vec3::new(1.0, 0.0, 0.0)
+        };
+        let u = u.to_array();
+        std::array::from_fn(|i| {
+            std::array::from_fn(|j| {
+                (if i == j { perp2 } else { 0.0 }) + (along2 - perp2) * u[i] * u[j]
+            })
+        })
+    }
+
     /// Whether the initial state is dispersed.
     #[inline]
     pub fn any_initial(&self) -> bool {

@@ -1,5 +1,6 @@
 //! Navigation in the loop: a sensor measures the truth every `rate_s` seconds along each coast and an
-//! extended Kalman filter ([`crate::nav::Ekf`]) in CW dynamics estimates the relative state, told each
+//! extended Kalman filter ([`crate::nav::Ekf`]) in the guidance model's linear dynamics
+//! ([`FilterDynamics`]) estimates the relative state, told each
 //! commanded burn with Gates' execution covariance; every burn is aimed from its estimate. This
 //! replaces the white navigation errors of [`super::Dispersed`]; the initial and execution errors are
 //! its, drawn from the same streams.
@@ -7,6 +8,7 @@
 use super::dispersion::{Dispersed, Perturb, Sigmas};
 use super::watch::Motion;
 use crate::cw::HillStm;
+use crate::linear::{Cw, LinearModel, Ss, Ya};
 use crate::nav::{Ekf, Measured, STATES, Sensor, stm_of, white_acceleration};
 use crate::{HillState, Vec3};
 use rand::Rng;
@@ -14,6 +16,46 @@ use rand_distr::{Distribution, StandardNormal};
 
 /// A 6×6 block: a transition or a process noise.
 type Block6 = [[f64; 6]; 6];
+
+/// The linear dynamics the filter propagates its estimate and covariance with: the guidance model's
+/// own (CW's for guidance by the truth), so that the filter's model mismatch is part of the study.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FilterDynamics {
+    /// Clohessy–Wiltshire.
+    Cw(Cw),
+    /// Schweighart–Sedwick.
+    Ss(Ss),
+    /// Yamanaka–Ankersen (time-varying: its matrix depends on the interval's start).
+    Ya(Ya),
+}
+
+impl FilterDynamics {
+    /// The transition from `t0_s` over `dt_s`, `memo` carrying YA's anomaly from one to the next.
+    #[inline]
+    pub fn stm(&self, t0_s: f64, dt_s: f64, memo: &mut Option<(f64, f64)>) -> HillStm {
+        match self {
+            FilterDynamics::Cw(m) => m.stm(t0_s, dt_s),
+            FilterDynamics::Ss(m) => m.stm(t0_s, dt_s),
+            FilterDynamics::Ya(m) => m.stm_memo(t0_s, dt_s, memo),
+        }
+    }
+
+    /// Whether the transition depends on the interval's length alone (then it is kept).
+    #[inline]
+    pub fn time_invariant(&self) -> bool {
+        !matches!(self, FilterDynamics::Ya(_))
+    }
+}
+
+/// The measurement times of a filter at `t_filter_s` along a coast that ends at `t1_s`: the grid
+/// points k·rate_s after the filter's time, up to and with the coast's end.
+pub fn measurement_times(t_filter_s: f64, t1_s: f64, rate_s: f64) -> impl Iterator<Item = f64> {
+    let k0 = (t_filter_s / rate_s).floor() + 1.0;
+    (0u64..)
+        .map(move |i| (k0 + i as f64) * rate_s)
+        .take_while(move |t| *t <= t1_s)
+        .filter(move |t| *t > t_filter_s)
+}
 
 /// A run's sensor and filter, in the crate's units (km, s, rad).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -67,8 +109,12 @@ pub struct Filtered<R: Rng> {
     errors: Dispersed<R>,
     sigmas: Sigmas,
     spec: NavSpec,
-    n_rad_s: f64,
+    dynamics: FilterDynamics,
+    /// YA's anomaly where its last transition ended.
+    memo: Option<(f64, f64)>,
     rng: R,
+    /// Draws the truth's angle biases.
+    rng_bias: R,
     ekf: Option<Ekf>,
     t_s: f64,
     /// The truth's angle biases and when they were last moved on.
@@ -84,15 +130,16 @@ pub struct Filtered<R: Rng> {
 }
 
 impl<R: Rng + Clone> Filtered<R> {
-    /// The errors of `sigmas` (their white navigation errors unused) and the navigation of `spec`
-    /// about a target of mean motion `n_rad_s`; `rng_nav` draws the measurements' noise and the
-    /// biases.
+    /// The errors of `sigmas` (their white navigation errors unused) and the navigation of `spec`,
+    /// its filter in `dynamics`; `rng_nav` draws the measurements' noise, `rng_bias` the sensor's
+    /// angle biases.
     pub fn new(
         sigmas: &Sigmas,
         spec: NavSpec,
-        n_rad_s: f64,
+        dynamics: FilterDynamics,
         rng_initial: R,
         rng_nav: R,
+        rng_bias: R,
         rng_exec: R,
     ) -> Self {
         let errors = Sigmas {
@@ -104,8 +151,10 @@ impl<R: Rng + Clone> Filtered<R> {
             errors: Dispersed::new(&errors, rng_initial, rng_nav.clone(), rng_exec),
             sigmas: *sigmas,
             spec,
-            n_rad_s,
+            dynamics,
+            memo: None,
             rng: rng_nav,
+            rng_bias,
             ekf: None,
             t_s: 0.0,
             bias: [0.0; 2],
@@ -133,8 +182,8 @@ impl<R: Rng + Clone> Filtered<R> {
         self.errors.execution_error_kmps()
     }
 
-    fn normal(&mut self) -> f64 {
-        StandardNormal.sample(&mut self.rng)
+    fn bias_normal(&mut self) -> f64 {
+        StandardNormal.sample(&mut self.rng_bias)
     }
 
     /// The filter, started at `truth` (the flight's start) less the drawn initial error, with the
@@ -162,7 +211,7 @@ impl<R: Rng + Clone> Filtered<R> {
             self.t_s = t_s;
             self.bias_t_s = t_s;
             if sb > 0.0 {
-                self.bias = [sb * self.normal(), sb * self.normal()];
+                self.bias = [sb * self.bias_normal(), sb * self.bias_normal()];
             }
         }
         self.ekf.as_mut().expect("started above")
@@ -177,10 +226,12 @@ impl<R: Rng + Clone> Filtered<R> {
         let (phi, q) = match self.step {
             Some((d, phi, q)) if d == dt => (phi, q),
             _ => {
-                let phi = stm_of(&HillStm::new(self.n_rad_s, dt));
+                let phi = stm_of(&self.dynamics.stm(self.t_s, dt, &mut self.memo));
                 let qd = self.spec.process_noise_kmps2.powi(2);
                 let q = white_acceleration(qd, dt);
-                if (dt - self.spec.rate_s).abs() <= 1e-9 * self.spec.rate_s {
+                if self.dynamics.time_invariant()
+                    && (dt - self.spec.rate_s).abs() <= 1e-9 * self.spec.rate_s
+                {
                     self.step = Some((dt, phi, q));
                 }
                 (phi, q)
@@ -211,7 +262,7 @@ impl<R: Rng + Clone> Filtered<R> {
         }
         let (decay, var) = self.bias_step(t_s - self.bias_t_s);
         if var > 0.0 {
-            let (w0, w1) = (self.normal(), self.normal());
+            let (w0, w1) = (self.bias_normal(), self.bias_normal());
             self.bias = [
                 self.bias[0] * decay + var.sqrt() * w0,
                 self.bias[1] * decay + var.sqrt() * w1,
@@ -236,29 +287,6 @@ impl<R: Rng + Clone> Filtered<R> {
             }
         }
     }
-
-    /// Gates' execution covariance of a commanded burn `c` (km²/s²).
-    fn execution_covariance(&self, c: Vec3) -> [[f64; 3]; 3] {
-        let s = &self.sigmas;
-        let c2 = c.norm2();
-        let along = (s.burn_magnitude_fixed_mps * 1e-3).powi(2) + s.burn_magnitude.powi(2) * c2;
-        let perp = (s.burn_pointing_fixed_mps * 1e-3).powi(2)
-            + s.burn_pointing_deg.to_radians().powi(2) * c2;
-        let u = if c2 > 0.0 {
-            c * (1.0 / c2.sqrt())
-        } else {
-            Vec3::new(1.0, 0.0, 0.0)
-        };
-        let u = [u.x, u.y, u.z];
-        let mut out = [[0.0; 3]; 3];
-        for i in 0..3 {
-            for j in 0..3 {
-                let id = if i == j { perp } else { 0.0 };
-                out[i][j] = id + (along - perp) * u[i] * u[j];
-            }
-        }
-        out
-    }
 }
 
 impl<R: Rng + Clone> Perturb for Filtered<R> {
@@ -274,18 +302,9 @@ impl<R: Rng + Clone> Perturb for Filtered<R> {
         if self.ekf.is_none() {
             self.started(&motion.at(t0), t0);
         }
-        let rate = self.spec.rate_s;
-        let mut k = (self.t_s / rate).floor() + 1.0;
-        loop {
-            let t = k * rate;
-            if t > t1 {
-                break;
-            }
-            if t > self.t_s {
-                self.predict_to(t);
-                self.measure(t, &motion.at(t));
-            }
-            k += 1.0;
+        for t in measurement_times(self.t_s, t1, self.spec.rate_s) {
+            self.predict_to(t);
+            self.measure(t, &motion.at(t));
         }
         self.predict_to(t1);
     }
@@ -311,7 +330,7 @@ impl<R: Rng + Clone> Perturb for Filtered<R> {
     }
 
     fn execute(&mut self, commanded_kmps: Vec3) -> Vec3 {
-        let cov = self.execution_covariance(commanded_kmps);
+        let cov = self.sigmas.gates_covariance(commanded_kmps);
         if let Some(f) = self.ekf.as_mut() {
             f.burn(commanded_kmps, &cov);
         }

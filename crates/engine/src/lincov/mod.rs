@@ -13,6 +13,11 @@
 //! B = [0; I]. Between burns z coasts by diag(Φ, 1). Where a nominal burn is zero, its magnitude has no
 //! first-order deviation: it adds nothing to s, and its `burn_dv_sigma_mps` is the RMS of its
 //! magnitude, sqrt(tr Cov(δΔv)).
+//!
+//! A cell navigated by a filter carries the filter's estimation error beside the true dispersion
+//! ([`filtered`]).
+
+pub mod filtered;
 
 use crate::dataset::{Dataset, write_frame};
 use crate::error::{Conflict, Error, InputError, Result};
@@ -43,28 +48,125 @@ pub struct CellCovariance {
     pub burn_dv_nominal_mps: Vec<f64>,
     /// Burns whose nominal Δv is zero (their magnitude is not first-order).
     pub zero_burns: u32,
+    /// Each burn's RMS navigation position error, sqrt(tr Cov(estimate − truth)) (m).
+    pub burn_nav_sigma_m: Vec<f64>,
+    /// Each burn's RMS navigation velocity error (m/s).
+    pub burn_nav_velocity_sigma_mps: Vec<f64>,
+    /// The filter's own RMS position σ at each burn, sqrt(tr P) (m): the navigation error's where
+    /// the navigation errors are white.
+    pub burn_filter_sigma_m: Vec<f64>,
 }
 
-/// The Gates covariance of the error of burn `c_kmps` (km²/s²), as the Monte Carlo draws it: σ_along
-/// along the burn, σ_perp on each axis across it (for a zero burn, x is its axis).
-pub fn gates_covariance(s: &Sigmas, c_kmps: Vec3) -> [[f64; 3]; 3] {
-    let c2 = c_kmps.norm2();
-    let (mf, mp) = (s.burn_magnitude_fixed_mps * 1e-3, s.burn_magnitude);
-    let (pf, pp) = (
-        s.burn_pointing_fixed_mps * 1e-3,
-        s.burn_pointing_deg.to_radians(),
-    );
-    let along2 = mf * mf + mp * mp * c2;
-    let perp2 = pf * pf + pp * pp * c2;
-    let u = if c2 > 0.0 {
-        c_kmps * (1.0 / c2.sqrt())
-    } else {
-        Vec3::new(1.0, 0.0, 0.0)
+impl CellCovariance {
+    fn new(burns: usize) -> Self {
+        CellCovariance {
+            miss_sigma_m: 0.0,
+            miss_covariance_m2: [[0.0; 3]; 3],
+            dv_total_sigma_mps: 0.0,
+            dv_total_nominal_mps: 0.0,
+            burn_dv_sigma_mps: Vec::with_capacity(burns),
+            burn_dv_nominal_mps: Vec::with_capacity(burns),
+            zero_burns: 0,
+            burn_nav_sigma_m: Vec::with_capacity(burns),
+            burn_nav_velocity_sigma_mps: Vec::with_capacity(burns),
+            burn_filter_sigma_m: Vec::with_capacity(burns),
+        }
+    }
+
+    /// Records a burn: its nominal `b`, the covariance `cdv` of its Δv (km²/s²).
+    fn push_burn(&mut self, b: &NominalBurn, cdv: &Mat<f64>) {
+        let u = b.u;
+        let var = if !b.zero {
+            (0..3)
+                .flat_map(|a| (0..3).map(move |c| (a, c)))
+                .map(|(a, c)| u[a] * cdv[(a, c)] * u[c])
+                .sum::<f64>()
+        } else {
+            self.zero_burns += 1;
+            cdv[(0, 0)] + cdv[(1, 1)] + cdv[(2, 2)]
+        };
+        self.burn_dv_sigma_mps.push(var.max(0.0).sqrt() * 1e3);
+        self.burn_dv_nominal_mps.push(b.mag * 1e3);
+        self.dv_total_nominal_mps += b.mag * 1e3;
+    }
+
+    /// Records the miss: the position block of `p` at the final waypoint (km²).
+    fn set_miss(&mut self, p: &Mat<f64>) {
+        self.miss_covariance_m2 = std::array::from_fn(|a| std::array::from_fn(|b| p[(a, b)] * 1e6));
+        self.miss_sigma_m = (p[(0, 0)] + p[(1, 1)] + p[(2, 2)]).sqrt() * 1e3;
+    }
+}
+
+/// A burn of the nominal plan in CW dynamics, and CW guidance's derivative there.
+struct NominalBurn {
+    /// G: the commanded Δv's derivative by the estimated state (3×6).
+    g: Mat<f64>,
+    /// The nominal Δv (km/s), its magnitude, and its unit vector (zero for a zero burn).
+    dv: Vec3,
+    mag: f64,
+    u: [f64; 3],
+    /// Whether the nominal burn is zero to rounding.
+    zero: bool,
+}
+
+/// Burn `j` (aimed by `aim`) of the nominal at `nominal`, which it changes to its velocity after.
+fn nominal_burn(
+    n: f64,
+    j: usize,
+    aim: Aim,
+    nominal: &mut HillState,
+) -> std::result::Result<NominalBurn, SingularPlan> {
+    let mut g = Mat::<f64>::zeros(3, 6);
+    let singular = |error| SingularPlan::Burn { burn: j, error };
+    let wanted = match aim {
+        Aim::Reach { rho_km, dt_s } => {
+            let t = CwTransfer::new(n, dt_s).map_err(singular)?;
+            // v = Φrv⁻¹ (ρf − Φrr ρ), linear in ρ: its columns are the velocities wanted from the
+            // axes' unit vectors to the origin.
+            for a in 0..3 {
+                let mut e = [0.0; 3];
+                e[a] = 1.0;
+                let col = t
+                    .departure_velocity(Vec3::from_array(e), Vec3::ZERO)
+                    .map_err(singular)?;
+                for (r, x) in col.to_array().into_iter().enumerate() {
+                    g[(r, a)] = x;
+                }
+            }
+            t.departure_velocity(nominal.rho_km, rho_km)
+                .map_err(singular)?
+        }
+        Aim::Stop => Vec3::ZERO,
     };
-    let u = u.to_array();
-    std::array::from_fn(|i| {
-        std::array::from_fn(|j| (if i == j { perp2 } else { 0.0 }) + (along2 - perp2) * u[i] * u[j])
+    for a in 0..3 {
+        g[(a, a + 3)] = -1.0;
+    }
+    let dv = wanted - nominal.rhodot_kmps;
+    // Zero to rounding: an NMC's burns in CW dynamics come out at 1e-16 of its velocities.
+    let scale = wanted.norm() + nominal.rhodot_kmps.norm() + n * nominal.rho_km.norm();
+    let zero = dv.norm() <= 1e-9 * scale;
+    nominal.rhodot_kmps = wanted;
+    let mag = if zero { 0.0 } else { dv.norm() };
+    let u = if zero { Vec3::ZERO } else { dv * (1.0 / mag) };
+    Ok(NominalBurn {
+        g,
+        dv,
+        mag,
+        u: u.to_array(),
+        zero,
     })
+}
+
+/// The plan's start in CW dynamics: its first position and the velocity its departure needs.
+fn nominal_start(plan: &Plan, n: f64) -> std::result::Result<HillState, SingularPlan> {
+    let (p0, departure) = plan.start();
+    let v0 = match departure {
+        Some(Aim::Reach { rho_km, dt_s }) => CwTransfer::new(n, dt_s)
+            .and_then(|t| t.departure_velocity(p0, rho_km))
+            .map_err(SingularPlan::Start)?,
+        _ => Vec3::ZERO,
+    };
+    Ok(HillState::new(p0, v0))
 }
 
 /// The CW state-transition matrix over `t_s` as a 7×7 block diag(Φ, 1).
@@ -117,24 +219,11 @@ pub fn propagate(
         nav[(i, i)] = km(s.nav_position_m).powi(2);
         nav[(i + 3, i + 3)] = km(s.nav_velocity_mps).powi(2);
     }
-    let (p0, departure) = plan.start();
-    let v0 = match departure {
-        Some(Aim::Reach { rho_km, dt_s }) => CwTransfer::new(n, dt_s)
-            .and_then(|t| t.departure_velocity(p0, rho_km))
-            .map_err(SingularPlan::Start)?,
-        _ => Vec3::ZERO,
-    };
-    let mut nominal = HillState::new(p0, v0);
+    let mut nominal = nominal_start(plan, n)?;
     let burns = plan.burn_count();
-    let mut out = CellCovariance {
-        miss_sigma_m: 0.0,
-        miss_covariance_m2: [[0.0; 3]; 3],
-        dv_total_sigma_mps: 0.0,
-        dv_total_nominal_mps: 0.0,
-        burn_dv_sigma_mps: Vec::with_capacity(burns),
-        burn_dv_nominal_mps: Vec::with_capacity(burns),
-        zero_burns: 0,
-    };
+    let mut out = CellCovariance::new(burns);
+    let white_nav = (3.0 * (s.nav_position_m.powi(2))).sqrt();
+    let white_vel = (3.0 * (s.nav_velocity_mps.powi(2))).sqrt();
     let mut t_now = 0.0;
     for (j, (t_s, aim)) in plan.schedule().enumerate() {
         if t_s > t_now {
@@ -143,54 +232,15 @@ pub fn propagate(
             t_now = t_s;
         }
         if j + 1 == burns {
-            out.miss_covariance_m2 =
-                std::array::from_fn(|a| std::array::from_fn(|b| p[(a, b)] * 1e6));
-            out.miss_sigma_m = (p[(0, 0)] + p[(1, 1)] + p[(2, 2)]).sqrt() * 1e3;
+            out.set_miss(&p);
         }
-        // G: the commanded Δv's derivative by the estimated state (3×6).
-        let mut g = Mat::<f64>::zeros(3, 6);
-        let singular = |error| SingularPlan::Burn { burn: j, error };
-        let wanted = match aim {
-            Aim::Reach { rho_km, dt_s } => {
-                let t = CwTransfer::new(n, dt_s).map_err(singular)?;
-                // v = Φrv⁻¹ (ρf − Φrr ρ), linear in ρ: its columns are the velocities wanted from the
-                // axes' unit vectors to the origin.
-                for a in 0..3 {
-                    let mut e = [0.0; 3];
-                    e[a] = 1.0;
-                    let col = t
-                        .departure_velocity(Vec3::from_array(e), Vec3::ZERO)
-                        .map_err(singular)?;
-                    for (r, x) in col.to_array().into_iter().enumerate() {
-                        g[(r, a)] = x;
-                    }
-                }
-                t.departure_velocity(nominal.rho_km, rho_km)
-                    .map_err(singular)?
-            }
-            Aim::Stop => Vec3::ZERO,
-        };
-        for a in 0..3 {
-            g[(a, a + 3)] = -1.0;
-        }
-        let dv = wanted - nominal.rhodot_kmps;
-        // Zero to rounding: an NMC's burns in CW dynamics come out at 1e-16 of its velocities.
-        let scale = wanted.norm() + nominal.rhodot_kmps.norm() + n * nominal.rho_km.norm();
-        let zero = dv.norm() <= 1e-9 * scale;
-        nominal.rhodot_kmps = wanted;
-        let mag = if zero { 0.0 } else { dv.norm() };
-        let u = if !zero {
-            dv * (1.0 / mag)
-        } else {
-            out.zero_burns += 1;
-            Vec3::ZERO
-        };
-        let u = u.to_array();
-        let gates = gates_covariance(s, dv);
-        let exec = Mat::from_fn(3, 3, |a, b| gates[a][b]);
+        let b = nominal_burn(n, j, aim, &mut nominal)?;
+        let (g, u) = (&b.g, b.u);
+        let gates = s.gates_covariance(b.dv);
+        let exec = Mat::from_fn(3, 3, |a, c| gates[a][c]);
         // The burn's own covariance: G (P + N) Gᵀ + E.
         let pxx = p.submatrix(0, 0, 6, 6).to_owned();
-        let cdv = sandwich(&g, &(&pxx + &nav)) + &exec;
+        let cdv = sandwich(g, &(&pxx + &nav)) + &exec;
         let ug = Mat::from_fn(1, 6, |_, c| (0..3).map(|r| u[r] * g[(r, c)]).sum());
         let m = Mat::from_fn(7, 7, |r, c| {
             let id = if r == c { 1.0 } else { 0.0 };
@@ -213,17 +263,10 @@ pub fn propagate(
             _ => u[c],
         });
         p = sandwich(&m, &p) + sandwich(&l, &nav) + sandwich(&k, &exec);
-        let var = if !zero {
-            (0..3)
-                .flat_map(|a| (0..3).map(move |b| (a, b)))
-                .map(|(a, b)| u[a] * cdv[(a, b)] * u[b])
-                .sum::<f64>()
-        } else {
-            cdv[(0, 0)] + cdv[(1, 1)] + cdv[(2, 2)]
-        };
-        out.burn_dv_sigma_mps.push(var.max(0.0).sqrt() * 1e3);
-        out.burn_dv_nominal_mps.push(mag * 1e3);
-        out.dv_total_nominal_mps += mag * 1e3;
+        out.push_burn(&b, &cdv);
+        out.burn_nav_sigma_m.push(white_nav);
+        out.burn_nav_velocity_sigma_mps.push(white_vel);
+        out.burn_filter_sigma_m.push(white_nav);
     }
     out.dv_total_sigma_mps = p[(6, 6)].max(0.0).sqrt() * 1e3;
     Ok(out)
@@ -246,6 +289,10 @@ fn unlinearizable(m: &Manifest) -> Option<String> {
     }
     None
 }
+
+/// LinCov's RMS over the burns of the navigation position error, the expectation of the runs'
+/// `nav_error_position_rms_m` squared, square-rooted.
+pub const NAV_RMS: &str = "nav_error_position_rms_m";
 
 /// The columns `rpod lincov` prints.
 pub const SHOWN: &[&str] = &[
@@ -275,8 +322,9 @@ pub fn frame(m: &Manifest) -> Result<DataFrame> {
         for local in 0..sp.cells {
             let cell = sp.first_cell + local;
             // No value LinCov takes is drawn: the cell's known values are its run's.
-            let spec = crate::sweep::run::resolve(sc, local, StreamSeeds::single(0))
-                .map_err(|e| bad(format!("cell {cell}: {e}")))?;
+            let (spec, extras) =
+                crate::sweep::run::resolve_watched(sc, local, StreamSeeds::single(0))
+                    .map_err(|e| bad(format!("cell {cell}: {e}")))?;
             if spec.guidance != GuidanceModel::Cw {
                 return Err(bad(format!(
                     "cell {cell} (scenario[{}], line {}) is guided by {}: LinCov propagates CW guidance in CW dynamics only",
@@ -285,9 +333,19 @@ pub fn frame(m: &Manifest) -> Result<DataFrame> {
                     spec.guidance.name()
                 )));
             }
-            let cov = propagate(&spec.plan(), spec.mean_motion_rad_s(), &spec.sigmas)
-                .map_err(|e| bad(format!("cell {cell}: {e}")))?;
-            c.push(cell, sc.index, &spec, cov);
+            let (plan, n) = (spec.plan(), spec.mean_motion_rad_s());
+            let cov = match &extras.navigation {
+                Some(nav) => filtered::propagate(&plan, n, &spec.sigmas, &nav.nav_spec()),
+                None => propagate(&plan, n, &spec.sigmas),
+            }
+            .map_err(|e| bad(format!("cell {cell}: {e}")))?;
+            c.push(
+                cell,
+                sc.index,
+                &spec,
+                extras.navigation.map(|n| n.sensor.name()),
+                cov,
+            );
         }
     }
     c.frame()
@@ -331,10 +389,31 @@ struct Columns {
     zero_burns: Vec<u32>,
     burn_sigma: Vec<Series>,
     burn_nominal: Vec<Series>,
+    sensor: Vec<Option<&'static str>>,
+    nav_rms: Vec<f64>,
+    burn_nav: Vec<Series>,
+    burn_nav_velocity: Vec<Series>,
+    burn_filter: Vec<Series>,
 }
 
 impl Columns {
-    fn push(&mut self, cell: u64, scenario: usize, spec: &RunSpec, cov: CellCovariance) {
+    fn push(
+        &mut self,
+        cell: u64,
+        scenario: usize,
+        spec: &RunSpec,
+        sensor: Option<&'static str>,
+        cov: CellCovariance,
+    ) {
+        let k = cov.burn_nav_sigma_m.len().max(1) as f64;
+        let ms = cov.burn_nav_sigma_m.iter().map(|s| s * s).sum::<f64>() / k;
+        self.sensor.push(sensor);
+        self.nav_rms.push(ms.sqrt());
+        let series = |v: &[f64]| Series::new(PlSmallStr::EMPTY, v);
+        self.burn_nav.push(series(&cov.burn_nav_sigma_m));
+        self.burn_nav_velocity
+            .push(series(&cov.burn_nav_velocity_sigma_mps));
+        self.burn_filter.push(series(&cov.burn_filter_sigma_m));
         self.cell.push(cell as u32);
         self.scenario.push(scenario as u32);
         self.maneuver.push(spec.maneuver.name());
@@ -376,6 +455,11 @@ impl Columns {
                 Column::new("zero_burns".into(), self.zero_burns),
                 list("burn_dv_sigma_mps", self.burn_sigma),
                 list("burn_dv_nominal_mps", self.burn_nominal),
+                Column::new(crate::schema::navigation::SENSOR.name.into(), self.sensor),
+                Column::new(NAV_RMS.into(), self.nav_rms),
+                list("burn_nav_sigma_m", self.burn_nav),
+                list("burn_nav_velocity_sigma_mps", self.burn_nav_velocity),
+                list("burn_filter_sigma_m", self.burn_filter),
                 Column::new(
                     "manifest_fingerprint".into(),
                     vec![self.fingerprint.as_str(); h],
