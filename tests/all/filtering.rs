@@ -267,3 +267,44 @@ fn the_error_budget_sees_the_sensor_s_noise_and_bias() {
         let _ = std::fs::remove_dir_all(dir);
     }
 }
+
+#[test]
+fn a_sensor_trade_and_lincov_with_the_filter_are_drawn() {
+    let m = manifest(
+        r#"
+name = "trade-figures"
+seed = 3
+samples = 40
+[[scenario]]
+maneuver = "nmc"
+size_km = 1.0
+impulses = 8
+altitude_km = 2000
+[scenario.dispersion]
+initial_position_m = 10.0
+initial_velocity_mps = 0.01
+burn_magnitude = 0.0067
+[scenario.navigation]
+sensor = "range-angles"
+angle_sigma_deg = [0.05, 0.5]
+rate_s = [10.0, 60.0, 300.0]
+"#,
+    );
+    let dir = tmpdir("trade-figures");
+    run_into(&m, &dir, 2, Shard::WHOLE, false);
+    rpod_engine::lincov::write(&m, &dir).unwrap();
+    let ds = Dataset::new(&dir);
+    let summary = rpod_analysis::summary::summary_frame(&m, &ds).unwrap();
+    let files = rpod_analysis::plot::plot_dataset(&m, &ds, &summary, &[])
+        .unwrap()
+        .files;
+    for stem in ["navigation-trade", "lincov-vs-mc", "navigation-run-0"] {
+        let png = dir.join("plots").join(format!("{stem}.png"));
+        assert!(files.contains(&png), "{stem}.png among {files:?}");
+        assert!(
+            std::fs::metadata(&png).unwrap().len() > 10_000,
+            "{stem}.png has content"
+        );
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}

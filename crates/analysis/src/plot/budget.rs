@@ -5,7 +5,7 @@
 use super::{Band, Line, Panel, save};
 use crate::error::Result;
 use crate::table::{f64s, read_parquet, strings};
-use polars::prelude::DataFrame;
+use polars::prelude::{DataFrame, col};
 use rpod_engine::dataset::Dataset;
 use rpod_engine::schema::{runs, summary};
 use std::collections::BTreeMap;
@@ -271,6 +271,84 @@ fn trend(ds: &Dataset, series: &Series) -> Result<Vec<PathBuf>> {
     )
 }
 
+/// Each cell's RMS navigation error in the Monte Carlo over LinCov's (its RMS over the burns
+/// against the mean square of the runs' nav_error_position_rms_m), where both have it.
+fn navigation_ratio(
+    ds: &Dataset,
+    lc: &DataFrame,
+    lc_cell: &[Option<f64>],
+) -> Result<Vec<(f64, f64)>> {
+    let lc_nav = f64s(lc, rpod_engine::lincov::NAV_RMS)?;
+    let nav_name = runs::NAV_ERROR_POSITION_RMS_M.name;
+    let mc_nav = ds
+        .scan_runs()?
+        .filter(col(nav_name).is_not_null())
+        .group_by([col(summary::CELL.name)])
+        .agg([(col(nav_name) * col(nav_name))
+            .mean()
+            .sqrt()
+            .alias(nav_name)])
+        .collect()?;
+    let mc_nav: BTreeMap<u64, f64> = f64s(&mc_nav, summary::CELL.name)?
+        .into_iter()
+        .zip(f64s(&mc_nav, nav_name)?)
+        .filter_map(|(c, v)| Some((c? as u64, v?)))
+        .collect();
+    Ok((0..lc.height())
+        .filter_map(|i| {
+            let c = lc_cell[i]?;
+            let (l, m) = (lc_nav[i]?, *mc_nav.get(&(c as u64))?);
+            (l > 0.0).then_some((c, m / l))
+        })
+        .collect())
+}
+
+/// Every cell's ratio of the Monte Carlo to LinCov: Δv σ, RMS miss, RMS navigation error.
+fn ratio_panel(
+    last_cell: f64,
+    dv_ratio: Vec<(f64, f64)>,
+    miss_ratio: Vec<(f64, f64)>,
+    nav_ratio: Vec<(f64, f64)>,
+) -> Panel {
+    Panel {
+        title: "Every cell: Monte Carlo / LinCov".into(),
+        x_label: summary::CELL.label.into(),
+        y_label: "ratio (1: LinCov describes the Monte Carlo)".into(),
+        log_y: true,
+        bands: vec![Band {
+            color: 7,
+            points: vec![(0.0, 0.9, 1.1), (last_cell, 0.9, 1.1)],
+        }],
+        lines: vec![
+            Line {
+                label: Some("Δv σ".into()),
+                color: 0,
+                markers: true,
+                no_line: true,
+                points: dv_ratio,
+                ..Default::default()
+            },
+            Line {
+                label: Some("RMS miss".into()),
+                color: 1,
+                markers: true,
+                no_line: true,
+                points: miss_ratio,
+                ..Default::default()
+            },
+            Line {
+                label: Some("RMS navigation error".into()),
+                color: 2,
+                markers: true,
+                no_line: true,
+                points: nav_ratio,
+                ..Default::default()
+            },
+        ],
+        ..Default::default()
+    }
+}
+
 /// The MC spread of each cell beside LinCov's, where the dataset has both: per circle maneuver,
 /// Δv σ and RMS miss against size (MC solid, LinCov dashed), and every cell's ratio MC / LinCov.
 pub fn lincov_vs_mc(
@@ -313,6 +391,7 @@ pub fn lincov_vs_mc(
         f64s(summary, summary::MISS_STD_M.name)?,
         f64s(summary, summary::N_OK.name)?,
     );
+    let nav_ratio = navigation_ratio(ds, &lc, &lc_cell)?;
     let mut circles = Circles::new();
     let (mut dv_ratio, mut miss_ratio) = (Vec::new(), Vec::new());
     for i in 0..summary.height() {
@@ -341,43 +420,24 @@ pub fn lincov_vs_mc(
     if miss_ratio.is_empty() {
         return Ok(vec![]);
     }
-    let mut panels = circle_panels(&circles);
-    panels.push(Panel {
-        title: "Every cell: Monte Carlo / LinCov".into(),
-        x_label: summary::CELL.label.into(),
-        y_label: "ratio (1: LinCov describes the Monte Carlo)".into(),
-        log_y: true,
-        bands: vec![Band {
-            color: 7,
-            points: vec![
-                (0.0, 0.9, 1.1),
-                (
-                    cell.iter().flatten().fold(0.0, |a: f64, b| a.max(*b)),
-                    0.9,
-                    1.1,
-                ),
-            ],
-        }],
-        lines: vec![
-            Line {
-                label: Some("Δv σ".into()),
-                color: 0,
-                markers: true,
-                no_line: true,
-                points: dv_ratio,
-                ..Default::default()
-            },
-            Line {
-                label: Some("RMS miss".into()),
-                color: 1,
-                markers: true,
-                no_line: true,
-                points: miss_ratio,
-                ..Default::default()
-            },
-        ],
-        ..Default::default()
+    // Against size only where size is what tells a maneuver's cells apart: with more axes (a
+    // sensor, a rate, a truth) the lines would join unlike cells; the ratio panel still shows them.
+    let one_per_size = circles.values().all(|pts| {
+        let mut sizes: Vec<u64> = pts.iter().map(|p| p[0].to_bits()).collect();
+        sizes.sort_unstable();
+        sizes.windows(2).all(|w| w[0] != w[1])
     });
+    let mut panels = if one_per_size {
+        circle_panels(&circles)
+    } else {
+        notes.push(
+            "lincov-vs-mc: the cells differ in more than size, so only their ratios are drawn"
+                .into(),
+        );
+        Vec::new()
+    };
+    let last_cell = cell.iter().flatten().fold(0.0, |a: f64, b| a.max(*b));
+    panels.push(ratio_panel(last_cell, dv_ratio, miss_ratio, nav_ratio));
     save(
         &ds.plots_dir().join("lincov-vs-mc"),
         "Linear covariance (CW dynamics) beside the Monte Carlo (the truth)",

@@ -284,6 +284,7 @@ pub fn plot_dataset(
     }
     if rpod_engine::schema::groups_of(m).navigation {
         written.extend(navigation::navigated_runs(m, ds)?);
+        written.extend(navigation::sensor_trade(ds, summary)?);
     }
     written.extend(budget::sensitivity(ds)?);
     let mut notes = Vec::new();

@@ -119,3 +119,104 @@ pub(super) fn navigated_runs(m: &Manifest, ds: &Dataset) -> Result<Vec<PathBuf>>
     }
     Ok(out)
 }
+
+/// A navigated group of cells of one scenario whose measurement interval varies:
+/// (scenario, maneuver, size, burns, sensor).
+type TradeKey = (u64, String, u64, u64, String);
+
+/// A sensor trade: for the navigated cells of a scenario that differ in measurement interval,
+/// Δv's p95 and σ against the interval, a line per angle noise (or position noise), for the
+/// groups with the most cells (at most three).
+pub(super) fn sensor_trade(ds: &Dataset, summary: &DataFrame) -> Result<Vec<PathBuf>> {
+    let v = |c: &str| f64s(summary, c);
+    let texts = |c: &str| crate::table::strings(summary, c);
+    let (scenario, size, burns) = (
+        v(summary::SCENARIO.name)?,
+        v(runs::SIZE_KM.name)?,
+        v(runs::IMPULSES.name)?,
+    );
+    let (maneuver, sensor) = (texts(runs::MANEUVER.name)?, texts(navigation::SENSOR.name)?);
+    let (rate, angle, position) = (
+        v(navigation::RATE_S.name)?,
+        v(navigation::ANGLE_SIGMA_DEG.name)?,
+        v(navigation::POSITION_SIGMA_M.name)?,
+    );
+    let (p95, sd) = (v(summary::DV_P95_MPS.name)?, v(summary::DV_STD_MPS.name)?);
+    // key → noise (bits of the f64, for ordering) → [(rate, p95, σ)].
+    let mut groups: std::collections::BTreeMap<
+        TradeKey,
+        std::collections::BTreeMap<u64, Vec<[f64; 3]>>,
+    > = Default::default();
+    for i in 0..summary.height() {
+        let (Some(s), Some(r), Some(q), Some(d)) = (&sensor[i], rate[i], p95[i], sd[i]) else {
+            continue;
+        };
+        let noise = if s == "position" {
+            position[i]
+        } else {
+            angle[i]
+        };
+        let key = (
+            scenario[i].unwrap_or(0.0) as u64,
+            maneuver[i].clone().unwrap_or_default(),
+            size[i].unwrap_or(0.0).to_bits(),
+            burns[i].unwrap_or(0.0) as u64,
+            s.clone(),
+        );
+        groups
+            .entry(key)
+            .or_default()
+            .entry(noise.unwrap_or(0.0).to_bits())
+            .or_default()
+            .push([r, q, d]);
+    }
+    let mut ranked: Vec<_> = groups
+        .into_iter()
+        .filter(|(_, lines)| lines.values().any(|pts| pts.len() >= 2))
+        .collect();
+    // A trade of noise against rate where there is one; a rate alone otherwise.
+    if ranked.iter().any(|(_, lines)| lines.len() >= 2) {
+        ranked.retain(|(_, lines)| lines.len() >= 2);
+    }
+    ranked.sort_by_key(|(_, lines)| std::cmp::Reverse(lines.values().map(Vec::len).sum::<usize>()));
+    let mut panels = Vec::new();
+    for ((sc, m, size_bits, k, s), lines) in ranked.into_iter().take(3) {
+        let unit = if s == "position" { "m" } else { "°" };
+        let size = f64::from_bits(size_bits);
+        for (what, col) in [("p95 Δv", 1), ("Δv σ", 2)] {
+            panels.push(Panel {
+                title: format!("scenario {sc}: {m} {size} km, {k} burns, {s}: {what}"),
+                x_label: "measurement interval rate_s (s)".into(),
+                y_label: format!("{what} (m/s)"),
+                log_x: true,
+                log_y: true,
+                lines: lines
+                    .iter()
+                    .enumerate()
+                    .map(|(j, (noise, pts))| {
+                        let mut pts = pts.clone();
+                        pts.sort_by(|a, b| a[0].total_cmp(&b[0]));
+                        Line {
+                            label: Some(format!("noise {}{unit}", f64::from_bits(*noise))),
+                            color: j,
+                            markers: true,
+                            points: pts.iter().map(|p| (p[0], p[col])).collect(),
+                            ..Default::default()
+                        }
+                    })
+                    .collect(),
+                ..Default::default()
+            });
+        }
+    }
+    if panels.is_empty() {
+        return Ok(vec![]);
+    }
+    std::fs::create_dir_all(ds.plots_dir()).map_err(|e| crate::Error::io(&ds.plots_dir(), e))?;
+    save(
+        &ds.plots_dir().join("navigation-trade"),
+        "Sensor trade: Δv against the measurement interval, a line per sensor noise",
+        &panels,
+        2,
+    )
+}

@@ -90,10 +90,10 @@ impl CellCovariance {
         self.dv_total_nominal_mps += b.mag * 1e3;
     }
 
-    /// Records the miss: the position block of `p` at the final waypoint (km²).
-    fn set_miss(&mut self, p: &Mat<f64>) {
-        self.miss_covariance_m2 = std::array::from_fn(|a| std::array::from_fn(|b| p[(a, b)] * 1e6));
-        self.miss_sigma_m = (p[(0, 0)] + p[(1, 1)] + p[(2, 2)]).sqrt() * 1e3;
+    /// Records the miss: the position covariance `p` at the final waypoint (km²).
+    fn set_miss(&mut self, p: [[f64; 3]; 3]) {
+        self.miss_covariance_m2 = std::array::from_fn(|a| std::array::from_fn(|b| p[a][b] * 1e6));
+        self.miss_sigma_m = (p[0][0] + p[1][1] + p[2][2]).sqrt() * 1e3;
     }
 }
 
@@ -232,7 +232,7 @@ pub fn propagate(
             t_now = t_s;
         }
         if j + 1 == burns {
-            out.set_miss(&p);
+            out.set_miss(std::array::from_fn(|a| std::array::from_fn(|b| p[(a, b)])));
         }
         let b = nominal_burn(n, j, aim, &mut nominal)?;
         let (g, u) = (&b.g, b.u);
@@ -305,6 +305,8 @@ pub const SHOWN: &[&str] = &[
     "dv_total_sigma_mps",
     "miss_sigma_m",
     "zero_burns",
+    crate::schema::navigation::SENSOR.name,
+    NAV_RMS,
 ];
 
 /// LinCov of every cell of `m`: `lincov.parquet`'s rows. Refused (bad input) where a cell cannot be
