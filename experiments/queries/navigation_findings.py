@@ -52,3 +52,34 @@ if hold.height:
         pl.col("nees_mean").median().alias("nees"),
         pl.col("miss_m").median().alias("miss_m"),
         pl.col("dv_total_mps").median().alias("dv_median_mps")).sort("start_y_km"))
+
+import os
+lincov_path = f"{root}/lincov.parquet"
+if os.path.exists(lincov_path):
+    # `rpod lincov experiments/navigation.toml` beside the Monte Carlo: Monte Carlo / LinCov by cell,
+    # against the filter's consistency (mean NEES; 6 is consistent).
+    lc = pl.read_parquet(lincov_path).select(
+        "cell", "sensor", "dv_total_sigma_mps", "miss_sigma_m",
+        pl.col("nav_error_position_rms_m").alias("lc_nav_m"))
+    mc = ok.group_by("cell").agg(
+        pl.col("dv_total_mps").std().alias("mc_dv_sd"),
+        (pl.col("miss_m") ** 2).mean().sqrt().alias("mc_miss"),
+        (pl.col("nav_error_position_rms_m") ** 2).mean().sqrt().alias("mc_nav"),
+        pl.col("nees_mean").mean().alias("nees"),
+        pl.col("maneuver").first(), pl.col("size_km").first(), pl.col("impulses").first(),
+        pl.col("rate_s").first())
+    j = lc.join(mc, on="cell").filter(pl.col("sensor").is_not_null()).with_columns(
+        # An NMC's nominal burns are zero in CW: it has no first-order Δv σ.
+        pl.when(pl.col("dv_total_sigma_mps") > 0)
+        .then(pl.col("mc_dv_sd") / pl.col("dv_total_sigma_mps")).alias("dv_ratio"),
+        (pl.col("mc_miss") / pl.col("miss_sigma_m")).alias("miss_ratio"),
+        (pl.col("mc_nav") / pl.col("lc_nav_m")).alias("nav_ratio"))
+    consistent = pl.col("nees").fill_null(1e9) < 7.0
+    print("\nLinCov with the filter against the Monte Carlo (ratios MC / LinCov), navigated cells:")
+    print(j.group_by(consistent.alias("mean NEES < 7")).agg(
+        pl.len().alias("cells"),
+        *[pl.col(c).min().alias(f"{c}_min") for c in ["dv_ratio", "miss_ratio", "nav_ratio"]],
+        *[pl.col(c).max().alias(f"{c}_max") for c in ["dv_ratio", "miss_ratio", "nav_ratio"]]))
+    print(j.filter(~consistent).sort("cell").select(
+        "cell", "maneuver", "size_km", "impulses", "sensor", "rate_s", "nees",
+        "dv_ratio", "miss_ratio", "nav_ratio"))
