@@ -155,6 +155,17 @@ pub fn summarize(dir: &Path) -> Outcome {
     let (ds, m) = open_dataset(dir)?;
     let (summary, trends, complete) = rpod_analysis::finalize(&m, &ds)?;
     out(&rpod_analysis::summary::table_text(&summary));
+    if m.scenarios.iter().any(|sc| sc.budgets_mps().len() > 1) {
+        let budgets = rpod_analysis::table::read_parquet(&ds.budgets_path())?;
+        outln!(
+            "\nBudgets, each held against the cell's same runs (p_over_budget with its 95 % interval):"
+        );
+        out(&rpod_analysis::summary::columns_text(
+            &budgets,
+            &rpod_engine::schema::BUDGET_COLUMNS.map(|c| c.name),
+            usize::MAX,
+        ));
+    }
     out(&rpod_analysis::trends::trends_text(&trends));
     if !complete {
         let c = rpod_engine::dataset::completeness(&ds, &rpod_engine::dataset::Layout::of(&m))?;

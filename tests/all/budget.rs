@@ -226,7 +226,7 @@ fn the_design_swaps_one_source_stream_and_nothing_else() {
         rpod_analysis::cellstats::cell_stats_of(
             &ds,
             &chunks,
-            |_| None,
+            |_| Vec::new(),
             |_| samples,
             true,
             Default::default(),

@@ -358,6 +358,16 @@ fn bad_budgets() {
         "scenario[1].dv_budget_mps",
         "not drawn",
     );
+    refused(
+        "unknown-preset",
+        &with(
+            "altitude_km = 2000",
+            "altitude_km = 2000\ndispersion = \"pessimistic\"",
+        ),
+        Some(8),
+        "scenario[1].dispersion",
+        "unknown dispersion preset \"pessimistic\" (expected one of: realistic)",
+    );
 }
 
 #[test]
@@ -736,4 +746,38 @@ fn bad_navigation_tables() {
         "scenario[1].dispersion.nav_position_m",
         "replaces the white navigation errors",
     );
+}
+
+#[test]
+fn the_realistic_preset_sets_the_documented_errors_and_keys_override_it() {
+    // docs/conventions.md, "The realistic preset": the errors of experiments/monte-carlo.toml.
+    let base = "name = \"p\"\nseed = 1\nsamples = 2\n[[scenario]]\nmaneuver = \"nmc\"\nsize_km = 1\nimpulses = 4\naltitude_km = 500\n";
+    let sigmas = |text: &str| {
+        let m = rpod_engine::manifest::Manifest::parse(std::path::Path::new("p.toml"), text)
+            .unwrap_or_else(|e| panic!("{e}"));
+        rpod_engine::sweep::run::resolve(
+            &m.scenarios[0],
+            0,
+            rpod_engine::record::StreamSeeds::single(0),
+        )
+        .unwrap()
+        .sigmas
+    };
+    let mc = std::fs::read_to_string("experiments/monte-carlo.toml").unwrap();
+    let table = &mc[mc.find("[scenario.dispersion]").unwrap()..];
+    let table = &table[..table.find("\n\n").unwrap_or(table.len())];
+    let want = sigmas(&format!("{base}{table}\n"));
+    assert!(want.any_nav() && want.any_execution() && want.any_initial());
+    assert_eq!(sigmas(&format!("{base}dispersion = \"realistic\"\n")), want);
+    let over = sigmas(&format!(
+        "{base}[scenario.dispersion]\npreset = \"realistic\"\nburn_magnitude = 0.02\n"
+    ));
+    assert_eq!(over.burn_magnitude, 0.02);
+    assert_eq!(over.nav_position_m, want.nav_position_m);
+    // With a filter the white navigation errors stay out (they would be refused beside it).
+    let filtered = sigmas(&format!(
+        "{base}dispersion = \"realistic\"\n[scenario.navigation]\nsensor = \"position\"\n"
+    ));
+    assert_eq!(filtered.nav_position_m, 0.0);
+    assert_eq!(filtered.burn_magnitude, want.burn_magnitude);
 }

@@ -126,10 +126,7 @@ fn order_statistic_intervals_cover_the_true_quantile_95_percent_of_the_time() {
     assert_eq!(quantile_ci_ranks(20, 0.05).0, None);
 }
 
-#[test]
-fn the_summary_writes_budgets_and_quantile_intervals_from_the_runs() {
-    let m = manifest(
-        r#"name = "budget"
+const BUDGETED: &str = r#"name = "budget"
 seed = 9
 samples = 300
 [[scenario]]
@@ -142,45 +139,77 @@ dv_budget_mps = [0.9, 1.1]
 initial_position_m = 10.0
 nav_position_m = 5.0
 burn_magnitude = 0.01
-"#,
-    );
-    let out = tmpdir("budget");
+"#;
+
+#[test]
+fn budgets_are_held_against_the_same_runs_and_the_summary_gives_their_intervals() {
+    // A list of budgets is evaluated on one set of runs, not flown again for each: the dataset of
+    // [0.9, 1.1] is the dataset without a budget, and each budget's share over it and its
+    // Clopper–Pearson interval come from those runs.
+    let m = manifest(BUDGETED);
+    let plain = manifest(&BUDGETED.replace("dv_budget_mps = [0.9, 1.1]\n", ""));
+    assert_eq!(m.run_count(), plain.run_count());
+    let (out, bare) = (tmpdir("budget"), tmpdir("budget-none"));
     run_into(&m, &out, 2, Shard::WHOLE, false);
+    run_into(&plain, &bare, 2, Shard::WHOLE, false);
     let runs = Dataset::new(&out).read_runs().unwrap();
-    let summary = rpod_analysis::table::read_parquet(&out.join("summary.parquet")).unwrap();
     let dv = column_f64(&runs, "dv_total_mps");
-    let col = |c: &str| column_f64(&summary, c);
-    for (cell, budget) in [0.9, 1.1].into_iter().enumerate() {
-        let mut x: Vec<f64> = dv[cell * 300..(cell + 1) * 300].to_vec();
+    assert_eq!(
+        dv,
+        column_f64(&Dataset::new(&bare).read_runs().unwrap(), "dv_total_mps")
+    );
+    let summary = rpod_analysis::table::read_parquet(&out.join("summary.parquet")).unwrap();
+    let budgets = rpod_analysis::table::read_parquet(&out.join("budgets.parquet")).unwrap();
+    assert_eq!(summary.height(), 1);
+    assert_eq!(budgets.height(), 2);
+    // With several budgets the summary's own share is null: budgets.parquet holds each.
+    assert!(
+        summary
+            .column("p_over_budget")
+            .unwrap()
+            .f64()
+            .unwrap()
+            .get(0)
+            .is_none()
+    );
+    let col = |c: &str| column_f64(&budgets, c);
+    let mut x: Vec<f64> = dv.clone();
+    for (i, budget) in [0.9, 1.1].into_iter().enumerate() {
+        assert_eq!(col("dv_budget_mps")[i], budget);
         let k = x.iter().filter(|v| **v > budget).count() as u64;
         assert!(
             k > 10 && k < 290,
             "budget {budget}: {k} over, a test that could not fail"
         );
         assert_close(
-            col("p_over_budget")[cell],
+            col("p_over_budget")[i],
             k as f64 / 300.0,
             1e-15,
             "p_over_budget",
         );
         let (lo, hi) = clopper_pearson(k, 300).unwrap();
-        assert_close(col("p_over_budget_ci95_low")[cell], lo, 1e-15, "CP low");
-        assert_close(col("p_over_budget_ci95_high")[cell], hi, 1e-15, "CP high");
-        x.sort_by(f64::total_cmp);
-        for (q, name) in [(0.05, "dv_p05"), (0.5, "dv_p50"), (0.95, "dv_p95")] {
-            let (r, s) = quantile_ci_ranks(300, q);
-            let (lo, hi) = (x[r.unwrap() as usize - 1], x[s.unwrap() as usize - 1]);
-            assert_eq!(col(&format!("{name}_ci95_low_mps"))[cell], lo, "{name} low");
-            assert_eq!(
-                col(&format!("{name}_ci95_high_mps"))[cell],
-                hi,
-                "{name} high"
-            );
-            let p = col(&format!("{name}_mps"))[cell];
-            assert!(lo <= p && p <= hi, "{name} = {p} within [{lo}, {hi}]");
-        }
+        assert_close(col("p_over_budget_ci95_low")[i], lo, 1e-15, "CP low");
+        assert_close(col("p_over_budget_ci95_high")[i], hi, 1e-15, "CP high");
     }
-    let _ = std::fs::remove_dir_all(&out);
+    x.sort_by(f64::total_cmp);
+    let scol = |c: &str| column_f64(&summary, c);
+    for (q, name) in [(0.05, "dv_p05"), (0.5, "dv_p50"), (0.95, "dv_p95")] {
+        let (r, s) = quantile_ci_ranks(300, q);
+        let (lo, hi) = (x[r.unwrap() as usize - 1], x[s.unwrap() as usize - 1]);
+        assert_eq!(scol(&format!("{name}_ci95_low_mps"))[0], lo, "{name} low");
+        assert_eq!(scol(&format!("{name}_ci95_high_mps"))[0], hi, "{name} high");
+        let p = scol(&format!("{name}_mps"))[0];
+        assert!(lo <= p && p <= hi, "{name} = {p} within [{lo}, {hi}]");
+    }
+    // One budget: the summary's own columns hold it.
+    let one = manifest(&BUDGETED.replace("[0.9, 1.1]", "1.1"));
+    let single = tmpdir("budget-one");
+    run_into(&one, &single, 2, Shard::WHOLE, false);
+    let s1 = rpod_analysis::table::read_parquet(&single.join("summary.parquet")).unwrap();
+    assert_eq!(column_f64(&s1, "p_over_budget")[0], col("p_over_budget")[1]);
+    for d in [out, bare, single] {
+        let _ = std::fs::remove_dir_all(d);
+    }
 }
 
 #[test]
@@ -213,7 +242,7 @@ altitude_km = 500
     run_into(&m, &out, 2, Shard::WHOLE, false);
     let ds = Dataset::new(&out);
     let chunks: Vec<u64> = ds.present_chunks().unwrap().into_iter().collect();
-    let budget = |_| Some(20.0);
+    let budget = |_| vec![20.0];
     let small = rpod_analysis::cellstats::cell_stats(&ds, &chunks, budget, |_| 3000).unwrap();
     let large = rpod_analysis::cellstats::cell_stats(&ds, &chunks, budget, |_| u64::MAX).unwrap();
     assert_eq!(small.height(), 4);

@@ -94,19 +94,41 @@ fn value_column(v: &schema::CellValue, values: &[Option<Value>]) -> Column {
     }
 }
 
-/// The share of each cell's flown runs over its budget and its Clopper–Pearson 95 % interval
-/// (`p_over_budget`, `p_over_budget_ci95_low`, `p_over_budget_ci95_high`; null without a budget).
-fn budget_columns(out: &mut DataFrame) -> Result<()> {
-    let budget = out.column("dv_budget_mps")?.f64()?.clone();
-    let over = out.column(super::cellstats::N_OVER_BUDGET)?.u64()?.clone();
+/// The share of each cell's flown runs over each of its budgets and its Clopper–Pearson 95 %
+/// interval: the long table of `budgets.parquet`, a row a cell and budget (`budgets`: each cell's,
+/// by cell). The summary's own `p_over_budget` columns are the cell's where it has one budget
+/// (null without one or with several).
+fn budget_columns(out: &mut DataFrame, budgets: &[Vec<f64>]) -> Result<DataFrame> {
+    let cell = out.column(summary::CELL.name)?.u32()?.clone();
+    let scenario = out.column(summary::SCENARIO.name)?.u32()?.clone();
+    let over = out.column(super::cellstats::N_OVER_BUDGET)?.list()?.clone();
     let n_ok = out.column(summary::N_OK.name)?.u64()?.clone();
     let mut cols: [Vec<Option<f64>>; 3] = Default::default();
-    for ((b, k), n) in budget.iter().zip(over.iter()).zip(n_ok.iter()) {
-        let ci = match (b, k, n) {
-            (Some(_), Some(k), Some(n)) if n > 0 => rpod_engine::stats::clopper_pearson(k, n)
-                .map(|(lo, hi)| (k as f64 / n as f64, lo, hi)),
-            _ => None,
+    let mut long = BudgetRows::default();
+    for i in 0..out.height() {
+        let (Some(c), Some(n)) = (cell.get(i), n_ok.get(i)) else {
+            cols.iter_mut().for_each(|v| v.push(None));
+            continue;
         };
+        let b = budgets
+            .get(c as usize)
+            .map(Vec::as_slice)
+            .unwrap_or_default();
+        let counts: Vec<u64> = over
+            .get_as_series(i)
+            .map(|s| s.u64().map(|k| k.into_no_null_iter().collect()))
+            .transpose()?
+            .unwrap_or_default();
+        let mut first = None;
+        for (budget, k) in b.iter().zip(counts) {
+            let ci = (n > 0)
+                .then(|| rpod_engine::stats::clopper_pearson(k, n))
+                .flatten()
+                .map(|(lo, hi)| (k as f64 / n as f64, lo, hi));
+            first = first.or(Some(ci));
+            long.push(c, scenario.get(i).unwrap_or(0), *budget, n, ci);
+        }
+        let ci = if b.len() == 1 { first.flatten() } else { None };
         cols[0].push(ci.map(|c| c.0));
         cols[1].push(ci.map(|c| c.1));
         cols[2].push(ci.map(|c| c.2));
@@ -119,12 +141,58 @@ fn budget_columns(out: &mut DataFrame) -> Result<()> {
         summary::P_OVER_BUDGET_CI95_HIGH.name.into(),
         hi,
     ))?;
-    Ok(())
+    long.frame()
+}
+
+/// The rows of `budgets.parquet` as they are gathered.
+#[derive(Default)]
+struct BudgetRows {
+    cell: Vec<u32>,
+    scenario: Vec<u32>,
+    budget: Vec<f64>,
+    n_ok: Vec<u64>,
+    p: [Vec<Option<f64>>; 3],
+}
+
+impl BudgetRows {
+    fn push(
+        &mut self,
+        cell: u32,
+        scenario: u32,
+        budget: f64,
+        n_ok: u64,
+        ci: Option<(f64, f64, f64)>,
+    ) {
+        self.cell.push(cell);
+        self.scenario.push(scenario);
+        self.budget.push(budget);
+        self.n_ok.push(n_ok);
+        self.p[0].push(ci.map(|c| c.0));
+        self.p[1].push(ci.map(|c| c.1));
+        self.p[2].push(ci.map(|c| c.2));
+    }
+
+    fn frame(self) -> Result<DataFrame> {
+        let [p, lo, hi] = self.p;
+        Ok(DataFrame::new(
+            self.cell.len(),
+            vec![
+                Column::new(summary::CELL.name.into(), self.cell),
+                Column::new(summary::SCENARIO.name.into(), self.scenario),
+                Column::new(summary::DV_BUDGET_MPS.name.into(), self.budget),
+                Column::new(summary::N_OK.name.into(), self.n_ok),
+                Column::new(summary::P_OVER_BUDGET.name.into(), p),
+                Column::new(summary::P_OVER_BUDGET_CI95_LOW.name.into(), lo),
+                Column::new(summary::P_OVER_BUDGET_CI95_HIGH.name.into(), hi),
+            ],
+        )?)
+    }
 }
 
 /// The per-cell statistics of the runs present in `ds`, streamed over the parts in run order
-/// ([`super::cellstats`]: memory that does not grow with the runs), joined with the cells' values.
-pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
+/// ([`super::cellstats`]: memory that does not grow with the runs), joined with the cells' values;
+/// and the long table of every cell's budgets.
+pub fn summary_and_budgets(m: &Manifest, ds: &Dataset) -> Result<(DataFrame, DataFrame)> {
     let chunks: Vec<u64> = ds.present_chunks()?.into_iter().collect();
     if chunks.is_empty() {
         return Err(rpod_engine::error::InputError::new(format!(
@@ -134,15 +202,16 @@ pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
         .into());
     }
     let cells = cells_frame(m)?;
-    let budget: Vec<Option<f64>> = cells.column("dv_budget_mps")?.f64()?.iter().collect();
     let mut samples: Vec<u64> = Vec::new();
+    let mut budgets: Vec<Vec<f64>> = Vec::new();
     for (sc, sp) in m.scenarios.iter().zip(m.spans()) {
         samples.extend(std::iter::repeat_n(sc.samples, sp.cells as usize));
+        budgets.extend(std::iter::repeat_n(sc.budgets_mps(), sp.cells as usize));
     }
     let stats = super::cellstats::cell_stats_of(
         ds,
         &chunks,
-        |c| budget.get(c as usize).copied().flatten(),
+        |c| budgets.get(c as usize).cloned().unwrap_or_default(),
         |c| samples.get(c as usize).copied().unwrap_or(0),
         m.sensitivity,
         schema::groups_of(m),
@@ -187,14 +256,26 @@ pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
             Column::new(summary::CONVERGED.name.into(), converged),
         )?;
     }
-    budget_columns(&mut out)?;
-    Ok(out)
+    let budgets = budget_columns(&mut out, &budgets)?;
+    Ok((out, budgets))
 }
 
-/// Builds the summary from the parts present and writes `summary.parquet`.
+/// The per-cell statistics of the runs present in `ds` ([`summary_and_budgets`]'s first).
+pub fn summary_frame(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
+    Ok(summary_and_budgets(m, ds)?.0)
+}
+
+/// Builds the summary from the parts present and writes `summary.parquet`, and where a scenario
+/// sets budgets, `budgets.parquet` (a row a cell and budget).
 pub fn write_summary(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
-    let mut df = summary_frame(m, ds)?;
+    let (mut df, mut budgets) = summary_and_budgets(m, ds)?;
     write_frame(&ds.summary_path(), &mut df)?;
+    let path = ds.budgets_path();
+    if budgets.height() > 0 {
+        write_frame(&path, &mut budgets)?;
+    } else if path.exists() {
+        std::fs::remove_file(&path).map_err(|e| crate::Error::io(&path, e))?;
+    }
     Ok(df)
 }
 
@@ -332,7 +413,7 @@ const PATH: [&str; 7] = [
 ];
 
 /// The summary table's columns after the cell's orbit and path.
-const TABLE_TAIL: [&str; 16] = [
+const TABLE_TAIL: [&str; 18] = [
     summary::DRAWN.name,
     summary::N.name,
     summary::N_FAILED.name,
@@ -342,8 +423,10 @@ const TABLE_TAIL: [&str; 16] = [
     summary::DV_P05_MPS.name,
     summary::DV_P50_MPS.name,
     summary::DV_P95_MPS.name,
+    summary::DV_P95_CI95_HIGH_MPS.name,
     summary::DV_BUDGET_MPS.name,
     summary::P_OVER_BUDGET.name,
+    summary::P_OVER_BUDGET_CI95_HIGH.name,
     summary::DV_IDEAL_MEAN_MPS.name,
     summary::DV_MISMATCH_MEAN_MPS.name,
     summary::MISS_MEAN_M.name,

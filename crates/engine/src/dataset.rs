@@ -78,6 +78,10 @@ impl Dataset {
     pub fn summary_path(&self) -> PathBuf {
         self.root.join("summary.parquet")
     }
+    /// Every cell's Δv budgets, a row a cell and budget (where a scenario sets budgets).
+    pub fn budgets_path(&self) -> PathBuf {
+        self.root.join("budgets.parquet")
+    }
     /// The error budget (`rpod sensitivity`).
     pub fn sensitivity_path(&self) -> PathBuf {
         self.root.join("sensitivity.parquet")

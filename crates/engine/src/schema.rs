@@ -751,6 +751,17 @@ pub fn doc_mismatches(doc: &str, tables: &[(&str, Vec<Column>)]) -> Vec<String> 
     out
 }
 
+/// The columns of `budgets.parquet`: a row a cell and budget, each budget held against the same runs.
+pub const BUDGET_COLUMNS: [Column; 7] = [
+    summary::CELL,
+    summary::SCENARIO,
+    summary::DV_BUDGET_MPS,
+    summary::N_OK,
+    summary::P_OVER_BUDGET,
+    summary::P_OVER_BUDGET_CI95_LOW,
+    summary::P_OVER_BUDGET_CI95_HIGH,
+];
+
 /// The tables docs/conventions.md holds, by marker name.
 pub fn doc_tables() -> Vec<(&'static str, Vec<Column>)> {
     let safety_values: Vec<Column> = SAFETY_CELL_VALUES.iter().map(|v| v.column).collect();
@@ -758,6 +769,7 @@ pub fn doc_tables() -> Vec<(&'static str, Vec<Column>)> {
         ("runs", runs::ALL.to_vec()),
         ("burn-lists", burn_lists::ALL.to_vec()),
         ("summary", summary_columns(Groups::default())),
+        ("budgets", BUDGET_COLUMNS.to_vec()),
         ("runs-safety", safety::ALL.to_vec()),
         ("burn-lists-safety", safety_lists::ALL.to_vec()),
         ("summary-safety", summary_safety::ALL.to_vec()),

@@ -176,6 +176,9 @@ pub struct Ekf {
     pub x: [f64; STATES],
     /// Its covariance.
     pub p: Cov,
+    /// The states in play: the six of the relative state, or eight where the biases are
+    /// estimated (the biases' rows and columns are otherwise zero, and left out of the products).
+    n: usize,
 }
 
 /// One measurement update's linearization: its gain, Jacobian and noise.
@@ -228,7 +231,12 @@ pub fn white_acceleration(q: f64, dt_s: f64) -> [[f64; 6]; 6] {
 impl Ekf {
     /// A filter at `x` with covariance `p`.
     pub fn new(x: [f64; STATES], p: Cov) -> Self {
-        Ekf { x, p }
+        let n = if p[6][6] > 0.0 || p[7][7] > 0.0 {
+            STATES
+        } else {
+            6
+        };
+        Ekf { x, p, n }
     }
 
     /// Moves the estimate on by `phi` (the relative state's transition), adding `q` to the relative
@@ -247,23 +255,24 @@ impl Ekf {
         }
         f[6][6] = bias_decay;
         f[7][7] = bias_decay;
+        let n = self.n;
         let mut x = [0.0; STATES];
-        for (i, xi) in x.iter_mut().enumerate() {
-            *xi = (0..STATES).map(|j| f[i][j] * self.x[j]).sum();
+        for (i, xi) in x.iter_mut().enumerate().take(n) {
+            *xi = (0..n).map(|j| f[i][j] * self.x[j]).sum();
         }
         self.x = x;
-        let fp = mul(&f, &self.p);
-        let mut p = mul_t(&fp, &f);
+        let fp = mul(&f, &self.p, n);
+        let mut p = mul_t(&fp, &f, n);
         for i in 0..6 {
             for j in 0..6 {
                 p[i][j] += q[i][j];
             }
         }
-        if bias_q > 0.0 {
+        if bias_q > 0.0 && n == STATES {
             p[6][6] += bias_q;
             p[7][7] += bias_q;
         }
-        self.p = symmetric(p);
+        self.p = symmetric(p, n);
     }
 
     /// A commanded burn `dv_kmps` (Hill axes) applied to the estimate, and its execution error's
@@ -333,22 +342,23 @@ impl Ekf {
         let hj = sensor.jacobian(rho_km);
         let sig = sensor.sigmas(rho_km.norm());
         let m = sensor.measured();
+        let n = self.n;
         let mut pht = [[0.0; MAX_MEASURED]; STATES];
-        for (i, row) in pht.iter_mut().enumerate() {
+        for (i, row) in pht.iter_mut().enumerate().take(n) {
             for (k, v) in row.iter_mut().enumerate().take(m) {
-                *v = (0..STATES).map(|j| self.p[i][j] * hj[k][j]).sum();
+                *v = (0..n).map(|j| self.p[i][j] * hj[k][j]).sum();
             }
         }
         let mut s = [[0.0; MAX_MEASURED]; MAX_MEASURED];
         for a in 0..m {
             for b in 0..m {
-                s[a][b] = (0..STATES).map(|j| hj[a][j] * pht[j][b]).sum();
+                s[a][b] = (0..n).map(|j| hj[a][j] * pht[j][b]).sum();
             }
             s[a][a] += sig[a] * sig[a];
         }
         let s_inv = invert_spd(&s, m)?;
         let mut k = [[0.0; MAX_MEASURED]; STATES];
-        for i in 0..STATES {
+        for i in 0..n {
             for b in 0..m {
                 k[i][b] = (0..m).map(|a| pht[i][a] * s_inv[a][b]).sum();
             }
@@ -364,21 +374,21 @@ impl Ekf {
 
     /// Joseph's form: (I − K H) P (I − K H)ᵀ + K R Kᵀ, which stays symmetric and positive.
     fn correct(&mut self, g: &Gain) {
-        let m = g.len;
+        let (m, n) = (g.len, self.n);
         let mut a = [[0.0; STATES]; STATES];
-        for i in 0..STATES {
-            for j in 0..STATES {
+        for i in 0..n {
+            for j in 0..n {
                 let kh: f64 = (0..m).map(|b| g.k[i][b] * g.h[b][j]).sum();
                 a[i][j] = if i == j { 1.0 } else { 0.0 } - kh;
             }
         }
-        let mut p = mul_t(&mul(&a, &self.p), &a);
-        for i in 0..STATES {
-            for j in 0..STATES {
+        let mut p = mul_t(&mul(&a, &self.p, n), &a, n);
+        for i in 0..n {
+            for j in 0..n {
                 p[i][j] += (0..m).map(|b| g.k[i][b] * g.r[b] * g.k[j][b]).sum::<f64>();
             }
         }
-        self.p = symmetric(p);
+        self.p = symmetric(p, n);
     }
 
     /// The normalized estimation error squared of the relative state against the truth (ρ, ρ̇):
@@ -408,13 +418,14 @@ impl Ekf {
     }
 }
 
-fn mul(a: &Cov, b: &Cov) -> Cov {
+/// a b over the leading n×n blocks.
+fn mul(a: &Cov, b: &Cov, n: usize) -> Cov {
     let mut out = [[0.0; STATES]; STATES];
-    for i in 0..STATES {
-        for k in 0..STATES {
+    for i in 0..n {
+        for k in 0..n {
             let aik = a[i][k];
             if aik != 0.0 {
-                for j in 0..STATES {
+                for j in 0..n {
                     out[i][j] += aik * b[k][j];
                 }
             }
@@ -423,19 +434,19 @@ fn mul(a: &Cov, b: &Cov) -> Cov {
     out
 }
 
-/// a bᵀ.
-fn mul_t(a: &Cov, b: &Cov) -> Cov {
+/// a bᵀ over the leading n×n blocks.
+fn mul_t(a: &Cov, b: &Cov, n: usize) -> Cov {
     let mut out = [[0.0; STATES]; STATES];
-    for i in 0..STATES {
-        for j in 0..STATES {
-            out[i][j] = (0..STATES).map(|k| a[i][k] * b[j][k]).sum();
+    for i in 0..n {
+        for j in 0..n {
+            out[i][j] = (0..n).map(|k| a[i][k] * b[j][k]).sum();
         }
     }
     out
 }
 
-fn symmetric(mut p: Cov) -> Cov {
-    for i in 0..STATES {
+fn symmetric(mut p: Cov, n: usize) -> Cov {
+    for i in 0..n {
         for j in 0..i {
             let m = 0.5 * (p[i][j] + p[j][i]);
             p[i][j] = m;

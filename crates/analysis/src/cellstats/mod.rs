@@ -78,7 +78,9 @@ const FLAGS: [&str; 5] = [
 struct Cell {
     id: u32,
     large: bool,
-    budget: Option<f64>,
+    /// The Δv budgets held against the cell's runs, and how many `ok` runs are over each.
+    budgets: Vec<f64>,
+    n_over: Vec<u64>,
     n: u64,
     n_failed: u64,
     first_failure: Option<String>,
@@ -87,7 +89,6 @@ struct Cell {
     ideal: Moments,
     mismatch: Moments,
     burn_max: Option<f64>,
-    n_over_budget: u64,
     absdev: Moments,
     /// Each flag of [`FLAGS`]: runs that broke the zone, runs that had it.
     flags: [(u64, u64); 5],
@@ -180,12 +181,12 @@ fn f64_col(df: &DataFrame, name: &str) -> Result<Vec<Option<f64>>> {
         .collect())
 }
 
-/// The per-cell statistics of the parts `chunks` of `ds`; `budget` gives each cell's Δv budget and
+/// The per-cell statistics of the parts `chunks` of `ds`; `budget` gives each cell's Δv budgets and
 /// `samples` its (most) samples, which decides whether it is summarized from memory.
 pub fn cell_stats(
     ds: &Dataset,
     chunks: &[u64],
-    budget: impl Fn(u32) -> Option<f64>,
+    budget: impl Fn(u32) -> Vec<f64>,
     samples: impl Fn(u32) -> u64,
 ) -> Result<DataFrame> {
     cell_stats_of(ds, chunks, budget, samples, false, Groups::default())
@@ -196,7 +197,7 @@ pub fn cell_stats(
 pub fn cell_stats_of(
     ds: &Dataset,
     chunks: &[u64],
-    budget: impl Fn(u32) -> Option<f64>,
+    budget: impl Fn(u32) -> Vec<f64>,
     samples: impl Fn(u32) -> u64,
     design: bool,
     groups: Groups,
@@ -234,10 +235,12 @@ pub fn cell_stats_of(
                 if let Some(prev) = cells.last_mut().filter(|p| !p.large) {
                     prev.settle_small();
                 }
+                let budgets = budget(c);
                 cells.push(Cell {
                     id: c,
                     large: samples(c) > HOLD,
-                    budget: budget(c),
+                    n_over: vec![0; budgets.len()],
+                    budgets,
                     q: vec![Column1::default(); quantiled],
                     ..Default::default()
                 });
@@ -258,8 +261,8 @@ pub fn cell_stats_of(
                 }
             }
             if let Some(x) = values[DV][i] {
-                if cell.budget.is_some_and(|b| x > b) {
-                    cell.n_over_budget += 1;
+                for (b, n) in cell.budgets.iter().zip(&mut cell.n_over) {
+                    *n += u64::from(x > *b);
                 }
             }
             if let Some(x) = ideal[i] {
@@ -355,8 +358,9 @@ fn large_cells(
     Ok(())
 }
 
-/// The count of a cell's `ok` runs over its budget: a column of the frame [`cell_stats`] gives, which
-/// the summary turns into `p_over_budget` and its interval.
+/// The counts of a cell's `ok` runs over each of its budgets (a list, in the budgets' order): a
+/// column of the frame [`cell_stats`] gives, which the summary turns into `p_over_budget` and its
+/// interval for each budget.
 pub const N_OVER_BUDGET: &str = "n_over_budget";
 
 /// The cells' statistics as the summary's columns.
@@ -394,7 +398,15 @@ fn frame(cells: &[Cell], groups: Groups) -> Result<DataFrame> {
             s::MISS_MAX_M,
             f(&|c| some(c.q[MISS].moments.n, c.q[MISS].max)),
         ),
-        Column::new(N_OVER_BUDGET.into(), u(&|c| c.n_over_budget)),
+        {
+            let l: ListChunked = cells
+                .iter()
+                .map(|c| Some(Series::new(PlSmallStr::EMPTY, c.n_over.as_slice())))
+                .collect();
+            l.into_series()
+                .with_name(N_OVER_BUDGET.into())
+                .into_column()
+        },
         Column::new(
             s::FIRST_FAILURE.name.into(),
             cells

@@ -85,8 +85,9 @@ impl Manifest {
             let n: u128 = sc
                 .specs
                 .iter()
-                .map(|s| match s {
-                    Some(Spec::Grid(v)) => v.len() as u128,
+                .zip(Param::ALL)
+                .map(|(s, p)| match s {
+                    Some(Spec::Grid(v)) if p.is_axis() => v.len() as u128,
                     _ => 1,
                 })
                 .product();
@@ -114,7 +115,7 @@ impl Scenario {
         Param::ALL
             .into_iter()
             .filter_map(|p| match &self.specs[p.index()] {
-                Some(Spec::Grid(v)) => Some((p, v.len())),
+                Some(Spec::Grid(v)) if p.is_axis() => Some((p, v.len())),
                 _ => None,
             })
             .collect()
@@ -131,6 +132,8 @@ impl Scenario {
         match self.specs[p.index()].as_ref()? {
             Spec::Fixed(v) => Some(CellValue::Known(v)),
             Spec::Drawn(d) => Some(CellValue::Drawn(d)),
+            // Several budgets are held against every cell's runs: no one value a cell.
+            Spec::Grid(_) if !p.is_axis() => None,
             Spec::Grid(values) => {
                 let stride = self.strides[p.index()];
                 Some(CellValue::Known(
@@ -138,6 +141,17 @@ impl Scenario {
                 ))
             }
         }
+    }
+
+    /// The Δv budgets every cell's runs are held against (`dv_budget_mps`, one or a list), m/s.
+    pub fn budgets_mps(&self) -> Vec<f64> {
+        self.specs[Param::DvBudgetMps.index()]
+            .as_ref()
+            .map(spec_values)
+            .unwrap_or_default()
+            .iter()
+            .filter_map(Value::real)
+            .collect()
     }
 
     /// The value of `p` where it is the same for every run of the cell.

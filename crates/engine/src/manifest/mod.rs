@@ -24,6 +24,48 @@ use rpod_physics::nav::{FilterKind, SensorKind};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// A named set of dispersions (`dispersion = "realistic"`, or `preset = "realistic"` in
+/// `[scenario.dispersion]` beside keys that override it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Preset {
+    /// The errors of experiments/monte-carlo.toml: 10 m and 1 cm/s initial, Gates' 0.67 % and
+    /// 1 mm/s in magnitude, 0.5° and 1 mm/s in pointing, 5 m and 5 mm/s navigation per burn.
+    Realistic,
+}
+
+impl Preset {
+    /// Every preset.
+    pub const ALL: [Preset; 1] = [Preset::Realistic];
+
+    /// Its name in a manifest.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Preset::Realistic => "realistic",
+        }
+    }
+
+    /// The preset of a name.
+    pub fn parse(name: &str) -> Option<Preset> {
+        Self::ALL.into_iter().find(|p| p.name() == name)
+    }
+
+    /// Its values, in the manifest's units.
+    pub const fn values(self) -> [(Param, f64); 8] {
+        match self {
+            Preset::Realistic => [
+                (Param::InitialPositionM, 10.0),
+                (Param::InitialVelocityMps, 0.01),
+                (Param::BurnMagnitude, 0.0067),
+                (Param::BurnMagnitudeFixedMps, 0.001),
+                (Param::BurnPointingDeg, 0.5),
+                (Param::BurnPointingFixedMps, 0.001),
+                (Param::NavPositionM, 5.0),
+                (Param::NavVelocityMps, 0.005),
+            ],
+        }
+    }
+}
+
 /// A parameter's value, of the type its [`Kind`] says: the parser gives no other.
 #[derive(Clone, Copy, PartialEq)]
 pub enum Value {

@@ -383,6 +383,12 @@ impl Param {
             || matches!(self, Param::CrossTrackKm | Param::CrossTrackPhaseDeg)
     }
 
+    /// Whether a list of the parameter's values is a grid axis. A list of budgets is not: every
+    /// budget is held against the same runs (a grid of budgets would fly them again for each).
+    pub fn is_axis(self) -> bool {
+        self != Param::DvBudgetMps
+    }
+
     /// Whether the parameter means something for a maneuver.
     pub fn applies_to(self, m: ManeuverKind) -> bool {
         match self {

@@ -294,6 +294,8 @@ struct ScenarioKeys {
     safety: bool,
     /// The scenario has a `[scenario.navigation]` table.
     navigation: bool,
+    /// A named set of dispersions its own keys override (`dispersion = "realistic"`).
+    preset: Option<super::Preset>,
 }
 
 impl ScenarioKeys {
@@ -317,9 +319,19 @@ fn parse_scenario(
         samples: default_samples,
         safety: false,
         navigation: false,
+        preset: None,
     };
     for (k, v) in t.iter() {
         scenario_key(ctx, &label, &mut keys, k, v)?;
+    }
+    if let Some(preset) = keys.preset {
+        for (p, x) in preset.values() {
+            // A navigation filter replaces the white navigation errors: the preset's stay out.
+            let white_nav = matches!(p, Param::NavPositionM | Param::NavVelocityMps);
+            if keys.specs[p.index()].is_none() && !(white_nav && keys.navigation) {
+                keys.specs[p.index()] = Some(Spec::Fixed(Value::Real(x)));
+            }
+        }
     }
     let err_at = |p: Param, msg: String| {
         let section = p
@@ -373,6 +385,26 @@ fn parse_scenario(
     })
 }
 
+/// A dispersion preset by name.
+fn preset(
+    ctx: &Ctx,
+    key: &str,
+    span: &Range<usize>,
+    name: &str,
+) -> Result<super::Preset, InputError> {
+    super::Preset::parse(name).ok_or_else(|| {
+        let names: Vec<&str> = super::Preset::ALL.iter().map(|p| p.name()).collect();
+        ctx.err(
+            span,
+            key,
+            format!(
+                "unknown dispersion preset {name:?} (expected one of: {})",
+                names.join(", ")
+            ),
+        )
+    })
+}
+
 /// One key of a scenario table into `keys`.
 fn scenario_key(
     ctx: &Ctx,
@@ -390,14 +422,34 @@ fn scenario_key(
     }
     let sections = [Section::Dispersion, Section::Safety, Section::Navigation];
     if let Some(section) = sections.into_iter().find(|s| s.table() == Some(key)) {
+        if let (Section::Dispersion, DeValue::String(name)) = (section, v.get_ref()) {
+            keys.preset = Some(preset(ctx, &full, &v.span(), name)?);
+            return Ok(());
+        }
         let DeValue::Table(d) = v.get_ref() else {
-            return Err(ctx.wrong_type(&kspan, &full, "a table", v.get_ref()));
+            let what = match section {
+                Section::Dispersion => "a table, or a preset's name (\"realistic\")",
+                _ => "a table",
+            };
+            return Err(ctx.wrong_type(&kspan, &full, what, v.get_ref()));
         };
         keys.safety |= section == Section::Safety;
         keys.navigation |= section == Section::Navigation;
         for (dk, dv) in d.iter() {
             let dkey = dk.get_ref().as_ref();
             let dfull = format!("{full}.{dkey}");
+            if section == Section::Dispersion && dkey == "preset" {
+                let DeValue::String(name) = dv.get_ref() else {
+                    return Err(ctx.wrong_type(
+                        &dv.span(),
+                        &dfull,
+                        "a preset's name",
+                        dv.get_ref(),
+                    ));
+                };
+                keys.preset = Some(preset(ctx, &dfull, &dv.span(), name)?);
+                continue;
+            }
             let p = Param::from_name(dkey, section).ok_or_else(|| {
                 let names = Param::names(section).join(", ");
                 let what = match section {
@@ -475,7 +527,7 @@ fn strides(specs: &[Option<Spec>]) -> Vec<u64> {
     let mut strides = vec![0u64; Param::COUNT];
     let mut stride = 1u64;
     for p in Param::ALL.into_iter().rev() {
-        if let Some(Spec::Grid(v)) = &specs[p.index()] {
+        if let Some(Spec::Grid(v)) = &specs[p.index()].as_ref().filter(|_| p.is_axis()) {
             strides[p.index()] = stride;
             stride = stride.saturating_mul(v.len() as u64);
         }
@@ -601,7 +653,7 @@ fn parse_spec(ctx: &Ctx, key: &str, p: Param, v: &Spanned<DeValue>) -> Result<Sp
         DeValue::Table(_) if p == Param::DvBudgetMps => Err(ctx.err(
             &v.span(),
             key,
-            "a budget is fixed or a grid axis, not drawn: it is what each cell's runs are held against",
+            "a budget is a number or a list of numbers, not drawn: it is what each cell's runs are held against",
         )),
         DeValue::Table(t) => Ok(Spec::Drawn(parse_draw(ctx, key, p, t, &v.span())?)),
         DeValue::Array(a) => {
