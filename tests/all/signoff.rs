@@ -267,3 +267,98 @@ altitude_km = 500
     assert_eq!(p95[3], min[3]);
     let _ = std::fs::remove_dir_all(out);
 }
+
+#[test]
+fn the_first_hour_s_sign_off_manifest_plots_and_prints_its_sign_off_numbers() {
+    // experiments/signoff.toml is the manifest of the first-hour review (a truth grid, a drawn
+    // argument of latitude, the realistic preset, four budgets): as many runs as without the
+    // budgets, every figure written under a name of at most 150 characters and listed in
+    // plots/index.md, and the summary's p95 upper bound and each budget's interval printed.
+    let top = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(top.join("experiments/signoff.toml"))
+        .unwrap()
+        .replace("samples = 1000", "samples = 120");
+    let m = manifest(&text);
+    let without = manifest(&text.replace("dv_budget_mps = [1.0, 1.5, 2.0, 3.0]\n", ""));
+    assert_eq!(m.run_count(), without.run_count());
+    assert_eq!(m.run_count(), 240, "two truths x 120 samples");
+    let out = tmpdir("signoff");
+    run_into(&m, &out, 2, Shard::WHOLE, false);
+    let ds = Dataset::new(&out);
+    let summary = rpod_analysis::summary::summary_frame(&m, &ds).unwrap();
+    let files = rpod_analysis::plot::plot_dataset(&m, &ds, &summary, &[])
+        .unwrap()
+        .files;
+    assert!(files.len() >= 4, "{files:?}");
+    let index = std::fs::read_to_string(out.join("plots/index.md")).unwrap();
+    for f in &files {
+        let name = f.file_name().unwrap().to_string_lossy().to_string();
+        assert!(name.len() <= 150, "{name}: {} characters", name.len());
+        assert!(
+            std::fs::metadata(f).unwrap().len() > 1000,
+            "{name} rendered"
+        );
+        if name.ends_with(".png") {
+            assert!(
+                index.contains(&format!("`{name}`")),
+                "{name} in plots/index.md"
+            );
+        }
+    }
+    let table = rpod_analysis::summary::table_text(&summary);
+    assert!(table.contains("dv_p95_ci95_high_mps"), "{table}");
+    let budgets = rpod_analysis::table::read_parquet(&out.join("budgets.parquet")).unwrap();
+    assert_eq!(budgets.height(), 2 * 4, "cells x budgets");
+    let p = column_f64(&budgets, "p_over_budget");
+    let (lo, hi) = (
+        column_f64(&budgets, "p_over_budget_ci95_low"),
+        column_f64(&budgets, "p_over_budget_ci95_high"),
+    );
+    for i in 0..8 {
+        assert!(
+            lo[i] <= p[i] && p[i] <= hi[i],
+            "row {i}: {} in [{}, {}]",
+            p[i],
+            lo[i],
+            hi[i]
+        );
+    }
+    // A larger budget is exceeded no more often, on the same runs.
+    for c in 0..2 {
+        for k in 1..4 {
+            assert!(p[4 * c + k] <= p[4 * c + k - 1]);
+        }
+    }
+    let _ = std::fs::remove_dir_all(out);
+}
+
+#[test]
+fn every_line_summarize_and_check_print_is_its_own() {
+    // The default and the fidelity experiments: no two lines of `rpod summarize` or `rpod check`
+    // read alike (a label that drops what tells cells or fits apart makes two).
+    let top = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    for name in ["paper", "fidelity"] {
+        let m =
+            rpod_engine::manifest::Manifest::load(&top.join(format!("experiments/{name}.toml")))
+                .unwrap();
+        let out = tmpdir(&format!("unique-{name}"));
+        run_into(&m, &out, 2, Shard::WHOLE, false);
+        let ds = Dataset::new(&out);
+        let (summary, trends, _) = rpod_analysis::finalize(&m, &ds).unwrap();
+        let cells = rpod_analysis::summary::cells_frame(&m).unwrap();
+        for (what, text) in [
+            (
+                "summarize",
+                rpod_analysis::summary::table_text(&summary)
+                    + &rpod_analysis::trends::trends_text(&trends),
+            ),
+            ("check", rpod_analysis::summary::cells_text(&m, &cells)),
+        ] {
+            let mut seen = std::collections::HashSet::new();
+            for line in text.lines().filter(|l| !l.trim().is_empty()) {
+                assert!(seen.insert(line), "{name} {what}: the line {line:?} twice");
+            }
+        }
+        let _ = std::fs::remove_dir_all(out);
+    }
+}

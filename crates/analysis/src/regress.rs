@@ -114,8 +114,6 @@ struct Moment {
 #[derive(Clone, Debug)]
 struct CellStats {
     maneuver: Option<String>,
-    size_km: Option<f64>,
-    impulses: Option<f64>,
     /// Runs flown to the end.
     n_ok: f64,
     /// All runs, and those that failed.
@@ -129,6 +127,8 @@ struct CellStats {
     dv_p95: Option<(f64, f64, f64)>,
     /// The share of flown runs over the cell's budget.
     p_over_budget: Option<f64>,
+    /// What tells the cell apart ([`crate::summary::cell_labels`]).
+    label: String,
 }
 
 impl CellStats {
@@ -148,11 +148,7 @@ impl CellStats {
                 .collect())
         };
         let maneuver = strings(df, runs::MANEUVER.name)?;
-        let (size, impulses, n_ok) = (
-            g(runs::SIZE_KM.name)?,
-            g(runs::IMPULSES.name)?,
-            g(summary::N_OK.name)?,
-        );
+        let n_ok = g(summary::N_OK.name)?;
         let (n, n_failed) = (g(summary::N.name)?, g(summary::N_FAILED.name)?);
         let dv = moment(summary::DV_MEAN_MPS.name, summary::DV_STD_MPS.name)?;
         let absdev = moment(
@@ -166,11 +162,11 @@ impl CellStats {
             maybe(summary::DV_P95_CI95_HIGH_MPS.name)?,
         );
         let over = maybe(summary::P_OVER_BUDGET.name)?;
+        let labels = crate::summary::cell_labels(df);
         Ok((0..df.height())
             .map(|i| CellStats {
+                label: labels[i].clone(),
                 maneuver: maneuver[i].clone(),
-                size_km: size[i],
-                impulses: impulses[i],
                 n_ok: n_ok[i].unwrap_or(0.0),
                 n: n[i],
                 n_failed: n_failed[i],
@@ -186,18 +182,9 @@ impl CellStats {
             .collect())
     }
 
-    /// How findings name the cell.
+    /// How findings name the cell: its number and what tells it apart from the others.
     fn scope(&self, i: usize) -> String {
-        format!(
-            "cell {i} {}{}{}",
-            self.maneuver.clone().unwrap_or_default(),
-            self.size_km
-                .map(|s| format!(" {} km", fmt_num(s)))
-                .unwrap_or_default(),
-            self.impulses
-                .map(|k| format!(" {k} burns"))
-                .unwrap_or_default()
-        )
+        format!("cell {i} ({})", self.label)
     }
 }
 

@@ -94,6 +94,57 @@ fn value_column(v: &schema::CellValue, values: &[Option<Value>]) -> Column {
     }
 }
 
+/// Each cell's label: its maneuver and the values of the cell columns that differ from cell to cell
+/// in `summary` (`size_km=10 impulses=16 truth=j2`), so that no two cells of one dataset read
+/// alike. Shared by the printouts that name cells (`rpod regress`, `rpod check`).
+pub fn cell_labels(summary: &DataFrame) -> Vec<String> {
+    let skip = [
+        summary::CELL.name,
+        summary::SCENARIO.name,
+        runs::MANEUVER.name,
+    ];
+    let described: Vec<&str> = rpod_engine::schema::summary_columns(schema::Groups {
+        safety: true,
+        navigation: true,
+        lists: false,
+    })
+    .iter()
+    .map(|c| c.name)
+    .take_while(|n| *n != summary::N.name)
+    .filter(|n| !skip.contains(n) && *n != summary::DRAWN.name)
+    .collect();
+    let text = |c: &Column, i: usize| -> Option<String> {
+        let v = c.get(i).ok()?;
+        match v {
+            AnyValue::Null => None,
+            AnyValue::String(s) => Some(s.to_string()),
+            AnyValue::StringOwned(s) => Some(s.to_string()),
+            AnyValue::Float64(x) => Some(fmt_num(x)),
+            other => Some(other.to_string()),
+        }
+    };
+    let varying: Vec<&Column> = described
+        .iter()
+        .filter_map(|n| summary.column(n).ok())
+        .filter(|c| {
+            let first = text(c, 0);
+            (1..summary.height()).any(|i| text(c, i) != first)
+        })
+        .collect();
+    let maneuver = summary.column(runs::MANEUVER.name).ok();
+    (0..summary.height())
+        .map(|i| {
+            let mut parts: Vec<String> = maneuver.and_then(|m| text(m, i)).into_iter().collect();
+            for c in &varying {
+                if let Some(v) = text(c, i) {
+                    parts.push(format!("{}={v}", c.name()));
+                }
+            }
+            parts.join(" ")
+        })
+        .collect()
+}
+
 /// The share of each cell's flown runs over each of its budgets and its Clopper–Pearson 95 %
 /// interval: the long table of `budgets.parquet`, a row a cell and budget (`budgets`: each cell's,
 /// by cell). The summary's own `p_over_budget` columns are the cell's where it has one budget
@@ -450,7 +501,8 @@ pub fn cells_text(m: &Manifest, cells: &DataFrame) -> String {
         };
         let _ = writeln!(
             out,
-            "scenario {} (line {}): {} cells x {samples}; grid axes: {}",
+            "scenario {} ([[scenario]] {} of the manifest, line {}): {} cells x {samples}; grid axes: {}",
+            sc.index,
             sc.index + 1,
             sc.line,
             sc.cell_count(),
@@ -490,6 +542,8 @@ pub fn cells_text(m: &Manifest, cells: &DataFrame) -> String {
         runs::GUIDANCE.name,
         runs::TRUTH.name,
         runs::ALTITUDE_KM.name,
+        runs::ECCENTRICITY.name,
+        runs::INCLINATION_DEG.name,
     ];
     let tail = [
         runs::BURN_MAGNITUDE.name,

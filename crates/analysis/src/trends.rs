@@ -480,6 +480,35 @@ pub fn trends_frame(t: &[Trend]) -> Result<DataFrame> {
     Ok(DataFrame::new(t.len(), cols)?)
 }
 
+/// Each trend's label in the printout: its family's maneuver, start, burns and altitude, and where
+/// that does not tell it apart from another trend of its kind and metric, the values of its family
+/// key that differ (a truth, an orbit, a span).
+fn labels(t: &[Trend], fam: impl Fn(&Trend) -> String) -> Vec<String> {
+    let short: Vec<String> = t.iter().map(&fam).collect();
+    let pairs = |j: usize| t[j].key.split(' ').collect::<Vec<&str>>();
+    (0..t.len())
+        .map(|i| {
+            let same: Vec<usize> = (0..t.len())
+                .filter(|&j| {
+                    short[j] == short[i] && t[j].kind == t[i].kind && t[j].metric == t[i].metric
+                })
+                .collect();
+            if same.len() < 2 {
+                return short[i].clone();
+            }
+            let differing: Vec<&str> = pairs(i)
+                .into_iter()
+                .filter(|p| !same.iter().all(|&j| pairs(j).contains(p)))
+                .collect();
+            if differing.is_empty() {
+                short[i].clone()
+            } else {
+                format!("{}, {}", short[i], differing.join(" "))
+            }
+        })
+        .collect()
+}
+
 /// The trends as lines for the terminal.
 pub fn trends_text(t: &[Trend]) -> String {
     use std::fmt::Write;
@@ -497,15 +526,23 @@ pub fn trends_text(t: &[Trend]) -> String {
         }
         s
     };
-    let _ = writeln!(
-        out,
-        "\nTrends (power laws of Δv against size, 95 % intervals):"
-    );
-    for x in t.iter().filter(|x| x.kind == "power-law") {
+    let label = labels(t, fam);
+    let w = label
+        .iter()
+        .map(|l| l.chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(20);
+    if t.iter().any(|x| x.kind != "crossover") {
         let _ = writeln!(
             out,
-            "  {:<50} {:<22} ∝ size^{:.4} ± {:.4}   at 1 km {} m/s   r² {:.5}   ({}–{} km, {} sizes)",
-            fam(x),
+            "\nTrends (power laws of Δv against size, 95 % intervals):"
+        );
+    }
+    for (x, l) in t.iter().zip(&label).filter(|(x, _)| x.kind == "power-law") {
+        let _ = writeln!(
+            out,
+            "  {l:<w$} {:<22} ∝ size^{:.4} ± {:.4}   at 1 km {} m/s   r² {:.5}   ({}–{} km, {} sizes)",
             x.metric,
             x.exponent,
             x.exponent_ci95,
@@ -516,11 +553,14 @@ pub fn trends_text(t: &[Trend]) -> String {
             x.n_points
         );
     }
-    for x in t.iter().filter(|x| x.kind == "power-law-size-radius") {
+    for (x, l) in t
+        .iter()
+        .zip(&label)
+        .filter(|(x, _)| x.kind == "power-law-size-radius")
+    {
         let _ = writeln!(
             out,
-            "  {:<50} {:<22} ∝ size^{:.4} ± {:.4} · r^{:.3} ± {:.3}   r² {:.5}",
-            fam(x),
+            "  {l:<w$} {:<22} ∝ size^{:.4} ± {:.4} · r^{:.3} ± {:.3}   r² {:.5}",
             x.metric,
             x.exponent,
             x.exponent_ci95,
@@ -529,13 +569,17 @@ pub fn trends_text(t: &[Trend]) -> String {
             x.r2
         );
     }
-    let cross: Vec<&Trend> = t.iter().filter(|x| x.kind == "crossover").collect();
+    let cross: Vec<(&Trend, &String)> = t
+        .iter()
+        .zip(&label)
+        .filter(|(x, _)| x.kind == "crossover")
+        .collect();
     if !cross.is_empty() {
         let _ = writeln!(
             out,
             "\nWhere the forced circle becomes cheaper than the NMC:"
         );
-        for x in cross {
+        for (x, l) in cross {
             let what = match x.crossover_size_km {
                 Some(s) => format!("above {} km", super::summary::fmt_num(s)),
                 None => format!(
@@ -544,7 +588,7 @@ pub fn trends_text(t: &[Trend]) -> String {
                     super::summary::fmt_num(x.size_max_km)
                 ),
             };
-            let _ = writeln!(out, "  {:<50} {what}", fam(x));
+            let _ = writeln!(out, "  {l:<w$} {what}");
         }
     }
     out

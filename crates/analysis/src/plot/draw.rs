@@ -399,5 +399,29 @@ pub fn save(stem: &Path, title: &str, panels: &[Panel], cols: usize) -> Result<V
         cols,
     )
     .map_err(|m| fail(&svg, m))?;
+    let name = png
+        .file_name()
+        .map_or(String::new(), |n| n.to_string_lossy().into_owned());
+    index_line(stem, &format!("- `{name}` (and `.svg`): {title}"))?;
     Ok(vec![png, svg])
+}
+
+/// The index of the figures beside `stem`: `index.md`, one line a figure with its title (the name
+/// is kept short; the title, and here the line, say all of what it shows).
+pub(super) fn index_line(stem: &Path, line: &str) -> Result<()> {
+    use std::io::Write;
+    let dir = stem.parent().unwrap_or(Path::new("."));
+    let path = dir.join("index.md");
+    let new = !path.exists();
+    let mut f = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&path)
+        .map_err(|e| Error::io(&path, e))?;
+    let head = if new {
+        "# Figures\n\nWhat each figure in this folder shows (written by `rpod plot` and `rpod replay --plot`).\n\n"
+    } else {
+        ""
+    };
+    write!(f, "{head}{line}\n").map_err(|e| Error::io(&path, e))
 }

@@ -249,6 +249,10 @@ pub fn plot_dataset(
 ) -> Result<Figures> {
     let dir = ds.plots_dir();
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+    let index = dir.join("index.md");
+    if index.exists() {
+        std::fs::remove_file(&index).map_err(|e| Error::io(&index, e))?;
+    }
     let cells = cells(summary)?;
     let mut written = Vec::new();
     let mut groups: Vec<&str> = cells.iter().map(|c| c.group.as_str()).collect();
@@ -262,6 +266,12 @@ pub fn plot_dataset(
         };
         let in_group: Vec<&Cell> = cells.iter().filter(|c| c.group == *g).collect();
         let label = label_of(&cells, g);
+        if !suffix.is_empty() {
+            draw::index_line(
+                &dir.join("x"),
+                &format!("- the figures ending in `{suffix}`: the cells of {g}"),
+            )?;
+        }
         let stem = |name: &str| dir.join(format!("{name}{suffix}"));
         written.extend(figures::dv_against_size(&in_group, label, &stem)?);
         written.extend(figures::intercepts(&in_group, label, &stem)?);
