@@ -423,5 +423,5 @@ pub(super) fn index_line(stem: &Path, line: &str) -> Result<()> {
     } else {
         ""
     };
-    write!(f, "{head}{line}\n").map_err(|e| Error::io(&path, e))
+    writeln!(f, "{head}{line}").map_err(|e| Error::io(&path, e))
 }
