@@ -265,6 +265,21 @@ pub fn regress(args: &RegressArgs) -> Outcome {
     }
     let b = rpod_analysis::regress::load(&args.baseline)?;
     let c = rpod_analysis::regress::load(&args.candidate)?;
+    let version = |dir: &Path| -> Option<String> {
+        let (_, notes) = rpod_engine::dataset::Dataset::new(dir)
+            .stored_manifest()
+            .ok()??;
+        notes.map(|n| n.version)
+    };
+    let (vb, vc) = (version(&args.baseline), version(&args.candidate));
+    if vb != vc {
+        let v = |x: Option<String>| x.unwrap_or_else(|| "an unrecorded version".into());
+        outln!(
+            "note: the baseline was written by engine {}, the candidate by engine {}",
+            v(vb),
+            v(vc)
+        );
+    }
     let outcome = rpod_analysis::regress::compare(&b, &c, tol)?;
     out(&rpod_analysis::regress::report(&outcome, tol));
     Ok(if outcome.findings.is_empty() {

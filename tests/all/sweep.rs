@@ -658,11 +658,11 @@ fn same_columns(got: &DataFrame, want: &DataFrame, skip: &[&str], what: &str) {
 
 #[test]
 fn the_default_experiment_keeps_the_committed_baseline_bit_for_bit() {
-    // data/baselines/paper holds the default experiment as the engine before the target's orbit, the
-    // force models and the intercepts' span axis wrote it. Every value it has must come out the same,
-    // bit for bit: the new parameters' defaults are that world, and its 60-minute intercepts are
-    // among today's spans (their runs, cells and seeds numbered afresh). A change that moves a bit of
-    // it is a defect, or is made on purpose with the baseline refreshed (docs/fast-paths.md, rule 7).
+    // data/baselines/paper holds the default experiment as this engine wrote it (its manifest says
+    // which version; `committed_baselines_stand_for_their_manifests_and_this_engine` holds it to
+    // both). Every value must come out the same, bit for bit: a change that moves a bit of it is a
+    // defect, or is made on purpose with the baseline refreshed (docs/fast-paths.md, rule 7). Earlier
+    // baselines held the 478 cells of engine 0.2.0, which today's 982 reproduced bit for bit.
     let top = Path::new(env!("CARGO_MANIFEST_DIR"));
     let m = Manifest::load(&top.join("experiments/paper.toml")).unwrap();
     let out = tmpdir("paper-baseline");
@@ -671,17 +671,50 @@ fn the_default_experiment_keeps_the_committed_baseline_bit_for_bit() {
     let read = |dir: &Path, file: &str| {
         rpod_analysis::table::read_parquet(&dir.join(file)).unwrap_or_else(|e| panic!("{e}"))
     };
-    let sixty_minutes = |df: DataFrame| {
-        df.lazy()
-            .filter(col("span_s").is_null().or(col("span_s").eq(lit(3600.0))))
-            .collect()
-            .unwrap()
-    };
-    let renumbered = ["run", "cell", "seed"];
     for file in ["runs/part-000000.parquet", "summary.parquet"] {
-        let got = sixty_minutes(read(&out, file));
-        same_columns(&got, &read(&baseline, file), &renumbered, file);
+        same_columns(&read(&out, file), &read(&baseline, file), &[], file);
     }
     let stored = Dataset::new(&baseline).stored_manifest().unwrap().unwrap();
     assert_eq!(stored.0.name, m.name, "the baseline is of paper.toml");
+    let _ = std::fs::remove_dir_all(out);
+}
+
+#[test]
+fn committed_baselines_stand_for_their_manifests_and_this_engine() {
+    // A committed baseline records the manifest and the engine version it came from; it is stale
+    // (and its regression tests would run short or not at all) when either no longer matches, or its
+    // summary lacks a column regress's tests read.
+    let top = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let load = |name: &str| Manifest::load(&top.join(format!("experiments/{name}.toml"))).unwrap();
+    for name in ["nightly", "paper"] {
+        let problems = rpod_analysis::regress::baseline_problems(
+            &top.join(format!("data/baselines/{name}")),
+            &load(name),
+        )
+        .unwrap();
+        assert!(problems.is_empty(), "data/baselines/{name}: {problems:?}");
+    }
+    // Fed a baseline of another engine version, and one of another manifest: both caught.
+    let copy = tmpdir("stale-baseline");
+    std::fs::create_dir_all(&copy).unwrap();
+    for f in ["manifest.toml", "summary.parquet"] {
+        std::fs::copy(top.join("data/baselines/nightly").join(f), copy.join(f)).unwrap();
+    }
+    let text = std::fs::read_to_string(copy.join("manifest.toml")).unwrap();
+    let old = text.replace(
+        &format!("version = \"{}\"", rpod_engine::VERSION),
+        "version = \"0.0.1\"",
+    );
+    std::fs::write(copy.join("manifest.toml"), old).unwrap();
+    let p = rpod_analysis::regress::baseline_problems(&copy, &load("nightly")).unwrap();
+    assert!(
+        p.iter().any(|x| x.contains("engine 0.0.1")),
+        "another version: {p:?}"
+    );
+    let p = rpod_analysis::regress::baseline_problems(&copy, &load("paper")).unwrap();
+    assert!(
+        p.iter().any(|x| x.contains("manifest is not")) && p.iter().any(|x| x.contains("cells")),
+        "another manifest: {p:?}"
+    );
+    let _ = std::fs::remove_dir_all(copy);
 }

@@ -76,6 +76,65 @@ pub struct Outcome {
     pub notes: Vec<String>,
 }
 
+/// The summary columns whose tests regress runs only where both datasets have them (older engines'
+/// summaries may lack them), and the test each one feeds.
+pub const OPTIONAL_COLUMNS: [(&str, &str); 3] = [
+    (
+        summary::DV_P95_CI95_LOW_MPS.name,
+        "the 95th percentile's interval test",
+    ),
+    (
+        summary::DV_P95_CI95_HIGH_MPS.name,
+        "the 95th percentile's interval test",
+    ),
+    (summary::P_OVER_BUDGET.name, "the budget test"),
+];
+
+/// What keeps a committed baseline at `dir` from standing for `m` run by this engine: a different
+/// manifest (its fingerprint or its cells), another engine version, or a column regress's tests
+/// read that its summary lacks. Empty where it stands.
+pub fn baseline_problems(
+    dir: &std::path::Path,
+    m: &rpod_engine::manifest::Manifest,
+) -> Result<Vec<String>> {
+    let ds = Dataset::new(dir);
+    let mut out = Vec::new();
+    let Some((stored, notes)) = ds.stored_manifest()? else {
+        return Ok(vec![format!("{} holds no manifest.toml", dir.display())]);
+    };
+    if stored.fingerprint() != m.fingerprint() {
+        out.push(format!(
+            "its manifest is not {} ({} cells against {})",
+            m.path.display(),
+            stored.cell_count(),
+            m.cell_count()
+        ));
+    }
+    match notes.map(|n| n.version) {
+        Some(v) if v == rpod_engine::VERSION => {}
+        Some(v) => out.push(format!(
+            "written by engine {v}, this is engine {}",
+            rpod_engine::VERSION
+        )),
+        None => out.push("it records no engine version".into()),
+    }
+    let summary = read_parquet(&ds.summary_path())?;
+    if summary.height() as u64 != m.cell_count() {
+        out.push(format!(
+            "its summary has {} cells, {} has {}",
+            summary.height(),
+            m.path.display(),
+            m.cell_count()
+        ));
+    }
+    for (c, test) in OPTIONAL_COLUMNS {
+        if c != summary::P_OVER_BUDGET.name && summary.column(c).is_err() {
+            out.push(format!("its summary lacks {c}, so {test} cannot run"));
+        }
+    }
+    Ok(out)
+}
+
 /// Loads a dataset's summary and trends (built from its runs where the files are missing).
 pub fn load(dir: &std::path::Path) -> Result<(DataFrame, Vec<Trend>)> {
     let (ds, m) = Dataset::open(dir)?;
@@ -317,6 +376,37 @@ fn cell_tests(i: usize, b: &CellStats, c: &CellStats, tol: &Tolerances) -> Vec<C
     out
 }
 
+/// What differs between two summaries of different grids: the cell counts and the cells each has
+/// that the other does not, by what tells them apart.
+fn grids_differ(bs: &DataFrame, cs: &DataFrame) -> String {
+    let (bl, cl) = (
+        crate::summary::cell_labels(bs),
+        crate::summary::cell_labels(cs),
+    );
+    let only = |a: &[String], b: &[String]| -> Vec<String> {
+        let v: Vec<String> = a.iter().filter(|x| !b.contains(x)).cloned().collect();
+        let n = v.len();
+        let mut shown: Vec<String> = v.into_iter().take(3).collect();
+        if n > 3 {
+            shown.push(format!("and {} more", n - 3));
+        }
+        shown
+    };
+    let (ob, oc) = (only(&bl, &cl), only(&cl, &bl));
+    let mut msg = format!(
+        "the datasets have {} and {} cells: regress compares two runs of one experiment's grid",
+        bs.height(),
+        cs.height()
+    );
+    if !ob.is_empty() {
+        msg.push_str(&format!("; only the baseline has {}", ob.join(", ")));
+    }
+    if !oc.is_empty() {
+        msg.push_str(&format!("; only the candidate has {}", oc.join(", ")));
+    }
+    msg
+}
+
 /// Compares a candidate dataset's summary and trends with a baseline's.
 pub fn compare(
     base: &(DataFrame, Vec<Trend>),
@@ -326,12 +416,7 @@ pub fn compare(
     let (bs, bt) = base;
     let (cs, ct) = cand;
     if bs.height() != cs.height() {
-        return Err(InputError::new(format!(
-            "the datasets have {} and {} cells: regress compares two runs of one experiment's grid",
-            bs.height(),
-            cs.height()
-        ))
-        .into());
+        return Err(InputError::new(grids_differ(bs, cs)).into());
     }
     let (bcells, ccells) = (CellStats::read(bs)?, CellStats::read(cs)?);
     if let Some(i) = (0..bcells.len()).find(|&i| bcells[i].maneuver != ccells[i].maneuver) {
@@ -354,6 +439,17 @@ pub fn compare(
         tests: tests.len(),
         ..Default::default()
     };
+    let mut skipped: Vec<&str> = Vec::new();
+    for (c, test) in OPTIONAL_COLUMNS {
+        let (inb, inc) = (bs.column(c).is_ok(), cs.column(c).is_ok());
+        if inb != inc && !skipped.contains(&test) {
+            skipped.push(test);
+            out.notes.push(format!(
+                "not run: {test}: {} lacks {c} (refresh it with this engine)",
+                if inb { "the candidate" } else { "the baseline" }
+            ));
+        }
+    }
     for (c, p) in tests.iter().zip(&adjusted) {
         if c.matters && *p < tol.alpha {
             out.findings.push(Finding {
