@@ -44,8 +44,23 @@ pub fn replay(dir: &Path, run: u64, plot: bool) -> Outcome {
         at.scenario,
         spec.maneuver.name(),
         spec.impulses,
-        spec.orbit.altitude_km
+        rpod_analysis::summary::fmt_num(spec.orbit.altitude_km)
     );
+    let drawn: Vec<&str> = rpod_engine::manifest::Param::ALL
+        .into_iter()
+        .filter(|p| {
+            matches!(
+                sc.specs[p.index()],
+                Some(rpod_engine::manifest::Spec::Drawn(_))
+            )
+        })
+        .map(|p| p.name())
+        .collect();
+    if !drawn.is_empty() {
+        let values = rpod_analysis::table::run_values(&ds, run, &drawn)?;
+        let shown: Vec<String> = values.iter().map(|(c, v)| format!("{c} {v}")).collect();
+        outln!("drawn: {}", shown.join(", "));
+    }
     outln!(
         "{:>5} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12}",
         "burn",

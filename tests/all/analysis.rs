@@ -353,3 +353,19 @@ nav_velocity_mps = 0.005
     assert!(names.iter().all(|n| n.len() <= 255), "{names:?}");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn tick_labels_tell_a_narrow_axis_s_ticks_apart() {
+    // A running mean converging on 168.3 m/s: ticks 0.05 apart must not all read "168".
+    use rpod_analysis::plot::label_value;
+    let ticks: Vec<String> = (0..5)
+        .map(|k| label_value(168.2 + 0.05 * f64::from(k), false, 0.25))
+        .collect();
+    let mut unique = ticks.clone();
+    unique.dedup();
+    assert_eq!(unique.len(), 5, "{ticks:?}");
+    // A wide axis keeps its short labels; a log axis labels the value, not its logarithm.
+    assert_eq!(label_value(150.0, false, 300.0), "150");
+    assert_eq!(label_value(2.0, true, 3.0), "100");
+    assert_eq!(label_value(0.0, false, 10.0), "0");
+}

@@ -198,3 +198,48 @@ fn every_exit_status_is_the_documented_one() {
     // A finding (1) and an interruption (130): analysis::regress_exit_status_through_the_command_line
     // and ctrl_c_leaves_a_resumable_dataset.
 }
+
+#[test]
+fn replay_shows_the_run_s_drawn_values_as_its_row_has_them() {
+    let dir = tmpdir("replay-drawn");
+    std::fs::create_dir_all(&dir).unwrap();
+    let m = dir.join("drawn.toml");
+    std::fs::write(
+        &m,
+        "name = \"drawn\"\nseed = 4\nsamples = 3\n[[scenario]]\nmaneuver = \"nmc\"\nsize_km = 1\nimpulses = 4\naltitude_km = { dist = \"uniform\", low = 1900.0, high = 2100.0 }\narg_latitude_deg = { dist = \"uniform\", low = 0.0, high = 360.0 }\n",
+    )
+    .unwrap();
+    let out = dir.join("ds");
+    let ok = rpod(
+        &[
+            "run",
+            m.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ],
+        &dir,
+    );
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    let runs = rpod_engine::dataset::Dataset::new(&out)
+        .read_runs()
+        .unwrap();
+    let alt = crate::sweep::column_f64(&runs, "altitude_km")[2];
+    let r = rpod(&["replay", out.to_str().unwrap(), "2"], &dir);
+    let text = String::from_utf8_lossy(&r.stdout).to_string();
+    assert!(r.status.success(), "{}", stderr(&r));
+    let shown = rpod_analysis::summary::fmt_num(alt);
+    assert!(
+        text.contains(&format!("drawn: altitude_km {shown}, arg_latitude_deg ")),
+        "{text}"
+    );
+    // The heading rounds the drawn altitude as the tables do, not to 17 digits.
+    assert!(
+        text.lines()
+            .next()
+            .unwrap()
+            .contains(&format!("at {shown} km")),
+        "{text}"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}

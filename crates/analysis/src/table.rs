@@ -57,3 +57,38 @@ pub fn read_parquet_columns(path: &std::path::Path, columns: &[&str]) -> Result<
         .with_columns(Some(columns.iter().map(|c| c.to_string()).collect()))
         .finish()?)
 }
+
+/// Run `run`'s values of the columns `names` as its row has them, as text (a vector parameter by
+/// its three components' columns).
+pub fn run_values(
+    ds: &rpod_engine::dataset::Dataset,
+    run: u64,
+    names: &[&str],
+) -> Result<Vec<(String, String)>> {
+    let df = ds.scan_runs()?.filter(col("run").eq(lit(run))).collect()?;
+    let mut out = Vec::new();
+    for n in names {
+        let cols: Vec<String> = if df.column(n).is_ok() {
+            vec![n.to_string()]
+        } else {
+            ["x", "y", "z"]
+                .iter()
+                .map(|a| n.replace("_km", &format!("_{a}_km")))
+                .collect()
+        };
+        for c in cols {
+            let Ok(v) = df
+                .column(&c)
+                .and_then(|c| c.get(0).map(|v| v.into_static()))
+            else {
+                continue;
+            };
+            let text = match v {
+                AnyValue::Float64(x) => crate::summary::fmt_num(x),
+                other => other.to_string(),
+            };
+            out.push((c, text));
+        }
+    }
+    Ok(out)
+}

@@ -108,16 +108,26 @@ fn tx(v: f64, log: bool) -> Option<f64> {
     }
 }
 
-fn label_value(v: f64, log: bool) -> String {
+/// A tick's label: `v` in the axis' coordinates (log10 of the value on a log axis), `span` the
+/// axis' extent in those coordinates.
+pub fn label_value(v: f64, log: bool, span: f64) -> String {
     let x = if log { 10f64.powf(v) } else { v };
     let a = x.abs();
+    // Digits enough to tell ticks a tenth of the axis apart: a narrow axis about a large value
+    // (a running mean of 168.2 … 168.4) needs decimals that its size alone would not give.
+    let step = span / 10.0;
+    let needed = if !log && step > 0.0 {
+        (-step.log10().floor()).max(0.0) as usize
+    } else {
+        0
+    };
     // A tick at zero, give or take the rounding of its placement.
-    if a < 1e-9 {
+    if a < 1e-9 || (!log && a < step * 1e-6) {
         "0".into()
-    } else if !(1e-3..1e5).contains(&a) {
+    } else if !(1e-3..1e5).contains(&a) && needed == 0 {
         format!("{x:.0e}")
-    } else if a >= 100.0 {
-        format!("{x:.0}")
+    } else if a >= 100.0 || needed > 3 {
+        format!("{x:.needed$}")
     } else if log {
         let digits = (1 - a.log10().floor() as i32).max(0) as usize;
         format!("{x:.digits$}")
@@ -206,8 +216,8 @@ where
         .y_desc(&p.y_label)
         .x_labels(8)
         .y_labels(8)
-        .x_label_formatter(&|v| label_value(*v, lx))
-        .y_label_formatter(&|v| label_value(*v, ly))
+        .x_label_formatter(&|v| label_value(*v, lx, x1 - x0))
+        .y_label_formatter(&|v| label_value(*v, ly, y1 - y0))
         .label_style(("sans-serif", 13))
         .axis_desc_style(("sans-serif", 15))
         .light_line_style(RGBColor(235, 235, 235))

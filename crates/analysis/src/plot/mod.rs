@@ -16,7 +16,7 @@ mod safety;
 pub use navigation::estimate_figure;
 pub use safety::flight_figure;
 
-pub use draw::{Band, Line, Panel, save};
+pub use draw::{Band, Line, Panel, label_value, save};
 
 use super::table::{f64s, strings};
 use super::trends::Trend;

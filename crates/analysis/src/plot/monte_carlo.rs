@@ -8,7 +8,7 @@ use crate::table::{f64s, strings};
 use polars::prelude::*;
 use rpod_engine::dataset::Dataset;
 use rpod_engine::record::Status;
-use rpod_engine::schema::runs;
+use rpod_engine::schema::{runs, summary};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -207,10 +207,25 @@ fn dv_of_cells(ds: &Dataset, chosen: &[(u32, String)]) -> Result<Vec<Vec<f64>>> 
 /// Histograms of Δv of up to 12 cells with 30 runs or more, spread over the dataset.
 pub(super) fn histograms(ds: &Dataset, cells: &[Cell]) -> Result<Vec<PathBuf>> {
     let chosen = spread_cells(cells, 30.0, 12);
+    // Each cell's budgets, marked on its histogram.
+    let mut budgets: std::collections::BTreeMap<u32, Vec<f64>> = Default::default();
+    if ds.budgets_path().exists() {
+        let b = crate::table::read_parquet(&ds.budgets_path())?;
+        let (c, v) = (
+            f64s(&b, summary::CELL.name)?,
+            f64s(&b, summary::DV_BUDGET_MPS.name)?,
+        );
+        for (c, v) in c.into_iter().zip(v) {
+            if let (Some(c), Some(v)) = (c, v) {
+                budgets.entry(c as u32).or_default().push(v);
+            }
+        }
+    }
     let mut panels = Vec::new();
-    for ((_, title), v) in chosen.iter().zip(dv_of_cells(ds, &chosen)?) {
+    for ((id, title), v) in chosen.iter().zip(dv_of_cells(ds, &chosen)?) {
         if !v.is_empty() {
-            panels.push(histogram(&v, title));
+            let none = Vec::new();
+            panels.push(histogram(&v, title, budgets.get(id).unwrap_or(&none)));
         }
     }
     if panels.is_empty() {
@@ -224,8 +239,9 @@ pub(super) fn histograms(ds: &Dataset, cells: &[Cell]) -> Result<Vec<PathBuf>> {
     )
 }
 
-/// A panel of 30 bars over the values' range.
-fn histogram(v: &[f64], title: &str) -> Panel {
+/// A panel of 30 bars over the values' range, with the 95th percentile of the values (linear
+/// interpolation between order statistics) and each budget marked.
+fn histogram(v: &[f64], title: &str, budgets: &[f64]) -> Panel {
     let lo = v.iter().cloned().fold(f64::INFINITY, f64::min);
     let hi = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let nb = 30usize;
@@ -238,6 +254,33 @@ fn histogram(v: &[f64], title: &str) -> Panel {
     for x in v {
         counts[(((x - lo) / w) as usize).min(nb - 1)] += 1.0;
     }
+    let top = counts.iter().cloned().fold(0.0, f64::max);
+    let mut sorted = v.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let h = 0.95 * (sorted.len() - 1) as f64;
+    let (i, f) = (h.floor() as usize, h - h.floor());
+    let p95 = sorted[i] + f * (sorted[(i + 1).min(sorted.len() - 1)] - sorted[i]);
+    let mark = |x: f64, label: String, color: usize, dashed: bool| Line {
+        label: Some(label),
+        color,
+        dashed,
+        points: vec![(x, 0.0), (x, top)],
+        ..Default::default()
+    };
+    let mut lines = vec![mark(
+        p95,
+        format!("p95 = {} m/s", crate::summary::fmt_num(p95)),
+        3,
+        false,
+    )];
+    for (k, b) in budgets.iter().enumerate() {
+        lines.push(mark(
+            *b,
+            format!("budget = {} m/s", crate::summary::fmt_num(*b)),
+            4 + k,
+            true,
+        ));
+    }
     Panel {
         title: title.to_string(),
         x_label: "total Δv (m/s)".into(),
@@ -247,6 +290,8 @@ fn histogram(v: &[f64], title: &str) -> Panel {
             .enumerate()
             .map(|(j, c)| (lo + j as f64 * w, lo + (j + 1) as f64 * w, *c))
             .collect(),
+        lines,
+        legend_lower_right: false,
         ..Default::default()
     }
 }

@@ -8,6 +8,7 @@
 mod cells;
 mod checks;
 mod design;
+mod draws;
 mod param;
 mod parse;
 mod samples;
