@@ -116,21 +116,35 @@ pub(super) fn intercepts(
             }
             by.entry((m.clone(), k as u64)).or_default().push((d, v));
         }
-        if by.is_empty() {
-            continue;
+        // A panel a maneuver: one legend of burn counts each, not both maneuvers' in one.
+        for (m, what) in [
+            ("intercept-cw", "CW transfer"),
+            ("intercept-line", "forced line"),
+        ] {
+            let mine: Series = by
+                .iter()
+                .filter(|(k, _)| k.0 == m)
+                .map(|(k, v)| (k.clone(), v.clone()))
+                .collect();
+            if mine.is_empty() {
+                continue;
+            }
+            panels.push(Panel {
+                title: format!("From {dir_name}: {what}"),
+                x_label: "start distance (km)".into(),
+                y_label: "total Δv (m/s)".into(),
+                log_x: true,
+                log_y: true,
+                legend_lower_right: true,
+                lines: series_lines(
+                    mine,
+                    |_: &str, k| format!("{k} burns"),
+                    "intercept-cw",
+                    |_| true,
+                ),
+                ..Default::default()
+            });
         }
-        let legend =
-            |m: &str, k| format!("{} {k}", if m == "intercept-cw" { "CW" } else { "line" });
-        panels.push(Panel {
-            title: format!("From {dir_name}: CW transfer (solid), forced line (dashed)"),
-            x_label: "start distance (km)".into(),
-            y_label: "total Δv (m/s)".into(),
-            log_x: true,
-            log_y: true,
-            legend_lower_right: true,
-            lines: series_lines(by, legend, "intercept-cw", |_| true),
-            ..Default::default()
-        });
     }
     if panels.is_empty() {
         return Ok(vec![]);
@@ -155,6 +169,9 @@ pub(super) fn mismatch_power_laws(
     let mut panels = Vec::new();
     for (maneuver, title) in [("nmc", "NMC"), ("forced-circle", "Forced circle")] {
         let mut lines = Vec::new();
+        // A log axis cannot show a mismatch at or below zero (the truth cheaper than CW's own
+        // dynamics): counted, and said in the panel's title.
+        let mut dropped = 0usize;
         for l in circle_lines(cells, (0.0, f64::INFINITY), |c| c.dv_mismatch_mean_mps) {
             let legend = l.label.clone().unwrap_or_default();
             let (m, k) = legend.split_once(' ').unwrap_or(("", ""));
@@ -162,6 +179,7 @@ pub(super) fn mismatch_power_laws(
                 continue;
             }
             let points: Vec<(f64, f64)> = l.points.iter().copied().filter(|p| p.1 > 0.0).collect();
+            dropped += l.points.len() - points.len();
             if points.len() < 2 {
                 continue;
             }
@@ -172,18 +190,29 @@ pub(super) fn mismatch_power_laws(
                     && t.impulses.map(|v| (v as u64).to_string()).as_deref() == Some(k)
                     && t.altitude_km == alt
             });
+            // The legend names the points through their fit's entry, or their own without one.
             lines.push(Line {
-                label: None,
+                label: fit
+                    .is_none()
+                    .then(|| format!("{k} burns: cells (points), no power law")),
                 color: l.color,
                 no_line: true,
+                markers: true,
                 points,
                 ..Default::default()
             });
-            lines.push(fit_line(fit, k, l.color));
+            if let Some(fit) = fit {
+                lines.push(fit_line(fit, k, l.color));
+            }
         }
         if !lines.is_empty() {
+            let note = match dropped {
+                0 => String::new(),
+                1 => " (1 cell at or below zero not drawn)".into(),
+                n => format!(" ({n} cells at or below zero not drawn)"),
+            };
             panels.push(mismatch_panel(
-                format!("{title}: cells (points) and fitted power laws"),
+                format!("{title}: cells (points) and fitted power laws{note}"),
                 lines,
             ));
         }
@@ -213,27 +242,21 @@ fn mismatch_panel(title: String, lines: Vec<Line>) -> Panel {
     }
 }
 
-/// The fitted power law of `k` burns as a line over its sizes (a legend entry alone without one).
-fn fit_line(fit: Option<&Trend>, k: &str, color: usize) -> Line {
-    match fit {
-        Some(t) => Line {
-            label: Some(format!("{k} burns: ∝ size^{:.3}", t.exponent)),
-            color,
-            points: (0..=20)
-                .map(|j| {
-                    let s = t.size_min_km * (t.size_max_km / t.size_min_km).powf(j as f64 / 20.0);
-                    (s, t.coefficient_mps * s.powf(t.exponent))
-                })
-                .collect(),
-            ..Default::default()
-        },
-        None => Line {
-            label: Some(format!("{k} burns (no power law)")),
-            color,
-            no_line: true,
-            points: vec![],
-            ..Default::default()
-        },
+/// The fitted power law of `k` burns as a line over its sizes.
+fn fit_line(t: &Trend, k: &str, color: usize) -> Line {
+    Line {
+        label: Some(format!(
+            "{k} burns: cells (points), fit ∝ size^{:.3}",
+            t.exponent
+        )),
+        color,
+        points: (0..=20)
+            .map(|j| {
+                let s = t.size_min_km * (t.size_max_km / t.size_min_km).powf(j as f64 / 20.0);
+                (s, t.coefficient_mps * s.powf(t.exponent))
+            })
+            .collect(),
+        ..Default::default()
     }
 }
 
