@@ -8,11 +8,11 @@
 # RPOD: the rpod binary; WORK: a folder of datasets named as their experiments (`name = ...`); an
 # experiment without one there is run into it. PYTHON: a python with polars, pandas and pyarrow.
 set -euo pipefail
+rpod=$(realpath "$1")
+work=$(realpath "$2")
+python=$(command -v "$3" || realpath "$3")
 cd "$(dirname "$0")/.."
 top=$(pwd)
-rpod=$1
-work=$2
-python=$3
 log=$(mktemp /tmp/rpod-first-hour.XXXXXX)
 trap 'rm -f "$log"' EXIT
 
@@ -80,12 +80,13 @@ done
 # confirms it).
 awk '/^```sh$/ { on = 1; next } /^```$/ { on = 0; next } on { print }' README.md |
   sed -e 's/#.*$//' -e 's/[[:space:]]*$//' |
-  grep -E '^(rpod|cargo run --release --) ' |
-  grep -vE '\b[A-Z]{2,}\b|data/baselines|--shard' |
+  { grep -E '^(rpod|cargo run --release --) ' || true; } |
+  { grep -vE '\b[A-Z]{2,}\b|data/baselines|--shard' || true; } |
   sed -e 's/^cargo run --release -- //' -e 's/^rpod //' > "$user/commands.txt"
 while read -r -a args; do
   [[ ${args[0]} == run ]] && args+=(--resume)
-  (cd "$user" && try "$rpod" "${args[@]}")
+  (cd "$user" && try "$rpod" "${args[@]}" </dev/null)
 done < "$user/commands.txt"
+[[ -s $user/commands.txt ]] || { echo "first-hour: FAILED: no rpod command found in the README" >&2; exit 1; }
 files_ok "$user/data/runs/"
 echo "first-hour: every command, block and figure passed"

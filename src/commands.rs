@@ -155,7 +155,7 @@ pub fn summarize(dir: &Path) -> Outcome {
     let (ds, m) = open_dataset(dir)?;
     let (summary, trends, complete) = rpod_analysis::finalize(&m, &ds)?;
     out(&rpod_analysis::summary::table_text(&summary));
-    if m.scenarios.iter().any(|sc| sc.budgets_mps().len() > 1) {
+    if m.scenarios.iter().any(|sc| sc.budgets_mps().len() > 1) && ds.budgets_path().exists() {
         let budgets = rpod_analysis::table::read_parquet(&ds.budgets_path())?;
         outln!(
             "\nBudgets, each held against the cell's same runs (p_over_budget with its 95 % interval):"

@@ -207,6 +207,10 @@ fn budgets_are_held_against_the_same_runs_and_the_summary_gives_their_intervals(
     run_into(&one, &single, 2, Shard::WHOLE, false);
     let s1 = rpod_analysis::table::read_parquet(&single.join("summary.parquet")).unwrap();
     assert_eq!(column_f64(&s1, "p_over_budget")[0], col("p_over_budget")[1]);
+    // A list of one budget is that budget.
+    let listed = manifest(&BUDGETED.replace("[0.9, 1.1]", "[1.1]"));
+    let cells = rpod_analysis::summary::cells_frame(&listed).unwrap();
+    assert_eq!(column_f64(&cells, "dv_budget_mps"), vec![1.1]);
     for d in [out, bare, single] {
         let _ = std::fs::remove_dir_all(d);
     }

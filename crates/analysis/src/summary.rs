@@ -521,6 +521,15 @@ pub fn cells_text(m: &Manifest, cells: &DataFrame) -> String {
                 rule.max
             );
         }
+        let budgets = sc.budgets_mps();
+        if !budgets.is_empty() {
+            let shown: Vec<String> = budgets.iter().map(|b| fmt_num(*b)).collect();
+            let _ = writeln!(
+                out,
+                "  Δv budgets: {} m/s, each held against every cell's same runs",
+                shown.join(", ")
+            );
+        }
         if let Some(d) = &sc.design {
             let _ = writeln!(out, "  error budget: {}", d.describe());
         } else if m.sensitivity {

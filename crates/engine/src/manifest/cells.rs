@@ -132,8 +132,9 @@ impl Scenario {
         match self.specs[p.index()].as_ref()? {
             Spec::Fixed(v) => Some(CellValue::Known(v)),
             Spec::Drawn(d) => Some(CellValue::Drawn(d)),
-            // Several budgets are held against every cell's runs: no one value a cell.
-            Spec::Grid(_) if !p.is_axis() => None,
+            // Several budgets are held against every cell's runs: no one value a cell (a list of
+            // one is that one).
+            Spec::Grid(v) if !p.is_axis() => (v.len() == 1).then(|| CellValue::Known(&v[0])),
             Spec::Grid(values) => {
                 let stride = self.strides[p.index()];
                 Some(CellValue::Known(
