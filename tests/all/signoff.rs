@@ -303,9 +303,13 @@ fn the_first_hour_s_sign_off_manifest_plots_and_prints_its_sign_off_numbers() {
             "{name} rendered"
         );
         if name.ends_with(".png") {
+            let line = index
+                .lines()
+                .find(|l| l.contains(&format!("`{name}`")))
+                .unwrap_or_else(|| panic!("{name} in plots/index.md"));
             assert!(
-                index.contains(&format!("`{name}`")),
-                "{name} in plots/index.md"
+                !line.trim_end().ends_with(':'),
+                "{name} is described: {line}"
             );
         }
     }

@@ -412,7 +412,17 @@ pub fn save(stem: &Path, title: &str, panels: &[Panel], cols: usize) -> Result<V
     let name = png
         .file_name()
         .map_or(String::new(), |n| n.to_string_lossy().into_owned());
-    index_line(stem, &format!("- `{name}` (and `.svg`): {title}"))?;
+    // A figure without a title of its own says what it shows in its panels' titles.
+    let what = if title.is_empty() {
+        panels
+            .iter()
+            .map(|p| p.title.as_str())
+            .collect::<Vec<_>>()
+            .join("; ")
+    } else {
+        title.to_string()
+    };
+    index_line(stem, &format!("- `{name}` (and `.svg`): {what}"))?;
     Ok(vec![png, svg])
 }
 
