@@ -120,7 +120,7 @@ impulses = 16
 }
 
 /// The rows of the dataset at `dir`, sorted by run.
-fn rows(dir: &std::path::Path) -> DataFrame {
+pub fn rows(dir: &std::path::Path) -> DataFrame {
     Dataset::new(dir)
         .read_runs()
         .unwrap()

@@ -2,19 +2,11 @@
 //! covariance) against the Monte Carlo of the same manifest, the filter in the guidance model's own
 //! dynamics judged by its consistency, and the error budget's view of the sensor.
 
+use crate::budget::rows;
 use crate::common::mean_std;
 use crate::sweep::{column_f64, list_f64, manifest, run_into, tmpdir};
-use polars::prelude::*;
 use rpod_engine::dataset::Dataset;
 use rpod_engine::sweep::Shard;
-
-fn rows(dir: &std::path::Path) -> DataFrame {
-    Dataset::new(dir)
-        .read_runs()
-        .unwrap()
-        .sort(["run"], Default::default())
-        .unwrap()
-}
 
 const CW_TRUTH: &str = r#"
 name = "lincov-nav"
