@@ -369,3 +369,21 @@ fn tick_labels_tell_a_narrow_axis_s_ticks_apart() {
     assert_eq!(label_value(2.0, true, 3.0), "100");
     assert_eq!(label_value(0.0, false, 10.0), "0");
 }
+
+#[test]
+fn a_decimal_point_sits_on_the_digits_baseline() {
+    // plotters' built-in font cuts each glyph's offset to a whole pixel: at the sizes figures once
+    // used (13 px) the point of "1.5" rose a pixel above the digits and the first-hour review read
+    // "1·5". Every size a figure draws text at (titles fit to any even size from 10 up) keeps it down.
+    use rpod_analysis::plot::{TEXT_PX, text_bitmap};
+    let bottom = |t: &str, px: u32| {
+        text_bitmap(t, px)
+            .iter()
+            .rposition(|r| r.iter().any(|&c| c > 96))
+            .unwrap()
+    };
+    for px in TEXT_PX.into_iter().chain((10..=22).step_by(2)) {
+        assert_eq!(bottom(".", px), bottom("1", px), "at {px} px");
+        assert_eq!(bottom("1.5", px), bottom("15", px), "at {px} px");
+    }
+}

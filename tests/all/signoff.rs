@@ -4,6 +4,7 @@
 
 use crate::common::*;
 use crate::sweep::{column_f64, manifest, run_into, tmpdir};
+use polars::prelude::*;
 use rpod_engine::dataset::Dataset;
 use rpod_engine::stats::{clopper_pearson, quantile_ci_ranks};
 use rpod_engine::sweep::Shard;
@@ -294,6 +295,20 @@ fn the_first_hour_s_sign_off_manifest_plots_and_prints_its_sign_off_numbers() {
         .unwrap()
         .files;
     assert!(files.len() >= 4, "{files:?}");
+    // The two truths' Figure 2s are named by what sets them apart, and no figure is named both
+    // with and without a suffix.
+    let stems: Vec<String> = files
+        .iter()
+        .filter(|f| f.extension().is_some_and(|e| e == "png"))
+        .map(|f| f.file_stem().unwrap().to_string_lossy().to_string())
+        .collect();
+    for name in ["fig2-dv-vs-size-two-body-truth", "fig2-dv-vs-size-j2-truth"] {
+        assert!(stems.iter().any(|s| s == name), "{name} in {stems:?}");
+    }
+    for a in &stems {
+        let longer = stems.iter().find(|b| b.starts_with(&format!("{a}-")));
+        assert!(longer.is_none(), "{a} beside {longer:?}");
+    }
     let index = std::fs::read_to_string(out.join("plots/index.md")).unwrap();
     for f in &files {
         let name = f.file_name().unwrap().to_string_lossy().to_string();
@@ -312,6 +327,14 @@ fn the_first_hour_s_sign_off_manifest_plots_and_prints_its_sign_off_numbers() {
                 "{name} is described: {line}"
             );
         }
+    }
+    // The Monte Carlo figures' panels, a cell each, say what sets their cells apart (the truth).
+    for name in ["dv-histograms.svg", "mc-convergence.svg"] {
+        let svg = std::fs::read_to_string(out.join("plots").join(name)).unwrap();
+        let mut titles: Vec<&str> = svg.lines().filter(|l| l.starts_with("cell ")).collect();
+        assert_eq!(titles.len(), 2, "{name}: {titles:?}");
+        titles.dedup();
+        assert_eq!(titles.len(), 2, "{name}'s panels read alike: {titles:?}");
     }
     let table = rpod_analysis::summary::table_text(&summary);
     assert!(table.contains("dv_p95_ci95_high_mps"), "{table}");
@@ -342,8 +365,8 @@ fn the_first_hour_s_sign_off_manifest_plots_and_prints_its_sign_off_numbers() {
 
 #[test]
 fn every_line_summarize_and_check_print_is_its_own() {
-    // The default and the fidelity experiments: no two lines of `rpod summarize` or `rpod check`
-    // read alike (a label that drops what tells cells or fits apart makes two).
+    // The default and the fidelity experiments: no two lines of `rpod summarize`, `rpod check` or
+    // `rpod regress` read alike (a label that drops what tells cells or fits apart makes two).
     let top = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     for name in ["paper", "fidelity"] {
         let m =
@@ -354,6 +377,27 @@ fn every_line_summarize_and_check_print_is_its_own() {
         let ds = Dataset::new(&out);
         let (summary, trends, _) = rpod_analysis::finalize(&m, &ds).unwrap();
         let cells = rpod_analysis::summary::cells_frame(&m).unwrap();
+        // A candidate whose every cell costs 5 % more: regress names every cell in a line of its own.
+        let dearer = summary
+            .clone()
+            .lazy()
+            .with_column(col("dv_mean_mps") * lit(1.05))
+            .collect()
+            .unwrap();
+        let tol = rpod_analysis::regress::Tolerances::default();
+        let moved = rpod_analysis::regress::compare(
+            &(summary.clone(), trends.clone()),
+            &(dearer, trends.clone()),
+            &tol,
+        )
+        .unwrap();
+        // (a cell of no Δv, or none flown, cannot move).
+        assert!(
+            10 * moved.findings.len() >= 9 * summary.height(),
+            "{} findings over {} cells",
+            moved.findings.len(),
+            summary.height()
+        );
         for (what, text) in [
             (
                 "summarize",
@@ -361,6 +405,7 @@ fn every_line_summarize_and_check_print_is_its_own() {
                     + &rpod_analysis::trends::trends_text(&trends),
             ),
             ("check", rpod_analysis::summary::cells_text(&m, &cells)),
+            ("regress", rpod_analysis::regress::report(&moved, &tol)),
         ] {
             let mut seen = std::collections::HashSet::new();
             for line in text.lines().filter(|l| !l.trim().is_empty()) {

@@ -20,6 +20,34 @@ impl DrawError {
     }
 }
 
+/// Text sizes in pixels: tick labels, axis descriptions, legends, and at most panel and figure
+/// titles. plotters' built-in font places each glyph at half the size plus the glyph's top, cut to
+/// a whole pixel, so at an odd size a glyph that sits low (a decimal point) lands a pixel above the
+/// digits ("1·5"): every size is even.
+pub const TEXT_PX: [u32; 5] = [14, 14, 12, 18, 22];
+
+/// The largest even size at most `px`, and at least 10.
+fn even_px(px: f64) -> u32 {
+    (2.0 * (px / 2.0).floor()).max(10.0) as u32
+}
+
+/// `text` as the PNG figures draw it at `px` pixels: its coverage, a row a pixel row, 0 to 255
+/// (the tests read where glyphs sit on it).
+pub fn text_bitmap(text: &str, px: u32) -> Vec<Vec<u8>> {
+    register_fonts();
+    let (w, h) = (px * (text.chars().count() as u32 + 1), 2 * px);
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        let style = TextStyle::from(("sans-serif", px).into_font()).color(&BLACK);
+        let _ = root.draw_text(text, &style, (2, (px / 2) as i32));
+        let _ = root.present();
+    }
+    buf.chunks(3 * w as usize)
+        .map(|row| row.chunks(3).map(|p| 255 - p[0]).collect())
+        .collect()
+}
+
 const PALETTE: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
@@ -204,7 +232,10 @@ where
         (y0, y1) = (cy - 0.5 * scale * ph, cy + 0.5 * scale * ph);
     }
     let mut chart = ChartBuilder::on(area)
-        .caption(&p.title, ("sans-serif", fitted(area, &p.title, 18.0)))
+        .caption(
+            &p.title,
+            ("sans-serif", fitted(area, &p.title, f64::from(TEXT_PX[3]))),
+        )
         .margin(10)
         .x_label_area_size(42)
         .y_label_area_size(62)
@@ -218,8 +249,8 @@ where
         .y_labels(8)
         .x_label_formatter(&|v| label_value(*v, lx, x1 - x0))
         .y_label_formatter(&|v| label_value(*v, ly, y1 - y0))
-        .label_style(("sans-serif", 13))
-        .axis_desc_style(("sans-serif", 15))
+        .label_style(("sans-serif", TEXT_PX[0]))
+        .axis_desc_style(("sans-serif", TEXT_PX[1]))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(e)?;
@@ -234,7 +265,7 @@ where
             })
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(180, 180, 180))
-            .label_font(("sans-serif", 12))
+            .label_font(("sans-serif", TEXT_PX[2]))
             .draw()
             .map_err(e)?;
     }
@@ -345,13 +376,13 @@ where
     Ok(any_label)
 }
 
-/// The font size, at most `size`, at which `text` fits the width of `area` (a title is one line, and
-/// plotters clips it at the edges).
-fn fitted<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, text: &str, size: f64) -> f64 {
+/// The font size, at most `size` and even, at which `text` fits the width of `area` (a title is one
+/// line, and plotters clips it at the edges).
+fn fitted<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, text: &str, size: f64) -> u32 {
     let width = area.dim_in_pixel().0 as f64 - 16.0;
     match area.estimate_text_size(text, &TextStyle::from(("sans-serif", size).into_font())) {
-        Ok((w, _)) if w as f64 > width => (size * width / w as f64).max(10.0),
-        _ => size,
+        Ok((w, _)) if w as f64 > width => even_px(size * width / w as f64),
+        _ => even_px(size),
     }
 }
 
@@ -368,7 +399,7 @@ where
     let root = if title.is_empty() {
         root
     } else {
-        let size = fitted(&root, title, 22.0);
+        let size = fitted(&root, title, f64::from(TEXT_PX[4]));
         root.titled(title, ("sans-serif", size))
             .map_err(DrawError::of)?
     };

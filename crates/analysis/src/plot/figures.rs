@@ -1,12 +1,10 @@
 //! The figures drawn from a group's cells: Δv against size (the seed paper's Figures 2 and 3),
 //! intercepts by start distance (its Figure 4), and the mismatch cost with its fitted power laws.
 
-use super::{Cell, Line, Panel, save};
-use crate::error::Result;
+use super::{Cell, Figure, Line, Panel};
 use crate::trends::Trend;
 use rpod_engine::schema::summary;
 use std::collections::BTreeMap;
-use std::path::PathBuf;
 
 /// The points of one (maneuver, burns) series, by maneuver name and burn count.
 type Series = BTreeMap<(String, u64), Vec<(f64, f64)>>;
@@ -59,15 +57,11 @@ fn circle_lines(
 }
 
 /// Figure 2 (total Δv against size, all sizes) and Figure 3 (500 to 1000 km).
-pub(super) fn dv_against_size(
-    cells: &[&Cell],
-    label: &str,
-    stem: &dyn Fn(&str) -> PathBuf,
-) -> Result<Vec<PathBuf>> {
-    let mut written = Vec::new();
+pub(super) fn dv_against_size(cells: &[&Cell], label: &str) -> Vec<Figure> {
+    let mut drawn = Vec::new();
     let lines = circle_lines(cells, (0.0, f64::INFINITY), |c| c.dv_mean_mps);
     if lines.is_empty() {
-        return Ok(written);
+        return drawn;
     }
     let panel = Panel {
         title: format!("Total Δv, NMC (solid) and forced circle (dashed), {label}"),
@@ -79,7 +73,12 @@ pub(super) fn dv_against_size(
         lines,
         ..Default::default()
     };
-    written.extend(save(&stem("fig2-dv-vs-size"), "", &[panel], 1)?);
+    drawn.push(Figure {
+        kind: "fig2-dv-vs-size",
+        title: String::new(),
+        panels: vec![panel],
+        cols: 1,
+    });
     let lines = circle_lines(cells, (500.0, 1000.0), |c| c.dv_mean_mps);
     if lines.iter().any(|l| l.points.len() >= 2) {
         let panel = Panel {
@@ -89,17 +88,18 @@ pub(super) fn dv_against_size(
             lines,
             ..Default::default()
         };
-        written.extend(save(&stem("fig3-dv-vs-size-500-1000km"), "", &[panel], 1)?);
+        drawn.push(Figure {
+            kind: "fig3-dv-vs-size-500-1000km",
+            title: String::new(),
+            panels: vec![panel],
+            cols: 1,
+        });
     }
-    Ok(written)
+    drawn
 }
 
 /// Figure 4: intercepts' Δv by start distance, a panel for V-bar starts and one for R-bar starts.
-pub(super) fn intercepts(
-    cells: &[&Cell],
-    label: &str,
-    stem: &dyn Fn(&str) -> PathBuf,
-) -> Result<Vec<PathBuf>> {
+pub(super) fn intercepts(cells: &[&Cell], label: &str) -> Option<Figure> {
     let mut panels = Vec::new();
     for dir_name in ["V-bar", "R-bar"] {
         let mut by = Series::new();
@@ -146,15 +146,12 @@ pub(super) fn intercepts(
             });
         }
     }
-    if panels.is_empty() {
-        return Ok(vec![]);
-    }
-    save(
-        &stem("fig4-intercepts"),
-        &format!("Intercept Δv, {label}"),
-        &panels,
-        2,
-    )
+    (!panels.is_empty()).then(|| Figure {
+        kind: "fig4-intercepts",
+        title: format!("Intercept Δv, {label}"),
+        panels,
+        cols: 2,
+    })
 }
 
 /// The mismatch cost against size: the cells as points, the fitted power laws as lines, a panel
@@ -163,8 +160,7 @@ pub(super) fn mismatch_power_laws(
     cells: &[&Cell],
     label: &str,
     trends: &[Trend],
-    stem: &dyn Fn(&str) -> PathBuf,
-) -> Result<Vec<PathBuf>> {
+) -> Option<Figure> {
     let alt = cells.first().and_then(|c| c.altitude_km);
     let mut panels = Vec::new();
     for (maneuver, title) in [("nmc", "NMC"), ("forced-circle", "Forced circle")] {
@@ -217,15 +213,12 @@ pub(super) fn mismatch_power_laws(
             ));
         }
     }
-    if panels.is_empty() {
-        return Ok(vec![]);
-    }
-    save(
-        &stem("mismatch-power-law"),
-        &format!("Cost of the model mismatch, {label}"),
-        &panels,
-        2,
-    )
+    (!panels.is_empty()).then(|| Figure {
+        kind: "mismatch-power-law",
+        title: format!("Cost of the model mismatch, {label}"),
+        panels,
+        cols: 2,
+    })
 }
 
 /// A log-log panel of the mismatch cost against size.
@@ -262,11 +255,11 @@ fn fit_line(t: &Trend, k: &str, color: usize) -> Line {
 
 /// The mismatch cost against size by truth: for each target orbit flown under several truths, the NMC
 /// and the forced circle at one burn count (16 where flown), a line a truth.
-pub(super) fn mismatch_by_truth(cells: &[Cell], dir: &std::path::Path) -> Result<Vec<PathBuf>> {
+pub(super) fn mismatch_by_truth(cells: &[Cell]) -> Vec<(&[String], Figure)> {
     let mut worlds: Vec<&str> = cells.iter().map(|c| c.world.as_str()).collect();
     worlds.sort();
     worlds.dedup();
-    let mut written = Vec::new();
+    let mut drawn = Vec::new();
     for w in &worlds {
         let mine: Vec<&Cell> = cells
             .iter()
@@ -323,11 +316,6 @@ pub(super) fn mismatch_by_truth(cells: &[Cell], dir: &std::path::Path) -> Result
         if panels.is_empty() {
             continue;
         }
-        let suffix = if worlds.len() > 1 {
-            format!("-{}", super::slug(w))
-        } else {
-            String::new()
-        };
         let label = mine.first().map(|c| c.label.as_str()).unwrap_or(w);
         // The label names a truth other than two-body; the figure is of all of them.
         let label = label
@@ -335,12 +323,15 @@ pub(super) fn mismatch_by_truth(cells: &[Cell], dir: &std::path::Path) -> Result
             .filter(|p| !p.ends_with(" truth"))
             .collect::<Vec<_>>()
             .join(", ");
-        written.extend(save(
-            &dir.join(format!("mismatch-by-truth{suffix}")),
-            &format!("The model mismatch by truth, {label}"),
-            &panels,
-            2,
-        )?);
+        drawn.push((
+            mine[0].world_facets.as_slice(),
+            Figure {
+                kind: "mismatch-by-truth",
+                title: format!("The model mismatch by truth, {label}"),
+                panels,
+                cols: 2,
+            },
+        ));
     }
-    Ok(written)
+    drawn
 }

@@ -2,9 +2,7 @@
 //! circle's path and what each guidance model adds to it (`guidance-cost`); and the CW-guided cost
 //! split into the path's own cost, CW's linearization, J2's part and drag's part (`cw-cost-split`).
 
-use super::{Cell, Line, Panel, save};
-use crate::error::Result;
-use std::path::{Path, PathBuf};
+use super::{Cell, Figure, Line, Panel};
 
 /// The circle panels: (maneuver, its name in titles).
 const CIRCLES: [(&str, &str); 2] = [("nmc", "NMC"), ("forced-circle", "Forced circle")];
@@ -95,11 +93,11 @@ fn sizes(cells: &[&Cell], maneuver: &str, burns: u64) -> Vec<f64> {
 
 /// Both figures, for every set of cells that differ only in truth and guidance and were flown with
 /// exact guidance.
-pub(super) fn guidance_figures(cells: &[Cell], dir: &Path) -> Result<Vec<PathBuf>> {
+pub(super) fn guidance_figures(cells: &[Cell]) -> Vec<(&[String], Figure)> {
     let mut bases: Vec<&str> = cells.iter().map(|c| c.base.as_str()).collect();
     bases.sort();
     bases.dedup();
-    let mut written = Vec::new();
+    let mut drawn = Vec::new();
     for b in &bases {
         let mine: Vec<&Cell> = cells
             .iter()
@@ -108,29 +106,21 @@ pub(super) fn guidance_figures(cells: &[Cell], dir: &Path) -> Result<Vec<PathBuf
         if !mine.iter().any(|c| c.guidance.as_deref() == Some("exact")) {
             continue;
         }
-        let suffix = if bases.len() > 1 {
-            format!("-{}", super::slug(b))
-        } else {
-            String::new()
-        };
         let label = mine.first().map(|c| c.base_label.as_str()).unwrap_or(b);
-        written.extend(guidance_cost(
-            &mine,
-            label,
-            &dir.join(format!("guidance-cost{suffix}")),
-        )?);
-        written.extend(cw_cost_split(
-            &mine,
-            label,
-            &dir.join(format!("cw-cost-split{suffix}")),
-        )?);
+        let facets = mine[0].base_facets.as_slice();
+        drawn.extend(
+            guidance_cost(&mine, label)
+                .into_iter()
+                .chain(cw_cost_split(&mine, label))
+                .map(|f| (facets, f)),
+        );
     }
-    Ok(written)
+    drawn
 }
 
 /// Per truth, per circle and burn count: the exact cost of the path, and each other model's cost
 /// above it.
-fn guidance_cost(cells: &[&Cell], label: &str, stem: &Path) -> Result<Vec<PathBuf>> {
+fn guidance_cost(cells: &[&Cell], label: &str) -> Option<Figure> {
     let truths = distinct(cells, |c| c.truth.clone());
     let models: Vec<String> = distinct(cells, |c| c.guidance.clone())
         .into_iter()
@@ -166,21 +156,18 @@ fn guidance_cost(cells: &[&Cell], label: &str, stem: &Path) -> Result<Vec<PathBu
             }
         }
     }
-    if panels.is_empty() {
-        return Ok(vec![]);
-    }
-    save(
-        stem,
-        &format!("What each guidance model adds to the path's cost, {label}"),
-        &panels,
-        4,
-    )
+    (!panels.is_empty()).then(|| Figure {
+        kind: "guidance-cost",
+        title: format!("What each guidance model adds to the path's cost, {label}"),
+        panels,
+        cols: 4,
+    })
 }
 
 /// Per circle and burn count: CW-guided cost split into the path's own cost (exact, two-body), the
 /// linearization (CW less exact, two-body), J2's part (CW under J2 less CW under two-body) and drag's
 /// (CW under J2+drag less CW under J2).
-fn cw_cost_split(cells: &[&Cell], label: &str, stem: &Path) -> Result<Vec<PathBuf>> {
+fn cw_cost_split(cells: &[&Cell], label: &str) -> Option<Figure> {
     let burns = distinct(cells, |c| c.impulses.map(|k| k as u64));
     let mut panels = Vec::new();
     for (m, name) in CIRCLES {
@@ -223,13 +210,10 @@ fn cw_cost_split(cells: &[&Cell], label: &str, stem: &Path) -> Result<Vec<PathBu
             ));
         }
     }
-    if panels.is_empty() {
-        return Ok(vec![]);
-    }
-    save(
-        stem,
-        &format!("The CW-guided cost taken apart, {label}"),
-        &panels,
-        2,
-    )
+    (!panels.is_empty()).then(|| Figure {
+        kind: "cw-cost-split",
+        title: format!("The CW-guided cost taken apart, {label}"),
+        panels,
+        cols: 2,
+    })
 }

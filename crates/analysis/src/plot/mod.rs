@@ -16,7 +16,7 @@ mod safety;
 pub use navigation::estimate_figure;
 pub use safety::flight_figure;
 
-pub use draw::{Band, Line, Panel, label_value, save};
+pub use draw::{Band, Line, Panel, TEXT_PX, label_value, save, text_bitmap};
 
 use super::table::{f64s, strings};
 use super::trends::Trend;
@@ -26,7 +26,7 @@ use rpod_engine::dataset::Dataset;
 use rpod_engine::manifest::Manifest;
 use rpod_engine::manifest::Param;
 use rpod_engine::schema::{runs, summary};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// One summary row, as the figures read it.
 #[derive(Clone, Debug)]
@@ -45,6 +45,12 @@ pub(crate) struct Cell {
     group: String,
     /// The group as a title shows it.
     label: String,
+    /// Every value the group is made of, defaults included (`two-body truth`, `eccentricity 0`):
+    /// what a file name takes to tell groups apart.
+    facets: Vec<String>,
+    /// What else sets it apart from the dataset's other cells, beside maneuver, size, start and
+    /// burns (`truth=j2`): from the labels `rpod check` and `rpod regress` print.
+    apart: String,
     /// The truth it was flown in.
     truth: Option<String>,
     /// The guidance model it was flown with.
@@ -55,6 +61,10 @@ pub(crate) struct Cell {
     base: String,
     /// The base as a title shows it.
     base_label: String,
+    /// The world's facets.
+    world_facets: Vec<String>,
+    /// The base's facets.
+    base_facets: Vec<String>,
 }
 
 /// The summary's cells, in order.
@@ -82,6 +92,23 @@ fn cells(summary: &DataFrame) -> Result<Vec<Cell>> {
     extra.extend([runs::REVOLUTIONS.name, runs::SPAN_S.name]);
     let extra_values: Vec<Vec<Option<f64>>> =
         extra.iter().map(|c| column(c)).collect::<Result<_>>()?;
+    let told = [
+        runs::SIZE_KM.name,
+        runs::IMPULSES.name,
+        runs::START_X_KM.name,
+        runs::START_Y_KM.name,
+        runs::START_Z_KM.name,
+    ];
+    let apart: Vec<String> = crate::summary::cell_labels(summary)
+        .iter()
+        .map(|l| {
+            l.split(' ')
+                .filter(|p| p.contains('='))
+                .filter(|p| !told.iter().any(|t| p.starts_with(&format!("{t}="))))
+                .collect::<Vec<_>>()
+                .join(" ")
+        })
+        .collect();
     Ok((0..summary.height())
         .map(|i| {
             let values: Vec<(&str, Option<f64>)> = extra
@@ -90,9 +117,10 @@ fn cells(summary: &DataFrame) -> Result<Vec<Cell>> {
                 .map(|(c, v)| (*c, v[i]))
                 .collect();
             let g = guidance[i].as_deref();
-            let (group, label) = group_of(altitude[i], truth[i].as_deref(), g, &values);
-            let (world, _) = group_of(altitude[i], Some("two-body"), g, &values);
-            let (base, base_label) = group_of(altitude[i], Some("two-body"), Some("cw"), &values);
+            let (group, label, facets) = group_of(altitude[i], truth[i].as_deref(), g, &values);
+            let (world, _, world_facets) = group_of(altitude[i], Some("two-body"), g, &values);
+            let (base, base_label, base_facets) =
+                group_of(altitude[i], Some("two-body"), Some("cw"), &values);
             Cell {
                 id: id[i],
                 maneuver: maneuver[i].clone(),
@@ -105,11 +133,15 @@ fn cells(summary: &DataFrame) -> Result<Vec<Cell>> {
                 n_ok: n[i],
                 group,
                 label,
+                facets,
+                apart: apart[i].clone(),
                 truth: truth[i].clone(),
                 guidance: guidance[i].clone(),
                 world,
                 base,
                 base_label,
+                world_facets,
+                base_facets,
             }
         })
         .collect())
@@ -142,14 +174,31 @@ const ORBIT: [(&str, (&str, &str, Param)); 7] = [
     ),
 ];
 
-/// A cell's group and its title text, from its altitude, truth, guidance (CW's left unsaid),
-/// dispersions and revolutions.
+/// A cell's group, its title text and its facets, from its altitude, truth, guidance (CW's left
+/// unsaid), dispersions and revolutions.
 fn group_of(
     altitude_km: Option<f64>,
     truth: Option<&str>,
     guidance: Option<&str>,
     extra: &[(&str, Option<f64>)],
-) -> (String, String) {
+) -> (String, String, Vec<String>) {
+    let mut facets = vec![
+        altitude_km.map_or("drawn altitude".into(), |a| format!("{a} km altitude")),
+        format!("{} truth", truth.unwrap_or("two-body")),
+        format!("{} guidance", guidance.unwrap_or("cw")),
+    ];
+    for (c, v) in extra {
+        // An orbit's value left out of the summary is drawn run by run.
+        let otherwise = match ORBIT.iter().find(|(o, _)| o == c) {
+            Some(_) => Some("drawn".to_string()),
+            None if *c == runs::REVOLUTIONS.name => Some("1".into()),
+            None if *c == runs::SPAN_S.name => None,
+            None => Some("0".into()),
+        };
+        if let Some(x) = v.map(|x| x.to_string()).or(otherwise) {
+            facets.push(format!("{c} {x}"));
+        }
+    }
     let mut group = format!(
         "{} altitude{}{}",
         altitude_km
@@ -198,7 +247,7 @@ fn group_of(
     if dispersed {
         label.push_str(", dispersed");
     }
-    (group, label)
+    (group, label, facets)
 }
 
 /// The title text of group `g`.
@@ -231,6 +280,52 @@ fn slug(s: &str) -> String {
     format!("{}-{:08x}", out[..KEEP].trim_end_matches('-'), hash as u32)
 }
 
+/// A figure drawn for one group of cells, before it has a file name.
+pub(super) struct Figure {
+    /// Its name where it is drawn for one group only (`fig2-dv-vs-size`).
+    kind: &'static str,
+    title: String,
+    panels: Vec<Panel>,
+    cols: usize,
+}
+
+/// Saves each figure under its kind's name, followed, where that kind is drawn for several groups,
+/// by the facets that set its group apart from the kind's other groups (`fig2-dv-vs-size-j2-truth`
+/// beside `fig2-dv-vs-size-two-body-truth`), so that no figure is named both with and without a
+/// suffix; plots/index.md says what each suffix stands for.
+fn save_all(dir: &Path, figures: Vec<(&[String], Figure)>) -> Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    let mut told = std::collections::BTreeSet::new();
+    for (facets, f) in &figures {
+        let others: Vec<&[String]> = figures
+            .iter()
+            .filter(|(_, o)| o.kind == f.kind)
+            .map(|(g, _)| *g)
+            .collect();
+        let mut stem = f.kind.to_string();
+        if others.len() > 1 {
+            let apart: Vec<&str> = facets
+                .iter()
+                .filter(|x| !others.iter().all(|g| g.contains(x)))
+                .map(String::as_str)
+                .collect();
+            let suffix = format!("-{}", slug(&apart.join(" ")));
+            if told.insert(suffix.clone()) {
+                draw::index_line(
+                    &dir.join("x"),
+                    &format!(
+                        "- the figures ending in `{suffix}`: the cells of {}",
+                        facets.join(", ")
+                    ),
+                )?;
+            }
+            stem.push_str(&suffix);
+        }
+        written.extend(save(&dir.join(stem), &f.title, &f.panels, f.cols)?);
+    }
+    Ok(written)
+}
+
 /// The figures [`plot_dataset`] wrote, and what it has to say about those it did not.
 #[derive(Clone, Debug, Default)]
 pub struct Figures {
@@ -254,33 +349,25 @@ pub fn plot_dataset(
         std::fs::remove_file(&index).map_err(|e| Error::io(&index, e))?;
     }
     let cells = cells(summary)?;
-    let mut written = Vec::new();
     let mut groups: Vec<&str> = cells.iter().map(|c| c.group.as_str()).collect();
     groups.sort();
     groups.dedup();
+    let mut drawn = Vec::new();
     for g in &groups {
-        let suffix = if groups.len() > 1 {
-            format!("-{}", slug(g))
-        } else {
-            String::new()
-        };
         let in_group: Vec<&Cell> = cells.iter().filter(|c| c.group == *g).collect();
         let label = label_of(&cells, g);
-        if !suffix.is_empty() {
-            draw::index_line(
-                &dir.join("x"),
-                &format!("- the figures ending in `{suffix}`: the cells of {g}"),
-            )?;
-        }
-        let stem = |name: &str| dir.join(format!("{name}{suffix}"));
-        written.extend(figures::dv_against_size(&in_group, label, &stem)?);
-        written.extend(figures::intercepts(&in_group, label, &stem)?);
-        written.extend(figures::mismatch_power_laws(
-            &in_group, label, trends, &stem,
-        )?);
+        let facets = in_group[0].facets.as_slice();
+        drawn.extend(
+            figures::dv_against_size(&in_group, label)
+                .into_iter()
+                .chain(figures::intercepts(&in_group, label))
+                .chain(figures::mismatch_power_laws(&in_group, label, trends))
+                .map(|f| (facets, f)),
+        );
     }
-    written.extend(figures::mismatch_by_truth(&cells, &dir)?);
-    written.extend(guidance::guidance_figures(&cells, &dir)?);
+    let mut written = save_all(&dir, drawn)?;
+    written.extend(save_all(&dir, figures::mismatch_by_truth(&cells))?);
+    written.extend(save_all(&dir, guidance::guidance_figures(&cells))?);
     let n_max = cells.iter().filter_map(|c| c.n_ok).fold(0.0, f64::max);
     if n_max >= 10.0 {
         written.extend(monte_carlo::bands(ds)?);

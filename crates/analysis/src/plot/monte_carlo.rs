@@ -147,8 +147,13 @@ fn histogram_title(c: &Cell) -> String {
         .impulses
         .map(|v| format!(", {v} burns"))
         .unwrap_or_default();
+    let apart = if c.apart.is_empty() {
+        String::new()
+    } else {
+        format!(", {}", c.apart)
+    };
     format!(
-        "cell {}: {} {what}{k}",
+        "cell {}: {} {what}{k}{apart}",
         c.id.unwrap_or(0.0),
         c.maneuver.clone().unwrap_or_default()
     )
