@@ -109,6 +109,18 @@ pub fn run(args: RunArgs) -> Outcome {
     }
     let bar = crate::progress::Bar::new(args.quiet);
     let report = rpod_analysis::pipeline::run(&m, &opts, &stop, &bar).map_err(failed)?;
+    for h in &report.healed {
+        eprintln!(
+            "rpod: healed: {}; moved to {}{}",
+            h.problem,
+            h.to.display(),
+            if h.reflown() {
+                ", its runs flown again"
+            } else {
+                ""
+            }
+        );
+    }
     if !args.quiet {
         print_report(&report, &opts.out);
     }
@@ -148,7 +160,7 @@ fn print_report(report: &Report, out: &Path) {
 
 /// The dataset at `dir` and its manifest.
 pub fn open_dataset(dir: &Path) -> Result<(Dataset, Manifest), Failed> {
-    Ok(Dataset::open(dir)?)
+    Ok(Dataset::open_sound(dir)?)
 }
 
 pub fn summarize(dir: &Path) -> Outcome {
@@ -324,6 +336,47 @@ pub fn keep_freed_memory() {
         libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
         libc::mallopt(libc::M_TRIM_THRESHOLD, 256 << 20);
     }
+}
+
+/// Lets a write past a file-size limit (`ulimit -f`) fail with its error, named and resumable,
+/// instead of the signal (SIGXFSZ) killing the process mid-part.
+pub fn fail_writes_past_a_size_limit() {
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to ignore, before any other thread starts.
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
+}
+
+/// `rpod verify DIR`: every file of the dataset judged; exit 0 when whole, 1 when not.
+pub fn verify(dir: &Path) -> Outcome {
+    let (ds, _) = Dataset::open(dir)?;
+    let v = rpod_engine::dataset::verify(&ds)?;
+    for p in &v.problems {
+        outln!("{p}");
+    }
+    let c = &v.completeness;
+    let missing = c.fixed_total - c.fixed_present;
+    if missing > 0 || c.cells_finished < c.cells_total {
+        outln!("{}: incomplete: {}", ds.root.display(), c.describe());
+    }
+    if v.whole() {
+        outln!(
+            "{}: whole: {} parts verified against the checks they were written with",
+            ds.root.display(),
+            v.sound.len()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    if v.problems.is_empty() {
+        outln!(
+            "`rpod run --resume --out {}` flies what is missing",
+            ds.root.display()
+        );
+    } else {
+        outln!("{}", crate::messages::repair(&ds.root));
+    }
+    Ok(ExitCode::from(rpod_engine::error::exit::FINDING))
 }
 
 /// Peak resident memory of this process so far (MiB), from /proc (Linux).

@@ -82,6 +82,12 @@ enum Command {
     },
     /// Compare two datasets' statistical Δv trends; exit 1 when something moved.
     Regress(RegressArgs),
+    /// Check every part of a dataset against the check it was written with; name each missing,
+    /// truncated, corrupt, duplicated, foreign or extra file and what to do; exit 1 unless whole.
+    Verify {
+        /// The dataset folder.
+        dir: PathBuf,
+    },
 }
 
 /// `rpod run`'s options.
@@ -169,6 +175,7 @@ pub type Outcome = Result<ExitCode, Failed>;
 
 fn main() -> ExitCode {
     commands::keep_freed_memory();
+    commands::fail_writes_past_a_size_limit();
     let cli = Cli::parse();
     let result = match cli.command {
         None => commands::run(RunArgs::default()),
@@ -182,6 +189,7 @@ fn main() -> ExitCode {
         Some(Command::Schema { markdown }) => commands::schema(markdown),
         Some(Command::Bench { seconds }) => commands::bench(seconds),
         Some(Command::Regress(args)) => commands::regress(&args),
+        Some(Command::Verify { dir }) => commands::verify(&dir),
     };
     match result {
         Ok(code) => code,

@@ -1,7 +1,7 @@
 //! What the command line says when something fails: the library's errors in the terms of its
 //! options (`--force`, `--resume`, `--out`, `--shard`), and the exit status each takes.
 
-use rpod_engine::error::{Conflict, Error, InputError, Interrupted};
+use rpod_engine::error::{Conflict, Damaged, Error, InputError, Interrupted};
 
 /// What the user was doing, for the advice an error gets.
 #[derive(Clone, Copy, Debug, Default)]
@@ -19,8 +19,32 @@ pub fn render(e: &Error, doing: Doing) -> String {
     match e {
         Error::Conflict(c) => conflict(c, doing).to_string(),
         Error::Interrupted(i) => interrupted(i),
+        Error::Damaged(d) => damaged(d),
+        Error::WriteFailed { dir, .. } => format!(
+            "{e}; no part of it is left behind: free the space (or lift the limit) and `rpod run \
+             --resume --out {}` completes the dataset",
+            dir.parent().unwrap_or(dir).display()
+        ),
         other => other.to_string(),
     }
+}
+
+/// A damaged dataset: each file on a line, and the repair.
+pub fn damaged(d: &Damaged) -> String {
+    let mut s = format!("{} is damaged:\n", d.dir.display());
+    for p in &d.problems {
+        s.push_str(&format!("  {p}\n"));
+    }
+    s + &repair(&d.dir)
+}
+
+/// How a damaged dataset is repaired.
+pub fn repair(dir: &std::path::Path) -> String {
+    format!(
+        "repair: `rpod run --resume --out {0}` moves what is damaged into {0}/damaged (nothing is \
+         deleted) and flies those runs again; `rpod verify {0}` then says whether it is whole",
+        dir.display()
+    )
 }
 
 /// [`render`] for the analysis's errors.

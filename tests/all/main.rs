@@ -8,6 +8,7 @@ mod analysis;
 mod budget;
 mod cli;
 mod common;
+mod durability;
 mod filtering;
 mod forces;
 mod guidance;

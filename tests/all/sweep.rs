@@ -602,6 +602,7 @@ fn same_rows_as_polars_writer(m: &Manifest, lists: bool) {
         &records,
         groups,
         rpod_engine::manifest::Compression::Snappy,
+        &m.fingerprint(),
     )
     .unwrap();
     let reference = dir.join("reference.parquet");

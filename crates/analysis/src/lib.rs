@@ -30,9 +30,11 @@ pub fn finalize(
     let t = trends::trends(&summary)?;
     rpod_engine::dataset::write_frame(&ds.trends_path(), &mut trends::trends_frame(&t)?)?;
     let layout = Layout::of(m);
-    let complete = rpod_engine::dataset::completeness(ds, &layout)?.complete();
+    // COMPLETE only once every part verifies, and nothing else lies among them.
+    let verdict = rpod_engine::dataset::verify(ds)?;
+    let complete = verdict.whole();
     if complete {
-        let present = ds.present_chunks()?;
+        let present = verdict.sound;
         let runs: u64 = present
             .iter()
             .map(|c| {

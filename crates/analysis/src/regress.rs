@@ -135,9 +135,11 @@ pub fn baseline_problems(
     Ok(out)
 }
 
-/// Loads a dataset's summary and trends (built from its runs where the files are missing).
+/// Loads a dataset's summary and trends (built from its runs where the files are missing), its
+/// parts verified where it has them.
 pub fn load(dir: &std::path::Path) -> Result<(DataFrame, Vec<Trend>)> {
-    let (ds, m) = Dataset::open(dir)?;
+    // A summary written before a part was damaged would vouch for data that no longer reads.
+    let (ds, m) = Dataset::open_sound(dir)?;
     let summary = if ds.summary_path().exists() {
         read_parquet(&ds.summary_path())?
     } else {

@@ -15,11 +15,13 @@ use std::collections::BTreeSet;
 use std::fs;
 use std::path::{Path, PathBuf};
 
+mod check;
 mod completeness;
 mod layout;
 mod part;
 
-pub use completeness::{CellProgress, Completeness, completeness, progress};
+pub use check::{Damage, Healed, PART_KEY, PartCheck, Problem, Verdict, heal, verify};
+pub use completeness::{CellProgress, Completeness, completeness, completeness_with, progress};
 pub use layout::{Block, Layout};
 
 /// Runs per part file (and per row group).
@@ -134,15 +136,8 @@ impl Dataset {
         };
         for e in entries {
             let e = e.map_err(|e| Error::io(&dir, e))?;
-            let name = e.file_name();
-            let name = name.to_string_lossy();
-            if let Some(num) = name
-                .strip_prefix("part-")
-                .and_then(|s| s.strip_suffix(".parquet"))
-            {
-                if let Ok(c) = num.parse() {
-                    set.insert(c);
-                }
+            if let Some(c) = part_number(&e.file_name().to_string_lossy()) {
+                set.insert(c);
             }
         }
         Ok(set)
@@ -194,6 +189,16 @@ impl Dataset {
         Ok((ds, m))
     }
 
+    /// [`Dataset::open`], and every part present verified ([`Dataset::sound_chunks`]): what the
+    /// commands that read a dataset open it with, so that none reports on data it cannot read.
+    pub fn open_sound(root: impl Into<PathBuf>) -> Result<(Dataset, Manifest)> {
+        let (ds, m) = Dataset::open(root)?;
+        if ds.runs_dir().exists() {
+            ds.sound_chunks()?;
+        }
+        Ok((ds, m))
+    }
+
     /// Writes the manifest as run, with the engine's notes, atomically.
     pub fn write_manifest(&self, m: &Manifest) -> Result<()> {
         let notes = EngineNotes {
@@ -215,32 +220,89 @@ impl Dataset {
         write_atomic(&self.manifest_path(), text.as_bytes())
     }
 
-    /// Writes one chunk's rows as a part file: to a temporary name, then renamed into place. The
-    /// temporary name carries the chunk, so a resume can tell its own leftovers from a sibling shard's.
-    /// `groups`: the optional columns the manifest's parts carry.
+    /// Writes one chunk's rows as a part file, with its check (the footer's and the index's): to a
+    /// temporary name, its index entry, then linked into place, so that a part on disk is whole and
+    /// judged by its entry. The temporary name carries the chunk, so a resume can tell its own
+    /// leftovers from a sibling shard's. `groups`: the optional columns the manifest's parts carry;
+    /// `fingerprint`: the manifest's.
     pub fn write_part(
         &self,
         chunk: u64,
         records: &[RunRecord],
         groups: Groups,
         compression: Compression,
+        fingerprint: &str,
     ) -> Result<()> {
+        let runs = match (records.first(), records.last()) {
+            (Some(a), Some(b)) => a.ids.run..b.ids.run + 1,
+            _ => 0..0,
+        };
+        let check = check::PartCheck {
+            chunk,
+            runs,
+            engine: crate::VERSION.to_string(),
+            fingerprint: fingerprint.to_string(),
+        };
+        // The process and a count: two threads of one process (a library caller) writing one part
+        // must not share a temporary file either.
+        static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let tmp = self
             .runs_dir()
-            .join(format!(".tmp-{chunk:06}-{}", std::process::id()));
-        write_through(&tmp, &self.part_path(chunk), |out| {
+            .join(format!(".tmp-{chunk:06}-{}-{k}", std::process::id()));
+        let failed = |e: Error| {
+            let reason = match e {
+                Error::Io { source, .. } => source.to_string(),
+                // The Parquet writer wraps the system's words in its own.
+                Error::Polars(p) => {
+                    let p = p.to_string();
+                    p.rsplit_once("IO error: ")
+                        .map_or(p.clone(), |(_, r)| r.to_string())
+                }
+                other => return other,
+            };
+            Error::WriteFailed {
+                dir: self.runs_dir(),
+                what: format!("part {chunk}"),
+                reason,
+            }
+        };
+        let written = (|| {
+            let file = fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+            let mut out = Summing::new(std::io::BufWriter::with_capacity(1 << 20, file));
             part::write(
-                out,
+                &mut out,
                 records,
                 groups,
                 parquet_compression(compression).into(),
+                &check.footer(),
+            )?;
+            let (bytes, crc32) = out.finish().map_err(|e| Error::io(&tmp, e))?;
+            let entry = check::Entry {
+                check,
+                bytes,
+                crc32,
+            };
+            let index = self.index_dir();
+            fs::create_dir_all(&index).map_err(|e| Error::io(&index, e))?;
+            write_atomic(&self.check_path(chunk), entry.text().as_bytes())?;
+            link_into_place(
+                &tmp,
+                &self.part_path(chunk),
+                &entry,
+                &self.check_path(chunk),
             )
-        })
+        })();
+        // Linked or failed, the temporary name goes: no file that looks like a part is left over.
+        let _ = fs::remove_file(&tmp);
+        written.map_err(failed)?;
+        check::remember_sound(&self.part_path(chunk));
+        Ok(())
     }
 
     /// All runs present, as a lazy frame (ordered by run).
     pub fn scan_runs(&self) -> Result<LazyFrame> {
-        let chunks = self.present_chunks()?;
+        let chunks = self.sound_chunks()?;
         if chunks.is_empty() {
             return Err(InputError::new(format!(
                 "{} holds no runs (no runs/part-*.parquet)",
@@ -260,7 +322,7 @@ impl Dataset {
 
     /// The `ok` runs' `dv_total_mps` of part `chunk`, in run order.
     pub fn read_ok_dv(&self, chunk: u64) -> Result<Vec<f64>> {
-        let p = self.part_path(chunk);
+        let p = self.sound_part(chunk)?;
         let file = fs::File::open(&p).map_err(|e| Error::io(&p, e))?;
         // Read eagerly: a lazy scan's planning costs more than a small part's two columns.
         let df = ParquetReader::new(file)
@@ -283,7 +345,7 @@ impl Dataset {
     /// The `ok` runs' `dv_total_mps` of part `chunk`, each with its violation of `zone` (`None`
     /// where the run does not have the zone), in run order.
     pub fn read_ok_judged(&self, chunk: u64, zone: Zone) -> Result<Vec<(f64, Option<bool>)>> {
-        let p = self.part_path(chunk);
+        let p = self.sound_part(chunk)?;
         let file = fs::File::open(&p).map_err(|e| Error::io(&p, e))?;
         let df = ParquetReader::new(file)
             .with_columns(Some(vec![
@@ -319,6 +381,14 @@ impl Dataset {
     pub fn read_runs(&self) -> Result<DataFrame> {
         Ok(self.scan_runs()?.collect()?)
     }
+}
+
+/// The number of the part named `name` (`part-000003.parquet`), if it is a part's name.
+fn part_number(name: &str) -> Option<u64> {
+    let num = name.strip_prefix("part-")?.strip_suffix(".parquet")?;
+    (num.len() >= 6 && num.bytes().all(|b| b.is_ascii_digit()))
+        .then(|| num.parse().ok())
+        .flatten()
 }
 
 fn parse_notes(s: &str) -> Option<EngineNotes> {
@@ -363,6 +433,74 @@ pub fn write_frame(path: &Path, df: &mut DataFrame) -> Result<()> {
             .finish(df)?;
         Ok(())
     })
+}
+
+/// A writer that sums what passes through it: its length and CRC-32.
+struct Summing<W: std::io::Write> {
+    inner: W,
+    hasher: crc32fast::Hasher,
+    bytes: u64,
+}
+
+impl<W: std::io::Write> Summing<W> {
+    fn new(inner: W) -> Self {
+        Summing {
+            inner,
+            hasher: crc32fast::Hasher::new(),
+            bytes: 0,
+        }
+    }
+    /// Flushes; the length and CRC-32 of what was written.
+    fn finish(mut self) -> std::io::Result<(u64, u32)> {
+        self.inner.flush()?;
+        Ok((self.bytes, self.hasher.finalize()))
+    }
+}
+
+impl<W: std::io::Write> std::io::Write for Summing<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.hasher.update(&buf[..n]);
+        self.bytes += n as u64;
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
+    }
+}
+
+/// Gives `tmp` the name `path` where no file has it (a hard link: of two writers of one part, one
+/// links and the other finds it there). A part found there with the same bytes (a twin writer of the
+/// same manifest) is kept; with other bytes, this writer fails, and puts back the index entry
+/// (`index`) of the part that is there. Where the file system has no hard links, a rename.
+fn link_into_place(tmp: &Path, path: &Path, entry: &check::Entry, index: &Path) -> Result<()> {
+    match fs::hard_link(tmp, path) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            let theirs = fs::read(path).map_err(|e| Error::io(path, e))?;
+            if theirs.len() as u64 == entry.bytes && crc32fast::hash(&theirs) == entry.crc32 {
+                return Ok(());
+            }
+            if let Some(check) = check::footer_of(&theirs) {
+                let entry = check::Entry {
+                    check,
+                    bytes: theirs.len() as u64,
+                    crc32: crc32fast::hash(&theirs),
+                };
+                write_atomic(index, entry.text().as_bytes())?;
+            }
+            Err(Error::Data(format!(
+                "{} was written by another process at the same time, with other bytes (two \
+                 sweeps writing one shard?); `rpod verify {}` judges what is there",
+                path.display(),
+                path.parent()
+                    .and_then(Path::parent)
+                    .unwrap_or(Path::new("."))
+                    .display()
+            )))
+        }
+        Err(_) => fs::rename(tmp, path).map_err(|e| Error::io(path, e)),
+    }
 }
 
 /// Writes a file through `write`, buffered, to `tmp`, then renames it to `path`.

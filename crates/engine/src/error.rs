@@ -154,6 +154,16 @@ pub struct Interrupted {
     pub bounded: bool,
 }
 
+/// A dataset with parts that do not verify: read, it would give numbers of data that is not there.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{} is damaged: {}", dir.display(), problems.join("; "))]
+pub struct Damaged {
+    /// The dataset folder.
+    pub dir: PathBuf,
+    /// Each damaged file and what is wrong with it.
+    pub problems: Vec<String>,
+}
+
 /// Why an engine call failed.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -166,6 +176,20 @@ pub enum Error {
     /// The sweep was interrupted (Ctrl-C or a termination signal) and left a resumable dataset.
     #[error("interrupted: {0}")]
     Interrupted(#[from] Interrupted),
+    /// The dataset's parts do not all verify.
+    #[error(transparent)]
+    Damaged(#[from] Damaged),
+    /// A part could not be written (no space left, a file-size limit, an I/O error); nothing that
+    /// looks like a part is left of it.
+    #[error("could not write {what} into {}: {reason}", dir.display())]
+    WriteFailed {
+        /// The folder.
+        dir: PathBuf,
+        /// What was being written.
+        what: String,
+        /// What the system said.
+        reason: String,
+    },
     /// A file could not be read or written.
     #[error("{}: {source}", path.display())]
     Io {
@@ -203,7 +227,8 @@ pub mod exit {
     pub const OK: u8 = 0;
     /// A finding: `rpod regress` found a change.
     pub const FINDING: u8 = 1;
-    /// Bad input or usage: a manifest, an option, an output folder that does not fit; nothing written.
+    /// Bad input or usage: a manifest, an option, an output folder that does not fit, a damaged
+    /// dataset to read; nothing written.
     pub const INPUT: u8 = 2;
     /// The system failed: a file could not be read or written, or the engine met a defect.
     pub const SYSTEM: u8 = 3;
@@ -223,7 +248,7 @@ impl Error {
     /// The process exit status for this error ([`exit`]).
     pub fn exit_code(&self) -> u8 {
         match self {
-            Error::Input(_) | Error::Conflict(_) => exit::INPUT,
+            Error::Input(_) | Error::Conflict(_) | Error::Damaged(_) => exit::INPUT,
             Error::Interrupted(_) => exit::INTERRUPTED,
             _ => exit::SYSTEM,
         }

@@ -61,9 +61,17 @@ pub fn progress(
 /// a fixed sample count, and every cell under a stopping rule finished. Also the parts present and
 /// the cells finished against their totals, for messages.
 pub fn completeness(ds: &Dataset, layout: &Layout) -> Result<Completeness> {
-    let present = ds.present_chunks()?;
+    completeness_with(ds, layout, &ds.present_chunks()?)
+}
+
+/// [`completeness`] counting only the parts `present`.
+pub fn completeness_with(
+    ds: &Dataset,
+    layout: &Layout,
+    present: &BTreeSet<u64>,
+) -> Result<Completeness> {
     let fixed: Vec<u64> = layout.fixed_chunks().collect();
-    let cells = progress(ds, layout, &present, |_| true)?;
+    let cells = progress(ds, layout, present, |_| true)?;
     Ok(Completeness {
         fixed_present: fixed.iter().filter(|c| present.contains(c)).count() as u64,
         fixed_total: fixed.len() as u64,

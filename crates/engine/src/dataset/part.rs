@@ -18,20 +18,22 @@ use polars_arrow::types::NativeType;
 use polars_parquet::read::ParquetError;
 use polars_parquet::write::{
     CompressionOptions, Compressor, DynIter, DynStreamingIterator, Encoding,
-    FallibleStreamingIterator, FileWriter, StatisticsOptions, Version, WriteOptions,
-    array_to_columns, get_dtype_encoding,
+    FallibleStreamingIterator, FileWriter, KeyValue, StatisticsOptions, Version, WriteOptions,
+    array_to_columns, get_dtype_encoding, schema_to_metadata_key,
 };
 use std::io::Write;
 
 /// A column with at most this many distinct values is dictionary-encoded.
 const DICTIONARY_MAX: usize = 64;
 
-/// Writes a part's records as one row group, with the column groups `groups` asks for.
+/// Writes a part's records as one row group, with the column groups `groups` asks for and its
+/// check `footer` under [`super::PART_KEY`] beside the Arrow schema.
 pub fn write<W: Write>(
     out: W,
     records: &[RunRecord],
     groups: Groups,
     compression: CompressionOptions,
+    footer: &str,
 ) -> Result<()> {
     let mut fields = Vec::new();
     let mut arrays: Vec<(Box<dyn Array>, Option<Encoding>, CompressionOptions)> = Vec::new();
@@ -76,6 +78,10 @@ pub fn write<W: Write>(
         version: Version::V1,
         data_page_size: None,
     };
+    let metadata = vec![
+        schema_to_metadata_key(&schema),
+        KeyValue::new(super::PART_KEY.to_string(), footer.to_string()),
+    ];
     let mut writer = FileWriter::try_new(out, schema, options)?;
     let types = writer.parquet_schema().fields().to_vec();
     let mut columns = Vec::new();
@@ -94,7 +100,7 @@ pub fn write<W: Write>(
         }
     }
     writer.write(records.len() as u64, DynIter::new(columns.into_iter()))?;
-    writer.end(None)?;
+    writer.end(Some(metadata))?;
     Ok(())
 }
 

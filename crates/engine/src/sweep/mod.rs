@@ -101,6 +101,8 @@ pub struct Report {
     pub elapsed: Duration,
     /// Whether every part of the dataset is now present (this shard's and the others').
     pub complete: bool,
+    /// The damaged files a resume moved aside; their runs were flown again.
+    pub healed: Vec<dataset::Healed>,
 }
 
 /// Runs a worker computes at a time. A batch's dispersed runs fly side by side in groups of one burn
@@ -336,6 +338,16 @@ fn prepare(m: &Manifest, ds: &Dataset, opts: &RunOptions) -> Result<()> {
     Ok(())
 }
 
+/// Removes what `--force` replaces: the parts, their index and what was built from them (a
+/// resume's `damaged/` is kept).
+fn start_over(ds: &Dataset) {
+    for p in [ds.summary_path(), ds.trends_path(), ds.complete_path()] {
+        let _ = std::fs::remove_file(p);
+    }
+    let _ = std::fs::remove_dir_all(ds.runs_dir());
+    let _ = std::fs::remove_dir_all(ds.index_dir());
+}
+
 /// Runs (this shard's share of) the manifest into `opts.out`, telling `progress` how far it is.
 /// `stop` is raised by Ctrl-C: the chunk in flight is finished and written, then the run ends,
 /// resumable.
@@ -349,10 +361,7 @@ pub fn execute(
     prepare(m, &ds, opts)?;
     let t0 = Instant::now();
     if opts.force && opts.shard.count == 1 && !opts.resume {
-        for p in [ds.summary_path(), ds.trends_path(), ds.complete_path()] {
-            let _ = std::fs::remove_file(p);
-        }
-        let _ = std::fs::remove_dir_all(ds.runs_dir());
+        start_over(&ds);
     }
     // The manifest first: a sibling shard starting at the same moment then finds a folder that holds
     // either nothing of ours yet or this experiment's manifest, never runs/ without one.
@@ -363,9 +372,12 @@ pub fn execute(
     let layout = Layout::of(m);
     let owns = |c: u64| opts.shard.owns(layout.deal_key(c));
     ds.remove_stale_temporaries(owns)?;
+    let mut report_healed = Vec::new();
 
     let spans = m.spans();
     let present = if opts.resume {
+        // A resume heals: what does not verify is moved aside and flown again.
+        report_healed = dataset::heal(&ds, owns)?;
         ds.present_chunks()?
     } else {
         Default::default()
@@ -404,6 +416,7 @@ pub fn execute(
     let mut report = Report {
         runs_total: m.run_count(),
         runs_bounded: layout.has_batches(),
+        healed: report_healed,
         ..Default::default()
     };
     report.runs_skipped = present
@@ -422,7 +435,12 @@ pub fn execute(
     let (groups, compression) = (crate::schema::groups_of(m), m.compression);
     // The writer hands each chunk's rows back, emptied, for a later chunk to fill.
     let (back_tx, back_rx) = std::sync::mpsc::channel::<Vec<RunRecord>>();
-    let writer = spawn_writer(writer_ds, groups, compression, rx, back_tx);
+    let writer = spawn_writer(
+        writer_ds,
+        (groups, compression, m.fingerprint()),
+        rx,
+        back_tx,
+    );
     let deliver =
         |c: u64, batches: Vec<Vec<RunRecord>>, ready: &mut std::collections::VecDeque<u64>| {
             let rows = concat_into(back_rx.try_recv().unwrap_or_default(), batches);
@@ -472,15 +490,18 @@ pub fn execute(
 /// runs, failed runs and legs it wrote.
 fn spawn_writer(
     writer_ds: Dataset,
-    groups: crate::schema::Groups,
-    compression: crate::manifest::Compression,
+    (groups, compression, fingerprint): (
+        crate::schema::Groups,
+        crate::manifest::Compression,
+        String,
+    ),
     rx: std::sync::mpsc::Receiver<(u64, Vec<RunRecord>)>,
     back_tx: std::sync::mpsc::Sender<Vec<RunRecord>>,
 ) -> std::thread::JoinHandle<Result<(u64, u64, u64)>> {
     std::thread::spawn(move || -> Result<(u64, u64, u64)> {
         let (mut runs, mut failed, mut legs) = (0u64, 0u64, 0u64);
         for (chunk, mut records) in rx {
-            writer_ds.write_part(chunk, &records, groups, compression)?;
+            writer_ds.write_part(chunk, &records, groups, compression, &fingerprint)?;
             runs += records.len() as u64;
             failed += records.iter().filter(|r| !r.ok()).count() as u64;
             legs += records
