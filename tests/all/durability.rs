@@ -97,6 +97,8 @@ fn damage_is_named_refused_by_every_reader_and_healed_by_resume() {
     std::fs::write(part(&hurt, 2), b).unwrap();
     std::fs::copy(part(&other, 3), part(&hurt, 3)).unwrap();
     std::fs::copy(part(&whole, 0), part(&hurt, 99)).unwrap();
+    // A name that only looks like part 4's.
+    std::fs::copy(part(&whole, 4), hurt.join("runs/part-0000004.parquet")).unwrap();
 
     let v = verify(&Dataset::new(&hurt)).unwrap();
     let named: Vec<(String, Damage)> = v
@@ -107,17 +109,25 @@ fn damage_is_named_refused_by_every_reader_and_healed_by_resume() {
             (n, p.damage.clone())
         })
         .collect();
-    assert_eq!(named.len(), 4, "{named:?}");
+    assert_eq!(named.len(), 5, "{named:?}");
     assert!(
         matches!(&named[0], (n, Damage::Truncated { bytes: 1000, .. }) if n == "part-000001.parquet")
     );
     assert!(matches!(&named[1], (n, Damage::Corrupt(_)) if n == "part-000002.parquet"));
     assert!(matches!(&named[2], (n, Damage::Foreign { .. }) if n == "part-000003.parquet"));
     assert!(matches!(&named[3], (n, Damage::Extra) if n == "part-000099.parquet"));
+    assert!(matches!(&named[4], (n, Damage::Stray) if n == "part-0000004.parquet"));
     let o = rpod(&["verify", path(&hurt)]);
     assert_eq!(o.status.code(), Some(1));
     let said = String::from_utf8_lossy(&o.stdout);
-    for word in ["truncated", "corrupt", "foreign", "extra", "--resume"] {
+    for word in [
+        "truncated",
+        "corrupt",
+        "foreign",
+        "extra",
+        "stray",
+        "--resume",
+    ] {
         assert!(said.contains(word), "verify says {word}: {said}");
     }
 
@@ -143,11 +153,17 @@ fn damage_is_named_refused_by_every_reader_and_healed_by_resume() {
     let o = rpod(&["run", "--resume", "--out", h, "--quiet"]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
-    assert_eq!(err.matches("rpod: healed").count(), 4, "{err}");
+    assert_eq!(err.matches("rpod: healed").count(), 5, "{err}");
     assert_eq!(rpod(&["verify", h]).status.code(), Some(0));
     assert_eq!(files(&hurt), files(&whole), "healed to the undamaged bytes");
     let kept = std::fs::read_dir(hurt.join("damaged")).unwrap().count();
-    assert_eq!(kept, 4, "the damaged files kept aside");
+    assert_eq!(kept, 5, "the damaged files kept aside");
+    // A part gone from a dataset that says it is complete: its summary vouches for nothing.
+    std::fs::remove_file(part(&hurt, 4)).unwrap();
+    let o = rpod(&["regress", path(&whole), h]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("part-000004.parquet: missing"), "{err}");
     for d in [whole, other, hurt] {
         let _ = std::fs::remove_dir_all(&d);
         let _ = std::fs::remove_file(d.with_extension("toml"));
@@ -220,7 +236,7 @@ fn two_writers_of_one_part_leave_one_whole_file() {
     // Other bytes for a part already there: that writer fails, and the part stays whole.
     let e = write(&theirs).unwrap_err().to_string();
     assert!(
-        e.contains("part-000000.parquet") && e.contains("another process"),
+        e.contains("part-000000.parquet") && e.contains("with other bytes"),
         "{e}"
     );
     let v = verify(&ds).unwrap();

@@ -26,13 +26,24 @@ pub fn finalize(
     m: &Manifest,
     ds: &Dataset,
 ) -> Result<(polars::prelude::DataFrame, Vec<trends::Trend>, bool)> {
+    // Nothing is built from parts that do not verify; COMPLETE only once every part does and
+    // nothing else lies among them.
+    let verdict = rpod_engine::dataset::verify(ds)?;
+    if !verdict.problems.is_empty() {
+        return Err(rpod_engine::Error::from(rpod_engine::error::Damaged {
+            dir: ds.root.clone(),
+            problems: verdict.problems.iter().map(|p| p.to_string()).collect(),
+        })
+        .into());
+    }
     let summary = summary::write_summary(m, ds)?;
     let t = trends::trends(&summary)?;
     rpod_engine::dataset::write_frame(&ds.trends_path(), &mut trends::trends_frame(&t)?)?;
     let layout = Layout::of(m);
-    // COMPLETE only once every part verifies, and nothing else lies among them.
-    let verdict = rpod_engine::dataset::verify(ds)?;
     let complete = verdict.whole();
+    if !complete {
+        let _ = std::fs::remove_file(ds.complete_path());
+    }
     if complete {
         let present = verdict.sound;
         let runs: u64 = present

@@ -125,7 +125,7 @@ pub fn budget(m: &Manifest, ds: &Dataset) -> Result<DataFrame> {
         runs::DV_TOTAL_MPS.name,
         runs::MISS_M.name,
     ];
-    for c in ds.present_chunks()? {
+    for c in ds.sound_chunks()? {
         let part = super::table::read_parquet_columns(&ds.part_path(c), &names)?;
         let cell = part.column(runs::CELL.name)?.u32()?.clone();
         let status = part.column(runs::STATUS.name)?.str()?.clone();

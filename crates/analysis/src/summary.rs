@@ -244,7 +244,7 @@ impl BudgetRows {
 /// ([`super::cellstats`]: memory that does not grow with the runs), joined with the cells' values;
 /// and the long table of every cell's budgets.
 pub fn summary_and_budgets(m: &Manifest, ds: &Dataset) -> Result<(DataFrame, DataFrame)> {
-    let chunks: Vec<u64> = ds.present_chunks()?.into_iter().collect();
+    let chunks: Vec<u64> = ds.sound_chunks()?.into_iter().collect();
     if chunks.is_empty() {
         return Err(rpod_engine::error::InputError::new(format!(
             "{} holds no runs (no runs/part-*.parquet)",
@@ -294,7 +294,7 @@ pub fn summary_and_budgets(m: &Manifest, ds: &Dataset) -> Result<(DataFrame, Dat
     out.insert_column(pos, Column::new(summary::DV_MEAN_CI95_MPS.name.into(), ci))?;
     let layout = rpod_engine::dataset::Layout::of(m);
     if layout.has_batches() {
-        let present = ds.present_chunks()?;
+        let present = ds.sound_chunks()?;
         let progress = rpod_engine::dataset::progress(ds, &layout, &present, |_| true)?;
         let converged: Vec<Option<bool>> = out
             .column(summary::CELL.name)?

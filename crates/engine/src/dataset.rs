@@ -1,6 +1,7 @@
 //! The dataset folder: `manifest.toml` (the manifest as run, with the engine's notes), `runs/part-*.parquet`
-//! (one file per chunk of runs, written whole and renamed into place, so a part on disk is always
-//! complete), `summary.parquet`, `trends.parquet`, and `COMPLETE` once every part is there.
+//! (one file per chunk of runs, written whole and linked into place, each with its check in its footer
+//! and in `index/`: [`check`]), `summary.parquet`, `trends.parquet`, and `COMPLETE` once every part
+//! verifies.
 //!
 //! Runs are cut into chunks of [`CHUNK_RUNS`] consecutive global indices. A chunk's file depends only
 //! on the manifest, so whole runs, shards and resumed runs write the same bytes.
@@ -15,7 +16,7 @@ use std::collections::BTreeSet;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-mod check;
+pub mod check;
 mod completeness;
 mod layout;
 mod part;
@@ -143,19 +144,28 @@ impl Dataset {
         Ok(set)
     }
 
-    /// Removes the leftovers of parts that were being written when a run was killed; only those of
-    /// the chunks `owned` says are ours, so that shards running beside us keep theirs.
+    /// Removes the leftovers of parts and index entries that were being written when a run was
+    /// killed: only a writer's that is gone (a process of this host no longer running, or an hour
+    /// old), and of parts only those of the chunks `owned` says are ours, so that a writer running
+    /// beside us (a sibling shard, a twin of this one) keeps its own.
     pub fn remove_stale_temporaries(&self, owned: impl Fn(u64) -> bool) -> Result<()> {
-        let dir = self.runs_dir();
-        if let Ok(entries) = fs::read_dir(&dir) {
+        for (dir, parts) in [(self.runs_dir(), true), (self.index_dir(), false)] {
+            let Ok(entries) = fs::read_dir(&dir) else {
+                continue;
+            };
             for e in entries.flatten() {
                 let name = e.file_name().to_string_lossy().to_string();
-                let chunk = name
-                    .strip_prefix(".tmp-")
-                    .and_then(|r| r.split('-').next())
-                    .and_then(|c| c.parse().ok());
-                if chunk.is_some_and(&owned) {
-                    fs::remove_file(e.path()).map_err(|err| Error::io(&e.path(), err))?;
+                let Some(tmp) = Temporary::parse(&name) else {
+                    continue;
+                };
+                let ours = !parts || part_number(tmp.name).is_some_and(&owned);
+                if ours && tmp.stale(&e.path()) {
+                    match fs::remove_file(e.path()) {
+                        Err(err) if err.kind() != std::io::ErrorKind::NotFound => {
+                            return Err(Error::io(&e.path(), err));
+                        }
+                        _ => {}
+                    }
                 }
             }
         }
@@ -193,7 +203,31 @@ impl Dataset {
     /// commands that read a dataset open it with, so that none reports on data it cannot read.
     pub fn open_sound(root: impl Into<PathBuf>) -> Result<(Dataset, Manifest)> {
         let (ds, m) = Dataset::open(root)?;
-        if ds.runs_dir().exists() {
+        if ds.is_complete() {
+            // It says it is whole: a part gone since is as damaging as one broken.
+            let v = check::verify(&ds)?;
+            if !v.whole() {
+                let mut problems: Vec<String> = v.problems.iter().map(|p| p.to_string()).collect();
+                let layout = Layout::of(&m);
+                let missing = layout.fixed_chunks().filter(|c| !v.sound.contains(c));
+                let damaged: BTreeSet<&Path> =
+                    v.problems.iter().map(|p| p.file.as_path()).collect();
+                problems.extend(
+                    missing
+                        .map(|c| ds.part_path(c))
+                        .filter(|p| !damaged.contains(p.as_path()))
+                        .map(|p| format!("{}: missing", p.display())),
+                );
+                if problems.is_empty() {
+                    problems.push(v.completeness.describe());
+                }
+                return Err(crate::error::Damaged {
+                    dir: ds.root.clone(),
+                    problems,
+                }
+                .into());
+            }
+        } else if ds.runs_dir().exists() {
             ds.sound_chunks()?;
         }
         Ok((ds, m))
@@ -243,13 +277,7 @@ impl Dataset {
             engine: crate::VERSION.to_string(),
             fingerprint: fingerprint.to_string(),
         };
-        // The process and a count: two threads of one process (a library caller) writing one part
-        // must not share a temporary file either.
-        static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-        let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let tmp = self
-            .runs_dir()
-            .join(format!(".tmp-{chunk:06}-{}-{k}", std::process::id()));
+        let tmp = temporary_beside(&self.part_path(chunk));
         let failed = |e: Error| {
             let reason = match e {
                 Error::Io { source, .. } => source.to_string(),
@@ -285,13 +313,15 @@ impl Dataset {
             };
             let index = self.index_dir();
             fs::create_dir_all(&index).map_err(|e| Error::io(&index, e))?;
+            let before = fs::read(self.check_path(chunk)).ok();
             write_atomic(&self.check_path(chunk), entry.text().as_bytes())?;
-            link_into_place(
-                &tmp,
-                &self.part_path(chunk),
-                &entry,
-                &self.check_path(chunk),
-            )
+            link_into_place(&tmp, &self.part_path(chunk), &entry).inspect_err(|_| {
+                // The part there keeps the entry it had (none: none), never one made from it.
+                let _ = match &before {
+                    Some(b) => write_atomic(&self.check_path(chunk), b),
+                    None => fs::remove_file(self.check_path(chunk)).map_err(|e| Error::io(&tmp, e)),
+                };
+            })
         })();
         // Linked or failed, the temporary name goes: no file that looks like a part is left over.
         let _ = fs::remove_file(&tmp);
@@ -386,9 +416,9 @@ impl Dataset {
 /// The number of the part named `name` (`part-000003.parquet`), if it is a part's name.
 fn part_number(name: &str) -> Option<u64> {
     let num = name.strip_prefix("part-")?.strip_suffix(".parquet")?;
-    (num.len() >= 6 && num.bytes().all(|b| b.is_ascii_digit()))
-        .then(|| num.parse().ok())
-        .flatten()
+    // Exactly the name rpod gives it: `part-0000003.parquet` is no alias of part 3.
+    let c: u64 = num.parse().ok()?;
+    (format!("{c:06}") == num).then_some(c)
 }
 
 fn parse_notes(s: &str) -> Option<EngineNotes> {
@@ -404,7 +434,9 @@ fn parse_notes(s: &str) -> Option<EngineNotes> {
     })
 }
 
-/// A temporary name beside `path`, for writing it whole and renaming it into place.
+/// A temporary name beside `path`, for writing it whole and renaming (or linking) it into place:
+/// `.tmp-<name>-<host>-<process>-<count>`, so that a resume can tell a writer that is gone from one
+/// that still runs ([`Temporary`]).
 fn temporary_beside(path: &Path) -> PathBuf {
     let dir = path.parent().unwrap_or(Path::new("."));
     let name = path
@@ -415,14 +447,63 @@ fn temporary_beside(path: &Path) -> PathBuf {
     // file at once, as sibling shards' processes may.
     static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    dir.join(format!(".tmp-{name}-{}-{k}", std::process::id()))
+    dir.join(format!(".tmp-{name}-{}-{}-{k}", host(), std::process::id()))
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
+/// This host's name, without dashes (they separate a temporary name's fields).
+fn host() -> &'static str {
+    static HOST: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    HOST.get_or_init(|| {
+        fs::read_to_string("/proc/sys/kernel/hostname")
+            .ok()
+            .or_else(|| std::env::var("HOSTNAME").ok())
+            .map(|h| h.trim().replace('-', "_"))
+            .filter(|h| !h.is_empty())
+            .unwrap_or_else(|| "host".into())
+    })
+}
+
+/// A temporary file's name taken apart.
+struct Temporary<'a> {
+    /// The file it is to become.
+    name: &'a str,
+    host: &'a str,
+    pid: &'a str,
+}
+
+impl<'a> Temporary<'a> {
+    fn parse(file: &'a str) -> Option<Temporary<'a>> {
+        let mut f = file.strip_prefix(".tmp-")?.rsplitn(4, '-');
+        let (_count, pid, host, name) = (f.next()?, f.next()?, f.next()?, f.next()?);
+        Some(Temporary { name, host, pid })
+    }
+
+    /// Whether its writer is gone: a process of this host that no longer runs (where /proc says), or
+    /// a file an hour old.
+    fn stale(&self, path: &Path) -> bool {
+        let here = Path::new("/proc/self").exists() && self.host == host();
+        if here && !Path::new("/proc").join(self.pid).exists() {
+            return true;
+        }
+        fs::metadata(path)
+            .and_then(|m| m.modified())
+            .ok()
+            .and_then(|t| t.elapsed().ok())
+            .is_some_and(|age| age > std::time::Duration::from_secs(3600))
+    }
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename; a failed
+/// write leaves no temporary behind.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let tmp = temporary_beside(path);
-    fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
-    fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    let done = fs::write(&tmp, bytes)
+        .map_err(|e| Error::io(&tmp, e))
+        .and_then(|()| fs::rename(&tmp, path).map_err(|e| Error::io(path, e)));
+    if done.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    done
 }
 
 /// Writes a frame as one Parquet file, atomically.
@@ -471,9 +552,9 @@ impl<W: std::io::Write> std::io::Write for Summing<W> {
 
 /// Gives `tmp` the name `path` where no file has it (a hard link: of two writers of one part, one
 /// links and the other finds it there). A part found there with the same bytes (a twin writer of the
-/// same manifest) is kept; with other bytes, this writer fails, and puts back the index entry
-/// (`index`) of the part that is there. Where the file system has no hard links, a rename.
-fn link_into_place(tmp: &Path, path: &Path, entry: &check::Entry, index: &Path) -> Result<()> {
+/// same manifest) is kept; with other bytes, this writer fails. Where the file system has no hard
+/// links, a rename.
+fn link_into_place(tmp: &Path, path: &Path, entry: &check::Entry) -> Result<()> {
     match fs::hard_link(tmp, path) {
         Ok(()) => Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
@@ -481,17 +562,9 @@ fn link_into_place(tmp: &Path, path: &Path, entry: &check::Entry, index: &Path) 
             if theirs.len() as u64 == entry.bytes && crc32fast::hash(&theirs) == entry.crc32 {
                 return Ok(());
             }
-            if let Some(check) = check::footer_of(&theirs) {
-                let entry = check::Entry {
-                    check,
-                    bytes: theirs.len() as u64,
-                    crc32: crc32fast::hash(&theirs),
-                };
-                write_atomic(index, entry.text().as_bytes())?;
-            }
             Err(Error::Data(format!(
-                "{} was written by another process at the same time, with other bytes (two \
-                 sweeps writing one shard?); `rpod verify {}` judges what is there",
+                "{} was there already, with other bytes (another sweep writing this shard, or a \
+                 part left from before); `rpod verify {}` judges what is there",
                 path.display(),
                 path.parent()
                     .and_then(Path::parent)

@@ -108,6 +108,11 @@ pub enum Damage {
     Corrupt(String),
     /// It does not read as Parquet, and the index does not say what it was.
     Unreadable(String),
+    /// Written by another engine version than the dataset's.
+    OtherEngine {
+        /// That version.
+        engine: String,
+    },
     /// Written for another manifest.
     Foreign {
         /// That manifest's fingerprint.
@@ -124,6 +129,8 @@ pub enum Damage {
     Extra,
     /// Not a file rpod writes there.
     Stray,
+    /// Listed, then gone before it was read (a sibling's resume moved it): not counted.
+    Gone,
 }
 
 impl std::fmt::Display for Damage {
@@ -138,10 +145,14 @@ impl std::fmt::Display for Damage {
                 f,
                 "foreign: a part of another manifest (fingerprint {fingerprint})"
             ),
+            Damage::OtherEngine { engine } => {
+                write!(f, "foreign: written by engine {engine}, not the dataset's")
+            }
             Damage::Duplicate { of } => write!(f, "duplicated: a copy of part-{of:06}"),
             Damage::Unchecked(why) => write!(f, "unchecked: {why}"),
             Damage::Extra => write!(f, "extra: the manifest has no such part"),
             Damage::Stray => write!(f, "stray: not a file rpod writes in runs/"),
+            Damage::Gone => write!(f, "gone while it was read"),
         }
     }
 }
@@ -182,6 +193,8 @@ impl Verdict {
 /// What a dataset's parts must be: its manifest's fingerprint and layout.
 pub(super) struct Expect {
     fingerprint: String,
+    /// The engine version that wrote the dataset.
+    engine: Option<String>,
     layout: Layout,
     /// Written before parts carried checks.
     legacy: bool,
@@ -195,6 +208,7 @@ impl Expect {
                 ds.root.display()
             ))
         })?;
+        let engine = notes.as_ref().map(|n| n.version.clone());
         let legacy = notes.is_some_and(|n| {
             let v: Vec<u64> = n
                 .version
@@ -205,6 +219,7 @@ impl Expect {
         });
         Ok(Expect {
             fingerprint: m.fingerprint(),
+            engine,
             layout: Layout::of(&m),
             legacy,
         })
@@ -212,11 +227,22 @@ impl Expect {
 }
 
 /// Parts judged sound by this process, by file, with the length and time of change they had then.
-static SOUND: Mutex<Option<HashMap<PathBuf, (u64, std::time::SystemTime)>>> = Mutex::new(None);
+static SOUND: Mutex<Option<HashMap<PathBuf, Stamp>>> = Mutex::new(None);
 
-fn stamp(path: &Path) -> Option<(u64, std::time::SystemTime)> {
+/// A file as it is now: length and time of change, and where the system says, its inode and the
+/// time its inode changed (a copy with its time kept, `cp -p`, is another inode).
+type Stamp = (u64, std::time::SystemTime, u64, i64);
+
+fn stamp(path: &Path) -> Option<Stamp> {
     let m = fs::metadata(path).ok()?;
-    Some((m.len(), m.modified().ok()?))
+    #[cfg(unix)]
+    let (ino, ctime) = {
+        use std::os::unix::fs::MetadataExt;
+        (m.ino(), m.ctime_nsec() + 1_000_000_000 * m.ctime())
+    };
+    #[cfg(not(unix))]
+    let (ino, ctime) = (0, 0);
+    Some((m.len(), m.modified().ok()?, ino, ctime))
 }
 
 /// Notes `path` as sound as it is now (a part this process just wrote).
@@ -226,12 +252,6 @@ pub(super) fn remember_sound(path: &Path) {
         g.get_or_insert_with(HashMap::new)
             .insert(path.to_path_buf(), s);
     }
-}
-
-/// The check in the footer of a part's bytes, where it reads.
-pub(super) fn footer_of(bytes: &[u8]) -> Option<PartCheck> {
-    let meta = polars_parquet::read::_read_metadata(&mut std::io::Cursor::new(bytes)).ok()?;
-    footer_in(&meta)
 }
 
 fn footer_in(meta: &polars_parquet::read::FileMetadata) -> Option<PartCheck> {
@@ -265,7 +285,12 @@ fn judge_bytes(ds: &Dataset, chunk: u64, expect: &Expect) -> Result<Option<Damag
         return Ok(Some(Damage::Extra));
     }
     let path = ds.part_path(chunk);
-    let bytes = fs::read(&path).map_err(|e| Error::io(&path, e))?;
+    let bytes = match fs::read(&path) {
+        Ok(b) => b,
+        // Moved aside by a sibling's resume since it was listed: nothing to judge.
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Some(Damage::Gone)),
+        Err(e) => return Err(Error::io(&path, e)),
+    };
     let len = bytes.len() as u64;
     let entry = fs::read_to_string(ds.check_path(chunk))
         .ok()
@@ -299,6 +324,11 @@ fn judge_bytes(ds: &Dataset, chunk: u64, expect: &Expect) -> Result<Option<Damag
     if check.fingerprint != expect.fingerprint {
         return Ok(Some(Damage::Foreign {
             fingerprint: check.fingerprint,
+        }));
+    }
+    if expect.engine.as_ref().is_some_and(|e| *e != check.engine) {
+        return Ok(Some(Damage::OtherEngine {
+            engine: check.engine,
         }));
     }
     if check.chunk != chunk {
@@ -365,6 +395,7 @@ pub fn verify(ds: &Dataset) -> Result<Verdict> {
             None => {
                 v.sound.insert(c);
             }
+            Some(Damage::Gone) => {}
             Some(damage) => v.problems.push(Problem {
                 file: ds.part_path(c),
                 damage,
@@ -400,7 +431,7 @@ impl Dataset {
         let (parts, _) = listing(self)?;
         let mut problems = Vec::new();
         for &c in &parts {
-            if let Some(damage) = judge(self, c, &expect)? {
+            if let Some(damage) = judge(self, c, &expect)?.filter(|d| *d != Damage::Gone) {
                 problems.push(
                     Problem {
                         file: self.part_path(c),
@@ -459,47 +490,75 @@ impl Healed {
 /// Moves every damaged file of `runs/` whose part `owned` accepts (files that are no part of the
 /// manifest, whoever finds them) into `damaged/`, with its index entry; returns what moved where.
 pub fn heal(ds: &Dataset, owned: impl Fn(u64) -> bool) -> Result<Vec<Healed>> {
-    let v = verify(ds)?;
+    let expect = Expect::of(ds)?;
+    let (parts, others) = listing(ds)?;
+    let mut damaged: Vec<Problem> = Vec::new();
+    for c in parts {
+        // A sibling's parts are the sibling's to judge (and may be in the middle of being written).
+        let extra = c >= expect.layout.chunk_count();
+        if !extra && !owned(c) {
+            continue;
+        }
+        if let Some(damage) = judge(ds, c, &expect)?.filter(|d| *d != Damage::Gone) {
+            damaged.push(Problem {
+                file: ds.part_path(c),
+                damage,
+            });
+        }
+    }
+    damaged.extend(others.into_iter().map(|file| Problem {
+        file,
+        damage: Damage::Stray,
+    }));
+    let dir = ds.damaged_dir();
     let mut moved = Vec::new();
-    for p in &v.problems {
+    for p in damaged {
+        fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
         let name = p
             .file
             .file_name()
             .map(|n| n.to_string_lossy().to_string())
             .unwrap_or_default();
-        let chunk = super::part_number(&name);
-        let theirs = match chunk {
-            Some(c) => p.damage != Damage::Extra && !owned(c),
-            None => false,
-        };
-        if theirs {
+        let Some(to) = move_aside(&p.file, &dir, &name)? else {
             continue;
-        }
-        let dir = ds.damaged_dir();
-        fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
-        // Never over an earlier move: the first free name.
-        let to = (0..)
-            .map(|k| {
-                dir.join(if k == 0 {
-                    name.clone()
-                } else {
-                    format!("{name}.{k}")
-                })
-            })
-            .find(|t| !t.exists())
-            .expect("a free name");
-        match fs::rename(&p.file, &to) {
-            Ok(()) => moved.push(Healed {
-                problem: p.clone(),
-                to,
-            }),
-            // A sibling shard moved it first.
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
-            Err(e) => return Err(Error::io(&p.file, e)),
-        }
-        if let Some(c) = chunk {
+        };
+        if let Some(c) = super::part_number(&name) {
             let _ = fs::remove_file(ds.check_path(c));
         }
+        moved.push(Healed { problem: p, to });
     }
     Ok(moved)
+}
+
+/// Moves `file` into `dir` under `name`, or the first of `name.1`, `name.2`, … that is free (a
+/// link never replaces a file, so an earlier move is never lost); `None` where the file is gone
+/// already (a sibling moved it first).
+fn move_aside(file: &Path, dir: &Path, name: &str) -> Result<Option<PathBuf>> {
+    for k in 0.. {
+        let to = dir.join(if k == 0 {
+            name.to_string()
+        } else {
+            format!("{name}.{k}")
+        });
+        match fs::hard_link(file, &to) {
+            Ok(()) => {
+                return match fs::remove_file(file) {
+                    Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(Error::io(file, e)),
+                    _ => Ok(Some(to)),
+                };
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            // No hard links here: a rename to a name that is free now.
+            Err(_) if to.exists() => continue,
+            Err(_) => {
+                return match fs::rename(file, &to) {
+                    Ok(()) => Ok(Some(to)),
+                    Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+                    Err(e) => Err(Error::io(file, e)),
+                };
+            }
+        }
+    }
+    unreachable!("a free name")
 }
