@@ -199,10 +199,16 @@ impl Dataset {
         Ok((ds, m))
     }
 
-    /// [`Dataset::open`], and every part present verified ([`Dataset::sound_chunks`]): what the
-    /// commands that read a dataset open it with, so that none reports on data it cannot read.
+    /// [`Dataset::open`], and every part present verified ([`Dataset::sound_chunks`]), every part
+    /// there where it is marked complete: what the commands that read a dataset open it with, so
+    /// that none reports on data it cannot read. A folder without `runs/` (a summary kept alone, as
+    /// the committed baselines are) has nothing to verify.
     pub fn open_sound(root: impl Into<PathBuf>) -> Result<(Dataset, Manifest)> {
         let (ds, m) = Dataset::open(root)?;
+        if !ds.runs_dir().exists() {
+            // A summary kept without its runs (a committed baseline): nothing to verify.
+            return Ok((ds, m));
+        }
         if ds.is_complete() {
             // It says it is whole: a part gone since is as damaging as one broken.
             let v = check::verify(&ds)?;
@@ -227,7 +233,7 @@ impl Dataset {
                 }
                 .into());
             }
-        } else if ds.runs_dir().exists() {
+        } else {
             ds.sound_chunks()?;
         }
         Ok((ds, m))
