@@ -164,6 +164,15 @@ fn damage_is_named_refused_by_every_reader_and_healed_by_resume() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("part-000004.parquet: missing"), "{err}");
+    // A summary kept without its runs (as the committed baselines are) has nothing to verify.
+    std::fs::remove_dir_all(hurt.join("runs")).unwrap();
+    let o = rpod(&["regress", path(&whole), h]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     for d in [whole, other, hurt] {
         let _ = std::fs::remove_dir_all(&d);
         let _ = std::fs::remove_file(d.with_extension("toml"));
