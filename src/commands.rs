@@ -377,9 +377,15 @@ pub fn verify(dir: &Path) -> Outcome {
     }
     if v.whole() {
         outln!(
-            "{}: whole: {} parts verified against the checks they were written with",
+            "{}: whole: {} part{} verified against the checks {} written with",
             ds.root.display(),
-            v.sound.len()
+            v.sound.len(),
+            if v.sound.len() == 1 { "" } else { "s" },
+            if v.sound.len() == 1 {
+                "it was"
+            } else {
+                "they were"
+            }
         );
         return Ok(ExitCode::SUCCESS);
     }

@@ -364,6 +364,15 @@ fn tick_labels_tell_a_narrow_axis_s_ticks_apart() {
     let mut unique = ticks.clone();
     unique.dedup();
     assert_eq!(unique.len(), 5, "{ticks:?}");
+    // The same on a log axis: a mismatch between 1.19 and 1.32 m/s (a tenth of a decade) must not
+    // read "1.3, 1.3, 1.2, 1.2".
+    let (lo, hi) = (1.19f64.log10(), 1.32f64.log10());
+    let ticks: Vec<String> = (0..5)
+        .map(|k| label_value(lo + (hi - lo) * f64::from(k) / 4.0, true, hi - lo))
+        .collect();
+    let mut unique = ticks.clone();
+    unique.dedup();
+    assert_eq!(unique.len(), 5, "{ticks:?}");
     // A wide axis keeps its short labels; a log axis labels the value, not its logarithm.
     assert_eq!(label_value(150.0, false, 300.0), "150");
     assert_eq!(label_value(2.0, true, 3.0), "100");

@@ -32,7 +32,9 @@ fn cell_title(
         "{}{}{from}{}",
         maneuver.as_deref().unwrap_or("?"),
         size.map_or(String::new(), |s| format!(" {s} km")),
-        burns.map_or(String::new(), |k| format!(", {k} burns"))
+        burns.map_or(String::new(), |k| {
+            format!(", {k} burn{}", if k == 1.0 { "" } else { "s" })
+        })
     )
 }
 

@@ -144,8 +144,14 @@ pub fn label_value(v: f64, log: bool, span: f64) -> String {
     // Digits enough to tell ticks a tenth of the axis apart: a narrow axis about a large value
     // (a running mean of 168.2 … 168.4) needs decimals that its size alone would not give.
     let step = span / 10.0;
-    let needed = if !log && step > 0.0 {
-        (-step.log10().floor()).max(0.0) as usize
+    // On a log axis a tenth of it is a factor: the step in value about this tick.
+    let step_value = if log {
+        a * (10f64.powf(step) - 1.0)
+    } else {
+        step
+    };
+    let needed = if step_value > 0.0 && step_value.is_finite() {
+        (-step_value.log10().floor()).max(0.0) as usize
     } else {
         0
     };
@@ -157,7 +163,7 @@ pub fn label_value(v: f64, log: bool, span: f64) -> String {
     } else if a >= 100.0 || needed > 3 {
         format!("{x:.needed$}")
     } else if log {
-        let digits = (1 - a.log10().floor() as i32).max(0) as usize;
+        let digits = ((1 - a.log10().floor() as i32).max(0) as usize).max(needed);
         format!("{x:.digits$}")
     } else {
         let s = format!("{x:.3}");

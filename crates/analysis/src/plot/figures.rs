@@ -138,7 +138,7 @@ pub(super) fn intercepts(cells: &[&Cell], label: &str) -> Option<Figure> {
                 legend_lower_right: true,
                 lines: series_lines(
                     mine,
-                    |_: &str, k| format!("{k} burns"),
+                    |_: &str, k| format!("{k} burn{}", if k == 1 { "" } else { "s" }),
                     "intercept-cw",
                     |_| true,
                 ),

@@ -145,7 +145,7 @@ fn histogram_title(c: &Cell) -> String {
     };
     let k = c
         .impulses
-        .map(|v| format!(", {v} burns"))
+        .map(|v| format!(", {v} burn{}", if v == 1.0 { "" } else { "s" }))
         .unwrap_or_default();
     let apart = if c.apart.is_empty() {
         String::new()
