@@ -350,27 +350,18 @@ pub fn fail_writes_past_a_size_limit() {
 
 /// `rpod verify DIR`: every file of the dataset judged; exit 0 when whole, 1 when not.
 pub fn verify(dir: &Path) -> Outcome {
-    let (ds, m) = Dataset::open(dir)?;
+    let (ds, _) = Dataset::open(dir)?;
     let v = rpod_engine::dataset::verify(&ds)?;
     for p in &v.problems {
         outln!("{p}");
     }
     let c = &v.completeness;
     let missing = c.fixed_total - c.fixed_present;
-    // The parts not there (nor among the damaged), by name: the first ten.
-    let damaged: std::collections::BTreeSet<&Path> =
-        v.problems.iter().map(|p| p.file.as_path()).collect();
-    let absent: Vec<std::path::PathBuf> = rpod_engine::dataset::Layout::of(&m)
-        .fixed_chunks()
-        .filter(|k| !v.sound.contains(k))
-        .map(|k| ds.part_path(k))
-        .filter(|p| !damaged.contains(p.as_path()))
-        .collect();
-    for p in absent.iter().take(10) {
+    for p in v.missing.iter().take(10) {
         outln!("{}: missing", p.display());
     }
-    if absent.len() > 10 {
-        outln!("… and {} more parts missing", absent.len() - 10);
+    if v.missing.len() > 10 {
+        outln!("… and {} more parts missing", v.missing.len() - 10);
     }
     if missing > 0 || c.cells_finished < c.cells_total {
         outln!("{}: incomplete: {}", ds.root.display(), c.describe());

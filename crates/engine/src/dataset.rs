@@ -214,14 +214,9 @@ impl Dataset {
             let v = check::verify(&ds)?;
             if !v.whole() {
                 let mut problems: Vec<String> = v.problems.iter().map(|p| p.to_string()).collect();
-                let layout = Layout::of(&m);
-                let missing = layout.fixed_chunks().filter(|c| !v.sound.contains(c));
-                let damaged: BTreeSet<&Path> =
-                    v.problems.iter().map(|p| p.file.as_path()).collect();
                 problems.extend(
-                    missing
-                        .map(|c| ds.part_path(c))
-                        .filter(|p| !damaged.contains(p.as_path()))
+                    v.missing
+                        .iter()
                         .map(|p| format!("{}: missing", p.display())),
                 );
                 if problems.is_empty() {

@@ -181,6 +181,8 @@ pub struct Verdict {
     pub sound: BTreeSet<u64>,
     /// How far the dataset is, counting only the parts that verify.
     pub completeness: Completeness,
+    /// The parts of fixed-count scenarios that are not there (the damaged ones aside).
+    pub missing: Vec<PathBuf>,
 }
 
 impl Verdict {
@@ -263,15 +265,18 @@ fn footer_in(meta: &polars_parquet::read::FileMetadata) -> Option<PartCheck> {
         .and_then(PartCheck::parse)
 }
 
+/// Whether `path` was judged sound by this process as it is now.
+fn remembered(path: &Path) -> bool {
+    let now = stamp(path);
+    let g = SOUND.lock().unwrap_or_else(|e| e.into_inner());
+    now.is_some() && g.as_ref().and_then(|m| m.get(path)) == now.as_ref()
+}
+
 /// What is wrong with part `chunk`'s file, if anything.
 pub(super) fn judge(ds: &Dataset, chunk: u64, expect: &Expect) -> Result<Option<Damage>> {
     let path = ds.part_path(chunk);
-    let now = stamp(&path);
-    {
-        let g = SOUND.lock().unwrap_or_else(|e| e.into_inner());
-        if now.is_some() && g.as_ref().and_then(|m| m.get(&path)) == now.as_ref() {
-            return Ok(None);
-        }
+    if remembered(&path) {
+        return Ok(None);
     }
     let damage = judge_bytes(ds, chunk, expect)?;
     if damage.is_none() {
@@ -407,6 +412,14 @@ pub fn verify(ds: &Dataset) -> Result<Verdict> {
         damage: Damage::Stray,
     }));
     v.completeness = completeness_with(ds, &expect.layout, &v.sound)?;
+    let damaged: BTreeSet<&Path> = v.problems.iter().map(|p| p.file.as_path()).collect();
+    v.missing = expect
+        .layout
+        .fixed_chunks()
+        .filter(|c| !v.sound.contains(c))
+        .map(|c| ds.part_path(c))
+        .filter(|p| !damaged.contains(p.as_path()))
+        .collect();
     Ok(v)
 }
 
@@ -453,6 +466,10 @@ impl Dataset {
 
     /// Part `chunk`'s file, verified.
     pub(super) fn sound_part(&self, chunk: u64) -> Result<PathBuf> {
+        // Read batch by batch: the manifest is read only for a part not judged yet.
+        if remembered(&self.part_path(chunk)) {
+            return Ok(self.part_path(chunk));
+        }
         let expect = Expect::of(self)?;
         match judge(self, chunk, &expect)? {
             None => Ok(self.part_path(chunk)),
