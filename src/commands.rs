@@ -1,7 +1,7 @@
 //! The commands but `replay`: each reads its options, calls the library, prints what it returns.
 
-use crate::messages::{self, Doing};
 use crate::{Failed, Outcome, RegressArgs, RunArgs, out, outln};
+use rpod_analysis::messages::{self, Doing};
 use rpod_engine::InputError;
 use rpod_engine::dataset::Dataset;
 use rpod_engine::error::{Conflict, exit};
@@ -42,20 +42,6 @@ fn load_manifest(path: Option<&Path>) -> Result<Manifest, Failed> {
     })
 }
 
-/// `I/N`.
-fn parse_shard(s: &str) -> Result<Shard, InputError> {
-    let bad = || {
-        InputError::new(format!("`{s}` is not a shard: write I/N with 1 <= I <= N"))
-            .for_key("--shard")
-    };
-    let (i, n) = s.split_once('/').ok_or_else(bad)?;
-    let (i, n): (u64, u64) = (
-        i.trim().parse().map_err(|_| bad())?,
-        n.trim().parse().map_err(|_| bad())?,
-    );
-    Shard::new(i, n).map_err(|_| bad())
-}
-
 pub fn run(args: RunArgs) -> Outcome {
     if args.resume && args.force {
         return Err(InputError::new(
@@ -69,13 +55,14 @@ pub fn run(args: RunArgs) -> Outcome {
             .into());
     }
     let shard = match &args.shard {
-        Some(s) => parse_shard(s)?,
+        Some(s) => Shard::parse(s).map_err(|e| e.for_key("--shard"))?,
         None => Shard::WHOLE,
     };
     let doing = Doing {
         resume: args.resume,
         sharded: shard.count > 1,
         lincov: false,
+        python: false,
     };
     let failed =
         |e: rpod_analysis::Error| Failed::new(messages::render_analysis(&e, doing), e.exit_code());
@@ -110,16 +97,7 @@ pub fn run(args: RunArgs) -> Outcome {
     let bar = crate::progress::Bar::new(args.quiet);
     let report = rpod_analysis::pipeline::run(&m, &opts, &stop, &bar).map_err(failed)?;
     for h in &report.healed {
-        eprintln!(
-            "rpod: healed: {}; moved to {}{}",
-            h.problem,
-            h.to.display(),
-            if h.reflown() {
-                ", its runs flown again"
-            } else {
-                ""
-            }
-        );
+        eprintln!("rpod: {h}");
     }
     if !args.quiet {
         print_report(&report, &opts.out);
@@ -263,18 +241,12 @@ pub fn regress(args: &RegressArgs) -> Outcome {
         exponent: args.exponent_tolerance,
         ..Default::default()
     };
-    for (name, v) in [
-        ("--alpha", tol.alpha),
-        ("--tolerance", tol.mean),
-        ("--spread-tolerance", tol.spread),
-        ("--exponent-tolerance", tol.exponent),
-    ] {
-        if !(v.is_finite() && v >= 0.0) || (name == "--alpha" && !(v > 0.0 && v < 1.0)) {
-            return Err(InputError::new(format!("`{v}` is out of range"))
-                .for_key(name)
-                .into());
-        }
-    }
+    tol.check([
+        "--alpha",
+        "--tolerance",
+        "--spread-tolerance",
+        "--exponent-tolerance",
+    ])?;
     let b = rpod_analysis::regress::load(&args.baseline)?;
     let c = rpod_analysis::regress::load(&args.candidate)?;
     let version = |dir: &Path| -> Option<String> {
@@ -386,7 +358,7 @@ pub fn verify(dir: &Path) -> Outcome {
             ds.root.display()
         );
     } else {
-        outln!("{}", crate::messages::repair(&ds.root));
+        outln!("{}", messages::repair(&ds.root));
     }
     Ok(ExitCode::from(rpod_engine::error::exit::FINDING))
 }

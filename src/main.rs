@@ -5,11 +5,11 @@
 #![warn(clippy::too_many_lines)]
 
 mod commands;
-mod messages;
 mod progress;
 mod replay;
 
 use clap::{Args, Parser, Subcommand};
+use rpod_analysis::messages;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

@@ -80,3 +80,37 @@ pub fn mean_std(x: &[f64]) -> (f64, f64) {
         (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt(),
     )
 }
+
+/// Keeps a refused manifest and what the command line said of it, for python/tests.
+pub fn keep_case(name: &str, text: &str, line: Option<usize>, key: &str, what: &str, said: &str) {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("bad-manifests")
+        .join(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("bad.toml"), text).unwrap();
+    let message = said
+        .trim_end()
+        .strip_prefix("rpod: ")
+        .unwrap_or(said.trim_end());
+    let line = line.map_or("null".to_string(), |l| l.to_string());
+    let json = format!(
+        "{{\"line\": {line}, \"key\": {}, \"what\": {}, \"message\": {}}}\n",
+        json_string(key),
+        json_string(what),
+        json_string(message)
+    );
+    std::fs::write(dir.join("expect.json"), json).unwrap();
+}
+
+fn json_string(s: &str) -> String {
+    let mut out = String::from("\"");
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            c if (c as u32) < 0x20 => out.push_str(&format!("\\u{:04x}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out + "\""
+}

@@ -2,20 +2,25 @@
 //! `rpod check` with exit status 2, a message naming the file, line and key, and nothing written.
 
 use crate::cli::{GOOD, rpod, stderr};
+use crate::common::keep_case;
 use crate::sweep::tmpdir;
 
 /// Writes `text` as bad.toml in a fresh folder, runs `rpod run` and `rpod check` on it, and checks
-/// exit status 2, a message naming the file, line and key, and an untouched folder.
+/// exit status 2, a message naming the file, line and key, and an untouched folder. Each case is
+/// also kept in target/tmp/bad-manifests, where the Python package's tests (python/tests) raise
+/// the same error from `rpod.check` and `rpod.run`.
 fn refused(name: &str, text: &str, line: Option<usize>, key: &str, what: &str) {
     let dir = tmpdir(&format!("bad-{name}"));
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("bad.toml"), text).unwrap();
+    let mut said = String::new();
     for cmd in [
         vec!["run", "bad.toml", "--out", "out", "--quiet"],
         vec!["check", "bad.toml"],
     ] {
         let o = rpod(&cmd, &dir);
         let msg = stderr(&o);
+        said.clone_from(&msg);
         assert_eq!(
             o.status.code(),
             Some(2),
@@ -38,6 +43,7 @@ fn refused(name: &str, text: &str, line: Option<usize>, key: &str, what: &str) {
             "{name}: message says `{what}`: {msg}"
         );
     }
+    keep_case(name, text, line, key, what, &said);
     let left: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().file_name())

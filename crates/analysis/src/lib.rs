@@ -8,6 +8,7 @@
 
 pub mod cellstats;
 pub mod error;
+pub mod messages;
 pub mod pipeline;
 pub mod plot;
 pub mod regress;

@@ -46,6 +46,20 @@ impl Default for Tolerances {
     }
 }
 
+impl Tolerances {
+    /// Refuses a tolerance out of range (alpha within (0, 1), the others finite and >= 0), named by
+    /// the caller's keys for alpha, mean, spread and exponent.
+    pub fn check(&self, keys: [&str; 4]) -> std::result::Result<(), InputError> {
+        let values = [self.alpha, self.mean, self.spread, self.exponent];
+        for (k, (key, v)) in keys.into_iter().zip(values).enumerate() {
+            if !(v.is_finite() && v >= 0.0) || (k == 0 && !(v > 0.0 && v < 1.0)) {
+                return Err(InputError::new(format!("`{v}` is out of range")).for_key(key));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// A change beyond tolerance.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Finding {

@@ -504,6 +504,21 @@ impl Healed {
     }
 }
 
+impl std::fmt::Display for Healed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "healed: {}; moved to {}",
+            self.problem,
+            self.to.display()
+        )?;
+        if self.reflown() {
+            write!(f, ", its runs flown again")?;
+        }
+        Ok(())
+    }
+}
+
 /// Moves every damaged file of `runs/` whose part `owned` accepts (files that are no part of the
 /// manifest, whoever finds them) into `damaged/`, with its index entry; returns what moved where.
 pub fn heal(ds: &Dataset, owned: impl Fn(u64) -> bool) -> Result<Vec<Healed>> {

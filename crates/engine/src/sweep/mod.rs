@@ -42,6 +42,17 @@ impl Shard {
         Ok(Shard { index, count })
     }
 
+    /// `I/N`, as `--shard` (and the Python package's `shard`) write it.
+    pub fn parse(s: &str) -> std::result::Result<Shard, InputError> {
+        let bad = || InputError::new(format!("`{s}` is not a shard: write I/N with 1 <= I <= N"));
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let (i, n): (u64, u64) = (
+            i.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        Shard::new(i, n).map_err(|_| bad())
+    }
+
     /// Whether the part or cell of deal key `key` is this shard's.
     pub fn owns(&self, key: u64) -> bool {
         key % self.count == self.index - 1

@@ -1,6 +1,7 @@
-//! What the command line says when something fails: the library's errors in the terms of its
-//! options (`--force`, `--resume`, `--out`, `--shard`), and the exit status each takes.
+//! What rpod says when something fails: the library's errors in the terms of the options of the
+//! command line (`--force`, `--resume`, `--out`, `--shard`) or of the Python package (`force=True`).
 
+use crate::Error as AnalysisError;
 use rpod_engine::error::{Conflict, Damaged, Error, InputError, Interrupted};
 
 /// What the user was doing, for the advice an error gets.
@@ -12,6 +13,19 @@ pub struct Doing {
     pub sharded: bool,
     /// `rpod lincov` (its `--out` is where lincov.parquet goes).
     pub lincov: bool,
+    /// Called from Python: options are named as the package's arguments.
+    pub python: bool,
+}
+
+impl Doing {
+    /// Option `name` as the caller writes it: `--force`, or `force=True` from Python.
+    fn opt(self, name: &str) -> String {
+        match (self.python, name) {
+            (false, _) => format!("--{name}"),
+            (true, "force" | "resume") => format!("{name}=True"),
+            (true, _) => name.to_string(),
+        }
+    }
 }
 
 /// The error in the command line's words.
@@ -48,9 +62,9 @@ pub fn repair(dir: &std::path::Path) -> String {
 }
 
 /// [`render`] for the analysis's errors.
-pub fn render_analysis(e: &rpod_analysis::Error, doing: Doing) -> String {
+pub fn render_analysis(e: &AnalysisError, doing: Doing) -> String {
     match e {
-        rpod_analysis::Error::Engine(e) => render(e, doing),
+        AnalysisError::Engine(e) => render(e, doing),
         other => other.to_string(),
     }
 }
@@ -64,33 +78,48 @@ fn interrupted(i: &Interrupted) -> String {
 
 /// A folder conflict with the options that resolve it, as an input error on the option at fault.
 fn conflict(c: &Conflict, doing: Doing) -> InputError {
+    let o = |name| doing.opt(name);
     let (key, advice) = match c {
         Conflict::NotADataset { .. } => (
-            "--out",
-            "choose another --out (or --force to write into it)".to_string(),
-        ),
-        Conflict::BadManifest { .. } => ("--out", "choose another --out or remove it".into()),
-        Conflict::Exists { .. } => (
-            "--out",
-            "--force overwrites it, --resume completes it".into(),
-        ),
-        Conflict::OtherExperiment { .. } if doing.lincov => (
-            "--out",
-            "LinCov's cells would not be its cells: choose another --out".into(),
-        ),
-        Conflict::OtherExperiment { .. } => (
-            "--out",
+            o("out"),
             format!(
-                "{} needs the same manifest",
-                if doing.resume { "--resume" } else { "--shard" }
+                "choose another {} (or {} to write into it)",
+                o("out"),
+                o("force")
             ),
         ),
-        Conflict::OtherEngine { .. } => ("--resume", "use --force to start over".into()),
-        Conflict::ShardPartPresent { .. } => (
-            "--shard",
-            "--resume skips finished parts, --force rewrites them".into(),
+        Conflict::BadManifest { .. } => (
+            o("out"),
+            format!("choose another {} or remove it", o("out")),
         ),
-        Conflict::NothingToResume { .. } => ("--out", "run it without --resume".into()),
+        Conflict::Exists { .. } => (
+            o("out"),
+            format!("{} overwrites it, {} completes it", o("force"), o("resume")),
+        ),
+        Conflict::OtherExperiment { .. } if doing.lincov => (
+            o("out"),
+            format!(
+                "LinCov's cells would not be its cells: choose another {}",
+                o("out")
+            ),
+        ),
+        Conflict::OtherExperiment { .. } => (
+            o("out"),
+            format!(
+                "{} needs the same manifest",
+                o(if doing.resume { "resume" } else { "shard" })
+            ),
+        ),
+        Conflict::OtherEngine { .. } => (o("resume"), format!("use {} to start over", o("force"))),
+        Conflict::ShardPartPresent { .. } => (
+            o("shard"),
+            format!(
+                "{} skips finished parts, {} rewrites them",
+                o("resume"),
+                o("force")
+            ),
+        ),
+        Conflict::NothingToResume { .. } => (o("out"), format!("run it without {}", o("resume"))),
     };
     let _ = doing.sharded;
     InputError::new(format!("{c}; {advice}")).for_key(key)
