@@ -249,20 +249,8 @@ pub fn regress(args: &RegressArgs) -> Outcome {
     ])?;
     let b = rpod_analysis::regress::load(&args.baseline)?;
     let c = rpod_analysis::regress::load(&args.candidate)?;
-    let version = |dir: &Path| -> Option<String> {
-        let (_, notes) = rpod_engine::dataset::Dataset::new(dir)
-            .stored_manifest()
-            .ok()??;
-        notes.map(|n| n.version)
-    };
-    let (vb, vc) = (version(&args.baseline), version(&args.candidate));
-    if vb != vc {
-        let v = |x: Option<String>| x.unwrap_or_else(|| "an unrecorded version".into());
-        outln!(
-            "note: the baseline was written by engine {}, the candidate by engine {}",
-            v(vb),
-            v(vc)
-        );
+    if let Some(note) = rpod_analysis::regress::version_note(&args.baseline, &args.candidate) {
+        outln!("{note}");
     }
     let outcome = rpod_analysis::regress::compare(&b, &c, tol)?;
     out(&rpod_analysis::regress::report(&outcome, tol));
@@ -358,7 +346,7 @@ pub fn verify(dir: &Path) -> Outcome {
             ds.root.display()
         );
     } else {
-        outln!("{}", messages::repair(&ds.root));
+        outln!("{}", messages::repair(&ds.root, Doing::default()));
     }
     Ok(ExitCode::from(rpod_engine::error::exit::FINDING))
 }

@@ -10,7 +10,7 @@ where pandas is wanted).
     ...                              "impulses": 16, "altitude_km": 2000}]},
     ...               out="data/runs/demo", force=True, progress=False)
     >>> ds.summary().select("size_km", "dv_mean_mps")           # doctest: +SKIP
-    >>> rpod.fly(maneuver="forced", size_km=10, impulses=16, altitude_km=2000).dv_total_mps
+    >>> rpod.fly("forced-circle", size_km=10, impulses=16, altitude_km=2000).dv_total_mps
 
 Input errors raise :class:`ManifestError` (a ``ValueError``) carrying ``file``, ``line``, ``key``
 and ``why``; a damaged or unsuitable dataset folder raises :class:`DatasetError`; a run that fails
@@ -24,13 +24,33 @@ from __future__ import annotations
 import io
 import os
 import pathlib
+import re
 import sys
 import time
-from typing import Any, Callable, Dict, List, Mapping, NoReturn, Optional, Tuple, Union
+from typing import (
+    TYPE_CHECKING,
+    Any,
+    Callable,
+    Dict,
+    List,
+    Mapping,
+    NoReturn,
+    Optional,
+    Sequence,
+    Tuple,
+    TypeVar,
+    Union,
+)
 
 import polars as pl
 
 from . import _rpod
+
+if TYPE_CHECKING:
+    from typing import ParamSpec
+
+    _P = ParamSpec("_P")
+_T = TypeVar("_T")
 
 __all__ = [
     "ENGINE_VERSION",
@@ -82,8 +102,9 @@ class ManifestError(RpodError, ValueError):
         line: Optional[int] = None,
         key: Optional[str] = None,
         why: Optional[str] = None,
+        exit_status: int = 2,
     ) -> None:
-        super().__init__(message, 2)
+        super().__init__(message, exit_status)
         self.file = file
         self.line = line
         self.key = key
@@ -93,27 +114,47 @@ class ManifestError(RpodError, ValueError):
 class DatasetError(RpodError):
     """A dataset folder that does not fit: damaged, another experiment's, present without ``force``."""
 
-    def __init__(self, message: str, dir: Optional[str] = None) -> None:
-        super().__init__(message, 2)
+    def __init__(self, message: str, dir: Optional[str] = None, exit_status: int = 2) -> None:
+        super().__init__(message, exit_status)
         self.dir = dir
 
 
 def _raise(f: BaseException) -> NoReturn:
     kind, message, file, line, key, why, status, dir = f.args
     if kind == "input":
-        raise ManifestError(message, file, line, key, why) from None
+        raise ManifestError(message, file, line, key, why, status) from None
     if kind == "dataset":
-        raise DatasetError(message, dir) from None
+        raise DatasetError(message, dir, status) from None
     raise RpodError(message, status) from None
+
+
+def _plain(value: Any, key: str) -> Any:
+    """``value`` in the types a manifest holds: NumPy arrays and scalars, tuples and other
+    sequences and mappings become lists, numbers and dicts."""
+    if isinstance(value, Mapping):
+        return {k: _plain(v, f"{key}.{k}" if key else str(k)) for k, v in value.items()}
+    if hasattr(value, "tolist") and not isinstance(value, (str, bytes)):
+        return value.tolist()
+    if isinstance(value, Sequence) and not isinstance(value, (str, bytes)):
+        return [_plain(v, key) for v in value]
+    return value
+
+
+def _count(value: Any, key: str, least: int) -> int:
+    """An integer argument of at least ``least``, or a ManifestError naming it."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < least:
+        raise ManifestError(
+            f"key `{key}`: `{value!r}` is not an integer of at least {least}",
+            key=key,
+            why=f"`{value!r}` is not an integer of at least {least}",
+        )
+    return value
 
 
 def _source(manifest: ManifestLike) -> Tuple[Optional[str], Optional[str], str, bool]:
     """(path, text, label, lines): how the engine is to read ``manifest``."""
     if isinstance(manifest, Mapping):
-        try:
-            text = _rpod.dict_to_toml(dict(manifest))
-        except _rpod.Failure as f:
-            _raise(f)
+        text = _call(_rpod.dict_to_toml, _plain(manifest, ""))
         # The TOML made from a dict has line numbers of its own: errors name the key alone.
         return None, text, "<dict>", False
     if isinstance(manifest, str) and ("\n" in manifest or not _looks_like_path(manifest)):
@@ -153,6 +194,9 @@ class RunReport:
         )
 
 
+_PART = re.compile(r"part-\d{6}\.parquet")
+
+
 class Dataset:
     """A dataset folder, verified when opened: every part checked against its own record."""
 
@@ -172,8 +216,7 @@ class Dataset:
     @property
     def manifest(self) -> Dict[str, Any]:
         """The experiment as a dict, nested as its TOML is (without the engine's own notes)."""
-        d: Dict[str, Any] = _rpod.toml_to_dict(self._info["manifest_text"])
-        return d
+        return _call(_rpod.toml_to_dict, self.manifest_text)
 
     @property
     def manifest_text(self) -> str:
@@ -194,10 +237,13 @@ class Dataset:
 
     def runs(self) -> pl.LazyFrame:
         """Every run's row, lazily over the part files: ``.filter(...).collect()`` reads only what it needs."""
-        parts = self.path / "runs"
-        if not any(parts.glob("part-*.parquet")):
+        runs = self.path / "runs"
+        # The engine's part names exactly (a copy or a stray file beside them is no part), and no
+        # glob: a folder may have brackets in its name.
+        parts = sorted(p for p in runs.glob("*.parquet") if _PART.fullmatch(p.name)) if runs.is_dir() else []
+        if not parts:
             raise DatasetError(f"{self.path} holds no runs (a summary kept without them?)", str(self.path))
-        return pl.scan_parquet(str(parts / "part-*.parquet"))
+        return pl.scan_parquet([str(p) for p in parts], glob=False)
 
     def summary(self, rebuild: bool = False) -> pl.DataFrame:
         """The per-cell table (``summary.parquet``), built from the parts present where absent or asked."""
@@ -246,8 +292,7 @@ class Dataset:
 
     def replay(self, run: int) -> Flight:
         """Run ``run`` flown again from its seed, every burn recorded (``rpod replay``)."""
-        f: Dict[str, Any] = _call(_rpod.replay, str(self.path), run)
-        return Flight(f)
+        return Flight(_call(_rpod.replay, str(self.path), _count(run, "run", 0)))
 
     def plot(self) -> List[pathlib.Path]:
         """Every figure ``rpod plot`` draws for this dataset, into ``plots/``."""
@@ -289,7 +334,8 @@ class Flight:
         ``nav_vz_mps``; the commanded ``cmd_x_mps`` … and executed ``exec_x_mps`` … Δv, with
         their magnitudes ``cmd_mps`` and ``dv_mps`` (whose sum is ``dv_total_mps``)."""
         if self._burns is None:
-            self._burns = pl.DataFrame(self._columns)
+            schema = {k: (pl.UInt32 if k == "burn" else pl.Float64) for k in self._columns}
+            self._burns = pl.DataFrame(self._columns, schema=schema)
         return self._burns
 
     def __repr__(self) -> str:
@@ -370,9 +416,9 @@ class Regression:
         return self.report
 
 
-def _call(fn: Callable[..., Any], *args: Any) -> Any:
+def _call(fn: Callable[_P, _T], *args: _P.args, **kwargs: _P.kwargs) -> _T:
     try:
-        return fn(*args)
+        return fn(*args, **kwargs)
     except _rpod.Failure as f:
         _raise(f)
 
@@ -382,8 +428,11 @@ class _Bar:
 
     def __init__(self) -> None:
         self.start = time.monotonic()
-        # As the command line's: drawn on a terminal or in a notebook, not into a log.
-        self.shown = sys.stderr.isatty() or "ipykernel" in sys.modules
+        # As the command line's: drawn on a terminal or in a notebook's output, not into a log.
+        err = sys.stderr
+        self.shown = err is not None and (
+            err.isatty() or type(err).__module__.startswith("ipykernel")
+        )
 
     def __call__(self, done: int, total: int, finished: bool) -> None:
         if not self.shown or total == 0:
@@ -428,8 +477,13 @@ def run(
         path, text, label, lines = None, None, "manifest", True
     else:
         path, text, label, lines = _source(manifest)
-    if isinstance(shard, tuple):
-        shard = f"{shard[0]}/{shard[1]}"
+    if threads is not None:
+        threads = _count(threads, "threads", 1)
+    if shard is not None and not isinstance(shard, str):
+        if not (isinstance(shard, (tuple, list)) and len(shard) == 2):
+            raise ManifestError(f"key `shard`: `{shard!r}` is not \"I/N\" nor (I, N)", key="shard",
+                                why=f"`{shard!r}` is not \"I/N\" nor (I, N)")
+        shard = f"{_count(shard[0], 'shard', 1)}/{_count(shard[1], 'shard', 1)}"
     callback: Optional[ProgressCallback]
     if progress is True:
         callback = _Bar()
@@ -465,16 +519,18 @@ def fly(maneuver: str, *, seed: int = 1, run: int = 0, **parameters: Any) -> Fli
     ``guidance``, dispersions, tables such as ``safety`` as dicts); ``seed`` and ``run`` pick the
     draws where something is dispersed.
     """
+    run = _count(run, "run", 0)
     m = {
         "name": "fly",
         "seed": seed,
-        "samples": run + 1,
+        # One count for every run below it, so that flying run after run parses the manifest once.
+        "samples": max(run + 1, _FLY_SAMPLES),
         "scenario": [{"maneuver": maneuver, **parameters}],
     }
-    try:
-        return Flight(_rpod.fly(_rpod.dict_to_toml(m), run))
-    except _rpod.Failure as f:
-        _raise(f)
+    return Flight(_call(_rpod.fly, _call(_rpod.dict_to_toml, _plain(m, "")), run))
+
+
+_FLY_SAMPLES = 1 << 20
 
 
 def regress(

@@ -12,6 +12,7 @@ import filecmp
 import json
 import os
 import pathlib
+import re
 import shutil
 import signal
 import subprocess
@@ -95,8 +96,10 @@ def test_a_dict_manifest_is_its_toml_twin(tmp_path: pathlib.Path) -> None:
     ds = rpod.run(tomllib.loads(DISPERSED), tmp_path / "dict", progress=False)
     got, want = files(ds.path), files(tmp_path / "cli")
     # The manifest's copy is the dict's TOML form (its own order, no comments); all else is equal.
-    assert got.pop("manifest.toml") != want.pop("manifest.toml")
+    mine, theirs = got.pop("manifest.toml"), want.pop("manifest.toml")
     assert got == want
+    engine = "# --- added by rpod"
+    assert tomllib.loads(mine.decode().split(engine)[0]) == tomllib.loads(theirs.decode().split(engine)[0])
     assert ds.manifest == rpod.open(tmp_path / "cli").manifest == tomllib.loads(DISPERSED)
     # A sweep over a parameter is a dict comprehension.
     sizes = {k: {**tomllib.loads(DISPERSED), "name": f"s{k}"} for k in (1, 2)}
@@ -171,7 +174,9 @@ def test_every_bad_input_of_the_command_line_raises_the_same_manifest_error(
         # (The command line's test leaves the line unchecked where it gives none.)
         assert expect["line"] is None or e.value.line == expect["line"]
         assert expect["key"] in str(e.value)
-        assert e.value.key is None or f"`{e.value.key}`" in str(e.value)
+        # The key the command line named, as an attribute (None where it named none: a syntax error).
+        named = re.search(r"key `([^`]*)`", expect["message"])
+        assert e.value.key == (named.group(1) if named else None)
         assert e.value.why in str(e.value)
         assert expect["what"] in str(e.value).lower()
         assert e.value.exit_status == 2
@@ -186,20 +191,46 @@ def test_a_dict_error_names_the_key_and_no_line() -> None:
     with pytest.raises(rpod.ManifestError) as e:
         rpod.check({"name": "x", "seed": object()})
     assert e.value.key == "seed"
+
+def test_bad_arguments_raise_manifest_errors_naming_them(tmp_path: pathlib.Path) -> None:
+    for kwargs, key in (({"threads": 0}, "threads"), ({"threads": -1}, "threads"),
+                        ({"threads": "4"}, "threads"), ({"shard": (1, 2, 3)}, "shard"),
+                        ({"shard": "3/2"}, "shard"), ({"resume": True, "force": True}, None)):
+        with pytest.raises(rpod.ManifestError) as e:
+            rpod.run(PRECISION, tmp_path / "never", progress=False, **kwargs)
+        assert e.value.key == key, (kwargs, str(e.value))
     with pytest.raises(rpod.ManifestError) as e:
-        rpod.run(PRECISION, threads=0)
-    assert e.value.key == "threads"
+        rpod.fly("nmc", run=-1, size_km=1, impulses=8, altitude_km=2000)
+    assert e.value.key == "run"
+    assert not (tmp_path / "never").exists()
+    # A folder that is no dataset is the folder's fault.
+    with pytest.raises(rpod.DatasetError) as e2:
+        rpod.open(tmp_path / "typo")
+    assert e2.value.exit_status == 2
+
+
+def test_numpy_values_and_tuples_are_manifest_values(tmp_path: pathlib.Path) -> None:
+    np = pytest.importorskip("numpy")
+    m = {"name": "np", "seed": 1, "scenario": [{"maneuver": ("nmc",), "size_km": np.logspace(0, 2, 3),
+                                                 "impulses": np.int64(8), "altitude_km": 2000.0}]}
+    c = rpod.check(m)
+    assert c.cells == 3 and c.table["size_km"].to_list() == [1.0, 10.0, 100.0]
 
 
 def test_an_interrupted_sweep_raises_keyboardinterrupt_and_resumes_to_the_same_bytes(
     tmp_path: pathlib.Path, precision_cli: pathlib.Path
 ) -> None:
     out = tmp_path / "killed"
-    timer = threading.Timer(1.5, lambda: os.kill(os.getpid(), signal.SIGINT))
-    timer.start()
+    sent: list[int] = []
+
+    def interrupt_once_runs_are_done(done: int, total: int, finished: bool) -> None:
+        if done > 0 and not sent:
+            sent.append(done)
+            os.kill(os.getpid(), signal.SIGINT)
+
     with pytest.raises(KeyboardInterrupt):
-        rpod.run(PRECISION, out, progress=False)
-    timer.join()
+        rpod.run(PRECISION, out, progress=interrupt_once_runs_are_done)
+    assert sent
     done = sorted((out / "runs").glob("part-*.parquet"))
     assert 0 < len(done) < len(list((precision_cli / "runs").glob("part-*.parquet")))
     assert not (out / "COMPLETE").exists()

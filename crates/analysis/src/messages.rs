@@ -2,7 +2,7 @@
 //! command line (`--force`, `--resume`, `--out`, `--shard`) or of the Python package (`force=True`).
 
 use crate::Error as AnalysisError;
-use rpod_engine::error::{Conflict, Damaged, Error, InputError, Interrupted};
+use rpod_engine::error::{Conflict, Damaged, Error, InputError};
 
 /// What the user was doing, for the advice an error gets.
 #[derive(Clone, Copy, Debug, Default)]
@@ -26,37 +26,58 @@ impl Doing {
             (true, _) => name.to_string(),
         }
     }
+
+    /// The call that completes (and heals) the dataset at `dir`.
+    fn resume_call(self, dir: &std::path::Path) -> String {
+        if self.python {
+            format!(
+                "rpod.run(None, {:?}, resume=True)",
+                dir.display().to_string()
+            )
+        } else {
+            format!("rpod run --resume --out {}", dir.display())
+        }
+    }
 }
 
 /// The error in the command line's words.
 pub fn render(e: &Error, doing: Doing) -> String {
     match e {
         Error::Conflict(c) => conflict(c, doing).to_string(),
-        Error::Interrupted(i) => interrupted(i),
-        Error::Damaged(d) => damaged(d),
+        Error::Interrupted(i) => format!(
+            "interrupted: {i}; `{}` completes it",
+            doing.resume_call(&i.dir)
+        ),
+        Error::Damaged(d) => damaged(d, doing),
         Error::WriteFailed { dir, .. } => format!(
-            "{e}; no part of it is left behind: free the space (or lift the limit) and `rpod run \
-             --resume --out {}` completes the dataset",
-            dir.parent().unwrap_or(dir).display()
+            "{e}; no part of it is left behind: free the space (or lift the limit) and `{}` \
+             completes the dataset",
+            doing.resume_call(dir.parent().unwrap_or(dir))
         ),
         other => other.to_string(),
     }
 }
 
 /// A damaged dataset: each file on a line, and the repair.
-pub fn damaged(d: &Damaged) -> String {
+pub fn damaged(d: &Damaged, doing: Doing) -> String {
     let mut s = format!("{} is damaged:\n", d.dir.display());
     for p in &d.problems {
         s.push_str(&format!("  {p}\n"));
     }
-    s + &repair(&d.dir)
+    s + &repair(&d.dir, doing)
 }
 
 /// How a damaged dataset is repaired.
-pub fn repair(dir: &std::path::Path) -> String {
+pub fn repair(dir: &std::path::Path, doing: Doing) -> String {
+    let verify = if doing.python {
+        format!("rpod.open({:?})", dir.display().to_string())
+    } else {
+        format!("rpod verify {}", dir.display())
+    };
     format!(
-        "repair: `rpod run --resume --out {0}` moves what is damaged into {0}/damaged (nothing is \
-         deleted) and flies those runs again; `rpod verify {0}` then says whether it is whole",
+        "repair: `{}` moves what is damaged into {}/damaged (nothing is deleted) and flies those \
+         runs again; `{verify}` then says whether it is whole",
+        doing.resume_call(dir),
         dir.display()
     )
 }
@@ -67,13 +88,6 @@ pub fn render_analysis(e: &AnalysisError, doing: Doing) -> String {
         AnalysisError::Engine(e) => render(e, doing),
         other => other.to_string(),
     }
-}
-
-fn interrupted(i: &Interrupted) -> String {
-    format!(
-        "interrupted: {i}; `rpod run --resume --out {}` completes it",
-        i.dir.display()
-    )
 }
 
 /// A folder conflict with the options that resolve it, as an input error on the option at fault.

@@ -60,6 +60,23 @@ impl Tolerances {
     }
 }
 
+/// "note: the baseline was written by engine X, the candidate by engine Y", where they differ.
+pub fn version_note(baseline: &std::path::Path, candidate: &std::path::Path) -> Option<String> {
+    let version = |dir: &std::path::Path| -> Option<String> {
+        let (_, notes) = Dataset::new(dir).stored_manifest().ok()??;
+        notes.map(|n| n.version)
+    };
+    let (vb, vc) = (version(baseline), version(candidate));
+    let v = |x: Option<String>| x.unwrap_or_else(|| "an unrecorded version".into());
+    (vb != vc).then(|| {
+        format!(
+            "note: the baseline was written by engine {}, the candidate by engine {}",
+            v(vb),
+            v(vc)
+        )
+    })
+}
+
 /// A change beyond tolerance.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Finding {

@@ -9,33 +9,44 @@ use rpod_engine::manifest::Manifest;
 use rpod_engine::record::Status;
 use rpod_engine::sweep::run::Replay;
 use std::path::PathBuf;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
-/// The last manifest `fly` parsed: a notebook flies the same parameters again and again.
-static LAST: Mutex<Option<(String, Manifest)>> = Mutex::new(None);
+/// The last manifest `fly` parsed: a notebook flies the same parameters again and again. Held only
+/// to look or store, never across Python or the flight.
+static LAST: Mutex<Option<(String, Arc<Manifest>)>> = Mutex::new(None);
 
 /// Run `run` of the manifest `text` (the package builds it from `fly`'s parameters).
 #[pyfunction]
 #[pyo3(signature = (text, run))]
 pub fn fly(py: Python<'_>, text: String, run: u64) -> PyResult<Py<PyAny>> {
-    let mut last = LAST.lock().unwrap_or_else(|p| p.into_inner());
-    if last.as_ref().is_none_or(|(t, _)| *t != text) {
-        let src = Source {
-            path: None,
-            text: Some(text.clone()),
-            label: "rpod.fly".into(),
-            lines: false,
-        };
-        *last = Some((text, src.load()?));
-    }
-    let (_, m) = last.as_ref().expect("just parsed");
-    flown(py, m, run, None)
+    let last = || LAST.lock().unwrap_or_else(|p| p.into_inner());
+    let cached = last()
+        .as_ref()
+        .filter(|(t, _)| *t == text)
+        .map(|(_, m)| m.clone());
+    let m = match cached {
+        Some(m) => m,
+        None => {
+            let src = Source {
+                path: None,
+                text: Some(text.clone()),
+                label: "rpod.fly".into(),
+                lines: false,
+            };
+            let m = Arc::new(py.detach(|| src.load())?);
+            *last() = Some((text, m.clone()));
+            m
+        }
+    };
+    flown(py, &m, run, None)
 }
 
 /// Run `run` of the dataset at `dir` flown again, with the dataset's own Δv for comparison.
 #[pyfunction]
 pub fn replay(py: Python<'_>, dir: PathBuf, run: u64) -> PyResult<Py<PyAny>> {
-    let (ds, m) = Dataset::open_sound(&dir).map_err(engine_failure)?;
+    let (ds, m) = py
+        .detach(|| Dataset::open_sound(&dir))
+        .map_err(|e| crate::reading_failure(e.into(), &dir))?;
     flown(py, &m, run, Some(&ds))
 }
 

@@ -60,7 +60,7 @@ impl Source {
     }
 }
 
-fn failure(
+pub(crate) fn failure(
     kind: &str,
     message: String,
     e: Option<&InputError>,
@@ -91,12 +91,23 @@ pub(crate) fn input_failure(e: InputError) -> PyErr {
 
 /// An analysis (or engine) error as the package raises it, in the words the command line uses.
 pub(crate) fn analysis_failure(e: &rpod_analysis::Error, doing: Doing) -> PyErr {
+    failure_reading(e, doing, None)
+}
+
+/// [`analysis_failure`] of reading the dataset at `reading`, where a folder that is no dataset (an
+/// input error of the engine's) is the dataset's fault, not the manifest's.
+pub(crate) fn failure_reading(
+    e: &rpod_analysis::Error,
+    doing: Doing,
+    reading: Option<&Path>,
+) -> PyErr {
     let message = messages::render_analysis(e, doing);
     let code = e.exit_code();
     match e {
-        rpod_analysis::Error::Engine(EngineError::Input(i)) => {
-            failure("input", message, Some(i), code, None)
-        }
+        rpod_analysis::Error::Engine(EngineError::Input(i)) => match reading {
+            Some(dir) => failure("dataset", message, Some(i), code, Some(dir)),
+            None => failure("input", message, Some(i), code, None),
+        },
         rpod_analysis::Error::Engine(EngineError::Conflict(c)) => {
             failure("dataset", message, None, code, Some(c.dir()))
         }
@@ -112,6 +123,11 @@ pub(crate) fn analysis_failure(e: &rpod_analysis::Error, doing: Doing) -> PyErr 
 
 pub(crate) fn engine_failure(e: EngineError) -> PyErr {
     analysis_failure(&e.into(), PYTHON)
+}
+
+/// An engine error of reading the dataset at `dir`.
+pub(crate) fn reading_failure(e: rpod_analysis::Error, dir: &Path) -> PyErr {
+    failure_reading(&e, PYTHON, Some(dir))
 }
 
 /// The TOML text of a manifest given as a dict (nested as the TOML is).
@@ -139,15 +155,18 @@ fn check(
     label: String,
     lines: bool,
 ) -> PyResult<Py<PyAny>> {
-    let m = Source {
+    let src = Source {
         path,
         text,
         label,
         lines,
-    }
-    .load()?;
-    let cells =
-        rpod_analysis::summary::cells_frame(&m).map_err(|e| analysis_failure(&e, PYTHON))?;
+    };
+    let (m, cells) = py.detach(|| {
+        let m = src.load()?;
+        let cells =
+            rpod_analysis::summary::cells_frame(&m).map_err(|e| analysis_failure(&e, PYTHON))?;
+        PyResult::Ok((m, cells))
+    })?;
     let d = PyDict::new(py);
     d.set_item("name", &m.name)?;
     d.set_item("seed", m.seed)?;
@@ -172,7 +191,9 @@ fn check(
 /// An existing dataset, refused where any part fails its check: its folder, manifest and state.
 #[pyfunction]
 fn open(py: Python<'_>, dir: PathBuf) -> PyResult<Py<PyAny>> {
-    let (ds, m) = Dataset::open_sound(&dir).map_err(engine_failure)?;
+    let (ds, m) = py
+        .detach(|| Dataset::open_sound(&dir))
+        .map_err(|e| reading_failure(e.into(), &dir))?;
     dataset_info(py, &ds, &m)
 }
 
@@ -202,7 +223,7 @@ fn summarize(py: Python<'_>, dir: PathBuf) -> PyResult<bool> {
         let (ds, m) = Dataset::open_sound(&dir)?;
         Ok(rpod_analysis::finalize(&m, &ds)?.2)
     })
-    .map_err(|e: rpod_analysis::Error| analysis_failure(&e, PYTHON))
+    .map_err(|e: rpod_analysis::Error| reading_failure(e, &dir))
 }
 
 /// The error budget of a dataset run with `sensitivity = true` (`rpod sensitivity`).
@@ -213,7 +234,7 @@ fn sensitivity(py: Python<'_>, dir: PathBuf) -> PyResult<Py<PyAny>> {
             let (ds, m) = Dataset::open_sound(&dir)?;
             rpod_analysis::sensitivity::write_budget(&m, &ds)
         })
-        .map_err(|e| analysis_failure(&e, PYTHON))?;
+        .map_err(|e| reading_failure(e, &dir))?;
     frame_bytes(py, &df)
 }
 
@@ -259,7 +280,7 @@ fn plot(py: Python<'_>, dir: PathBuf) -> PyResult<(Vec<String>, Vec<String>)> {
             f.notes.clone(),
         ))
     })
-    .map_err(|e: rpod_analysis::Error| analysis_failure(&e, PYTHON))
+    .map_err(|e: rpod_analysis::Error| reading_failure(e, &dir))
 }
 
 /// Two datasets' statistical comparison (`rpod regress`): cells, tests, findings, notes, report.
@@ -289,20 +310,23 @@ fn regress(
         "exponent_tolerance",
     ])
     .map_err(input_failure)?;
-    let outcome = py
-        .detach(|| {
-            regress::compare(
-                &regress::load(&baseline)?,
-                &regress::load(&candidate)?,
-                &tol,
-            )
-        })
-        .map_err(|e| analysis_failure(&e, PYTHON))?;
+    let outcome = py.detach(|| {
+        let b = regress::load(&baseline).map_err(|e| reading_failure(e, &baseline))?;
+        let c = regress::load(&candidate).map_err(|e| reading_failure(e, &candidate))?;
+        regress::compare(&b, &c, &tol).map_err(|e| analysis_failure(&e, PYTHON))
+    })?;
+    let note = regress::version_note(&baseline, &candidate);
+    let mut report = regress::report(&outcome, &tol);
+    let mut notes = outcome.notes.clone();
+    if let Some(n) = note {
+        report = format!("{n}\n{report}");
+        notes.insert(0, n);
+    }
     let d = PyDict::new(py);
     d.set_item("cells", outcome.cells)?;
     d.set_item("tests", outcome.tests)?;
-    d.set_item("notes", outcome.notes.clone())?;
-    d.set_item("report", regress::report(&outcome, &tol))?;
+    d.set_item("notes", notes)?;
+    d.set_item("report", report)?;
     let findings = PyList::empty(py);
     for f in &outcome.findings {
         let row = PyDict::new(py);

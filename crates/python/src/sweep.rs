@@ -1,7 +1,7 @@
 //! `rpod.run`: the sweep on a thread of its own while the caller's thread, the GIL released between
 //! looks, draws the progress and watches for Ctrl-C (Python's own signal handling).
 
-use crate::{Source, analysis_failure, dataset_info, input_failure};
+use crate::{Source, analysis_failure, dataset_info, failure, input_failure};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rpod_analysis::messages::Doing;
@@ -124,7 +124,10 @@ pub fn run(
         loop {
             // A receiver is Send, not Sync: lent, not shared.
             let r = &mut rx;
-            let finished = py.detach(move || r.recv_timeout(LOOK).is_ok());
+            // Finished, or gone without a word (a panic): either way the thread is done.
+            let finished = py.detach(move || {
+                !matches!(r.recv_timeout(LOOK), Err(mpsc::RecvTimeoutError::Timeout))
+            });
             if interrupted.is_none() {
                 if let Err(e) = py.check_signals() {
                     // The parts in flight are written; the sweep then ends, resumable.
@@ -146,12 +149,38 @@ pub fn run(
                 break;
             }
         }
-        Ok(sweep.join().expect("the sweep's thread does not panic"))
+        Ok(sweep.join())
     })?;
-    if let Some(e) = interrupted {
-        return Err(e);
-    }
-    let report = result.map_err(failed)?;
+    let result = result.map_err(|panic| {
+        let what = panic
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| panic.downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        failure(
+            "system",
+            format!("the engine panicked: {what}; the finished parts are kept"),
+            None,
+            rpod_engine::error::exit::SYSTEM,
+            None,
+        )
+    })?;
+    let report = match (result, interrupted) {
+        // The sweep's own failure (a full disk, a folder that does not fit) is what to report; the
+        // interruption rides along as its cause.
+        (Err(e), Some(int))
+            if !matches!(
+                e,
+                rpod_analysis::Error::Engine(rpod_engine::Error::Interrupted(_))
+            ) =>
+        {
+            let err = failed(e);
+            err.set_cause(py, Some(int));
+            return Err(err);
+        }
+        (_, Some(int)) => return Err(int),
+        (r, None) => r.map_err(failed)?,
+    };
     let ds = Dataset::new(&opts.out);
     let r = PyDict::new(py);
     r.set_item("runs_total", report.runs_total)?;
