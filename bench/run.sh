@@ -180,4 +180,13 @@ e2e() { # manifest threads|default [pin] -> "runs/s legs/s MiB"; pin: run on cor
     echo "| $((s * 3)) | $r | $l | $m | $secs | $(calc "round($kb / 1024)") |"
   done
 } >> "$out"
+
+# The Python package, release profile (it reuses the build above), beside the command line.
+"$venv/bin/pip" install --quiet --disable-pip-version-check polars ./python
+{
+  echo
+  echo "## Python against the command line (bench/python.py: wall time, best of five)"
+  echo
+  "$venv/bin/python" bench/python.py "$rpod" experiments/monte-carlo.toml bench/j2.toml experiments/paper.toml
+} >> "$out"
 cat "$out"

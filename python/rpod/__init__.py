@@ -428,6 +428,7 @@ class _Bar:
 
     def __init__(self) -> None:
         self.start = time.monotonic()
+        self.done, self.flown_s = 0, 0.0
         # As the command line's: drawn on a terminal or in a notebook's output, not into a log.
         err = sys.stderr
         self.shown = err is not None and (
@@ -437,16 +438,19 @@ class _Bar:
     def __call__(self, done: int, total: int, finished: bool) -> None:
         if not self.shown or total == 0:
             return
-        secs = max(time.monotonic() - self.start, 1e-9)
-        frac = done / total if total else 1.0
-        filled = int(30 * min(frac, 1.0))
-        line = (
-            f"\r{'█' * filled}{'░' * (30 - filled)} {done:,}/{total:,} runs  "
-            f"{done / secs:,.0f} runs/s  {secs:.1f} s"
-        )
-        sys.stderr.write(line)
+        now = time.monotonic()
+        if done != self.done:
+            self.done, self.flown_s = done, now - self.start
+        filled = int(30 * min(done / total, 1.0))
+        rate = done / max(self.flown_s, 1e-9)
+        # Once every run is flown the summary is built: the bar says so rather than stand still.
+        after = "  writing the summary" if done >= total and not finished else ""
         if finished:
-            sys.stderr.write("\n")
+            after = " " * 21  # over the words above
+        sys.stderr.write(
+            f"\r{'█' * filled}{'░' * (30 - filled)} {done:,}/{total:,} runs  {rate:,.0f} runs/s  "
+            f"{now - self.start:.1f} s{after}" + ("\n" if finished else "")
+        )
         sys.stderr.flush()
 
 
