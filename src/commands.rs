@@ -308,6 +308,24 @@ pub fn fail_writes_past_a_size_limit() {
     }
 }
 
+/// `rpod report DIR [--baseline B] [--out FILE]`: exit as `rpod regress` where there is a baseline.
+pub fn report(dir: &Path, baseline: Option<&Path>, file: Option<&Path>) -> Outcome {
+    let tol = rpod_analysis::regress::Tolerances::default();
+    let w = rpod_analysis::report::write(dir, baseline, file, &tol)?;
+    if let Some(o) = &w.outcome {
+        out(&rpod_analysis::regress::report(o, &tol));
+    }
+    outln!(
+        "written: {} ({:.1} MB)",
+        w.path.display(),
+        w.bytes as f64 / 1e6
+    );
+    Ok(match &w.outcome {
+        Some(o) if !o.findings.is_empty() => ExitCode::from(exit::FINDING),
+        _ => ExitCode::SUCCESS,
+    })
+}
+
 /// `rpod verify DIR`: every file of the dataset judged; exit 0 when whole, 1 when not.
 pub fn verify(dir: &Path) -> Outcome {
     let (ds, _) = Dataset::open(dir)?;

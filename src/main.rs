@@ -82,6 +82,18 @@ enum Command {
     },
     /// Compare two datasets' statistical Δv trends; exit 1 when something moved.
     Regress(RegressArgs),
+    /// One self-contained HTML report of a dataset (DIR/report.html): what ran, the cells, trends,
+    /// figures and budgets; with --baseline, the regression's verdict first and its exit status.
+    Report {
+        /// The dataset folder.
+        dir: PathBuf,
+        /// A dataset to compare against, as `rpod regress BASELINE DIR`.
+        #[arg(long)]
+        baseline: Option<PathBuf>,
+        /// Where to write the report (default DIR/report.html).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Check every part of a dataset against the check it was written with; name each missing,
     /// truncated, corrupt, duplicated, foreign or extra file and what to do; exit 1 unless whole.
     Verify {
@@ -190,6 +202,9 @@ fn main() -> ExitCode {
         Some(Command::Bench { seconds }) => commands::bench(seconds),
         Some(Command::Regress(args)) => commands::regress(&args),
         Some(Command::Verify { dir }) => commands::verify(&dir),
+        Some(Command::Report { dir, baseline, out }) => {
+            commands::report(&dir, baseline.as_deref(), out.as_deref())
+        }
     };
     match result {
         Ok(code) => code,

@@ -68,6 +68,7 @@ __all__ = [
     "open",
     "plot",
     "regress",
+    "report",
     "run",
     "sensitivity",
 ]
@@ -298,6 +299,10 @@ class Dataset:
         """Every figure ``rpod plot`` draws for this dataset, into ``plots/``."""
         return plot(self.path)
 
+    def write_report(self, baseline: Optional[PathLike] = None) -> pathlib.Path:
+        """Writes the dataset's HTML report (``rpod report``), against ``baseline`` where given."""
+        return report(self.path, baseline)
+
 
 class Flight:
     """One run flown: its result and, in :attr:`burns`, every burn (SI units, Hill axes)."""
@@ -380,7 +385,8 @@ class Regression:
 
     cells: int
     tests: int
-    #: The changes beyond tolerance: scope, metric, baseline, candidate, change, p_adjusted.
+    #: The changes beyond tolerance: scope, cell (None for a trend), metric, baseline, candidate,
+    #: change, p_adjusted.
     findings: pl.DataFrame
     notes: List[str]
     #: The report ``rpod regress`` prints.
@@ -389,6 +395,7 @@ class Regression:
     def __init__(self, d: Dict[str, Any]) -> None:
         schema = {
             "scope": pl.Utf8,
+            "cell": pl.UInt32,
             "metric": pl.Utf8,
             "baseline": pl.Float64,
             "candidate": pl.Float64,
@@ -558,6 +565,18 @@ def regress(
             exponent_tolerance,
         )
     )
+
+
+def report(
+    path: PathLike, baseline: Optional[PathLike] = None, out: Optional[PathLike] = None
+) -> pathlib.Path:
+    """One self-contained HTML file of the dataset (``rpod report``; default ``DIR/report.html``):
+    what ran, the cells, trends, figures and budgets; against ``baseline``, the regression's verdict
+    at its top (:func:`regress` gives it as values)."""
+    b = None if baseline is None else os.fspath(baseline)
+    o = None if out is None else os.fspath(out)
+    file, _, _ = _call(_rpod.report, os.fspath(path), b, o)
+    return pathlib.Path(file)
 
 
 def sensitivity(path: PathLike) -> pl.DataFrame:

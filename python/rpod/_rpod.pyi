@@ -23,6 +23,7 @@ def regress(
     spread_tolerance: float,
     exponent_tolerance: float,
 ) -> Dict[str, Any]: ...
+def report(dir: str, baseline: Optional[str], out: Optional[str]) -> Tuple[str, int, Optional[int]]: ...
 def run(
     path: Optional[str],
     text: Optional[str],

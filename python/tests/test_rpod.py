@@ -301,6 +301,8 @@ def test_check_regress_lincov_sensitivity_and_plot(tmp_path: pathlib.Path) -> No
     assert s.sensitivity().equals(pl.read_parquet(tmp_path / "sens-cli" / "sensitivity.parquet"))
     figures = rpod.plot(a.path)
     assert figures and all(f.exists() for f in figures)
+    page = a.write_report()
+    assert page == a.path / "report.html" and "rpod report: dispersed" in page.read_text()
     with pytest.raises(rpod.ManifestError) as e:
         rpod.regress(a.path, a.path, alpha=2.0)
     assert e.value.key == "alpha"

@@ -126,6 +126,40 @@ fn regress_exit_status_through_the_command_line() {
     );
     let missing = run(&a, std::path::Path::new("/nonexistent/rpod"));
     assert_eq!(missing.status.code(), Some(2));
+    // `rpod report B --baseline A` exits as `rpod regress A B`, each moved cell of its findings
+    // marked in the page's table (tests/report checks the rest in a browser).
+    let report = |x: &std::path::Path, y: &std::path::Path| {
+        let o = std::process::Command::new(bin)
+            .arg("report")
+            .arg(y)
+            .arg("--baseline")
+            .arg(x)
+            .output()
+            .unwrap();
+        let page = std::fs::read_to_string(y.join("report.html")).unwrap();
+        let cells = page.split("id=\"t-cells-data\">").nth(1).unwrap();
+        let cells = cells.split("</script>").next().unwrap().to_string();
+        (o.status.code(), page, cells)
+    };
+    let (code, page, cells) = report(&a, &a);
+    assert_eq!(code, Some(0));
+    assert!(page.contains("class=\"verdict pass\"") && cells.ends_with("\"marked\":{}}"));
+    let (code, page, cells) = report(&a, &b);
+    assert_eq!(code, Some(1));
+    let marked: std::collections::BTreeSet<String> = text
+        .lines()
+        .filter_map(|l| {
+            l.strip_prefix("cell ")?
+                .split_once(' ')
+                .map(|(c, _)| format!("\"{c}\":"))
+        })
+        .collect();
+    assert!(!marked.is_empty() && page.contains("class=\"verdict fail\""));
+    let listed = cells.rsplit("\"marked\":{").next().unwrap();
+    assert_eq!(listed.matches("\":").count(), marked.len(), "{listed}");
+    for m in &marked {
+        assert!(listed.contains(m), "cell {m} marked in the report");
+    }
     let paper = tmpdir("cli-paper");
     run_into(
         &manifest(

@@ -12,6 +12,7 @@ pub mod messages;
 pub mod pipeline;
 pub mod plot;
 pub mod regress;
+pub mod report;
 pub mod sensitivity;
 pub mod summary;
 pub mod table;

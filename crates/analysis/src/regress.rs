@@ -82,6 +82,8 @@ pub fn version_note(baseline: &std::path::Path, candidate: &std::path::Path) -> 
 pub struct Finding {
     /// Which cell or trend moved.
     pub scope: String,
+    /// The cell, where a cell moved (not a trend).
+    pub cell: Option<usize>,
     /// What moved (a summary or trend column).
     pub metric: &'static str,
     /// The baseline's value.
@@ -460,13 +462,13 @@ pub fn compare(
         ))
         .into());
     }
-    let tests: Vec<Candidate> = bcells
+    let tests: Vec<(usize, Candidate)> = bcells
         .iter()
         .zip(&ccells)
         .enumerate()
-        .flat_map(|(i, (b, c))| cell_tests(i, b, c, tol))
+        .flat_map(|(i, (b, c))| cell_tests(i, b, c, tol).into_iter().map(move |t| (i, t)))
         .collect();
-    let adjusted = holm(&tests.iter().map(|c| c.p).collect::<Vec<_>>());
+    let adjusted = holm(&tests.iter().map(|(_, c)| c.p).collect::<Vec<_>>());
     let mut out = Outcome {
         cells: bs.height(),
         tests: tests.len(),
@@ -483,10 +485,11 @@ pub fn compare(
             ));
         }
     }
-    for (c, p) in tests.iter().zip(&adjusted) {
+    for ((cell, c), p) in tests.iter().zip(&adjusted) {
         if c.matters && *p < tol.alpha {
             out.findings.push(Finding {
                 scope: c.scope.clone(),
+                cell: Some(*cell),
                 metric: c.metric,
                 baseline: c.baseline,
                 candidate: c.candidate,
@@ -544,6 +547,7 @@ fn compare_trends(bt: &[Trend], ct: &[Trend], tol: &Tolerances, out: &mut Outcom
             };
             if moved {
                 out.findings.push(Finding {
+                    cell: None,
                     scope,
                     metric: "crossover_size_km",
                     baseline: x.unwrap_or(f64::NAN),
@@ -561,6 +565,7 @@ fn compare_trends(bt: &[Trend], ct: &[Trend], tol: &Tolerances, out: &mut Outcom
         let band = (b.exponent_ci95.powi(2) + c.exponent_ci95.powi(2)).sqrt();
         if d.abs() > tol.exponent && !(d.abs() <= band) {
             out.findings.push(Finding {
+                cell: None,
                 scope: format!("{scope} {}", b.metric),
                 metric: "exponent",
                 baseline: b.exponent,

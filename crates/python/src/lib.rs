@@ -331,6 +331,7 @@ fn regress(
     for f in &outcome.findings {
         let row = PyDict::new(py);
         row.set_item("scope", &f.scope)?;
+        row.set_item("cell", f.cell)?;
         row.set_item("metric", f.metric)?;
         row.set_item("baseline", f.baseline)?;
         row.set_item("candidate", f.candidate)?;
@@ -340,6 +341,26 @@ fn regress(
     }
     d.set_item("findings", findings)?;
     Ok(d.into_any().unbind())
+}
+
+/// The HTML report of a dataset (`rpod report`): its path, size and, against a baseline, the findings.
+#[pyfunction]
+#[pyo3(signature = (dir, baseline, out))]
+fn report(
+    py: Python<'_>,
+    dir: PathBuf,
+    baseline: Option<PathBuf>,
+    out: Option<PathBuf>,
+) -> PyResult<(String, usize, Option<usize>)> {
+    let tol = rpod_analysis::regress::Tolerances::default();
+    let w = py
+        .detach(|| rpod_analysis::report::write(&dir, baseline.as_deref(), out.as_deref(), &tol))
+        .map_err(|e| reading_failure(e, &dir))?;
+    Ok((
+        w.path.display().to_string(),
+        w.bytes,
+        w.outcome.map(|o| o.findings.len()),
+    ))
 }
 
 #[pymodule]
@@ -355,6 +376,7 @@ fn _rpod(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(lincov, m)?)?;
     m.add_function(wrap_pyfunction!(plot, m)?)?;
     m.add_function(wrap_pyfunction!(regress, m)?)?;
+    m.add_function(wrap_pyfunction!(report, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::run, m)?)?;
     m.add_function(wrap_pyfunction!(flight::fly, m)?)?;
     m.add_function(wrap_pyfunction!(flight::replay, m)?)?;
