@@ -1,6 +1,6 @@
 //! The commands but `replay`: each reads its options, calls the library, prints what it returns.
 
-use crate::{Failed, Outcome, RegressArgs, RunArgs, out, outln};
+use crate::{Failed, Outcome, RegressArgs, RunArgs, TolArgs, out, outln};
 use rpod_analysis::messages::{self, Doing};
 use rpod_engine::InputError;
 use rpod_engine::dataset::Dataset;
@@ -233,12 +233,13 @@ pub fn plot(dir: &Path) -> Outcome {
     Ok(ExitCode::SUCCESS)
 }
 
-pub fn regress(args: &RegressArgs) -> Outcome {
-    let tol = &rpod_analysis::regress::Tolerances {
-        alpha: args.alpha,
-        mean: args.tolerance,
-        spread: args.spread_tolerance,
-        exponent: args.exponent_tolerance,
+/// The tolerances the options give, checked.
+fn tolerances(t: &TolArgs) -> Result<rpod_analysis::regress::Tolerances, Failed> {
+    let tol = rpod_analysis::regress::Tolerances {
+        alpha: t.alpha,
+        mean: t.tolerance,
+        spread: t.spread_tolerance,
+        exponent: t.exponent_tolerance,
         ..Default::default()
     };
     tol.check([
@@ -247,6 +248,11 @@ pub fn regress(args: &RegressArgs) -> Outcome {
         "--spread-tolerance",
         "--exponent-tolerance",
     ])?;
+    Ok(tol)
+}
+
+pub fn regress(args: &RegressArgs) -> Outcome {
+    let tol = &tolerances(&args.tol)?;
     let b = rpod_analysis::regress::load(&args.baseline)?;
     let c = rpod_analysis::regress::load(&args.candidate)?;
     if let Some(note) = rpod_analysis::regress::version_note(&args.baseline, &args.candidate) {
@@ -309,10 +315,13 @@ pub fn fail_writes_past_a_size_limit() {
 }
 
 /// `rpod report DIR [--baseline B] [--out FILE]`: exit as `rpod regress` where there is a baseline.
-pub fn report(dir: &Path, baseline: Option<&Path>, file: Option<&Path>) -> Outcome {
-    let tol = rpod_analysis::regress::Tolerances::default();
+pub fn report(dir: &Path, baseline: Option<&Path>, file: Option<&Path>, t: &TolArgs) -> Outcome {
+    let tol = tolerances(t)?;
     let w = rpod_analysis::report::write(dir, baseline, file, &tol)?;
-    if let Some(o) = &w.outcome {
+    if let (Some(o), Some(b)) = (&w.outcome, baseline) {
+        if let Some(note) = rpod_analysis::regress::version_note(b, dir) {
+            outln!("{note}");
+        }
         out(&rpod_analysis::regress::report(o, &tol));
     }
     outln!(

@@ -93,6 +93,8 @@ enum Command {
         /// Where to write the report (default DIR/report.html).
         #[arg(long)]
         out: Option<PathBuf>,
+        #[command(flatten)]
+        tol: TolArgs,
     },
     /// Check every part of a dataset against the check it was written with; name each missing,
     /// truncated, corrupt, duplicated, foreign or extra file and what to do; exit 1 unless whole.
@@ -134,6 +136,13 @@ pub struct RegressArgs {
     pub baseline: PathBuf,
     /// The dataset that may have moved.
     pub candidate: PathBuf,
+    #[command(flatten)]
+    pub tol: TolArgs,
+}
+
+/// How much must move, and how surely, to count (`rpod regress`, `rpod report --baseline`).
+#[derive(Args)]
+pub struct TolArgs {
     /// Family-wise significance level (Holm-adjusted).
     #[arg(long, default_value_t = 0.01)]
     pub alpha: f64,
@@ -202,9 +211,12 @@ fn main() -> ExitCode {
         Some(Command::Bench { seconds }) => commands::bench(seconds),
         Some(Command::Regress(args)) => commands::regress(&args),
         Some(Command::Verify { dir }) => commands::verify(&dir),
-        Some(Command::Report { dir, baseline, out }) => {
-            commands::report(&dir, baseline.as_deref(), out.as_deref())
-        }
+        Some(Command::Report {
+            dir,
+            baseline,
+            out,
+            tol,
+        }) => commands::report(&dir, baseline.as_deref(), out.as_deref(), &tol),
     };
     match result {
         Ok(code) => code,

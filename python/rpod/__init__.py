@@ -484,10 +484,7 @@ def run(
     Ctrl-C raises ``KeyboardInterrupt`` once the parts in flight are written; ``resume=True``
     then completes the dataset to the same bytes as an uninterrupted run.
     """
-    if manifest is None:
-        path, text, label, lines = None, None, "manifest", True
-    else:
-        path, text, label, lines = _source(manifest)
+    src = (None, None, "manifest", True) if manifest is None else _source(manifest)
     if threads is not None:
         threads = _count(threads, "threads", 1)
     if shard is not None and not isinstance(shard, str):
@@ -504,7 +501,7 @@ def run(
         callback = progress
     o = None if out is None else os.fspath(out)
     info, report = _call(
-        _rpod.run, path, text, label, lines, o, threads, shard, resume, force, callback
+        _rpod.run, src, o, threads, shard, resume, force, callback
     )
     r = RunReport(report)
     for h in r.healed:
@@ -519,7 +516,7 @@ def open(path: PathLike) -> Dataset:
 
 def check(manifest: ManifestLike) -> Check:
     """Validate a manifest and describe it (``rpod check``); runs nothing."""
-    return Check(_call(_rpod.check, *_source(manifest)))
+    return Check(_call(_rpod.check, _source(manifest)))
 
 
 def fly(maneuver: str, *, seed: int = 1, run: int = 0, **parameters: Any) -> Flight:
@@ -587,7 +584,7 @@ def sensitivity(path: PathLike) -> pl.DataFrame:
 def lincov(manifest: ManifestLike, out: Optional[PathLike] = None) -> pl.DataFrame:
     """Linear covariance of the manifest's CW-guided cells, written to ``OUT/lincov.parquet``."""
     o = None if out is None else os.fspath(out)
-    frame, _ = _call(_rpod.lincov, *_source(manifest), o)
+    frame, _ = _call(_rpod.lincov, _source(manifest), o)
     return pl.read_parquet(io.BytesIO(frame))
 
 

@@ -44,7 +44,7 @@ def datasets(tmp_path_factory: pytest.TempPathFactory) -> dict[str, pathlib.Path
     assert text.count("burn_magnitude = 0.0067") == 2
     tripled.write_text(text.replace("burn_magnitude = 0.0067", "burn_magnitude = 0.0201"))
     out = {}
-    for name, manifest in (("same", NIGHTLY), ("tripled", tripled)):
+    for name, manifest in (("same", NIGHTLY), ("tripled", tripled), ("paper", ROOT / "experiments" / "paper.toml")):
         d = work / name
         r = rpod("run", str(manifest), "--out", str(d), "--quiet")
         assert r.returncode == 0, r.stderr
@@ -98,14 +98,30 @@ def test_with_a_baseline_the_verdict_and_moved_cells_are_rpod_regresss(
         verdict = re.search(r'<section id="verdict" class="verdict (\w+)" data-exit-status="(\d)"', html)
         assert verdict and verdict.groups() == (("pass", "0") if status == 0 else ("fail", "1"))
         # The regression's own report, word for word, and the cells it names marked.
-        regress_text = said.stdout.strip().split("\n", 1)[-1] if said.stdout.startswith("note:") else said.stdout.strip()
+        regress_text = said.stdout.strip()
         body = html.replace("&quot;", '"').replace("&lt;", "<").replace("&gt;", ">").replace("&amp;", "&")
         assert regress_text in body
         moved = {int(c) for c in re.findall(r"^cell (\d+) \(", said.stdout, re.M)}
         assert {int(k) for k in embedded(html, "t-cells")["marked"]} == moved
         assert bool(moved) == (status == 1)
         if status:
-            assert '<figure data-figure="moved-cells">' in html
+            # A figure for each metric that moved, baseline and candidate together.
+            metrics = set(re.findall(r"^cell \d+ \(.*?\)\s+(\w+)", said.stdout, re.M))
+            assert metrics and all(f'<figure data-figure="moved-{m}">' in html for m in metrics)
+
+
+def test_bad_input_is_refused_and_nothing_overwritten(datasets: dict[str, pathlib.Path], tmp_path: pathlib.Path) -> None:
+    d = datasets["same"]
+    assert rpod("report", str(tmp_path / "nothing")).returncode == 2
+    assert rpod("report", str(d), "--baseline", str(tmp_path / "nothing")).returncode == 2
+    assert rpod("report", str(d), "--alpha", "2").returncode == 2
+    manifest = (d / "manifest.toml").read_bytes()
+    r = rpod("report", str(d), "--out", str(d / "manifest.toml"))
+    assert r.returncode == 2 and "--out" in r.stderr
+    assert (d / "manifest.toml").read_bytes() == manifest
+    assert rpod("report", str(d), "--out", str(tmp_path)).returncode == 2
+    r = rpod("report", str(d), "--out", str(tmp_path / "elsewhere.html"))
+    assert r.returncode == 0 and (tmp_path / "elsewhere.html").stat().st_size < 5e6
 
 
 # --- in a real browser -------------------------------------------------------------------------
@@ -119,8 +135,12 @@ def browser() -> Iterator[Any]:
         from selenium import webdriver
         from selenium.webdriver.chrome.service import Service
     except ImportError:
+        if os.environ.get("RPOD_REQUIRE_BROWSER"):
+            pytest.fail("RPOD_REQUIRE_BROWSER is set and selenium is missing")
         pytest.skip("selenium is not installed: `pip install selenium`")
     if not (chromium and driver_bin):
+        if os.environ.get("RPOD_REQUIRE_BROWSER"):
+            pytest.fail("RPOD_REQUIRE_BROWSER is set and chromium or chromedriver is missing")
         pytest.skip("chromium or chromedriver is missing: `apt-get install chromium chromium-driver`")
     opts = webdriver.ChromeOptions()
     opts.binary_location = chromium
@@ -132,6 +152,10 @@ def browser() -> Iterator[Any]:
     driver = webdriver.Chrome(service=Service(driver_bin), options=opts)
     yield driver
     driver.quit()
+
+
+def html_count(d: pathlib.Path, needle: str) -> int:
+    return (d / "report.html").read_text().count(needle)
 
 
 def cells_column(driver: Any, name: str) -> list[str]:
@@ -180,7 +204,8 @@ def test_in_a_browser_the_table_sorts_filters_and_every_figure_renders_offline(
     # Every figure rendered with a size.
     boxes = browser.execute_script(
         "return [...document.querySelectorAll('figure svg')].map(s => { const r = s.getBoundingClientRect(); return [r.width, r.height]; });")
-    drawn = len(list((d / "plots").glob("*.svg"))) + 1  # and the moved cells' comparison
+    # and a comparison of the moved cells for each metric that moved
+    drawn = len(list((d / "plots").glob("*.svg"))) + html_count(d, '<figure data-figure="moved-')
     assert len(boxes) == drawn and all(w > 50 and h > 50 for w, h in boxes), boxes
     # No request but the page itself.
     urls = [json.loads(e["message"])["message"]["params"].get("request", {}).get("url", "")
@@ -192,3 +217,32 @@ def test_in_a_browser_the_table_sorts_filters_and_every_figure_renders_offline(
     browser.execute_script("window.scrollTo(0, 0)")
     assert browser.save_screenshot(str(shots / "report-tripled.png"))
     print(f"screenshot: {shots / 'report-tripled.png'}")
+
+
+def test_in_a_browser_a_large_table_is_paged_not_dropped(browser: Any, datasets: dict[str, pathlib.Path]) -> None:
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    d = datasets["paper"]
+    assert rpod("report", str(d)).returncode == 0
+    summary = pl.read_parquet(d / "summary.parquet")
+    assert summary.height > 100
+    browser.get((d / "report.html").as_uri())
+    WebDriverWait(browser, 20).until(lambda b: b.find_element(By.TAG_NAME, "body").get_attribute("data-ready") == "1")
+    assert cells_column(browser, "cell") == [str(c) for c in range(50)]
+    browser.find_element(By.CSS_SELECTOR, '#t-cells button[data-page="next"]').click()
+    assert cells_column(browser, "cell") == [str(c) for c in range(50, 100)]
+    pages = -(-summary.height // 50)
+    for _ in range(pages):
+        browser.find_element(By.CSS_SELECTOR, '#t-cells button[data-page="next"]').click()
+    last = cells_column(browser, "cell")
+    assert last == [str(c) for c in range(50 * (pages - 1), summary.height)]
+    # A range narrows by size; rows without a size (the intercepts) fall out of it.
+    lo = browser.find_element(By.CSS_SELECTOR, '#t-cells input[data-range="lo"]')
+    lo.send_keys("100")
+    want = summary.filter(pl.col("size_km") >= 100).height
+    assert browser.find_element(By.CSS_SELECTOR, "#t-cells .count").text == f"{want} of {summary.height} rows"
+    # Burn counts are offered in numeric order.
+    options = browser.execute_script(
+        "return [...document.querySelectorAll('#t-cells select[data-filter=impulses] option')].slice(1).map(o => Number(o.value));")
+    assert options == sorted(options) and len(options) > 2

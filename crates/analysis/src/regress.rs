@@ -77,6 +77,17 @@ pub fn version_note(baseline: &std::path::Path, candidate: &std::path::Path) -> 
     })
 }
 
+impl Finding {
+    /// The change as the report prints it: relative in %, absolute for exponents and rates.
+    pub fn change_text(&self) -> String {
+        if self.metric == "exponent" || self.metric == "failure_rate" {
+            format!("{:+.4}", self.change)
+        } else {
+            format!("{:+.2} %", self.change * 100.0)
+        }
+    }
+}
+
 /// A change beyond tolerance.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Finding {
@@ -607,11 +618,7 @@ pub fn report(o: &Outcome, tol: &Tolerances) -> String {
         .findings
         .iter()
         .map(|f| {
-            let change = if f.metric == "exponent" || f.metric == "failure_rate" {
-                format!("{:+.4}", f.change)
-            } else {
-                format!("{:+.2} %", f.change * 100.0)
-            };
+            let change = f.change_text();
             [
                 f.scope.clone(),
                 f.metric.to_string(),

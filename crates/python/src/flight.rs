@@ -27,12 +27,7 @@ pub fn fly(py: Python<'_>, text: String, run: u64) -> PyResult<Py<PyAny>> {
     let m = match cached {
         Some(m) => m,
         None => {
-            let src = Source {
-                path: None,
-                text: Some(text.clone()),
-                label: "rpod.fly".into(),
-                lines: false,
-            };
+            let src = Source(None, Some(text.clone()), "rpod.fly".into(), false);
             let m = Arc::new(py.detach(|| src.load())?);
             *last() = Some((text, m.clone()));
             m

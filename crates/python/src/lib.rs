@@ -33,27 +33,24 @@ pyo3::create_exception!(
      again as ManifestError, DatasetError or RpodError."
 );
 
-/// Where a manifest comes from: a file, or text the package was given (a TOML string, or the TOML
-/// form of a dict, whose line numbers are its own and so are not reported).
-pub(crate) struct Source {
-    path: Option<PathBuf>,
-    text: Option<String>,
-    label: String,
-    lines: bool,
-}
+/// Where a manifest comes from, as the package passes it (`(path, text, label, lines)`): a file, or
+/// text it was given (a TOML string, or the TOML form of a dict, whose line numbers are its own and
+/// so are not reported).
+#[derive(FromPyObject)]
+pub(crate) struct Source(Option<PathBuf>, Option<String>, String, bool);
 
 impl Source {
     fn load(&self) -> PyResult<Manifest> {
-        let m = match (&self.path, &self.text) {
+        let m = match (&self.0, &self.1) {
             (Some(p), _) => Manifest::load(p),
-            (None, Some(t)) => Manifest::parse(Path::new(&self.label), t),
+            (None, Some(t)) => Manifest::parse(Path::new(&self.2), t),
             (None, None) => Err(InputError::new("no manifest given").for_key("manifest")),
         };
         m.map_err(|e| self.input(e))
     }
 
     fn input(&self, mut e: InputError) -> PyErr {
-        if !self.lines {
+        if !self.3 {
             e.line = None;
         }
         input_failure(e)
@@ -147,20 +144,7 @@ fn toml_to_dict(py: Python<'_>, text: &str) -> PyResult<Py<PyAny>> {
 
 /// A manifest validated: its name, seed, cells and stopping rules, and the cells' table.
 #[pyfunction]
-#[pyo3(signature = (path, text, label, lines))]
-fn check(
-    py: Python<'_>,
-    path: Option<PathBuf>,
-    text: Option<String>,
-    label: String,
-    lines: bool,
-) -> PyResult<Py<PyAny>> {
-    let src = Source {
-        path,
-        text,
-        label,
-        lines,
-    };
+fn check(py: Python<'_>, src: Source) -> PyResult<Py<PyAny>> {
     let (m, cells) = py.detach(|| {
         let m = src.load()?;
         let cells =
@@ -240,21 +224,7 @@ fn sensitivity(py: Python<'_>, dir: PathBuf) -> PyResult<Py<PyAny>> {
 
 /// Linear covariance of a manifest's CW-guided cells, written into `out` (`rpod lincov`).
 #[pyfunction]
-#[pyo3(signature = (path, text, label, lines, out))]
-fn lincov(
-    py: Python<'_>,
-    path: Option<PathBuf>,
-    text: Option<String>,
-    label: String,
-    lines: bool,
-    out: Option<PathBuf>,
-) -> PyResult<(Py<PyAny>, String)> {
-    let src = Source {
-        path,
-        text,
-        label,
-        lines,
-    };
+fn lincov(py: Python<'_>, src: Source, out: Option<PathBuf>) -> PyResult<(Py<PyAny>, String)> {
     let m = src.load()?;
     let dir = out.unwrap_or_else(|| sweep::default_out(&m));
     let doing = Doing {

@@ -48,14 +48,11 @@ const LOOK: Duration = Duration::from_millis(100);
 
 /// Runs (a shard of) a manifest into `out`; returns the dataset's description and the sweep's report.
 #[pyfunction]
-#[pyo3(signature = (path, text, label, lines, out, threads, shard, resume, force, progress))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (src, out, threads, shard, resume, force, progress))]
+#[allow(clippy::too_many_arguments)] // rpod.run's own arguments
 pub fn run(
     py: Python<'_>,
-    path: Option<PathBuf>,
-    text: Option<String>,
-    label: String,
-    lines: bool,
+    src: Source,
     out: Option<PathBuf>,
     threads: Option<usize>,
     shard: Option<String>,
@@ -63,12 +60,6 @@ pub fn run(
     force: bool,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<(Py<PyAny>, Py<PyAny>)> {
-    let src = Source {
-        path,
-        text,
-        label,
-        lines,
-    };
     if resume && force {
         return Err(input_failure(InputError::new(
             "resume completes a dataset and force starts it over: choose one",
@@ -90,7 +81,7 @@ pub fn run(
         python: true,
     };
     let failed = |e: rpod_analysis::Error| analysis_failure(&e, doing);
-    let m = match (&src.path, &src.text, &out, resume) {
+    let m = match (&src.0, &src.1, &out, resume) {
         (None, None, Some(dir), true) => match Dataset::new(dir)
             .stored_manifest()
             .map_err(|e| failed(e.into()))?

@@ -1,20 +1,21 @@
-//! The moved cells drawn with baseline and candidate together: each cell's mean Δv with its 95 %
-//! interval and its spread, the baseline's above the candidate's (an SVG of its own, inline).
+//! The moved cells drawn with baseline and candidate together: for each metric that moved, each of
+//! its cells' values (with the 95 % interval where the summary holds one), the baseline's above the
+//! candidate's (an SVG of its own, inline).
 
 use crate::error::Result;
+use crate::regress::Finding;
 use crate::table::f64s;
 use polars::prelude::DataFrame;
 use std::fmt::Write;
 
-const PANEL: f64 = 430.0;
+const PANEL: f64 = 620.0;
 const LEFT: f64 = 90.0;
-const GAP: f64 = 30.0;
 const ROW: f64 = 30.0;
 const TOP: f64 = 64.0;
 
 /// A panel: a value and its half-interval a cell, baseline and candidate.
 struct Panel {
-    title: &'static str,
+    title: String,
     rows: Vec<((f64, f64), (f64, f64))>,
 }
 
@@ -40,37 +41,65 @@ fn values(
         .collect())
 }
 
-/// The figure for `cells` (at most forty, the first).
-pub fn figure(base: &DataFrame, cand: &DataFrame, cells: &[usize]) -> Result<String> {
-    let cells: Vec<usize> = cells.iter().copied().take(40).collect();
-    if cells.is_empty() {
-        return Ok(String::new());
-    }
-    let mut panels = Vec::new();
-    for (title, value, half) in [
-        (
-            "mean Δv (m/s), 95 % interval",
+/// What a moved metric is drawn as: the summary column, its half-interval, the axis's words.
+fn drawn_as(metric: &str) -> Option<(&'static str, Option<&'static str>, &'static str)> {
+    Some(match metric {
+        "dv_mean_mps" => (
             "dv_mean_mps",
             Some("dv_mean_ci95_mps"),
+            "mean Δv (m/s), 95 % interval",
         ),
-        ("Δv spread, standard deviation (m/s)", "dv_std_mps", None),
-    ] {
+        "dv_spread_mps" => ("dv_std_mps", None, "Δv spread, standard deviation (m/s)"),
+        "dv_p95_mps" => ("dv_p95_mps", None, "95th percentile of Δv (m/s)"),
+        "miss_mean_m" => ("miss_mean_m", None, "mean miss (m)"),
+        "failure_rate" => ("n_failed", None, "failed runs"),
+        "p_over_budget" => ("p_over_budget", None, "share of runs over budget"),
+        _ => return None,
+    })
+}
+
+/// A figure for each metric that moved in some cell, its moved cells (the first forty) with
+/// baseline and candidate together.
+pub fn figures(base: &DataFrame, cand: &DataFrame, findings: &[Finding]) -> Result<String> {
+    let mut out = String::new();
+    let mut metrics: Vec<&str> = Vec::new();
+    for f in findings.iter().filter(|f| f.cell.is_some()) {
+        if !metrics.contains(&f.metric) {
+            metrics.push(f.metric);
+        }
+    }
+    for metric in metrics {
+        let Some((value, half, words)) = drawn_as(metric) else {
+            continue;
+        };
+        let all: Vec<usize> = findings
+            .iter()
+            .filter(|f| f.metric == metric)
+            .filter_map(|f| f.cell)
+            .collect();
+        let cells: Vec<usize> = all.iter().copied().take(40).collect();
         let (b, c) = (
             values(base, value, half, &cells)?,
             values(cand, value, half, &cells)?,
         );
-        panels.push(Panel {
-            title,
+        let panel = Panel {
+            title: words.to_string(),
             rows: b.into_iter().zip(c).collect(),
-        });
+        };
+        let more = all.len() - cells.len();
+        out.push_str(&figure(&panel, &cells, metric, more));
     }
-    let width = LEFT + 2.0 * PANEL + GAP;
+    Ok(out)
+}
+
+fn figure(panel: &Panel, cells: &[usize], metric: &str, more: usize) -> String {
+    let width = LEFT + PANEL + 40.0;
     let h = TOP + ROW * cells.len() as f64 + 40.0;
     let mut s = format!(
-        "<figure data-figure=\"moved-cells\"><svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" \
+        "<figure data-figure=\"moved-{metric}\"><svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" \
          height=\"{h}\" viewBox=\"0 0 {width} {h}\" font-family=\"DejaVu Sans, sans-serif\" font-size=\"12\">\n\
          <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n\
-         <text x=\"{LEFT}\" y=\"18\" font-size=\"14\">The moved cells, baseline against candidate</text>\n\
+         <text x=\"{LEFT}\" y=\"18\" font-size=\"14\">{metric} moved: baseline against candidate</text>\n\
          <circle cx=\"{LEFT}\" cy=\"32\" r=\"4\" fill=\"#6b7785\"/><text x=\"{}\" y=\"36\">baseline</text>\n\
          <circle cx=\"{}\" cy=\"32\" r=\"4\" fill=\"#c0392b\"/><text x=\"{}\" y=\"36\">candidate</text>\n",
         LEFT + 8.0,
@@ -85,12 +114,18 @@ pub fn figure(base: &DataFrame, cand: &DataFrame, cells: &[usize]) -> Result<Str
             LEFT - 10.0
         );
     }
-    for (p, panel) in panels.iter().enumerate() {
-        let x0 = LEFT + p as f64 * (PANEL + GAP);
-        draw_panel(&mut s, panel, x0, cells.len());
-    }
-    s.push_str("</svg><figcaption>moved-cells: baseline (grey) and candidate (red)</figcaption></figure>\n");
-    Ok(s)
+    draw_panel(&mut s, panel, LEFT, cells.len());
+    let _ = writeln!(
+        s,
+        "</svg><figcaption>moved-{metric}: the cells whose {metric} moved, baseline (grey) and candidate \
+         (red){}</figcaption></figure>",
+        if more > 0 {
+            format!("; {more} more not drawn")
+        } else {
+            String::new()
+        }
+    );
+    s
 }
 
 fn draw_panel(s: &mut String, panel: &Panel, x0: f64, n: usize) {

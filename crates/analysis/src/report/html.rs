@@ -64,6 +64,11 @@ fn json_value(v: AnyValue<'_>) -> String {
         AnyValue::UInt16(x) => x.to_string(),
         AnyValue::UInt32(x) => x.to_string(),
         AnyValue::UInt64(x) => x.to_string(),
+        // Lists in full (polars' own text shows three items).
+        AnyValue::List(s) => {
+            let items: Vec<String> = s.iter().map(json_value).collect();
+            format!("[{}]", items.join(","))
+        }
         other => json_str(&other.to_string()),
     }
 }

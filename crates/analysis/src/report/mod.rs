@@ -8,7 +8,7 @@ mod html;
 
 use crate::error::Result;
 use crate::regress::{self, Outcome, Tolerances};
-use crate::{plot, summary, trends};
+use crate::{plot, trends};
 use html::{TableView, esc, table};
 use polars::prelude::*;
 use rpod_engine::dataset::{Dataset, Layout, completeness};
@@ -35,16 +35,20 @@ pub fn write(
     out: Option<&Path>,
     tol: &Tolerances,
 ) -> Result<Written> {
+    let path = out.map_or_else(|| dir.join("report.html"), Path::to_path_buf);
+    refuse_to_overwrite(&path)?;
+    // The baseline first: a wrong one fails before the work. The candidate as `rpod regress` reads
+    // it (summary.parquet where present), for the table, the trends and the verdict alike.
+    let base = baseline.map(regress::load).transpose()?;
     let (ds, m) = Dataset::open_sound(dir)?;
-    let summary = summary::summary_frame(&m, &ds)?;
-    let trend_list = trends::trends(&summary)?;
-    let outcome = match baseline {
-        Some(b) => Some((
-            regress::compare(&regress::load(b)?, &regress::load(dir)?, tol)?,
-            regress::load(b)?.0,
-            regress::version_note(b, dir),
+    let (summary, trend_list) = regress::load(dir)?;
+    let outcome = match (&base, baseline) {
+        (Some(b), Some(bdir)) => Some((
+            regress::compare(b, &(summary.clone(), trend_list.clone()), tol)?,
+            b.0.clone(),
+            regress::version_note(bdir, dir),
         )),
-        None => None,
+        _ => None,
     };
     let figures = plot::plot_dataset(&m, &ds, &summary, &trend_list)?;
     let mut body = String::new();
@@ -59,13 +63,10 @@ pub fn write(
             .unwrap_or_default(),
         esc(&notes
             .as_ref()
-            .map_or(rpod_engine::VERSION.to_string(), |n| n.version.clone())),
+            .map_or("unrecorded".to_string(), |n| n.version.clone())),
         esc(&ds.root.display().to_string())
     );
-    body.push_str(
-        "<nav><a href=\"#ran\">what ran</a><a href=\"#cells\">cells</a><a href=\"#trends\">trends</a>\
-         <a href=\"#figures\">figures</a><a href=\"#reproduce\">reproduce</a></nav>\n",
-    );
+    body.push_str(&nav(&m, &ds, baseline.is_some()));
     let mut marked = Vec::new();
     if let Some((o, base_summary, note)) = &outcome {
         let (section, m2) = verdict(o, tol, base_summary, &summary, note.as_deref(), baseline)?;
@@ -77,15 +78,59 @@ pub fn write(
     body.push_str(&trends_section(&trend_list)?);
     body.push_str(&extras(&m, &ds, &summary)?);
     body.push_str(&figures_section(&figures.files, &figures.notes)?);
-    body.push_str(&reproduce(&m, &ds, baseline));
+    body.push_str(&reproduce(&ds, baseline));
     let page = html::page(&format!("rpod report: {}", m.name), &body);
-    let path = out.map_or_else(|| ds.root.join("report.html"), Path::to_path_buf);
     rpod_engine::dataset::write_atomic(&path, page.as_bytes())?;
     Ok(Written {
         path,
         bytes: page.len(),
         outcome: outcome.map(|(o, _, _)| o),
     })
+}
+
+/// The links to the page's sections, those it has.
+fn nav(m: &Manifest, ds: &Dataset, verdict: bool) -> String {
+    let mut nav = String::from("<nav>");
+    let sections = [
+        ("verdict", "verdict", verdict),
+        ("ran", "what ran", true),
+        ("cells", "cells", true),
+        ("trends", "trends", true),
+        ("t-budgets-h", "budgets", ds.budgets_path().exists()),
+        (
+            "t-sensitivity-h",
+            "error budget",
+            ds.sensitivity_path().exists(),
+        ),
+        ("t-lincov-h", "LinCov", ds.lincov_path().exists()),
+        ("safety", "safety", m.scenarios.iter().any(|sc| sc.safety)),
+        ("figures", "figures", true),
+        ("reproduce", "reproduce", true),
+    ];
+    for (id, name, _) in sections.iter().filter(|s| s.2) {
+        let _ = write!(nav, "<a href=\"#{id}\">{name}</a>");
+    }
+    nav + "</nav>\n"
+}
+
+/// A report goes over an earlier report only: never over a folder or another file.
+fn refuse_to_overwrite(path: &Path) -> Result<()> {
+    let bad = |why: &str| -> crate::Error {
+        rpod_engine::InputError::new(format!("{} {why}: choose another --out", path.display()))
+            .for_key("--out")
+            .into()
+    };
+    if path.is_dir() {
+        return Err(bad("is a folder"));
+    }
+    if path.exists() {
+        let head = std::fs::read(path).map_err(|e| crate::Error::io(path, e))?;
+        let head = String::from_utf8_lossy(&head[..head.len().min(600)]).to_string();
+        if !(head.starts_with("<!DOCTYPE html>") && head.contains("<title>rpod report")) {
+            return Err(bad("exists and is not an rpod report"));
+        }
+    }
+    Ok(())
 }
 
 /// The regression's verdict, its findings, and the moved cells' comparison figure; returns the
@@ -115,7 +160,10 @@ fn verdict(
             .map(|b| b.display().to_string())
             .unwrap_or_default()),
         u8::from(!pass),
-        esc(text.lines().next().unwrap_or_default()),
+        esc(text
+            .lines()
+            .find(|l| l.starts_with("regression:") || l.starts_with("consistent:"))
+            .unwrap_or_default()),
         if text.lines().count() <= 12 {
             " open"
         } else {
@@ -130,7 +178,7 @@ fn verdict(
         let what = format!(
             "{} {}{}",
             f.metric,
-            summary::fmt_num(f.change * 100.0) + " %",
+            f.change_text(),
             f.p_adjusted
                 .map(|p| format!(" (p = {p:.2e})"))
                 .unwrap_or_default()
@@ -175,8 +223,7 @@ fn verdict(
         ])?;
         s.push_str("<h3>What moved</h3>\n");
         s.push_str(&table("t-findings", &df, &TableView::default(), &[])?);
-        let cells: Vec<usize> = marked.iter().map(|(c, _)| *c).collect();
-        s.push_str(&compare::figure(base, cand, &cells)?);
+        s.push_str(&compare::figures(base, cand, &o.findings)?);
     }
     Ok((s, marked))
 }
@@ -264,6 +311,8 @@ fn cells(summary: &DataFrame, marked: Vec<(usize, String)>) -> Result<String> {
         .filter(|c| {
             schema::CELL_VALUES
                 .iter()
+                .chain(&schema::SAFETY_CELL_VALUES)
+                .chain(&schema::NAVIGATION_CELL_VALUES)
                 .any(|v| v.column.name == c.name().as_str())
                 && c.as_materialized_series().n_unique().is_ok_and(|n| n > 1)
         })
@@ -377,11 +426,12 @@ fn figures_section(files: &[PathBuf], notes: &[String]) -> Result<String> {
     Ok(s)
 }
 
-fn reproduce(m: &Manifest, ds: &Dataset, baseline: Option<&Path>) -> String {
+fn reproduce(ds: &Dataset, baseline: Option<&Path>) -> String {
     let dir = ds.root.display().to_string();
     let mut cmds = format!(
-        "rpod check {0}\nrpod run {0} --out {1}      # the same dataset, bit for bit\nrpod summarize {1}\nrpod plot {1}\nrpod report {1}",
-        m.path.display(),
+        "rpod check {0}/manifest.toml\nrpod run {0}/manifest.toml --out AGAIN   # the same runs, bit for bit:\n\
+         rpod regress {0} AGAIN                      # consistent, every test\nrpod summarize {0}\n\
+         rpod plot {0}\nrpod report {0}",
         dir
     );
     if let Some(b) = baseline {

@@ -5,6 +5,7 @@
   const PAGE = 50;
   function fmt(v) {
     if (v === null) return "–";
+    if (Array.isArray(v)) return v.map(fmt).join(", ");
     if (typeof v !== "number") return String(v);
     if (Number.isInteger(v)) return String(v);
     const a = Math.abs(v);
@@ -22,11 +23,12 @@
     const cols = t.columns;
     const idx = (n) => cols.findIndex((c) => c.name === n);
     let rows = t.rows.map((r, i) => ({ r: r, i: i }));
-    const state = { sort: null, desc: false, page: 0, all: false, choice: {}, lo: null, hi: null };
+    const state = { sort: null, desc: false, page: 0, all: false, moved: false, choice: {}, lo: null, hi: null };
     const bar = el("div", { class: "controls" });
     for (const name of t.choices) {
       const k = idx(name);
-      const values = [...new Set(t.rows.map((r) => r[k]))].filter((v) => v !== null).sort();
+      const values = [...new Set(t.rows.map((r) => r[k]))].filter((v) => v !== null)
+        .sort((a, b) => (typeof a === "number" && typeof b === "number" ? a - b : String(a) < String(b) ? -1 : 1));
       if (values.length < 2) continue;
       const s = el("select", { "data-filter": name });
       s.appendChild(el("option", { value: "" }, "every " + name));
@@ -38,9 +40,22 @@
       for (const side of ["lo", "hi"]) {
         const inp = el("input", { type: "number", step: "any", "data-range": side,
           placeholder: t.range + (side === "lo" ? " ≥" : " ≤") });
-        inp.oninput = () => { state[side] = inp.value === "" ? null : Number(inp.value); state.page = 0; draw(); };
+        inp.oninput = () => {
+          const v = Number(inp.value);
+          state[side] = inp.value === "" || !Number.isFinite(v) ? null : v;
+          state.page = 0;
+          draw();
+        };
         bar.appendChild(inp);
       }
+    }
+    if (Object.keys(t.marked).length) {
+      const lab = el("label", {});
+      const cb = el("input", { type: "checkbox", "data-moved": "1" });
+      cb.onchange = () => { state.moved = cb.checked; state.page = 0; draw(); };
+      lab.appendChild(cb);
+      lab.appendChild(document.createTextNode(" moved only"));
+      bar.appendChild(lab);
     }
     if (cols.some((c) => !c.shown)) {
       const lab = el("label", {});
@@ -66,8 +81,10 @@
           const want = state.choice[name];
           if (want !== "" && String(x.r[idx(name)]) !== want) return false;
         }
-        if (r >= 0 && state.lo !== null && !(x.r[r] >= state.lo)) return false;
-        if (r >= 0 && state.hi !== null && !(x.r[r] <= state.hi)) return false;
+        if (state.moved && t.marked[String(x.i)] === undefined) return false;
+        const v = r >= 0 ? x.r[r] : null;
+        if (r >= 0 && state.lo !== null && (v === null || !(v >= state.lo))) return false;
+        if (r >= 0 && state.hi !== null && (v === null || !(v <= state.hi))) return false;
         return true;
       });
     }
@@ -92,7 +109,12 @@
         const c = cols[k];
         const th = el("th", { "data-col": c.name, title: c.meaning + (c.unit ? " (" + c.unit + ")" : "") },
           c.name + (state.sort === k ? (state.desc ? " ▼" : " ▲") : ""));
-        th.onclick = () => { if (state.sort === k) state.desc = !state.desc; else { state.sort = k; state.desc = false; } draw(); };
+        th.onclick = () => {
+          if (state.sort === k) state.desc = !state.desc;
+          else { state.sort = k; state.desc = false; }
+          state.page = 0;
+          draw();
+        };
         head.appendChild(th);
       }
       if (Object.keys(t.marked).length) head.appendChild(el("th", {}, "moved"));
