@@ -108,6 +108,11 @@ def test_with_a_baseline_the_verdict_and_moved_cells_are_rpod_regresss(
             # A figure for each metric that moved, baseline and candidate together.
             metrics = set(re.findall(r"^cell \d+ \(.*?\)\s+(\w+)", said.stdout, re.M))
             assert metrics and all(f'<figure data-figure="moved-{m}">' in html for m in metrics)
+            # And the dataset's Δv-against-size curves of the moved families, the baseline drawn under
+            # the candidate (dashed), the moved cells ringed.
+            curves = re.findall(r'<figure data-figure="moved-curve-\d+"><svg.*?</svg>', html, re.S)
+            assert curves and all('stroke-dasharray' in c and c.count("<polyline") == 2 and "<circle" in c
+                                  for c in curves)
 
 
 def test_bad_input_is_refused_and_nothing_overwritten(datasets: dict[str, pathlib.Path], tmp_path: pathlib.Path) -> None:

@@ -197,3 +197,148 @@ fn draw_panel(s: &mut String, panel: &Panel, x0: f64, n: usize) {
         );
     }
 }
+
+/// The dataset's Δv-against-size curves with the baseline drawn under the candidate: each family
+/// of cells (maneuver, burns, truth, guidance, altitude) that has a moved cell and two sizes or more,
+/// its moved cells ringed (the first six families).
+pub fn curves(base: &DataFrame, cand: &DataFrame, findings: &[Finding]) -> Result<String> {
+    let size = f64s(cand, "size_km")?;
+    let (bm, cm) = (f64s(base, "dv_mean_mps")?, f64s(cand, "dv_mean_mps")?);
+    let key_of = |i: usize| -> Result<String> {
+        let mut k = Vec::new();
+        for (c, unit) in [
+            ("maneuver", ""),
+            ("impulses", " burns"),
+            ("truth", ""),
+            ("guidance", " guidance"),
+            ("altitude_km", " km"),
+        ] {
+            if let Ok(col) = cand.column(c) {
+                k.push(format!("{}{unit}", col.get(i)?.str_value()));
+            }
+        }
+        Ok(k.join(", "))
+    };
+    let moved: Vec<usize> = findings.iter().filter_map(|f| f.cell).collect();
+    let mut families: Vec<(String, Vec<usize>)> = Vec::new();
+    for (i, _) in size.iter().enumerate().filter(|(_, x)| x.is_some()) {
+        let k = key_of(i)?;
+        match families.iter_mut().find(|(f, _)| *f == k) {
+            Some((_, v)) => v.push(i),
+            None => families.push((k, vec![i])),
+        }
+    }
+    let mut out = String::new();
+    let chosen = families
+        .into_iter()
+        .filter(|(_, cells)| cells.len() >= 2 && cells.iter().any(|c| moved.contains(c)))
+        .take(6);
+    for (n, (key, cells)) in chosen.enumerate() {
+        let pts = |m: &[Option<f64>]| -> Vec<(f64, f64)> {
+            cells
+                .iter()
+                .filter_map(|&i| Some((size[i]?, m.get(i).copied().flatten()?)))
+                .filter(|(x, y)| *x > 0.0 && *y > 0.0)
+                .collect()
+        };
+        let (b, c) = (pts(&bm), pts(&cm));
+        if b.len() < 2 || c.len() < 2 {
+            continue;
+        }
+        let ringed: Vec<(f64, f64)> = cells
+            .iter()
+            .filter(|i| moved.contains(i))
+            .filter_map(|&i| Some((size[i]?, cm.get(i).copied().flatten()?)))
+            .collect();
+        out.push_str(&curve_svg(n + 1, &key, &b, &c, &ringed));
+    }
+    Ok(out)
+}
+
+fn curve_svg(
+    n: usize,
+    key: &str,
+    b: &[(f64, f64)],
+    c: &[(f64, f64)],
+    ringed: &[(f64, f64)],
+) -> String {
+    let (w, h, l, r, t, bot) = (460.0, 300.0, 70.0, 16.0, 40.0, 42.0);
+    let all = b.iter().chain(c);
+    let (x0, x1, y0, y1) = all.fold(
+        (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ),
+        |(a, bb, cc, d), &(x, y)| (a.min(x), bb.max(x), cc.min(y), d.max(y)),
+    );
+    let (lx0, lx1) = (x0.log10(), (x1.log10()).max(x0.log10() + 1e-9));
+    let (ly0, ly1) = (y0.log10() - 0.05, y1.log10() + 0.05);
+    let px = |x: f64| l + (x.log10() - lx0) / (lx1 - lx0) * (w - l - r);
+    let py = |y: f64| h - bot - (y.log10() - ly0) / (ly1 - ly0) * (h - t - bot);
+    let path = |p: &[(f64, f64)]| {
+        p.iter()
+            .map(|&(x, y)| format!("{:.1},{:.1}", px(x), py(y)))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let name = format!("moved-curve-{n}");
+    let mut s = format!(
+        "<figure data-figure=\"{name}\"><svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" \
+         viewBox=\"0 0 {w} {h}\" font-family=\"DejaVu Sans, sans-serif\" font-size=\"11\">\n\
+         <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n\
+         <text x=\"{l}\" y=\"16\" font-size=\"12\">{}</text>\n\
+         <polyline points=\"{}\" fill=\"none\" stroke=\"#6b7785\" stroke-width=\"2\" stroke-dasharray=\"6 4\"/>\n\
+         <polyline points=\"{}\" fill=\"none\" stroke=\"#c0392b\" stroke-width=\"1.5\"/>\n",
+        super::html::esc(key),
+        path(b),
+        path(c)
+    );
+    for &(x, y) in ringed {
+        let _ = writeln!(
+            s,
+            "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"6\" fill=\"none\" stroke=\"#c0392b\" stroke-width=\"1.5\"/>",
+            px(x),
+            py(y)
+        );
+    }
+    let (ax, ay) = (h - bot, l);
+    let _ = writeln!(
+        s,
+        "<line x1=\"{l}\" x2=\"{}\" y1=\"{ax}\" y2=\"{ax}\" stroke=\"#333\"/><line x1=\"{ay}\" x2=\"{ay}\" y1=\"{t}\" y2=\"{ax}\" stroke=\"#333\"/>",
+        w - r
+    );
+    for (v, anchor_x) in [(x0, px(x0)), (x1, px(x1))] {
+        let _ = writeln!(
+            s,
+            "<text x=\"{anchor_x:.1}\" y=\"{}\" text-anchor=\"middle\">{}</text>",
+            ax + 15.0,
+            crate::summary::fmt_num(v)
+        );
+    }
+    for v in [y0, y1] {
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{}</text>",
+            l - 6.0,
+            py(v) + 4.0,
+            crate::summary::fmt_num(v)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">size (km), log</text>\
+         <text x=\"14\" y=\"{}\" transform=\"rotate(-90 14 {})\" text-anchor=\"middle\">mean Δv (m/s), log</text>",
+        (l + w - r) / 2.0,
+        h - 8.0,
+        (t + h - bot) / 2.0,
+        (t + h - bot) / 2.0
+    );
+    let _ = writeln!(
+        s,
+        "</svg><figcaption>{name}: mean Δv against size, baseline (grey, dashed) and candidate (red), \
+         moved cells ringed</figcaption></figure>"
+    );
+    s
+}

@@ -224,6 +224,7 @@ fn verdict(
         s.push_str("<h3>What moved</h3>\n");
         s.push_str(&table("t-findings", &df, &TableView::default(), &[])?);
         s.push_str(&compare::figures(base, cand, &o.findings)?);
+        s.push_str(&compare::curves(base, cand, &o.findings)?);
     }
     Ok((s, marked))
 }
