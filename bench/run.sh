@@ -111,6 +111,9 @@ e2e() { # manifest threads|default [pin] -> "runs/s legs/s MiB"; pin: run on cor
   sed 's/truth = "j2"/truth = "j2+drag"/' bench/j2.toml > "$work/j2drag.toml"
   read -r r l m < <(e2e "$work/j2drag.toml" default)
   echo "| j2+drag | $r | $l | $m |"
+  sed 's/truth = "j2"/truth = "zonal+drag+sun+moon+srp"/' bench/j2.toml > "$work/far.toml"
+  read -r r l m < <(e2e "$work/far.toml" default)
+  echo "| zonal+drag+sun+moon+srp (the far world's every term) | $r | $l | $m |"
   read -r r l m < <(e2e bench/j2-fixed.toml default)
   echo "| j2, one target shared by the runs (bench/j2-fixed.toml) | $r | $l | $m |"
   echo

@@ -12,33 +12,33 @@ use rpod_physics::pair::{Pair, PairState};
 use rpod_physics::{HillState, InertialState, Vec3, kepler};
 use std::f64::consts::{PI, TAU};
 
-/// Complex numbers, for complex-step derivatives of the potential.
+/// Complex numbers, for complex-step derivatives of a potential.
 #[derive(Clone, Copy, Debug)]
-struct C(f64, f64);
+pub(crate) struct C(pub(crate) f64, pub(crate) f64);
 
 impl C {
-    fn add(self, o: C) -> C {
+    pub(crate) fn add(self, o: C) -> C {
         C(self.0 + o.0, self.1 + o.1)
     }
-    fn mul(self, o: C) -> C {
+    pub(crate) fn mul(self, o: C) -> C {
         C(self.0 * o.0 - self.1 * o.1, self.0 * o.1 + self.1 * o.0)
     }
-    fn scale(self, k: f64) -> C {
+    pub(crate) fn scale(self, k: f64) -> C {
         C(self.0 * k, self.1 * k)
     }
-    fn div(self, o: C) -> C {
+    pub(crate) fn div(self, o: C) -> C {
         let d = o.0 * o.0 + o.1 * o.1;
         C(
             (self.0 * o.0 + self.1 * o.1) / d,
             (self.1 * o.0 - self.0 * o.1) / d,
         )
     }
-    fn sqrt(self) -> C {
+    pub(crate) fn sqrt(self) -> C {
         let m = (self.0 * self.0 + self.1 * self.1).sqrt();
         let re = ((m + self.0) / 2.0).sqrt();
         C(re, self.1 / (2.0 * re))
     }
-    fn powi(self, k: u32) -> C {
+    pub(crate) fn powi(self, k: u32) -> C {
         (0..k).fold(C(1.0, 0.0), |a, _| a.mul(self))
     }
 }
@@ -152,7 +152,7 @@ struct OneBody {
 impl Dynamics<7> for OneBody {
     fn rate(&self, _t: f64, y: &[f64; 7]) -> [f64; 7] {
         let (r, v) = (Vec3::new(y[0], y[1], y[2]), Vec3::new(y[3], y[4], y[5]));
-        let a = self.forces.acceleration(r, v, &self.body);
+        let a = self.forces.acceleration(0.0, r, v, &self.body);
         let drag = self
             .forces
             .drag
@@ -279,6 +279,7 @@ fn drag_decays_a_circular_orbit_as_the_small_decay_formula_and_takes_the_energy_
             forces: ForceModel::earth(GravityModel::PointMass, true),
             body: Body {
                 ballistic_m2_kg: ballistic,
+                srp_m2_kg: 0.0,
             },
         };
         let a = R_EARTH_KM + 400.0;

@@ -431,9 +431,11 @@ fn exact_guidance_hits_every_waypoint_in_every_truth() {
             for (gravity, drag) in [(GravityModel::J2, false), (GravityModel::J2, true)] {
                 let body = Body {
                     ballistic_m2_kg: 0.01,
+                    srp_m2_kg: 0.0,
                 };
                 let chaser = Body {
                     ballistic_m2_kg: 0.02,
+                    srp_m2_kg: 0.0,
                 };
                 let pair = Pair::earth(ForceModel::earth(gravity, drag), body, chaser);
                 let mut t = Perturbed::new(pair, orbit.initial_state());

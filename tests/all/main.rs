@@ -9,6 +9,7 @@ mod budget;
 mod cli;
 mod common;
 mod durability;
+mod far;
 mod filtering;
 mod forces;
 mod guidance;

@@ -154,6 +154,7 @@ fn the_closest_approach_equals_a_brute_force_search_of_the_same_coast_in_every_t
     let elliptic = from_elements(398600.4418, r / 0.9, 0.1, 0.9, 0.3, 0.2, 0.4);
     let body = Body {
         ballistic_m2_kg: 0.01,
+        srp_m2_kg: 0.0,
     };
     let pair = Pair::earth(ForceModel::earth(GravityModel::J2, true), body, body);
     for trial in 0..12 {
@@ -174,7 +175,7 @@ fn the_closest_approach_equals_a_brute_force_search_of_the_same_coast_in_every_t
             Box::new(Linear::new(n)),
             Box::new(TwoBody::new(target)),
             Box::new(Kepler::new(elliptic)),
-            Box::new(Perturbed::new(pair, target.state_at(0.0))),
+            Box::new(Perturbed::new(pair.clone(), target.state_at(0.0))),
         ];
         for (k, mut truth) in truths.into_iter().enumerate() {
             truth.reset(start);
@@ -208,6 +209,7 @@ fn watched_flights_agree_with_the_same_flights_integrated_at_1e_12() {
     };
     let body = Body {
         ballistic_m2_kg: 0.01,
+        srp_m2_kg: 0.0,
     };
     let tight = |gravity| {
         let mut p = Pair::earth(ForceModel::earth(gravity, false), body, body);

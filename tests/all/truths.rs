@@ -95,12 +95,14 @@ arg_latitude_deg = [0, -33]
 fn flown(plan: &Plan, orbit: &TargetOrbit, gravity: GravityModel, drag: bool, tight: bool) -> f64 {
     let body = Body {
         ballistic_m2_kg: 0.01,
+        srp_m2_kg: 0.0,
     };
     let mut pair = Pair::earth(
         ForceModel::earth(gravity, drag),
         body,
         Body {
             ballistic_m2_kg: 0.012,
+            srp_m2_kg: 0.0,
         },
     );
     if tight {
@@ -117,11 +119,14 @@ fn flown(plan: &Plan, orbit: &TargetOrbit, gravity: GravityModel, drag: bool, ti
 /// shared by its runs).
 fn flown_on_track(plan: &Plan, orbit: &TargetOrbit, gravity: GravityModel, drag: bool) -> f64 {
     use rpod_physics::pair::TargetTrack;
-    let body = |b: f64| Body { ballistic_m2_kg: b };
+    let body = |b: f64| Body {
+        ballistic_m2_kg: b,
+        srp_m2_kg: 0.0,
+    };
     let pair = Pair::earth(ForceModel::earth(gravity, drag), body(0.01), body(0.012));
     let target0 = orbit.initial_state();
     let ends: Vec<f64> = plan.schedule().map(|(t, _)| t).collect();
-    let first = Perturbed::new(pair, target0).first_step_s();
+    let first = Perturbed::new(pair.clone(), target0).first_step_s();
     let track = std::sync::Arc::new(TargetTrack::build(&pair, target0, &ends, first));
     let mut truth = Perturbed::new(pair, target0).with_track(track);
     maneuver::fly(plan, orbit.mean_motion_rad_s(), &mut truth, &mut Nominal)

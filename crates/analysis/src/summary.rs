@@ -23,6 +23,7 @@ pub fn cells_frame(m: &Manifest) -> Result<DataFrame> {
                 .iter()
                 .filter(|_| groups.navigation),
         )
+        .chain(schema::FAR_CELL_VALUES.iter().filter(|_| groups.far))
         .collect();
     let mut values: Vec<Vec<Option<Value>>> = vec![Vec::new(); described.len() + 1];
     let mut drawn = Vec::new();
@@ -106,6 +107,7 @@ pub fn cell_labels(summary: &DataFrame) -> Vec<String> {
     let described: Vec<&str> = rpod_engine::schema::summary_columns(schema::Groups {
         safety: true,
         navigation: true,
+        far: true,
         lists: false,
     })
     .iter()

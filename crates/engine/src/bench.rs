@@ -6,6 +6,7 @@ use crate::record::{GuidanceModel, RunIds, RunSpec, Shape, TargetOrbit, TruthMod
 use crate::sweep::{run, seeds};
 use rpod_physics::consts::{MU_EARTH_KM3_S2, mean_motion_rad_s, orbit_radius_km};
 use rpod_physics::cw::CwTransfer;
+use rpod_physics::far::{Ephemeris, FarTerms, FarWorld};
 use rpod_physics::forces::{Body, ForceModel, GravityModel};
 use rpod_physics::frames::CircularTarget;
 use rpod_physics::kepler;
@@ -95,6 +96,7 @@ fn run_spec(maneuver: ManeuverKind, dispersed: bool) -> RunSpec {
         } else {
             Sigmas::default()
         },
+        far: Default::default(),
     }
 }
 
@@ -268,6 +270,7 @@ fn numerical_legs(budget_s: f64) -> Vec<Measure> {
     };
     let body = Body {
         ballistic_m2_kg: 0.01,
+        srp_m2_kg: 0.0,
     };
     let mut out = Vec::new();
     for (name, drag, unit) in [
@@ -277,8 +280,29 @@ fn numerical_legs(budget_s: f64) -> Vec<Measure> {
             "one leg of target and chaser under J2 (700 km, T/16, tolerance 1e-7)",
         ),
         ("pair_leg_j2_drag", true, "the same under J2 and drag"),
+        (
+            "pair_leg_far",
+            true,
+            "the same under J2 … J6, drag, the Sun, the Moon and radiation pressure",
+        ),
     ] {
-        let pair = Pair::earth(ForceModel::earth(GravityModel::J2, drag), body, body);
+        let mut forces = ForceModel::earth(GravityModel::J2, drag);
+        if name == "pair_leg_far" {
+            let all = FarTerms {
+                sun: true,
+                moon: true,
+                srp: true,
+            };
+            forces = ForceModel::earth(GravityModel::Zonal, true).with_far(FarWorld {
+                terms: all,
+                ephemeris: std::sync::Arc::new(Ephemeris::analytic(0.0, 86_400.0)),
+            });
+        }
+        let body = Body {
+            srp_m2_kg: 0.01,
+            ..body
+        };
+        let pair = Pair::earth(forces, body, body);
         let step = pair.propagate_from(&state, dt, None).map(|(_, h)| h).ok();
         out.push(Measure {
             name,
@@ -296,7 +320,7 @@ fn numerical_legs(budget_s: f64) -> Vec<Measure> {
     let plan = Plan::circle(ManeuverKind::Nmc, 10.0, orbit.mean_motion_rad_s(), 16, 1);
     let pair = Pair::earth(ForceModel::earth(GravityModel::J2, false), body, body);
     let ns = time(budget_s, || {
-        let mut t = Perturbed::new(pair, orbit.initial_state());
+        let mut t = Perturbed::new(pair.clone(), orbit.initial_state());
         black_box(maneuver::fly(black_box(&plan), plan_n(&plan), &mut t, &mut Nominal).ok());
     });
     out.push(Measure {

@@ -34,6 +34,19 @@ pub struct RunSpec {
     pub ballistic_target_m2_kg: f64,
     /// The 1-sigma errors drawn in flight.
     pub sigmas: Sigmas,
+    /// The far world's: the epoch and the radiation pressure coefficients, where they act.
+    pub far: FarSpec,
+}
+
+/// What a run of the far world flies with beyond its truth's terms.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FarSpec {
+    /// Its t = 0, where its scenario has one.
+    pub epoch: Option<crate::manifest::Epoch>,
+    /// The chaser's Cr·A/m (m²/kg), where radiation pressure acts.
+    pub srp_chaser_m2_kg: f64,
+    /// The target's Cr·A/m (m²/kg), where radiation pressure acts.
+    pub srp_target_m2_kg: f64,
 }
 
 /// A run's safety watch as the manifest gives it (metres, degrees); `None` where not set.

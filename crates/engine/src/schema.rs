@@ -314,6 +314,37 @@ run_columns! {
 }
 }
 
+fn far_spec(r: &RunRecord) -> Option<crate::record::FarSpec> {
+    spec(r).map(|s| s.far)
+}
+/// A Cr·A/m where the run's truth has radiation pressure.
+fn srp(r: &RunRecord, of: fn(&crate::record::FarSpec) -> f64) -> Option<f64> {
+    let s = spec(r)?;
+    s.truth.far().srp.then(|| of(&s.far))
+}
+/// The revolutions of the target a run's plan spans: a circle's, or an intercept's span over the
+/// period.
+fn revolutions_flown(r: &RunRecord) -> Option<f64> {
+    let s = spec(r)?;
+    match s.shape {
+        crate::record::Shape::Circle { revolutions, .. } => Some(revolutions as f64),
+        crate::record::Shape::Intercept { span_s, .. } => {
+            Some(span_s * s.mean_motion_rad_s() / std::f64::consts::TAU)
+        }
+    }
+}
+
+run_columns! {
+    /// The far world's columns (where any scenario flies the Sun, the Moon or radiation pressure,
+    /// or sets an epoch), after the navigation columns.
+    far, gather_far {
+    EPOCH: Text, "epoch", "", "epoch", "the flight's t = 0 (UTC), for the Sun and the Moon", |r| far_spec(r).and_then(|f| f.epoch).map(|e| e.text);
+    SRP_CHASER_M2_KG: F64, Param::SrpChaserM2Kg.name(), "m²/kg", "chaser Cr·A/m", "the chaser's radiation pressure coefficient times area over mass, where radiation pressure acts", |r| srp(r, |f| f.srp_chaser_m2_kg);
+    SRP_TARGET_M2_KG: F64, Param::SrpTargetM2Kg.name(), "m²/kg", "target Cr·A/m", "the target's, where radiation pressure acts", |r| srp(r, |f| f.srp_target_m2_kg);
+    DV_PER_REV_MPS: F64, "dv_per_rev_mps", "m/s", "Δv a revolution", "dv_total_mps over the target revolutions the plan spans", |r| r.dv_total_mps.zip(revolutions_flown(r)).map(|(dv, n)| dv / n);
+}
+}
+
 fn nav_spec(r: &RunRecord) -> Option<crate::record::NavigationSpec> {
     r.navigation.as_ref().map(|n| n.spec)
 }
@@ -378,6 +409,8 @@ pub struct Groups {
     pub safety: bool,
     /// The navigation columns ([`navigation`]).
     pub navigation: bool,
+    /// The far world's columns ([`far`]).
+    pub far: bool,
     /// The per-burn lists ([`burn_lists`], and [`safety_lists`] and [`navigation_lists`] with
     /// those groups).
     pub lists: bool,
@@ -394,6 +427,7 @@ pub fn groups_of(m: &crate::manifest::Manifest) -> Groups {
                     .any(|p| p.is_safety() && sc.specs[p.index()].is_some())
         }),
         navigation: m.scenarios.iter().any(|sc| sc.navigation),
+        far: m.scenarios.iter().any(|sc| sc.epoch.is_some()),
         lists: m.record_burns,
     }
 }
@@ -406,6 +440,9 @@ pub fn run_columns(groups: Groups) -> Vec<Column> {
     }
     if groups.navigation {
         out.extend(navigation::ALL);
+    }
+    if groups.far {
+        out.extend(far::ALL);
     }
     if groups.lists {
         out.extend(burn_lists::ALL);
@@ -427,6 +464,9 @@ pub fn runs_columns(records: &[RunRecord], groups: Groups) -> Vec<(&'static str,
     }
     if groups.navigation {
         out.extend(gathered(records, navigation::ALL, gather_navigation));
+    }
+    if groups.far {
+        out.extend(gathered(records, far::ALL, gather_far));
     }
     out
 }
@@ -629,6 +669,12 @@ pub const NAVIGATION_CELL_VALUES: [CellValue; 11] = {
     ]
 };
 
+/// A far-world dataset's cell values in the summary, after the navigation ones.
+pub const FAR_CELL_VALUES: [CellValue; 2] = [
+    value(far::SRP_CHASER_M2_KG, Param::SrpChaserM2Kg),
+    value(far::SRP_TARGET_M2_KG, Param::SrpTargetM2Kg),
+];
+
 /// Every column of `summary.parquet` in the order it is written: `cell`, `scenario`, the cell's
 /// values ([`CELL_VALUES`] and the budget), `drawn`, then the statistics. Some appear only where they
 /// apply: `converged` under a stopping rule.
@@ -642,11 +688,16 @@ pub fn summary_columns(groups: Groups) -> Vec<Column> {
         .iter()
         .filter(|_| groups.navigation)
         .map(|v| v.column);
+    let far_values = FAR_CELL_VALUES
+        .iter()
+        .filter(|_| groups.far)
+        .map(|v| v.column);
     let values = CELL_VALUES
         .iter()
         .map(|v| v.column)
         .chain(safety_values)
         .chain(navigation_values)
+        .chain(far_values)
         .chain([summary::DV_BUDGET_MPS, summary::DRAWN]);
     let stats = summary::ALL
         .iter()
@@ -779,6 +830,11 @@ pub fn doc_tables() -> Vec<(&'static str, Vec<Column>)> {
         (
             "summary-navigation-values",
             NAVIGATION_CELL_VALUES.iter().map(|v| v.column).collect(),
+        ),
+        ("runs-far", far::ALL.to_vec()),
+        (
+            "summary-far-values",
+            FAR_CELL_VALUES.iter().map(|v| v.column).collect(),
         ),
     ]
 }

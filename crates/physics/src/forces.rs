@@ -1,7 +1,7 @@
 //! The forces of the truth models, each a small term: point-mass gravity, the zonal harmonics J2 … J6
 //! of an axisymmetric Earth, and drag in an exponential atmosphere that co-rotates with the Earth.
-//! [`ForceModel`] sums the terms a truth asks for; the propagator sees only it, so a further term
-//! (a third body, solar pressure) joins here without touching the propagator.
+//! [`ForceModel`] sums the terms a truth asks for, with the far world's (the Sun, the Moon, solar
+//! radiation pressure: [`crate::far`]) where it has them; the propagator sees only it.
 //!
 //! Inertial frame: Earth-centred, z along the Earth's rotation axis. km, s, km/s.
 
@@ -13,6 +13,8 @@ use super::consts::{MU_EARTH_KM3_S2, OMEGA_EARTH_RAD_S, R_EARTH_KM, ZONAL_EARTH}
 pub struct Body {
     /// Ballistic coefficient B = Cd A / m (m²/kg).
     pub ballistic_m2_kg: f64,
+    /// Radiation pressure coefficient times area over mass, Cr A / m (m²/kg).
+    pub srp_m2_kg: f64,
 }
 
 /// One force term: an acceleration at a position and velocity.
@@ -339,8 +341,8 @@ pub enum GravityModel {
     Zonal,
 }
 
-/// The forces of a truth model: point-mass gravity, and the zonal and drag terms it includes.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// The forces of a truth model: point-mass gravity, and the zonal, drag and far terms it includes.
+#[derive(Clone, Debug, PartialEq)]
 pub struct ForceModel {
     /// Point-mass gravity.
     pub point_mass: PointMass,
@@ -348,6 +350,8 @@ pub struct ForceModel {
     pub zonal: Option<Zonal>,
     /// Drag, where modelled.
     pub drag: Option<Drag>,
+    /// The Sun, the Moon and radiation pressure, where modelled: the only terms that depend on time.
+    pub far: Option<crate::far::FarWorld>,
 }
 
 impl ForceModel {
@@ -364,6 +368,16 @@ impl ForceModel {
                 GravityModel::Zonal => Some(Zonal::earth_j2_j6()),
             },
             drag: drag.then(Drag::earth),
+            far: None,
+        }
+    }
+
+    /// These forces with the far world's `far` (none where it has no term on).
+    #[inline]
+    pub fn with_far(self, far: crate::far::FarWorld) -> ForceModel {
+        ForceModel {
+            far: far.terms.any().then_some(far),
+            ..self
         }
     }
 
@@ -385,11 +399,12 @@ impl ForceModel {
 }
 
 impl ForceModel {
-    /// The accelerations of two bodies close together (a target and its chaser), their densities
-    /// taken together ([`densities_kg_m3`]).
+    /// The accelerations of two bodies close together (a target and its chaser) at `t_s` past
+    /// t = 0, their densities taken together ([`densities_kg_m3`]).
     #[inline(always)]
     pub fn pair_accelerations(
         &self,
+        t_s: f64,
         (r1, v1, b1): (Vec3, Vec3, &Body),
         (r2, v2, b2): (Vec3, Vec3, &Body),
     ) -> (Vec3, Vec3) {
@@ -405,18 +420,25 @@ impl ForceModel {
                 a2 += d.with_density(r2, v2, b2, rho2);
             }
         }
+        if let Some(f) = &self.far {
+            let [f1, f2] = f.accelerations(t_s, [r1, r2], [b1.srp_m2_kg, b2.srp_m2_kg]);
+            a1 += f1;
+            a2 += f2;
+        }
         (a1, a2)
     }
-}
 
-impl ForceTerm for ForceModel {
-    /// The terms' sum, sharing |r| and its inverse.
+    /// The terms' sum on `body` at `t_s` past t = 0, sharing |r| and its inverse.
     #[inline(always)]
-    fn acceleration(&self, r: Vec3, v: Vec3, body: &Body) -> Vec3 {
+    pub fn acceleration(&self, t_s: f64, r: Vec3, v: Vec3, body: &Body) -> Vec3 {
         let rn = r.norm();
         let mut a = self.gravity_at(r, 1.0 / rn);
         if let Some(d) = &self.drag {
             a += d.acceleration_at(r, rn, v, body);
+        }
+        if let Some(f) = &self.far {
+            let [fa] = f.accelerations(t_s, [r], [body.srp_m2_kg]);
+            a += fa;
         }
         a
     }

@@ -5,7 +5,8 @@
 //! - [`kepler`]: exact two-body coasts of any conic (universal variables), with their Jacobian.
 //! - [`lambert`]: Lambert's problem (Izzo's solver), prograde about a given pole.
 //! - [`forces`], [`ode`], [`pair`]: point-mass, J2 and zonal (J2 … J6) gravity and drag, a
-//!   Dormand–Prince 8(5,3) integrator, and a target and chaser integrated together through them.
+//!   Dormand–Prince 8(5,3) integrator, and a target and chaser integrated together through them;
+//!   [`far`]: the Sun and the Moon (third bodies, an analytic ephemeris) and radiation pressure.
 //! - [`frames`]: inertial and Hill (radial, along-track, cross-track) states, typed apart, and the
 //!   frames between them; [`elements`]: classical orbital elements.
 //! - [`maneuver`]: the plans a chaser flies (NMC, forced circle, CW and straight-line intercepts),
@@ -78,7 +79,7 @@
 //! let v = (MU_EARTH_KM3_S2 / r).sqrt();
 //! let (c, s) = (51.6f64.to_radians().cos(), 51.6f64.to_radians().sin());
 //! let target = InertialState::new(Vec3::new(r, 0.0, 0.0), Vec3::new(0.0, v * c, v * s));
-//! let body = Body { ballistic_m2_kg: 0.01 };
+//! let body = Body { ballistic_m2_kg: 0.01, srp_m2_kg: 0.0 };
 //! let pair = Pair::earth(ForceModel::earth(GravityModel::J2, false), body, body);
 //! let start = PairState { target, offset_r_km: Vec3::new(1.0, 0.0, 0.0), ..Default::default() };
 //! let end = pair.propagate(&start, 1500.0).unwrap();
@@ -118,6 +119,7 @@
 pub mod consts;
 pub mod cw;
 pub mod elements;
+pub mod far;
 pub mod forces;
 pub mod frames;
 pub mod kepler;

@@ -5,10 +5,11 @@
 use crate::InertialState;
 use crate::consts::{MU_EARTH_KM3_S2, mean_motion_rad_s, orbit_radius_km};
 use crate::elements::Elements;
+use crate::far::FarTerms;
 use crate::forces::GravityModel;
 
 /// The world a run's plan is flown in (`truth`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, PartialEq, Eq)]
 pub enum TruthModel {
     /// Point-mass gravity on target and chaser, each propagated exactly (Kepler).
     TwoBody,
@@ -20,72 +21,141 @@ pub enum TruthModel {
         gravity: GravityModel,
         /// Whether drag acts.
         drag: bool,
+        /// The Sun, the Moon and radiation pressure, where they act.
+        far: FarTerms,
     },
 }
 
+/// Written as derived before the far world's terms were, so that a manifest without them keeps its
+/// fingerprint (which hashes this text).
+impl std::fmt::Debug for TruthModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TruthModel::TwoBody => f.write_str("TwoBody"),
+            TruthModel::Cw => f.write_str("Cw"),
+            TruthModel::Numerical { gravity, drag, far } => {
+                let mut d = f.debug_struct("Numerical");
+                d.field("gravity", gravity).field("drag", drag);
+                if far.any() {
+                    d.field("far", far);
+                }
+                d.finish()
+            }
+        }
+    }
+}
+
+/// The terms a truth's name may add to its gravity, in the order its name gives them.
+const TERMS: [&str; 4] = ["drag", "sun", "moon", "srp"];
+
+/// Every numerical truth's name, by [`TruthModel::index`]: `gravity[+drag][+sun][+moon][+srp]`.
+static NAMES: std::sync::LazyLock<Vec<String>> = std::sync::LazyLock::new(|| {
+    let mut names = Vec::with_capacity(48);
+    for g in TruthModel::GRAVITY_TERMS {
+        for bits in 0..16 {
+            let mut name = g.to_string();
+            for (k, term) in TERMS.iter().enumerate() {
+                if bits & (8 >> k) != 0 {
+                    name.push('+');
+                    name.push_str(term);
+                }
+            }
+            names.push(name);
+        }
+    }
+    names
+});
+
 impl TruthModel {
+    /// The numerical truth of `gravity` with its terms, no far term.
+    #[inline]
+    pub const fn numerical(gravity: GravityModel, drag: bool) -> TruthModel {
+        TruthModel::Numerical {
+            gravity,
+            drag,
+            far: FarTerms {
+                sun: false,
+                moon: false,
+                srp: false,
+            },
+        }
+    }
+
     /// The manifest's and the dataset's name of the model.
     #[inline]
     pub fn name(self) -> &'static str {
         match self {
             TruthModel::TwoBody => "two-body",
             TruthModel::Cw => "cw",
-            TruthModel::Numerical { gravity, drag } => match (gravity, drag) {
-                (GravityModel::PointMass, false) => "two-body",
-                (GravityModel::PointMass, true) => "two-body+drag",
-                (GravityModel::J2, false) => "j2",
-                (GravityModel::J2, true) => "j2+drag",
-                (GravityModel::Zonal, false) => "zonal",
-                (GravityModel::Zonal, true) => "zonal+drag",
-            },
+            TruthModel::Numerical { gravity, drag, far } => {
+                let g = match gravity {
+                    GravityModel::PointMass => 0,
+                    GravityModel::J2 => 1,
+                    GravityModel::Zonal => 2,
+                };
+                let bits = (drag as usize) << 3
+                    | (far.sun as usize) << 2
+                    | (far.moon as usize) << 1
+                    | far.srp as usize;
+                NAMES[16 * g + bits].as_str()
+            }
         }
     }
 
-    /// Every model, in the manifest's order: each gravity term alone and with drag, then CW's.
+    /// The far world's terms it includes (none but for a numerical truth).
+    #[inline]
+    pub fn far(self) -> FarTerms {
+        match self {
+            TruthModel::Numerical { far, .. } => far,
+            _ => FarTerms::default(),
+        }
+    }
+
+    /// The models the manifest's messages list: each gravity term alone and with drag, then CW's
+    /// (the far world's terms combine with any of them).
     pub const ALL: [TruthModel; 7] = [
         TruthModel::TwoBody,
-        TruthModel::Numerical {
-            gravity: GravityModel::PointMass,
-            drag: true,
-        },
-        TruthModel::Numerical {
-            gravity: GravityModel::J2,
-            drag: false,
-        },
-        TruthModel::Numerical {
-            gravity: GravityModel::J2,
-            drag: true,
-        },
-        TruthModel::Numerical {
-            gravity: GravityModel::Zonal,
-            drag: false,
-        },
-        TruthModel::Numerical {
-            gravity: GravityModel::Zonal,
-            drag: true,
-        },
+        TruthModel::numerical(GravityModel::PointMass, true),
+        TruthModel::numerical(GravityModel::J2, false),
+        TruthModel::numerical(GravityModel::J2, true),
+        TruthModel::numerical(GravityModel::Zonal, false),
+        TruthModel::numerical(GravityModel::Zonal, true),
         TruthModel::Cw,
     ];
 
     /// The gravity terms a truth's name starts with.
     pub const GRAVITY_TERMS: [&'static str; 3] = ["two-body", "j2", "zonal"];
 
+    /// The terms that may follow the gravity term, each at most once, in any order.
+    pub const ADDED_TERMS: [&'static str; 4] = TERMS;
+
     /// The model of that name (`two-body` is the exact Kepler truth).
     #[inline]
     pub fn parse(name: &str) -> Option<TruthModel> {
-        let (gravity, drag) = match name.strip_suffix("+drag") {
-            Some(g) => (g, true),
-            None => (name, false),
-        };
-        let gravity = match gravity {
-            "cw" if !drag => return Some(TruthModel::Cw),
-            "two-body" if !drag => return Some(TruthModel::TwoBody),
+        let mut terms = name.split('+');
+        let gravity = match terms.next()? {
+            "cw" if !name.contains('+') => return Some(TruthModel::Cw),
+            "two-body" if !name.contains('+') => return Some(TruthModel::TwoBody),
             "two-body" => GravityModel::PointMass,
             "j2" => GravityModel::J2,
             "zonal" => GravityModel::Zonal,
             _ => return None,
         };
-        Some(TruthModel::Numerical { gravity, drag })
+        let (mut drag, mut far) = (false, FarTerms::default());
+        for t in terms {
+            let on = match t {
+                "drag" => &mut drag,
+                "sun" => &mut far.sun,
+                "moon" => &mut far.moon,
+                "srp" => &mut far.srp,
+                _ => return None,
+            };
+            if *on {
+                return None;
+            }
+            *on = true;
+        }
+        Some(TruthModel::Numerical { gravity, drag, far })
     }
 }
 

@@ -17,6 +17,12 @@ pub trait Dynamics<const N: usize> {
     fn magnitudes(&self, y: &[f64; N]) -> [f64; N] {
         y.map(f64::abs)
     }
+    /// The longest step that may start at (t, y): where the rate changes faster than any stage
+    /// would see (the Earth's penumbra), steps that resolve it. No limit by default.
+    #[inline(always)]
+    fn max_step(&self, _t: f64, _y: &[f64; N]) -> f64 {
+        f64::INFINITY
+    }
 }
 
 /// Why an integration failed.
@@ -232,6 +238,10 @@ impl Dop853 {
                 return Err(OdeError::StepBudgetExceeded);
             }
             let remaining = (t1 - t).abs();
+            let cap = f.max_step(t, &y);
+            if h > cap {
+                h = cap;
+            }
             let proposed = h;
             // A step within a hair of the end goes to the end: it leaves no sliver of a step behind.
             let last = h >= remaining * (1.0 - 1e-9);

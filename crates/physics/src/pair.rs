@@ -3,7 +3,7 @@
 //! 8(5,3). The relative state is integrated as such, with its error measured against its own size,
 //! so that a separation of metres keeps its precision beside an orbit of thousands of kilometres.
 
-use super::forces::{Body, ForceModel, ForceTerm};
+use super::forces::{Body, ForceModel};
 use super::ode::{Dop853, Dynamics, OdeError};
 use super::{InertialState, Vec3};
 
@@ -69,7 +69,7 @@ pub enum PairError {
 }
 
 /// The target and the chaser under one force model, each with its own body (drag coefficient).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct Pair {
     /// The forces.
     pub forces: ForceModel,
@@ -81,14 +81,18 @@ pub struct Pair {
     pub integrator: Dop853,
     /// The chaser's radius below which it has hit the Earth (km).
     pub floor_km: f64,
+    /// When (s past the flight's t = 0) an integration's start is: its own time runs from 0, so
+    /// that a leg's steps do not depend on when it flies; the far world's forces add the two.
+    pub t0_s: f64,
 }
 
 impl Dynamics<12> for Pair {
     #[inline(always)]
-    fn rate(&self, _t: f64, y: &[f64; 12]) -> [f64; 12] {
+    fn rate(&self, t: f64, y: &[f64; 12]) -> [f64; 12] {
         let s = PairState::from_array(y);
         let c = s.chaser();
         let (a_t, a_c) = self.forces.pair_accelerations(
+            self.t0_s + t,
             (s.target.r_km, s.target.v_kmps, &self.target),
             (c.r_km, c.v_kmps, &self.chaser),
         );
@@ -97,6 +101,22 @@ impl Dynamics<12> for Pair {
         [
             vt.x, vt.y, vt.z, a_t.x, a_t.y, a_t.z, dv.x, dv.y, dv.z, d.x, d.y, d.z,
         ]
+    }
+
+    /// Where radiation pressure acts, steps that resolve the Earth's penumbra for either body.
+    #[inline(always)]
+    fn max_step(&self, t: f64, y: &[f64; 12]) -> f64 {
+        match &self.forces.far {
+            Some(f) if f.terms.srp => {
+                let s = PairState::from_array(y);
+                let c = s.chaser();
+                f.max_step_s(
+                    self.t0_s + t,
+                    [(s.target.r_km, s.target.v_kmps), (c.r_km, c.v_kmps)],
+                )
+            }
+            _ => f64::INFINITY,
+        }
     }
 
     /// Each component against its vector's length.
@@ -130,14 +150,16 @@ impl Pair {
             chaser,
             integrator: Dop853::new(RTOL, ATOL),
             floor_km: super::consts::R_EARTH_KM,
+            t0_s: 0.0,
         }
     }
 
-    /// The target's acceleration in state `s` (for its Hill frame's rotation rate).
+    /// The target's acceleration in state `s` at the integration's start, [`Pair::t0_s`] (for its
+    /// Hill frame's rotation rate).
     #[inline]
     pub fn target_acceleration(&self, s: &PairState) -> Vec3 {
         self.forces
-            .acceleration(s.target.r_km, s.target.v_kmps, &self.target)
+            .acceleration(self.t0_s, s.target.r_km, s.target.v_kmps, &self.target)
     }
 
     /// The pair propagated by `dt_s`; fails where the chaser goes below the floor at a step.
@@ -305,17 +327,18 @@ impl Pair {
     }
 }
 
-/// The target alone under its forces, for a [`TargetTrack`].
+/// The target alone under its forces, for a [`TargetTrack`], its integration starting at `t0_s`.
 struct Target<'a> {
     forces: &'a ForceModel,
     body: &'a Body,
+    t0_s: f64,
 }
 
 impl Dynamics<6> for Target<'_> {
     #[inline(always)]
-    fn rate(&self, _t: f64, y: &[f64; 6]) -> [f64; 6] {
+    fn rate(&self, t: f64, y: &[f64; 6]) -> [f64; 6] {
         let (r, v) = (Vec3::new(y[0], y[1], y[2]), Vec3::new(y[3], y[4], y[5]));
-        let a = self.forces.acceleration(r, v, self.body);
+        let a = self.forces.acceleration(self.t0_s + t, r, v, self.body);
         [v.x, v.y, v.z, a.x, a.y, a.z]
     }
 
@@ -364,9 +387,10 @@ impl TargetTrack {
     /// last one's step (the first from `first_step_s`).
     #[inline]
     pub fn build(pair: &Pair, target0: InertialState, ends_s: &[f64], first_step_s: f64) -> Self {
-        let f = Target {
+        let mut f = Target {
             forces: &pair.forces,
             body: &pair.target,
+            t0_s: 0.0,
         };
         let mut legs = Vec::with_capacity(ends_s.len());
         let (r, v) = (target0.r_km, target0.v_kmps);
@@ -387,6 +411,7 @@ impl TargetTrack {
                 continue;
             }
             let mut steps = Vec::new();
+            f.t0_s = t0;
             let end = pair
                 .integrator
                 .integrate_observed(&f, 0.0, state, t1 - t0, step, |a| {
@@ -439,6 +464,7 @@ impl Pair {
             s.offset_v_kmps.z,
         ];
         let floor2 = self.floor_km * self.floor_km;
+        let mut t_step = leg.t0;
         for (n, st) in leg.steps.iter().enumerate() {
             let h = st.h;
             let mut k = [[0.0; 6]; 12];
@@ -455,7 +481,9 @@ impl Pair {
                 let t = &st.stages[stage];
                 let r = Vec3::new(t[0] + ds[0], t[1] + ds[1], t[2] + ds[2]);
                 let v = Vec3::new(t[3] + ds[3], t[4] + ds[4], t[5] + ds[5]);
-                let a = self.forces.acceleration(r, v, &self.chaser);
+                let a = self
+                    .forces
+                    .acceleration(t_step + T::C[stage] * h, r, v, &self.chaser);
                 let at = st.accel[stage];
                 k[stage] = [ds[3], ds[4], ds[5], a.x - at[0], a.y - at[1], a.z - at[2]];
             }
@@ -490,6 +518,7 @@ impl Pair {
                 return None;
             }
             d = dn;
+            t_step += h;
             // The target at this step's end is the next step's first stage, or the leg's end.
             let c = Vec3::new(d[0], d[1], d[2]);
             let tr = match leg.steps.get(n + 1) {

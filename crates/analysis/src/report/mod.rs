@@ -314,6 +314,7 @@ fn cells(summary: &DataFrame, marked: Vec<(usize, String)>) -> Result<String> {
                 .iter()
                 .chain(&schema::SAFETY_CELL_VALUES)
                 .chain(&schema::NAVIGATION_CELL_VALUES)
+                .chain(&schema::FAR_CELL_VALUES)
                 .any(|v| v.column.name == c.name().as_str())
                 && c.as_materialized_series().n_unique().is_ok_and(|n| n > 1)
         })
@@ -335,6 +336,7 @@ fn cells(summary: &DataFrame, marked: Vec<(usize, String)>) -> Result<String> {
     let all = schema::summary_columns(schema::Groups {
         safety: true,
         navigation: true,
+        far: true,
         lists: false,
     });
     Ok(format!(

@@ -190,16 +190,25 @@ pub(super) fn check_navigation(
 /// What is wrong with truth `s`, in words.
 pub(super) fn unknown_truth(s: &str) -> String {
     let expected = format!(
-        "a gravity term ({}), optionally followed by +drag, or cw",
-        TruthModel::GRAVITY_TERMS.join(", ")
+        "a gravity term ({}), optionally followed by any of {}, or cw",
+        TruthModel::GRAVITY_TERMS.join(", "),
+        TruthModel::ADDED_TERMS.map(|t| format!("+{t}")).join(", ")
     );
     let mut terms = s.split('+');
     let gravity = terms.next().unwrap_or("");
     if !TruthModel::GRAVITY_TERMS.contains(&gravity) {
         return format!("unknown truth term `{gravity}` in `{s}` (a truth is {expected})");
     }
-    match terms.find(|t| *t != "drag") {
-        Some(t) => format!("unknown truth term `{t}` in `{s}` (a truth is {expected})"),
-        None => format!("`{s}` is not a truth model (a truth is {expected})"),
+    let rest: Vec<&str> = terms.collect();
+    if let Some(t) = rest.iter().find(|t| !TruthModel::ADDED_TERMS.contains(t)) {
+        return format!("unknown truth term `{t}` in `{s}` (a truth is {expected})");
     }
+    if let Some(t) = rest
+        .iter()
+        .enumerate()
+        .find(|(i, t)| rest[..*i].contains(t))
+    {
+        return format!("truth term `+{}` twice in `{s}`", t.1);
+    }
+    format!("`{s}` is not a truth model (a truth is {expected})")
 }

@@ -373,6 +373,45 @@ impl Stopping {
     }
 }
 
+/// The instant of a flight's t = 0 (`epoch`), for the Sun and the Moon.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Epoch {
+    /// As the manifest gives it (UTC).
+    pub text: &'static str,
+    /// TT seconds past J2000 (2000-01-01 12:00:00 TT).
+    pub tt_s: f64,
+}
+
+impl Epoch {
+    /// The epoch a scenario of the far world flies at where it gives none: the March equinox of 2026.
+    pub const DEFAULT_TEXT: &'static str = "2026-03-20T12:00:00";
+
+    /// The epoch of ISO 8601 text `s` (UTC unless it says otherwise), or why it is none.
+    pub fn parse(s: &str) -> Result<Epoch, String> {
+        let e = hifitime::Epoch::from_gregorian_str(s.trim()).map_err(|e| {
+            format!(
+                "not a date and time (expected ISO 8601 UTC, e.g. {:?}): {e}",
+                Self::DEFAULT_TEXT
+            )
+        })?;
+        // One leaked copy per distinct text a process reads, so that a run's values stay `Copy`.
+        static TEXTS: std::sync::Mutex<Vec<&'static str>> = std::sync::Mutex::new(Vec::new());
+        let mut texts = TEXTS.lock().unwrap_or_else(|e| e.into_inner());
+        let text = match texts.iter().find(|t| **t == s) {
+            Some(t) => *t,
+            None => {
+                let t: &'static str = Box::leak(s.to_string().into_boxed_str());
+                texts.push(t);
+                t
+            }
+        };
+        Ok(Epoch {
+            text,
+            tt_s: e.to_tt_since_j2k().to_seconds(),
+        })
+    }
+}
+
 /// One `[[scenario]]`: its parameters and its cells' layout.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scenario {
@@ -389,6 +428,8 @@ pub struct Scenario {
     pub safety: bool,
     /// Whether it has a `[scenario.navigation]` table: its chasers navigate by a filter.
     pub navigation: bool,
+    /// Its flights' t = 0, where it sets one or flies the far world's terms.
+    pub epoch: Option<Epoch>,
     /// Indexed by [`Param::index`]; `None` where the parameter does not apply to any of its maneuvers.
     pub specs: Vec<Option<Spec>>,
     /// The line of the scenario's header, for messages.
@@ -502,6 +543,9 @@ impl Manifest {
             }
             if sc.safety {
                 s.push_str(" safety");
+            }
+            if let Some(e) = &sc.epoch {
+                let _ = write!(s, " epoch={}", e.tt_s);
             }
             s.push('\n');
             for p in Param::ALL {

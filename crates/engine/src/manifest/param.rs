@@ -58,6 +58,8 @@ pub enum Param {
     BiasTauS,
     ProcessNoiseMps2,
     MaxRangeKm,
+    SrpChaserM2Kg,
+    SrpTargetM2Kg,
 }
 
 /// Where a parameter is set: in the scenario's table, or in one of its sections.
@@ -125,7 +127,8 @@ pub enum Names {
     Maneuver,
     /// The guidance models (`guidance`).
     Guidance,
-    /// The truth models (`truth`): a gravity term, optionally with `+drag`, or CW dynamics.
+    /// The truth models (`truth`): a gravity term, optionally with `+drag`, `+sun`, `+moon` and
+    /// `+srp`, or CW dynamics.
     Truth,
     /// The navigation filters (`filter`).
     Filter,
@@ -164,7 +167,7 @@ impl Names {
 
 impl Param {
     /// How many parameters there are.
-    pub const COUNT: usize = 47;
+    pub const COUNT: usize = 49;
     /// Every parameter, in the canonical order.
     pub const ALL: [Param; Param::COUNT] = [
         Param::Maneuver,
@@ -214,6 +217,8 @@ impl Param {
         Param::BiasTauS,
         Param::ProcessNoiseMps2,
         Param::MaxRangeKm,
+        Param::SrpChaserM2Kg,
+        Param::SrpTargetM2Kg,
     ];
 
     /// The manifest's (and the dataset's) name of the parameter.
@@ -266,6 +271,8 @@ impl Param {
             Param::BiasTauS => "bias_tau_s",
             Param::ProcessNoiseMps2 => "process_noise_mps2",
             Param::MaxRangeKm => "max_range_km",
+            Param::SrpChaserM2Kg => "srp_chaser_m2_kg",
+            Param::SrpTargetM2Kg => "srp_target_m2_kg",
         }
     }
 
@@ -314,6 +321,7 @@ impl Param {
             | Param::ArgPeriapsisDeg
             | Param::ArgLatitudeDeg => Value::Real(0.0),
             Param::BallisticChaserM2Kg | Param::BallisticTargetM2Kg => Value::Real(0.01),
+            Param::SrpChaserM2Kg | Param::SrpTargetM2Kg => Value::Real(0.01),
             Param::Revolutions => Value::Count(1),
             Param::GoalKm => Value::Vector(rpod_physics::Vec3::ZERO),
             p if p.is_dispersion() => Value::Real(0.0),

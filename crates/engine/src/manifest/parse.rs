@@ -295,6 +295,8 @@ struct ScenarioKeys {
     navigation: bool,
     /// A named set of dispersions its own keys override (`dispersion = "realistic"`).
     preset: Option<super::Preset>,
+    /// Its `epoch`.
+    epoch: Option<super::Epoch>,
 }
 
 impl ScenarioKeys {
@@ -319,6 +321,7 @@ fn parse_scenario(
         safety: false,
         navigation: false,
         preset: None,
+        epoch: None,
     };
     for (k, v) in t.iter() {
         scenario_key(ctx, &label, &mut keys, k, v)?;
@@ -369,7 +372,24 @@ fn parse_scenario(
     }
     super::checks::check_navigation(&keys.specs, keys.navigation, &err_at)?;
     let mut specs = keys.specs;
-    fill_defaults(&mut specs, &maneuvers, keys.navigation);
+    let far = far_terms(&specs);
+    if !far.srp {
+        for p in [Param::SrpChaserM2Kg, Param::SrpTargetM2Kg] {
+            if specs[p.index()].is_some() {
+                return Err(err_at(
+                    p,
+                    "solar radiation pressure does not act: no truth of the scenario has +srp"
+                        .into(),
+                ));
+            }
+        }
+    }
+    fill_defaults(&mut specs, &maneuvers, keys.navigation, far.srp);
+    let epoch = match keys.epoch {
+        Some(e) => Some(e),
+        None if far.any() => Some(super::Epoch::parse(super::Epoch::DEFAULT_TEXT).expect("a date")),
+        None => None,
+    };
     let strides = strides(&specs);
     Ok(Scenario {
         index,
@@ -378,6 +398,7 @@ fn parse_scenario(
         design: None,
         safety: keys.safety,
         navigation: keys.navigation,
+        epoch,
         specs,
         line: ctx.line_of(span),
         strides,
@@ -417,6 +438,18 @@ fn scenario_key(
     let full = format!("{label}.{key}");
     if key == "samples" {
         keys.samples = parse_samples(ctx, &full, &kspan, v.get_ref())?;
+        return Ok(());
+    }
+    if key == "epoch" {
+        let DeValue::String(text) = v.get_ref() else {
+            return Err(ctx.wrong_type(
+                &v.span(),
+                &full,
+                "a date and time, ISO 8601 UTC",
+                v.get_ref(),
+            ));
+        };
+        keys.epoch = Some(super::Epoch::parse(text).map_err(|why| ctx.err(&v.span(), &full, why))?);
         return Ok(());
     }
     let sections = [Section::Dispersion, Section::Safety, Section::Navigation];
@@ -474,7 +507,7 @@ fn scenario_key(
         let hint = match home {
             Some(t) => format!(" (it belongs in [scenario.{t}])"),
             None => format!(
-                " (expected one of: {}, samples, [scenario.dispersion], [scenario.safety], [scenario.navigation])",
+                " (expected one of: {}, samples, epoch, [scenario.dispersion], [scenario.safety], [scenario.navigation])",
                 Param::names(Section::Scenario).join(", ")
             ),
         };
@@ -507,11 +540,36 @@ fn scenario_maneuvers(
     }
 }
 
+/// The far world's terms any of a scenario's truths has.
+fn far_terms(specs: &[Option<Spec>]) -> rpod_physics::far::FarTerms {
+    let truths: Vec<rpod_physics::models::TruthModel> = match &specs[Param::Truth.index()] {
+        Some(Spec::Fixed(v)) => v.truth().into_iter().collect(),
+        Some(Spec::Grid(vs)) => vs.iter().filter_map(Value::truth).collect(),
+        _ => Vec::new(),
+    };
+    let mut far = rpod_physics::far::FarTerms::default();
+    for t in truths {
+        let f = t.far();
+        far.sun |= f.sun;
+        far.moon |= f.moon;
+        far.srp |= f.srp;
+    }
+    far
+}
+
 /// The defaults of the parameters a scenario leaves unset, where they apply (navigation's only with
-/// its table).
-fn fill_defaults(specs: &mut [Option<Spec>], maneuvers: &[ManeuverKind], navigation: bool) {
+/// its table, radiation pressure's only where it acts).
+fn fill_defaults(
+    specs: &mut [Option<Spec>],
+    maneuvers: &[ManeuverKind],
+    navigation: bool,
+    srp: bool,
+) {
     for p in Param::ALL {
         if p.section() == Section::Navigation && !navigation {
+            continue;
+        }
+        if matches!(p, Param::SrpChaserM2Kg | Param::SrpTargetM2Kg) && !srp {
             continue;
         }
         let applies = p.is_dispersion() || maneuvers.iter().any(|m| p.applies_to(*m));

@@ -4,7 +4,7 @@
 use super::seeds::{self, RunRng};
 use crate::manifest::{CellValue, Draw, Kind, Param, Scenario, Source, Spec, Value};
 use crate::record::{
-    CrossTrackSpec, NavigationSpec, RunSpec, SafetySpec, Shape, StreamSeeds, TargetOrbit,
+    CrossTrackSpec, FarSpec, NavigationSpec, RunSpec, SafetySpec, Shape, StreamSeeds, TargetOrbit,
 };
 use rand::RngExt;
 use rand_distr::{Distribution, StandardNormal};
@@ -199,6 +199,11 @@ pub fn resolve_watched(
         ballistic_chaser_m2_kg: real(Param::BallisticChaserM2Kg)?,
         ballistic_target_m2_kg: real(Param::BallisticTargetM2Kg)?,
         sigmas: Sigmas::from_array(sigmas),
+        far: FarSpec {
+            epoch: sc.epoch,
+            srp_chaser_m2_kg: optional(Param::SrpChaserM2Kg)?.unwrap_or(0.0),
+            srp_target_m2_kg: optional(Param::SrpTargetM2Kg)?.unwrap_or(0.0),
+        },
     };
     Ok((spec, Extras { safety, navigation }))
 }
@@ -252,6 +257,7 @@ pub fn target_is_shared(sc: &Scenario) -> bool {
         P::ArgPeriapsisDeg,
         P::ArgLatitudeDeg,
         P::BallisticTargetM2Kg,
+        P::SrpTargetM2Kg,
         P::Revolutions,
         P::SpanS,
         P::Impulses,

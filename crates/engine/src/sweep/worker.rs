@@ -7,6 +7,7 @@ use super::resolve::target_is_shared;
 use crate::manifest::Scenario;
 use crate::record::{GuidanceModel, RunSpec, Shape, TargetOrbit, TruthModel};
 use rpod_physics::consts::orbit_radius_km;
+use rpod_physics::far::{Ephemeris, FarWorld};
 use rpod_physics::forces::{Body, ForceModel};
 use rpod_physics::frames::CircularTarget;
 use rpod_physics::linear::Ya;
@@ -17,11 +18,16 @@ use rpod_physics::maneuver::{
 use rpod_physics::pair::{Pair, TargetTrack};
 use std::sync::{Arc, Mutex};
 
-/// What a target's track is computed for: its truth, orbit and body, and the plan's burn times.
-type TrackKey = (TruthModel, TargetOrbit, f64, Vec<f64>);
+/// What a target's track is computed for: its truth, orbit and body (ballistic and radiation
+/// pressure coefficients, and the epoch), and the plan's burn times.
+type TrackKey = (TruthModel, TargetOrbit, [f64; 3], Vec<f64>);
 
 /// A circle's ideal cost per unit n b: (maneuver, burns, revolutions) and the cost or the failure.
 type CircleCost = ((ManeuverKind, u32, u32), Result<f64, Failure>);
+
+/// The revolutions past a plan's last burn the Sun's and the Moon's nodes are kept for (abort
+/// drifts fly on past it; a later instant computes its nodes, the same values, more slowly).
+const EPHEMERIS_MARGIN_PERIODS: f64 = 4.0;
 
 /// Circle costs a worker keeps (a sweep has a few impulse counts; past this many, start afresh).
 const CIRCLES_KEPT: usize = 64;
@@ -42,6 +48,17 @@ pub struct Worker {
     ya: Option<LinearGuidance<Ya>>,
     /// The last impulse count's circle steps: a sweep's runs come cell by cell.
     steps: Option<CircleSteps>,
+    /// The Sun and the Moon from the last epoch flown (the same values whatever span it keeps).
+    ephemeris: Option<Arc<Ephemeris>>,
+}
+
+/// The target's body for a track's key: what it shares with the other runs.
+fn target_body_key(spec: &RunSpec) -> [f64; 3] {
+    [
+        spec.ballistic_target_m2_kg,
+        spec.far.srp_target_m2_kg,
+        spec.far.epoch.map_or(0.0, |e| e.tt_s),
+    ]
 }
 
 impl Worker {
@@ -78,8 +95,7 @@ impl Worker {
         let ends = || plan.schedule().map(|(t, _)| t);
         // Compared with the plan's burn times as they come: a run that finds its track allocates nothing.
         if let Some(((truth, orbit, b, times), track)) = self.track.as_ref() {
-            let same =
-                (*truth, *orbit, *b) == (spec.truth, spec.orbit, spec.ballistic_target_m2_kg);
+            let same = (*truth, *orbit, *b) == (spec.truth, spec.orbit, target_body_key(spec));
             if same && times.iter().copied().eq(ends()) {
                 return track.clone();
             }
@@ -91,9 +107,23 @@ impl Worker {
             &times,
             first_step_s,
         ));
-        let key = (spec.truth, spec.orbit, spec.ballistic_target_m2_kg, times);
+        let key = (spec.truth, spec.orbit, target_body_key(spec), times);
         self.track = Some((key, track.clone()));
         track
+    }
+
+    /// The Sun and the Moon from the run's epoch, nodes kept for at least `span_s`: this worker's
+    /// last ones where they are of that epoch and long enough (a node is the same whoever computes it).
+    fn ephemeris(&mut self, spec: &RunSpec, span_s: f64) -> Arc<Ephemeris> {
+        let epoch_tt_s = spec.far.epoch.map_or(0.0, |e| e.tt_s);
+        if let Some(e) = &self.ephemeris {
+            if e.epoch_tt_s == epoch_tt_s && e.span_s() >= span_s {
+                return e.clone();
+            }
+        }
+        let e = Arc::new(Ephemeris::analytic(epoch_tt_s, span_s));
+        self.ephemeris = Some(e.clone());
+        e
     }
 
     /// Flies the plan in `truth` with the run's guidance model, showing `observer` the flight.
@@ -165,18 +195,29 @@ impl Worker {
                 let mut t = Kepler::new(spec.orbit.initial_state());
                 self.fly_guided(spec, plan, n, &mut t, perturb, observer)
             }
-            TruthModel::Numerical { gravity, drag } => {
+            TruthModel::Numerical { gravity, drag, far } => {
+                let mut forces = ForceModel::earth(gravity, drag);
+                if far.any() {
+                    let span_s = plan.schedule().last().map_or(0.0, |(t, _)| t)
+                        + EPHEMERIS_MARGIN_PERIODS * std::f64::consts::TAU / n;
+                    forces = forces.with_far(FarWorld {
+                        terms: far,
+                        ephemeris: self.ephemeris(spec, span_s),
+                    });
+                }
                 let pair = Pair::earth(
-                    ForceModel::earth(gravity, drag),
+                    forces,
                     Body {
                         ballistic_m2_kg: spec.ballistic_target_m2_kg,
+                        srp_m2_kg: spec.far.srp_target_m2_kg,
                     },
                     Body {
                         ballistic_m2_kg: spec.ballistic_chaser_m2_kg,
+                        srp_m2_kg: spec.far.srp_chaser_m2_kg,
                     },
                 );
                 let target0 = spec.orbit.initial_state();
-                let mut t = Perturbed::new(pair, target0);
+                let mut t = Perturbed::new(pair.clone(), target0);
                 // A watched flight integrates its coasts as pairs, to see them between steps.
                 if share_target && !O::WATCHES {
                     let track = self.target_track(spec, plan, &pair, t.first_step_s());
@@ -289,7 +330,11 @@ impl Worker {
 
     /// Whether the run's target track may be shared with the other runs of its scenario.
     pub fn shares_target(spec: &RunSpec, sc: &Scenario) -> bool {
-        matches!(spec.truth, TruthModel::Numerical { .. }) && target_is_shared(sc)
+        // Under radiation pressure each body's steps resolve its own way through the penumbra,
+        // which a target's steps would not do for its chaser.
+        matches!(spec.truth, TruthModel::Numerical { .. })
+            && !spec.truth.far().srp
+            && target_is_shared(sc)
     }
 }
 

@@ -335,10 +335,10 @@ impl Perturbed {
             60.0
         };
         Perturbed {
+            frame: Self::frame_of(&pair, &state),
             pair,
             target0,
             state,
-            frame: Self::frame_of(&pair, &state),
             t_s: 0.0,
             step_s: Some(first_step_s),
             first_step_s,
@@ -385,6 +385,7 @@ impl Truth for Perturbed {
     #[inline]
     fn reset(&mut self, initial: HillState) {
         self.t_s = 0.0;
+        self.pair.t0_s = 0.0;
         self.step_s = Some(self.first_step_s);
         self.state = PairState {
             target: self.target0,
@@ -405,8 +406,9 @@ impl Truth for Perturbed {
                 match self.pair.propagate_on_track(&self.state, l) {
                     Some(Ok(s)) => {
                         self.state = s;
-                        self.frame = Self::frame_of(&self.pair, &self.state);
                         self.t_s = t_s;
+                        self.pair.t0_s = t_s;
+                        self.frame = Self::frame_of(&self.pair, &self.state);
                         return Ok(());
                     }
                     Some(Err(PairError::BelowFloor { radius_km })) => return Err(below(radius_km)),
@@ -429,8 +431,9 @@ impl Truth for Perturbed {
                 PairError::Integration(error) => Failure::Integration { leg, error },
             })?;
         self.step_s = Some(step);
-        self.frame = Self::frame_of(&self.pair, &self.state);
         self.t_s = t_s;
+        self.pair.t0_s = t_s;
+        self.frame = Self::frame_of(&self.pair, &self.state);
         Ok(())
     }
 
@@ -509,8 +512,9 @@ impl Truth for Perturbed {
         watch.observe(&self.pair_motion(path, t_s), charged);
         self.step_s = Some(step);
         self.state = state;
-        self.frame = Self::frame_of(&self.pair, &self.state);
         self.t_s = t_s;
+        self.pair.t0_s = t_s;
+        self.frame = Self::frame_of(&self.pair, &self.state);
         Ok(())
     }
 

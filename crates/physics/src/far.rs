@@ -1,0 +1,336 @@
+//! The far world: the Sun and the Moon as third bodies, solar radiation pressure with the Earth's
+//! conical shadow, and where the Sun and the Moon are.
+//!
+//! Time is TT seconds past J2000 (2000-01-01 12:00 TT); the frame is the inertial one of
+//! [`crate::forces`], taken as the ICRF (the J2000 equator and equinox). km, s, km/s.
+//!
+//! The Sun and the Moon come from Montenbruck & Gill's low-precision series ("Satellite Orbits",
+//! 2000, sec. 3.3.2: the Sun to about 1′ and 0.1 % in distance, the Moon to several arc-minutes and
+//! about 500 km), referred to the J2000 ecliptic and equinox and turned into the equator by the
+//! J2000 obliquity. A flight reads them through an [`Ephemeris`]: the series at nodes an hour apart
+//! from t = 0, with the velocity there, and a cubic Hermite polynomial between two nodes (a
+//! millimetre from the series for the Moon), so that a force evaluation costs a few dozen
+//! multiplications, not twenty sines. A node depends only on the epoch and its index, so the value
+//! at an instant is the same whichever runs or workers computed the nodes before it.
+
+use crate::Vec3;
+use crate::consts::R_EARTH_KM;
+use std::f64::consts::TAU;
+use std::sync::Arc;
+
+/// The Sun's gravitational parameter (km³/s², DE440).
+pub const MU_SUN_KM3_S2: f64 = 1.327_124_400_41e11;
+/// The Moon's gravitational parameter (km³/s², DE440).
+pub const MU_MOON_KM3_S2: f64 = 4_902.800_118;
+/// The astronomical unit (km, IAU 2012).
+pub const AU_KM: f64 = 149_597_870.7;
+/// The Sun's radius (km), for the shadow's penumbra (IAU 2015 nominal).
+pub const R_SUN_KM: f64 = 695_700.0;
+/// The solar radiation pressure at 1 AU (N/m²) on an absorbing surface.
+pub const P_SUN_N_M2: f64 = 4.56e-6;
+/// The obliquity of the J2000 ecliptic.
+const OBLIQUITY_RAD: f64 = 23.439_291_11 * std::f64::consts::PI / 180.0;
+/// Seconds in a Julian century.
+const CENTURY_S: f64 = 36_525.0 * 86_400.0;
+/// Arc-seconds to radians.
+const ARCSEC: f64 = std::f64::consts::PI / (180.0 * 3600.0);
+
+/// Ecliptic (J2000) to equatorial (J2000): a rotation about x by the obliquity.
+#[inline]
+fn equatorial(lon: f64, lat: f64, r: f64) -> Vec3 {
+    let (sl, cl) = lon.sin_cos();
+    let (sb, cb) = lat.sin_cos();
+    let (se, ce) = OBLIQUITY_RAD.sin_cos();
+    let (x, y, z) = (r * cl * cb, r * sl * cb, r * sb);
+    Vec3::new(x, ce * y - se * z, se * y + ce * z)
+}
+
+/// The fractional part of `x` revolutions, in radians.
+#[inline]
+fn rev(x: f64) -> f64 {
+    TAU * (x - x.floor())
+}
+
+/// The Sun's geocentric position (km) at `t_tt_s` (TT seconds past J2000), by Montenbruck & Gill's
+/// series (eq. 3.43 ff.).
+pub fn sun_position_km(t_tt_s: f64) -> Vec3 {
+    let t = t_tt_s / CENTURY_S;
+    let m = rev(0.993_126_7 + 99.997_358_3 * t);
+    let lon = rev(0.785_944_4 + m / TAU + (6892.0 * m.sin() + 72.0 * (2.0 * m).sin()) / 1_296e3);
+    let r = 149.619e6 - 2.499e6 * m.cos() - 0.021e6 * (2.0 * m).cos();
+    equatorial(lon, 0.0, r)
+}
+
+/// The Moon's geocentric position (km) at `t_tt_s`, by Montenbruck & Gill's series (eq. 3.47 ff.).
+pub fn moon_position_km(t_tt_s: f64) -> Vec3 {
+    let t = t_tt_s / CENTURY_S;
+    // Mean longitude (of the J2000 equinox), the Moon's and the Sun's mean anomalies, the mean
+    // elongation and the argument of latitude.
+    let l0 = 0.606_433 + 1_336.851_344 * t;
+    let l = rev(0.374_897 + 1_325.552_410 * t);
+    let lp = rev(0.993_133 + 99.997_361 * t);
+    let d = rev(0.827_361 + 1_236.853_086 * t);
+    let f = rev(0.259_086 + 1_342.227_825 * t);
+    let s = |x: f64| x.sin();
+    let dl = 22640.0 * s(l) - 4586.0 * s(l - 2.0 * d) + 2370.0 * s(2.0 * d) + 769.0 * s(2.0 * l)
+        - 668.0 * s(lp)
+        - 412.0 * s(2.0 * f)
+        - 212.0 * s(2.0 * l - 2.0 * d)
+        - 206.0 * s(l + lp - 2.0 * d)
+        + 192.0 * s(l + 2.0 * d)
+        - 165.0 * s(lp - 2.0 * d)
+        - 125.0 * s(d)
+        - 110.0 * s(l + lp)
+        + 148.0 * s(l - lp)
+        - 55.0 * s(2.0 * f - 2.0 * d);
+    let lon = rev(l0 + dl / 1_296e3);
+    let sa = f + (dl + 412.0 * s(2.0 * f) + 541.0 * s(lp)) * ARCSEC;
+    let h = f - 2.0 * d;
+    let n = -526.0 * s(h) + 44.0 * s(l + h) - 31.0 * s(-l + h) - 23.0 * s(lp + h)
+        + 11.0 * s(-lp + h)
+        - 25.0 * s(-2.0 * l + f)
+        + 21.0 * s(-l + f);
+    let lat = (18520.0 * s(sa) + n) * ARCSEC;
+    let c = |x: f64| x.cos();
+    let r = 385_000.0
+        - 20_905.0 * c(l)
+        - 3699.0 * c(2.0 * d - l)
+        - 2956.0 * c(2.0 * d)
+        - 570.0 * c(2.0 * l)
+        + 246.0 * c(2.0 * l - 2.0 * d)
+        - 205.0 * c(lp - 2.0 * d)
+        - 171.0 * c(l + 2.0 * d)
+        - 152.0 * c(l + lp - 2.0 * d);
+    equatorial(lon, lat, r)
+}
+
+/// A third body's pull on a body at `r_km` relative to the Earth's on the Earth's centre (the
+/// indirect term): μ ((s − r)/|s − r|³ − s/|s|³), the body at `s_km`.
+#[inline(always)]
+pub fn third_body_acceleration(mu: f64, s_km: Vec3, r_km: Vec3) -> Vec3 {
+    let d = s_km - r_km;
+    let (d2, s2) = (d.norm2(), s_km.norm2());
+    d * (mu / (d2 * d2.sqrt())) - s_km * (mu / (s2 * s2.sqrt()))
+}
+
+/// The share of the Sun's disc seen from `r_km` past the Earth (1 in sunlight, 0 in the umbra), the
+/// Sun at `sun_km`: Montenbruck & Gill's conical shadow (sec. 3.4.2), from the apparent radii of the
+/// Sun (a) and the Earth (b) and their apparent separation (c).
+#[inline(always)]
+pub fn sunlit_fraction(r_km: Vec3, sun_km: Vec3) -> f64 {
+    let d = sun_km - r_km;
+    let (rn, dn) = (r_km.norm(), d.norm());
+    let cos_c = -r_km.dot(d) / (rn * dn);
+    let (sin_a, sin_b) = (R_SUN_KM / dn, (R_EARTH_KM / rn).min(1.0));
+    let (cos_a, cos_b) = ((1.0 - sin_a * sin_a).sqrt(), (1.0 - sin_b * sin_b).sqrt());
+    // c ≥ a + b, compared by cosines: in full sunlight (half of every orbit and more) no arc is taken.
+    if cos_c <= cos_a * cos_b - sin_a * sin_b {
+        return 1.0;
+    }
+    let (a, b, c) = (sin_a.asin(), sin_b.asin(), cos_c.clamp(-1.0, 1.0).acos());
+    if c < b - a {
+        return 0.0;
+    }
+    if c < a - b {
+        // The Earth inside the Sun's disc (never so near the Earth): an annulus.
+        return 1.0 - (b * b) / (a * a);
+    }
+    let x = (c * c + a * a - b * b) / (2.0 * c);
+    let y = (a * a - x * x).max(0.0).sqrt();
+    let area = a * a * (x / a).clamp(-1.0, 1.0).acos()
+        + b * b * ((c - x) / b).clamp(-1.0, 1.0).acos()
+        - c * y;
+    (1.0 - area / (std::f64::consts::PI * a * a)).clamp(0.0, 1.0)
+}
+
+/// The steps through the penumbra a body's integration takes (of its duration).
+const PENUMBRA_STEPS: f64 = 8.0;
+
+/// The longest step a body at `r_km` moving at `v_kmps` may take from here without stepping over
+/// an edge of the Earth's shadow (the Sun at `sun_km`): the time its direction from the Earth needs
+/// to turn through the angle left to the nearer edge, at half its present rate (an eccentric orbit
+/// speeds up), and never less than an eighth of the time it takes to cross the penumbra. The stages
+/// of a longer step would straddle the penumbra's minute unseen, and its error estimate with them.
+#[inline]
+pub fn shadow_step_limit_s(r_km: Vec3, v_kmps: Vec3, sun_km: Vec3) -> f64 {
+    let d = sun_km - r_km;
+    let (rn, dn) = (r_km.norm(), d.norm());
+    let a = (R_SUN_KM / dn).asin();
+    let b = (R_EARTH_KM / rn).min(1.0).asin();
+    let c = (-r_km.dot(d) / (rn * dn)).clamp(-1.0, 1.0).acos();
+    let rate = r_km.cross(v_kmps).norm() / (rn * rn);
+    let through = 2.0 * a / rate / PENUMBRA_STEPS;
+    let left = if c >= a + b {
+        c - (a + b)
+    } else if c <= b - a {
+        (b - a) - c
+    } else {
+        0.0
+    };
+    (0.5 * left / rate).max(through)
+}
+
+/// Cannonball solar radiation pressure on a body at `r_km` with Cr·A/m `area_m2_kg`, the Sun at
+/// `sun_km`: −P☉ (AU/d)² Cr (A/m) ν û (km/s²), û towards the Sun, d its distance, ν the sunlit share.
+#[inline(always)]
+pub fn srp_acceleration(r_km: Vec3, sun_km: Vec3, area_m2_kg: f64) -> Vec3 {
+    if area_m2_kg == 0.0 {
+        return Vec3::ZERO;
+    }
+    let nu = sunlit_fraction(r_km, sun_km);
+    if nu == 0.0 {
+        return Vec3::ZERO;
+    }
+    let d = sun_km - r_km;
+    let d2 = d.norm2();
+    // P (AU/d)² Cr A/m is m/s²; km/s² is a thousandth of it. û = d/|d|.
+    let k = P_SUN_N_M2 * AU_KM * AU_KM / d2 * area_m2_kg * 1e-3 * nu;
+    d * (-k / d2.sqrt())
+}
+
+/// The far world's terms a truth includes (`+sun`, `+moon`, `+srp`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct FarTerms {
+    /// The Sun's third-body pull.
+    pub sun: bool,
+    /// The Moon's.
+    pub moon: bool,
+    /// Solar radiation pressure.
+    pub srp: bool,
+}
+
+impl FarTerms {
+    /// Whether any term is on.
+    #[inline]
+    pub fn any(self) -> bool {
+        self.sun || self.moon || self.srp
+    }
+}
+
+/// The spacing of an ephemeris's nodes (s).
+pub const NODE_S: f64 = 3600.0;
+/// The step of the central difference that gives a node's velocity (s).
+const VELOCITY_STEP_S: f64 = 30.0;
+
+/// The Sun and the Moon at one node: positions (km) and velocities (km/s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Node {
+    sun: (Vec3, Vec3),
+    moon: (Vec3, Vec3),
+}
+
+/// Where the Sun and the Moon are, from an epoch: the series at nodes [`NODE_S`] apart, kept for a
+/// span, and interpolated between them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ephemeris {
+    /// t = 0, TT seconds past J2000.
+    pub epoch_tt_s: f64,
+    nodes: Vec<Node>,
+}
+
+impl Ephemeris {
+    /// The series' Sun and Moon from `epoch_tt_s`, nodes kept for `span_s` (a time past it reads
+    /// the same values, computing its two nodes).
+    pub fn analytic(epoch_tt_s: f64, span_s: f64) -> Ephemeris {
+        let count = (span_s.max(0.0) / NODE_S).ceil() as usize + 2;
+        Ephemeris {
+            epoch_tt_s,
+            nodes: (0..count).map(|k| Self::node(epoch_tt_s, k)).collect(),
+        }
+    }
+
+    /// Node `k`: the series at t = k·[`NODE_S`], the velocity by a central difference.
+    fn node(epoch_tt_s: f64, k: usize) -> Node {
+        let t = epoch_tt_s + k as f64 * NODE_S;
+        let body = |f: fn(f64) -> Vec3| {
+            let v = (f(t + VELOCITY_STEP_S) - f(t - VELOCITY_STEP_S)) / (2.0 * VELOCITY_STEP_S);
+            (f(t), v)
+        };
+        Node {
+            sun: body(sun_position_km),
+            moon: body(moon_position_km),
+        }
+    }
+
+    /// The span (s from t = 0) its kept nodes cover.
+    #[inline]
+    pub fn span_s(&self) -> f64 {
+        (self.nodes.len().saturating_sub(1)) as f64 * NODE_S
+    }
+
+    /// The Sun's and the Moon's positions (km) at `t_s` past t = 0.
+    #[inline(always)]
+    pub fn at(&self, t_s: f64) -> (Vec3, Vec3) {
+        let x = (t_s / NODE_S).max(0.0);
+        let k = x as usize;
+        let u = x - k as f64;
+        let (n0, n1) = match (self.nodes.get(k), self.nodes.get(k + 1)) {
+            (Some(a), Some(b)) => (*a, *b),
+            _ => (
+                Self::node(self.epoch_tt_s, k),
+                Self::node(self.epoch_tt_s, k + 1),
+            ),
+        };
+        // The cubic Hermite basis on [0, 1], velocities scaled by the node spacing.
+        let (u2, u3) = (u * u, u * u * u);
+        let (h00, h10, h01, h11) = (
+            2.0 * u3 - 3.0 * u2 + 1.0,
+            (u3 - 2.0 * u2 + u) * NODE_S,
+            -2.0 * u3 + 3.0 * u2,
+            (u3 - u2) * NODE_S,
+        );
+        let hermite =
+            |a: (Vec3, Vec3), b: (Vec3, Vec3)| a.0 * h00 + a.1 * h10 + b.0 * h01 + b.1 * h11;
+        (hermite(n0.sun, n1.sun), hermite(n0.moon, n1.moon))
+    }
+}
+
+/// The far world of a flight: its terms and where the Sun and the Moon are.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FarWorld {
+    /// The terms on.
+    pub terms: FarTerms,
+    /// The Sun and the Moon, from the flight's epoch.
+    pub ephemeris: Arc<Ephemeris>,
+}
+
+impl FarWorld {
+    /// The longest step bodies in states `states` may take from `t_s`: [`shadow_step_limit_s`]'s
+    /// least where radiation pressure acts, no limit where it does not.
+    #[inline]
+    pub fn max_step_s<const K: usize>(&self, t_s: f64, states: [(Vec3, Vec3); K]) -> f64 {
+        if !self.terms.srp {
+            return f64::INFINITY;
+        }
+        let (sun, _) = self.ephemeris.at(t_s);
+        states
+            .iter()
+            .map(|(r, v)| shadow_step_limit_s(*r, *v, sun))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The far terms' accelerations (km/s²) of bodies at `r_km` with Cr·A/m `areas_m2_kg`, all at
+    /// `t_s` past t = 0 (the Sun and the Moon read once for all of them).
+    #[inline(always)]
+    pub fn accelerations<const K: usize>(
+        &self,
+        t_s: f64,
+        r_km: [Vec3; K],
+        areas_m2_kg: [f64; K],
+    ) -> [Vec3; K] {
+        let (sun, moon) = self.ephemeris.at(t_s);
+        let mut a = [Vec3::ZERO; K];
+        for k in 0..K {
+            if self.terms.sun {
+                a[k] += third_body_acceleration(MU_SUN_KM3_S2, sun, r_km[k]);
+            }
+            if self.terms.moon {
+                a[k] += third_body_acceleration(MU_MOON_KM3_S2, moon, r_km[k]);
+            }
+            if self.terms.srp {
+                a[k] += srp_acceleration(r_km[k], sun, areas_m2_kg[k]);
+            }
+        }
+        a
+    }
+}

@@ -1,0 +1,407 @@
+//! The far world: the third bodies against the gradient of their tidal potential, the indirect term,
+//! the Sun and the Moon against published positions, the Earth's shadow against its cone, radiation
+//! pressure's growth of a relative ellipse against Gauss's equations, the ephemeris's interpolation
+//! against its series, GEO flights against the same world integrated at 1e-12, and every far-world
+//! parameter reaching the flown state.
+
+use crate::forces::C;
+use crate::sweep::{manifest, run_into, tmpdir};
+use polars::prelude::*;
+use rpod_engine::dataset::Dataset;
+use rpod_engine::manifest::Epoch;
+use rpod_engine::record::TargetOrbit;
+use rpod_engine::sweep::Shard;
+use rpod_physics::Vec3;
+use rpod_physics::consts::{R_EARTH_KM, mean_motion_rad_s};
+use rpod_physics::far::{
+    AU_KM, Ephemeris, FarTerms, FarWorld, MU_MOON_KM3_S2, P_SUN_N_M2, R_SUN_KM, moon_position_km,
+    srp_acceleration, sun_position_km, sunlit_fraction, third_body_acceleration,
+};
+use rpod_physics::forces::{Body, ForceModel, GravityModel};
+use rpod_physics::frames::HillFrame;
+use rpod_physics::maneuver::{self, ManeuverKind, Nominal, Perturbed, Plan};
+use rpod_physics::ode::Dop853;
+use rpod_physics::pair::{Pair, PairState};
+use std::f64::consts::TAU;
+use std::sync::Arc;
+
+/// The tidal potential of a third body at `s` on a body at `x`: μ (1/|s − x| − x·s/|s|³).
+fn tidal_potential(mu: f64, s: Vec3, x: [C; 3]) -> C {
+    let d = [0, 1, 2].map(|k| C(s[k], 0.0).add(x[k].scale(-1.0)));
+    let dist = d[0]
+        .mul(d[0])
+        .add(d[1].mul(d[1]))
+        .add(d[2].mul(d[2]))
+        .sqrt();
+    let dot = x[0].scale(s.x).add(x[1].scale(s.y)).add(x[2].scale(s.z));
+    C(mu, 0.0).div(dist).add(dot.scale(-mu / s.norm().powi(3)))
+}
+
+#[test]
+fn a_third_body_pulls_as_the_gradient_of_its_tidal_potential_and_not_at_all_at_the_earth() {
+    // The Moon at its distance and a body at GEO, LEO and beside the Moon's line; the complex step
+    // (h = 1e-30 km) differentiates the potential without cancellation.
+    let moon = Vec3::new(-2.1e5, 3.0e5, 1.1e5);
+    for r in [
+        Vec3::new(42_164.0, 100.0, -50.0),
+        Vec3::new(-3000.0, 5000.0, 3500.0),
+        moon * 0.3 + Vec3::new(10.0, -20.0, 5.0),
+    ] {
+        let a = third_body_acceleration(MU_MOON_KM3_S2, moon, r);
+        let h = 1e-30;
+        for k in 0..3 {
+            let mut x = [C(r.x, 0.0), C(r.y, 0.0), C(r.z, 0.0)];
+            x[k].1 = h;
+            let grad = tidal_potential(MU_MOON_KM3_S2, moon, x).1 / h;
+            assert!(
+                (a[k] - grad).abs() <= 1e-12 * a.norm(),
+                "axis {k} at {r:?}: {} against {grad}",
+                a[k]
+            );
+        }
+    }
+    // The indirect term: at the Earth's centre the pull is the Earth's own, so nothing is left; two
+    // bodies at one point feel the same.
+    assert_eq!(
+        third_body_acceleration(MU_MOON_KM3_S2, moon, Vec3::ZERO),
+        Vec3::ZERO
+    );
+}
+
+/// TT seconds past J2000 of Julian ephemeris day `jde`.
+fn tt_s(jde: f64) -> f64 {
+    (jde - 2_451_545.0) * 86_400.0
+}
+
+/// Ecliptic longitude and latitude (deg) of the mean equinox and ecliptic of date, from a J2000
+/// equatorial position at `t` (Montenbruck & Gill's precession in longitude, 1.3972° a century).
+fn ecliptic_of_date(r: Vec3, t_tt_s: f64) -> (f64, f64) {
+    let eps = 23.439_291_11_f64.to_radians();
+    let (y, z) = (
+        r.y * eps.cos() + r.z * eps.sin(),
+        -r.y * eps.sin() + r.z * eps.cos(),
+    );
+    let lon = y.atan2(r.x).to_degrees() + 1.3972 * t_tt_s / (36_525.0 * 86_400.0);
+    let lat = (z / r.norm()).asin().to_degrees();
+    (lon.rem_euclid(360.0), lat)
+}
+
+#[test]
+fn the_sun_and_the_moon_are_where_meeus_publishes_them_within_the_series_accuracy() {
+    // Meeus, Astronomical Algorithms (2nd ed.), Example 25.a: 1992 October 13.0 TD, the Sun's true
+    // geometric longitude 199.90988° (mean equinox of date), R = 0.99766 AU.
+    let t = tt_s(2_448_908.5);
+    let sun = sun_position_km(t);
+    let (lon, lat) = ecliptic_of_date(sun, t);
+    assert!((lon - 199.909_88).abs() < 0.03, "Sun's longitude {lon}°");
+    assert!(lat.abs() < 0.01, "Sun's latitude {lat}°");
+    assert!(
+        (sun.norm() / AU_KM - 0.997_66).abs() < 3e-4,
+        "Sun's distance {} AU",
+        sun.norm() / AU_KM
+    );
+    // Example 47.a: 1992 April 12, 0h TD: the Moon at λ = 133.162655°, β = −3.229126°,
+    // Δ = 368 409.7 km (the series: several arc-minutes, about 500 km).
+    let t = tt_s(2_448_724.5);
+    let moon = moon_position_km(t);
+    let (lon, lat) = ecliptic_of_date(moon, t);
+    assert!((lon - 133.162_655).abs() < 0.15, "Moon's longitude {lon}°");
+    assert!((lat + 3.229_126).abs() < 0.1, "Moon's latitude {lat}°");
+    assert!(
+        (moon.norm() - 368_409.7).abs() < 600.0,
+        "Moon's distance {} km",
+        moon.norm()
+    );
+}
+
+#[test]
+fn the_ephemeris_interpolates_its_series_to_a_metre_and_reads_the_same_past_its_span() {
+    let epoch = Epoch::parse("2026-03-20T12:00:00").unwrap().tt_s;
+    let e = Ephemeris::analytic(epoch, 10.0 * 86_400.0);
+    let short = Ephemeris::analytic(epoch, 3600.0);
+    let mut rng = crate::common::TestRng(7);
+    for _ in 0..200 {
+        let t = rng.uniform(0.0, 10.0 * 86_400.0);
+        let (sun, moon) = e.at(t);
+        assert!(
+            (sun - sun_position_km(epoch + t)).norm() < 1e-3,
+            "Sun at {t}"
+        );
+        assert!(
+            (moon - moon_position_km(epoch + t)).norm() < 1e-3,
+            "Moon at {t}"
+        );
+        assert_eq!(short.at(t), (sun, moon), "past the kept span at {t}");
+    }
+}
+
+#[test]
+fn the_earths_shadow_at_geo_at_an_equinox_is_the_cone_of_the_closed_form() {
+    // The Sun fixed at 1 AU in the equator (an equinox), a circular equatorial GEO orbit: with
+    // the Sun's disc of apparent radius a and the Earth's b, the penumbra starts at an angle a + b
+    // from the anti-Sun direction and the umbra at b − a (the Sun's parallax moves either by
+    // under a second).
+    let sun = Vec3::new(AU_KM, 0.0, 0.0);
+    let r = 42_164.17;
+    let n = mean_motion_rad_s(r);
+    let a = (R_SUN_KM / AU_KM).asin();
+    let b = (R_EARTH_KM / r).asin();
+    // The spacecraft θ from the anti-Sun direction at time θ / n.
+    let at = |t: f64| {
+        let th = n * t;
+        Vec3::new(-r * th.cos(), r * th.sin(), 0.0)
+    };
+    // The instant, past the anti-Sun point, at which `lit(t)` turns true.
+    let edge = |lit: &dyn Fn(f64) -> bool| {
+        let (mut lo, mut hi) = (0.0, 0.5 * TAU / n);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if lit(mid) { hi = mid } else { lo = mid }
+        }
+        hi
+    };
+    let umbra_exit = edge(&|t| sunlit_fraction(at(t), sun) > 0.0);
+    let penumbra_exit = edge(&|t| sunlit_fraction(at(t), sun) >= 1.0);
+    assert!(
+        ((b - a) / n - umbra_exit).abs() < 1.0,
+        "umbra: {umbra_exit} s"
+    );
+    assert!(
+        ((a + b) / n - penumbra_exit).abs() < 1.0,
+        "penumbra: {penumbra_exit} s"
+    );
+    // Entry to exit, about 72 minutes (the longest GEO eclipse, quoted everywhere).
+    assert!((2.0 * penumbra_exit / 60.0 - 71.6).abs() < 0.5);
+    // In the umbra no pressure; in full sunlight P (A/m), away from the Sun.
+    assert_eq!(srp_acceleration(at(0.0), sun, 0.02), Vec3::ZERO);
+    let lit = Vec3::new(0.0, r, 0.0);
+    let f = srp_acceleration(lit, sun, 0.02);
+    let d = (sun - lit).norm();
+    let want = P_SUN_N_M2 * (AU_KM / d).powi(2) * 0.02 * 1e-3;
+    assert!((f.norm() - want).abs() <= 1e-14 * want);
+    assert!(f.dot(sun - lit) < 0.0);
+}
+
+/// A GEO target's state at t = 0 (circular, equatorial).
+fn geo() -> TargetOrbit {
+    TargetOrbit::circular(35_786.0)
+}
+
+fn far(epoch_tt_s: f64, terms: FarTerms, days: f64) -> FarWorld {
+    FarWorld {
+        terms,
+        ephemeris: Arc::new(Ephemeris::analytic(epoch_tt_s, days * 86_400.0)),
+    }
+}
+
+fn body(ballistic: f64, srp: f64) -> Body {
+    Body {
+        ballistic_m2_kg: ballistic,
+        srp_m2_kg: srp,
+    }
+}
+
+#[test]
+fn radiation_pressure_on_one_of_two_grows_their_relative_ellipse_as_gausss_equations_say() {
+    // A chaser with Cr·A/m 0.013 m²/kg beside a target with none, together at GEO at the June
+    // solstice (no eclipse): the differential force f, its part f cos δ in the orbit plane, turns
+    // the relative motion's radial amplitude up at 1.5 f cos δ / n (|de/dt| = 3 f / (2 n a)).
+    let epoch = Epoch::parse("2026-06-21T08:00:00").unwrap().tt_s;
+    let srp = FarTerms {
+        srp: true,
+        ..FarTerms::default()
+    };
+    let forces = ForceModel::earth(GravityModel::PointMass, false).with_far(far(epoch, srp, 3.0));
+    let mut pair = Pair::earth(forces, body(0.0, 0.0), body(0.0, 0.013));
+    pair.integrator = Dop853::new(1e-12, 1e-15);
+    let target0 = geo().initial_state();
+    let n = geo().mean_motion_rad_s();
+    let sun = sun_position_km(epoch);
+    let f = P_SUN_N_M2
+        * (AU_KM / sun.norm()).powi(2)
+        * 0.013
+        * 1e-3
+        * (sun.z / sun.norm()).asin().cos();
+    let mut s = PairState {
+        target: target0,
+        ..Default::default()
+    };
+    let period = TAU / n;
+    let steps = 64;
+    let mut worst = (0.0, 0.0);
+    for k in 1..=2 * steps {
+        pair.t0_s = (k - 1) as f64 * period / steps as f64;
+        s = pair.propagate(&s, period / steps as f64).unwrap();
+        let frame = HillFrame::of_target(s.target);
+        let x = frame
+            .offset_to_hill(s.offset_r_km, s.offset_v_kmps)
+            .rho_km
+            .x;
+        if k > steps && x.abs() > worst.0 {
+            worst = (x.abs(), k as f64 * period / steps as f64);
+        }
+    }
+    let want = 1.5 * f * worst.1 / n;
+    assert!(
+        (worst.0 - want).abs() < 0.03 * want,
+        "radial amplitude {} km at {} s against {want}",
+        worst.0,
+        worst.1
+    );
+    // About 100 m a day for f = 5.9e-8 m/s², the issue's figure.
+    let per_day = 1.5 * 5.9e-11 * 86_400.0 / n * 1e3;
+    assert!((per_day - 105.0).abs() < 3.0, "{per_day} m a day");
+}
+
+/// A plan flown about `orbit` in the far world `terms` (over J2 and drag), at the truth's
+/// tolerance or at 1e-12.
+fn flown_far(plan: &Plan, orbit: &TargetOrbit, terms: FarTerms, tight: bool) -> f64 {
+    let epoch = Epoch::parse(Epoch::DEFAULT_TEXT).unwrap().tt_s;
+    let forces = ForceModel::earth(GravityModel::J2, true).with_far(far(epoch, terms, 3.0));
+    let mut pair = Pair::earth(forces, body(0.01, 0.01), body(0.02, 0.03));
+    if tight {
+        pair.integrator = Dop853::new(1e-12, 1e-15);
+    }
+    let mut truth = Perturbed::new(pair, orbit.initial_state());
+    maneuver::fly(plan, orbit.mean_motion_rad_s(), &mut truth, &mut Nominal)
+        .unwrap()
+        .dv_total_kmps
+        * 1e3
+}
+
+#[test]
+fn cw_guided_flights_in_the_far_world_give_their_dv_to_1e_4_of_it_integrated_at_1e_12() {
+    // At the March equinox: GEO and the LEO orbit pass through the Earth's shadow every revolution.
+    let orbits = [
+        geo(),
+        TargetOrbit {
+            inclination_deg: 51.6,
+            arg_latitude_deg: 200.0,
+            ..TargetOrbit::circular(500.0)
+        },
+        TargetOrbit {
+            eccentricity: 0.3,
+            inclination_deg: 10.0,
+            arg_periapsis_deg: 180.0,
+            ..TargetOrbit::circular(20_000.0)
+        },
+    ];
+    let all = FarTerms {
+        sun: true,
+        moon: true,
+        srp: true,
+    };
+    for orbit in &orbits {
+        let n = orbit.mean_motion_rad_s();
+        for kind in [ManeuverKind::Nmc, ManeuverKind::ForcedCircle] {
+            for (size_km, impulses) in [(1.0, 16), (10.0, 8), (100.0, 4)] {
+                let p = Plan::circle(kind, size_km, n, impulses, 2);
+                let want = flown_far(&p, orbit, all, true);
+                let got = flown_far(&p, orbit, all, false);
+                assert!(
+                    (got - want).abs() <= (1e-4 * want).max(1e-6),
+                    "{kind:?} {size_km} km {impulses} burns about {orbit:?}: {got} against {want} m/s"
+                );
+                // The far terms' increment over J2 and drag alone, within 2 % of the tight world's,
+                // where it is more than the total's own tolerance (at LEO it is a part in 1e5).
+                if orbit.altitude_km < 10_000.0 {
+                    continue;
+                }
+                let none = FarTerms::default();
+                let inc_want = want - flown_far(&p, orbit, none, true);
+                let inc_got = got - flown_far(&p, orbit, none, false);
+                assert!(
+                    (inc_got - inc_want).abs() <= 0.02 * inc_want.abs() + 1e-6,
+                    "{kind:?} {size_km} km about {orbit:?}: increment {inc_got} against {inc_want} m/s"
+                );
+            }
+        }
+    }
+}
+
+fn runs(text: &str, name: &str) -> DataFrame {
+    let m = manifest(text);
+    let out = tmpdir(name);
+    run_into(&m, &out, 2, Shard::WHOLE, false);
+    let df = Dataset::new(&out).read_runs().unwrap();
+    let _ = std::fs::remove_dir_all(out);
+    df
+}
+
+const FAR: &str = r#"
+name = "far-reach"
+seed = 9
+[[scenario]]
+maneuver = "nmc"
+size_km = 5
+impulses = 8
+revolutions = 2
+altitude_km = 35786
+truth = "j2+sun+moon+srp"
+epoch = "2026-03-20T12:00:00"
+srp_chaser_m2_kg = 0.02
+srp_target_m2_kg = 0.01
+"#;
+
+#[test]
+fn every_far_world_parameter_and_term_reaches_the_flown_state() {
+    let base = runs(FAR, "far-reach-base");
+    let dv = |df: &DataFrame| {
+        df.column("dv_total_mps")
+            .unwrap()
+            .f64()
+            .unwrap()
+            .get(0)
+            .unwrap()
+    };
+    let dv0 = dv(&base);
+    let epoch = base
+        .column("epoch")
+        .unwrap()
+        .str()
+        .unwrap()
+        .get(0)
+        .map(str::to_string);
+    assert_eq!(epoch.as_deref(), Some("2026-03-20T12:00:00"));
+    let per_rev = base
+        .column("dv_per_rev_mps")
+        .unwrap()
+        .f64()
+        .unwrap()
+        .get(0)
+        .unwrap();
+    assert!((per_rev - dv0 / 2.0).abs() <= 1e-15 * dv0);
+    for (i, (from, to)) in [
+        (
+            "epoch = \"2026-03-20T12:00:00\"",
+            "epoch = \"2026-06-21T12:00:00\"",
+        ),
+        ("srp_chaser_m2_kg = 0.02", "srp_chaser_m2_kg = 0.03"),
+        ("srp_target_m2_kg = 0.01", "srp_target_m2_kg = 0.02"),
+        ("j2+sun+moon+srp", "j2+moon+srp"),
+        ("j2+sun+moon+srp", "j2+sun+srp"),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let got = dv(&runs(&FAR.replace(from, to), &format!("far-reach-{i}")));
+        assert!((got - dv0).abs() > 1e-6 * dv0, "{to}: {got} against {dv0}");
+    }
+    // Without radiation pressure its coefficients are not set, and neither are their columns.
+    let text = FAR
+        .replace("j2+sun+moon+srp", "j2+sun+moon")
+        .replace("srp_chaser_m2_kg = 0.02\n", "")
+        .replace("srp_target_m2_kg = 0.01\n", "");
+    let df = runs(&text, "far-reach-no-srp");
+    assert_eq!(df.column("srp_chaser_m2_kg").unwrap().null_count(), 1);
+    // The terms in another order are the same truth.
+    let swapped = runs(
+        &FAR.replace("j2+sun+moon+srp", "j2+srp+moon+sun"),
+        "far-reach-order",
+    );
+    assert_eq!(dv(&swapped), dv0);
+    assert_eq!(
+        swapped.column("truth").unwrap().str().unwrap().get(0),
+        Some("j2+sun+moon+srp")
+    );
+}
