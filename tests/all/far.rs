@@ -405,3 +405,65 @@ fn every_far_world_parameter_and_term_reaches_the_flown_state() {
         Some("j2+sun+moon+srp")
     );
 }
+
+#[test]
+fn bad_far_world_input_is_refused_with_its_file_line_and_key() {
+    use crate::input::{refused, with};
+    refused(
+        "unknown-far-term",
+        &with(
+            "altitude_km = 2000",
+            "altitude_km = 2000\ntruth = \"two-body+sun+venus\"",
+        ),
+        Some(8),
+        "scenario[1].truth",
+        "unknown truth term `venus`",
+    );
+    refused(
+        "far-term-twice",
+        &with(
+            "altitude_km = 2000",
+            "altitude_km = 2000\ntruth = \"j2+moon+sun+moon\"",
+        ),
+        Some(8),
+        "scenario[1].truth",
+        "`+moon` twice",
+    );
+    refused(
+        "unparsable-epoch",
+        &with(
+            "altitude_km = 2000",
+            "altitude_km = 2000\ntruth = \"two-body+sun\"\nepoch = \"2026-13-40T25:00:00\"",
+        ),
+        Some(9),
+        "scenario[1].epoch",
+        "not a date and time",
+    );
+    refused(
+        "epoch-not-text",
+        &with("altitude_km = 2000", "altitude_km = 2000\nepoch = 2026"),
+        Some(8),
+        "scenario[1].epoch",
+        "iso 8601",
+    );
+    refused(
+        "negative-area-to-mass",
+        &with(
+            "altitude_km = 2000",
+            "altitude_km = 2000\ntruth = \"two-body+srp\"\nsrp_chaser_m2_kg = -0.02",
+        ),
+        Some(9),
+        "scenario[1].srp_chaser_m2_kg",
+        "must not be negative",
+    );
+    refused(
+        "area-to-mass-without-srp",
+        &with(
+            "altitude_km = 2000",
+            "altitude_km = 2000\ntruth = \"two-body+sun\"\nsrp_target_m2_kg = 0.02",
+        ),
+        Some(9),
+        "scenario[1].srp_target_m2_kg",
+        "no truth of the scenario has +srp",
+    );
+}

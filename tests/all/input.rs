@@ -9,7 +9,7 @@ use crate::sweep::tmpdir;
 /// exit status 2, a message naming the file, line and key, and an untouched folder. Each case is
 /// also kept in target/tmp/bad-manifests, where the Python package's tests (python/tests) raise
 /// the same error from `rpod.check` and `rpod.run`.
-fn refused(name: &str, text: &str, line: Option<usize>, key: &str, what: &str) {
+pub(crate) fn refused(name: &str, text: &str, line: Option<usize>, key: &str, what: &str) {
     let dir = tmpdir(&format!("bad-{name}"));
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("bad.toml"), text).unwrap();
@@ -56,7 +56,7 @@ fn refused(name: &str, text: &str, line: Option<usize>, key: &str, what: &str) {
     let _ = std::fs::remove_dir_all(dir);
 }
 
-fn with(line: &str, replacement: &str) -> String {
+pub(crate) fn with(line: &str, replacement: &str) -> String {
     assert!(GOOD.contains(line));
     GOOD.replace(line, replacement)
 }
@@ -435,63 +435,6 @@ fn bad_target_orbits_and_truths() {
         Some(8),
         "scenario[1].truth",
         "unknown truth term `wind`",
-    );
-    refused(
-        "unknown-far-term",
-        &with(
-            "altitude_km = 2000",
-            "altitude_km = 2000\ntruth = \"two-body+sun+venus\"",
-        ),
-        Some(8),
-        "scenario[1].truth",
-        "unknown truth term `venus`",
-    );
-    refused(
-        "far-term-twice",
-        &with(
-            "altitude_km = 2000",
-            "altitude_km = 2000\ntruth = \"j2+moon+sun+moon\"",
-        ),
-        Some(8),
-        "scenario[1].truth",
-        "`+moon` twice",
-    );
-    refused(
-        "unparsable-epoch",
-        &with(
-            "altitude_km = 2000",
-            "altitude_km = 2000\ntruth = \"two-body+sun\"\nepoch = \"2026-13-40T25:00:00\"",
-        ),
-        Some(9),
-        "scenario[1].epoch",
-        "not a date and time",
-    );
-    refused(
-        "epoch-not-text",
-        &with("altitude_km = 2000", "altitude_km = 2000\nepoch = 2026"),
-        Some(8),
-        "scenario[1].epoch",
-        "iso 8601",
-    );
-    refused(
-        "negative-area-to-mass",
-        &with(
-            "altitude_km = 2000",
-            "altitude_km = 2000\ntruth = \"two-body+srp\"\nsrp_chaser_m2_kg = -0.02",
-        ),
-        Some(9),
-        "scenario[1].srp_chaser_m2_kg",
-        "must not be negative",
-    );
-    refused(
-        "area-to-mass-without-srp",
-        &with(
-            "altitude_km = 2000",
-            "altitude_km = 2000\ntruth = \"two-body+sun\"\nsrp_target_m2_kg = 0.02",
-        ),
-        Some(9),
-        "scenario[1].srp_target_m2_kg",
-        "no truth of the scenario has +srp",
     );
     refused(
         "negative-ballistic",
