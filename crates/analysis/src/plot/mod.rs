@@ -90,8 +90,15 @@ fn cells(summary: &DataFrame) -> Result<Vec<Cell>> {
     let mut extra: Vec<&str> = ORBIT.iter().map(|(c, _)| *c).collect();
     extra.extend(rpod_engine::manifest::Param::dispersions().map(|p| p.name()));
     extra.extend([runs::REVOLUTIONS.name, runs::SPAN_S.name]);
-    let extra_values: Vec<Vec<Option<f64>>> =
-        extra.iter().map(|c| column(c)).collect::<Result<_>>()?;
+    // The far world's coefficients are in the summaries of far-world datasets only.
+    let extra_values: Vec<Vec<Option<f64>>> = extra
+        .iter()
+        .map(|c| match FAR_ONLY.contains(c) {
+            true => crate::table::f64s_if_present(summary, c)
+                .map(|v| v.unwrap_or_else(|| vec![None; summary.height()])),
+            false => column(c),
+        })
+        .collect::<Result<_>>()?;
     let told = [
         runs::SIZE_KM.name,
         runs::IMPULSES.name,
@@ -147,9 +154,15 @@ fn cells(summary: &DataFrame) -> Result<Vec<Cell>> {
         .collect())
 }
 
-/// The target's orbit and the ballistic coefficients, as titles name them; a title leaves a
-/// parameter's default unsaid.
-const ORBIT: [(&str, (&str, &str, Param)); 7] = [
+/// The columns of [`ORBIT`] only a far-world summary has.
+const FAR_ONLY: [&str; 2] = [
+    rpod_engine::schema::far::SRP_CHASER_M2_KG.name,
+    rpod_engine::schema::far::SRP_TARGET_M2_KG.name,
+];
+
+/// The target's orbit, the ballistic and radiation pressure coefficients, as titles name them; a
+/// title leaves a parameter's default unsaid.
+const ORBIT: [(&str, (&str, &str, Param)); 9] = [
     (runs::ECCENTRICITY.name, ("e ", "", Param::Eccentricity)),
     (
         runs::INCLINATION_DEG.name,
@@ -172,6 +185,14 @@ const ORBIT: [(&str, (&str, &str, Param)); 7] = [
         runs::BALLISTIC_TARGET_M2_KG.name,
         ("target B ", " m²/kg", Param::BallisticTargetM2Kg),
     ),
+    (
+        FAR_ONLY[0],
+        ("chaser Cr·A/m ", " m²/kg", Param::SrpChaserM2Kg),
+    ),
+    (
+        FAR_ONLY[1],
+        ("target Cr·A/m ", " m²/kg", Param::SrpTargetM2Kg),
+    ),
 ];
 
 /// A cell's group, its title text and its facets, from its altitude, truth, guidance (CW's left
@@ -190,6 +211,8 @@ fn group_of(
     for (c, v) in extra {
         // An orbit's value left out of the summary is drawn run by run.
         let otherwise = match ORBIT.iter().find(|(o, _)| o == c) {
+            // Null where no truth of the scenario has radiation pressure.
+            Some(_) if FAR_ONLY.contains(c) => None,
             Some(_) => Some("drawn".to_string()),
             None if *c == runs::REVOLUTIONS.name => Some("1".into()),
             None if *c == runs::SPAN_S.name => None,
