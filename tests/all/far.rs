@@ -115,7 +115,7 @@ fn the_sun_and_the_moon_are_where_meeus_publishes_them_within_the_series_accurac
 }
 
 #[test]
-fn the_ephemeris_interpolates_its_series_to_a_metre_and_reads_the_same_past_its_span() {
+fn the_ephemeris_interpolates_its_series_to_centimetres_and_reads_the_same_past_its_span() {
     let epoch = Epoch::parse("2026-03-20T12:00:00").unwrap().tt_s;
     let e = Ephemeris::analytic(epoch, 10.0 * 86_400.0);
     let short = Ephemeris::analytic(epoch, 3600.0);
@@ -226,31 +226,30 @@ fn radiation_pressure_on_one_of_two_grows_their_relative_ellipse_as_gausss_equat
         target: target0,
         ..Default::default()
     };
+    // The envelope's slope, from each revolution's largest radial excursion: the bounded part of
+    // the motion (which depends on where the Sun stands) is the same every revolution and drops out.
     let period = TAU / n;
     let steps = 64;
-    let mut worst = (0.0, 0.0);
-    for k in 1..=2 * steps {
-        pair.t0_s = (k - 1) as f64 * period / steps as f64;
+    let mut peaks = [(0.0_f64, 0.0_f64); 4];
+    for k in 0..4 * steps {
+        pair.t0_s = k as f64 * period / steps as f64;
         s = pair.propagate(&s, period / steps as f64).unwrap();
         let frame = HillFrame::of_target(s.target);
         let x = frame
             .offset_to_hill(s.offset_r_km, s.offset_v_kmps)
             .rho_km
             .x;
-        if k > steps && x.abs() > worst.0 {
-            worst = (x.abs(), k as f64 * period / steps as f64);
+        let rev = k / steps;
+        if x.abs() > peaks[rev].0 {
+            peaks[rev] = (x.abs(), (k + 1) as f64 * period / steps as f64);
         }
     }
-    let want = 1.5 * f * worst.1 / n;
+    let slope = (peaks[3].0 - peaks[1].0) / (peaks[3].1 - peaks[1].1);
+    let want = 1.5 * f / n;
     assert!(
-        (worst.0 - want).abs() < 0.03 * want,
-        "radial amplitude {} km at {} s against {want}",
-        worst.0,
-        worst.1
+        (slope - want).abs() < 0.03 * want,
+        "the radial amplitude grows at {slope} km/s against {want} ({peaks:?})"
     );
-    // About 100 m a day for f = 5.9e-8 m/s², the issue's figure.
-    let per_day = 1.5 * 5.9e-11 * 86_400.0 / n * 1e3;
-    assert!((per_day - 105.0).abs() < 3.0, "{per_day} m a day");
 }
 
 /// A plan flown about `orbit` in the far world `terms` (over J2 and drag), at the truth's
@@ -447,6 +446,40 @@ fn bad_far_world_input_is_refused_with_its_file_line_and_key() {
         "iso 8601",
     );
     refused(
+        "missing-ephemeris-file",
+        &with(
+            "altitude_km = 2000",
+            "altitude_km = 2000\ntruth = \"two-body+moon\"\nephemeris = \"no-such-de440s.bsp\"",
+        ),
+        Some(9),
+        "scenario[1].ephemeris",
+        "no ephemeris file at",
+    );
+    refused(
+        "ephemeris-not-spk",
+        &with(
+            "altitude_km = 2000",
+            "altitude_km = 2000\ntruth = \"two-body+moon\"\nephemeris = \"bad.toml\"",
+        ),
+        Some(9),
+        "scenario[1].ephemeris",
+        "not an ephemeris file",
+    );
+    if let Some(path) = de421() {
+        refused(
+            "epoch-outside-ephemeris",
+            &with(
+                "altitude_km = 2000",
+                &format!(
+                    "altitude_km = 2000\ntruth = \"two-body+moon\"\nepoch = \"2060-01-01T00:00:00\"\nephemeris = \"{path}\""
+                ),
+            ),
+            Some(10),
+            "scenario[1].ephemeris",
+            "must lie inside",
+        );
+    }
+    refused(
         "negative-area-to-mass",
         &with(
             "altitude_km = 2000",
@@ -466,4 +499,228 @@ fn bad_far_world_input_is_refused_with_its_file_line_and_key() {
         "scenario[1].srp_target_m2_kg",
         "no truth of the scenario has +srp",
     );
+}
+
+/// JPL's DE421 (PyPI's skyfield-data ships it): `RPOD_DE421`, else target/tmp/de421.bsp; `None`, with
+/// a message saying how to run the test, where neither is there.
+fn de421() -> Option<String> {
+    let path = std::env::var("RPOD_DE421")
+        .unwrap_or_else(|_| concat!(env!("CARGO_MANIFEST_DIR"), "/target/tmp/de421.bsp").into());
+    if std::path::Path::new(&path).is_file() {
+        return Some(path);
+    }
+    eprintln!(
+        "skipped: no DE421 at {path}; `pip install skyfield-data` and set RPOD_DE421 to its \
+         skyfield_data/data/de421.bsp (.ci/run does) to run this test"
+    );
+    None
+}
+
+#[test]
+fn a_jpl_ephemeris_file_puts_the_moon_where_meeus_does_and_the_series_within_its_accuracy() {
+    let Some(path) = de421() else { return };
+    let file = rpod_engine::ephemeris::open(&path).unwrap();
+    let states = file.states();
+    // Meeus, Example 47.a (ELP-2000/82, to about 10″): 1992 April 12, 0h TD.
+    let t = tt_s(2_448_724.5);
+    let ((_, _), (moon, _)) = states.sun_moon(t);
+    let (lon, lat) = ecliptic_of_date(moon, t);
+    assert!((lon - 133.162_655).abs() < 0.01, "DE421's Moon at {lon}°");
+    assert!(
+        (lat + 3.229_126).abs() < 0.01,
+        "DE421's Moon at {lat}° of latitude"
+    );
+    assert!(
+        (moon.norm() - 368_409.7).abs() < 30.0,
+        "DE421's Moon at {} km",
+        moon.norm()
+    );
+    // The series against the file, at epochs from 2000 to 2048, within the accuracy docs/conventions.md
+    // states (the book's: the Sun to about 1′, the Moon to several arc-minutes and 500 km).
+    for year in (0..50).step_by(4) {
+        let t = year as f64 * 365.25 * 86_400.0 + 1.0e6;
+        let ((sun, _), (moon, _)) = states.sun_moon(t);
+        let angle = |a: Vec3, b: Vec3| {
+            (a.dot(b) / (a.norm() * b.norm()))
+                .min(1.0)
+                .acos()
+                .to_degrees()
+        };
+        assert!(
+            angle(sun, sun_position_km(t)) < 0.01,
+            "the Sun, {year} years past J2000"
+        );
+        assert!((sun.norm() - sun_position_km(t).norm()).abs() < 1e-4 * AU_KM);
+        assert!(
+            angle(moon, moon_position_km(t)) < 0.1,
+            "the Moon, {year} years past J2000"
+        );
+        assert!((moon.norm() - moon_position_km(t).norm()).abs() < 500.0);
+    }
+}
+
+#[test]
+fn a_geo_flight_reads_its_sun_and_moon_from_the_file_it_names() {
+    let Some(path) = de421() else { return };
+    let text = FAR.replace(
+        "epoch = \"2026-03-20T12:00:00\"",
+        &format!("epoch = \"2026-03-20T12:00:00\"\nephemeris = \"{path}\""),
+    );
+    let with_file = runs(&text, "far-de421");
+    let series = runs(FAR, "far-de421-series");
+    assert_eq!(
+        with_file.column("ephemeris").unwrap().str().unwrap().get(0),
+        Some(path.as_str())
+    );
+    assert_eq!(series.column("ephemeris").unwrap().null_count(), 1);
+    let dv = |df: &DataFrame| {
+        df.column("dv_total_mps")
+            .unwrap()
+            .f64()
+            .unwrap()
+            .get(0)
+            .unwrap()
+    };
+    assert!(dv(&with_file) != dv(&series), "the file changed nothing");
+    // The Sun's and the Moon's pull on a chaser 100 km from its target over a day at GEO (at 1e-12),
+    // by the file and by the series: the series' few hundredths of a degree move it by a part in a
+    // hundred at most.
+    let epoch = Epoch::parse(Epoch::DEFAULT_TEXT).unwrap().tt_s;
+    let file = rpod_engine::ephemeris::open(&path).unwrap();
+    let third = FarTerms {
+        sun: true,
+        moon: true,
+        srp: false,
+    };
+    let drift = |source: Option<Arc<dyn rpod_physics::far::BodyStates>>| {
+        let forces = ForceModel::earth(GravityModel::PointMass, false).with_far(FarWorld {
+            terms: third,
+            ephemeris: Arc::new(Ephemeris::of(source, epoch, 86_400.0)),
+        });
+        let mut pair = Pair::earth(forces, body(0.0, 0.0), body(0.0, 0.0));
+        pair.integrator = Dop853::new(1e-12, 1e-15);
+        let s = PairState {
+            target: geo().initial_state(),
+            offset_r_km: Vec3::new(0.0, 100.0, 0.0),
+            offset_v_kmps: Vec3::ZERO,
+        };
+        pair.propagate(&s, 86_400.0).unwrap().offset_r_km
+    };
+    let kepler = {
+        let mut pair = Pair::earth(
+            ForceModel::earth(GravityModel::PointMass, false),
+            body(0.0, 0.0),
+            body(0.0, 0.0),
+        );
+        pair.integrator = Dop853::new(1e-12, 1e-15);
+        let s = PairState {
+            target: geo().initial_state(),
+            offset_r_km: Vec3::new(0.0, 100.0, 0.0),
+            offset_v_kmps: Vec3::ZERO,
+        };
+        pair.propagate(&s, 86_400.0).unwrap().offset_r_km
+    };
+    let (by_file, by_series) = (drift(Some(file.states())) - kepler, drift(None) - kepler);
+    assert!(
+        by_series.norm() > 1e-4,
+        "the pull moves the chaser {} km",
+        by_series.norm()
+    );
+    assert!(
+        (by_file - by_series).norm() < 0.01 * by_series.norm(),
+        "{by_file:?} against {by_series:?} km"
+    );
+}
+
+#[test]
+fn an_epoch_is_tt_seconds_past_j2000_with_the_leap_seconds_of_its_date() {
+    // J2000 is 2000-01-01 12:00 TT, 11:58:55.816 UTC (TT − UTC = 32.184 s + 32 leap seconds then);
+    // 2017-01-01 00:00 UTC, after the last leap second (37), is 6 209.5 days (JD 2 457 754.5) later plus
+    // TT − UTC = 69.184 s (IERS Bulletin C).
+    let at = |s: &str| Epoch::parse(s).unwrap().tt_s;
+    assert!(at("2000-01-01T11:58:55.816").abs() < 1e-6);
+    assert!((at("2017-01-01T00:00:00") - (536_500_800.0 + 69.184)).abs() < 1e-6);
+    assert!((at("2016-12-31T23:59:59") - (536_500_800.0 + 69.184 - 2.0)).abs() < 1e-6);
+}
+
+const FAR_SWEEP: &str = r#"
+name = "far-determinism"
+seed = 12
+samples = 300
+[[scenario]]
+maneuver = "nmc"
+size_km = [1, 10]
+impulses = 8
+revolutions = 2
+altitude_km = 20000
+truth = ["two-body+sun+moon", "j2+sun+moon+srp"]
+epoch = "2026-03-20T12:00:00"
+srp_chaser_m2_kg = { dist = "normal", mean = 0.02, std = 0.002 }
+[scenario.dispersion]
+initial_position_m = 10.0
+burn_magnitude = 0.01
+[[scenario]]
+maneuver = "nmc"
+size_km = [1, 10]
+impulses = 8
+revolutions = 2
+altitude_km = 20000
+truth = "two-body+sun+moon"
+epoch = "2026-09-23T00:00:00"
+[scenario.dispersion]
+initial_position_m = 10.0
+[[scenario]]
+maneuver = "nmc"
+size_km = 1
+impulses = 8
+altitude_km = 20000
+truth = { choice = ["j2", "j2+sun+moon+srp"] }
+[scenario.safety]
+keep_out_m = 100.0
+abort_revs = 1.0
+"#;
+
+#[test]
+fn far_world_sweeps_are_the_same_bit_for_bit_whatever_threads_shards_worker_history_or_replay() {
+    // Two epochs in one sweep (a worker's ephemeris and target track switch between them), radiation
+    // pressure drawn per run, a drawn truth, watched flights with aborts.
+    let m = manifest(FAR_SWEEP);
+    let one = tmpdir("far-1");
+    run_into(&m, &one, 1, Shard::WHOLE, false);
+    let three = tmpdir("far-3");
+    run_into(&m, &three, 3, Shard::WHOLE, false);
+    let shards = tmpdir("far-shards");
+    for index in 1..=2 {
+        run_into(&m, &shards, 2, Shard { index, count: 2 }, false);
+    }
+    let bytes = |d: &std::path::Path| crate::sweep::part_bytes(d);
+    assert_eq!(bytes(&one), bytes(&three), "1 and 3 threads");
+    assert_eq!(bytes(&one), bytes(&shards), "whole and 2 shards");
+    let df = Dataset::new(&one).read_runs().unwrap();
+    let dv = df.column("dv_total_mps").unwrap().f64().unwrap();
+    let truth = df.column("truth").unwrap().str().unwrap();
+    // The drawn truth's +srp runs feel the pressure: their coefficient and epoch are the defaults.
+    let srp = df.column("srp_chaser_m2_kg").unwrap().f64().unwrap();
+    let epoch = df.column("epoch").unwrap().str().unwrap();
+    let last = df.height() - 1;
+    let drawn_srp = (1200..=last)
+        .find(|&i| truth.get(i) == Some("j2+sun+moon+srp"))
+        .unwrap();
+    assert_eq!(srp.get(drawn_srp), Some(0.01));
+    assert_eq!(epoch.get(drawn_srp), Some(Epoch::DEFAULT_TEXT));
+    assert!(
+        df.column("abort_range_min_m")
+            .unwrap()
+            .f64()
+            .unwrap()
+            .get(last)
+            .is_some()
+    );
+    for run in [0u64, 350, 1150, drawn_srp as u64, last as u64] {
+        let at = m.locate(run);
+        let r =
+            rpod_engine::sweep::run::replay(&m.scenarios[at.scenario], &at, run, m.seed).unwrap();
+        let flown = r.outcome.unwrap().dv_total_kmps * 1e3;
+        assert_eq!(Some(flown), dv.get(run as usize), "run {run} replayed");
+    }
 }

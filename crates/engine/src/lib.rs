@@ -18,6 +18,7 @@
 
 pub mod bench;
 pub mod dataset;
+pub mod ephemeris;
 pub mod error;
 pub mod lincov;
 pub mod manifest;

@@ -43,6 +43,8 @@ pub struct RunSpec {
 pub struct FarSpec {
     /// Its t = 0, where its scenario has one.
     pub epoch: Option<crate::manifest::Epoch>,
+    /// The file its Sun and Moon come from (the analytic series where `None`).
+    pub ephemeris: Option<&'static crate::ephemeris::SpkFile>,
     /// The chaser's Cr·A/m (m²/kg), where radiation pressure acts.
     pub srp_chaser_m2_kg: f64,
     /// The target's Cr·A/m (m²/kg), where radiation pressure acts.

@@ -342,6 +342,7 @@ run_columns! {
     /// or sets an epoch), after the navigation columns.
     far, gather_far {
     EPOCH: Text, "epoch", "", "epoch", "the flight's t = 0 (UTC), for the Sun and the Moon", |r| far_spec(r).and_then(|f| f.epoch).map(|e| e.text);
+    EPHEMERIS: Text, "ephemeris", "", "ephemeris", "the JPL ephemeris file the Sun and the Moon came from (null: the analytic series)", |r| far_spec(r).and_then(|f| f.ephemeris).map(|e| e.path);
     SRP_CHASER_M2_KG: F64, Param::SrpChaserM2Kg.name(), "m²/kg", "chaser Cr·A/m", "the chaser's radiation pressure coefficient times area over mass, where radiation pressure acts", |r| srp(r, |f| f.srp_chaser_m2_kg);
     SRP_TARGET_M2_KG: F64, Param::SrpTargetM2Kg.name(), "m²/kg", "target Cr·A/m", "the target's, where radiation pressure acts", |r| srp(r, |f| f.srp_target_m2_kg);
     DV_PER_REV_MPS: F64, "dv_per_rev_mps", "m/s", "Δv a revolution", "dv_total_mps over the target revolutions the plan spans", |r| r.dv_total_mps.zip(revolutions_flown(r)).map(|(dv, n)| dv / n);

@@ -5,11 +5,11 @@
 //! [`crate::forces`], taken as the ICRF (the J2000 equator and equinox). km, s, km/s.
 //!
 //! The Sun and the Moon come from Montenbruck & Gill's low-precision series ("Satellite Orbits",
-//! 2000, sec. 3.3.2: the Sun to about 1′ and 0.1 % in distance, the Moon to several arc-minutes and
-//! about 500 km), referred to the J2000 ecliptic and equinox and turned into the equator by the
-//! J2000 obliquity. A flight reads them through an [`Ephemeris`]: the series at nodes an hour apart
-//! from t = 0, with the velocity there, and a cubic Hermite polynomial between two nodes (a
-//! millimetre from the series for the Moon), so that a force evaluation costs a few dozen
+//! 2000, sec. 3.3.2; with the Sun's perihelion advancing, against DE421 the Sun to 0.006° and the
+//! Moon to 0.05° and 200 km from 2000 to 2048), referred to the J2000 ecliptic and equinox and
+//! turned into the equator by the J2000 obliquity. A flight reads them through an [`Ephemeris`]
+//! (or a JPL file's, [`BodyStates`]): the series at nodes an hour apart from t = 0, with the velocity
+//! there, and a cubic Hermite polynomial between two nodes (about a centimetre from the series), so that a force evaluation costs a few dozen
 //! multiplications, not twenty sines. A node depends only on the epoch and its index, so the value
 //! at an instant is the same whichever runs or workers computed the nodes before it.
 
@@ -56,7 +56,11 @@ fn rev(x: f64) -> f64 {
 pub fn sun_position_km(t_tt_s: f64) -> Vec3 {
     let t = t_tt_s / CENTURY_S;
     let m = rev(0.993_126_7 + 99.997_358_3 * t);
-    let lon = rev(0.785_944_4 + m / TAU + (6892.0 * m.sin() + 72.0 * (2.0 * m).sin()) / 1_296e3);
+    // Ω + ω, the perihelion's longitude, advances 0.3222° a century against the J2000 equinox
+    // (1.7195° of date less 1.3972° of precession); the book holds it at 282.94°, which leaves
+    // the Sun 0.003° a year behind from 2000 on (against DE421).
+    let perihelion = 0.785_944_4 + 0.3222 / 360.0 * t;
+    let lon = rev(perihelion + m / TAU + (6892.0 * m.sin() + 72.0 * (2.0 * m).sin()) / 1_296e3);
     let r = 149.619e6 - 2.499e6 * m.cos() - 0.021e6 * (2.0 * m).cos();
     equatorial(lon, 0.0, r)
 }
@@ -123,9 +127,13 @@ pub fn sunlit_fraction(r_km: Vec3, sun_km: Vec3) -> f64 {
     let cos_c = -r_km.dot(d) / (rn * dn);
     let (sin_a, sin_b) = (R_SUN_KM / dn, (R_EARTH_KM / rn).min(1.0));
     let (cos_a, cos_b) = ((1.0 - sin_a * sin_a).sqrt(), (1.0 - sin_b * sin_b).sqrt());
-    // c ≥ a + b, compared by cosines: in full sunlight (half of every orbit and more) no arc is taken.
+    // c ≥ a + b and c < b − a, compared by cosines: in full sunlight and in the umbra (all but the
+    // minutes of the penumbra) no arc is taken.
     if cos_c <= cos_a * cos_b - sin_a * sin_b {
         return 1.0;
+    }
+    if sin_b > sin_a && cos_c > cos_a * cos_b + sin_a * sin_b {
+        return 0.0;
     }
     let (a, b, c) = (sin_a.asin(), sin_b.asin(), cos_c.clamp(-1.0, 1.0).acos());
     if c < b - a {
@@ -148,8 +156,8 @@ const PENUMBRA_STEPS: f64 = 8.0;
 
 /// The longest step a body at `r_km` moving at `v_kmps` may take from here without stepping over
 /// an edge of the Earth's shadow (the Sun at `sun_km`): the time its direction from the Earth needs
-/// to turn through the angle left to the nearer edge, at half its present rate (an eccentric orbit
-/// speeds up), and never less than an eighth of the time it takes to cross the penumbra. The stages
+/// to turn through nine tenths of the angle left to the nearer edge at its present rate (a step
+/// lands short of the edge, the next nearer still), and never less than an eighth of the time it takes to cross the penumbra. The stages
 /// of a longer step would straddle the penumbra's minute unseen, and its error estimate with them.
 #[inline]
 pub fn shadow_step_limit_s(r_km: Vec3, v_kmps: Vec3, sun_km: Vec3) -> f64 {
@@ -167,7 +175,7 @@ pub fn shadow_step_limit_s(r_km: Vec3, v_kmps: Vec3, sun_km: Vec3) -> f64 {
     } else {
         0.0
     };
-    (0.5 * left / rate).max(through)
+    (0.9 * left / rate).max(through)
 }
 
 /// Cannonball solar radiation pressure on a body at `r_km` with Cr·A/m `area_m2_kg`, the Sun at
@@ -212,6 +220,16 @@ pub const NODE_S: f64 = 3600.0;
 /// The step of the central difference that gives a node's velocity (s).
 const VELOCITY_STEP_S: f64 = 30.0;
 
+/// The Sun's and the Moon's geocentric states, position (km) and velocity (km/s), at an instant.
+pub type SunMoon = ((Vec3, Vec3), (Vec3, Vec3));
+
+/// Where a source other than the series puts the Sun and the Moon (a JPL ephemeris file).
+pub trait BodyStates: Send + Sync + std::fmt::Debug {
+    /// The Sun's and the Moon's geocentric states at `t_tt_s` (TT seconds past J2000), in the
+    /// J2000 equator and equinox.
+    fn sun_moon(&self, t_tt_s: f64) -> SunMoon;
+}
+
 /// The Sun and the Moon at one node: positions (km) and velocities (km/s).
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Node {
@@ -219,29 +237,66 @@ struct Node {
     moon: (Vec3, Vec3),
 }
 
-/// Where the Sun and the Moon are, from an epoch: the series at nodes [`NODE_S`] apart, kept for a
-/// span, and interpolated between them.
-#[derive(Clone, Debug, PartialEq)]
+/// Where the Sun and the Moon are, from an epoch: the series (or a file) at nodes [`NODE_S`]
+/// apart, kept for a span, and interpolated between them.
+#[derive(Clone, Debug)]
 pub struct Ephemeris {
     /// t = 0, TT seconds past J2000.
     pub epoch_tt_s: f64,
     nodes: Vec<Node>,
+    /// The file the nodes come from; the series where `None`.
+    source: Option<Arc<dyn BodyStates>>,
+}
+
+impl PartialEq for Ephemeris {
+    fn eq(&self, o: &Ephemeris) -> bool {
+        let same_source = match (&self.source, &o.source) {
+            (None, None) => true,
+            (Some(a), Some(b)) => Arc::ptr_eq(a, b),
+            _ => false,
+        };
+        same_source && self.epoch_tt_s == o.epoch_tt_s && self.nodes == o.nodes
+    }
 }
 
 impl Ephemeris {
     /// The series' Sun and Moon from `epoch_tt_s`, nodes kept for `span_s` (a time past it reads
     /// the same values, computing its two nodes).
     pub fn analytic(epoch_tt_s: f64, span_s: f64) -> Ephemeris {
+        Self::of(None, epoch_tt_s, span_s)
+    }
+
+    /// The Sun and Moon of `source` (the series where `None`) from `epoch_tt_s`, nodes kept for
+    /// `span_s`.
+    pub fn of(source: Option<Arc<dyn BodyStates>>, epoch_tt_s: f64, span_s: f64) -> Ephemeris {
         let count = (span_s.max(0.0) / NODE_S).ceil() as usize + 2;
+        let nodes = (0..count)
+            .map(|k| Self::node(source.as_deref(), epoch_tt_s, k))
+            .collect();
         Ephemeris {
             epoch_tt_s,
-            nodes: (0..count).map(|k| Self::node(epoch_tt_s, k)).collect(),
+            nodes,
+            source,
         }
     }
 
-    /// Node `k`: the series at t = k·[`NODE_S`], the velocity by a central difference.
-    fn node(epoch_tt_s: f64, k: usize) -> Node {
+    /// Whether its nodes come from `source` (the series where `None`).
+    pub fn is_of(&self, source: Option<&Arc<dyn BodyStates>>) -> bool {
+        match (&self.source, source) {
+            (None, None) => true,
+            (Some(a), Some(b)) => Arc::ptr_eq(a, b),
+            _ => false,
+        }
+    }
+
+    /// Node `k`: the source's states at t = k·[`NODE_S`]; for the series, the velocity by a
+    /// central difference.
+    fn node(source: Option<&dyn BodyStates>, epoch_tt_s: f64, k: usize) -> Node {
         let t = epoch_tt_s + k as f64 * NODE_S;
+        if let Some(s) = source {
+            let (sun, moon) = s.sun_moon(t);
+            return Node { sun, moon };
+        }
         let body = |f: fn(f64) -> Vec3| {
             let v = (f(t + VELOCITY_STEP_S) - f(t - VELOCITY_STEP_S)) / (2.0 * VELOCITY_STEP_S);
             (f(t), v)
@@ -266,10 +321,13 @@ impl Ephemeris {
         let u = x - k as f64;
         let (n0, n1) = match (self.nodes.get(k), self.nodes.get(k + 1)) {
             (Some(a), Some(b)) => (*a, *b),
-            _ => (
-                Self::node(self.epoch_tt_s, k),
-                Self::node(self.epoch_tt_s, k + 1),
-            ),
+            _ => {
+                let source = self.source.as_deref();
+                (
+                    Self::node(source, self.epoch_tt_s, k),
+                    Self::node(source, self.epoch_tt_s, k + 1),
+                )
+            }
         };
         // The cubic Hermite basis on [0, 1], velocities scaled by the node spacing.
         let (u2, u3) = (u * u, u * u * u);
@@ -319,13 +377,22 @@ impl FarWorld {
         areas_m2_kg: [f64; K],
     ) -> [Vec3; K] {
         let (sun, moon) = self.ephemeris.at(t_s);
+        // μ s/|s|³: the indirect term is the same for every body ([`third_body_acceleration`]).
+        let pull = |mu: f64, s: Vec3| {
+            let s2 = s.norm2();
+            s * (mu / (s2 * s2.sqrt()))
+        };
+        let (sun_on_earth, moon_on_earth) = (
+            self.terms.sun.then(|| pull(MU_SUN_KM3_S2, sun)),
+            self.terms.moon.then(|| pull(MU_MOON_KM3_S2, moon)),
+        );
         let mut a = [Vec3::ZERO; K];
         for k in 0..K {
-            if self.terms.sun {
-                a[k] += third_body_acceleration(MU_SUN_KM3_S2, sun, r_km[k]);
+            if let Some(e) = sun_on_earth {
+                a[k] += pull(MU_SUN_KM3_S2, sun - r_km[k]) - e;
             }
-            if self.terms.moon {
-                a[k] += third_body_acceleration(MU_MOON_KM3_S2, moon, r_km[k]);
+            if let Some(e) = moon_on_earth {
+                a[k] += pull(MU_MOON_KM3_S2, moon - r_km[k]) - e;
             }
             if self.terms.srp {
                 a[k] += srp_acceleration(r_km[k], sun, areas_m2_kg[k]);

@@ -107,7 +107,9 @@ impl Dynamics<12> for Pair {
     #[inline(always)]
     fn max_step(&self, t: f64, y: &[f64; 12]) -> f64 {
         match &self.forces.far {
-            Some(f) if f.terms.srp => {
+            Some(f)
+                if f.terms.srp && (self.target.srp_m2_kg > 0.0 || self.chaser.srp_m2_kg > 0.0) =>
+            {
                 let s = PairState::from_array(y);
                 let c = s.chaser();
                 f.max_step_s(

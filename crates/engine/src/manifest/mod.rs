@@ -9,6 +9,7 @@ mod cells;
 mod checks;
 mod design;
 mod draws;
+mod far;
 mod param;
 mod parse;
 mod samples;
@@ -430,6 +431,8 @@ pub struct Scenario {
     pub navigation: bool,
     /// Its flights' t = 0, where it sets one or flies the far world's terms.
     pub epoch: Option<Epoch>,
+    /// The JPL ephemeris file its Sun and Moon come from (the analytic series where `None`).
+    pub ephemeris: Option<&'static crate::ephemeris::SpkFile>,
     /// Indexed by [`Param::index`]; `None` where the parameter does not apply to any of its maneuvers.
     pub specs: Vec<Option<Spec>>,
     /// The line of the scenario's header, for messages.
@@ -545,7 +548,10 @@ impl Manifest {
                 s.push_str(" safety");
             }
             if let Some(e) = &sc.epoch {
-                let _ = write!(s, " epoch={}", e.tt_s);
+                let _ = write!(s, " epoch={} ({} TT s)", e.text, e.tt_s);
+            }
+            if let Some(f) = sc.ephemeris {
+                let _ = write!(s, " ephemeris={}", f.path);
             }
             s.push('\n');
             for p in Param::ALL {

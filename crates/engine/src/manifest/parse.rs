@@ -16,7 +16,7 @@ use toml::de::{DeTable, DeValue};
 
 /// The file being read, for messages.
 pub(super) struct Ctx<'a> {
-    path: &'a Path,
+    pub(super) path: &'a Path,
     text: &'a str,
 }
 
@@ -297,6 +297,8 @@ struct ScenarioKeys {
     preset: Option<super::Preset>,
     /// Its `epoch`.
     epoch: Option<super::Epoch>,
+    /// Its `ephemeris` file, and the span of the key's value.
+    ephemeris: Option<(&'static crate::ephemeris::SpkFile, Range<usize>)>,
 }
 
 impl ScenarioKeys {
@@ -322,6 +324,7 @@ fn parse_scenario(
         navigation: false,
         preset: None,
         epoch: None,
+        ephemeris: None,
     };
     for (k, v) in t.iter() {
         scenario_key(ctx, &label, &mut keys, k, v)?;
@@ -372,24 +375,10 @@ fn parse_scenario(
     }
     super::checks::check_navigation(&keys.specs, keys.navigation, &err_at)?;
     let mut specs = keys.specs;
-    let far = far_terms(&specs);
-    if !far.srp {
-        for p in [Param::SrpChaserM2Kg, Param::SrpTargetM2Kg] {
-            if specs[p.index()].is_some() {
-                return Err(err_at(
-                    p,
-                    "solar radiation pressure does not act: no truth of the scenario has +srp"
-                        .into(),
-                ));
-            }
-        }
-    }
+    let far = super::far::far_terms(&specs);
+    super::far::check_srp(&specs, far, &err_at)?;
     fill_defaults(&mut specs, &maneuvers, keys.navigation, far.srp);
-    let epoch = match keys.epoch {
-        Some(e) => Some(e),
-        None if far.any() => Some(super::Epoch::parse(super::Epoch::DEFAULT_TEXT).expect("a date")),
-        None => None,
-    };
+    let epoch = super::far::epoch(ctx, &label, span, keys.epoch, &keys.ephemeris, far)?;
     let strides = strides(&specs);
     Ok(Scenario {
         index,
@@ -399,6 +388,7 @@ fn parse_scenario(
         safety: keys.safety,
         navigation: keys.navigation,
         epoch,
+        ephemeris: keys.ephemeris.map(|(f, _)| f),
         specs,
         line: ctx.line_of(span),
         strides,
@@ -438,6 +428,10 @@ fn scenario_key(
     let full = format!("{label}.{key}");
     if key == "samples" {
         keys.samples = parse_samples(ctx, &full, &kspan, v.get_ref())?;
+        return Ok(());
+    }
+    if key == "ephemeris" {
+        keys.ephemeris = Some(super::far::ephemeris_key(ctx, &full, v)?);
         return Ok(());
     }
     if key == "epoch" {
@@ -507,7 +501,7 @@ fn scenario_key(
         let hint = match home {
             Some(t) => format!(" (it belongs in [scenario.{t}])"),
             None => format!(
-                " (expected one of: {}, samples, epoch, [scenario.dispersion], [scenario.safety], [scenario.navigation])",
+                " (expected one of: {}, samples, epoch, ephemeris, [scenario.dispersion], [scenario.safety], [scenario.navigation])",
                 Param::names(Section::Scenario).join(", ")
             ),
         };
@@ -538,23 +532,6 @@ fn scenario_maneuvers(
             .filter_map(|v| v.maneuver())
             .collect()),
     }
-}
-
-/// The far world's terms any of a scenario's truths has.
-fn far_terms(specs: &[Option<Spec>]) -> rpod_physics::far::FarTerms {
-    let truths: Vec<rpod_physics::models::TruthModel> = match &specs[Param::Truth.index()] {
-        Some(Spec::Fixed(v)) => v.truth().into_iter().collect(),
-        Some(Spec::Grid(vs)) => vs.iter().filter_map(Value::truth).collect(),
-        _ => Vec::new(),
-    };
-    let mut far = rpod_physics::far::FarTerms::default();
-    for t in truths {
-        let f = t.far();
-        far.sun |= f.sun;
-        far.moon |= f.moon;
-        far.srp |= f.srp;
-    }
-    far
 }
 
 /// The defaults of the parameters a scenario leaves unset, where they apply (navigation's only with

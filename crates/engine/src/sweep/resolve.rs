@@ -201,6 +201,7 @@ pub fn resolve_watched(
         sigmas: Sigmas::from_array(sigmas),
         far: FarSpec {
             epoch: sc.epoch,
+            ephemeris: sc.ephemeris,
             srp_chaser_m2_kg: optional(Param::SrpChaserM2Kg)?.unwrap_or(0.0),
             srp_target_m2_kg: optional(Param::SrpTargetM2Kg)?.unwrap_or(0.0),
         },

@@ -144,7 +144,7 @@ fn replay_observed<O: Observer>(
     let mut w = Worker::default();
     let plan = w.plan(&spec);
     let n = spec.mean_motion_rad_s();
-    let share = target_is_shared(sc);
+    let share = Worker::shares_target(&spec, sc);
     let mut estimates = Vec::new();
     let (burns, outcome) = if let Some(nav) = extras.navigation {
         let mut log = maneuver::Log::new(filtered(&spec, &nav, seed).keeping_burns());

@@ -19,8 +19,13 @@ use rpod_physics::pair::{Pair, TargetTrack};
 use std::sync::{Arc, Mutex};
 
 /// What a target's track is computed for: its truth, orbit and body (ballistic and radiation
-/// pressure coefficients, and the epoch), and the plan's burn times.
-type TrackKey = (TruthModel, TargetOrbit, [f64; 3], Vec<f64>);
+/// pressure coefficients, the epoch and the ephemeris file), and the plan's burn times.
+type TrackKey = (
+    TruthModel,
+    TargetOrbit,
+    ([f64; 3], Option<&'static str>),
+    Vec<f64>,
+);
 
 /// A circle's ideal cost per unit n b: (maneuver, burns, revolutions) and the cost or the failure.
 type CircleCost = ((ManeuverKind, u32, u32), Result<f64, Failure>);
@@ -53,12 +58,15 @@ pub struct Worker {
 }
 
 /// The target's body for a track's key: what it shares with the other runs.
-fn target_body_key(spec: &RunSpec) -> [f64; 3] {
-    [
-        spec.ballistic_target_m2_kg,
-        spec.far.srp_target_m2_kg,
-        spec.far.epoch.map_or(0.0, |e| e.tt_s),
-    ]
+fn target_body_key(spec: &RunSpec) -> ([f64; 3], Option<&'static str>) {
+    (
+        [
+            spec.ballistic_target_m2_kg,
+            spec.far.srp_target_m2_kg,
+            spec.far.epoch.map_or(0.0, |e| e.tt_s),
+        ],
+        spec.far.ephemeris.map(|f| f.path),
+    )
 }
 
 impl Worker {
@@ -116,12 +124,13 @@ impl Worker {
     /// last ones where they are of that epoch and long enough (a node is the same whoever computes it).
     fn ephemeris(&mut self, spec: &RunSpec, span_s: f64) -> Arc<Ephemeris> {
         let epoch_tt_s = spec.far.epoch.map_or(0.0, |e| e.tt_s);
+        let source = spec.far.ephemeris.map(|f| f.states());
         if let Some(e) = &self.ephemeris {
-            if e.epoch_tt_s == epoch_tt_s && e.span_s() >= span_s {
+            if e.epoch_tt_s == epoch_tt_s && e.is_of(source.as_ref()) && e.span_s() >= span_s {
                 return e.clone();
             }
         }
-        let e = Arc::new(Ephemeris::analytic(epoch_tt_s, span_s));
+        let e = Arc::new(Ephemeris::of(source, epoch_tt_s, span_s));
         self.ephemeris = Some(e.clone());
         e
     }
@@ -218,8 +227,9 @@ impl Worker {
                 );
                 let target0 = spec.orbit.initial_state();
                 let mut t = Perturbed::new(pair.clone(), target0);
-                // A watched flight integrates its coasts as pairs, to see them between steps.
-                if share_target && !O::WATCHES {
+                // A watched flight integrates its coasts as pairs, to see them between steps; under
+                // radiation pressure each body's steps resolve the penumbra its own way.
+                if share_target && !O::WATCHES && !far.srp {
                     let track = self.target_track(spec, plan, &pair, t.first_step_s());
                     t = t.with_track(track);
                 }

@@ -322,7 +322,8 @@ pub struct Perturbed {
 impl Perturbed {
     /// The world of `pair` about a target in state `target0` at t = 0.
     #[inline]
-    pub fn new(pair: Pair, target0: InertialState) -> Self {
+    pub fn new(mut pair: Pair, target0: InertialState) -> Self {
+        pair.t0_s = 0.0;
         let state = PairState {
             target: target0,
             ..Default::default()
