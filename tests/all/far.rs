@@ -592,11 +592,12 @@ fn a_geo_flight_reads_its_sun_and_moon_from_the_file_it_names() {
         moon: true,
         srp: false,
     };
-    let drift = |source: Option<Arc<dyn rpod_physics::far::BodyStates>>| {
-        let forces = ForceModel::earth(GravityModel::PointMass, false).with_far(FarWorld {
-            terms: third,
-            ephemeris: Arc::new(Ephemeris::of(source, epoch, 86_400.0)),
-        });
+    // The chaser's offset after a day, with the far world's Sun and Moon where `world` gives them.
+    let drift = |world: Option<FarWorld>| {
+        let mut forces = ForceModel::earth(GravityModel::PointMass, false);
+        if let Some(w) = world {
+            forces = forces.with_far(w);
+        }
         let mut pair = Pair::earth(forces, body(0.0, 0.0), body(0.0, 0.0));
         pair.integrator = Dop853::new(1e-12, 1e-15);
         let s = PairState {
@@ -606,21 +607,15 @@ fn a_geo_flight_reads_its_sun_and_moon_from_the_file_it_names() {
         };
         pair.propagate(&s, 86_400.0).unwrap().offset_r_km
     };
-    let kepler = {
-        let mut pair = Pair::earth(
-            ForceModel::earth(GravityModel::PointMass, false),
-            body(0.0, 0.0),
-            body(0.0, 0.0),
-        );
-        pair.integrator = Dop853::new(1e-12, 1e-15);
-        let s = PairState {
-            target: geo().initial_state(),
-            offset_r_km: Vec3::new(0.0, 100.0, 0.0),
-            offset_v_kmps: Vec3::ZERO,
-        };
-        pair.propagate(&s, 86_400.0).unwrap().offset_r_km
+    let from = |source| FarWorld {
+        terms: third,
+        ephemeris: Arc::new(Ephemeris::of(source, epoch, 86_400.0)),
     };
-    let (by_file, by_series) = (drift(Some(file.states())) - kepler, drift(None) - kepler);
+    let kepler = drift(None);
+    let (by_file, by_series) = (
+        drift(Some(from(Some(file.states())))) - kepler,
+        drift(Some(from(None))) - kepler,
+    );
     assert!(
         by_series.norm() > 1e-4,
         "the pull moves the chaser {} km",
@@ -685,19 +680,7 @@ fn far_world_sweeps_are_the_same_bit_for_bit_whatever_threads_shards_worker_hist
     // Two epochs in one sweep (a worker's ephemeris and target track switch between them), radiation
     // pressure drawn per run, a drawn truth, watched flights with aborts.
     let m = manifest(FAR_SWEEP);
-    let one = tmpdir("far-1");
-    run_into(&m, &one, 1, Shard::WHOLE, false);
-    let three = tmpdir("far-3");
-    run_into(&m, &three, 3, Shard::WHOLE, false);
-    let shards = tmpdir("far-shards");
-    for index in 1..=2 {
-        run_into(&m, &shards, 2, Shard { index, count: 2 }, false);
-    }
-    let bytes = |d: &std::path::Path| crate::sweep::part_bytes(d);
-    assert_eq!(bytes(&one), bytes(&three), "1 and 3 threads");
-    assert_eq!(bytes(&one), bytes(&shards), "whole and 2 shards");
-    let df = Dataset::new(&one).read_runs().unwrap();
-    let dv = df.column("dv_total_mps").unwrap().f64().unwrap();
+    let df = crate::truths::same_whatever_threads_or_shards(&m, "far");
     let truth = df.column("truth").unwrap().str().unwrap();
     // The drawn truth's +srp runs feel the pressure: their coefficient and epoch are the defaults.
     let srp = df.column("srp_chaser_m2_kg").unwrap().f64().unwrap();
@@ -716,11 +699,5 @@ fn far_world_sweeps_are_the_same_bit_for_bit_whatever_threads_shards_worker_hist
             .get(last)
             .is_some()
     );
-    for run in [0u64, 350, 1150, drawn_srp as u64, last as u64] {
-        let at = m.locate(run);
-        let r =
-            rpod_engine::sweep::run::replay(&m.scenarios[at.scenario], &at, run, m.seed).unwrap();
-        let flown = r.outcome.unwrap().dv_total_kmps * 1e3;
-        assert_eq!(Some(flown), dv.get(run as usize), "run {run} replayed");
-    }
+    crate::truths::replays_to_their_rows(&m, &df, &[0, 350, 1150, drawn_srp as u64, last as u64]);
 }

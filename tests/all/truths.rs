@@ -370,20 +370,38 @@ nav_position_m = 5.0
 burn_magnitude = 0.01
 "#;
     let m = manifest(text);
-    let one = tmpdir("numerical-1");
-    run_into(&m, &one, 1, Shard::WHOLE, false);
-    let two = tmpdir("numerical-2");
-    run_into(&m, &two, 3, Shard::WHOLE, false);
-    let shards = tmpdir("numerical-shards");
+    let df = same_whatever_threads_or_shards(&m, "numerical");
+    replays_to_their_rows(&m, &df, &[0, 5555, 8399]);
+}
+
+/// Flies `m` on 1 and 3 threads and as 2 shards and finds the parts byte for byte equal; the
+/// 1-thread dataset's runs.
+pub(crate) fn same_whatever_threads_or_shards(
+    m: &rpod_engine::manifest::Manifest,
+    name: &str,
+) -> DataFrame {
+    let one = tmpdir(&format!("{name}-1"));
+    run_into(m, &one, 1, Shard::WHOLE, false);
+    let three = tmpdir(&format!("{name}-3"));
+    run_into(m, &three, 3, Shard::WHOLE, false);
+    let shards = tmpdir(&format!("{name}-shards"));
     for index in 1..=2 {
-        run_into(&m, &shards, 2, Shard { index, count: 2 }, false);
+        run_into(m, &shards, 2, Shard { index, count: 2 }, false);
     }
     let bytes = |d: &std::path::Path| crate::sweep::part_bytes(d);
-    assert_eq!(bytes(&one), bytes(&two), "1 and 3 threads");
+    assert_eq!(bytes(&one), bytes(&three), "1 and 3 threads");
     assert_eq!(bytes(&one), bytes(&shards), "whole and 2 shards");
-    let df = Dataset::new(&one).read_runs().unwrap();
-    let dv = f64s(&df, "dv_total_mps");
-    for run in [0u64, 5555, 8399] {
+    Dataset::new(&one).read_runs().unwrap()
+}
+
+/// Replays `runs` of `m` and finds each run's Δv its row's in `df`.
+pub(crate) fn replays_to_their_rows(
+    m: &rpod_engine::manifest::Manifest,
+    df: &DataFrame,
+    runs: &[u64],
+) {
+    let dv = f64s(df, "dv_total_mps");
+    for &run in runs {
         let at = m.locate(run);
         let r =
             rpod_engine::sweep::run::replay(&m.scenarios[at.scenario], &at, run, m.seed).unwrap();
