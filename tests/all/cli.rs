@@ -243,3 +243,73 @@ fn replay_shows_the_run_s_drawn_values_as_its_row_has_them() {
     );
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn the_portable_flights_write_the_bytes_the_avx2_flights_write() {
+    // Every kind of flight, compiled twice (physics::simd): the two-body lanes, a numerical truth
+    // beside its shared target track and as pairs under radiation pressure, a Kalman filter in the
+    // loop, a watched flight with its abort drifts. RPOD_PORTABLE makes the process take the
+    // portable copies; no fused multiply-add is written, so the bytes are the same.
+    let text = r#"name = "portable"
+seed = 9
+samples = 6
+[[scenario]]
+maneuver = ["nmc", "forced-circle"]
+size_km = [1, 100]
+impulses = [4, 16]
+altitude_km = 2000
+[scenario.dispersion]
+initial_position_m = 10.0
+burn_magnitude = 0.0067
+nav_position_m = 5.0
+[[scenario]]
+maneuver = "nmc"
+size_km = 10
+impulses = 8
+truth = ["j2+drag", "zonal+drag+sun+moon+srp"]
+altitude_km = 500
+[scenario.dispersion]
+initial_position_m = 10.0
+burn_pointing_deg = 0.5
+[[scenario]]
+maneuver = "nmc"
+size_km = 10
+impulses = 16
+altitude_km = 2000
+[scenario.navigation]
+sensor = "range-angles"
+rate_s = 60.0
+[[scenario]]
+maneuver = "forced-circle"
+size_km = 1
+impulses = 16
+truth = "j2"
+altitude_km = 2000
+[scenario.safety]
+keep_out_m = 200.0
+abort_revs = 1.0
+"#;
+    let dir = tmpdir("portable");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("m.toml"), text).unwrap();
+    let fly = |out: &str, portable: bool| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_rpod"));
+        c.args(["run", "m.toml", "--out", out, "--quiet"])
+            .current_dir(&dir);
+        if portable {
+            c.env("RPOD_PORTABLE", "1");
+        } else {
+            c.env_remove("RPOD_PORTABLE");
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    fly("avx2", false);
+    fly("portable", true);
+    let (a, p) = (
+        part_bytes(&dir.join("avx2")),
+        part_bytes(&dir.join("portable")),
+    );
+    assert!(!a.is_empty());
+    assert!(a == p, "the portable flights wrote other bytes");
+}

@@ -130,6 +130,7 @@ pub mod models;
 pub mod nav;
 pub mod ode;
 pub mod pair;
+pub mod simd;
 pub mod vec3;
 
 pub use frames::{HillFrame, HillState, InertialState};

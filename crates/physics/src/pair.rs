@@ -171,9 +171,22 @@ impl Pair {
     }
 
     /// [`Pair::propagate`] from a first step of `first_step` (the last leg's proposal, say), giving
-    /// the step the next leg may start from. Inlined, so that the sweep's AVX2 build reaches it.
-    #[inline(always)]
+    /// the step the next leg may start from.
+    #[inline]
     pub fn propagate_from(
+        &self,
+        s: &PairState,
+        dt_s: f64,
+        first_step: Option<f64>,
+    ) -> Result<(PairState, f64), PairError> {
+        crate::simd::dispatch(
+            #[inline(always)]
+            || self.integrate_from(s, dt_s, first_step),
+        )
+    }
+
+    #[inline(always)]
+    fn integrate_from(
         &self,
         s: &PairState,
         dt_s: f64,
@@ -299,6 +312,19 @@ impl Pair {
         dt_s: f64,
         first_step: Option<f64>,
     ) -> Result<(PairState, f64, DensePath), PairError> {
+        crate::simd::dispatch(
+            #[inline(always)]
+            || self.integrate_dense(s, dt_s, first_step),
+        )
+    }
+
+    #[inline(always)]
+    fn integrate_dense(
+        &self,
+        s: &PairState,
+        dt_s: f64,
+        first_step: Option<f64>,
+    ) -> Result<(PairState, f64, DensePath), PairError> {
         let floor2 = self.floor_km * self.floor_km;
         let mut low = None;
         let mut path = DensePath::default();
@@ -389,6 +415,14 @@ impl TargetTrack {
     /// last one's step (the first from `first_step_s`).
     #[inline]
     pub fn build(pair: &Pair, target0: InertialState, ends_s: &[f64], first_step_s: f64) -> Self {
+        crate::simd::dispatch(
+            #[inline(always)]
+            || Self::integrate(pair, target0, ends_s, first_step_s),
+        )
+    }
+
+    #[inline(always)]
+    fn integrate(pair: &Pair, target0: InertialState, ends_s: &[f64], first_step_s: f64) -> Self {
         let mut f = Target {
             forces: &pair.forces,
             body: &pair.target,
@@ -450,8 +484,20 @@ impl Pair {
     /// offset on the target's steps. `None` where a step's error in the offset is past the
     /// tolerance (the caller then integrates the pair), or where the chaser goes below the floor
     /// (`Some(Err)`).
-    #[inline(always)]
+    #[inline]
     pub fn propagate_on_track(
+        &self,
+        s: &PairState,
+        leg: &TrackLeg,
+    ) -> Option<Result<PairState, PairError>> {
+        crate::simd::dispatch(
+            #[inline(always)]
+            || self.integrate_on_track(s, leg),
+        )
+    }
+
+    #[inline(always)]
+    fn integrate_on_track(
         &self,
         s: &PairState,
         leg: &TrackLeg,

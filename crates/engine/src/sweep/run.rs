@@ -388,41 +388,20 @@ pub fn simulate_many(runs: &[RunJob<'_>], master_seed: u64, record_burns: bool) 
 }
 
 impl Worker {
-    /// The rows of several runs, in order, as [`simulate`] gives each. On x86-64 cores with AVX2
-    /// and FMA the flights are compiled for them (VEX encoding, no fused multiply-adds: the
-    /// arithmetic, and so every bit, is the same as the portable build's).
+    /// The rows of several runs, in order, as [`simulate`] gives each.
     pub fn simulate_many(
         &mut self,
         runs: &[RunJob<'_>],
         master_seed: u64,
         record_burns: bool,
     ) -> Vec<RunRecord> {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the features are present on this core.
-            return unsafe { simulate_many_avx2(self, runs, master_seed, record_burns) };
-        }
-        simulate_many_portable(self, runs, master_seed, record_burns)
+        simulate_many_with(self, runs, master_seed, record_burns)
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-fn simulate_many_avx2(
-    w: &mut Worker,
-    runs: &[RunJob<'_>],
-    master_seed: u64,
-    record_burns: bool,
-) -> Vec<RunRecord> {
-    simulate_many_portable(w, runs, master_seed, record_burns)
-}
-
 /// Runs that can fly side by side ([`maneuver::lanes`]) do, [`LANES`] at a time: dispersed two-body
-/// runs without burn lists, grouped by burn count. A plain loop, not an iterator closure: a closure
-/// would be compiled once, outside the caller's target features.
-#[inline(always)]
-fn simulate_many_portable(
+/// runs without burn lists, grouped by burn count.
+fn simulate_many_with(
     w: &mut Worker,
     runs: &[RunJob<'_>],
     master_seed: u64,
@@ -451,7 +430,10 @@ fn simulate_many_portable(
     waiting.sort_by_key(|(_, r)| r.plan.burn_count());
     for same in waiting.chunk_by(|a, b| a.1.plan.burn_count() == b.1.plan.burn_count()) {
         for group in same.chunks(LANES) {
-            fly_side_by_side(&mut rows, group);
+            rpod_physics::simd::dispatch(
+                #[inline(always)]
+                || fly_side_by_side(&mut rows, group),
+            );
         }
     }
     rows

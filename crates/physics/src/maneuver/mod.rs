@@ -181,9 +181,26 @@ impl Observer for Safety {
     }
 }
 
-/// [`fly_with`], showing `observer` every coast and every burn's state before it.
+/// [`fly_with`], showing `observer` every coast and every burn's state before it. Each truth,
+/// guidance, perturbation and observer makes a flight of its own (some two hundred in a sweep),
+/// each its own pair of functions ([`crate::simd::dispatch`]): one function holding them all was a
+/// release build's slowest minutes, on one core.
 #[inline(always)]
 pub fn fly_observed<T: Truth, G: Guidance, P: Perturb, O: Observer>(
+    plan: &Plan,
+    guidance: &mut G,
+    truth: &mut T,
+    perturb: &mut P,
+    observer: &mut O,
+) -> Result<Flight, Failure> {
+    crate::simd::dispatch(
+        #[inline(always)]
+        || fly_observed_here(plan, guidance, truth, perturb, observer),
+    )
+}
+
+#[inline(always)]
+fn fly_observed_here<T: Truth, G: Guidance, P: Perturb, O: Observer>(
     plan: &Plan,
     guidance: &mut G,
     truth: &mut T,
