@@ -15,13 +15,14 @@ use rpod_physics::Vec3;
 use rpod_physics::consts::{R_EARTH_KM, mean_motion_rad_s};
 use rpod_physics::far::{
     AU_KM, Ephemeris, FarTerms, FarWorld, MU_MOON_KM3_S2, P_SUN_N_M2, R_SUN_KM, moon_position_km,
-    srp_acceleration, sun_position_km, sunlit_fraction, third_body_acceleration,
+    shadow_step_limit_s, srp_acceleration, sun_position_km, sunlit_fraction,
+    third_body_acceleration,
 };
 use rpod_physics::forces::{Body, ForceModel, GravityModel};
 use rpod_physics::frames::HillFrame;
 use rpod_physics::maneuver::{self, ManeuverKind, Nominal, Perturbed, Plan};
 use rpod_physics::ode::Dop853;
-use rpod_physics::pair::{Pair, PairState};
+use rpod_physics::pair::{Pair, PairState, TargetTrack};
 use std::f64::consts::TAU;
 use std::sync::Arc;
 
@@ -172,6 +173,32 @@ fn the_earths_shadow_at_geo_at_an_equinox_is_the_cone_of_the_closed_form() {
     );
     // Entry to exit, about 72 minutes (the longest GEO eclipse, quoted everywhere).
     assert!((2.0 * penumbra_exit / 60.0 - 71.6).abs() < 0.5);
+    // The integrator's steps: nine tenths of the time to the edge ahead far from it (c turns at n
+    // here, the Sun's parallax aside), to just past it (a 32nd of the penumbra's crossing) near it,
+    // no limit from an edge behind.
+    let vel = |t: f64| {
+        let th = n * t;
+        Vec3::new(r * n * th.sin(), r * n * th.cos(), 0.0)
+    };
+    let limit = |t: f64| shadow_step_limit_s(at(t), vel(t), sun);
+    let (outer, inner, half) = ((a + b) / n, (b - a) / n, a / n);
+    let past = half / 16.0;
+    for (t, want) in [
+        (-outer - 3600.0, 0.9 * 3600.0),
+        (-outer - 1.0, 1.0 + past),
+        (-outer + 0.2 * half, 1.8 * half + past),
+        (-inner + 60.0, f64::INFINITY),
+        (inner - 600.0, 0.9 * 600.0),
+        (inner + 0.5 * half, 1.5 * half + past),
+        (outer + 1.0, f64::INFINITY),
+        (outer + 3600.0, f64::INFINITY),
+    ] {
+        let got = limit(t);
+        assert!(
+            got == want || (got - want).abs() <= 1.0,
+            "at {t} s from the anti-Sun point: a step of {got} s, not {want}"
+        );
+    }
     // In the umbra no pressure; in full sunlight P (A/m), away from the Sun.
     assert_eq!(srp_acceleration(at(0.0), sun, 0.02), Vec3::ZERO);
     let lit = Vec3::new(0.0, r, 0.0);
@@ -252,16 +279,30 @@ fn radiation_pressure_on_one_of_two_grows_their_relative_ellipse_as_gausss_equat
     );
 }
 
-/// A plan flown about `orbit` in the far world `terms` (over J2 and drag), at the truth's
-/// tolerance or at 1e-12.
-fn flown_far(plan: &Plan, orbit: &TargetOrbit, terms: FarTerms, tight: bool) -> f64 {
+/// How a test flight is integrated: at 1e-12, at the truth's tolerance, or at that tolerance with
+/// the chaser beside the target's track (as a sweep flies a cell whose target its runs share).
+#[derive(Clone, Copy, PartialEq)]
+enum Flown {
+    Tight,
+    Loose,
+    OnTrack,
+}
+
+/// A plan flown about `orbit` in the far world `terms` (over J2 and drag).
+fn flown_far(plan: &Plan, orbit: &TargetOrbit, terms: FarTerms, how: Flown) -> f64 {
     let epoch = Epoch::parse(Epoch::DEFAULT_TEXT).unwrap().tt_s;
     let forces = ForceModel::earth(GravityModel::J2, true).with_far(far(epoch, terms, 3.0));
     let mut pair = Pair::earth(forces, body(0.01, 0.01), body(0.02, 0.03));
-    if tight {
+    if how == Flown::Tight {
         pair.integrator = Dop853::new(1e-12, 1e-15);
     }
-    let mut truth = Perturbed::new(pair, orbit.initial_state());
+    let target0 = orbit.initial_state();
+    let mut truth = Perturbed::new(pair.clone(), target0);
+    if how == Flown::OnTrack {
+        let ends: Vec<f64> = plan.schedule().map(|(t, _)| t).collect();
+        let track = TargetTrack::build(&pair, target0, &ends, truth.first_step_s());
+        truth = truth.with_track(Arc::new(track));
+    }
     maneuver::fly(plan, orbit.mean_motion_rad_s(), &mut truth, &mut Nominal)
         .unwrap()
         .dv_total_kmps
@@ -295,11 +336,21 @@ fn cw_guided_flights_in_the_far_world_give_their_dv_to_1e_4_of_it_integrated_at_
         for kind in [ManeuverKind::Nmc, ManeuverKind::ForcedCircle] {
             for (size_km, impulses) in [(1.0, 16), (10.0, 8), (100.0, 4)] {
                 let p = Plan::circle(kind, size_km, n, impulses, 2);
-                let want = flown_far(&p, orbit, all, true);
-                let got = flown_far(&p, orbit, all, false);
+                let want = flown_far(&p, orbit, all, Flown::Tight);
+                let got = flown_far(&p, orbit, all, Flown::Loose);
                 assert!(
                     (got - want).abs() <= (1e-4 * want).max(1e-6),
                     "{kind:?} {size_km} km {impulses} burns about {orbit:?}: {got} against {want} m/s"
+                );
+                // Without radiation pressure a sweep flies a cell's chasers beside its target's
+                // track (under it each flies as a pair, the target's steps not resolving the
+                // chaser's penumbra).
+                let near = FarTerms { srp: false, ..all };
+                let near_want = flown_far(&p, orbit, near, Flown::Tight);
+                let on_track = flown_far(&p, orbit, near, Flown::OnTrack);
+                assert!(
+                    (on_track - near_want).abs() <= (1e-4 * near_want).max(1e-6),
+                    "{kind:?} {size_km} km {impulses} burns about {orbit:?} on the track: {on_track} against {near_want} m/s"
                 );
                 // The far terms' increment over J2 and drag alone, within 2 % of the tight world's,
                 // where it is more than the total's own tolerance (at LEO it is a part in 1e5).
@@ -307,8 +358,8 @@ fn cw_guided_flights_in_the_far_world_give_their_dv_to_1e_4_of_it_integrated_at_
                     continue;
                 }
                 let none = FarTerms::default();
-                let inc_want = want - flown_far(&p, orbit, none, true);
-                let inc_got = got - flown_far(&p, orbit, none, false);
+                let inc_want = want - flown_far(&p, orbit, none, Flown::Tight);
+                let inc_got = got - flown_far(&p, orbit, none, Flown::Loose);
                 assert!(
                     (inc_got - inc_want).abs() <= 0.02 * inc_want.abs() + 1e-6,
                     "{kind:?} {size_km} km about {orbit:?}: increment {inc_got} against {inc_want} m/s"

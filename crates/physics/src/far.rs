@@ -151,31 +151,58 @@ pub fn sunlit_fraction(r_km: Vec3, sun_km: Vec3) -> f64 {
     (1.0 - area / (std::f64::consts::PI * a * a)).clamp(0.0, 1.0)
 }
 
-/// The steps through the penumbra a body's integration takes (of its duration).
-const PENUMBRA_STEPS: f64 = 8.0;
+/// A penumbra's crossing time over this is `through`, the scale of the steps about an edge.
+const PENUMBRA_STEPS: f64 = 2.0;
 
 /// The longest step a body at `r_km` moving at `v_kmps` may take from here without stepping over
-/// an edge of the Earth's shadow (the Sun at `sun_km`): the time its direction from the Earth needs
-/// to turn through nine tenths of the angle left to the nearer edge at its present rate (a step
-/// lands short of the edge, the next nearer still), and never less than an eighth of the time it takes to cross the penumbra. The stages
-/// of a longer step would straddle the penumbra's minute unseen, and its error estimate with them.
+/// the next edge of the Earth's shadow ahead of it (the Sun at `sun_km`), from the time t its
+/// apparent separation from the Earth, c, takes at its present rate to reach the edge it moves
+/// towards: far from it nine tenths of t (the step lands short, the next estimate is closer), near
+/// it t and a sixteenth of `through` more, so that the step ends just past the edge rather than
+/// holding it inside. The sunlit share's second derivative is infinite at an edge: a step holding
+/// one loses its order. An edge behind sets no limit, so that steps grow again once it is passed.
 #[inline]
 pub fn shadow_step_limit_s(r_km: Vec3, v_kmps: Vec3, sun_km: Vec3) -> f64 {
     let d = sun_km - r_km;
     let (rn, dn) = (r_km.norm(), d.norm());
-    let a = (R_SUN_KM / dn).asin();
-    let b = (R_EARTH_KM / rn).min(1.0).asin();
-    let c = (-r_km.dot(d) / (rn * dn)).clamp(-1.0, 1.0).acos();
+    let (up, to_sun) = (r_km * (1.0 / rn), d * (1.0 / dn));
+    let cos_c = -up.dot(to_sun);
+    let (a, sin_b) = ((R_SUN_KM / dn).asin(), (R_EARTH_KM / rn).min(1.0));
+    let (b, c) = (sin_b.asin(), cos_c.clamp(-1.0, 1.0).acos());
+    // The rates of c (both directions turning as the body moves; the Sun's own motion is a degree a
+    // day) and of the Earth's apparent radius b (as the body climbs or falls).
+    let radial = up.dot(v_kmps);
+    let down_rate = (v_kmps - up * radial) * (-1.0 / rn);
+    let sun_rate = (v_kmps - to_sun * to_sun.dot(v_kmps)) * (-1.0 / dn);
+    let c_rate = -(down_rate.dot(to_sun) - up.dot(sun_rate)) / (1.0 - cos_c * cos_c).sqrt();
+    let b_rate = -sin_b * radial / (rn * (1.0 - sin_b * sin_b).sqrt());
+    let closing = c_rate - b_rate;
     let rate = r_km.cross(v_kmps).norm() / (rn * rn);
     let through = 2.0 * a / rate / PENUMBRA_STEPS;
-    let left = if c >= a + b {
-        c - (a + b)
-    } else if c <= b - a {
-        (b - a) - c
+    let (outer, inner) = (c - (a + b), c - (b - a));
+    let ahead = if closing < 0.0 {
+        // Towards the shadow's axis: the penumbra's outer edge, else the umbra's.
+        [outer, inner]
+            .into_iter()
+            .find(|g| *g > 0.0)
+            .map(|g| g / -closing)
+    } else if closing > 0.0 {
+        [inner, outer]
+            .into_iter()
+            .find(|g| *g < 0.0)
+            .map(|g| -g / closing)
     } else {
-        0.0
+        None
     };
-    (0.9 * left / rate).max(through)
+    // Within four `through` of the edge the first-order time is good to well under the margin
+    // (its error is about half the square of the time and the orbit's rate).
+    ahead.map_or(f64::INFINITY, |t| {
+        if t > 4.0 * through {
+            0.9 * t
+        } else {
+            t + through / 16.0
+        }
+    })
 }
 
 /// Cannonball solar radiation pressure on a body at `r_km` with Cr·A/m `area_m2_kg`, the Sun at

@@ -238,11 +238,14 @@ impl Dop853 {
                 return Err(OdeError::StepBudgetExceeded);
             }
             let remaining = (t1 - t).abs();
+            // The controller's step, taken up again after a step the system's cap shortened (an
+            // edge of the Earth's shadow, say): past the cap's cause it holds as it did before.
+            let wanted = h;
             let cap = f.max_step(t, &y);
             if h > cap {
                 h = cap;
             }
-            let proposed = h;
+            let capped = h < wanted;
             // A step within a hair of the end goes to the end: it leaves no sliver of a step behind.
             let last = h >= remaining * (1.0 - 1e-9);
             if last {
@@ -302,8 +305,8 @@ impl Dop853 {
                     (0.9 * inv_eighth_root(err)).min(10.0)
                 };
                 // After a last step clipped to the end, the step the controller had proposed.
-                out.next_step = if last {
-                    proposed.max(h * factor)
+                out.next_step = if last || capped {
+                    wanted.max(h * factor)
                 } else {
                     h * factor
                 };
@@ -325,7 +328,7 @@ impl Dop853 {
                     out.y = y;
                     return Ok(out);
                 }
-                h *= factor;
+                h = out.next_step;
             } else {
                 out.rejected += 1;
                 h *= (0.9 * inv_eighth_root(err)).max(0.2);

@@ -33,7 +33,7 @@ pub struct PartCheck {
 }
 
 impl PartCheck {
-    /// As its footer holds it: `chunk=3 runs=24576..32768 engine=0.7.0 fingerprint=…`.
+    /// As its footer holds it: `chunk=3 runs=24576..32768 engine=0.7.1 fingerprint=…`.
     pub fn footer(&self) -> String {
         format!(
             "chunk={} runs={}..{} engine={} fingerprint={}",
