@@ -65,17 +65,20 @@ rpod_j2_ns=$("$rpod" bench --seconds 0.5 | awk '$1 == "pair_leg_j2" {print $2}')
   echo "## The same leg in the J2 field, one core (700 km orbit, T/16)"
   echo
   echo "rpod integrates target and chaser together (two bodies) at its truths' tolerance, 1e-7; the peers"
-  echo "propagate one body at 1e-8."
+  echo "propagate one body at 1e-8. heyoka's batch mode flies one leg in each SIMD lane a call; its two-process"
+  echo "row (legs/s summed over two processes at once) is set against rpod's one-core rate times two."
   echo
   echo "| implementation | legs/s | rpod is faster by |"
   echo "|---|---|---|"
   printf '| rpod Pair::propagate_from, target and chaser (Rust) | %.3g | 1 |\n' "$(calc "1e9 / $rpod_j2_ns")"
 } >> "$out"
-for peer in heyoka-j2 scipy-j2; do
-  line=$("$venv/bin/python" bench/peers.py "$peer" 2>/dev/null | tail -n 1) || { echo "| $peer | failed | |" >> "$out"; continue; }
+for peer in heyoka-j2 heyoka-j2-batch "heyoka-j2-batch --procs 2" scipy-j2; do
+  # $peer unquoted: it may carry options.
+  line=$("$venv/bin/python" bench/peers.py $peer 2>/dev/null | tail -n 1) || { echo "| $peer | failed | |" >> "$out"; continue; }
   rate=$("$venv/bin/python" -c "import json,sys; print(json.loads(sys.argv[1])['legs_per_s'])" "$line")
   what=$("$venv/bin/python" -c "import json,sys; print(json.loads(sys.argv[1])['what'])" "$line")
-  printf '| %s | %.3g | %.0fx |\n' "$what" "$rate" "$(calc "1e9 / $rpod_j2_ns / $rate")" >> "$out"
+  procs=$("$venv/bin/python" -c "import json,sys; print(json.loads(sys.argv[1]).get('procs', 1))" "$line")
+  printf '| %s | %.3g | %.0fx |\n' "$what" "$rate" "$(calc "1e9 * $procs / $rpod_j2_ns / $rate")" >> "$out"
 done
 
 e2e() { # manifest threads|default [pin] -> "runs/s legs/s MiB"; pin: run on core 0 alone (writer included)
