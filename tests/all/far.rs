@@ -173,9 +173,11 @@ fn the_earths_shadow_at_geo_at_an_equinox_is_the_cone_of_the_closed_form() {
     );
     // Entry to exit, about 72 minutes (the longest GEO eclipse, quoted everywhere).
     assert!((2.0 * penumbra_exit / 60.0 - 71.6).abs() < 0.5);
-    // The integrator's steps: nine tenths of the time to the edge ahead far from it (c turns at n
-    // here, the Sun's parallax aside), to just past it (a 32nd of the penumbra's crossing) near it,
-    // no limit from an edge behind.
+    // The integrator's steps land just past the edge ahead (a 32nd of the penumbra's crossing): c
+    // turns at n here (the Sun's parallax aside), and from afar the steps also see the Sun move
+    // along the ecliptic at a revolution a tropical year, which this orbit (clockwise seen from the
+    // north) meets at n + ω cos ε; more than a twelfth of a revolution away, nine tenths of the
+    // time. No limit from an edge behind.
     let vel = |t: f64| {
         let th = n * t;
         Vec3::new(r * n * th.sin(), r * n * th.cos(), 0.0)
@@ -183,19 +185,21 @@ fn the_earths_shadow_at_geo_at_an_equinox_is_the_cone_of_the_closed_form() {
     let limit = |t: f64| shadow_step_limit_s(at(t), vel(t), sun);
     let (outer, inner, half) = ((a + b) / n, (b - a) / n, a / n);
     let past = half / 16.0;
+    let met = n / (n + TAU / (365.242_19 * 86_400.0) * (23.439_29_f64).to_radians().cos());
     for (t, want) in [
-        (-outer - 3600.0, 0.9 * 3600.0),
+        (-outer - 10_000.0, 0.9 * 10_000.0),
+        (-outer - 3600.0, 3600.0 * met + past),
         (-outer - 1.0, 1.0 + past),
         (-outer + 0.2 * half, 1.8 * half + past),
         (-inner + 60.0, f64::INFINITY),
-        (inner - 600.0, 0.9 * 600.0),
+        (inner - 600.0, 600.0 * met + past),
         (inner + 0.5 * half, 1.5 * half + past),
         (outer + 1.0, f64::INFINITY),
         (outer + 3600.0, f64::INFINITY),
     ] {
         let got = limit(t);
         assert!(
-            got == want || (got - want).abs() <= 1.0,
+            got == want || (got - want).abs() <= 1.0 + 2e-4 * want,
             "at {t} s from the anti-Sun point: a step of {got} s, not {want}"
         );
     }

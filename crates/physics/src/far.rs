@@ -14,7 +14,7 @@
 //! at an instant is the same whichever runs or workers computed the nodes before it.
 
 use crate::Vec3;
-use crate::consts::R_EARTH_KM;
+use crate::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
 use std::f64::consts::TAU;
 use std::sync::Arc;
 
@@ -156,11 +156,12 @@ const PENUMBRA_STEPS: f64 = 2.0;
 
 /// The longest step a body at `r_km` moving at `v_kmps` may take from here without stepping over
 /// the next edge of the Earth's shadow ahead of it (the Sun at `sun_km`), from the time t its
-/// apparent separation from the Earth, c, takes at its present rate to reach the edge it moves
-/// towards: far from it nine tenths of t (the step lands short, the next estimate is closer), near
-/// it t and a sixteenth of `through` more, so that the step ends just past the edge rather than
-/// holding it inside. The sunlit share's second derivative is infinite at an edge: a step holding
-/// one loses its order. An edge behind sets no limit, so that steps grow again once it is passed.
+/// apparent separation from the Earth, c, takes to reach the edge it moves towards: the step ends
+/// just past the edge (a sixteenth of `through` past it) rather than holding it, where t is known
+/// well enough (near the edge, or from a secant on the body's motion within a twelfth of a
+/// revolution), and lands short at nine tenths of t elsewhere. The sunlit share's second derivative
+/// is infinite at an edge: a step holding one loses its order. An edge behind sets no limit, so
+/// that steps grow again once it is passed.
 #[inline]
 pub fn shadow_step_limit_s(r_km: Vec3, v_kmps: Vec3, sun_km: Vec3) -> f64 {
     let d = sun_km - r_km;
@@ -180,30 +181,64 @@ pub fn shadow_step_limit_s(r_km: Vec3, v_kmps: Vec3, sun_km: Vec3) -> f64 {
     let rate = r_km.cross(v_kmps).norm() / (rn * rn);
     let through = 2.0 * a / rate / PENUMBRA_STEPS;
     let (outer, inner) = (c - (a + b), c - (b - a));
-    let ahead = if closing < 0.0 {
+    // The edge ahead (the penumbra's outer one or the umbra's) and how far off it is, as an angle.
+    let edge = if closing < 0.0 {
         // Towards the shadow's axis: the penumbra's outer edge, else the umbra's.
-        [outer, inner]
+        [(outer, true), (inner, false)]
             .into_iter()
-            .find(|g| *g > 0.0)
-            .map(|g| g / -closing)
+            .find(|(g, _)| *g > 0.0)
     } else if closing > 0.0 {
-        [inner, outer]
+        [(inner, false), (outer, true)]
             .into_iter()
-            .find(|g| *g < 0.0)
-            .map(|g| -g / closing)
+            .find(|(g, _)| *g < 0.0)
     } else {
         None
     };
-    // Within four `through` of the edge the first-order time is good to well under the margin
-    // (its error is about half the square of the time and the orbit's rate).
-    ahead.map_or(f64::INFINITY, |t| {
-        if t > 4.0 * through {
-            0.9 * t
-        } else {
-            t + through / 16.0
+    let Some((g0, is_outer)) = edge else {
+        return f64::INFINITY;
+    };
+    let t = -g0 / closing;
+    let past = through / 16.0;
+    // Within four `through` of the edge the first-order time is good to well under `past` (its
+    // error is about half the square of the time and the orbit's rate).
+    if t <= 4.0 * through {
+        return t + past;
+    }
+    // Farther, on a near-circular orbit within a twelfth of a revolution of the edge, two secant
+    // steps on the body's motion to second order (and the Sun's along the ecliptic) find the time
+    // to a fraction of `past`, and the step lands just past the edge at once.
+    let transverse = v_kmps - up * radial;
+    if t < TAU / rate / 12.0 && radial.abs() < 0.01 * transverse.norm() {
+        let across = transverse.unit();
+        let radial_accel = rn * rate * rate - MU_EARTH_KM3_S2 / (rn * rn);
+        let (se, ce) = OBLIQUITY_RAD.sin_cos();
+        let pole = Vec3::new(0.0, -se, ce);
+        let g = |tau: f64| {
+            let th = rate * tau - radial * rate / rn * tau * tau;
+            let (sn, cs) = th.sin_cos();
+            let r = (up * cs + across * sn) * (rn + radial * tau + 0.5 * radial_accel * tau * tau);
+            let (sp, cp) = (SUN_RATE_RAD_S * tau).sin_cos();
+            let sun =
+                sun_km * cp + pole.cross(sun_km) * sp + pole * (pole.dot(sun_km) * (1.0 - cp));
+            let d = sun - r;
+            let (rn, dn) = (r.norm(), d.norm());
+            let c = (-r.dot(d) / (rn * dn)).clamp(-1.0, 1.0).acos();
+            let (a, b) = ((R_SUN_KM / dn).asin(), (R_EARTH_KM / rn).min(1.0).asin());
+            if is_outer { c - (a + b) } else { c - (b - a) }
+        };
+        let g1 = g(t);
+        let t2 = t * g0 / (g0 - g1);
+        let g2 = g(t2);
+        let t3 = t2 - g2 * (t2 - t) / (g2 - g1);
+        if t3 > 0.0 && (t3 - t2).abs() < 0.25 * past {
+            return t3 + past;
         }
-    })
+    }
+    0.9 * t
 }
+
+/// The Sun's mean apparent motion along the ecliptic (rad/s): a revolution a tropical year.
+const SUN_RATE_RAD_S: f64 = TAU / (365.242_19 * 86_400.0);
 
 /// Cannonball solar radiation pressure on a body at `r_km` with Cr·A/m `area_m2_kg`, the Sun at
 /// `sun_km`: −P☉ (AU/d)² Cr (A/m) ν û (km/s²), û towards the Sun, d its distance, ν the sunlit share.
