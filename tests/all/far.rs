@@ -177,7 +177,8 @@ fn the_earths_shadow_at_geo_at_an_equinox_is_the_cone_of_the_closed_form() {
     // turns at n here (the Sun's parallax aside), and from afar the steps also see the Sun move
     // along the ecliptic at a revolution a tropical year, which this orbit (clockwise seen from the
     // north) meets at n + ω cos ε; more than a twelfth of a revolution away, nine tenths of the
-    // time. No limit from an edge behind.
+    // time. Moving away from both edges, nine tenths of the time to the next crossing (the umbra's
+    // exit, the next revolution's entry), not the edge behind.
     let vel = |t: f64| {
         let th = n * t;
         Vec3::new(r * n * th.sin(), r * n * th.cos(), 0.0)
@@ -191,11 +192,11 @@ fn the_earths_shadow_at_geo_at_an_equinox_is_the_cone_of_the_closed_form() {
         (-outer - 3600.0, 3600.0 * met + past),
         (-outer - 1.0, 1.0 + past),
         (-outer + 0.2 * half, 1.8 * half + past),
-        (-inner + 60.0, f64::INFINITY),
+        (-inner + 60.0, 0.9 * (2.0 * inner - 60.0)),
         (inner - 600.0, 600.0 * met + past),
         (inner + 0.5 * half, 1.5 * half + past),
-        (outer + 1.0, f64::INFINITY),
-        (outer + 3600.0, f64::INFINITY),
+        (outer + 1.0, 0.9 * (TAU / n - 2.0 * outer - 1.0)),
+        (outer + 3600.0, 0.9 * (TAU / n - 2.0 * outer - 3600.0)),
     ] {
         let got = limit(t);
         assert!(

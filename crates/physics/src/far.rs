@@ -160,8 +160,9 @@ const PENUMBRA_STEPS: f64 = 2.0;
 /// just past the edge (a sixteenth of `through` past it) rather than holding it, where t is known
 /// well enough (near the edge, or from a secant on the body's motion within a twelfth of a
 /// revolution), and lands short at nine tenths of t elsewhere. The sunlit share's second derivative
-/// is infinite at an edge: a step holding one loses its order. An edge behind sets no limit, so
-/// that steps grow again once it is passed.
+/// is infinite at an edge: a step holding one loses its order. Moving away from both edges (deep in
+/// the umbra, or in sunlight), the time to the next crossing after c turns back bounds the step,
+/// not the edge just passed, so that steps grow again once it is behind.
 #[inline]
 pub fn shadow_step_limit_s(r_km: Vec3, v_kmps: Vec3, sun_km: Vec3) -> f64 {
     let d = sun_km - r_km;
@@ -175,7 +176,8 @@ pub fn shadow_step_limit_s(r_km: Vec3, v_kmps: Vec3, sun_km: Vec3) -> f64 {
     let radial = up.dot(v_kmps);
     let down_rate = (v_kmps - up * radial) * (-1.0 / rn);
     let sun_rate = (v_kmps - to_sun * to_sun.dot(v_kmps)) * (-1.0 / dn);
-    let c_rate = -(down_rate.dot(to_sun) - up.dot(sun_rate)) / (1.0 - cos_c * cos_c).sqrt();
+    let sin_c = up.cross(to_sun).norm();
+    let c_rate = -(down_rate.dot(to_sun) - up.dot(sun_rate)) / sin_c;
     let b_rate = -sin_b * radial / (rn * (1.0 - sin_b * sin_b).sqrt());
     let closing = c_rate - b_rate;
     let rate = r_km.cross(v_kmps).norm() / (rn * rn);
@@ -195,7 +197,28 @@ pub fn shadow_step_limit_s(r_km: Vec3, v_kmps: Vec3, sun_km: Vec3) -> f64 {
         None
     };
     let Some((g0, is_outer)) = edge else {
-        return f64::INFINITY;
+        // No edge ahead while c still moves away from both (in the umbra towards the shadow's
+        // axis, in sunlight away from it): c turns back, and the next edge comes after its
+        // extreme. On a circle about a still Sun the body's direction runs along a great circle
+        // at `rate`, cos c = k cos φ (φ from c's minimum), so the time to each edge's crossing
+        // is closed; nine tenths of the nearest, and past the extreme the edge is ahead.
+        let (x, y) = (cos_c, sin_c * c_rate / rate);
+        let (k, phi) = (x.hypot(y), y.atan2(x));
+        let crossing = |edge: f64| {
+            let q = edge.cos() / k;
+            if !(q.abs() <= 1.0) {
+                return f64::INFINITY;
+            }
+            let pe = q.acos();
+            let ahead = |p: f64| (p - phi).rem_euclid(TAU);
+            ahead(pe).min(ahead(-pe)) / rate
+        };
+        let t = crossing(b - a).min(crossing(a + b));
+        return if t.is_finite() {
+            (0.9 * t).max(through)
+        } else {
+            t
+        };
     };
     let t = -g0 / closing;
     let past = through / 16.0;

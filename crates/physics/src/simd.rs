@@ -13,7 +13,8 @@ use std::sync::atomic::{AtomicU8, Ordering};
 /// 0 until the first call looks; then 1 for the AVX2 copies, 2 for the portable ones.
 static CHOICE: AtomicU8 = AtomicU8::new(0);
 
-/// Runs `kernel` compiled for AVX2 and FMA where this core has them, portably elsewhere. `kernel`
+/// Runs `kernel` compiled for AVX2 and FMA (and the BMI, LZCNT and POPCNT they come with) where this
+/// core has them all, portably elsewhere. `kernel`
 /// (used once) is inlined into both copies.
 #[inline(always)]
 pub fn dispatch<R>(kernel: impl FnOnce() -> R) -> R {
@@ -38,8 +39,13 @@ pub fn uses_avx2() -> bool {
 #[cold]
 fn choose() -> bool {
     #[cfg(target_arch = "x86_64")]
-    let yes = std::arch::is_x86_feature_detected!("avx2")
+    let yes = std::arch::is_x86_feature_detected!("avx")
+        && std::arch::is_x86_feature_detected!("avx2")
         && std::arch::is_x86_feature_detected!("fma")
+        && std::arch::is_x86_feature_detected!("bmi1")
+        && std::arch::is_x86_feature_detected!("bmi2")
+        && std::arch::is_x86_feature_detected!("lzcnt")
+        && std::arch::is_x86_feature_detected!("popcnt")
         && std::env::var_os("RPOD_PORTABLE").is_none();
     #[cfg(not(target_arch = "x86_64"))]
     let yes = false;
