@@ -289,6 +289,10 @@ altitude_km = 2000
 keep_out_m = 200.0
 abort_revs = 1.0
 "#;
+    if !rpod_physics::simd::uses_avx2() {
+        eprintln!("this core has no AVX2 (or RPOD_PORTABLE is set): both runs would be portable");
+        return;
+    }
     let dir = tmpdir("portable");
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("m.toml"), text).unwrap();

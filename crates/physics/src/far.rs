@@ -112,9 +112,14 @@ pub fn moon_position_km(t_tt_s: f64) -> Vec3 {
 /// indirect term): μ ((s − r)/|s − r|³ − s/|s|³), the body at `s_km`.
 #[inline(always)]
 pub fn third_body_acceleration(mu: f64, s_km: Vec3, r_km: Vec3) -> Vec3 {
-    let d = s_km - r_km;
-    let (d2, s2) = (d.norm2(), s_km.norm2());
-    d * (mu / (d2 * d2.sqrt())) - s_km * (mu / (s2 * s2.sqrt()))
+    pull(mu, s_km - r_km) - pull(mu, s_km)
+}
+
+/// μ d/|d|³: a point mass's pull towards it, `d_km` away.
+#[inline(always)]
+fn pull(mu: f64, d_km: Vec3) -> Vec3 {
+    let d2 = d_km.norm2();
+    d_km * (mu / (d2 * d2.sqrt()))
 }
 
 /// The share of the Sun's disc seen from `r_km` past the Earth (1 in sunlight, 0 in the umbra), the
@@ -335,12 +340,7 @@ pub struct Ephemeris {
 
 impl PartialEq for Ephemeris {
     fn eq(&self, o: &Ephemeris) -> bool {
-        let same_source = match (&self.source, &o.source) {
-            (None, None) => true,
-            (Some(a), Some(b)) => Arc::ptr_eq(a, b),
-            _ => false,
-        };
-        same_source && self.epoch_tt_s == o.epoch_tt_s && self.nodes == o.nodes
+        self.is_of(o.source.as_ref()) && self.epoch_tt_s == o.epoch_tt_s && self.nodes == o.nodes
     }
 }
 
@@ -462,11 +462,7 @@ impl FarWorld {
         areas_m2_kg: [f64; K],
     ) -> [Vec3; K] {
         let (sun, moon) = self.ephemeris.at(t_s);
-        // μ s/|s|³: the indirect term is the same for every body ([`third_body_acceleration`]).
-        let pull = |mu: f64, s: Vec3| {
-            let s2 = s.norm2();
-            s * (mu / (s2 * s2.sqrt()))
-        };
+        // The indirect term is the same for every body ([`third_body_acceleration`]).
         let (sun_on_earth, moon_on_earth) = (
             self.terms.sun.then(|| pull(MU_SUN_KM3_S2, sun)),
             self.terms.moon.then(|| pull(MU_MOON_KM3_S2, moon)),

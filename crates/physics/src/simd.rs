@@ -13,9 +13,8 @@ use std::sync::atomic::{AtomicU8, Ordering};
 /// 0 until the first call looks; then 1 for the AVX2 copies, 2 for the portable ones.
 static CHOICE: AtomicU8 = AtomicU8::new(0);
 
-/// Runs `kernel` compiled for AVX2 and FMA (and the BMI, LZCNT and POPCNT they come with) where this
-/// core has them all, portably elsewhere. `kernel`
-/// (used once) is inlined into both copies.
+/// Runs `kernel` compiled for AVX2 and FMA (and the BMI, LZCNT and POPCNT they come with) where
+/// this core has them all, portably elsewhere. `kernel` (used once) is inlined into both copies.
 #[inline(always)]
 pub fn dispatch<R>(kernel: impl FnOnce() -> R) -> R {
     #[cfg(target_arch = "x86_64")]

@@ -338,13 +338,10 @@ impl Worker {
         v
     }
 
-    /// Whether the run's target track may be shared with the other runs of its scenario.
+    /// Whether the run's target track may be shared with the other runs of its scenario (a
+    /// watched flight, or one under radiation pressure, still flies as a pair: [`Worker::fly_observed`]).
     pub fn shares_target(spec: &RunSpec, sc: &Scenario) -> bool {
-        // Under radiation pressure each body's steps resolve its own way through the penumbra,
-        // which a target's steps would not do for its chaser.
-        matches!(spec.truth, TruthModel::Numerical { .. })
-            && !spec.truth.far().srp
-            && target_is_shared(sc)
+        matches!(spec.truth, TruthModel::Numerical { .. }) && target_is_shared(sc)
     }
 }
 
