@@ -616,6 +616,40 @@ fn a_jpl_ephemeris_file_puts_the_moon_where_meeus_does_and_the_series_within_its
 }
 
 #[test]
+fn a_relative_ephemeris_path_finds_its_file_from_the_dataset_on_replay_and_resume() {
+    let Some(path) = de421() else { return };
+    use crate::cli::{rpod, stderr};
+    let root = tmpdir("far-relative-kernel");
+    let folder = root.join("experiment");
+    std::fs::create_dir_all(folder.join("kernels")).unwrap();
+    std::os::unix::fs::symlink(&path, folder.join("kernels/de421.bsp")).unwrap();
+    let text = FAR.replace(
+        "epoch = \"2026-03-20T12:00:00\"",
+        "epoch = \"2026-03-20T12:00:00\"\nephemeris = \"kernels/de421.bsp\"",
+    );
+    std::fs::write(folder.join("far.toml"), text).unwrap();
+    // Run from the folder above, the dataset kept elsewhere: the path is the manifest's folder's.
+    let run = ["run", "experiment/far.toml", "--out", "runs/far", "--quiet"];
+    let o = rpod(&run, &root);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let df = Dataset::new(root.join("runs/far")).read_runs().unwrap();
+    let named = folder.join("kernels/de421.bsp");
+    assert_eq!(
+        df.column("ephemeris").unwrap().str().unwrap().get(0),
+        Some(named.to_str().unwrap())
+    );
+    // The dataset's copy of the manifest names the same file from its own folder and from any other.
+    let ds = root.join("runs/far");
+    let r = rpod(&["replay", ds.to_str().unwrap(), "0"], &ds);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let mut resume = run.to_vec();
+    resume.push("--resume");
+    let again = rpod(&resume, &root);
+    assert!(again.status.success(), "{}", stderr(&again));
+    let _ = std::fs::remove_dir_all(root);
+}
+
+#[test]
 fn a_geo_flight_reads_its_sun_and_moon_from_the_file_it_names() {
     let Some(path) = de421() else { return };
     let text = FAR.replace(

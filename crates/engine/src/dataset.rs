@@ -243,7 +243,7 @@ impl Dataset {
             cells: m.cell_count(),
             chunk_runs: CHUNK_RUNS,
         };
-        let text = format!(
+        let mut text = format!(
             "{}\n{ENGINE_MARKER}\n[engine]\nversion = \"{}\"\nfingerprint = \"{}\"\nruns = {}\ncells = {}\nchunk_runs = {}\n",
             m.text.trim_end(),
             notes.version,
@@ -252,6 +252,12 @@ impl Dataset {
             notes.cells,
             notes.chunk_runs
         );
+        // Where a relative path in it names a file (an ephemeris), the copy in another folder
+        // still finds it: the folder it is relative to.
+        if m.scenarios.iter().any(|s| s.ephemeris.is_some()) {
+            let origin = toml::Value::String(m.base_dir.to_string_lossy().into_owned());
+            text.push_str(&format!("origin = {origin}\n"));
+        }
         write_atomic(&self.manifest_path(), text.as_bytes())
     }
 

@@ -165,17 +165,26 @@ pub(super) fn mismatch_power_laws(
     let mut panels = Vec::new();
     for (maneuver, title) in [("nmc", "NMC"), ("forced-circle", "Forced circle")] {
         let mut lines = Vec::new();
-        // A log axis cannot show a mismatch at or below zero (the truth cheaper than CW's own
-        // dynamics): counted, and said in the panel's title.
-        let mut dropped = 0usize;
         for l in circle_lines(cells, (0.0, f64::INFINITY), |c| c.dv_mismatch_mean_mps) {
             let legend = l.label.clone().unwrap_or_default();
             let (m, k) = legend.split_once(' ').unwrap_or(("", ""));
             if (m == "NMC") != (maneuver == "nmc") {
                 continue;
             }
-            let points: Vec<(f64, f64)> = l.points.iter().copied().filter(|p| p.1 > 0.0).collect();
-            dropped += l.points.len() - points.len();
+            // A log axis shows magnitudes: a cell at or below zero (the truth cheaper than CW's own
+            // dynamics) is drawn as its magnitude, with a marker of its own, and is not fitted.
+            let (points, below): (Vec<(f64, f64)>, Vec<(f64, f64)>) =
+                l.points.iter().copied().partition(|p| p.1 > 0.0);
+            if !below.is_empty() {
+                lines.push(Line {
+                    label: Some(format!("{k} burns: cells where negative (magnitude)")),
+                    color: l.color,
+                    no_line: true,
+                    markers: true,
+                    points: below.iter().map(|&(s, v)| (s, -v)).collect(),
+                    ..Default::default()
+                });
+            }
             if points.len() < 2 {
                 continue;
             }
@@ -202,13 +211,8 @@ pub(super) fn mismatch_power_laws(
             }
         }
         if !lines.is_empty() {
-            let note = match dropped {
-                0 => String::new(),
-                1 => " (1 cell at or below zero not drawn)".into(),
-                n => format!(" ({n} cells at or below zero not drawn)"),
-            };
             panels.push(mismatch_panel(
-                format!("{title}: cells (points) and fitted power laws{note}"),
+                format!("{title}: cells (points) and fitted power laws"),
                 lines,
             ));
         }
@@ -285,7 +289,7 @@ pub(super) fn mismatch_by_truth(cells: &[Cell]) -> Vec<(&[String], Figure)> {
             let lines: Vec<Line> = truths
                 .iter()
                 .enumerate()
-                .filter_map(|(ci, t)| {
+                .flat_map(|(ci, t)| {
                     let mut pts: Vec<(f64, f64)> = mine
                         .iter()
                         .filter(|c| {
@@ -296,14 +300,8 @@ pub(super) fn mismatch_by_truth(cells: &[Cell]) -> Vec<(&[String], Figure)> {
                         .filter_map(|c| Some((c.size_km?, c.dv_mismatch_mean_mps?)))
                         .collect();
                     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-                    (!pts.is_empty()).then(|| Line {
-                        label: Some((*t).to_string()),
-                        color: ci,
-                        dashed: t.ends_with("+drag"),
-                        markers: pts.len() < 12,
-                        points: pts,
-                        ..Default::default()
-                    })
+                    // A world cheaper than CW's own dynamics at some size: its magnitude, marked so.
+                    super::guidance::signed_lines(t, ci, t.ends_with("+drag"), pts)
                 })
                 .collect();
             if !lines.is_empty() {

@@ -30,7 +30,12 @@ fn dv(
 
 /// Lines of `values` against size, split by sign: the positive part as a line, the magnitude of the
 /// negative part as markers labelled so (a log axis shows magnitudes only).
-fn signed_lines(label: &str, color: usize, dashed: bool, points: Vec<(f64, f64)>) -> Vec<Line> {
+pub(super) fn signed_lines(
+    label: &str,
+    color: usize,
+    dashed: bool,
+    points: Vec<(f64, f64)>,
+) -> Vec<Line> {
     let (pos, neg): (Vec<_>, Vec<_>) = points.into_iter().partition(|p| p.1 > 0.0);
     let mut out = Vec::new();
     if !pos.is_empty() {

@@ -65,15 +65,8 @@ pub(super) fn ephemeris_key(
             v.get_ref(),
         ));
     };
-    // A relative path is the manifest's folder's (the working folder's for a manifest of no file).
-    let dir = ctx
-        .path
-        .parent()
-        .filter(|d| ctx.path.is_file() && !d.as_os_str().is_empty());
-    let resolved = match dir {
-        Some(d) if std::path::Path::new(path.as_ref()).is_relative() => d.join(path.as_ref()),
-        _ => std::path::PathBuf::from(path.as_ref()),
-    };
+    // A relative path is the manifest's folder's, and the dataset copy's that of the manifest run.
+    let resolved = ctx.base.join(path.as_ref());
     let file = crate::ephemeris::open(&resolved.to_string_lossy())
         .map_err(|why| ctx.err(&v.span(), full, why))?;
     Ok((file, v.span()))

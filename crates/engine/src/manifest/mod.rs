@@ -466,6 +466,9 @@ pub struct Manifest {
     pub scenarios: Vec<Scenario>,
     /// The manifest's own text, without any `[engine]` table a dataset copy carries.
     pub text: String,
+    /// The folder its relative paths (an `ephemeris`) name files in: its own, or for a dataset's
+    /// copy the folder of the manifest that was run (absolute).
+    pub base_dir: PathBuf,
 }
 
 /// How the part files are compressed (`compression`). Snappy by default: on these columns zstd

@@ -18,6 +18,8 @@ use toml::de::{DeTable, DeValue};
 pub(super) struct Ctx<'a> {
     pub(super) path: &'a Path,
     text: &'a str,
+    /// The folder its relative paths name files in (absolute).
+    pub(super) base: std::path::PathBuf,
 }
 
 impl Ctx<'_> {
@@ -93,7 +95,11 @@ pub(super) fn manifest(path: &Path, text: &str) -> Result<Manifest, InputError> 
         Some(i) => text[..i].trim_end().to_string() + "\n",
         None => text.to_string(),
     };
-    let ctx = Ctx { path, text };
+    let ctx = Ctx {
+        path,
+        text,
+        base: base_dir(path, text),
+    };
     let doc = DeTable::parse(text).map_err(|e| {
         let line = e.span().map(|s| ctx.line_of(&s));
         let msg = e.message().trim().to_string();
@@ -150,6 +156,7 @@ pub(super) fn manifest(path: &Path, text: &str) -> Result<Manifest, InputError> 
     }
     Ok(Manifest {
         path: path.to_path_buf(),
+        base_dir: ctx.base.clone(),
         name,
         description: top.description,
         seed,
@@ -160,6 +167,26 @@ pub(super) fn manifest(path: &Path, text: &str) -> Result<Manifest, InputError> 
         compression: top.compression,
         scenarios,
         text: own,
+    })
+}
+
+/// The folder a manifest's relative paths name files in: the one its dataset copy's notes record
+/// (`origin`, the folder of the manifest that was run), else the manifest's own (the working
+/// folder's for a manifest of no file), made absolute so that a path resolves the same from any
+/// working folder.
+fn base_dir(path: &Path, text: &str) -> std::path::PathBuf {
+    let noted = text.find(ENGINE_MARKER).and_then(|i| {
+        let t: toml::Table = toml::from_str(&text[i..]).ok()?;
+        Some(std::path::PathBuf::from(
+            t.get("engine")?.get("origin")?.as_str()?,
+        ))
+    });
+    noted.unwrap_or_else(|| {
+        let cwd = std::env::current_dir().unwrap_or_default();
+        match path.parent() {
+            Some(d) if path.is_file() && !d.as_os_str().is_empty() => cwd.join(d),
+            _ => cwd,
+        }
     })
 }
 
