@@ -87,6 +87,17 @@ impl Zones {
     }
 }
 
+/// √`x2` where it is below `bound`: the root taken only where the squares say it may be (a watch's
+/// samples mostly lie farther than its record and its zones), and then compared as a length.
+#[inline(always)]
+fn root_below(x2: f64, bound: f64) -> Option<f64> {
+    if x2 > bound * bound * (1.0 + 1e-12) {
+        return None;
+    }
+    let x = x2.sqrt();
+    (x < bound).then_some(x)
+}
+
 fn ellipsoid(r: Vec3, a: Vec3) -> f64 {
     (r.x / a.x).powi(2) + (r.y / a.y).powi(2) + (r.z / a.z).powi(2)
 }
@@ -307,6 +318,8 @@ impl Watch {
         };
         let mut speeds: Option<[(f64, f64); 2]> = None;
         let mut prev: Option<(f64, HillState)> = None;
+        // Each quantity's rate at the latest sample, for the bracket that starts there.
+        let mut rates = [0.0; 4];
         m.sample(k, &mut |t, s| {
             self.point(t, s, charged);
             let Some((tp, sp)) = prev else {
@@ -314,15 +327,20 @@ impl Watch {
                     .zones
                     .speed
                     .map(|l| [(f64::NAN, f64::NEG_INFINITY), (t, excess(s, &l))]);
+                for (r, q) in rates.iter_mut().zip(&quantities) {
+                    *r = q.map_or(0.0, |q| q.rate(s));
+                }
                 prev = Some((t, *s));
                 return;
             };
-            for q in quantities.iter().flatten() {
-                let (ra, rb) = (q.rate(&sp), q.rate(s));
-                if ra < 0.0 && rb > 0.0 {
-                    let (tr, sr) = root(m, *q, (tp, ra), (t, rb));
+            for (ra, q) in rates.iter_mut().zip(&quantities) {
+                let Some(q) = q else { continue };
+                let rb = q.rate(s);
+                if *ra < 0.0 && rb > 0.0 {
+                    let (tr, sr) = root(m, *q, (tp, *ra), (t, rb));
                     self.point(tr, &sr, charged);
                 }
+                *ra = rb;
             }
             if let Some(c) = self.zones.corridor {
                 self.corridor_entry(m, c, (tp, &sp), (t, s));
@@ -348,20 +366,28 @@ impl Watch {
     /// What one instant shows.
     fn point(&mut self, t: f64, s: &HillState, charged: bool) {
         let r = s.rho_km;
-        let range = r.norm();
+        let r2 = r.norm2();
         let c = &mut self.closest;
-        if range < c.range_km {
+        if let Some(range) = root_below(r2, c.range_km) {
             (c.range_km, c.range_t_s) = (range, t);
         }
-        let rc = (r.x * r.x + r.z * r.z).sqrt();
-        if rc < c.rc_km {
+        if let Some(rc) = root_below(r.x * r.x + r.z * r.z, c.rc_km) {
             (c.rc_km, c.rc_t_s) = (rc, t);
         }
         if charged {
-            let (sphere, ellipsoid) = self.zones.inside(r);
-            c.sphere |= sphere;
-            c.ellipsoid |= ellipsoid;
+            c.sphere |= self
+                .zones
+                .sphere_km
+                .is_some_and(|k| root_below(r2, k).is_some());
+            c.ellipsoid |= self
+                .zones
+                .ellipsoid_km
+                .is_some_and(|a| ellipsoid(r, a) < 1.0);
         }
+        if self.zones.corridor.is_none() && self.zones.speed.is_none() {
+            return;
+        }
+        let range = r2.sqrt();
         if let Some(k) = self.zones.corridor {
             // Inside the range and off the cone; at the target itself the angle means nothing.
             if range < k.range_km && range > 1e-9 * k.range_km {
