@@ -58,6 +58,30 @@ pub fn read_parquet_columns(path: &std::path::Path, columns: &[&str]) -> Result<
         .finish()?)
 }
 
+/// Each part's ok runs, their columns `names`, part by part in run order: read eagerly, the filter
+/// a mask (a lazy scan of every part plans and runs through polars' query engine, which a release
+/// build compiles unoptimized to keep the first build short: docs/performance.md).
+pub fn each_ok_part(
+    ds: &rpod_engine::dataset::Dataset,
+    names: &[&str],
+    mut each: impl FnMut(&DataFrame) -> Result<()>,
+) -> Result<()> {
+    use rpod_engine::schema::runs::STATUS;
+    let mut wanted = names.to_vec();
+    if !wanted.contains(&STATUS.name) {
+        wanted.push(STATUS.name);
+    }
+    for c in ds.sound_chunks()? {
+        let part = read_parquet_columns(&ds.part_path(c), &wanted)?;
+        let ok: Vec<bool> = strings(&part, STATUS.name)?
+            .iter()
+            .map(|s| s.as_deref() == Some(rpod_engine::record::Status::Ok.as_str()))
+            .collect();
+        each(&part.filter(&BooleanChunked::from_slice("ok".into(), &ok))?)?;
+    }
+    Ok(())
+}
+
 /// Run `run`'s values of the columns `names` as its row has them, as text (a vector parameter by
 /// its three components' columns).
 pub fn run_values(

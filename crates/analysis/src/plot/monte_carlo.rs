@@ -5,9 +5,7 @@
 use super::{Band, Cell, Line, Panel, save};
 use crate::error::Result;
 use crate::table::{f64s, strings};
-use polars::prelude::*;
 use rpod_engine::dataset::Dataset;
-use rpod_engine::record::Status;
 use rpod_engine::schema::{runs, summary};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -35,26 +33,20 @@ fn quantile(v: &mut [f64], p: f64) -> f64 {
 /// The ok circle runs in five log bins of size a decade, so that drawn sizes and grid sizes alike
 /// give smooth bands.
 fn size_bins(ds: &Dataset) -> Result<Vec<BinStats>> {
-    let runs = ds
-        .scan_runs()?
-        .filter(
-            col(runs::STATUS.name)
-                .eq(lit(Status::Ok.as_str()))
-                .and(col(runs::SIZE_KM.name).is_not_null()),
-        )
-        .select([
-            col(runs::MANEUVER.name),
-            col(runs::IMPULSES.name),
-            col(runs::SIZE_KM.name),
-            col(runs::DV_TOTAL_MPS.name),
-        ])
-        .collect()?;
-    let (rm, rk, rs, rdv) = (
-        strings(&runs, runs::MANEUVER.name)?,
-        f64s(&runs, runs::IMPULSES.name)?,
-        f64s(&runs, runs::SIZE_KM.name)?,
-        f64s(&runs, runs::DV_TOTAL_MPS.name)?,
-    );
+    let names = [
+        runs::MANEUVER.name,
+        runs::IMPULSES.name,
+        runs::SIZE_KM.name,
+        runs::DV_TOTAL_MPS.name,
+    ];
+    let (mut rm, mut rk, mut rs, mut rdv) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    crate::table::each_ok_part(ds, &names, |part| {
+        rm.extend(strings(part, runs::MANEUVER.name)?);
+        rk.extend(f64s(part, runs::IMPULSES.name)?);
+        rs.extend(f64s(part, runs::SIZE_KM.name)?);
+        rdv.extend(f64s(part, runs::DV_TOTAL_MPS.name)?);
+        Ok(())
+    })?;
     let mut bins = Bins::new();
     for i in 0..rdv.len() {
         let (Some(m), Some(k), Some(s), Some(d)) = (&rm[i], rk[i], rs[i], rdv[i]) else {
@@ -175,37 +167,27 @@ fn spread_cells(cells: &[Cell], min_runs: f64, most: usize) -> Vec<(u32, String)
 
 /// The ok runs' Δv of each of `chosen`, in sample order.
 fn dv_of_cells(ds: &Dataset, chosen: &[(u32, String)]) -> Result<Vec<Vec<f64>>> {
-    let Some(pick) = chosen
+    let ids: Vec<f64> = chosen.iter().map(|(id, _)| *id as f64).collect();
+    let names = [runs::CELL.name, runs::SAMPLE.name, runs::DV_TOTAL_MPS.name];
+    // (cell, sample, Δv) of the chosen cells' ok runs.
+    let mut rows: Vec<(f64, f64, f64)> = Vec::new();
+    crate::table::each_ok_part(ds, &names, |part| {
+        let cell = f64s(part, runs::CELL.name)?;
+        let sample = f64s(part, runs::SAMPLE.name)?;
+        let dv = f64s(part, runs::DV_TOTAL_MPS.name)?;
+        for ((c, s), d) in cell.into_iter().zip(sample).zip(dv) {
+            if let (Some(c), Some(s), Some(d)) = (c, s, d) {
+                if ids.contains(&c) {
+                    rows.push((c, s, d));
+                }
+            }
+        }
+        Ok(())
+    })?;
+    rows.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    Ok(ids
         .iter()
-        .map(|(id, _)| col(runs::CELL.name).eq(lit(*id)))
-        .reduce(|a, b| a.or(b))
-    else {
-        return Ok(vec![]);
-    };
-    let runs = ds
-        .scan_runs()?
-        .filter(
-            col(runs::STATUS.name)
-                .eq(lit(Status::Ok.as_str()))
-                .and(pick),
-        )
-        .select([
-            col(runs::CELL.name),
-            col(runs::SAMPLE.name),
-            col(runs::DV_TOTAL_MPS.name),
-        ])
-        .sort([runs::CELL.name, runs::SAMPLE.name], Default::default())
-        .collect()?;
-    let cell_col = f64s(&runs, runs::CELL.name)?;
-    let dv = f64s(&runs, runs::DV_TOTAL_MPS.name)?;
-    Ok(chosen
-        .iter()
-        .map(|(id, _)| {
-            (0..dv.len())
-                .filter(|&i| cell_col[i] == Some(*id as f64))
-                .filter_map(|i| dv[i])
-                .collect()
-        })
+        .map(|id| rows.iter().filter(|r| r.0 == *id).map(|r| r.2).collect())
         .collect())
 }
 

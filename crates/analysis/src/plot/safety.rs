@@ -8,7 +8,7 @@ use crate::table::{f64s, strings};
 use polars::prelude::*;
 use rpod_engine::dataset::Dataset;
 use rpod_engine::manifest::Manifest;
-use rpod_engine::record::{RunSpec, Status};
+use rpod_engine::record::RunSpec;
 use rpod_engine::schema::{runs, safety, summary, summary_safety};
 use rpod_physics::maneuver::watch::Trace;
 use std::collections::BTreeMap;
@@ -145,21 +145,16 @@ type Series = BTreeMap<Key, BTreeMap<i64, Vec<(f64, f64)>>>;
 
 /// The ok runs' `column`, by series and log bin of x.
 fn series(ds: &Dataset, column: &str) -> Result<Series> {
-    let df = ds
-        .scan_runs()?
-        .filter(col(runs::STATUS.name).eq(lit(Status::Ok.as_str())))
-        .select(
-            KEY_COLUMNS
-                .iter()
-                .copied()
-                .chain([column])
-                .map(col)
-                .collect::<Vec<_>>(),
-        )
-        .collect()?;
-    let v = f64s(&df, column)?;
+    let names: Vec<&str> = KEY_COLUMNS.iter().copied().chain([column]).collect();
     let mut out = Series::new();
-    for (key, y) in keys(&df)?.into_iter().zip(v) {
+    crate::table::each_ok_part(ds, &names, |df| add_series(&mut out, df, column))?;
+    Ok(out)
+}
+
+/// One part's ok runs into `out`.
+fn add_series(out: &mut Series, df: &DataFrame, column: &str) -> Result<()> {
+    let v = f64s(df, column)?;
+    for (key, y) in keys(df)?.into_iter().zip(v) {
         let (Some((key, x)), Some(y)) = (key, y) else {
             continue;
         };
@@ -170,7 +165,7 @@ fn series(ds: &Dataset, column: &str) -> Result<Series> {
             .or_default()
             .push((x, y));
     }
-    Ok(out)
+    Ok(())
 }
 
 /// Each series' colour and dash: one colour for what is flown (maneuver, burns or start, what else
