@@ -625,3 +625,81 @@ fn a_track_stepped_at_a_watch_s_samples_agrees_with_fresh_propagation() {
         }
     }
 }
+
+#[test]
+fn pairs_side_by_side_under_j2_equal_pairs_alone_bit_for_bit() {
+    // pair::lanes against Pair::propagate_from, lane by lane: targets from 200 to 20 000 km in any
+    // plane, chasers 10 m to 300 km away, spans of a hundredth to two revolutions, first steps given
+    // or not (Hairer's estimate), spans of zero, one to four lanes, and chasers that fall below the
+    // floor mid-leg beside ones that do not.
+    use rpod_physics::forces::{Body, ForceModel, GravityModel};
+    use rpod_physics::pair::{Pair, PairState, lanes::LANES};
+    let mut rng = TestRng(27);
+    let body = Body {
+        ballistic_m2_kg: 0.01,
+        srp_m2_kg: 0.0,
+    };
+    let pair = Pair::earth(ForceModel::earth(GravityModel::J2, false), body, body);
+    assert!(pair.is_point_mass_and_j2());
+    let (mut below, mut steps) = (0, 0);
+    for round in 0..400 {
+        let lanes = 1 + round % LANES;
+        let mut legs = Vec::new();
+        for _ in 0..lanes {
+            // Now and then a chaser sent down towards the Earth from a low orbit.
+            let falls = rng.uniform(0.0, 1.0) < 0.15;
+            let a = if falls {
+                rng.uniform(6578.0, 6800.0)
+            } else {
+                rng.uniform(6578.0, 26378.0)
+            };
+            let s0 = from_elements(
+                MU,
+                a,
+                rng.uniform(0.0, 0.05),
+                rng.uniform(0.0, PI),
+                rng.uniform(0.0, TAU),
+                rng.uniform(0.0, TAU),
+                rng.uniform(0.0, TAU),
+            );
+            let dir = Vec3::new(
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.0, 1.0),
+            );
+            let dist = 10f64.powf(rng.uniform(-2.0, 2.5));
+            // Now and then a chaser sent down towards the Earth.
+            let down = if rng.uniform(0.0, 1.0) < 0.15 {
+                -1.5
+            } else {
+                0.0
+            };
+            let s = PairState {
+                target: s0,
+                offset_r_km: dir * (dist / dir.norm()),
+                offset_v_kmps: dir * 1e-4 + s0.r_km * (down / s0.r_km.norm()),
+            };
+            let period = TAU * (a.powi(3) / MU).sqrt();
+            let dt = if rng.uniform(0.0, 1.0) < 0.05 {
+                0.0
+            } else {
+                period * 10f64.powf(rng.uniform(-2.0, 0.3))
+            };
+            let first =
+                (rng.uniform(0.0, 1.0) < 0.8).then(|| period / 20.0 * rng.uniform(0.3, 3.0));
+            legs.push((&pair, s, dt, first));
+        }
+        let out = Pair::propagate_lanes(&legs);
+        for (l, (p, s, dt, first)) in legs.iter().enumerate() {
+            let alone = p.propagate_from(s, *dt, *first);
+            below += matches!(alone, Err(rpod_physics::pair::PairError::BelowFloor { .. })) as u32;
+            steps += 1;
+            assert_eq!(out[l], Some(alone), "round {round} lane {l}");
+        }
+        assert!(out[lanes..].iter().all(Option::is_none));
+    }
+    assert!(
+        below > 10 && below < steps / 2,
+        "{below} of {steps} legs fell below the floor"
+    );
+}

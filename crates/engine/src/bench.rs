@@ -312,6 +312,17 @@ fn numerical_legs(budget_s: f64) -> Vec<Measure> {
             unit,
             legs: 1.0,
         });
+        if name == "pair_leg_j2" {
+            let legs = [(&pair, state, dt, step); rpod_physics::pair::lanes::LANES];
+            out.push(Measure {
+                name: "pair_leg_j2_lanes",
+                ns: time(budget_s, || {
+                    black_box(Pair::propagate_lanes(black_box(&legs)));
+                }) / legs.len() as f64,
+                unit: "the same, four pairs side by side (a leg each)",
+                legs: 1.0,
+            });
+        }
     }
     let orbit = TargetOrbit {
         inclination_deg: 51.6,

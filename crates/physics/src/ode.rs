@@ -168,12 +168,12 @@ const E5: [f64; 12] = [
 
 /// x^(−1/8), by three square roots (a fraction of `powf`'s cost; the step controller needs no more).
 #[inline(always)]
-fn inv_eighth_root(x: f64) -> f64 {
+pub(crate) fn inv_eighth_root(x: f64) -> f64 {
     1.0 / x.sqrt().sqrt().sqrt()
 }
 
 /// The stages the weights and error estimators use (B, E5 and E3 are zero at 1 … 4).
-const WEIGHT_TERMS: [usize; 8] = [0, 5, 6, 7, 8, 9, 10, 11];
+pub(crate) const WEIGHT_TERMS: [usize; 8] = [0, 5, 6, 7, 8, 9, 10, 11];
 
 impl Dop853 {
     /// The integrator at these tolerances.
@@ -228,7 +228,7 @@ impl Dop853 {
         let mut k0 = f.rate(t, &y);
         let mut h = match first_step {
             Some(h) if h > 0.0 => h,
-            _ => self.initial_step(f, t, &y, &k0, dir),
+            _ => self.initial_step_of(f, t, &y, &k0, dir),
         }
         .min(span);
         let mut k = [[0.0; N]; 12];
@@ -338,7 +338,7 @@ impl Dop853 {
 
     /// Hairer's starting step: a step whose explicit-Euler error is about the tolerance.
     #[inline]
-    fn initial_step<const N: usize, D: Dynamics<N>>(
+    pub(crate) fn initial_step_of<const N: usize, D: Dynamics<N>>(
         &self,
         f: &D,
         t: f64,

@@ -7,6 +7,8 @@ use super::forces::{Body, ForceModel};
 use super::ode::{Dop853, Dynamics, OdeError};
 use super::{InertialState, Vec3};
 
+pub mod lanes;
+
 /// The target's inertial state and the chaser's, the latter as an offset from the target.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PairState {

@@ -173,7 +173,7 @@ pub(super) fn mismatch_power_laws(
             }
             // A log axis shows magnitudes: a cell at or below zero (the truth cheaper than CW's own
             // dynamics) is drawn as its magnitude, with a marker of its own, and is not fitted.
-            let (points, below): (Vec<(f64, f64)>, Vec<(f64, f64)>) =
+            let (points, below): (Vec<_>, Vec<_>) =
                 l.points.iter().copied().partition(|p| p.1 > 0.0);
             if !below.is_empty() {
                 lines.push(Line {
