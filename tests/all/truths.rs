@@ -409,3 +409,61 @@ pub(crate) fn replays_to_their_rows(
         assert_eq!(flown, dv[run as usize].unwrap(), "run {run} replayed");
     }
 }
+
+#[test]
+fn j2_runs_flown_side_by_side_replay_alone_bit_for_bit_failed_ones_too() {
+    // A sweep flies dispersed CW-guided J2 runs four at a time (physics::pair::lanes); a replay flies
+    // one alone. NMCs of up to 700 km about targets 300 to 900 km up reach below the surface (their
+    // radial amplitude is half their size) beside runs that do not, at 4, 8 and 16 burns drawn.
+    let text = r#"
+name = "j2-lanes"
+seed = 12
+samples = 60
+[[scenario]]
+maneuver = "nmc"
+size_km = { dist = "uniform", low = 1.0, high = 700.0 }
+impulses = { choice = [4, 8, 16] }
+altitude_km = { dist = "uniform", low = 300.0, high = 900.0 }
+inclination_deg = { dist = "uniform", low = 0.0, high = 98.0 }
+truth = "j2"
+[scenario.dispersion]
+initial_position_m = 10.0
+nav_position_m = 5.0
+burn_magnitude = 0.01
+"#;
+    let m = manifest(text);
+    let df = same_whatever_threads_or_shards(&m, "j2-lanes");
+    let dv = f64s(&df, "dv_total_mps");
+    let miss = f64s(&df, "miss_m");
+    let status: Vec<String> = df
+        .column("status")
+        .unwrap()
+        .str()
+        .unwrap()
+        .iter()
+        .map(|s| s.unwrap().to_string())
+        .collect();
+    let mut failed = 0;
+    for run in 0..df.height() as u64 {
+        let at = m.locate(run);
+        let r =
+            rpod_engine::sweep::run::replay(&m.scenarios[at.scenario], &at, run, m.seed).unwrap();
+        let i = run as usize;
+        match r.outcome {
+            Ok(f) => {
+                assert_eq!(Some(f.dv_total_kmps * 1e3), dv[i], "run {run}'s Δv");
+                assert_eq!(Some(f.miss_km * 1e3), miss[i], "run {run}'s miss");
+            }
+            Err(f) => {
+                failed += 1;
+                assert_eq!(rpod_engine::record::Status::of(&f).as_str(), status[i]);
+                assert_eq!(dv[i], None);
+            }
+        }
+    }
+    assert!(
+        failed > 3 && failed < df.height() / 2,
+        "{failed} of {} runs failed",
+        df.height()
+    );
+}

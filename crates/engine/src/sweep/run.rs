@@ -11,13 +11,17 @@ use crate::record::{
     SafetySpec, Status, StreamSeeds, Watched,
 };
 use rpod_physics::consts::orbit_radius_km;
+use rpod_physics::forces::{ForceModel, GravityModel};
 use rpod_physics::frames::CircularTarget;
 use rpod_physics::kepler::LANES;
-use rpod_physics::maneuver::lanes::Lane;
+use rpod_physics::maneuver::lanes::{Lane, PairLane};
+use rpod_physics::maneuver::truth::Perturbed;
 use rpod_physics::maneuver::watch::Trace;
 use rpod_physics::maneuver::{
     self, Dispersed, Filtered, Nominal, Observer, Plan, Safety, Unobserved,
 };
+use rpod_physics::models::TruthModel;
+use rpod_physics::pair::lanes::LANES as PAIR_LANES;
 
 /// The run's errors and its navigation filter, each kind on its own stream of the run's seeds.
 #[inline(always)]
@@ -409,6 +413,7 @@ fn simulate_many_with(
 ) -> Vec<RunRecord> {
     let mut rows = Vec::with_capacity(runs.len());
     let mut waiting: Vec<(usize, Ready)> = Vec::new();
+    let mut waiting_pairs: Vec<(usize, Ready)> = Vec::new();
     let run_seeds = seeds::RunSeeds::new(master_seed);
     for job in runs {
         // Built where it stays, not built and then moved in.
@@ -416,14 +421,21 @@ fn simulate_many_with(
         let i = rows.len() - 1;
         let rec = &mut rows[i];
         if let Some(r) = prepare(w, rec, job.scenario, job.local_cell) {
-            let lanes = r.spec.is_closed_form_two_body()
-                && rec.safety.is_none()
-                && rec.navigation.is_none();
-            if !record_burns && lanes && r.spec.sigmas.any() {
+            let plain = rec.safety.is_none() && rec.navigation.is_none();
+            let side_by_side = !record_burns && plain && r.spec.sigmas.any();
+            if side_by_side && r.spec.is_closed_form_two_body() {
                 waiting.push((i, r));
+            } else if side_by_side && pairs_fly_side_by_side(&r) {
+                waiting_pairs.push((i, r));
             } else {
                 fly_ready(w, rec, &r, record_burns);
             }
+        }
+    }
+    waiting_pairs.sort_by_key(|(_, r)| r.plan.burn_count());
+    for same in waiting_pairs.chunk_by(|a, b| a.1.plan.burn_count() == b.1.plan.burn_count()) {
+        for group in same.chunks(PAIR_LANES) {
+            fly_pairs_side_by_side(&mut rows, group);
         }
     }
     // Stable: within a burn count, run order (each lane's flight is its own, whatever its group).
@@ -437,6 +449,49 @@ fn simulate_many_with(
         }
     }
     rows
+}
+
+/// Whether a ready run's world is the point mass and J2 alone, guided by CW, with no shared track:
+/// what [`maneuver::lanes::fly_perturbed`] flies.
+fn pairs_fly_side_by_side(r: &Ready) -> bool {
+    matches!(
+        r.spec.truth,
+        TruthModel::Numerical {
+            gravity: GravityModel::J2,
+            drag: false,
+            far,
+        } if !far.any()
+    ) && r.spec.guidance == GuidanceModel::Cw
+        && !r.share_target
+}
+
+/// Flies up to [`PAIR_LANES`] ready runs of one burn count in their numerical worlds side by side
+/// into their rows.
+fn fly_pairs_side_by_side(rows: &mut [RunRecord], group: &[(usize, Ready)]) {
+    let mut draws: Vec<Dispersed<RunRng>> = group
+        .iter()
+        .map(|(i, r)| dispersion(&r.spec, rows[*i].streams))
+        .collect();
+    let mut lanes: Vec<PairLane<'_, Dispersed<RunRng>>> = group
+        .iter()
+        .zip(draws.iter_mut())
+        .map(|((_, r), d)| PairLane {
+            plan: &r.plan,
+            n_rad_s: r.n,
+            truth: Perturbed::new(
+                super::worker::pair_of(&r.spec, ForceModel::earth(GravityModel::J2, false)),
+                r.spec.orbit.initial_state(),
+            ),
+            perturb: d,
+        })
+        .collect();
+    let outcomes = maneuver::lanes::fly_perturbed(&mut lanes);
+    drop(lanes);
+    for (l, (i, r)) in group.iter().enumerate() {
+        let rec = &mut rows[*i];
+        record_dispersion(rec, &r.spec, &draws[l]);
+        record_outcome(rec, outcomes[l].expect("flown"));
+    }
 }
 
 /// Flies up to [`LANES`] ready runs of one burn count side by side into their rows.

@@ -214,17 +214,7 @@ impl Worker {
                         ephemeris: self.ephemeris(spec, span_s),
                     });
                 }
-                let pair = Pair::earth(
-                    forces,
-                    Body {
-                        ballistic_m2_kg: spec.ballistic_target_m2_kg,
-                        srp_m2_kg: spec.far.srp_target_m2_kg,
-                    },
-                    Body {
-                        ballistic_m2_kg: spec.ballistic_chaser_m2_kg,
-                        srp_m2_kg: spec.far.srp_chaser_m2_kg,
-                    },
-                );
+                let pair = pair_of(spec, forces);
                 let target0 = spec.orbit.initial_state();
                 let mut t = Perturbed::new(pair.clone(), target0);
                 // A watched flight integrates its coasts as pairs, to see them between steps; under
@@ -361,4 +351,20 @@ impl Workers {
         self.idle.lock().unwrap_or_else(|e| e.into_inner()).push(w);
         out
     }
+}
+
+/// The run's target and chaser under `forces`, each with its own body.
+#[inline]
+pub(super) fn pair_of(spec: &RunSpec, forces: ForceModel) -> Pair {
+    Pair::earth(
+        forces,
+        Body {
+            ballistic_m2_kg: spec.ballistic_target_m2_kg,
+            srp_m2_kg: spec.far.srp_target_m2_kg,
+        },
+        Body {
+            ballistic_m2_kg: spec.ballistic_chaser_m2_kg,
+            srp_m2_kg: spec.far.srp_chaser_m2_kg,
+        },
+    )
 }

@@ -1,13 +1,15 @@
-//! Several dispersed runs flown side by side in two-body truth: [`fly`](super::fly) with the
+//! Several dispersed runs flown side by side: [`fly`](super::fly) in two-body truth with the
 //! chasers' Kepler solves computed together ([`kepler::coast_lanes`]) and every later stage of a
-//! burn done for all runs before the next, one lane a run. Each lane gives the same bits as its
-//! run flown alone; a lane that fails stops, the others go on.
+//! burn done for all runs before the next, one lane a run; and in a world of the point mass and J2
+//! with the pairs' integrations computed together ([`crate::pair::lanes`]). Each lane gives the
+//! same bits as its run flown alone; a lane that fails stops, the others go on.
 
-use super::truth::LegClock;
+use super::truth::{LegClock, Perturbed, Truth};
 use super::{Aim, CwGuidance, Failure, Flight, Perturb, Plan};
 use crate::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
 use crate::frames::{CircularFrame, CircularTarget};
 use crate::kepler::{self, AngleHint, LANES, StateLanes};
+use crate::pair::lanes::LANES as PAIR_LANES;
 use crate::{HillState, Vec3};
 
 /// One run of a side-by-side flight: its plan, the mean motion its guidance uses, its target, and
@@ -149,6 +151,124 @@ pub fn fly_two_body<P: Perturb>(
     }
     for l in (0..k).filter(|l| live[*l]) {
         tally(&mut flights[l], last_dv_norm2[l]);
+        out[l] = Some(Ok(flights[l]));
+    }
+    out
+}
+
+/// One run of a side-by-side flight in a numerical world: its plan, the mean motion its guidance
+/// uses, its world (the point mass and J2, no shared track) and its errors.
+pub struct PairLane<'a, P: Perturb> {
+    /// The lane's plan.
+    pub plan: &'a Plan,
+    /// The mean motion CW guidance uses.
+    pub n_rad_s: f64,
+    /// The lane's world.
+    pub truth: Perturbed,
+    /// The lane's own errors.
+    pub perturb: &'a mut P,
+}
+
+/// Flies up to [`PAIR_LANES`] plans of one burn count, as [`super::fly`] flies each over its
+/// [`Perturbed`] world with CW guidance; gives each lane's outcome, in order (`None` past
+/// `lanes.len()`).
+#[inline(always)]
+pub fn fly_perturbed<P: Perturb>(
+    lanes: &mut [PairLane<'_, P>],
+) -> [Option<Result<Flight, Failure>>; PAIR_LANES] {
+    let k = lanes.len();
+    assert!((1..=PAIR_LANES).contains(&k), "1 to {PAIR_LANES} lanes");
+    assert!(
+        !P::MEASURES,
+        "a filter sees the coasts; the lanes do not show them"
+    );
+    let burns = lanes[0].plan.burn_count();
+    assert!(lanes.iter().all(|l| l.plan.burn_count() == burns));
+    let mut out: [Option<Result<Flight, Failure>>; PAIR_LANES] = [None; PAIR_LANES];
+    let mut live = [false; PAIR_LANES];
+    let mut guidance: [CwGuidance; PAIR_LANES] =
+        std::array::from_fn(|l| CwGuidance::new(lanes[l.min(k - 1)].n_rad_s));
+    let mut schedules: [_; PAIR_LANES] =
+        std::array::from_fn(|l| lanes[l.min(k - 1)].plan.schedule());
+    let mut flights = [Flight::default(); PAIR_LANES];
+    let mut t_now = [0.0; PAIR_LANES];
+    for (l, lane) in lanes.iter_mut().enumerate() {
+        let (p0, departure) = lane.plan.start();
+        let v0 = departure.map_or(Ok(Vec3::ZERO), |aim| {
+            aim_velocity(aim, &mut guidance[l], p0, 0)
+        });
+        match v0 {
+            Ok(v0) => {
+                let e = lane.perturb.initial_error();
+                lane.truth
+                    .reset(HillState::new(p0 + e.rho_km, v0 + e.rhodot_kmps));
+                flights[l].burns = burns as u32;
+                live[l] = true;
+            }
+            Err(f) => out[l] = Some(Err(f)),
+        }
+    }
+    for j in 0..burns {
+        let mut aims = [Aim::Stop; PAIR_LANES];
+        let mut coasting = [None; PAIR_LANES];
+        for l in (0..k).filter(|l| live[*l]) {
+            let (t_s, aim) = schedules[l].next().expect("one entry a burn");
+            aims[l] = aim;
+            if t_s > t_now[l] {
+                coasting[l] = Some(t_s);
+            }
+        }
+        let legs: Vec<_> = (0..k)
+            .filter_map(|l| {
+                let t_s = coasting[l]?;
+                Some(lanes[l].truth.lane_leg(t_s).expect("no shared track"))
+            })
+            .collect();
+        if !legs.is_empty() {
+            let ends = crate::pair::Pair::propagate_lanes(&legs);
+            drop(legs);
+            let coasts = (0..k).filter_map(|l| Some((l, coasting[l]?)));
+            for ((l, t_s), end) in coasts.zip(ends) {
+                let end = end.expect("flown");
+                if let Err(f) = lanes[l].truth.end_leg(t_s, j, end) {
+                    out[l] = Some(Err(f));
+                    live[l] = false;
+                    continue;
+                }
+                t_now[l] = t_s;
+            }
+        }
+        for l in 0..k {
+            if !live[l] {
+                continue;
+            }
+            let lane = &mut lanes[l];
+            let state = lane.truth.hill();
+            if j + 1 == burns {
+                flights[l].miss_km = (state.rho_km - lane.plan.final_point_km()).norm();
+            }
+            let seen = lane.perturb.navigate(state);
+            let wanted = match aim_velocity(aims[l], &mut guidance[l], seen.rho_km, j) {
+                Ok(w) => w,
+                Err(f) => {
+                    out[l] = Some(Err(f));
+                    live[l] = false;
+                    continue;
+                }
+            };
+            let dv = lane.perturb.execute(wanted - seen.rhodot_kmps);
+            if !dv.is_finite() {
+                out[l] = Some(Err(Failure::NonFinite { burn: j }));
+                live[l] = false;
+                continue;
+            }
+            lane.truth.apply_dv(dv);
+            let m = dv.norm();
+            flights[l].dv_total_kmps += m;
+            flights[l].dv_max_kmps = flights[l].dv_max_kmps.max(m);
+        }
+    }
+    for l in (0..k).filter(|l| live[*l]) {
         out[l] = Some(Ok(flights[l]));
     }
     out

@@ -382,6 +382,34 @@ impl Perturbed {
     }
 }
 
+impl Perturbed {
+    /// A coast to `t_s` as pairs flown side by side take it ([`crate::pair::lanes`]): the pair, its
+    /// state, the span and the first step; `None` where the world has a shared track to fly on.
+    #[inline]
+    pub(crate) fn lane_leg(&self, t_s: f64) -> Option<(&Pair, PairState, f64, Option<f64>)> {
+        self.track
+            .is_none()
+            .then_some((&self.pair, self.state, t_s - self.t_s, self.step_s))
+    }
+
+    /// The end of a coast to `t_s` (leg `leg`), the pair integrated to `end`.
+    #[inline(always)]
+    pub(crate) fn end_leg(
+        &mut self,
+        t_s: f64,
+        leg: usize,
+        end: Result<(PairState, f64), PairError>,
+    ) -> Result<(), Failure> {
+        let step;
+        (self.state, step) = end.map_err(|e| pair_failure(e, leg))?;
+        self.step_s = Some(step);
+        self.t_s = t_s;
+        self.pair.t0_s = t_s;
+        self.frame = Self::frame_of(&self.pair, &self.state);
+        Ok(())
+    }
+}
+
 impl Truth for Perturbed {
     #[inline]
     fn reset(&mut self, initial: HillState) {
@@ -420,22 +448,10 @@ impl Truth for Perturbed {
                 }
             }
         }
-        let step;
-        (self.state, step) = self
+        let end = self
             .pair
-            .propagate_from(&self.state, t_s - self.t_s, self.step_s)
-            .map_err(|e| match e {
-                PairError::BelowFloor { radius_km } => Failure::BelowSurface {
-                    leg,
-                    min_radius_km: radius_km,
-                },
-                PairError::Integration(error) => Failure::Integration { leg, error },
-            })?;
-        self.step_s = Some(step);
-        self.t_s = t_s;
-        self.pair.t0_s = t_s;
-        self.frame = Self::frame_of(&self.pair, &self.state);
-        Ok(())
+            .propagate_from(&self.state, t_s - self.t_s, self.step_s);
+        self.end_leg(t_s, leg, end)
     }
 
     #[inline]
