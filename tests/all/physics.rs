@@ -627,9 +627,10 @@ fn a_track_stepped_at_a_watch_s_samples_agrees_with_fresh_propagation() {
 }
 
 #[test]
-fn pairs_side_by_side_under_j2_equal_pairs_alone_bit_for_bit() {
-    // pair::lanes against Pair::propagate_from, lane by lane: targets from 200 to 20 000 km in any
-    // plane, chasers 10 m to 300 km away, spans of a hundredth to two revolutions, first steps given
+fn pairs_side_by_side_under_j2_and_drag_equal_pairs_alone_bit_for_bit() {
+    // pair::lanes against Pair::propagate_from, lane by lane: under J2 and under J2 and drag (mixed
+    // in one call, bodies with and without a ballistic coefficient), targets from 200 to 20 000 km in
+    // any plane, chasers 10 m to 300 km away, spans of a hundredth to two revolutions, first steps given
     // or not (Hairer's estimate), spans of zero, one to four lanes, and chasers that fall below the
     // floor mid-leg beside ones that do not.
     use rpod_physics::forces::{Body, ForceModel, GravityModel};
@@ -639,8 +640,20 @@ fn pairs_side_by_side_under_j2_equal_pairs_alone_bit_for_bit() {
         ballistic_m2_kg: 0.01,
         srp_m2_kg: 0.0,
     };
-    let pair = Pair::earth(ForceModel::earth(GravityModel::J2, false), body, body);
-    assert!(pair.is_point_mass_and_j2());
+    let bare = Body {
+        ballistic_m2_kg: 0.0,
+        srp_m2_kg: 0.0,
+    };
+    let pairs = [
+        Pair::earth(ForceModel::earth(GravityModel::J2, false), body, body),
+        Pair::earth(ForceModel::earth(GravityModel::J2, true), body, body),
+        Pair::earth(ForceModel::earth(GravityModel::J2, true), bare, body),
+        Pair::earth(ForceModel::earth(GravityModel::J2, true), body, bare),
+    ];
+    assert!(pairs.iter().all(Pair::flies_in_lanes));
+    assert!(
+        !Pair::earth(ForceModel::earth(GravityModel::Zonal, false), body, body).flies_in_lanes()
+    );
     let (mut below, mut steps) = (0, 0);
     for round in 0..400 {
         let lanes = 1 + round % LANES;
@@ -687,7 +700,8 @@ fn pairs_side_by_side_under_j2_equal_pairs_alone_bit_for_bit() {
             };
             let first =
                 (rng.uniform(0.0, 1.0) < 0.8).then(|| period / 20.0 * rng.uniform(0.3, 3.0));
-            legs.push((&pair, s, dt, first));
+            let pair = &pairs[(rng.next_u64() % 4) as usize];
+            legs.push((pair, s, dt, first));
         }
         let out = Pair::propagate_lanes(&legs);
         for (l, (p, s, dt, first)) in legs.iter().enumerate() {

@@ -312,10 +312,14 @@ fn numerical_legs(budget_s: f64) -> Vec<Measure> {
             unit,
             legs: 1.0,
         });
-        if name == "pair_leg_j2" {
+        if pair.flies_in_lanes() {
             let legs = [(&pair, state, dt, step); rpod_physics::pair::lanes::LANES];
             out.push(Measure {
-                name: "pair_leg_j2_lanes",
+                name: if drag {
+                    "pair_leg_j2_drag_lanes"
+                } else {
+                    "pair_leg_j2_lanes"
+                },
                 ns: time(budget_s, || {
                     black_box(Pair::propagate_lanes(black_box(&legs)));
                 }) / legs.len() as f64,

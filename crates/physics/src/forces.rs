@@ -323,7 +323,7 @@ impl Drag {
 
     /// The acceleration at density `rho_kg_m3`.
     #[inline(always)]
-    fn with_density(&self, r: Vec3, v: Vec3, body: &Body, rho_kg_m3: f64) -> Vec3 {
+    pub(crate) fn with_density(&self, r: Vec3, v: Vec3, body: &Body, rho_kg_m3: f64) -> Vec3 {
         let vr = self.relative_velocity(r, v);
         // ρ B is per metre; per km it is a thousand times that.
         vr * (-0.5 * rho_kg_m3 * body.ballistic_m2_kg * 1e3 * vr.norm())

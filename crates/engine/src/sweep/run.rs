@@ -451,18 +451,23 @@ fn simulate_many_with(
     rows
 }
 
-/// Whether a ready run's world is the point mass and J2 alone, guided by CW, with no shared track:
-/// what [`maneuver::lanes::fly_perturbed`] flies.
+/// Whether a ready run's world is the point mass and J2 (and drag), guided by CW, with no shared
+/// track: what [`maneuver::lanes::fly_perturbed`] flies.
 fn pairs_fly_side_by_side(r: &Ready) -> bool {
     matches!(
         r.spec.truth,
         TruthModel::Numerical {
             gravity: GravityModel::J2,
-            drag: false,
             far,
+            ..
         } if !far.any()
     ) && r.spec.guidance == GuidanceModel::Cw
         && !r.share_target
+}
+
+/// Whether the run's world has drag.
+fn drag_of(r: &Ready) -> bool {
+    matches!(r.spec.truth, TruthModel::Numerical { drag: true, .. })
 }
 
 /// Flies up to [`PAIR_LANES`] ready runs of one burn count in their numerical worlds side by side
@@ -479,7 +484,7 @@ fn fly_pairs_side_by_side(rows: &mut [RunRecord], group: &[(usize, Ready)]) {
             plan: &r.plan,
             n_rad_s: r.n,
             truth: Perturbed::new(
-                super::worker::pair_of(&r.spec, ForceModel::earth(GravityModel::J2, false)),
+                super::worker::pair_of(&r.spec, ForceModel::earth(GravityModel::J2, drag_of(r))),
                 r.spec.orbit.initial_state(),
             ),
             perturb: d,

@@ -1,7 +1,7 @@
 //! Several dispersed runs flown side by side: [`fly`](super::fly) in two-body truth with the
 //! chasers' Kepler solves computed together ([`kepler::coast_lanes`]) and every later stage of a
 //! burn done for all runs before the next, one lane a run; and in a world of the point mass and J2
-//! with the pairs' integrations computed together ([`crate::pair::lanes`]). Each lane gives the
+//! (and drag) with the pairs' integrations computed together ([`crate::pair::lanes`]). Each lane gives the
 //! same bits as its run flown alone; a lane that fails stops, the others go on.
 
 use super::truth::{LegClock, Perturbed, Truth};
@@ -157,7 +157,7 @@ pub fn fly_two_body<P: Perturb>(
 }
 
 /// One run of a side-by-side flight in a numerical world: its plan, the mean motion its guidance
-/// uses, its world (the point mass and J2, no shared track) and its errors.
+/// uses, its world (the point mass and J2, and drag; no shared track) and its errors.
 pub struct PairLane<'a, P: Perturb> {
     /// The lane's plan.
     pub plan: &'a Plan,

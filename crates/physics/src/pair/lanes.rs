@@ -1,4 +1,4 @@
-//! Pairs under the point mass and J2 integrated side by side: [`Pair::propagate_from`] for up to
+//! Pairs under the point mass and J2 (and drag) integrated side by side: [`Pair::propagate_from`] for up to
 //! [`LANES`] pairs at once, each component of the state a vector of the lanes' values, so that a
 //! stage's combinations and its forces are computed for every lane in one pass. Each lane keeps its
 //! own time, step and controller and does its integration's operations in the same order as alone
@@ -18,25 +18,26 @@ pub const LANES: usize = 4;
 type L = [f64; LANES];
 type State = [L; 12];
 
-/// The constants of a pair's forces, lane by lane.
-struct Consts {
+/// The constants of a pair's forces, lane by lane, and each lane's pair (for drag, lane by lane).
+struct Consts<'a> {
     mu: L,
     zonal_mu: L,
     radius_km: L,
     j2: L,
+    pairs: [&'a Pair; LANES],
+    drag: bool,
 }
 
 impl Pair {
-    /// Whether the forces are the point mass and J2 alone (what [`Pair::propagate_lanes`] flies).
+    /// Whether the forces are the point mass and J2, with or without drag (what
+    /// [`Pair::propagate_lanes`] flies).
     #[inline]
-    pub fn is_point_mass_and_j2(&self) -> bool {
-        self.forces.drag.is_none()
-            && self.forces.far.is_none()
-            && self.forces.zonal.is_some_and(|z| z.degree == 2)
+    pub fn flies_in_lanes(&self) -> bool {
+        self.forces.far.is_none() && self.forces.zonal.is_some_and(|z| z.degree == 2)
     }
 
     /// [`Pair::propagate_from`] of each of `legs` (a pair, its state, the span, the first step),
-    /// side by side; each pair [`Pair::is_point_mass_and_j2`]. `None` past the legs given.
+    /// side by side; each pair [`Pair::flies_in_lanes`]. `None` past the legs given.
     #[inline]
     pub fn propagate_lanes(
         legs: &[(&Pair, PairState, f64, Option<f64>)],
@@ -63,10 +64,12 @@ fn rate(c: &Consts, y: &State) -> State {
         }
     }
     let mut a = [[[0.0; LANES]; 3]; 2];
+    let mut norms = [[0.0; LANES]; 2];
     for b in 0..2 {
         let [x, yy, z] = r[b];
         for l in 0..LANES {
             let n = (x[l] * x[l] + yy[l] * yy[l] + z[l] * z[l]).sqrt();
+            norms[b][l] = n;
             let inv_r = 1.0 / n;
             let s = -c.mu[l] * inv_r * inv_r * inv_r;
             let inv_r2 = inv_r * inv_r;
@@ -79,6 +82,16 @@ fn rate(c: &Consts, y: &State) -> State {
             a[b][2][l] = z[l] * s + k * z[l] * (3.0 - w);
         }
     }
+    if c.drag {
+        let mut v = [[[0.0; LANES]; 3]; 2];
+        for i in 0..3 {
+            for l in 0..LANES {
+                v[0][i][l] = y[3 + i][l];
+                v[1][i][l] = y[3 + i][l] + y[9 + i][l];
+            }
+        }
+        a = add_drag(c, r, v, norms, a);
+    }
     for i in 0..3 {
         for l in 0..LANES {
             out[3 + i][l] = a[0][i][l];
@@ -86,6 +99,51 @@ fn rate(c: &Consts, y: &State) -> State {
         }
     }
     out
+}
+
+/// Every lane's drag added to its gravity `a`: a function of its own, taking and giving values, so
+/// that the gravity's arrays stay in registers (given by reference, even a call never made kept
+/// them in memory: a leg without drag took twice as long).
+#[inline(never)]
+fn add_drag(
+    c: &Consts,
+    r: [[L; 3]; 2],
+    v: [[L; 3]; 2],
+    norms: [L; 2],
+    mut a: [[L; 3]; 2],
+) -> [[L; 3]; 2] {
+    for l in 0..LANES {
+        drag_of(c.pairs[l], &r, &v, &norms, &mut a, l);
+    }
+    a
+}
+
+/// Lane `l`'s drag added to its gravity `a`, as [`crate::forces::ForceModel::pair_accelerations`]
+/// adds it: the two densities taken together, a body of no ballistic coefficient left alone.
+#[inline(always)]
+fn drag_of(
+    pair: &Pair,
+    r: &[[L; 3]; 2],
+    v: &[[L; 3]; 2],
+    norms: &[L; 2],
+    a: &mut [[L; 3]; 2],
+    l: usize,
+) {
+    let Some(d) = &pair.forces.drag else { return };
+    let (rho1, rho2) =
+        crate::forces::densities_kg_m3(norms[0][l] - d.radius_km, norms[1][l] - d.radius_km);
+    let vel = |b: usize| Vec3::new(v[b][0][l], v[b][1][l], v[b][2][l]);
+    for (b, (body, v, rho)) in [(&pair.target, vel(0), rho1), (&pair.chaser, vel(1), rho2)]
+        .into_iter()
+        .enumerate()
+    {
+        if body.ballistic_m2_kg != 0.0 {
+            let rb = Vec3::new(r[b][0][l], r[b][1][l], r[b][2][l]);
+            let ab =
+                Vec3::new(a[b][0][l], a[b][1][l], a[b][2][l]) + d.with_density(rb, v, body, rho);
+            (a[b][0][l], a[b][1][l], a[b][2][l]) = (ab.x, ab.y, ab.z);
+        }
+    }
 }
 
 /// Each component against its vector's length, as [`Pair`]'s own.
@@ -170,10 +228,10 @@ struct Run {
 
 /// The lanes' constants, states and runs at the start, and the outcomes of the legs of no span.
 #[allow(clippy::type_complexity)]
-fn start(
-    legs: &[(&Pair, PairState, f64, Option<f64>)],
+fn start<'a>(
+    legs: &[(&'a Pair, PairState, f64, Option<f64>)],
 ) -> (
-    Consts,
+    Consts<'a>,
     State,
     [Run; LANES],
     [bool; LANES],
@@ -181,7 +239,7 @@ fn start(
 ) {
     let n_lanes = legs.len();
     assert!((1..=LANES).contains(&n_lanes), "1 to {LANES} lanes");
-    debug_assert!(legs.iter().all(|l| l.0.is_point_mass_and_j2()));
+    debug_assert!(legs.iter().all(|l| l.0.flies_in_lanes()));
     let mut out: [Option<Result<(PairState, f64), PairError>>; LANES] = [None; LANES];
     // Lanes past the legs given repeat the first, so that every lane computes finite values.
     let leg = |l: usize| &legs[l.min(n_lanes - 1)];
@@ -191,6 +249,8 @@ fn start(
         zonal_mu: std::array::from_fn(|l| zonal(l).mu),
         radius_km: std::array::from_fn(|l| zonal(l).radius_km),
         j2: std::array::from_fn(|l| zonal(l).j[2]),
+        pairs: std::array::from_fn(|l| leg(l).0),
+        drag: legs.iter().any(|l| l.0.forces.drag.is_some()),
     };
     let mut y: State = [[0.0; LANES]; 12];
     for l in 0..LANES {
