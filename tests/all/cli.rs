@@ -247,7 +247,7 @@ fn replay_shows_the_run_s_drawn_values_as_its_row_has_them() {
 #[test]
 fn the_portable_flights_write_the_bytes_the_avx2_flights_write() {
     // Every kind of flight, compiled twice (physics::simd): the two-body lanes, a numerical truth
-    // beside its shared target track and as pairs under radiation pressure, a Kalman filter in the
+    // beside its shared target track, as pairs under radiation pressure and as pairs in lanes, a Kalman filter in the
     // loop, a watched flight with its abort drifts. RPOD_PORTABLE makes the process take the
     // portable copies; no fused multiply-add is written, so the bytes are the same.
     let text = r#"name = "portable"
@@ -279,6 +279,15 @@ altitude_km = 2000
 [scenario.navigation]
 sensor = "range-angles"
 rate_s = 60.0
+[[scenario]]
+maneuver = "nmc"
+size_km = [1, 50]
+impulses = 8
+truth = ["j2", "j2+drag"]
+altitude_km = { dist = "uniform", low = 400.0, high = 900.0 }
+[scenario.dispersion]
+nav_position_m = 5.0
+burn_magnitude = 0.0067
 [[scenario]]
 maneuver = "forced-circle"
 size_km = 1
