@@ -153,14 +153,7 @@ fn the_design_swaps_one_source_stream_and_nothing_else() {
     );
     let nav = column_f64(&df, "nav_error_position_rms_m");
     let exec = column_f64(&df, "burn_error_mps");
-    let matrix: Vec<String> = df
-        .column("sobol_matrix")
-        .unwrap()
-        .str()
-        .unwrap()
-        .iter()
-        .map(|s| s.unwrap().to_string())
-        .collect();
+    let matrix = crate::sweep::column_strings(&df, "sobol_matrix");
     let sample = df.column("sobol_sample").unwrap().u32().unwrap().clone();
     // Each source's value in a row: where it comes from A or from B.
     let of = |i: usize| [alt[i], x0[i], nav[i]];

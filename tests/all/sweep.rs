@@ -46,6 +46,17 @@ pub fn column_f64(df: &DataFrame, name: &str) -> Vec<f64> {
         .collect()
 }
 
+/// A text column without nulls, as strings.
+pub fn column_strings(df: &DataFrame, name: &str) -> Vec<String> {
+    df.column(name)
+        .unwrap()
+        .str()
+        .unwrap()
+        .iter()
+        .map(|s| s.unwrap().to_string())
+        .collect()
+}
+
 /// A list column's values, run by run.
 pub fn list_f64(df: &DataFrame, name: &str) -> Vec<Vec<f64>> {
     df.column(name)

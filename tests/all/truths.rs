@@ -445,14 +445,7 @@ burn_magnitude = 0.01
     let df = same_whatever_threads_or_shards(&m, "j2-lanes");
     let dv = f64s(&df, "dv_total_mps");
     let miss = f64s(&df, "miss_m");
-    let status: Vec<String> = df
-        .column("status")
-        .unwrap()
-        .str()
-        .unwrap()
-        .iter()
-        .map(|s| s.unwrap().to_string())
-        .collect();
+    let status = crate::sweep::column_strings(&df, "status");
     let mut failed = 0;
     for run in 0..df.height() as u64 {
         let at = m.locate(run);

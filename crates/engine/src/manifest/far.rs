@@ -67,8 +67,10 @@ pub(super) fn ephemeris_key(
     };
     // A relative path is the manifest's folder's, and the dataset copy's that of the manifest run.
     let resolved = ctx.base.join(path.as_ref());
-    let file = crate::ephemeris::open(&resolved.to_string_lossy())
-        .map_err(|why| ctx.err(&v.span(), full, why))?;
+    let resolved = resolved.to_string_lossy();
+    // A message names the file as the manifest does, the same from whatever folder it is read.
+    let file = crate::ephemeris::open(&resolved)
+        .map_err(|why| ctx.err(&v.span(), full, why.replace(resolved.as_ref(), path)))?;
     Ok((file, v.span()))
 }
 

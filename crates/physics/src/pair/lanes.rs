@@ -346,7 +346,9 @@ fn integrate_lanes(
             } else {
                 0.0
             };
-            if err > 1.0 {
+            // As the scalar controller reads it: a step is taken only where the error is at most one
+            // (a NaN error, from norms that overflowed, is a rejection).
+            if err.is_nan() || err > 1.0 {
                 r.rejected += 1;
                 r.h *= (0.9 * inv_eighth_root(err)).max(0.2);
                 continue;
