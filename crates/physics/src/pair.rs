@@ -158,6 +158,18 @@ impl Pair {
         }
     }
 
+    /// The chaser's radius where state `y` has it below the floor (km): where an integration stops.
+    #[inline(always)]
+    pub(crate) fn below_floor(&self, y: &[f64; 12]) -> Option<f64> {
+        self.chaser_below_floor(Vec3::new(y[0] + y[6], y[1] + y[7], y[2] + y[8]))
+    }
+
+    /// The radius of a chaser at `chaser_km` where it is below the floor (km).
+    #[inline(always)]
+    pub(crate) fn chaser_below_floor(&self, chaser_km: Vec3) -> Option<f64> {
+        (chaser_km.norm2() < self.floor_km * self.floor_km).then(|| chaser_km.norm())
+    }
+
     /// The target's acceleration in state `s` at the integration's start, [`Pair::t0_s`] (for its
     /// Hill frame's rotation rate).
     #[inline]
@@ -194,18 +206,12 @@ impl Pair {
         dt_s: f64,
         first_step: Option<f64>,
     ) -> Result<(PairState, f64), PairError> {
-        let floor2 = self.floor_km * self.floor_km;
         let mut low = None;
         let end =
             self.integrator
                 .integrate_observed(self, 0.0, s.to_array(), dt_s, first_step, |step| {
-                    let y = step.y;
-                    let c = Vec3::new(y[0] + y[6], y[1] + y[7], y[2] + y[8]);
-                    let below = c.norm2() < floor2;
-                    if below {
-                        low = Some(c.norm());
-                    }
-                    !below
+                    low = self.below_floor(step.y);
+                    low.is_none()
                 });
         match (end, low) {
             (_, Some(radius_km)) => Err(PairError::BelowFloor { radius_km }),
@@ -327,18 +333,13 @@ impl Pair {
         dt_s: f64,
         first_step: Option<f64>,
     ) -> Result<(PairState, f64, DensePath), PairError> {
-        let floor2 = self.floor_km * self.floor_km;
         let mut low = None;
         let mut path = DensePath::default();
         let end =
             self.integrator
                 .integrate_observed(self, 0.0, s.to_array(), dt_s, first_step, |step| {
                     let y = step.y;
-                    let c = Vec3::new(y[0] + y[6], y[1] + y[7], y[2] + y[8]);
-                    let below = c.norm2() < floor2;
-                    if below {
-                        low = Some(c.norm());
-                    }
+                    low = self.below_floor(y);
                     path.steps.push(DenseStep {
                         t0: step.t - step.h,
                         h: step.h,
@@ -347,7 +348,7 @@ impl Pair {
                         y1: *y,
                         f1: self.rate(step.t, y),
                     });
-                    !below
+                    low.is_none()
                 });
         match (end, low) {
             (_, Some(radius_km)) => Err(PairError::BelowFloor { radius_km }),

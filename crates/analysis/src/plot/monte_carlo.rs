@@ -167,6 +167,9 @@ fn spread_cells(cells: &[Cell], min_runs: f64, most: usize) -> Vec<(u32, String)
 
 /// The ok runs' Δv of each of `chosen`, in sample order.
 fn dv_of_cells(ds: &Dataset, chosen: &[(u32, String)]) -> Result<Vec<Vec<f64>>> {
+    if chosen.is_empty() {
+        return Ok(vec![]);
+    }
     let ids: Vec<f64> = chosen.iter().map(|(id, _)| *id as f64).collect();
     let names = [runs::CELL.name, runs::SAMPLE.name, runs::DV_TOTAL_MPS.name];
     // (cell, sample, Δv) of the chosen cells' ok runs.

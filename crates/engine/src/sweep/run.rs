@@ -11,7 +11,7 @@ use crate::record::{
     SafetySpec, Status, StreamSeeds, Watched,
 };
 use rpod_physics::consts::orbit_radius_km;
-use rpod_physics::forces::{ForceModel, GravityModel};
+use rpod_physics::forces::ForceModel;
 use rpod_physics::frames::CircularTarget;
 use rpod_physics::kepler::LANES;
 use rpod_physics::maneuver::lanes::{Lane, PairLane};
@@ -413,7 +413,7 @@ fn simulate_many_with(
 ) -> Vec<RunRecord> {
     let mut rows = Vec::with_capacity(runs.len());
     let mut waiting: Vec<(usize, Ready)> = Vec::new();
-    let mut waiting_pairs: Vec<(usize, Ready)> = Vec::new();
+    let mut waiting_pairs: Vec<(usize, Ready, Perturbed)> = Vec::new();
     let run_seeds = seeds::RunSeeds::new(master_seed);
     for job in runs {
         // Built where it stays, not built and then moved in.
@@ -425,16 +425,16 @@ fn simulate_many_with(
             let side_by_side = !record_burns && plain && r.spec.sigmas.any();
             if side_by_side && r.spec.is_closed_form_two_body() {
                 waiting.push((i, r));
-            } else if side_by_side && pairs_fly_side_by_side(&r) {
-                waiting_pairs.push((i, r));
+            } else if let Some(world) = side_by_side.then(|| lane_world(&r)).flatten() {
+                waiting_pairs.push((i, r, world));
             } else {
                 fly_ready(w, rec, &r, record_burns);
             }
         }
     }
-    waiting_pairs.sort_by_key(|(_, r)| r.plan.burn_count());
-    for same in waiting_pairs.chunk_by(|a, b| a.1.plan.burn_count() == b.1.plan.burn_count()) {
-        for group in same.chunks(PAIR_LANES) {
+    waiting_pairs.sort_by_key(|(_, r, _)| r.plan.burn_count());
+    for same in waiting_pairs.chunk_by_mut(|a, b| a.1.plan.burn_count() == b.1.plan.burn_count()) {
+        for group in same.chunks_mut(PAIR_LANES) {
             fly_pairs_side_by_side(&mut rows, group);
         }
     }
@@ -451,48 +451,42 @@ fn simulate_many_with(
     rows
 }
 
-/// Whether a ready run's world is the point mass and J2 (and drag), guided by CW, with no shared
-/// track: what [`maneuver::lanes::fly_perturbed`] flies.
-fn pairs_fly_side_by_side(r: &Ready) -> bool {
-    matches!(
-        r.spec.truth,
-        TruthModel::Numerical {
-            gravity: GravityModel::J2,
-            far,
-            ..
-        } if !far.any()
-    ) && r.spec.guidance == GuidanceModel::Cw
-        && !r.share_target
-}
-
-/// Whether the run's world has drag.
-fn drag_of(r: &Ready) -> bool {
-    matches!(r.spec.truth, TruthModel::Numerical { drag: true, .. })
+/// The run's world where its flight can fly in the pairs' lanes ([`maneuver::lanes::fly_perturbed`]):
+/// a numerical truth without the far world, built as [`super::worker::Worker::fly_observed`] builds
+/// it, whose forces the lanes fly ([`rpod_physics::pair::Pair::flies_in_lanes`]), guided by CW,
+/// with no shared track.
+fn lane_world(r: &Ready) -> Option<Perturbed> {
+    let TruthModel::Numerical { gravity, drag, far } = r.spec.truth else {
+        return None;
+    };
+    if far.any() || r.spec.guidance != GuidanceModel::Cw || r.share_target {
+        return None;
+    }
+    let pair = super::worker::pair_of(&r.spec, ForceModel::earth(gravity, drag));
+    pair.flies_in_lanes()
+        .then(|| Perturbed::new(pair, r.spec.orbit.initial_state()))
 }
 
 /// Flies up to [`PAIR_LANES`] ready runs of one burn count in their numerical worlds side by side
 /// into their rows.
-fn fly_pairs_side_by_side(rows: &mut [RunRecord], group: &[(usize, Ready)]) {
+fn fly_pairs_side_by_side(rows: &mut [RunRecord], group: &mut [(usize, Ready, Perturbed)]) {
     let mut draws: Vec<Dispersed<RunRng>> = group
         .iter()
-        .map(|(i, r)| dispersion(&r.spec, rows[*i].streams))
+        .map(|(i, r, _)| dispersion(&r.spec, rows[*i].streams))
         .collect();
     let mut lanes: Vec<PairLane<'_, Dispersed<RunRng>>> = group
-        .iter()
+        .iter_mut()
         .zip(draws.iter_mut())
-        .map(|((_, r), d)| PairLane {
+        .map(|((_, r, world), d)| PairLane {
             plan: &r.plan,
             n_rad_s: r.n,
-            truth: Perturbed::new(
-                super::worker::pair_of(&r.spec, ForceModel::earth(GravityModel::J2, drag_of(r))),
-                r.spec.orbit.initial_state(),
-            ),
+            truth: world,
             perturb: d,
         })
         .collect();
     let outcomes = maneuver::lanes::fly_perturbed(&mut lanes);
     drop(lanes);
-    for (l, (i, r)) in group.iter().enumerate() {
+    for (l, (i, r, _)) in group.iter().enumerate() {
         let rec = &mut rows[*i];
         record_dispersion(rec, &r.spec, &draws[l]);
         record_outcome(rec, outcomes[l].expect("flown"));

@@ -1,8 +1,8 @@
 //! Several dispersed runs flown side by side: [`fly`](super::fly) in two-body truth with the
 //! chasers' Kepler solves computed together ([`kepler::coast_lanes`]) and every later stage of a
 //! burn done for all runs before the next, one lane a run; and in a world of the point mass and J2
-//! (and drag) with the pairs' integrations computed together ([`crate::pair::lanes`]). Each lane gives the
-//! same bits as its run flown alone; a lane that fails stops, the others go on.
+//! (and drag) with the pairs' integrations computed together ([`crate::pair::lanes`]). Each lane
+//! gives the same bits as its run flown alone; a lane that fails stops, the others go on.
 
 use super::truth::{LegClock, Perturbed, Truth};
 use super::{Aim, CwGuidance, Failure, Flight, Perturb, Plan};
@@ -164,7 +164,7 @@ pub struct PairLane<'a, P: Perturb> {
     /// The mean motion CW guidance uses.
     pub n_rad_s: f64,
     /// The lane's world.
-    pub truth: Perturbed,
+    pub truth: &'a mut Perturbed,
     /// The lane's own errors.
     pub perturb: &'a mut P,
 }
@@ -218,16 +218,15 @@ pub fn fly_perturbed<P: Perturb>(
                 coasting[l] = Some(t_s);
             }
         }
-        let legs: Vec<_> = (0..k)
-            .filter_map(|l| {
-                let t_s = coasting[l]?;
-                Some(lanes[l].truth.lane_leg(t_s).expect("no shared track"))
-            })
-            .collect();
-        if !legs.is_empty() {
-            let ends = crate::pair::Pair::propagate_lanes(&legs);
-            drop(legs);
-            let coasts = (0..k).filter_map(|l| Some((l, coasting[l]?)));
+        let coasts = (0..k).filter_map(|l| Some((l, coasting[l]?)));
+        if let Some((first, t_first)) = coasts.clone().next() {
+            let leg = |l: usize, t_s: f64| lanes[l].truth.lane_leg(t_s).expect("no shared track");
+            let mut legs = [leg(first, t_first); PAIR_LANES];
+            for (slot, (l, t_s)) in legs.iter_mut().zip(coasts.clone()) {
+                *slot = leg(l, t_s);
+            }
+            let n = coasts.clone().count();
+            let ends = crate::pair::Pair::propagate_lanes(&legs[..n]);
             for ((l, t_s), end) in coasts.zip(ends) {
                 let end = end.expect("flown");
                 if let Err(f) = lanes[l].truth.end_leg(t_s, j, end) {

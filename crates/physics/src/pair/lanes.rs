@@ -1,6 +1,6 @@
-//! Pairs under the point mass and J2 (and drag) integrated side by side: [`Pair::propagate_from`] for up to
-//! [`LANES`] pairs at once, each component of the state a vector of the lanes' values, so that a
-//! stage's combinations and its forces are computed for every lane in one pass. Each lane keeps its
+//! Pairs under the point mass and J2 (and drag) integrated side by side: [`Pair::propagate_from`]
+//! for up to [`LANES`] pairs at once, each component of the state a vector of the lanes' values, so
+//! that a stage's combinations and its forces are computed for every lane in one pass. Each lane keeps its
 //! own time, step and controller and does its integration's operations in the same order as alone
 //! (no fused multiply-adds, the same association): the same bits. A lane that has ended or failed
 //! rides along unread.
@@ -18,8 +18,11 @@ pub const LANES: usize = 4;
 type L = [f64; LANES];
 type State = [L; 12];
 
-/// The constants of a pair's forces, lane by lane, and each lane's pair (for drag, lane by lane).
+/// The constants of a pair's forces and tolerances, lane by lane, and each lane's pair (for drag,
+/// lane by lane).
 struct Consts<'a> {
+    atol: L,
+    rtol: L,
     mu: L,
     zonal_mu: L,
     radius_km: L,
@@ -49,7 +52,7 @@ impl Pair {
     }
 }
 
-/// The rates of every lane's pair at `t` (J2 needs no time).
+/// The rates of every lane's pair (J2 and drag need no time).
 #[inline(always)]
 fn rate(c: &Consts, y: &State) -> State {
     let mut out = [[0.0; LANES]; 12];
@@ -163,13 +166,7 @@ fn magnitudes(y: &State) -> State {
 /// One step of every lane from `y` by `hs` (the first stage's rates in `k[0]`): the eighth-order
 /// state and the squared norms of the fifth- and third-order error estimates.
 #[inline(always)]
-fn step(
-    c: &Consts,
-    legs: &[(&Pair, PairState, f64, Option<f64>)],
-    y: &State,
-    hs: &L,
-    k: &mut [State; 12],
-) -> (State, L, L) {
+fn step(c: &Consts, y: &State, hs: &L, k: &mut [State; 12]) -> (State, L, L) {
     for s in 1..12 {
         let mut ys = *y;
         for j in 0..s {
@@ -202,8 +199,7 @@ fn step(
     let (mut e5n, mut e3n) = ([0.0; LANES], [0.0; LANES]);
     for i in 0..12 {
         for l in 0..LANES {
-            let p = legs[l.min(legs.len() - 1)].0.integrator;
-            let scale = p.atol + p.rtol * size0[i][l].max(size1[i][l]);
+            let scale = c.atol[l] + c.rtol[l] * size0[i][l].max(size1[i][l]);
             e5n[l] += (d5[i][l] / scale).powi(2);
             e3n[l] += (d3[i][l] / scale).powi(2);
         }
@@ -245,6 +241,8 @@ fn start<'a>(
     let leg = |l: usize| &legs[l.min(n_lanes - 1)];
     let zonal = |l: usize| leg(l).0.forces.zonal.expect("J2");
     let c = Consts {
+        atol: std::array::from_fn(|l| leg(l).0.integrator.atol),
+        rtol: std::array::from_fn(|l| leg(l).0.integrator.rtol),
         mu: std::array::from_fn(|l| leg(l).0.forces.point_mass.mu),
         zonal_mu: std::array::from_fn(|l| zonal(l).mu),
         radius_km: std::array::from_fn(|l| zonal(l).radius_km),
@@ -328,7 +326,7 @@ fn integrate_lanes(
             hs[l] = r.h;
         }
         k[0] = k0;
-        let (y_new, e5n, e3n) = step(&c, legs, &y, &hs, &mut k);
+        let (y_new, e5n, e3n) = step(&c, &y, &hs, &mut k);
         let mut accepted_any = false;
         for l in 0..n_lanes {
             if !live[l] {
@@ -370,12 +368,11 @@ fn integrate_lanes(
             for i in 0..12 {
                 y[i][l] = y_new[i][l];
             }
-            let floor = legs[l].0.floor_km;
+            // The chaser's position from the lane's state where it stands (gathered, the lane's
+            // state cost the leg 4 %).
             let chaser = Vec3::new(y[0][l] + y[6][l], y[1][l] + y[7][l], y[2][l] + y[8][l]);
-            if chaser.norm2() < floor * floor {
-                out[l] = Some(Err(PairError::BelowFloor {
-                    radius_km: chaser.norm(),
-                }));
+            if let Some(radius_km) = legs[l].0.chaser_below_floor(chaser) {
+                out[l] = Some(Err(PairError::BelowFloor { radius_km }));
                 live[l] = false;
                 continue;
             }
