@@ -232,15 +232,21 @@ fn the_design_swaps_one_source_stream_and_nothing_else() {
 
 /// The budget's rows for `output`, ranked by total index: (source, first order, total).
 pub fn ranked(df: &DataFrame, output: &str) -> Vec<(String, f64, f64)> {
+    let mask: BooleanChunked = df
+        .column("output")
+        .unwrap()
+        .str()
+        .unwrap()
+        .iter()
+        .map(|o| o == Some(output))
+        .collect();
     let d = df
-        .clone()
-        .lazy()
-        .filter(col("output").eq(lit(output)))
+        .filter(&mask)
+        .unwrap()
         .sort(
             ["total"],
             SortMultipleOptions::default().with_order_descending(true),
         )
-        .collect()
         .unwrap();
     let source = d.column("source").unwrap().str().unwrap().clone();
     let (s1, st) = (column_f64(&d, "first_order"), column_f64(&d, "total"));

@@ -3,7 +3,6 @@
 
 use crate::common::*;
 use crate::sweep::{column_f64, manifest, run_into, tmpdir};
-use polars::prelude::*;
 use rpod_engine::dataset::Dataset;
 use rpod_engine::sweep::{Shard, seeds};
 use rpod_physics::cw::HillStm;
@@ -63,17 +62,8 @@ span_s = { dist = "loguniform", low = 100.0, high = 10000.0 }
     let out = tmpdir("draws");
     run_into(&m, &out, 2, Shard::WHOLE, false);
     let df = Dataset::new(&out).read_runs().unwrap();
-    let s0 = df
-        .clone()
-        .lazy()
-        .filter(col("scenario").eq(lit(0u32)))
-        .collect()
-        .unwrap();
-    let s1 = df
-        .lazy()
-        .filter(col("scenario").eq(lit(1u32)))
-        .collect()
-        .unwrap();
+    let s0 = crate::sweep::rows_where(&df, "scenario", 0);
+    let s1 = crate::sweep::rows_where(&df, "scenario", 1);
     let n = 20000.0f64;
     // Moments within 4 standard errors, and the KS distance below its 1 % critical value 1.628 / sqrt(n).
     let crit = 1.628 / n.sqrt();

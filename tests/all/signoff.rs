@@ -4,7 +4,6 @@
 
 use crate::common::*;
 use crate::sweep::{column_f64, manifest, run_into, tmpdir};
-use polars::prelude::*;
 use rpod_engine::dataset::Dataset;
 use rpod_engine::stats::{clopper_pearson, quantile_ci_ranks};
 use rpod_engine::sweep::Shard;
@@ -378,12 +377,9 @@ fn every_line_summarize_and_check_print_is_its_own() {
         let (summary, trends, _) = rpod_analysis::finalize(&m, &ds).unwrap();
         let cells = rpod_analysis::summary::cells_frame(&m).unwrap();
         // A candidate whose every cell costs 5 % more: regress names every cell in a line of its own.
-        let dearer = summary
-            .clone()
-            .lazy()
-            .with_column(col("dv_mean_mps") * lit(1.05))
-            .collect()
-            .unwrap();
+        let mut dearer = summary.clone();
+        let mean = summary.column("dv_mean_mps").unwrap() * 1.05;
+        dearer.with_column(mean).unwrap();
         let tol = rpod_analysis::regress::Tolerances::default();
         let moved = rpod_analysis::regress::compare(
             &(summary.clone(), trends.clone()),

@@ -66,11 +66,8 @@ fn stop_at(dv: &[f64], rule: &Stopping) -> usize {
 }
 
 fn by_cell(df: &DataFrame, cell: u32) -> DataFrame {
-    df.clone()
-        .lazy()
-        .filter(col("cell").eq(lit(cell)))
+    crate::sweep::rows_where(df, "cell", cell as u64)
         .sort(["sample"], Default::default())
-        .collect()
         .unwrap()
 }
 

@@ -37,6 +37,13 @@ pub fn run_into(
     rpod_analysis::pipeline::run(m, &opts, &AtomicBool::new(false), &sweep::Silent).unwrap()
 }
 
+/// The rows of `df` whose integer column `name` holds `value`, in their order.
+pub fn rows_where(df: &DataFrame, name: &str, value: u64) -> DataFrame {
+    let c = df.column(name).unwrap().cast(&DataType::UInt64).unwrap();
+    let mask: BooleanChunked = c.u64().unwrap().iter().map(|v| v == Some(value)).collect();
+    df.filter(&mask).unwrap()
+}
+
 pub fn column_f64(df: &DataFrame, name: &str) -> Vec<f64> {
     df.column(name)
         .unwrap()
@@ -132,12 +139,7 @@ fn same_dataset_bit_for_bit_whatever_threads_or_shards() {
         .collect();
     assert_eq!(n, [4000, 4000, 1000, 1000, 1000, 1000]);
     let runs = Dataset::new(&one).read_runs().unwrap();
-    let cell2: Vec<f64> = runs
-        .clone()
-        .lazy()
-        .filter(col("cell").eq(lit(2u32)))
-        .collect()
-        .unwrap()
+    let cell2: Vec<f64> = rows_where(&runs, "cell", 2)
         .column("dv_total_mps")
         .unwrap()
         .f64()
@@ -279,13 +281,7 @@ altitude_km = 500
             .get(1)
             .is_none()
     );
-    let summary = polars::prelude::LazyFrame::scan_parquet(
-        PlRefPath::try_from_path(&out.join("summary.parquet")).unwrap(),
-        Default::default(),
-    )
-    .unwrap()
-    .collect()
-    .unwrap();
+    let summary = rpod_engine::dataset::read_parquet(&out.join("summary.parquet"), None).unwrap();
     let failed: Vec<u64> = summary
         .column("n_failed")
         .unwrap()
@@ -381,12 +377,7 @@ fn replay_gives_the_recorded_flight_and_its_per_burn_draws() {
         let replay = sweep::run::replay(&m.scenarios[at.scenario], &at, run, m.seed);
         let sweep::run::Replay { burns, outcome, .. } = replay.unwrap();
         let flight = outcome.unwrap();
-        let row = df
-            .clone()
-            .lazy()
-            .filter(col("run").eq(lit(run)))
-            .collect()
-            .unwrap();
+        let row = rows_where(&df, "run", run);
         let dv = row
             .column("dv_total_mps")
             .unwrap()
@@ -622,12 +613,7 @@ fn same_rows_as_polars_writer(m: &Manifest, lists: bool) {
         &mut rpod_engine::dataset::runs_frame(&records, groups).unwrap(),
     )
     .unwrap();
-    let read = |p: &Path| {
-        LazyFrame::scan_parquet(PlRefPath::try_from_path(p).unwrap(), Default::default())
-            .unwrap()
-            .collect()
-            .unwrap()
-    };
+    let read = |p: &Path| rpod_engine::dataset::read_parquet(p, None).unwrap();
     let got = read(&ds.part_path(0));
     let want = read(&reference);
     assert_eq!(got.height(), m.run_count() as usize);

@@ -242,7 +242,7 @@ pub fn with_cells(budget: DataFrame, summary: Option<&DataFrame>) -> Result<Data
     let Some(s) = summary else {
         return Ok(budget);
     };
-    let wanted: Vec<Expr> = [
+    let wanted: Vec<&str> = [
         runs::CELL.name,
         runs::MANEUVER.name,
         runs::GUIDANCE.name,
@@ -255,19 +255,10 @@ pub fn with_cells(budget: DataFrame, summary: Option<&DataFrame>) -> Result<Data
         runs::IMPULSES.name,
         runs::SPAN_S.name,
     ]
-    .iter()
+    .into_iter()
     .filter(|c| s.column(c).is_ok())
-    .map(|c| col(*c))
     .collect();
-    Ok(budget
-        .lazy()
-        .join(
-            s.clone().lazy().select(wanted),
-            [col(runs::CELL.name)],
-            [col(runs::CELL.name)],
-            JoinArgs::new(JoinType::Left),
-        )
-        .collect()?)
+    super::table::join_on(&budget, &s.select(wanted)?, runs::CELL.name, false)
 }
 
 /// Builds the budget of the dataset's cells with their description, writes `sensitivity.parquet`,

@@ -269,16 +269,7 @@ pub fn summary_and_budgets(m: &Manifest, ds: &Dataset) -> Result<(DataFrame, Dat
         m.sensitivity,
         schema::groups_of(m),
     )?;
-    let mut out = cells
-        .lazy()
-        .join(
-            stats.lazy(),
-            [col(summary::CELL.name)],
-            [col(summary::CELL.name)],
-            JoinArgs::new(JoinType::Inner),
-        )
-        .sort([summary::CELL.name], Default::default())
-        .collect()?;
+    let mut out = super::table::join_on(&cells, &stats, summary::CELL.name, true)?;
     let n_ok = out.column(summary::N_OK.name)?.u64()?.clone();
     let std = out.column(summary::DV_STD_MPS.name)?.f64()?.clone();
     let ci: Vec<Option<f64>> = n_ok

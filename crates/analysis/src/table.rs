@@ -43,24 +43,27 @@ pub fn required_f64s(df: &DataFrame, name: &str, what: &str) -> Result<Vec<Optio
 
 /// Reads a whole Parquet file.
 pub fn read_parquet(path: &std::path::Path) -> Result<DataFrame> {
-    Ok(
-        LazyFrame::scan_parquet(PlRefPath::try_from_path(path)?, ScanArgsParquet::default())?
-            .collect()?,
-    )
+    Ok(rpod_engine::dataset::read_parquet(path, None)?)
 }
 
-/// The named columns of one Parquet file, read eagerly (a lazy scan's planning costs more than a
-/// small part's columns).
+/// The named columns of one Parquet file.
 pub fn read_parquet_columns(path: &std::path::Path, columns: &[&str]) -> Result<DataFrame> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    Ok(ParquetReader::new(file)
-        .with_columns(Some(columns.iter().map(|c| c.to_string()).collect()))
-        .finish()?)
+    Ok(rpod_engine::dataset::read_parquet(path, Some(columns))?)
 }
 
-/// Each part's ok runs, their columns `names`, part by part in run order: read eagerly, the filter
-/// a mask (a lazy scan of every part plans and runs through polars' query engine, which a release
-/// build compiles unoptimized to keep the first build short: docs/performance.md).
+/// Each part's runs, their columns `names`, part by part in run order.
+pub fn each_part(
+    ds: &rpod_engine::dataset::Dataset,
+    names: &[&str],
+    mut each: impl FnMut(&DataFrame) -> Result<()>,
+) -> Result<()> {
+    for c in ds.sound_chunks()? {
+        each(&read_parquet_columns(&ds.part_path(c), names)?)?;
+    }
+    Ok(())
+}
+
+/// Each part's ok runs, their columns `names`, part by part in run order, the filter a mask.
 pub fn each_ok_part(
     ds: &rpod_engine::dataset::Dataset,
     names: &[&str],
@@ -89,7 +92,9 @@ pub fn run_values(
     run: u64,
     names: &[&str],
 ) -> Result<Vec<(String, String)>> {
-    let df = ds.scan_runs()?.filter(col("run").eq(lit(run))).collect()?;
+    let Some(df) = ds.run_row(run)? else {
+        return Ok(Vec::new());
+    };
     let mut out = Vec::new();
     for n in names {
         let cols: Vec<String> = if df.column(n).is_ok() {
@@ -115,4 +120,32 @@ pub fn run_values(
         }
     }
     Ok(out)
+}
+
+/// `left` joined with `right` on their `key` columns (integers, unique in `right`): left's columns,
+/// then right's but the key. `Inner` keeps left's rows that match, ordered by key; otherwise every
+/// row of left in its order, null where right has no match.
+pub fn join_on(left: &DataFrame, right: &DataFrame, key: &str, inner: bool) -> Result<DataFrame> {
+    let keys = |df: &DataFrame| -> Result<Vec<Option<u64>>> {
+        let c = df.column(key).map_err(|_| missing(key))?;
+        Ok(c.cast(&DataType::UInt64)?.u64()?.iter().collect())
+    };
+    let at: std::collections::HashMap<u64, IdxSize> = keys(right)?
+        .into_iter()
+        .enumerate()
+        .filter_map(|(i, k)| Some((k?, i as IdxSize)))
+        .collect();
+    let mut pairs: Vec<(Option<u64>, IdxSize, Option<IdxSize>)> = keys(left)?
+        .into_iter()
+        .enumerate()
+        .map(|(i, k)| (k, i as IdxSize, k.and_then(|k| at.get(&k).copied())))
+        .filter(|(_, _, r)| !inner || r.is_some())
+        .collect();
+    if inner {
+        pairs.sort_by_key(|(k, i, _)| (*k, *i));
+    }
+    let l = IdxCa::from_vec("l".into(), pairs.iter().map(|p| p.1).collect());
+    let r: IdxCa = pairs.iter().map(|p| p.2).collect();
+    let rest = right.drop(key)?.take(&r)?;
+    Ok(left.take(&l)?.hstack(rest.columns())?)
 }

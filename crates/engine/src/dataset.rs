@@ -337,8 +337,8 @@ impl Dataset {
         Ok(())
     }
 
-    /// All runs present, as a lazy frame (ordered by run).
-    pub fn scan_runs(&self) -> Result<LazyFrame> {
+    /// The sound parts, in run order, or an error where the dataset holds none.
+    fn run_parts(&self) -> Result<Vec<PathBuf>> {
         let chunks = self.sound_chunks()?;
         if chunks.is_empty() {
             return Err(InputError::new(format!(
@@ -347,27 +347,44 @@ impl Dataset {
             ))
             .into());
         }
-        let frames = chunks
-            .iter()
-            .map(|c| {
-                let p = self.part_path(*c);
-                LazyFrame::scan_parquet(PlRefPath::try_from_path(&p)?, ScanArgsParquet::default())
-            })
-            .collect::<PolarsResult<Vec<_>>>()?;
-        Ok(concat(frames, UnionArgs::default())?)
+        Ok(chunks.iter().map(|c| self.part_path(*c)).collect())
+    }
+
+    /// Every run present, its columns `columns` (all where `None`), ordered by run: the parts read
+    /// eagerly one after another (polars' query engine is not built: docs/performance.md).
+    pub fn read_runs_columns(&self, columns: Option<&[&str]>) -> Result<DataFrame> {
+        let mut out: Option<DataFrame> = None;
+        for p in self.run_parts()? {
+            let part = read_parquet(&p, columns)?;
+            match out.as_mut() {
+                None => out = Some(part),
+                Some(o) => {
+                    o.vstack_mut(&part)?;
+                }
+            }
+        }
+        let mut out = out.expect("a dataset with parts");
+        out.rechunk_mut();
+        Ok(out)
+    }
+
+    /// Run `run`'s row, every column (`None` where the run is not present): the part that holds it
+    /// found by its `run` column alone.
+    pub fn run_row(&self, run: u64) -> Result<Option<DataFrame>> {
+        for p in self.run_parts()? {
+            let ids = read_parquet(&p, Some(&[runs::RUN.name]))?;
+            let ids = ids.column(runs::RUN.name)?.cast(&DataType::UInt64)?;
+            if let Some(i) = ids.u64()?.iter().position(|r| r == Some(run)) {
+                return Ok(Some(read_parquet(&p, None)?.slice(i as i64, 1)));
+            }
+        }
+        Ok(None)
     }
 
     /// The `ok` runs' `dv_total_mps` of part `chunk`, in run order.
     pub fn read_ok_dv(&self, chunk: u64) -> Result<Vec<f64>> {
         let p = self.sound_part(chunk)?;
-        let file = fs::File::open(&p).map_err(|e| Error::io(&p, e))?;
-        // Read eagerly: a lazy scan's planning costs more than a small part's two columns.
-        let df = ParquetReader::new(file)
-            .with_columns(Some(vec![
-                runs::STATUS.name.into(),
-                runs::DV_TOTAL_MPS.name.into(),
-            ]))
-            .finish()?;
+        let df = read_parquet(&p, Some(&[runs::STATUS.name, runs::DV_TOTAL_MPS.name]))?;
         let ok = crate::record::Status::Ok.as_str();
         let status = df.column(runs::STATUS.name)?.str()?;
         let dv = df.column(runs::DV_TOTAL_MPS.name)?.f64()?;
@@ -383,14 +400,14 @@ impl Dataset {
     /// where the run does not have the zone), in run order.
     pub fn read_ok_judged(&self, chunk: u64, zone: Zone) -> Result<Vec<(f64, Option<bool>)>> {
         let p = self.sound_part(chunk)?;
-        let file = fs::File::open(&p).map_err(|e| Error::io(&p, e))?;
-        let df = ParquetReader::new(file)
-            .with_columns(Some(vec![
-                runs::STATUS.name.into(),
-                runs::DV_TOTAL_MPS.name.into(),
-                zone.column_name().into(),
-            ]))
-            .finish()?;
+        let df = read_parquet(
+            &p,
+            Some(&[
+                runs::STATUS.name,
+                runs::DV_TOTAL_MPS.name,
+                zone.column_name(),
+            ]),
+        )?;
         let ok = crate::record::Status::Ok.as_str();
         let status = df.column(runs::STATUS.name)?.str()?;
         let dv = df.column(runs::DV_TOTAL_MPS.name)?.f64()?;
@@ -406,18 +423,24 @@ impl Dataset {
 
     /// The value of float column `column` in run `run`'s row, where the run is present.
     pub fn run_value(&self, run: u64, column: &str) -> Result<Option<f64>> {
-        let row = self
-            .scan_runs()?
-            .filter(col(runs::RUN.name).eq(lit(run)))
-            .select([col(column)])
-            .collect()?;
+        let Some(row) = self.run_row(run)? else {
+            return Ok(None);
+        };
         Ok(row.column(column).ok().and_then(|c| c.f64().ok()?.get(0)))
     }
 
-    /// Every run, read whole (for tests and small datasets; queries should scan).
+    /// Every run, read whole (for tests and small datasets; queries read the columns they need).
     pub fn read_runs(&self) -> Result<DataFrame> {
-        Ok(self.scan_runs()?.collect()?)
+        self.read_runs_columns(None)
     }
+}
+
+/// A Parquet file's columns `columns` (all where `None`), read eagerly.
+pub fn read_parquet(path: &Path, columns: Option<&[&str]>) -> Result<DataFrame> {
+    let file = fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    Ok(ParquetReader::new(file)
+        .with_columns(columns.map(|c| c.iter().map(|c| c.to_string()).collect()))
+        .finish()?)
 }
 
 /// The number of the part named `name` (`part-000003.parquet`), if it is a part's name.

@@ -5,7 +5,7 @@
 use super::{Band, Line, Panel, save};
 use crate::error::Result;
 use crate::table::{f64s, read_parquet, strings};
-use polars::prelude::{DataFrame, col};
+use polars::prelude::DataFrame;
 use rpod_engine::dataset::Dataset;
 use rpod_engine::schema::{runs, summary};
 use std::collections::BTreeMap;
@@ -282,19 +282,21 @@ fn navigation_ratio(
 ) -> Result<Vec<(f64, f64)>> {
     let lc_nav = f64s(lc, rpod_engine::lincov::NAV_RMS)?;
     let nav_name = runs::NAV_ERROR_POSITION_RMS_M.name;
-    let mc_nav = ds
-        .scan_runs()?
-        .filter(col(nav_name).is_not_null())
-        .group_by([col(summary::CELL.name)])
-        .agg([(col(nav_name) * col(nav_name))
-            .mean()
-            .sqrt()
-            .alias(nav_name)])
-        .collect()?;
-    let mc_nav: BTreeMap<u64, f64> = f64s(&mc_nav, summary::CELL.name)?
+    // Each cell's sum of squares and count, then the root of their mean.
+    let mut sums = BTreeMap::<u64, (f64, f64)>::new();
+    crate::table::each_part(ds, &[nav_name, summary::CELL.name], |part| {
+        let cells = f64s(part, summary::CELL.name)?;
+        for (v, c) in f64s(part, nav_name)?.into_iter().zip(cells) {
+            if let (Some(v), Some(c)) = (v, c) {
+                let s = sums.entry(c as u64).or_default();
+                (s.0, s.1) = (s.0 + v * v, s.1 + 1.0);
+            }
+        }
+        Ok(())
+    })?;
+    let mc_nav: BTreeMap<u64, f64> = sums
         .into_iter()
-        .zip(f64s(&mc_nav, nav_name)?)
-        .filter_map(|(c, v)| Some((c? as u64, v?)))
+        .map(|(c, (s, n))| (c, (s / n).sqrt()))
         .collect();
     Ok((0..lc.height())
         .filter_map(|i| {

@@ -90,14 +90,25 @@ pub fn estimate_figure(
 /// The estimation error of a few navigated runs (the first run of the first, middle and last
 /// navigated cell), flown again.
 pub(super) fn navigated_runs(m: &Manifest, ds: &Dataset) -> Result<Vec<PathBuf>> {
-    let df = ds
-        .scan_runs()?
-        .filter(col(navigation::NEES_MEAN.name).is_not_null())
-        .group_by([col(summary::CELL.name)])
-        .agg([col(runs::RUN.name).min()])
-        .sort([summary::CELL.name], Default::default())
-        .collect()?;
-    let first = f64s(&df, runs::RUN.name)?;
+    // Each navigated cell's first run, cell by cell.
+    let mut firsts = std::collections::BTreeMap::<u64, u64>::new();
+    let names = [
+        navigation::NEES_MEAN.name,
+        summary::CELL.name,
+        runs::RUN.name,
+    ];
+    crate::table::each_part(ds, &names, |part| {
+        let nees = f64s(part, navigation::NEES_MEAN.name)?;
+        let cells = f64s(part, summary::CELL.name)?;
+        for ((n, c), r) in nees.iter().zip(&cells).zip(f64s(part, runs::RUN.name)?) {
+            if let (Some(_), Some(c), Some(r)) = (n, c, r) {
+                let first = firsts.entry(*c as u64).or_insert(r as u64);
+                *first = (*first).min(r as u64);
+            }
+        }
+        Ok(())
+    })?;
+    let first: Vec<Option<f64>> = firsts.values().map(|r| Some(*r as f64)).collect();
     let n = first.len();
     let mut picks: Vec<usize> = [0, n / 2, n.saturating_sub(1)]
         .into_iter()

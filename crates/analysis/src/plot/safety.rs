@@ -496,23 +496,30 @@ pub fn flight_figure(
 
 /// The flights of the runs whose abort drifts came closest, one picture each (up to three).
 pub(super) fn worst_flights(m: &Manifest, ds: &Dataset) -> Result<Vec<PathBuf>> {
-    let closest = |column: &str| -> Result<DataFrame> {
-        Ok(ds
-            .scan_runs()?
-            .filter(col(column).is_not_null())
-            .sort([column], Default::default())
-            .select([col(summary::CELL.name), col(runs::RUN.name)])
-            .collect()?)
+    // The runs that have `column`, closest first: (value, cell, run).
+    let closest = |column: &str| -> Result<Vec<(f64, f64, f64)>> {
+        let mut rows = Vec::new();
+        let names = [column, summary::CELL.name, runs::RUN.name];
+        crate::table::each_part(ds, &names, |part| {
+            let v = f64s(part, column)?;
+            let cells = f64s(part, summary::CELL.name)?;
+            for ((v, c), r) in v.iter().zip(&cells).zip(f64s(part, runs::RUN.name)?) {
+                if let (Some(v), Some(c), Some(r)) = (v, c, r) {
+                    rows.push((*v, *c, r));
+                }
+            }
+            Ok(())
+        })?;
+        rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+        Ok(rows)
     };
-    let mut df = closest(safety::ABORT_RANGE_MIN_M.name)?;
-    if df.height() == 0 {
-        df = closest(safety::RANGE_MIN_M.name)?;
+    let mut rows = closest(safety::ABORT_RANGE_MIN_M.name)?;
+    if rows.is_empty() {
+        rows = closest(safety::RANGE_MIN_M.name)?;
     }
-    let (cells, runs_) = (f64s(&df, summary::CELL.name)?, f64s(&df, runs::RUN.name)?);
     let mut seen = Vec::new();
     let mut out = Vec::new();
-    for (c, r) in cells.iter().zip(&runs_) {
-        let (Some(c), Some(r)) = (c, r) else { continue };
+    for (_, c, r) in &rows {
         if seen.contains(c) || seen.len() == 3 {
             continue;
         }

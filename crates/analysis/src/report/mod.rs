@@ -261,12 +261,18 @@ fn what_ran(m: &Manifest, ds: &Dataset) -> Result<String> {
     );
     s.push_str("</dl>\n");
     if ds.runs_dir().is_dir() && ds.present_chunks()?.iter().next().is_some() {
-        let status = ds
-            .scan_runs()?
-            .group_by([col(schema::runs::STATUS.name)])
-            .agg([len().alias("runs")])
-            .sort([schema::runs::STATUS.name], Default::default())
-            .collect()?;
+        let mut counts = std::collections::BTreeMap::<String, IdxSize>::new();
+        crate::table::each_part(ds, &[schema::runs::STATUS.name], |part| {
+            for s in crate::table::strings(part, schema::runs::STATUS.name)? {
+                *counts.entry(s.unwrap_or_default()).or_default() += 1;
+            }
+            Ok(())
+        })?;
+        let (names, runs): (Vec<String>, Vec<IdxSize>) = counts.into_iter().unzip();
+        let status = DataFrame::new_infer_height(vec![
+            Column::new(schema::runs::STATUS.name.into(), names),
+            Column::new("runs".into(), runs),
+        ])?;
         s.push_str("<h3>Runs by status</h3>\n");
         s.push_str(&table(
             "t-status",
