@@ -128,8 +128,14 @@ fn pull(mu: f64, d_km: Vec3) -> Vec3 {
 #[inline(always)]
 pub fn sunlit_fraction(r_km: Vec3, sun_km: Vec3) -> f64 {
     let d = sun_km - r_km;
+    let rd = r_km.dot(d);
+    // The Earth's centre behind the body as it faces the Sun (r·d ≥ 0: c ≥ 90°) and the body a
+    // hundredth of a radius up or more (a + b < 83°): the first test below holds, without its roots.
+    if rd >= 0.0 && r_km.norm2() > (1.01 * R_EARTH_KM) * (1.01 * R_EARTH_KM) {
+        return 1.0;
+    }
     let (rn, dn) = (r_km.norm(), d.norm());
-    let cos_c = -r_km.dot(d) / (rn * dn);
+    let cos_c = -rd / (rn * dn);
     let (sin_a, sin_b) = (R_SUN_KM / dn, (R_EARTH_KM / rn).min(1.0));
     let (cos_a, cos_b) = ((1.0 - sin_a * sin_a).sqrt(), (1.0 - sin_b * sin_b).sqrt());
     // c ≥ a + b and c < b − a, compared by cosines: in full sunlight and in the umbra (all but the
