@@ -1,4 +1,4 @@
-//! Reading frames into plain vectors: the analysis works on rows, polars does the scanning and grouping.
+//! Reading frames into plain vectors: polars reads the parts' columns, the analysis reduces them.
 //! A column that is not there is an error that names it ([`f64s`], [`strings`]); a column that only
 //! some datasets have (one an older engine did not write) is read with [`f64s_if_present`].
 
@@ -51,19 +51,29 @@ pub fn read_parquet_columns(path: &std::path::Path, columns: &[&str]) -> Result<
     Ok(rpod_engine::dataset::read_parquet(path, Some(columns))?)
 }
 
-/// Each part's runs, their columns `names`, part by part in run order.
+/// Each part's runs, their columns `names`, part by part in run order (an error where the dataset
+/// holds no runs).
 pub fn each_part(
     ds: &rpod_engine::dataset::Dataset,
     names: &[&str],
     mut each: impl FnMut(&DataFrame) -> Result<()>,
 ) -> Result<()> {
-    for c in ds.sound_chunks()? {
-        each(&read_parquet_columns(&ds.part_path(c), names)?)?;
+    read_each(ds.run_parts()?, names, &mut each)
+}
+
+fn read_each(
+    parts: impl IntoIterator<Item = std::path::PathBuf>,
+    names: &[&str],
+    each: &mut impl FnMut(&DataFrame) -> Result<()>,
+) -> Result<()> {
+    for p in parts {
+        each(&read_parquet_columns(&p, names)?)?;
     }
     Ok(())
 }
 
-/// Each part's ok runs, their columns `names`, part by part in run order, the filter a mask.
+/// Each part's ok runs, their columns `names`, part by part in run order, the filter a mask (none
+/// where the dataset holds no runs).
 pub fn each_ok_part(
     ds: &rpod_engine::dataset::Dataset,
     names: &[&str],
@@ -74,15 +84,14 @@ pub fn each_ok_part(
     if !wanted.contains(&STATUS.name) {
         wanted.push(STATUS.name);
     }
-    for c in ds.sound_chunks()? {
-        let part = read_parquet_columns(&ds.part_path(c), &wanted)?;
-        let ok: Vec<bool> = strings(&part, STATUS.name)?
+    let parts = ds.sound_chunks()?.into_iter().map(|c| ds.part_path(c));
+    read_each(parts, &wanted, &mut |part| {
+        let ok: Vec<bool> = strings(part, STATUS.name)?
             .iter()
             .map(|s| s.as_deref() == Some(rpod_engine::record::Status::Ok.as_str()))
             .collect();
-        each(&part.filter(&BooleanChunked::from_slice("ok".into(), &ok))?)?;
-    }
-    Ok(())
+        each(&part.filter(&BooleanChunked::from_slice("ok".into(), &ok))?)
+    })
 }
 
 /// Run `run`'s values of the columns `names` as its row has them, as text (a vector parameter by
@@ -130,11 +139,17 @@ pub fn join_on(left: &DataFrame, right: &DataFrame, key: &str, inner: bool) -> R
         let c = df.column(key).map_err(|_| missing(key))?;
         Ok(c.cast(&DataType::UInt64)?.u64()?.iter().collect())
     };
-    let at: std::collections::HashMap<u64, IdxSize> = keys(right)?
-        .into_iter()
+    let right_keys = keys(right)?;
+    let at: std::collections::HashMap<u64, IdxSize> = right_keys
+        .iter()
         .enumerate()
-        .filter_map(|(i, k)| Some((k?, i as IdxSize)))
+        .filter_map(|(i, k)| Some(((*k)?, i as IdxSize)))
         .collect();
+    if at.len() != right_keys.iter().flatten().count() {
+        return Err(Error::Polars(PolarsError::Duplicate(
+            format!("`{key}` repeats a value in the frame joined on it").into(),
+        )));
+    }
     let mut pairs: Vec<(Option<u64>, IdxSize, Option<IdxSize>)> = keys(left)?
         .into_iter()
         .enumerate()

@@ -338,7 +338,7 @@ impl Dataset {
     }
 
     /// The sound parts, in run order, or an error where the dataset holds none.
-    fn run_parts(&self) -> Result<Vec<PathBuf>> {
+    pub fn run_parts(&self) -> Result<Vec<PathBuf>> {
         let chunks = self.sound_chunks()?;
         if chunks.is_empty() {
             return Err(InputError::new(format!(
@@ -350,12 +350,12 @@ impl Dataset {
         Ok(chunks.iter().map(|c| self.part_path(*c)).collect())
     }
 
-    /// Every run present, its columns `columns` (all where `None`), ordered by run: the parts read
-    /// eagerly one after another (polars' query engine is not built: docs/performance.md).
-    pub fn read_runs_columns(&self, columns: Option<&[&str]>) -> Result<DataFrame> {
+    /// Every run present, ordered by run: the parts read whole, one after another (for tests and
+    /// small datasets; queries read the columns they need).
+    pub fn read_runs(&self) -> Result<DataFrame> {
         let mut out: Option<DataFrame> = None;
         for p in self.run_parts()? {
-            let part = read_parquet(&p, columns)?;
+            let part = read_parquet(&p, None)?;
             match out.as_mut() {
                 None => out = Some(part),
                 Some(o) => {
@@ -421,17 +421,13 @@ impl Dataset {
             .collect())
     }
 
-    /// The value of float column `column` in run `run`'s row, where the run is present.
+    /// The value of float column `column` in run `run`'s row, where the run is present (an error
+    /// where the dataset has no such column).
     pub fn run_value(&self, run: u64, column: &str) -> Result<Option<f64>> {
         let Some(row) = self.run_row(run)? else {
             return Ok(None);
         };
-        Ok(row.column(column).ok().and_then(|c| c.f64().ok()?.get(0)))
-    }
-
-    /// Every run, read whole (for tests and small datasets; queries read the columns they need).
-    pub fn read_runs(&self) -> Result<DataFrame> {
-        self.read_runs_columns(None)
+        Ok(row.column(column)?.f64().ok().and_then(|c| c.get(0)))
     }
 }
 

@@ -130,7 +130,8 @@ pub fn sunlit_fraction(r_km: Vec3, sun_km: Vec3) -> f64 {
     let d = sun_km - r_km;
     let rd = r_km.dot(d);
     // The Earth's centre behind the body as it faces the Sun (r·d ≥ 0: c ≥ 90°) and the body a
-    // hundredth of a radius up or more (a + b < 83°): the first test below holds, without its roots.
+    // hundredth of a radius up or more (b < 82°, and a a quarter of a degree from the Earth's
+    // distances): the first test below holds, without its roots.
     if rd >= 0.0 && r_km.norm2() > (1.01 * R_EARTH_KM) * (1.01 * R_EARTH_KM) {
         return 1.0;
     }

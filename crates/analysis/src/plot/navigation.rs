@@ -108,7 +108,7 @@ pub(super) fn navigated_runs(m: &Manifest, ds: &Dataset) -> Result<Vec<PathBuf>>
         }
         Ok(())
     })?;
-    let first: Vec<Option<f64>> = firsts.values().map(|r| Some(*r as f64)).collect();
+    let first: Vec<u64> = firsts.into_values().collect();
     let n = first.len();
     let mut picks: Vec<usize> = [0, n / 2, n.saturating_sub(1)]
         .into_iter()
@@ -117,9 +117,7 @@ pub(super) fn navigated_runs(m: &Manifest, ds: &Dataset) -> Result<Vec<PathBuf>>
     picks.dedup();
     let mut out = Vec::new();
     for i in picks {
-        let Some(run) = first[i].map(|r| r as u64) else {
-            continue;
-        };
+        let run = first[i];
         let at = m.locate(run);
         let Ok(r) = rpod_engine::sweep::run::replay(&m.scenarios[at.scenario], &at, run, m.seed)
         else {

@@ -510,7 +510,8 @@ pub(super) fn worst_flights(m: &Manifest, ds: &Dataset) -> Result<Vec<PathBuf>> 
             }
             Ok(())
         })?;
-        rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+        // Closest first, NaN last (as polars sorts).
+        rows.sort_by(|a, b| a.0.is_nan().cmp(&b.0.is_nan()).then(a.0.total_cmp(&b.0)));
         Ok(rows)
     };
     let mut rows = closest(safety::ABORT_RANGE_MIN_M.name)?;
