@@ -6,7 +6,7 @@ use crate::common::*;
 use rpod_physics::consts::{mean_motion_rad_s, orbit_radius_km};
 use rpod_physics::forces::{Body, ForceModel, GravityModel};
 use rpod_physics::frames::CircularTarget;
-use rpod_physics::maneuver::watch::{Corridor, Motion, SpeedLimit};
+use rpod_physics::maneuver::watch::{Corridor, Motion, SpeedLimit, observe_beside};
 use rpod_physics::maneuver::{
     self, CrossTrack, CwGuidance, Kepler, Linear, ManeuverKind, Nominal, Perturbed, Plan, Safety,
     Truth, TwoBody, Watch, Zones,
@@ -351,5 +351,82 @@ fn zones_are_entered_where_the_motion_enters_them() {
             span_s,
         };
         assert_eq!(watch(&line, true).speed, broken, "over {span_s} s");
+    }
+}
+
+#[test]
+fn two_body_drifts_watched_side_by_side_find_what_each_finds_alone() {
+    // The abort drifts of a two-body flight are watched four at a time, sampled side by side: each
+    // watch must see its own samples in its own order, whatever the others are doing (spans of
+    // other lengths, an empty one, other zones charged), and find the same bits.
+    let mut rng = TestRng(77);
+    let n = n_at(700.0);
+    let r = orbit_radius_km(700.0);
+    let zones = Zones {
+        sphere_km: Some(0.8),
+        ellipsoid_km: Some(Vec3::new(0.5, 1.5, 0.5)),
+        corridor: Some(Corridor {
+            axis: Vec3::new(0.0, -1.0, 0.0),
+            half_angle_rad: 15f64.to_radians(),
+            range_km: 2.0,
+        }),
+        speed: Some(SpeedLimit {
+            v0_kmps: 1e-3,
+            k: 1.0,
+            n_rad_s: n,
+        }),
+    };
+    let inclined = from_elements(398600.4418, r, 0.0, 0.9, 0.3, 0.2, 0.4);
+    let eccentric = from_elements(398600.4418, r / 0.9, 0.1, 0.9, 0.3, 0.2, 0.4);
+    let bits = |c: &maneuver::Closest| format!("{c:?}");
+    let below = |rng: &mut TestRng, k: u64| (rng.next_u64() % k) as usize;
+    for trial in 0..24 {
+        let mut truths: Vec<Box<dyn Truth>> = vec![
+            Box::new(TwoBody::new(CircularTarget::new(r))),
+            Box::new(Kepler::new(inclined)),
+            Box::new(Kepler::new(eccentric)),
+        ];
+        let lanes = 1 + trial % 4;
+        let mut motions = Vec::new();
+        let mut charged = Vec::new();
+        for l in 0..lanes {
+            let truth = &mut truths[(trial + l) % 3];
+            let scale = [0.3, 3.0, 40.0][below(&mut rng, 3)];
+            truth.reset(HillState::new(
+                Vec3::new(
+                    scale * rng.uniform(-1.0, 1.0),
+                    scale * rng.uniform(-2.0, 2.0),
+                    scale * rng.uniform(-1.0, 1.0),
+                ),
+                Vec3::new(
+                    n * scale * rng.uniform(-1.0, 1.0),
+                    n * scale * rng.uniform(-1.0, 1.0),
+                    n * scale * rng.uniform(-1.0, 1.0),
+                ),
+            ));
+            // Two revolutions mostly; a shorter span, and now and then none.
+            let span = match below(&mut rng, 4) {
+                0 => rng.uniform(0.1, 1.3),
+                1 if trial % 5 == 0 => 0.0,
+                _ => 2.0,
+            } * TAU
+                / n;
+            motions.push(truth.motion(span).unwrap());
+            charged.push(below(&mut rng, 3) != 0);
+        }
+        let alone: Vec<String> = motions
+            .iter()
+            .zip(&charged)
+            .map(|(m, c)| {
+                let mut w = Watch::new(zones, TAU / n);
+                w.observe(&**m, *c);
+                bits(&w.closest)
+            })
+            .collect();
+        let kepler: Vec<_> = motions.iter().map(|m| m.kepler().unwrap()).collect();
+        let mut watches = vec![Watch::new(zones, TAU / n); lanes];
+        observe_beside(&mut watches, &kepler, &charged);
+        let beside: Vec<String> = watches.iter().map(|w| bits(&w.closest)).collect();
+        assert_eq!(beside, alone, "trial {trial}");
     }
 }

@@ -10,7 +10,7 @@ mod lanes;
 mod track;
 
 pub use lanes::{LANES, Lanes, StateLanes, coast_lanes};
-pub use track::{Track, TrackStep};
+pub use track::{Track, TrackStep, step_beside};
 
 /// Why a Kepler propagation failed.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]

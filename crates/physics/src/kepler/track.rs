@@ -177,3 +177,107 @@ pub struct TrackStep {
     cx: f64,
     a_over_r: f64,
 }
+
+/// [`Track::step`] of up to four tracks side by side, each with its own time and earlier solve,
+/// each lane's arithmetic beside the others' so that the core overlaps their chains: lane for lane
+/// the same bits. `None` for a lane off the common case (off the fast path, a long step, a sine step
+/// out of the short series' range, no settling in six turns), which [`Track::step`] itself takes.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+pub fn step_beside<const N: usize>(
+    tracks: [&Track; N],
+    dt_s: [f64; N],
+    prev: [&TrackStep; N],
+) -> [Option<(InertialState, TrackStep)>; N] {
+    let mut ok = [true; N];
+    let [mut inv_r0, mut alpha, mut q, mut ecos, mut esin] = [[0.0; N]; 5];
+    let [mut n, mut m, mut x, mut sx, mut cx, mut enough] = [[0.0; N]; 6];
+    for l in 0..N {
+        let Some([a0, a1, a2, a3, a4, _]) = tracks[l].fast else {
+            ok[l] = false;
+            continue;
+        };
+        (inv_r0[l], alpha[l], q[l], ecos[l], esin[l]) = (a0, a1, a2, a3, a4);
+        n[l] = alpha[l] * tracks[l].mu * q[l];
+        m[l] = n[l] * dt_s[l];
+        ok[l] &= m[l].abs() <= 64.0;
+        let p = prev[l];
+        x[l] = p.x + (m[l] - n[l] * p.dt_s) * p.a_over_r;
+        enough[l] = if ecos[l].abs() + esin[l].abs() < 0.01 {
+            1e-5
+        } else {
+            1e-9
+        };
+    }
+    let d: [f64; N] = std::array::from_fn(|l| x[l] - prev[l].x);
+    let (sd, cd, short) = near_sincos_beside(&d);
+    for l in 0..N {
+        ok[l] &= short[l];
+        let p = prev[l];
+        (sx[l], cx[l]) = (p.sx * cd[l] + p.cx * sd[l], p.cx * cd[l] - p.sx * sd[l]);
+    }
+    let mut done = [false; N];
+    for _ in 0..6 {
+        let (mut next, mut step) = ([0.0; N], [0.0; N]);
+        for l in 0..N {
+            let f = x[l] + esin[l] * (1.0 - cx[l]) - ecos[l] * sx[l] - m[l];
+            let fp = 1.0 + esin[l] * sx[l] - ecos[l] * cx[l];
+            let fpp = esin[l] * cx[l] + ecos[l] * sx[l];
+            next[l] = x[l] - 2.0 * f * fp / (2.0 * fp * fp - f * fpp);
+            step[l] = next[l] - x[l];
+        }
+        let (sd, cd, short) = near_sincos_beside(&step);
+        for l in 0..N {
+            if done[l] || !ok[l] {
+                continue;
+            }
+            if !short[l] {
+                ok[l] = false;
+                continue;
+            }
+            (sx[l], cx[l]) = (sx[l] * cd[l] + cx[l] * sd[l], cx[l] * cd[l] - sx[l] * sd[l]);
+            x[l] = next[l];
+            done[l] = step[l].abs() < enough[l] * (1.0 + x[l].abs());
+        }
+        let mut settled = true;
+        for l in 0..N {
+            settled &= done[l] || !ok[l];
+        }
+        if settled {
+            break;
+        }
+    }
+    let mut out = [None; N];
+    for l in (0..N).filter(|l| ok[*l] && done[*l]) {
+        let t = tracks[l];
+        let one_minus_c = 1.0 - cx[l];
+        let a_over_r = 1.0 / (1.0 + esin[l] * sx[l] - ecos[l] * cx[l]);
+        let f = 1.0 - (1.0 / alpha[l]) * inv_r0[l] * one_minus_c;
+        let g = (m[l] - (x[l] - sx[l])) / n[l];
+        let fdot = -t.mu * q[l] * inv_r0[l] * sx[l] * a_over_r;
+        let gdot = 1.0 - one_minus_c * a_over_r;
+        if let Ok(state) = finish(&t.start, f, g, fdot, gdot) {
+            let step = TrackStep {
+                dt_s: dt_s[l],
+                x: x[l],
+                sx: sx[l],
+                cx: cx[l],
+                a_over_r,
+            };
+            out[l] = Some((state, step));
+        }
+    }
+    out
+}
+
+/// [`near_sincos`] of every lane, as `(sin, cos, in range)` (zero out of range).
+#[inline(always)]
+fn near_sincos_beside<const N: usize>(d: &[f64; N]) -> ([f64; N], [f64; N], [bool; N]) {
+    let (mut s, mut c, mut ok) = ([0.0; N], [0.0; N], [false; N]);
+    for l in 0..N {
+        if let Some((sl, cl)) = near_sincos(d[l]) {
+            (s[l], c[l], ok[l]) = (sl, cl, true);
+        }
+    }
+    (s, c, ok)
+}

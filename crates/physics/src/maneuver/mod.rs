@@ -14,8 +14,10 @@ pub use dispersion::{BurnLog, Dispersed, Log, Nominal, Perturb, Sigmas};
 pub use guidance::{CwGuidance, ExactGuidance, Guidance, LinearGuidance};
 pub use navigated::{Filtered, NavSpec, NavTally};
 pub use plan::{Aim, CircleSteps, CrossTrack, ManeuverKind, Plan};
+use truth::KeplerMotion;
 pub use truth::{Failure, Kepler, Linear, Perturbed, Truth, TwoBody};
 pub use watch::{Aborts, Closest, Watch, Zones};
+use watch::{BESIDE, observe_beside};
 
 use crate::cw::CwTransfer;
 use crate::{HillState, Vec3};
@@ -79,6 +81,9 @@ pub trait Observer {
         burn: usize,
         burns: usize,
     ) -> Result<(), Failure>;
+    /// After the flight's last burn, the flight flown: what the observer put off is done.
+    #[inline(always)]
+    fn finish(&mut self) {}
 }
 
 /// A flight that shows nothing but its burns.
@@ -119,6 +124,9 @@ pub struct Safety {
     /// Whether the plan's goal lies inside a keep-out zone, so that its final approach (the last leg,
     /// and the drift from the last burn) is not charged against it.
     pub goal_inside: bool,
+    /// Two-body drifts not yet watched (their burn, whether charged, the motion): watched
+    /// [`BESIDE`] at a time, side by side, and what each found added in burn order.
+    pending: Vec<(usize, bool, KeplerMotion)>,
 }
 
 impl Safety {
@@ -132,7 +140,32 @@ impl Safety {
             aborts: Aborts::default(),
             drifts: None,
             goal_inside: sphere || ellipsoid,
+            pending: Vec::new(),
         }
+    }
+
+    /// Watches the drifts put off, side by side, and adds what each found in burn order.
+    fn watch_pending(&mut self) {
+        if self.pending.is_empty() {
+            return;
+        }
+        let n = self.pending.len();
+        let fresh = || Watch {
+            closest: Closest::default(),
+            ..self.flight.clone()
+        };
+        let mut watches: [Watch; BESIDE] = std::array::from_fn(|_| fresh());
+        let ms: [&KeplerMotion; BESIDE] = std::array::from_fn(|l| &self.pending[l.min(n - 1)].2);
+        let charged: [bool; BESIDE] = std::array::from_fn(|l| self.pending[l.min(n - 1)].1);
+        observe_beside(&mut watches[..n], &ms[..n], &charged[..n]);
+        for (l, w) in watches.iter().enumerate().take(n) {
+            let burn = self.pending[l].0;
+            self.aborts.add(burn, &w.closest);
+            if let Some(d) = self.drifts.as_mut() {
+                d.push(w.closest);
+            }
+        }
+        self.pending.clear();
     }
 
     /// Keeps each burn's drift.
@@ -167,17 +200,31 @@ impl Observer for Safety {
         let Some(span) = self.abort_s else {
             return Ok(());
         };
+        let charged = !(self.goal_inside && burn + 1 == burns);
+        let m = truth.motion(span)?;
+        if let Some(k) = m.kepler() {
+            self.pending.push((burn, charged, *k));
+            if self.pending.len() == BESIDE {
+                self.watch_pending();
+            }
+            return Ok(());
+        }
+        self.watch_pending();
         let mut w = Watch {
             closest: Closest::default(),
             ..self.flight.clone()
         };
-        let charged = !(self.goal_inside && burn + 1 == burns);
-        truth.drift(span, &mut w, charged)?;
+        w.observe(&*m, charged);
         self.aborts.add(burn, &w.closest);
         if let Some(d) = self.drifts.as_mut() {
             d.push(w.closest);
         }
         Ok(())
+    }
+
+    #[inline]
+    fn finish(&mut self) {
+        self.watch_pending();
     }
 }
 
@@ -260,6 +307,9 @@ fn fly_observed_here<T: Truth, G: Guidance, P: Perturb, O: Observer>(
         let m = dv.norm();
         flight.dv_total_kmps += m;
         flight.dv_max_kmps = flight.dv_max_kmps.max(m);
+    }
+    if O::WATCHES {
+        observer.finish();
     }
     Ok(flight)
 }

@@ -8,6 +8,7 @@
 //! the root; the coast's ends count too. A minimum between two samples is not stepped over: it is a
 //! root of the rate, which the bracket holds.
 
+use super::truth::KeplerMotion;
 use crate::{HillState, Vec3};
 
 /// The relative motion over a span of time, evaluated at any instant within it.
@@ -24,6 +25,37 @@ pub trait Motion {
         for i in 0..=k {
             let t = grid_time(span, i, k);
             f(t, &self.at(t));
+        }
+    }
+    /// The two-body motion this is, which [`observe_beside`] samples side by side with others.
+    fn kepler(&self) -> Option<&KeplerMotion> {
+        None
+    }
+}
+
+/// How many two-body drifts [`observe_beside`] samples side by side.
+pub const BESIDE: usize = 4;
+
+/// [`Watch::observe`] of each of up to [`BESIDE`] two-body motions by its own watch (`charged` each
+/// its own), the motions sampled side by side: each watch sees what it would see alone, in the same
+/// order, and finds the same.
+pub fn observe_beside(watches: &mut [Watch], ms: &[&KeplerMotion], charged: &[bool]) {
+    let n = ms.len();
+    assert!(n <= BESIDE && watches.len() == n && charged.len() == n);
+    let mut ks = [0; BESIDE];
+    let mut obs: [Option<Observation>; BESIDE] = [None, None, None, None];
+    for l in 0..n {
+        ks[l] = watches[l].samples(ms[l].span());
+        obs[l] = Some(Observation::new(&watches[l], charged[l]));
+    }
+    KeplerMotion::sample_beside(ms, &ks[..n], &mut |l, t, s| {
+        if let Some(o) = obs[l].as_mut() {
+            o.push(&mut watches[l], ms[l], t, s);
+        }
+    });
+    for (l, o) in obs.into_iter().enumerate().take(n) {
+        if let Some(o) = o {
+            o.end(&mut watches[l], ms[l]);
         }
     }
 }
@@ -292,74 +324,18 @@ impl Watch {
     /// Watches every instant of `m`. `charged`: whether its time counts against the keep-out
     /// sphere and ellipsoid (a final approach to a goal inside them does not).
     pub fn observe<M: Motion + ?Sized>(&mut self, m: &M, charged: bool) {
-        let (t0, t1) = m.span();
-        let k = if t1 > t0 {
+        let mut o = Observation::new(self, charged);
+        m.sample(self.samples(m.span()), &mut |t, s| o.push(self, m, t, s));
+        o.end(self, m);
+    }
+
+    /// How many steps a watch samples `span` in: none where it is empty.
+    #[inline]
+    pub(crate) fn samples(&self, (t0, t1): (f64, f64)) -> usize {
+        if t1 > t0 {
             ((t1 - t0) / self.step_s).ceil().max(1.0) as usize
         } else {
             0
-        };
-        let mut quantities: [Option<Quantity>; 4] = [
-            Some(Quantity::Range),
-            Some(Quantity::RadialCrossTrack),
-            None,
-            None,
-        ];
-        if charged {
-            quantities[2] = self.zones.ellipsoid_km.map(Quantity::Ellipsoid);
-        }
-        quantities[3] = self
-            .zones
-            .corridor
-            .map(|c| Quantity::CorridorCosine(c.axis));
-        // The speed limit's excess at the last two samples: where the middle one of three is the
-        // largest, its maximum lies between its neighbours.
-        let excess = |s: &HillState, l: &SpeedLimit| {
-            s.rhodot_kmps.norm() - (l.v0_kmps + l.k * l.n_rad_s * s.rho_km.norm())
-        };
-        let mut speeds: Option<[(f64, f64); 2]> = None;
-        let mut prev: Option<(f64, HillState)> = None;
-        // Each quantity's rate at the latest sample, for the bracket that starts there.
-        let mut rates = [0.0; 4];
-        m.sample(k, &mut |t, s| {
-            self.point(t, s, charged);
-            let Some((tp, sp)) = prev else {
-                speeds = self
-                    .zones
-                    .speed
-                    .map(|l| [(f64::NAN, f64::NEG_INFINITY), (t, excess(s, &l))]);
-                for (r, q) in rates.iter_mut().zip(&quantities) {
-                    *r = q.map_or(0.0, |q| q.rate(s));
-                }
-                prev = Some((t, *s));
-                return;
-            };
-            for (ra, q) in rates.iter_mut().zip(&quantities) {
-                let Some(q) = q else { continue };
-                let rb = q.rate(s);
-                if *ra < 0.0 && rb > 0.0 {
-                    let (tr, sr) = root(m, *q, (tp, *ra), (t, rb));
-                    self.point(tr, &sr, charged);
-                }
-                *ra = rb;
-            }
-            if let Some(c) = self.zones.corridor {
-                self.corridor_entry(m, c, (tp, &sp), (t, s));
-            }
-            if let (Some(l), Some([a, b])) = (self.zones.speed, speeds.as_mut()) {
-                let e = excess(s, &l);
-                if b.1 >= a.1 && b.1 >= e && !self.closest.speed {
-                    let from = if a.0.is_nan() { b.0 } else { a.0 };
-                    self.closest.speed |= golden_max(m, |s| excess(s, &l), from, t) > 0.0;
-                }
-                (*a, *b) = (*b, (t, e));
-            }
-            prev = Some((t, *s));
-        });
-        if let (Some(l), Some([a, b])) = (self.zones.speed, speeds) {
-            // The coast's end, where the excess was still rising.
-            if b.1 > a.1 && !self.closest.speed && !a.0.is_nan() {
-                self.closest.speed |= golden_max(m, |s| excess(s, &l), a.0, b.0) > 0.0;
-            }
         }
     }
 
@@ -430,6 +406,97 @@ impl Watch {
         let r = s.rho_km;
         if r.norm() > 0.0 {
             self.closest.corridor |= r.dot(c.axis) / r.norm() < c.half_angle_rad.cos();
+        }
+    }
+}
+
+/// One motion being watched, sample by sample: what [`Watch::observe`] keeps between two samples,
+/// so that several motions can be sampled side by side, each fed its own samples in order.
+pub(crate) struct Observation {
+    charged: bool,
+    quantities: [Option<Quantity>; 4],
+    /// The speed limit's excess at the last two samples: where the middle one of three is the
+    /// largest, its maximum lies between its neighbours.
+    speeds: Option<[(f64, f64); 2]>,
+    prev: Option<(f64, HillState)>,
+    /// Each quantity's rate at the latest sample, for the bracket that starts there.
+    rates: [f64; 4],
+}
+
+fn excess(s: &HillState, l: &SpeedLimit) -> f64 {
+    s.rhodot_kmps.norm() - (l.v0_kmps + l.k * l.n_rad_s * s.rho_km.norm())
+}
+
+impl Observation {
+    /// The start of a watch of a motion by `w`.
+    #[inline]
+    pub(crate) fn new(w: &Watch, charged: bool) -> Self {
+        let mut quantities: [Option<Quantity>; 4] = [
+            Some(Quantity::Range),
+            Some(Quantity::RadialCrossTrack),
+            None,
+            None,
+        ];
+        if charged {
+            quantities[2] = w.zones.ellipsoid_km.map(Quantity::Ellipsoid);
+        }
+        quantities[3] = w.zones.corridor.map(|c| Quantity::CorridorCosine(c.axis));
+        Observation {
+            charged,
+            quantities,
+            speeds: None,
+            prev: None,
+            rates: [0.0; 4],
+        }
+    }
+
+    /// The next sample of `m`, at `t`, into `w`.
+    #[inline]
+    pub(crate) fn push<M: Motion + ?Sized>(&mut self, w: &mut Watch, m: &M, t: f64, s: &HillState) {
+        let charged = self.charged;
+        w.point(t, s, charged);
+        let Some((tp, sp)) = self.prev else {
+            self.speeds = w
+                .zones
+                .speed
+                .map(|l| [(f64::NAN, f64::NEG_INFINITY), (t, excess(s, &l))]);
+            for (r, q) in self.rates.iter_mut().zip(&self.quantities) {
+                *r = q.map_or(0.0, |q| q.rate(s));
+            }
+            self.prev = Some((t, *s));
+            return;
+        };
+        for (ra, q) in self.rates.iter_mut().zip(&self.quantities) {
+            let Some(q) = q else { continue };
+            let rb = q.rate(s);
+            if *ra < 0.0 && rb > 0.0 {
+                let (tr, sr) = root(m, *q, (tp, *ra), (t, rb));
+                w.point(tr, &sr, charged);
+            }
+            *ra = rb;
+        }
+        if let Some(c) = w.zones.corridor {
+            w.corridor_entry(m, c, (tp, &sp), (t, s));
+        }
+        if let (Some(l), Some([a, b])) = (w.zones.speed, self.speeds.as_mut()) {
+            let e = excess(s, &l);
+            if b.1 >= a.1 && b.1 >= e && !w.closest.speed {
+                let from = if a.0.is_nan() { b.0 } else { a.0 };
+                w.closest.speed |= golden_max(m, |s| excess(s, &l), from, t) > 0.0;
+            }
+            (*a, *b) = (*b, (t, e));
+        }
+        self.prev = Some((t, *s));
+    }
+
+    /// The end of `m`, every sample pushed.
+    #[inline]
+    pub(crate) fn end<M: Motion + ?Sized>(self, w: &mut Watch, m: &M) {
+        if let (Some(l), Some([a, b])) = (w.zones.speed, self.speeds) {
+            // The coast's end, where the excess was still rising.
+            if b.1 > a.1 && !w.closest.speed && !a.0.is_nan() {
+                w.closest.speed |= golden_max(m, |s| excess(s, &l), a.0, b.0) > 0.0;
+            }
         }
     }
 }

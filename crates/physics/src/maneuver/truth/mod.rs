@@ -16,7 +16,7 @@ use crate::{HillFrame, HillState, InertialState, Vec3};
 mod two_body;
 
 pub(crate) use two_body::LegClock;
-pub use two_body::{Kepler, TwoBody};
+pub use two_body::{Kepler, KeplerMotion, TwoBody};
 
 /// Why a flight stopped early.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -5,7 +5,7 @@ use super::{Failure, Truth, guidance_failure, lambert_hill, period_of};
 use crate::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
 use crate::cw::CwTransfer;
 use crate::frames::{CircularFrame, CircularOrbit, CircularTarget};
-use crate::kepler::{self, AngleHint, Track, TrackStep};
+use crate::kepler::{self, AngleHint, Track, TrackStep, step_beside};
 use crate::maneuver::watch::{Motion, grid_time};
 use crate::{HillFrame, HillState, InertialState, Vec3};
 use std::cell::{Cell, RefCell};
@@ -257,7 +257,8 @@ impl Truth for TwoBody {
 
 /// A two-body world's motion from now: the chaser by Kepler's equation from its state now, the
 /// target on its circle, or by Kepler's equation too.
-struct KeplerMotion {
+#[derive(Clone, Copy, Debug)]
+pub struct KeplerMotion {
     t0: f64,
     t1: f64,
     chaser: Track,
@@ -265,6 +266,7 @@ struct KeplerMotion {
 }
 
 /// Where a [`KeplerMotion`]'s target is at any time.
+#[derive(Clone, Copy, Debug)]
 enum TargetMotion {
     /// On a circle in the equator's plane.
     Circle(CircularTarget),
@@ -314,6 +316,19 @@ impl KeplerMotion {
         let Some((chaser, ch)) = track_at(&self.chaser, t_s - self.t0, hints.chaser) else {
             return (NAN_STATE, NO_HINTS);
         };
+        self.relative(t_s, chaser, ch, hints)
+    }
+
+    /// The relative state at `t_s` of the chaser there (`chaser`, its step `ch`), the target's from
+    /// `hints`, and the hints for the next instant.
+    #[inline(always)]
+    fn relative(
+        &self,
+        t_s: f64,
+        chaser: InertialState,
+        ch: Option<TrackStep>,
+        hints: Hints,
+    ) -> (HillState, Hints) {
         let phase_of = |phase: f64| match hints.target {
             Some(h) => h.toward(phase),
             None => AngleHint::new(phase),
@@ -358,10 +373,60 @@ impl KeplerMotion {
     }
 }
 
+impl KeplerMotion {
+    /// Samples several motions side by side, each at the instants and from the hints that
+    /// [`Motion::sample`] gives it (`ks[l] + 1` instants of motion `l`), given to `f(l, t, s)` in
+    /// each motion's order: every lane's solution at a sample before any is shown, so that the core
+    /// overlaps the lanes' chains of dependent operations.
+    #[inline(always)]
+    pub(crate) fn sample_beside(
+        ms: &[&KeplerMotion],
+        ks: &[usize],
+        f: &mut impl FnMut(usize, f64, &HillState),
+    ) {
+        const MAX: usize = crate::maneuver::watch::BESIDE;
+        assert!(ms.len() <= MAX && ks.len() == ms.len());
+        let mut hints = [NO_HINTS; MAX];
+        let mut at = [(0.0, NAN_STATE); MAX];
+        let Some(first) = ms.first() else { return };
+        let idle = first.chaser.first_step();
+        for i in 0..=ks.iter().copied().max().unwrap_or(0) {
+            let live = |l: usize| l < ms.len() && i <= ks[l];
+            // The chasers that step from their last solve, side by side (an idle lane steps the
+            // first track by nothing, unread).
+            let (mut times, mut stepping) = ([0.0; MAX], [false; MAX]);
+            let (mut tracks, mut dts, mut prevs) = ([&first.chaser; MAX], [0.0; MAX], [&idle; MAX]);
+            for l in (0..MAX).filter(|l| live(*l)) {
+                times[l] = grid_time((ms[l].t0, ms[l].t1), i, ks[l]);
+                if let Some(prev) = hints[l].chaser.as_ref() {
+                    stepping[l] = true;
+                    (tracks[l], dts[l], prevs[l]) = (&ms[l].chaser, times[l] - ms[l].t0, prev);
+                }
+            }
+            let stepped = step_beside::<MAX>(tracks, dts, prevs);
+            for l in (0..ms.len()).filter(|l| live(*l)) {
+                let (m, t) = (ms[l], times[l]);
+                let (s, next) = match stepped[l] {
+                    Some((chaser, ch)) if stepping[l] => m.relative(t, chaser, Some(ch), hints[l]),
+                    _ => m.at_hinted(t, hints[l]),
+                };
+                (hints[l], at[l]) = (next, (t, s));
+            }
+            for l in (0..ms.len()).filter(|l| live(*l)) {
+                f(l, at[l].0, &at[l].1);
+            }
+        }
+    }
+}
+
 impl Motion for KeplerMotion {
     #[inline]
     fn span(&self) -> (f64, f64) {
         (self.t0, self.t1)
+    }
+    #[inline]
+    fn kepler(&self) -> Option<&KeplerMotion> {
+        Some(self)
     }
     #[inline]
     fn at(&self, t_s: f64) -> HillState {
