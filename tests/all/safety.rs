@@ -404,10 +404,13 @@ fn two_body_drifts_watched_side_by_side_find_what_each_finds_alone() {
                     n * scale * rng.uniform(-1.0, 1.0),
                 ),
             ));
-            // Two revolutions mostly; a shorter span, and now and then none.
+            // Drifts that start at different times of the flight.
+            let t0 = truth.now_s() + rng.uniform(0.0, 3.0) * TAU / n;
+            truth.coast_to(t0, 0).unwrap();
+            // Two revolutions mostly, a shorter span, and in every fifth trial none at all.
             let span = match below(&mut rng, 4) {
+                _ if trial % 5 == 1 && l == 0 => 0.0,
                 0 => rng.uniform(0.1, 1.3),
-                1 if trial % 5 == 0 => 0.0,
                 _ => 2.0,
             } * TAU
                 / n;
@@ -428,5 +431,104 @@ fn two_body_drifts_watched_side_by_side_find_what_each_finds_alone() {
         observe_beside(&mut watches, &kepler, &charged);
         let beside: Vec<String> = watches.iter().map(|w| bits(&w.closest)).collect();
         assert_eq!(beside, alone, "trial {trial}");
+    }
+}
+
+/// A two-body truth whose motions do not say they are two-body ones: its flights' drifts are watched
+/// one at a time, as every drift was before they were put off and watched four at a time.
+struct OneAtATime<T: Truth>(T);
+
+struct Opaque(Box<dyn Motion>);
+
+impl Motion for Opaque {
+    fn span(&self) -> (f64, f64) {
+        self.0.span()
+    }
+    fn at(&self, t_s: f64) -> HillState {
+        self.0.at(t_s)
+    }
+    fn sample(&self, k: usize, f: &mut dyn FnMut(f64, &HillState)) {
+        self.0.sample(k, f)
+    }
+}
+
+impl<T: Truth> Truth for OneAtATime<T> {
+    fn reset(&mut self, initial: HillState) {
+        self.0.reset(initial)
+    }
+    fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), maneuver::Failure> {
+        self.0.coast_to(t_s, leg)
+    }
+    fn hill(&self) -> HillState {
+        self.0.hill()
+    }
+    fn apply_dv(&mut self, dv: Vec3) {
+        self.0.apply_dv(dv)
+    }
+    fn exact_velocity(
+        &self,
+        rho: Vec3,
+        aim: Vec3,
+        dt: f64,
+        leg: usize,
+    ) -> Result<Vec3, maneuver::Failure> {
+        self.0.exact_velocity(rho, aim, dt, leg)
+    }
+    fn motion(&self, dt: f64) -> Result<Box<dyn Motion>, maneuver::Failure> {
+        Ok(Box::new(Opaque(self.0.motion(dt)?)))
+    }
+    fn now_s(&self) -> f64 {
+        self.0.now_s()
+    }
+}
+
+#[test]
+fn a_flights_drifts_put_off_and_watched_four_at_a_time_equal_them_watched_one_at_a_time() {
+    // Burn counts that leave one to three drifts for the flight's end; a goal inside the sphere, so
+    // that the last drift is not charged; circular, inclined and eccentric targets.
+    let n = n_at(600.0);
+    let r = orbit_radius_km(600.0);
+    let eccentric = from_elements(398600.4418, r / 0.95, 0.05, 0.7, 0.1, 0.2, 0.3);
+    for (impulses, b, sphere) in [
+        (5, 2.0, 1.0),
+        (7, 10.0, 12.0),
+        (16, 1.0, 0.5),
+        (6, 30.0, 40.0),
+    ] {
+        let zones = Zones {
+            sphere_km: Some(sphere),
+            ellipsoid_km: Some(Vec3::new(0.4 * b, 1.2 * b, 0.4 * b)),
+            ..Zones::default()
+        };
+        for kind in [ManeuverKind::Nmc, ManeuverKind::ForcedCircle] {
+            let plan = Plan::circle(kind, b, n, impulses, 1);
+            let fly = |truth: &mut dyn FnMut() -> Safety| {
+                format!("{:?}", {
+                    let s = truth();
+                    (s.flight.closest, s.aborts, s.drifts)
+                })
+            };
+            let circle = || TwoBody::new(CircularTarget::new(r));
+            let put_off = fly(&mut || watched(&plan, n, &mut circle(), zones, 1.5));
+            let alone = fly(&mut || watched(&plan, n, &mut OneAtATime(circle()), zones, 1.5));
+            assert_eq!(
+                put_off, alone,
+                "{kind:?}, {impulses} burns, circular target"
+            );
+            let put_off = fly(&mut || watched(&plan, n, &mut Kepler::new(eccentric), zones, 2.0));
+            let alone = fly(&mut || {
+                watched(
+                    &plan,
+                    n,
+                    &mut OneAtATime(Kepler::new(eccentric)),
+                    zones,
+                    2.0,
+                )
+            });
+            assert_eq!(
+                put_off, alone,
+                "{kind:?}, {impulses} burns, eccentric target"
+            );
+        }
     }
 }

@@ -81,7 +81,8 @@ pub trait Observer {
         burn: usize,
         burns: usize,
     ) -> Result<(), Failure>;
-    /// After the flight's last burn, the flight flown: what the observer put off is done.
+    /// After the flight, however it ended (the last burn made, or a failure): what the observer
+    /// put off is done, so that it holds what it saw up to the end, as if it had not put it off.
     #[inline(always)]
     fn finish(&mut self) {}
 }
@@ -246,8 +247,24 @@ pub fn fly_observed<T: Truth, G: Guidance, P: Perturb, O: Observer>(
     )
 }
 
+/// [`fly_observed_legs`], the observer finishing what it put off however the flight ended.
 #[inline(always)]
 fn fly_observed_here<T: Truth, G: Guidance, P: Perturb, O: Observer>(
+    plan: &Plan,
+    guidance: &mut G,
+    truth: &mut T,
+    perturb: &mut P,
+    observer: &mut O,
+) -> Result<Flight, Failure> {
+    let flight = fly_observed_legs(plan, guidance, truth, perturb, observer);
+    if O::WATCHES {
+        observer.finish();
+    }
+    flight
+}
+
+#[inline(always)]
+fn fly_observed_legs<T: Truth, G: Guidance, P: Perturb, O: Observer>(
     plan: &Plan,
     guidance: &mut G,
     truth: &mut T,
@@ -307,9 +324,6 @@ fn fly_observed_here<T: Truth, G: Guidance, P: Perturb, O: Observer>(
         let m = dv.norm();
         flight.dv_total_kmps += m;
         flight.dv_max_kmps = flight.dv_max_kmps.max(m);
-    }
-    if O::WATCHES {
-        observer.finish();
     }
     Ok(flight)
 }

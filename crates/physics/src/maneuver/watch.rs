@@ -43,7 +43,7 @@ pub fn observe_beside(watches: &mut [Watch], ms: &[&KeplerMotion], charged: &[bo
     let n = ms.len();
     assert!(n <= BESIDE && watches.len() == n && charged.len() == n);
     let mut ks = [0; BESIDE];
-    let mut obs: [Option<Observation>; BESIDE] = [None, None, None, None];
+    let mut obs: [Option<Observation>; BESIDE] = std::array::from_fn(|_| None);
     for l in 0..n {
         ks[l] = watches[l].samples(ms[l].span());
         obs[l] = Some(Observation::new(&watches[l], charged[l]));
