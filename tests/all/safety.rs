@@ -414,7 +414,7 @@ fn two_body_drifts_watched_side_by_side_find_what_each_finds_alone() {
                 _ => 2.0,
             } * TAU
                 / n;
-            motions.push(truth.motion(span).unwrap());
+            motions.push(truth.two_body_motion(span).expect("a two-body world"));
             charged.push(below(&mut rng, 3) != 0);
         }
         let alone: Vec<String> = motions
@@ -422,11 +422,11 @@ fn two_body_drifts_watched_side_by_side_find_what_each_finds_alone() {
             .zip(&charged)
             .map(|(m, c)| {
                 let mut w = Watch::new(zones, TAU / n);
-                w.observe(&**m, *c);
+                w.observe(m, *c);
                 bits(&w.closest)
             })
             .collect();
-        let kepler: Vec<_> = motions.iter().map(|m| m.kepler().unwrap()).collect();
+        let kepler: Vec<_> = motions.iter().collect();
         let mut watches = vec![Watch::new(zones, TAU / n); lanes];
         observe_beside(&mut watches, &kepler, &charged);
         let beside: Vec<String> = watches.iter().map(|w| bits(&w.closest)).collect();
@@ -434,23 +434,9 @@ fn two_body_drifts_watched_side_by_side_find_what_each_finds_alone() {
     }
 }
 
-/// A two-body truth whose motions do not say they are two-body ones: its flights' drifts are watched
-/// one at a time, as every drift was before they were put off and watched four at a time.
+/// A two-body truth that does not say it is one: its flights' coasts and drifts are watched one at a
+/// time, as they were before they were put off and watched four at a time.
 struct OneAtATime<T: Truth>(T);
-
-struct Opaque(Box<dyn Motion>);
-
-impl Motion for Opaque {
-    fn span(&self) -> (f64, f64) {
-        self.0.span()
-    }
-    fn at(&self, t_s: f64) -> HillState {
-        self.0.at(t_s)
-    }
-    fn sample(&self, k: usize, f: &mut dyn FnMut(f64, &HillState)) {
-        self.0.sample(k, f)
-    }
-}
 
 impl<T: Truth> Truth for OneAtATime<T> {
     fn reset(&mut self, initial: HillState) {
@@ -475,7 +461,7 @@ impl<T: Truth> Truth for OneAtATime<T> {
         self.0.exact_velocity(rho, aim, dt, leg)
     }
     fn motion(&self, dt: f64) -> Result<Box<dyn Motion>, maneuver::Failure> {
-        Ok(Box::new(Opaque(self.0.motion(dt)?)))
+        self.0.motion(dt)
     }
     fn now_s(&self) -> f64 {
         self.0.now_s()
@@ -483,7 +469,7 @@ impl<T: Truth> Truth for OneAtATime<T> {
 }
 
 #[test]
-fn a_flights_drifts_put_off_and_watched_four_at_a_time_equal_them_watched_one_at_a_time() {
+fn a_flights_coasts_and_drifts_put_off_and_watched_four_at_a_time_equal_them_one_at_a_time() {
     // Burn counts that leave one to three drifts for the flight's end; a goal inside the sphere, so
     // that the last drift is not charged; circular, inclined and eccentric targets.
     let n = n_at(600.0);
@@ -498,7 +484,16 @@ fn a_flights_drifts_put_off_and_watched_four_at_a_time_equal_them_watched_one_at
         let zones = Zones {
             sphere_km: Some(sphere),
             ellipsoid_km: Some(Vec3::new(0.4 * b, 1.2 * b, 0.4 * b)),
-            ..Zones::default()
+            corridor: Some(Corridor {
+                axis: Vec3::new(0.0, -1.0, 0.0),
+                half_angle_rad: 20f64.to_radians(),
+                range_km: 1.5 * b,
+            }),
+            speed: Some(SpeedLimit {
+                v0_kmps: 0.2 * n * b,
+                k: 1.0,
+                n_rad_s: n,
+            }),
         };
         for kind in [ManeuverKind::Nmc, ManeuverKind::ForcedCircle] {
             let plan = Plan::circle(kind, b, n, impulses, 1);

@@ -128,6 +128,9 @@ pub struct Safety {
     /// Two-body drifts not yet watched (their burn, whether charged, the motion): watched
     /// [`BESIDE`] at a time, side by side, and what each found added in burn order.
     pending: Vec<(usize, bool, KeplerMotion)>,
+    /// Two-body coasts not yet watched (whether charged, the motion): watched likewise, what each
+    /// found taken into the flight's watch in flight order.
+    coasts: Vec<(bool, KeplerMotion)>,
 }
 
 impl Safety {
@@ -142,7 +145,43 @@ impl Safety {
             drifts: None,
             goal_inside: sphere || ellipsoid,
             pending: Vec::new(),
+            coasts: Vec::new(),
         }
+    }
+
+    /// [`BESIDE`] or fewer two-body motions, each watched by a fresh watch like the flight's,
+    /// side by side: what each found, in order.
+    fn watch_beside<'a>(
+        &self,
+        motions: impl Iterator<Item = (bool, &'a KeplerMotion)>,
+    ) -> ([Closest; BESIDE], usize) {
+        let fresh = || Watch {
+            closest: Closest::default(),
+            ..self.flight.clone()
+        };
+        let mut watches: [Watch; BESIDE] = std::array::from_fn(|_| fresh());
+        let (mut ms, mut charged) = ([None; BESIDE], [false; BESIDE]);
+        let mut n = 0;
+        for (c, m) in motions.take(BESIDE) {
+            (ms[n], charged[n]) = (Some(m), c);
+            n += 1;
+        }
+        let ms: [&KeplerMotion; BESIDE] =
+            std::array::from_fn(|l| ms[l.min(n.max(1) - 1)].expect("one"));
+        observe_beside(&mut watches[..n], &ms[..n], &charged[..n]);
+        (std::array::from_fn(|l| watches[l].closest), n)
+    }
+
+    /// Watches the coasts put off, side by side, and takes what each found in flight order.
+    fn watch_coasts(&mut self) {
+        if self.coasts.is_empty() {
+            return;
+        }
+        let (found, n) = self.watch_beside(self.coasts.iter().map(|(c, m)| (*c, m)));
+        for c in &found[..n] {
+            self.flight.closest.then(c);
+        }
+        self.coasts.clear();
     }
 
     /// Watches the drifts put off, side by side, and adds what each found in burn order.
@@ -150,20 +189,11 @@ impl Safety {
         if self.pending.is_empty() {
             return;
         }
-        let n = self.pending.len();
-        let fresh = || Watch {
-            closest: Closest::default(),
-            ..self.flight.clone()
-        };
-        let mut watches: [Watch; BESIDE] = std::array::from_fn(|_| fresh());
-        let ms: [&KeplerMotion; BESIDE] = std::array::from_fn(|l| &self.pending[l.min(n - 1)].2);
-        let charged: [bool; BESIDE] = std::array::from_fn(|l| self.pending[l.min(n - 1)].1);
-        observe_beside(&mut watches[..n], &ms[..n], &charged[..n]);
-        for (l, w) in watches.iter().enumerate().take(n) {
-            let burn = self.pending[l].0;
-            self.aborts.add(burn, &w.closest);
+        let (found, n) = self.watch_beside(self.pending.iter().map(|(_, c, m)| (*c, m)));
+        for (l, c) in found[..n].iter().enumerate() {
+            self.aborts.add(self.pending[l].0, c);
             if let Some(d) = self.drifts.as_mut() {
-                d.push(w.closest);
+                d.push(*c);
             }
         }
         self.pending.clear();
@@ -188,6 +218,13 @@ impl Observer for Safety {
         legs: usize,
     ) -> Result<(), Failure> {
         let charged = !(self.goal_inside && leg + 1 == legs);
+        if let Some(m) = truth.two_body_motion(t_s - truth.now_s()) {
+            self.coasts.push((charged, m));
+            if self.coasts.len() == BESIDE {
+                self.watch_coasts();
+            }
+            return truth.coast_to(t_s, leg);
+        }
         truth.coast_watched(t_s, leg, &mut self.flight, charged)
     }
 
@@ -202,15 +239,14 @@ impl Observer for Safety {
             return Ok(());
         };
         let charged = !(self.goal_inside && burn + 1 == burns);
-        let m = truth.motion(span)?;
-        if let Some(k) = m.kepler() {
-            self.pending.push((burn, charged, *k));
+        if let Some(m) = truth.two_body_motion(span) {
+            self.pending.push((burn, charged, m));
             if self.pending.len() == BESIDE {
                 self.watch_pending();
             }
             return Ok(());
         }
-        self.watch_pending();
+        let m = truth.motion(span)?;
         let mut w = Watch {
             closest: Closest::default(),
             ..self.flight.clone()
@@ -225,6 +261,7 @@ impl Observer for Safety {
 
     #[inline]
     fn finish(&mut self) {
+        self.watch_coasts();
         self.watch_pending();
     }
 }

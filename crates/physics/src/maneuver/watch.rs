@@ -27,10 +27,6 @@ pub trait Motion {
             f(t, &self.at(t));
         }
     }
-    /// The two-body motion this is, which [`observe_beside`] samples side by side with others.
-    fn kepler(&self) -> Option<&KeplerMotion> {
-        None
-    }
 }
 
 /// How many two-body drifts [`observe_beside`] samples side by side.
@@ -175,6 +171,21 @@ impl Closest {
     /// Whether any zone was broken.
     pub fn violated(&self) -> bool {
         self.sphere || self.ellipsoid || self.corridor || self.speed
+    }
+
+    /// What one watch finds that saw, after what this one saw, what `later` saw: each least value
+    /// the first instant it was reached (a tie keeps the earlier), each zone broken where either was.
+    pub fn then(&mut self, later: &Closest) {
+        if later.range_km < self.range_km {
+            (self.range_km, self.range_t_s) = (later.range_km, later.range_t_s);
+        }
+        if later.rc_km < self.rc_km {
+            (self.rc_km, self.rc_t_s) = (later.rc_km, later.rc_t_s);
+        }
+        self.sphere |= later.sphere;
+        self.ellipsoid |= later.ellipsoid;
+        self.corridor |= later.corridor;
+        self.speed |= later.speed;
     }
 }
 

@@ -112,6 +112,12 @@ pub trait Truth {
     /// The free motion of target and chaser from now over `dt_s`, this world left where it is:
     /// the relative state at any instant of it.
     fn motion(&self, dt_s: f64) -> Result<Box<dyn Motion>, Failure>;
+    /// [`Truth::motion`] where this is a two-body world, as the two-body motion it is (which a
+    /// watch samples side by side with others: [`super::watch::observe_beside`]); `None` elsewhere.
+    #[inline(always)]
+    fn two_body_motion(&self, _dt_s: f64) -> Option<KeplerMotion> {
+        None
+    }
     /// [`Truth::coast_to`], showing `watch` every instant of the coast (`charged`: against the
     /// keep-out zones too).
     #[inline]

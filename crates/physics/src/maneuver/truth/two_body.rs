@@ -249,6 +249,11 @@ impl Truth for TwoBody {
         Ok(Box::new(self.kepler_motion(self.clock.t_s + dt_s)))
     }
 
+    #[inline(always)]
+    fn two_body_motion(&self, dt_s: f64) -> Option<KeplerMotion> {
+        Some(self.kepler_motion(self.clock.t_s + dt_s))
+    }
+
     #[inline]
     fn now_s(&self) -> f64 {
         self.clock.t_s
@@ -424,10 +429,7 @@ impl Motion for KeplerMotion {
     fn span(&self) -> (f64, f64) {
         (self.t0, self.t1)
     }
-    #[inline]
-    fn kepler(&self) -> Option<&KeplerMotion> {
-        Some(self)
-    }
+
     #[inline]
     fn at(&self, t_s: f64) -> HillState {
         self.at_hinted(t_s, NO_HINTS).0
@@ -617,6 +619,11 @@ impl Truth for Kepler {
     #[inline]
     fn motion(&self, dt_s: f64) -> Result<Box<dyn Motion>, Failure> {
         Ok(Box::new(self.kepler_motion(self.clock.t_s + dt_s)))
+    }
+
+    #[inline(always)]
+    fn two_body_motion(&self, dt_s: f64) -> Option<KeplerMotion> {
+        Some(self.kepler_motion(self.clock.t_s + dt_s))
     }
 
     #[inline]
