@@ -470,16 +470,20 @@ impl<T: Truth> Truth for OneAtATime<T> {
 
 #[test]
 fn a_flights_coasts_and_drifts_put_off_and_watched_four_at_a_time_equal_them_one_at_a_time() {
-    // Burn counts that leave one to three drifts for the flight's end; a goal inside the sphere, so
-    // that the last drift is not charged; circular, inclined and eccentric targets.
+    // Circles whose burn counts leave one to three coasts and drifts for the flight's end, and
+    // approaches whose last leg alone enters the sphere about their goal (that leg and the last
+    // drift not charged); circular, inclined and eccentric targets. The flags must differ between
+    // flights for the comparison to mean anything: each is counted below.
     let n = n_at(600.0);
     let r = orbit_radius_km(600.0);
+    let inclined = from_elements(398600.4418, r, 0.0, 0.9, 0.3, 0.2, 0.4);
     let eccentric = from_elements(398600.4418, r / 0.95, 0.05, 0.7, 0.1, 0.2, 0.3);
-    for (impulses, b, sphere) in [
-        (5, 2.0, 1.0),
-        (7, 10.0, 12.0),
-        (16, 1.0, 0.5),
-        (6, 30.0, 40.0),
+    let mut flights: Vec<(Plan, Zones)> = Vec::new();
+    for (impulses, b, sphere, corridor, v0) in [
+        (5, 2.0, 1.0, 1.5, 0.2),
+        (7, 10.0, 12.0, 0.9, 3.0),
+        (16, 1.0, 0.5, 1.5, 3.0),
+        (6, 30.0, 40.0, 0.9, 0.2),
     ] {
         let zones = Zones {
             sphere_km: Some(sphere),
@@ -487,43 +491,123 @@ fn a_flights_coasts_and_drifts_put_off_and_watched_four_at_a_time_equal_them_one
             corridor: Some(Corridor {
                 axis: Vec3::new(0.0, -1.0, 0.0),
                 half_angle_rad: 20f64.to_radians(),
-                range_km: 1.5 * b,
+                range_km: corridor * b,
             }),
             speed: Some(SpeedLimit {
-                v0_kmps: 0.2 * n * b,
+                v0_kmps: v0 * n * b,
                 k: 1.0,
                 n_rad_s: n,
             }),
         };
         for kind in [ManeuverKind::Nmc, ManeuverKind::ForcedCircle] {
-            let plan = Plan::circle(kind, b, n, impulses, 1);
-            let fly = |truth: &mut dyn FnMut() -> Safety| {
-                format!("{:?}", {
-                    let s = truth();
-                    (s.flight.closest, s.aborts, s.drifts)
-                })
-            };
-            let circle = || TwoBody::new(CircularTarget::new(r));
-            let put_off = fly(&mut || watched(&plan, n, &mut circle(), zones, 1.5));
-            let alone = fly(&mut || watched(&plan, n, &mut OneAtATime(circle()), zones, 1.5));
-            assert_eq!(
-                put_off, alone,
-                "{kind:?}, {impulses} burns, circular target"
-            );
-            let put_off = fly(&mut || watched(&plan, n, &mut Kepler::new(eccentric), zones, 2.0));
-            let alone = fly(&mut || {
-                watched(
-                    &plan,
-                    n,
-                    &mut OneAtATime(Kepler::new(eccentric)),
-                    zones,
-                    2.0,
-                )
-            });
-            assert_eq!(
-                put_off, alone,
-                "{kind:?}, {impulses} burns, eccentric target"
-            );
+            flights.push((Plan::circle(kind, b, n, impulses, 1), zones));
         }
     }
+    for (kind, impulses, speed) in [
+        (ManeuverKind::InterceptLine, 5, 5e-3),
+        (ManeuverKind::InterceptCw, 6, 1e-3),
+        (ManeuverKind::InterceptLine, 3, 1e-4),
+    ] {
+        let plan = Plan::Intercept {
+            kind,
+            start_km: Vec3::new(0.0, -10.0, 0.0),
+            goal_km: Vec3::new(0.0, -0.3, 0.0),
+            span_s: 3000.0,
+            impulses,
+        };
+        let zones = Zones {
+            sphere_km: Some(1.0),
+            ellipsoid_km: None,
+            corridor: Some(Corridor {
+                axis: Vec3::new(0.0, -1.0, 0.0),
+                half_angle_rad: 5f64.to_radians(),
+                range_km: 12.0,
+            }),
+            speed: Some(SpeedLimit {
+                v0_kmps: speed,
+                k: 0.0,
+                n_rad_s: n,
+            }),
+        };
+        flights.push((plan, zones));
+    }
+    let mut broken = [0usize; 4];
+    for (plan, zones) in &flights {
+        for c in [
+            same_one_at_a_time(
+                plan,
+                *zones,
+                n,
+                || TwoBody::new(CircularTarget::new(r)),
+                "circular",
+            ),
+            same_one_at_a_time(plan, *zones, n, || Kepler::new(inclined), "inclined"),
+            same_one_at_a_time(plan, *zones, n, || Kepler::new(eccentric), "eccentric"),
+        ] {
+            for (k, flag) in [c.sphere, c.ellipsoid, c.corridor, c.speed]
+                .into_iter()
+                .enumerate()
+            {
+                broken[k] += flag as usize;
+            }
+        }
+    }
+    let flown = 3 * flights.len();
+    assert!(
+        broken.iter().all(|b| *b > 0 && *b < flown),
+        "each zone broken in some flights and not in others: {broken:?} of {flown}"
+    );
+}
+
+/// Flies `plan` watched in the world `make` builds and in the same world watched one at a time:
+/// the flight's findings, its aborts and its drifts the same bits; what the flight found.
+fn same_one_at_a_time<T: Truth>(
+    plan: &Plan,
+    zones: Zones,
+    n: f64,
+    make: impl Fn() -> T,
+    target: &str,
+) -> maneuver::Closest {
+    let put_off = watched(plan, n, &mut make(), zones, 1.5);
+    let alone = watched(plan, n, &mut OneAtATime(make()), zones, 1.5);
+    let c = put_off.flight.closest;
+    assert_eq!(
+        format!("{:?}", (c, put_off.aborts, &put_off.drifts)),
+        format!("{:?}", (alone.flight.closest, alone.aborts, &alone.drifts)),
+        "{plan:?}, {target} target"
+    );
+    c
+}
+
+#[test]
+fn closest_then_is_one_watch_seeing_both() {
+    // The first instant a least value is reached wins, as one watch keeps it; zones broken in either.
+    let earlier = maneuver::Closest {
+        range_km: 1.0,
+        range_t_s: 10.0,
+        rc_km: 2.0,
+        rc_t_s: 11.0,
+        sphere: true,
+        ..Default::default()
+    };
+    let later = maneuver::Closest {
+        range_km: 1.0,
+        range_t_s: 20.0,
+        rc_km: 1.5,
+        rc_t_s: 21.0,
+        corridor: true,
+        ..Default::default()
+    };
+    let mut c = earlier;
+    c.then(&later);
+    assert_eq!(
+        (c.range_km, c.range_t_s),
+        (1.0, 10.0),
+        "a tie keeps the earlier"
+    );
+    assert_eq!((c.rc_km, c.rc_t_s), (1.5, 21.0), "a lower later value wins");
+    assert!(c.sphere && c.corridor && !c.ellipsoid && !c.speed);
+    let mut none = maneuver::Closest::default();
+    none.then(&earlier);
+    assert_eq!(none, earlier, "after nothing, what the later saw");
 }

@@ -114,7 +114,8 @@ impl Observer for Unobserved {
 /// not happen.
 #[derive(Clone, Debug)]
 pub struct Safety {
-    /// The flight's coasts.
+    /// The flight's coasts (complete once the flight is flown: two-body coasts are watched four at
+    /// a time, the last of them at [`Observer::finish`]).
     pub flight: Watch,
     /// How long each abort drift lasts (s); `None`: no aborts.
     pub abort_s: Option<f64>,
@@ -166,8 +167,11 @@ impl Safety {
             (ms[n], charged[n]) = (Some(m), c);
             n += 1;
         }
-        let ms: [&KeplerMotion; BESIDE] =
-            std::array::from_fn(|l| ms[l.min(n.max(1) - 1)].expect("one"));
+        let Some(first) = ms[0] else {
+            return ([Closest::default(); BESIDE], 0);
+        };
+        // Slots past the n motions repeat the first, unread.
+        let ms: [&KeplerMotion; BESIDE] = std::array::from_fn(|l| ms[l].unwrap_or(first));
         observe_beside(&mut watches[..n], &ms[..n], &charged[..n]);
         (std::array::from_fn(|l| watches[l].closest), n)
     }
