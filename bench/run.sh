@@ -42,6 +42,8 @@ for f in _tops_cr3bp.json _tops_twobody.json _tops_ss.json _tops_mee.json; do
 done
 
 calc() { python3 -c "print($1)"; }
+# A ratio to a tenth below 100 (a goal of 2x should not read as met at 1.9), whole above.
+ratio() { python3 -c "r = $1; print(f'{r:.1f}' if r < 100 else f'{r:.0f}')"; }
 rpod_ns=$("$rpod" bench --seconds 0.5 | awk '$1 == "kepler_propagate" {print $2}')
 {
   echo
@@ -59,18 +61,22 @@ for peer in pykep heyoka scipy; do
   printf '| %s | %.3g | %.0fx |\n' "$what" "$rate" "$(calc "1e9 / $rpod_ns / $rate")" >> "$out"
 done
 
-rpod_j2_ns=$("$rpod" bench --seconds 0.5 | awk '$1 == "pair_leg_j2" {print $2}')
+j2_bench=$("$rpod" bench --seconds 0.5)
+rpod_j2_ns=$(awk '$1 == "pair_leg_j2" {print $2}' <<< "$j2_bench")
+rpod_j2_lanes_ns=$(awk '$1 == "pair_leg_j2_lanes" {print $2}' <<< "$j2_bench")
 {
   echo
   echo "## The same leg in the J2 field, one core (700 km orbit, T/16)"
   echo
   echo "rpod integrates target and chaser together (two bodies) at its truths' tolerance, 1e-7; the peers"
   echo "propagate one body at 1e-8. heyoka's batch mode flies one leg in each SIMD lane a call; its two-process"
-  echo "row (legs/s summed over two processes at once) is set against rpod's one-core rate times two."
+  echo "row (legs/s summed over two processes at once) is set against rpod's one-core rate times two. rpod's"
+  echo "sweeps fly dispersed J2 runs four side by side (the lanes row), as heyoka's batch mode flies its four."
   echo
-  echo "| implementation | legs/s | rpod is faster by |"
-  echo "|---|---|---|"
-  printf '| rpod Pair::propagate_from, target and chaser (Rust) | %.3g | 1 |\n' "$(calc "1e9 / $rpod_j2_ns")"
+  echo "| implementation | legs/s | rpod alone is faster by | rpod four side by side is faster by |"
+  echo "|---|---|---|---|"
+  printf '| rpod Pair::propagate_from, target and chaser (Rust) | %.3g | 1 | |\n' "$(calc "1e9 / $rpod_j2_ns")"
+  printf '| rpod Pair::propagate_lanes, four pairs side by side, a leg each (Rust) | %.3g | | 1 |\n' "$(calc "1e9 / $rpod_j2_lanes_ns")"
 } >> "$out"
 for peer in heyoka-j2 heyoka-j2-batch "heyoka-j2-batch --procs 2" scipy-j2; do
   # $peer unquoted: it may carry options.
@@ -78,7 +84,8 @@ for peer in heyoka-j2 heyoka-j2-batch "heyoka-j2-batch --procs 2" scipy-j2; do
   rate=$("$venv/bin/python" -c "import json,sys; print(json.loads(sys.argv[1])['legs_per_s'])" "$line")
   what=$("$venv/bin/python" -c "import json,sys; print(json.loads(sys.argv[1])['what'])" "$line")
   procs=$("$venv/bin/python" -c "import json,sys; print(json.loads(sys.argv[1]).get('procs', 1))" "$line")
-  printf '| %s | %.3g | %.0fx |\n' "$what" "$rate" "$(calc "1e9 * $procs / $rpod_j2_ns / $rate")" >> "$out"
+  printf '| %s | %.3g | %sx | %sx |\n' "$what" "$rate" "$(ratio "1e9 * $procs / $rpod_j2_ns / $rate")" \
+    "$(ratio "1e9 * $procs / $rpod_j2_lanes_ns / $rate")" >> "$out"
 done
 
 e2e() { # manifest threads|default [pin] -> "runs/s legs/s MiB"; pin: run on core 0 alone (writer included)
