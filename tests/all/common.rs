@@ -1,6 +1,8 @@
 #![allow(dead_code)]
 
-use rpod_physics::{InertialState, Vec3};
+use rpod_physics::maneuver::watch::Motion;
+use rpod_physics::maneuver::{Failure, Truth};
+use rpod_physics::{HillState, InertialState, Vec3};
 
 pub fn assert_close(got: f64, want: f64, tol: f64, what: &str) {
     assert!(
@@ -113,4 +115,46 @@ fn json_string(s: &str) -> String {
         }
     }
     out + "\""
+}
+
+/// A world that records the state a flight starts from and otherwise passes everything to the one it
+/// wraps, saying nothing more of it: a two-body world wrapped is not known as one, so that its coasts
+/// and drifts are watched one at a time.
+pub struct Recorder<T: Truth> {
+    pub inner: T,
+    pub initial: Option<HillState>,
+}
+
+impl<T: Truth> Recorder<T> {
+    pub fn new(inner: T) -> Self {
+        Recorder {
+            inner,
+            initial: None,
+        }
+    }
+}
+
+impl<T: Truth> Truth for Recorder<T> {
+    fn reset(&mut self, initial: HillState) {
+        self.initial = Some(initial);
+        self.inner.reset(initial);
+    }
+    fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), Failure> {
+        self.inner.coast_to(t_s, leg)
+    }
+    fn hill(&self) -> HillState {
+        self.inner.hill()
+    }
+    fn apply_dv(&mut self, dv: Vec3) {
+        self.inner.apply_dv(dv)
+    }
+    fn exact_velocity(&self, rho: Vec3, aim: Vec3, dt: f64, leg: usize) -> Result<Vec3, Failure> {
+        self.inner.exact_velocity(rho, aim, dt, leg)
+    }
+    fn motion(&self, dt: f64) -> Result<Box<dyn Motion>, Failure> {
+        self.inner.motion(dt)
+    }
+    fn now_s(&self) -> f64 {
+        self.inner.now_s()
+    }
 }

@@ -434,40 +434,6 @@ fn two_body_drifts_watched_side_by_side_find_what_each_finds_alone() {
     }
 }
 
-/// A two-body truth that does not say it is one: its flights' coasts and drifts are watched one at a
-/// time, as they were before they were put off and watched four at a time.
-struct OneAtATime<T: Truth>(T);
-
-impl<T: Truth> Truth for OneAtATime<T> {
-    fn reset(&mut self, initial: HillState) {
-        self.0.reset(initial)
-    }
-    fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), maneuver::Failure> {
-        self.0.coast_to(t_s, leg)
-    }
-    fn hill(&self) -> HillState {
-        self.0.hill()
-    }
-    fn apply_dv(&mut self, dv: Vec3) {
-        self.0.apply_dv(dv)
-    }
-    fn exact_velocity(
-        &self,
-        rho: Vec3,
-        aim: Vec3,
-        dt: f64,
-        leg: usize,
-    ) -> Result<Vec3, maneuver::Failure> {
-        self.0.exact_velocity(rho, aim, dt, leg)
-    }
-    fn motion(&self, dt: f64) -> Result<Box<dyn Motion>, maneuver::Failure> {
-        self.0.motion(dt)
-    }
-    fn now_s(&self) -> f64 {
-        self.0.now_s()
-    }
-}
-
 #[test]
 fn a_flights_coasts_and_drifts_put_off_and_watched_four_at_a_time_equal_them_one_at_a_time() {
     // Circles whose burn counts leave one to three coasts and drifts for the flight's end, and
@@ -569,7 +535,7 @@ fn same_one_at_a_time<T: Truth>(
     target: &str,
 ) -> maneuver::Closest {
     let put_off = watched(plan, n, &mut make(), zones, 1.5);
-    let alone = watched(plan, n, &mut OneAtATime(make()), zones, 1.5);
+    let alone = watched(plan, n, &mut Recorder::new(make()), zones, 1.5);
     let c = put_off.flight.closest;
     assert_eq!(
         format!("{:?}", (c, put_off.aborts, &put_off.drifts)),

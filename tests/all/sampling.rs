@@ -6,7 +6,7 @@ use crate::sweep::{column_f64, manifest, run_into, tmpdir};
 use rpod_engine::dataset::Dataset;
 use rpod_engine::sweep::{Shard, seeds};
 use rpod_physics::cw::HillStm;
-use rpod_physics::maneuver::{self, Dispersed, Linear, ManeuverKind, Perturb, Plan, Sigmas, Truth};
+use rpod_physics::maneuver::{self, Dispersed, Linear, ManeuverKind, Perturb, Plan, Sigmas};
 use rpod_physics::{HillState, Vec3};
 
 /// A run's errors as the sweep draws them for the run of seed `seed`.
@@ -190,43 +190,6 @@ burn_magnitude = {sigma}
     let _ = std::fs::remove_dir_all(out);
 }
 
-/// Records the state a flight starts from.
-struct Recorder<T: Truth> {
-    inner: T,
-    initial: Option<HillState>,
-}
-
-impl<T: Truth> Truth for Recorder<T> {
-    fn reset(&mut self, initial: HillState) {
-        self.initial = Some(initial);
-        self.inner.reset(initial);
-    }
-    fn coast_to(&mut self, t_s: f64, leg: usize) -> Result<(), maneuver::Failure> {
-        self.inner.coast_to(t_s, leg)
-    }
-    fn hill(&self) -> HillState {
-        self.inner.hill()
-    }
-    fn apply_dv(&mut self, dv: Vec3) {
-        self.inner.apply_dv(dv)
-    }
-    fn exact_velocity(
-        &self,
-        rho: Vec3,
-        aim: Vec3,
-        dt: f64,
-        leg: usize,
-    ) -> Result<Vec3, maneuver::Failure> {
-        self.inner.exact_velocity(rho, aim, dt, leg)
-    }
-    fn motion(&self, dt: f64) -> Result<Box<dyn maneuver::watch::Motion>, maneuver::Failure> {
-        self.inner.motion(dt)
-    }
-    fn now_s(&self) -> f64 {
-        self.inner.now_s()
-    }
-}
-
 #[test]
 fn drawn_initial_error_reaches_the_flown_state() {
     let n = 1e-3;
@@ -237,10 +200,7 @@ fn drawn_initial_error_reaches_the_flown_state() {
         ..Default::default()
     };
     let mut d = dispersed(&sig, 9);
-    let mut t = Recorder {
-        inner: Linear::new(n),
-        initial: None,
-    };
+    let mut t = Recorder::new(Linear::new(n));
     maneuver::fly(&plan, n, &mut t, &mut d).unwrap();
     let flown = t.initial.unwrap();
     let nominal = HillState::new(

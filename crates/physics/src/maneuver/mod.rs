@@ -250,12 +250,11 @@ impl Observer for Safety {
             }
             return Ok(());
         }
-        let m = truth.motion(span)?;
         let mut w = Watch {
             closest: Closest::default(),
             ..self.flight.clone()
         };
-        w.observe(&*m, charged);
+        truth.drift(span, &mut w, charged)?;
         self.aborts.add(burn, &w.closest);
         if let Some(d) = self.drifts.as_mut() {
             d.push(w.closest);
