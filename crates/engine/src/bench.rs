@@ -273,15 +273,22 @@ fn numerical_legs(budget_s: f64) -> Vec<Measure> {
         srp_m2_kg: 0.0,
     };
     let mut out = Vec::new();
-    for (name, drag, unit) in [
+    for (name, lanes_name, drag, unit) in [
         (
             "pair_leg_j2",
+            "pair_leg_j2_lanes",
             false,
             "one leg of target and chaser under J2 (700 km, T/16, tolerance 1e-7)",
         ),
-        ("pair_leg_j2_drag", true, "the same under J2 and drag"),
+        (
+            "pair_leg_j2_drag",
+            "pair_leg_j2_drag_lanes",
+            true,
+            "the same under J2 and drag",
+        ),
         (
             "pair_leg_far",
+            "pair_leg_far_lanes",
             true,
             "the same under J2 … J6, drag, the Sun, the Moon and radiation pressure",
         ),
@@ -315,11 +322,7 @@ fn numerical_legs(budget_s: f64) -> Vec<Measure> {
         if pair.flies_in_lanes() {
             let legs = [(&pair, state, dt, step); rpod_physics::pair::lanes::LANES];
             out.push(Measure {
-                name: if drag {
-                    "pair_leg_j2_drag_lanes"
-                } else {
-                    "pair_leg_j2_lanes"
-                },
+                name: lanes_name,
                 ns: time(budget_s, || {
                     black_box(Pair::propagate_lanes(black_box(&legs)));
                 }) / legs.len() as f64,

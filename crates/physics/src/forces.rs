@@ -118,15 +118,27 @@ impl Zonal {
     /// a = Σ μ J_k R^k / r^(k+2) [((k+1) P_k + s P_k') r̂ − P_k' ẑ], s = z / r, given 1 / |r|.
     #[inline(always)]
     pub fn acceleration_at(&self, r: Vec3, inv_r: f64) -> Vec3 {
-        if self.degree == 2 {
-            return self.j2_acceleration_at(r, inv_r);
+        match self.degree {
+            2 => self.j2_acceleration_at(r, inv_r),
+            // The Earth's J2 … J6, unrolled: the same operations in the same order.
+            6 => self.sum_at::<6>(r, inv_r),
+            d => self.sum_at_degree(r, inv_r, d),
         }
+    }
+
+    #[inline(always)]
+    fn sum_at<const D: usize>(&self, r: Vec3, inv_r: f64) -> Vec3 {
+        self.sum_at_degree(r, inv_r, D)
+    }
+
+    #[inline(always)]
+    fn sum_at_degree(&self, r: Vec3, inv_r: f64, degree: usize) -> Vec3 {
         let s = r.z * inv_r;
-        let (p, dp) = legendre(s, self.degree);
+        let (p, dp) = legendre(s, degree);
         let q = self.radius_km * inv_r;
         let mut qk = q;
         let (mut radial, mut axial) = (0.0, 0.0);
-        for k in 2..=self.degree {
+        for k in 2..=degree {
             qk *= q;
             let c = self.j[k] * qk;
             radial += c * ((k as f64 + 1.0) * p[k] + s * dp[k]);

@@ -11,7 +11,6 @@ use crate::record::{
     SafetySpec, Status, StreamSeeds, Watched,
 };
 use rpod_physics::consts::orbit_radius_km;
-use rpod_physics::forces::ForceModel;
 use rpod_physics::frames::CircularTarget;
 use rpod_physics::kepler::LANES;
 use rpod_physics::maneuver::lanes::{Lane, PairLane};
@@ -425,15 +424,17 @@ fn simulate_many_with(
             let side_by_side = !record_burns && plain && r.spec.sigmas.any();
             if side_by_side && r.spec.is_closed_form_two_body() {
                 waiting.push((i, r));
-            } else if let Some(world) = side_by_side.then(|| lane_world(&r)).flatten() {
+            } else if let Some(world) = side_by_side.then(|| lane_world(w, &r)).flatten() {
                 waiting_pairs.push((i, r, world));
             } else {
                 fly_ready(w, rec, &r, record_burns);
             }
         }
     }
-    waiting_pairs.sort_by_key(|(_, r, _)| r.plan.burn_count());
-    for same in waiting_pairs.chunk_by_mut(|a, b| a.1.plan.burn_count() == b.1.plan.burn_count()) {
+    // Stable: within a burn count and a kind of world, run order.
+    let key = |(_, r, world): &(usize, Ready, Perturbed)| (r.plan.burn_count(), world.lane_kind());
+    waiting_pairs.sort_by_key(key);
+    for same in waiting_pairs.chunk_by_mut(|a, b| key(a) == key(b)) {
         for group in same.chunks_mut(PAIR_LANES) {
             fly_pairs_side_by_side(&mut rows, group);
         }
@@ -452,17 +453,19 @@ fn simulate_many_with(
 }
 
 /// The run's world where its flight can fly in the pairs' lanes ([`maneuver::lanes::fly_perturbed`]):
-/// a numerical truth without the far world, built as [`super::worker::Worker::fly_observed`] builds
-/// it, whose forces the lanes fly ([`rpod_physics::pair::Pair::flies_in_lanes`]), guided by CW,
-/// with no shared track.
-fn lane_world(r: &Ready) -> Option<Perturbed> {
-    let TruthModel::Numerical { gravity, drag, far } = r.spec.truth else {
+/// a numerical truth built as [`super::worker::Worker::fly_observed`] builds it, whose forces the
+/// lanes fly ([`rpod_physics::pair::Pair::flies_in_lanes`]), guided by CW, with no shared target
+/// track. Not under radiation pressure: a leg that meets the Earth's shadow takes two or three more
+/// steps (the penumbra's edges), and the lanes of a leg wait for their slowest; four such runs took
+/// longer side by side than one by one.
+fn lane_world(w: &mut Worker, r: &Ready) -> Option<Perturbed> {
+    let TruthModel::Numerical { far, .. } = r.spec.truth else {
         return None;
     };
-    if far.any() || r.spec.guidance != GuidanceModel::Cw || r.share_target {
+    if r.spec.guidance != GuidanceModel::Cw || r.share_target || far.srp {
         return None;
     }
-    let pair = super::worker::pair_of(&r.spec, ForceModel::earth(gravity, drag));
+    let pair = w.pair(&r.spec, &r.plan, r.n)?;
     pair.flies_in_lanes()
         .then(|| Perturbed::new(pair, r.spec.orbit.initial_state()))
 }

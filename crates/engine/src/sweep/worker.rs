@@ -135,6 +135,24 @@ impl Worker {
         e
     }
 
+    /// The target and chaser of a run in a numerical truth, the Sun and the Moon (where it has
+    /// them) from this worker's ephemeris; `None` for the other truths.
+    pub fn pair(&mut self, spec: &RunSpec, plan: &Plan, n: f64) -> Option<Pair> {
+        let TruthModel::Numerical { gravity, drag, far } = spec.truth else {
+            return None;
+        };
+        let mut forces = ForceModel::earth(gravity, drag);
+        if far.any() {
+            let span_s = plan.schedule().last().map_or(0.0, |(t, _)| t)
+                + EPHEMERIS_MARGIN_PERIODS * std::f64::consts::TAU / n;
+            forces = forces.with_far(FarWorld {
+                terms: far,
+                ephemeris: self.ephemeris(spec, span_s),
+            });
+        }
+        Some(pair_of(spec, forces))
+    }
+
     /// Flies the plan in `truth` with the run's guidance model, showing `observer` the flight.
     #[inline(always)]
     fn fly_guided<T: Truth, P: Perturb, O: Observer>(
@@ -204,17 +222,8 @@ impl Worker {
                 let mut t = Kepler::new(spec.orbit.initial_state());
                 self.fly_guided(spec, plan, n, &mut t, perturb, observer)
             }
-            TruthModel::Numerical { gravity, drag, far } => {
-                let mut forces = ForceModel::earth(gravity, drag);
-                if far.any() {
-                    let span_s = plan.schedule().last().map_or(0.0, |(t, _)| t)
-                        + EPHEMERIS_MARGIN_PERIODS * std::f64::consts::TAU / n;
-                    forces = forces.with_far(FarWorld {
-                        terms: far,
-                        ephemeris: self.ephemeris(spec, span_s),
-                    });
-                }
-                let pair = pair_of(spec, forces);
+            TruthModel::Numerical { far, .. } => {
+                let pair = self.pair(spec, plan, n).expect("a numerical truth");
                 let target0 = spec.orbit.initial_state();
                 let mut t = Perturbed::new(pair.clone(), target0);
                 // A watched flight integrates its coasts as pairs, to see them between steps; under

@@ -1,15 +1,19 @@
-//! Pairs under the point mass and J2 (and drag) integrated side by side: [`Pair::propagate_from`]
-//! for up to [`LANES`] pairs at once, each component of the state a vector of the lanes' values, so
-//! that a stage's combinations and its forces are computed for every lane in one pass. Each lane keeps its
-//! own time, step and controller and does its integration's operations in the same order as alone
-//! (no fused multiply-adds, the same association): the same bits. A lane that has ended or failed
-//! rides along unread.
+//! Pairs integrated side by side: [`Pair::propagate_from`] for up to [`LANES`] pairs at once, each
+//! component of the state a vector of the lanes' values, so that a stage's combinations and its
+//! forces are computed for every lane in one pass. Each lane keeps its own time, step, step cap and
+//! controller and does its integration's operations in the same order as alone (no fused
+//! multiply-adds, the same association): the same bits. A lane that has ended or failed rides along
+//! unread. The point mass and J2 (and drag) have a kernel of their own; every other world (J2 … J6,
+//! the far world's terms) flies in [`far`]'s, its pairs grouped by [`Pair::lane_kind`].
 
 // Loops over a lane index are the form in which the compiler makes one vector operation of them.
 #![allow(clippy::needless_range_loop)]
 
+pub mod far;
+
 use super::{Pair, PairError, PairState};
 use crate::Vec3;
+use crate::far::FarTerms;
 use crate::ode::{OdeError, Tableau, WEIGHT_TERMS, inv_eighth_root};
 
 /// The pairs flown side by side: the width of an AVX2 register of f64.
@@ -18,11 +22,25 @@ pub const LANES: usize = 4;
 type L = [f64; LANES];
 type State = [L; 12];
 
-/// The constants of a pair's forces and tolerances, lane by lane, and each lane's pair (for drag,
-/// lane by lane).
-struct Consts<'a> {
+/// The forces of a kernel's lanes.
+trait Forces {
+    /// Every lane's rates at its time `t` (s from its integration's start).
+    fn rate(&self, t: &L, y: &State) -> State;
+    /// The longest step lane `l` may take from `t` ([`crate::ode::Dynamics::max_step`]).
+    #[inline(always)]
+    fn max_step(&self, _l: usize, _t: f64, _y: &State) -> f64 {
+        f64::INFINITY
+    }
+}
+
+/// Every lane's tolerances.
+struct Tolerances {
     atol: L,
     rtol: L,
+}
+
+/// The constants of a J2 pair's forces, lane by lane, and each lane's pair (for drag, lane by lane).
+struct Consts<'a> {
     mu: L,
     zonal_mu: L,
     radius_km: L,
@@ -31,24 +49,75 @@ struct Consts<'a> {
     drag: bool,
 }
 
+/// What pairs flying side by side share: the zonal degree (0 where there is none) and the far
+/// world's terms (drag and every constant may differ lane by lane).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct LaneKind {
+    degree: usize,
+    far: (bool, bool, bool),
+}
+
+impl LaneKind {
+    /// The point mass and J2 (drag or not): the J2 kernel's.
+    const J2: LaneKind = LaneKind {
+        degree: 2,
+        far: (false, false, false),
+    };
+}
+
 impl Pair {
-    /// Whether the forces are the point mass and J2, with or without drag (what
-    /// [`Pair::propagate_lanes`] flies).
+    /// Whether the lanes fly these forces ([`Pair::propagate_lanes`]): zonal terms of degree 2 or
+    /// 6 or none, with any other term.
     #[inline]
     pub fn flies_in_lanes(&self) -> bool {
-        self.forces.far.is_none() && self.forces.zonal.is_some_and(|z| z.degree == 2)
+        self.forces.zonal.is_none_or(|z| matches!(z.degree, 2 | 6))
+    }
+
+    /// The pairs these fly beside.
+    #[inline]
+    pub fn lane_kind(&self) -> LaneKind {
+        let f = self
+            .forces
+            .far
+            .as_ref()
+            .map_or(FarTerms::default(), |f| f.terms);
+        LaneKind {
+            degree: self.forces.zonal.map_or(0, |z| z.degree),
+            far: (f.sun, f.moon, f.srp),
+        }
     }
 
     /// [`Pair::propagate_from`] of each of `legs` (a pair, its state, the span, the first step),
-    /// side by side; each pair [`Pair::flies_in_lanes`]. `None` past the legs given.
+    /// side by side; each pair [`Pair::flies_in_lanes`], all of one [`Pair::lane_kind`]. `None`
+    /// past the legs given.
     #[inline]
     pub fn propagate_lanes(
         legs: &[(&Pair, PairState, f64, Option<f64>)],
     ) -> [Option<Result<(PairState, f64), PairError>>; LANES] {
-        crate::simd::dispatch(
-            #[inline(always)]
-            || integrate_lanes(legs),
-        )
+        let kind = legs[0].0.lane_kind();
+        assert!(
+            legs.iter()
+                .all(|l| l.0.lane_kind() == kind && l.0.flies_in_lanes()),
+            "pairs of one kind, which the lanes fly"
+        );
+        if kind == LaneKind::J2 {
+            crate::simd::dispatch(
+                #[inline(always)]
+                || integrate_lanes(legs, &j2_consts(legs)),
+            )
+        } else {
+            crate::simd::dispatch(
+                #[inline(always)]
+                || integrate_lanes(legs, &far::Consts::of(legs)),
+            )
+        }
+    }
+}
+
+impl Forces for Consts<'_> {
+    #[inline(always)]
+    fn rate(&self, _t: &L, y: &State) -> State {
+        rate(self, y)
     }
 }
 
@@ -163,10 +232,17 @@ fn magnitudes(y: &State) -> State {
     m
 }
 
-/// One step of every lane from `y` by `hs` (the first stage's rates in `k[0]`): the eighth-order
-/// state and the squared norms of the fifth- and third-order error estimates.
+/// One step of every lane from `y` at `t` by `hs` (the first stage's rates in `k[0]`): the
+/// eighth-order state and the squared norms of the fifth- and third-order error estimates.
 #[inline(always)]
-fn step(c: &Consts, y: &State, hs: &L, k: &mut [State; 12]) -> (State, L, L) {
+fn step<F: Forces>(
+    c: &F,
+    tol: &Tolerances,
+    y: &State,
+    t: &L,
+    hs: &L,
+    k: &mut [State; 12],
+) -> (State, L, L) {
     for s in 1..12 {
         let mut ys = *y;
         for j in 0..s {
@@ -180,7 +256,8 @@ fn step(c: &Consts, y: &State, hs: &L, k: &mut [State; 12]) -> (State, L, L) {
                 }
             }
         }
-        k[s] = rate(c, &ys);
+        let ts: L = std::array::from_fn(|l| t[l] + Tableau::C[s] * hs[l]);
+        k[s] = c.rate(&ts, &ys);
     }
     let mut y_new = *y;
     let (mut d5, mut d3) = ([[0.0; LANES]; 12], [[0.0; LANES]; 12]);
@@ -199,7 +276,7 @@ fn step(c: &Consts, y: &State, hs: &L, k: &mut [State; 12]) -> (State, L, L) {
     let (mut e5n, mut e3n) = ([0.0; LANES], [0.0; LANES]);
     for i in 0..12 {
         for l in 0..LANES {
-            let scale = c.atol[l] + c.rtol[l] * size0[i][l].max(size1[i][l]);
+            let scale = tol.atol[l] + tol.rtol[l] * size0[i][l].max(size1[i][l]);
             e5n[l] += (d5[i][l] / scale).powi(2);
             e3n[l] += (d3[i][l] / scale).powi(2);
         }
@@ -222,12 +299,26 @@ struct Run {
     next_step: f64,
 }
 
-/// The lanes' constants, states and runs at the start, and the outcomes of the legs of no span.
+/// The J2 kernel's constants for `legs` (lanes past them repeat the first).
+fn j2_consts<'a>(legs: &[(&'a Pair, PairState, f64, Option<f64>)]) -> Consts<'a> {
+    let leg = |l: usize| legs[l.min(legs.len() - 1)].0;
+    let zonal = |l: usize| leg(l).forces.zonal.expect("J2");
+    Consts {
+        mu: std::array::from_fn(|l| leg(l).forces.point_mass.mu),
+        zonal_mu: std::array::from_fn(|l| zonal(l).mu),
+        radius_km: std::array::from_fn(|l| zonal(l).radius_km),
+        j2: std::array::from_fn(|l| zonal(l).j[2]),
+        pairs: std::array::from_fn(leg),
+        drag: legs.iter().any(|l| l.0.forces.drag.is_some()),
+    }
+}
+
+/// The lanes' tolerances, states and runs at the start, and the outcomes of the legs of no span.
 #[allow(clippy::type_complexity)]
-fn start<'a>(
-    legs: &[(&'a Pair, PairState, f64, Option<f64>)],
+fn start(
+    legs: &[(&Pair, PairState, f64, Option<f64>)],
 ) -> (
-    Consts<'a>,
+    Tolerances,
     State,
     [Run; LANES],
     [bool; LANES],
@@ -235,20 +326,12 @@ fn start<'a>(
 ) {
     let n_lanes = legs.len();
     assert!((1..=LANES).contains(&n_lanes), "1 to {LANES} lanes");
-    debug_assert!(legs.iter().all(|l| l.0.flies_in_lanes()));
     let mut out: [Option<Result<(PairState, f64), PairError>>; LANES] = [None; LANES];
     // Lanes past the legs given repeat the first, so that every lane computes finite values.
     let leg = |l: usize| &legs[l.min(n_lanes - 1)];
-    let zonal = |l: usize| leg(l).0.forces.zonal.expect("J2");
-    let c = Consts {
+    let tol = Tolerances {
         atol: std::array::from_fn(|l| leg(l).0.integrator.atol),
         rtol: std::array::from_fn(|l| leg(l).0.integrator.rtol),
-        mu: std::array::from_fn(|l| leg(l).0.forces.point_mass.mu),
-        zonal_mu: std::array::from_fn(|l| zonal(l).mu),
-        radius_km: std::array::from_fn(|l| zonal(l).radius_km),
-        j2: std::array::from_fn(|l| zonal(l).j[2]),
-        pairs: std::array::from_fn(|l| leg(l).0),
-        drag: legs.iter().any(|l| l.0.forces.drag.is_some()),
     };
     let mut y: State = [[0.0; LANES]; 12];
     for l in 0..LANES {
@@ -277,16 +360,18 @@ fn start<'a>(
         };
         live[l] = true;
     }
-    (c, y, runs, live, out)
+    (tol, y, runs, live, out)
 }
 
 #[inline(always)]
-fn integrate_lanes(
+fn integrate_lanes<F: Forces>(
     legs: &[(&Pair, PairState, f64, Option<f64>)],
+    c: &F,
 ) -> [Option<Result<(PairState, f64), PairError>>; LANES] {
     let n_lanes = legs.len();
-    let (c, mut y, mut runs, mut live, mut out) = start(legs);
-    let mut k0 = rate(&c, &y);
+    let (tol, mut y, mut runs, mut live, mut out) = start(legs);
+    let times = |runs: &[Run; LANES]| -> L { std::array::from_fn(|l| runs[l].t) };
+    let mut k0 = c.rate(&times(&runs), &y);
     for l in 0..n_lanes {
         if live[l] && runs[l].h == 0.0 {
             // No first step given: Hairer's, from the first stage's rates.
@@ -302,6 +387,7 @@ fn integrate_lanes(
         let mut hs = [0.0; LANES];
         let mut last = [false; LANES];
         let mut wanted = [0.0; LANES];
+        let mut capped = [false; LANES];
         for l in 0..n_lanes {
             if !live[l] {
                 continue;
@@ -313,7 +399,13 @@ fn integrate_lanes(
                 continue;
             }
             let remaining = (r.t1 - r.t).abs();
+            // As the scalar controller caps a step (an edge of the Earth's shadow ahead, say).
             wanted[l] = r.h;
+            let cap = c.max_step(l, r.t, &y);
+            if r.h > cap {
+                r.h = cap;
+            }
+            capped[l] = r.h < wanted[l];
             last[l] = r.h >= remaining * (1.0 - 1e-9);
             if last[l] {
                 r.h = remaining;
@@ -326,7 +418,7 @@ fn integrate_lanes(
             hs[l] = r.h;
         }
         k[0] = k0;
-        let (y_new, e5n, e3n) = step(&c, &y, &hs, &mut k);
+        let (y_new, e5n, e3n) = step(c, &tol, &y, &times(&runs), &hs, &mut k);
         let mut accepted_any = false;
         for l in 0..n_lanes {
             if !live[l] {
@@ -356,9 +448,9 @@ fn integrate_lanes(
             } else {
                 (0.9 * inv_eighth_root(err)).min(10.0)
             };
-            // No cap on a J2 pair's steps; after the last step, clipped to the end, the step the
-            // controller had proposed.
-            r.next_step = if last[l] {
+            // After the last step, clipped to the end, or a capped one, the step the controller
+            // had proposed.
+            r.next_step = if last[l] || capped[l] {
                 wanted[l].max(r.h * factor)
             } else {
                 r.h * factor
@@ -385,7 +477,7 @@ fn integrate_lanes(
             accepted_any = true;
         }
         if accepted_any {
-            k0 = rate(&c, &y);
+            k0 = c.rate(&times(&runs), &y);
         }
     }
     out

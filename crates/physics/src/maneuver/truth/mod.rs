@@ -353,6 +353,12 @@ impl Perturbed {
         }
     }
 
+    /// The kind of its pair's world, for the lanes ([`Pair::lane_kind`]).
+    #[inline]
+    pub fn lane_kind(&self) -> crate::pair::lanes::LaneKind {
+        self.pair.lane_kind()
+    }
+
     /// The first step a numerical flight about this target starts from: a twentieth of its period.
     #[inline]
     pub fn first_step_s(&self) -> f64 {
