@@ -684,13 +684,13 @@ fn lanes_equal_alone(
 ) -> u32 {
     use rpod_physics::pair::{Pair, PairError};
     let out = Pair::propagate_lanes(legs);
+    assert_eq!(out.len(), legs.len());
     let mut below = 0;
     for (l, (p, s, dt, first)) in legs.iter().enumerate() {
         let alone = p.propagate_from(s, *dt, *first);
         below += matches!(alone, Err(PairError::BelowFloor { .. })) as u32;
-        assert_eq!(out[l], Some(alone), "round {round} lane {l}");
+        assert_eq!(out[l], alone, "round {round} leg {l}");
     }
-    assert!(out[legs.len()..].iter().all(Option::is_none));
     below
 }
 
@@ -698,7 +698,8 @@ fn lanes_equal_alone(
 fn pairs_side_by_side_under_j2_and_drag_equal_pairs_alone_bit_for_bit() {
     // pair::lanes against Pair::propagate_from, lane by lane: under J2 and under J2 and drag (mixed
     // in one call, bodies with and without a ballistic coefficient), the legs of random_pair_leg,
-    // one to four lanes, chasers that fall below the floor mid-leg beside ones that do not.
+    // one to twelve in a call (four lanes, each taking the next leg as its last ends), chasers that
+    // fall below the floor mid-leg beside ones that do not.
     use rpod_physics::forces::{Body, ForceModel, GravityModel};
     use rpod_physics::pair::{Pair, lanes::LANES};
     let mut rng = TestRng(27);
@@ -719,7 +720,7 @@ fn pairs_side_by_side_under_j2_and_drag_equal_pairs_alone_bit_for_bit() {
     assert!(pairs.iter().all(Pair::flies_in_lanes));
     let (mut below, mut legs_flown) = (0, 0);
     for round in 0..400 {
-        let lanes = 1 + round % LANES;
+        let lanes = 1 + round % (3 * LANES);
         let legs: Vec<_> = (0..lanes)
             .map(|_| {
                 let (s, dt, first) = random_pair_leg(&mut rng);
@@ -739,8 +740,8 @@ fn pairs_side_by_side_under_j2_and_drag_equal_pairs_alone_bit_for_bit() {
 fn pairs_side_by_side_in_the_far_world_equal_pairs_alone_bit_for_bit() {
     // The far world's kernel against Pair::propagate_from, lane by lane: J2 … J6 with and without
     // drag, the point mass with the Sun, the Moon and radiation pressure, and every term at once;
-    // in each call one kind of world (what the lanes fly together), its lanes' bodies, epochs and
-    // start times different; legs whose steps are cut at the Earth's shadow (counted) beside ones
+    // in each call one kind of world (what the lanes fly together), one to twelve legs, their
+    // bodies, epochs and start times different; legs whose steps are cut at the Earth's shadow (counted) beside ones
     // whose are not, and chasers that fall below the floor.
     use rpod_physics::far::{Ephemeris, FarTerms, FarWorld, sunlit_fraction};
     use rpod_physics::forces::{Body, ForceModel, GravityModel};
@@ -762,7 +763,7 @@ fn pairs_side_by_side_in_the_far_world_equal_pairs_alone_bit_for_bit() {
     let (mut below, mut shadowed, mut legs_flown) = (0, 0, 0);
     for round in 0..500 {
         let (gravity, drag, terms) = kinds[round % kinds.len()];
-        let lanes = 1 + (round / kinds.len()) % LANES;
+        let lanes = 1 + (round / kinds.len()) % (3 * LANES);
         let pairs: Vec<Pair> = (0..lanes)
             .map(|_| {
                 let mut body = || Body {

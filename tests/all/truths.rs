@@ -413,10 +413,11 @@ pub(crate) fn replays_to_their_rows(
 #[test]
 fn numerical_runs_flown_side_by_side_replay_alone_bit_for_bit_failed_ones_too() {
     // A sweep flies dispersed CW-guided runs under J2, J2 and drag, J2 … J6 with drag and the Sun
-    // and the Moon, and J2 with the Moon, four at a time (physics::pair::lanes, the worlds of one
-    // kind together); a replay flies one alone. NMCs of up to 700 km about targets 300 to 900 km up
-    // reach below the surface (their radial amplitude is half their size) beside runs that do not,
-    // at 4, 8 and 16 burns drawn.
+    // and the Moon (and radiation pressure, its steps cut at the shadow), J2 with the Moon, and the
+    // point mass with radiation pressure, four at a time (physics::pair::lanes: the worlds of one
+    // kind together, each lane taking the next run's first leg as its last run ends); a replay
+    // flies one alone. NMCs of up to 700 km about targets 300 to 900 km up reach below the surface
+    // (their radial amplitude is half their size) beside runs that do not, at 4, 8 and 16 burns.
     let text = r#"
 name = "j2-lanes"
 seed = 12
@@ -448,9 +449,11 @@ size_km = { dist = "uniform", low = 1.0, high = 700.0 }
 impulses = { choice = [4, 8] }
 altitude_km = { dist = "uniform", low = 300.0, high = 900.0 }
 inclination_deg = { dist = "uniform", low = 0.0, high = 98.0 }
-truth = ["zonal+drag+sun+moon", "j2+moon"]
+truth = ["zonal+drag+sun+moon", "j2+moon", "zonal+drag+sun+moon+srp", "two-body+srp"]
 epoch = "2031-03-20T12:00:00"
 ballistic_chaser_m2_kg = { dist = "uniform", low = 0.0, high = 0.05 }
+srp_chaser_m2_kg = { dist = "uniform", low = 0.0, high = 0.03 }
+srp_target_m2_kg = 0.01
 [scenario.dispersion]
 initial_position_m = 10.0
 nav_position_m = 5.0

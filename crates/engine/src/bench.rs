@@ -320,13 +320,14 @@ fn numerical_legs(budget_s: f64) -> Vec<Measure> {
             legs: 1.0,
         });
         if pair.flies_in_lanes() {
-            let legs = [(&pair, state, dt, step); rpod_physics::pair::lanes::LANES];
+            // Four legs a lane, each lane taking its next as its last ends (as sweeps fly them).
+            let legs = [(&pair, state, dt, step); 4 * rpod_physics::pair::lanes::LANES];
             out.push(Measure {
                 name: lanes_name,
                 ns: time(budget_s, || {
                     black_box(Pair::propagate_lanes(black_box(&legs)));
                 }) / legs.len() as f64,
-                unit: "the same, four pairs side by side (a leg each)",
+                unit: "the same, four pairs side by side (a leg)",
                 legs: 1.0,
             });
         }

@@ -20,7 +20,6 @@ use rpod_physics::maneuver::{
     self, Dispersed, Filtered, Nominal, Observer, Plan, Safety, Unobserved,
 };
 use rpod_physics::models::TruthModel;
-use rpod_physics::pair::lanes::LANES as PAIR_LANES;
 
 /// The run's errors and its navigation filter, each kind on its own stream of the run's seeds.
 #[inline(always)]
@@ -431,13 +430,11 @@ fn simulate_many_with(
             }
         }
     }
-    // Stable: within a burn count and a kind of world, run order.
-    let key = |(_, r, world): &(usize, Ready, Perturbed)| (r.plan.burn_count(), world.lane_kind());
+    // Stable: within a kind of world, run order (each lane's flight is its own, whatever its group).
+    let key = |(_, _, world): &(usize, Ready, Perturbed)| world.lane_kind();
     waiting_pairs.sort_by_key(key);
     for same in waiting_pairs.chunk_by_mut(|a, b| key(a) == key(b)) {
-        for group in same.chunks_mut(PAIR_LANES) {
-            fly_pairs_side_by_side(&mut rows, group);
-        }
+        fly_pairs_side_by_side(&mut rows, same);
     }
     // Stable: within a burn count, run order (each lane's flight is its own, whatever its group).
     waiting.sort_by_key(|(_, r)| r.plan.burn_count());
@@ -462,7 +459,7 @@ fn lane_world(w: &mut Worker, r: &Ready) -> Option<Perturbed> {
     let TruthModel::Numerical { far, .. } = r.spec.truth else {
         return None;
     };
-    if r.spec.guidance != GuidanceModel::Cw || r.share_target || far.srp {
+    if r.spec.guidance != GuidanceModel::Cw || (r.share_target && !far.srp) {
         return None;
     }
     let pair = w.pair(&r.spec, &r.plan, r.n)?;
@@ -470,7 +467,7 @@ fn lane_world(w: &mut Worker, r: &Ready) -> Option<Perturbed> {
         .then(|| Perturbed::new(pair, r.spec.orbit.initial_state()))
 }
 
-/// Flies up to [`PAIR_LANES`] ready runs of one burn count in their numerical worlds side by side
+/// Flies ready runs in numerical worlds of one kind side by side ([`maneuver::lanes::fly_perturbed`])
 /// into their rows.
 fn fly_pairs_side_by_side(rows: &mut [RunRecord], group: &mut [(usize, Ready, Perturbed)]) {
     let mut draws: Vec<Dispersed<RunRng>> = group
@@ -492,7 +489,7 @@ fn fly_pairs_side_by_side(rows: &mut [RunRecord], group: &mut [(usize, Ready, Pe
     for (l, (i, r, _)) in group.iter().enumerate() {
         let rec = &mut rows[*i];
         record_dispersion(rec, &r.spec, &draws[l]);
-        record_outcome(rec, outcomes[l].expect("flown"));
+        record_outcome(rec, outcomes[l]);
     }
 }
 

@@ -9,7 +9,8 @@ use super::{Aim, CwGuidance, Failure, Flight, Perturb, Plan};
 use crate::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
 use crate::frames::{CircularFrame, CircularTarget};
 use crate::kepler::{self, AngleHint, LANES, StateLanes};
-use crate::pair::lanes::LANES as PAIR_LANES;
+use crate::pair::Pair;
+use crate::pair::lanes::{LANES as PAIR_LANES, Leg, LegEnd, LegSource};
 use crate::{HillState, Vec3};
 
 /// One run of a side-by-side flight: its plan, the mean motion its guidance uses, its target, and
@@ -169,108 +170,154 @@ pub struct PairLane<'a, P: Perturb> {
     pub perturb: &'a mut P,
 }
 
-/// Flies up to [`PAIR_LANES`] plans of one burn count, as [`super::fly`] flies each over its
-/// [`Perturbed`] world with CW guidance; gives each lane's outcome, in order (`None` past
-/// `lanes.len()`).
-#[inline(always)]
-pub fn fly_perturbed<P: Perturb>(
-    lanes: &mut [PairLane<'_, P>],
-) -> [Option<Result<Flight, Failure>>; PAIR_LANES] {
-    let k = lanes.len();
-    assert!((1..=PAIR_LANES).contains(&k), "1 to {PAIR_LANES} lanes");
+/// Flies the plans of `lanes`, as [`super::fly`] flies each over its [`Perturbed`] world with CW
+/// guidance, [`PAIR_LANES`] at a time side by side: a lane whose leg ends burns and takes its
+/// flight's next leg, or the next flight's first, while the others go on. The worlds are of one
+/// [`Pair::lane_kind`]. Gives each flight's outcome, in order.
+pub fn fly_perturbed<P: Perturb>(lanes: &mut [PairLane<'_, P>]) -> Vec<Result<Flight, Failure>> {
     assert!(
         !P::MEASURES,
         "a filter sees the coasts; the lanes do not show them"
     );
-    let burns = lanes[0].plan.burn_count();
-    assert!(lanes.iter().all(|l| l.plan.burn_count() == burns));
-    let mut out: [Option<Result<Flight, Failure>>; PAIR_LANES] = [None; PAIR_LANES];
-    let mut live = [false; PAIR_LANES];
-    let mut guidance: [CwGuidance; PAIR_LANES] =
-        std::array::from_fn(|l| CwGuidance::new(lanes[l.min(k - 1)].n_rad_s));
-    let mut schedules: [_; PAIR_LANES] =
-        std::array::from_fn(|l| lanes[l.min(k - 1)].plan.schedule());
-    let mut flights = [Flight::default(); PAIR_LANES];
-    let mut t_now = [0.0; PAIR_LANES];
-    for (l, lane) in lanes.iter_mut().enumerate() {
-        let (p0, departure) = lane.plan.start();
-        let v0 = departure.map_or(Ok(Vec3::ZERO), |aim| {
-            aim_velocity(aim, &mut guidance[l], p0, 0)
-        });
-        match v0 {
-            Ok(v0) => {
-                let e = lane.perturb.initial_error();
-                lane.truth
-                    .reset(HillState::new(p0 + e.rho_km, v0 + e.rhodot_kmps));
-                flights[l].burns = burns as u32;
-                live[l] = true;
+    let mut flights = Flights {
+        lanes,
+        next: 0,
+        flying: std::array::from_fn(|_| None),
+        out: Vec::new(),
+    };
+    flights.out.resize_with(flights.lanes.len(), || None);
+    Pair::fly_lanes(&mut flights);
+    flights.out.into_iter().map(|o| o.expect("flown")).collect()
+}
+
+/// A flight under way in a lane: its guidance, schedule, totals, time and burn.
+struct Flying<'a> {
+    /// Which of the flights.
+    run: usize,
+    guidance: CwGuidance,
+    schedule: super::plan::Schedule<'a>,
+    flight: Flight,
+    t_now: f64,
+    /// The burn the flight is coasting to and its aim.
+    burn: usize,
+    aim: Aim,
+    /// The coast's end.
+    t_s: f64,
+}
+
+/// The flights of [`fly_perturbed`], handed to the lanes leg by leg.
+struct Flights<'l, 'a, P: Perturb> {
+    lanes: &'l mut [PairLane<'a, P>],
+    next: usize,
+    flying: [Option<Flying<'a>>; PAIR_LANES],
+    out: Vec<Option<Result<Flight, Failure>>>,
+}
+
+impl<P: Perturb> Flights<'_, '_, P> {
+    /// Lane `lane`'s flight from its burn on, burning where no coast comes first (each flight kept
+    /// where it stands: a copy of its guidance a burn cost the J2 sweeps a tenth). True where a
+    /// coast is next; false where the flight has ended (its outcome given) or the lane has none.
+    fn burn_on(&mut self, lane: usize) -> bool {
+        let Some(f) = self.flying[lane].as_mut() else {
+            return false;
+        };
+        let run = &mut self.lanes[f.run];
+        let burns = run.plan.burn_count();
+        let outcome = loop {
+            if f.t_s > f.t_now {
+                return true;
             }
-            Err(f) => out[l] = Some(Err(f)),
-        }
-    }
-    for j in 0..burns {
-        let mut aims = [Aim::Stop; PAIR_LANES];
-        let mut coasting = [None; PAIR_LANES];
-        for l in (0..k).filter(|l| live[*l]) {
-            let (t_s, aim) = schedules[l].next().expect("one entry a burn");
-            aims[l] = aim;
-            if t_s > t_now[l] {
-                coasting[l] = Some(t_s);
-            }
-        }
-        let coasts = (0..k).filter_map(|l| Some((l, coasting[l]?)));
-        if let Some((first, t_first)) = coasts.clone().next() {
-            let leg = |l: usize, t_s: f64| lanes[l].truth.lane_leg(t_s).expect("no shared track");
-            let mut legs = [leg(first, t_first); PAIR_LANES];
-            for (slot, (l, t_s)) in legs.iter_mut().zip(coasts.clone()) {
-                *slot = leg(l, t_s);
-            }
-            let n = coasts.clone().count();
-            let ends = crate::pair::Pair::propagate_lanes(&legs[..n]);
-            for ((l, t_s), end) in coasts.zip(ends) {
-                let end = end.expect("flown");
-                if let Err(f) = lanes[l].truth.end_leg(t_s, j, end) {
-                    out[l] = Some(Err(f));
-                    live[l] = false;
-                    continue;
-                }
-                t_now[l] = t_s;
-            }
-        }
-        for l in 0..k {
-            if !live[l] {
-                continue;
-            }
-            let lane = &mut lanes[l];
-            let state = lane.truth.hill();
+            let j = f.burn;
+            let state = run.truth.hill();
             if j + 1 == burns {
-                flights[l].miss_km = (state.rho_km - lane.plan.final_point_km()).norm();
+                f.flight.miss_km = (state.rho_km - run.plan.final_point_km()).norm();
             }
-            let seen = lane.perturb.navigate(state);
-            let wanted = match aim_velocity(aims[l], &mut guidance[l], seen.rho_km, j) {
+            let seen = run.perturb.navigate(state);
+            let wanted = match aim_velocity(f.aim, &mut f.guidance, seen.rho_km, j) {
                 Ok(w) => w,
-                Err(f) => {
-                    out[l] = Some(Err(f));
-                    live[l] = false;
-                    continue;
-                }
+                Err(e) => break Err(e),
             };
-            let dv = lane.perturb.execute(wanted - seen.rhodot_kmps);
+            let dv = run.perturb.execute(wanted - seen.rhodot_kmps);
             if !dv.is_finite() {
-                out[l] = Some(Err(Failure::NonFinite { burn: j }));
-                live[l] = false;
-                continue;
+                break Err(Failure::NonFinite { burn: j });
             }
-            lane.truth.apply_dv(dv);
+            run.truth.apply_dv(dv);
             let m = dv.norm();
-            flights[l].dv_total_kmps += m;
-            flights[l].dv_max_kmps = flights[l].dv_max_kmps.max(m);
+            f.flight.dv_total_kmps += m;
+            f.flight.dv_max_kmps = f.flight.dv_max_kmps.max(m);
+            f.burn += 1;
+            if f.burn == burns {
+                break Ok(f.flight);
+            }
+            (f.t_s, f.aim) = f.schedule.next().expect("one entry a burn");
+        };
+        self.out[f.run] = Some(outcome);
+        self.flying[lane] = None;
+        false
+    }
+
+    /// The next flight started in lane `lane` (and burned up to its first coast); `None` where
+    /// none is left.
+    fn start_next(&mut self, lane: usize) -> Option<()> {
+        let run = self.next;
+        let l = self.lanes.get_mut(run)?;
+        self.next += 1;
+        let mut guidance = CwGuidance::new(l.n_rad_s);
+        let (p0, departure) = l.plan.start();
+        let v0 = departure.map_or(Ok(Vec3::ZERO), |aim| {
+            aim_velocity(aim, &mut guidance, p0, 0)
+        });
+        let v0 = match v0 {
+            Ok(v0) => v0,
+            Err(e) => {
+                self.out[run] = Some(Err(e));
+                return Some(());
+            }
+        };
+        let e = l.perturb.initial_error();
+        l.truth
+            .reset(HillState::new(p0 + e.rho_km, v0 + e.rhodot_kmps));
+        let mut schedule = l.plan.schedule();
+        let (t_s, aim) = schedule.next().expect("one entry a burn");
+        self.flying[lane] = Some(Flying {
+            run,
+            guidance,
+            schedule,
+            flight: Flight {
+                burns: l.plan.burn_count() as u32,
+                ..Flight::default()
+            },
+            t_now: 0.0,
+            burn: 0,
+            aim,
+            t_s,
+        });
+        self.burn_on(lane);
+        Some(())
+    }
+}
+
+impl<P: Perturb> LegSource for Flights<'_, '_, P> {
+    fn next_leg(&mut self, lane: usize, ended: Option<LegEnd>) -> Option<Leg<'_>> {
+        if let Some(end) = ended {
+            let f = self.flying[lane].as_mut().expect("a flight in the lane");
+            match self.lanes[f.run].truth.end_leg(f.t_s, f.burn, end) {
+                Ok(()) => {
+                    f.t_now = f.t_s;
+                    self.burn_on(lane);
+                }
+                Err(e) => {
+                    self.out[f.run] = Some(Err(e));
+                    self.flying[lane] = None;
+                }
+            }
         }
+        while self.flying[lane].is_none() {
+            self.start_next(lane)?;
+        }
+        let f = self.flying[lane].as_ref().expect("a flight in the lane");
+        self.lanes[f.run].truth.lane_leg(f.t_s)
     }
-    for l in (0..k).filter(|l| live[*l]) {
-        out[l] = Some(Ok(flights[l]));
-    }
-    out
 }
 
 /// The velocity a burn wants in CW dynamics to go from `from_km` to its aim (zero for a stop).

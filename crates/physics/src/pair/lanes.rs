@@ -26,6 +26,10 @@ type State = [L; 12];
 trait Forces {
     /// Every lane's rates at its time `t` (s from its integration's start).
     fn rate(&self, t: &L, y: &State) -> State;
+    /// Lane `l`'s pair.
+    fn pair(&self, l: usize) -> &Pair;
+    /// Lane `l` takes `pair`'s constants.
+    fn set_lane(&mut self, l: usize, pair: &Pair);
     /// The longest step lane `l` may take from `t` ([`crate::ode::Dynamics::max_step`]).
     #[inline(always)]
     fn max_step(&self, _l: usize, _t: f64, _y: &State) -> f64 {
@@ -40,13 +44,28 @@ struct Tolerances {
 }
 
 /// The constants of a J2 pair's forces, lane by lane, and each lane's pair (for drag, lane by lane).
-struct Consts<'a> {
+struct Consts {
     mu: L,
     zonal_mu: L,
     radius_km: L,
     j2: L,
-    pairs: [&'a Pair; LANES],
+    pairs: [Pair; LANES],
     drag: bool,
+}
+
+/// How a lane's leg ended: the pair's state at its end and the step the next may start from, or
+/// why it stopped.
+pub type LegEnd = Result<(PairState, f64), PairError>;
+
+/// A leg for a lane: the pair (its forces, bodies and start time), its state, the span and the
+/// first step (Hairer's estimate where `None`).
+pub type Leg<'a> = (&'a Pair, PairState, f64, Option<f64>);
+
+/// Where the legs the lanes fly come from: a lane whose leg has ended asks for its next.
+pub trait LegSource {
+    /// Lane `lane`'s next leg, given how its last one ended (`None` the first time it asks);
+    /// `None` where it has no more to fly.
+    fn next_leg(&mut self, lane: usize, ended: Option<LegEnd>) -> Option<Leg<'_>>;
 }
 
 /// What pairs flying side by side share: the zonal degree (0 where there is none) and the far
@@ -87,37 +106,100 @@ impl Pair {
         }
     }
 
-    /// [`Pair::propagate_from`] of each of `legs` (a pair, its state, the span, the first step),
-    /// side by side; each pair [`Pair::flies_in_lanes`], all of one [`Pair::lane_kind`]. `None`
-    /// past the legs given.
+    /// [`Pair::propagate_from`] of each of `legs`, side by side, each lane taking the next leg
+    /// as soon as its last has ended; each pair [`Pair::flies_in_lanes`], all of one
+    /// [`Pair::lane_kind`]. The outcomes in the legs' order.
     #[inline]
-    pub fn propagate_lanes(
-        legs: &[(&Pair, PairState, f64, Option<f64>)],
-    ) -> [Option<Result<(PairState, f64), PairError>>; LANES] {
-        let kind = legs[0].0.lane_kind();
-        assert!(
-            legs.iter()
-                .all(|l| l.0.lane_kind() == kind && l.0.flies_in_lanes()),
-            "pairs of one kind, which the lanes fly"
-        );
+    pub fn propagate_lanes(legs: &[Leg<'_>]) -> Vec<LegEnd> {
+        let mut given = Given {
+            legs,
+            next: 0,
+            flying: [usize::MAX; LANES],
+            out: vec![None; legs.len()],
+        };
+        Pair::fly_lanes(&mut given);
+        given.out.into_iter().map(|o| o.expect("flown")).collect()
+    }
+
+    /// Flies the legs `source` gives in lanes side by side until none is left: the kind of world
+    /// the first leg's, every pair [`Pair::flies_in_lanes`] of that kind.
+    #[inline]
+    pub fn fly_lanes(source: &mut impl LegSource) {
+        let Some((pair, s, dt, first)) = source.next_leg(0, None) else {
+            return;
+        };
+        let pair = pair.clone();
+        let kind = pair.lane_kind();
         if kind == LaneKind::J2 {
             crate::simd::dispatch(
                 #[inline(always)]
-                || integrate_lanes(legs, &j2_consts(legs)),
+                || fly(Consts::new(&pair), (s, dt, first), source),
             )
         } else {
             crate::simd::dispatch(
                 #[inline(always)]
-                || integrate_lanes(legs, &far::Consts::of(legs)),
+                || fly(far::Consts::new(&pair), (s, dt, first), source),
             )
         }
     }
 }
 
-impl Forces for Consts<'_> {
+/// Legs given at once, each flown once, in whichever lane asks next.
+struct Given<'g, 'a> {
+    legs: &'g [Leg<'a>],
+    next: usize,
+    /// The leg each lane flies.
+    flying: [usize; LANES],
+    out: Vec<Option<LegEnd>>,
+}
+
+impl LegSource for Given<'_, '_> {
+    fn next_leg(&mut self, lane: usize, ended: Option<LegEnd>) -> Option<Leg<'_>> {
+        if let Some(e) = ended {
+            self.out[self.flying[lane]] = Some(e);
+        }
+        let leg = *self.legs.get(self.next)?;
+        self.flying[lane] = self.next;
+        self.next += 1;
+        Some(leg)
+    }
+}
+
+impl Consts {
+    /// Every lane `pair`'s.
+    fn new(pair: &Pair) -> Consts {
+        let z = pair.forces.zonal.expect("J2");
+        Consts {
+            mu: [pair.forces.point_mass.mu; LANES],
+            zonal_mu: [z.mu; LANES],
+            radius_km: [z.radius_km; LANES],
+            j2: [z.j[2]; LANES],
+            pairs: std::array::from_fn(|_| pair.clone()),
+            drag: pair.forces.drag.is_some(),
+        }
+    }
+}
+
+impl Forces for Consts {
     #[inline(always)]
     fn rate(&self, _t: &L, y: &State) -> State {
         rate(self, y)
+    }
+
+    #[inline(always)]
+    fn pair(&self, l: usize) -> &Pair {
+        &self.pairs[l]
+    }
+
+    #[inline]
+    fn set_lane(&mut self, l: usize, pair: &Pair) {
+        let z = pair.forces.zonal.expect("J2");
+        self.mu[l] = pair.forces.point_mass.mu;
+        self.zonal_mu[l] = z.mu;
+        self.radius_km[l] = z.radius_km;
+        self.j2[l] = z.j[2];
+        self.pairs[l].clone_from(pair);
+        self.drag = self.pairs.iter().any(|p| p.forces.drag.is_some());
     }
 }
 
@@ -185,7 +267,7 @@ fn add_drag(
     mut a: [[L; 3]; 2],
 ) -> [[L; 3]; 2] {
     for l in 0..LANES {
-        drag_of(c.pairs[l], &r, &v, &norms, &mut a, l);
+        drag_of(&c.pairs[l], &r, &v, &norms, &mut a, l);
     }
     a
 }
@@ -299,109 +381,161 @@ struct Run {
     next_step: f64,
 }
 
-/// The J2 kernel's constants for `legs` (lanes past them repeat the first).
-fn j2_consts<'a>(legs: &[(&'a Pair, PairState, f64, Option<f64>)]) -> Consts<'a> {
-    let leg = |l: usize| legs[l.min(legs.len() - 1)].0;
-    let zonal = |l: usize| leg(l).forces.zonal.expect("J2");
-    Consts {
-        mu: std::array::from_fn(|l| leg(l).forces.point_mass.mu),
-        zonal_mu: std::array::from_fn(|l| zonal(l).mu),
-        radius_km: std::array::from_fn(|l| zonal(l).radius_km),
-        j2: std::array::from_fn(|l| zonal(l).j[2]),
-        pairs: std::array::from_fn(leg),
-        drag: legs.iter().any(|l| l.0.forces.drag.is_some()),
+/// Every lane's state `y` in lane `l`.
+#[inline(always)]
+fn set_column(y: &mut State, l: usize, s: &PairState) {
+    let a = s.to_array();
+    for i in 0..12 {
+        y[i][l] = a[i];
     }
 }
 
-/// The lanes' tolerances, states and runs at the start, and the outcomes of the legs of no span.
-#[allow(clippy::type_complexity)]
-fn start(
-    legs: &[(&Pair, PairState, f64, Option<f64>)],
-) -> (
-    Tolerances,
-    State,
-    [Run; LANES],
-    [bool; LANES],
-    [Option<Result<(PairState, f64), PairError>>; LANES],
-) {
-    let n_lanes = legs.len();
-    assert!((1..=LANES).contains(&n_lanes), "1 to {LANES} lanes");
-    let mut out: [Option<Result<(PairState, f64), PairError>>; LANES] = [None; LANES];
-    // Lanes past the legs given repeat the first, so that every lane computes finite values.
-    let leg = |l: usize| &legs[l.min(n_lanes - 1)];
-    let tol = Tolerances {
-        atol: std::array::from_fn(|l| leg(l).0.integrator.atol),
-        rtol: std::array::from_fn(|l| leg(l).0.integrator.rtol),
-    };
-    let mut y: State = [[0.0; LANES]; 12];
-    for l in 0..LANES {
-        let y0 = leg(l).1.to_array();
-        for i in 0..12 {
-            y[i][l] = y0[i];
+/// The lanes between steps: each lane's forces, tolerances, state, first-stage rates and run.
+struct Kernel<F> {
+    c: F,
+    tol: Tolerances,
+    y: State,
+    k0: State,
+    runs: [Run; LANES],
+    /// The lanes flying a leg.
+    live: [bool; LANES],
+    /// The lanes with no more to fly.
+    idle: [bool; LANES],
+    /// How each lane's last leg ended, until it asks for its next.
+    ended: [Option<LegEnd>; LANES],
+    /// Whether the first-stage rates are to be computed again (a lane has moved or started).
+    fresh: bool,
+    /// The lanes whose first step is Hairer's estimate, to come.
+    hairer: [bool; LANES],
+}
+
+impl<F: Forces> Kernel<F> {
+    /// Every lane at `s`, none flying (lanes that never fly compute from it: finite values, unread).
+    fn new(c: F, s: &PairState) -> Self {
+        let p = c.pair(0);
+        let tol = Tolerances {
+            atol: [p.integrator.atol; LANES],
+            rtol: [p.integrator.rtol; LANES],
+        };
+        let mut y: State = [[0.0; LANES]; 12];
+        for l in 0..LANES {
+            set_column(&mut y, l, s);
+        }
+        Kernel {
+            c,
+            tol,
+            y,
+            k0: [[0.0; LANES]; 12],
+            runs: [Run::default(); LANES],
+            live: [false; LANES],
+            idle: [false; LANES],
+            ended: [None; LANES],
+            fresh: false,
+            hairer: [false; LANES],
         }
     }
-    let mut runs = [Run::default(); LANES];
-    let mut live = [false; LANES];
-    for (l, (_, s, dt, first)) in legs.iter().enumerate() {
-        if *dt == 0.0 {
-            out[l] = Some(Ok((*s, 0.0)));
-            continue;
+
+    /// Lane `l` starts the leg of `pair` (the one it has where `None`) from `s` over `dt` from a
+    /// step of `first`; a leg of no span ends at once.
+    #[inline(always)]
+    fn start(&mut self, l: usize, pair: Option<&Pair>, s: PairState, dt: f64, first: Option<f64>) {
+        if let Some(p) = pair {
+            self.c.set_lane(l, p);
         }
-        debug_assert!(*dt > 0.0, "lanes integrate forwards");
+        if dt == 0.0 {
+            self.ended[l] = Some(Ok((s, 0.0)));
+            return;
+        }
+        debug_assert!(dt > 0.0, "lanes integrate forwards");
+        let p = self.c.pair(l);
+        (self.tol.atol[l], self.tol.rtol[l]) = (p.integrator.atol, p.integrator.rtol);
+        set_column(&mut self.y, l, &s);
         // A step of zero: none given, Hairer's to come.
         let h = match first {
-            Some(h) if *h > 0.0 => h.min(*dt),
+            Some(h) if h > 0.0 => h.min(dt),
             _ => 0.0,
         };
-        runs[l] = Run {
-            t1: *dt,
+        self.hairer[l] = h == 0.0;
+        self.runs[l] = Run {
+            t1: dt,
             h,
             ..Run::default()
         };
-        live[l] = true;
+        self.live[l] = true;
+        self.fresh = true;
     }
-    (tol, y, runs, live, out)
-}
 
-#[inline(always)]
-fn integrate_lanes<F: Forces>(
-    legs: &[(&Pair, PairState, f64, Option<f64>)],
-    c: &F,
-) -> [Option<Result<(PairState, f64), PairError>>; LANES] {
-    let n_lanes = legs.len();
-    let (tol, mut y, mut runs, mut live, mut out) = start(legs);
-    let times = |runs: &[Run; LANES]| -> L { std::array::from_fn(|l| runs[l].t) };
-    let mut k0 = c.rate(&times(&runs), &y);
-    for l in 0..n_lanes {
-        if live[l] && runs[l].h == 0.0 {
-            // No first step given: Hairer's, from the first stage's rates.
-            let (pair, s, dt, _) = legs[l];
-            let h =
-                pair.integrator
-                    .initial_step_of(pair, 0.0, &s.to_array(), &lane_of(&k0, l), 1.0);
-            runs[l].h = h.min(dt);
+    /// Every lane not flying and not idle asks `source` for its next leg (the first one `waiting`).
+    #[inline(always)]
+    fn refill(
+        &mut self,
+        waiting: &mut Option<(PairState, f64, Option<f64>)>,
+        source: &mut impl LegSource,
+    ) {
+        for l in 0..LANES {
+            while !self.live[l] && !self.idle[l] {
+                if let Some((s, dt, first)) = waiting.take() {
+                    self.start(l, None, s, dt, first);
+                    continue;
+                }
+                match source.next_leg(l, self.ended[l].take()) {
+                    Some((p, s, dt, first)) => self.start(l, Some(p), s, dt, first),
+                    None => self.idle[l] = true,
+                }
+            }
         }
     }
-    let mut k: [State; 12] = [[[0.0; LANES]; 12]; 12];
-    while live.iter().any(|l| *l) {
+
+    /// Every lane's first-stage rates (the lanes that have not moved get what they had), and the
+    /// first steps still to be estimated.
+    #[inline(always)]
+    fn first_rates(&mut self) {
+        self.k0 = self.c.rate(&self.times(), &self.y);
+        self.fresh = false;
+        for l in 0..LANES {
+            if !self.hairer[l] {
+                continue;
+            }
+            let pair = self.c.pair(l);
+            let (y, k0) = (lane_of(&self.y, l), lane_of(&self.k0, l));
+            let h = pair.integrator.initial_step_of(pair, 0.0, &y, &k0, 1.0);
+            self.runs[l].h = h.min(self.runs[l].t1);
+            self.hairer[l] = false;
+        }
+    }
+
+    #[inline(always)]
+    fn times(&self) -> L {
+        std::array::from_fn(|l| self.runs[l].t)
+    }
+
+    /// Lane `l`'s leg ends with `e`.
+    #[inline(always)]
+    fn end(&mut self, l: usize, e: LegEnd) {
+        self.ended[l] = Some(e);
+        self.live[l] = false;
+    }
+
+    /// One step tried in every flying lane, as the scalar controller tries it.
+    #[inline(always)]
+    fn attempt(&mut self, k: &mut [State; 12]) {
         let mut hs = [0.0; LANES];
         let mut last = [false; LANES];
         let mut wanted = [0.0; LANES];
         let mut capped = [false; LANES];
-        for l in 0..n_lanes {
-            if !live[l] {
+        for l in 0..LANES {
+            if !self.live[l] {
                 continue;
             }
-            let r = &mut runs[l];
-            if r.accepted + r.rejected >= legs[l].0.integrator.max_steps {
-                out[l] = Some(Err(PairError::Integration(OdeError::StepBudgetExceeded)));
-                live[l] = false;
+            let r = &mut self.runs[l];
+            if r.accepted + r.rejected >= self.c.pair(l).integrator.max_steps {
+                self.end(l, Err(PairError::Integration(OdeError::StepBudgetExceeded)));
                 continue;
             }
             let remaining = (r.t1 - r.t).abs();
             // As the scalar controller caps a step (an edge of the Earth's shadow ahead, say).
             wanted[l] = r.h;
-            let cap = c.max_step(l, r.t, &y);
+            let cap = self.c.max_step(l, r.t, &self.y);
             if r.h > cap {
                 r.h = cap;
             }
@@ -411,25 +545,22 @@ fn integrate_lanes<F: Forces>(
                 r.h = remaining;
             }
             if r.h < 1e-14 * r.t.abs().max(r.t1) {
-                out[l] = Some(Err(PairError::Integration(OdeError::StepTooSmall)));
-                live[l] = false;
+                self.end(l, Err(PairError::Integration(OdeError::StepTooSmall)));
                 continue;
             }
             hs[l] = r.h;
         }
-        k[0] = k0;
-        let (y_new, e5n, e3n) = step(c, &tol, &y, &times(&runs), &hs, &mut k);
-        let mut accepted_any = false;
-        for l in 0..n_lanes {
-            if !live[l] {
+        k[0] = self.k0;
+        let (y_new, e5n, e3n) = step(&self.c, &self.tol, &self.y, &self.times(), &hs, k);
+        for l in 0..LANES {
+            if !self.live[l] {
                 continue;
             }
             if !(0..12).all(|i| y_new[i][l].is_finite()) {
-                out[l] = Some(Err(PairError::Integration(OdeError::NonFinite)));
-                live[l] = false;
+                self.end(l, Err(PairError::Integration(OdeError::NonFinite)));
                 continue;
             }
-            let r = &mut runs[l];
+            let r = &mut self.runs[l];
             let denom = e5n[l] + 0.01 * e3n[l];
             let err = if denom > 0.0 {
                 r.h * e5n[l] / (denom * 12.0).sqrt()
@@ -457,28 +588,44 @@ fn integrate_lanes<F: Forces>(
             };
             r.t = if last[l] { r.t1 } else { r.t + hs[l] };
             r.accepted += 1;
+            let y = &mut self.y;
             for i in 0..12 {
                 y[i][l] = y_new[i][l];
             }
             // The chaser's position from the lane's state where it stands (gathered, the lane's
             // state cost the leg 4 %).
             let chaser = Vec3::new(y[0][l] + y[6][l], y[1][l] + y[7][l], y[2][l] + y[8][l]);
-            if let Some(radius_km) = legs[l].0.chaser_below_floor(chaser) {
-                out[l] = Some(Err(PairError::BelowFloor { radius_km }));
-                live[l] = false;
+            if let Some(radius_km) = self.c.pair(l).chaser_below_floor(chaser) {
+                self.end(l, Err(PairError::BelowFloor { radius_km }));
                 continue;
             }
             if last[l] {
-                out[l] = Some(Ok((PairState::from_array(&lane_of(&y, l)), r.next_step)));
-                live[l] = false;
+                let next_step = r.next_step;
+                let end = PairState::from_array(&lane_of(&self.y, l));
+                self.end(l, Ok((end, next_step)));
                 continue;
             }
             r.h = r.next_step;
-            accepted_any = true;
-        }
-        if accepted_any {
-            k0 = c.rate(&times(&runs), &y);
+            self.fresh = true;
         }
     }
-    out
+}
+
+/// Flies `first` in lane 0 and every leg `source` gives after it, each lane asking for its next
+/// leg as its last ends, until no lane has one.
+#[inline(always)]
+fn fly<F: Forces>(c: F, first: (PairState, f64, Option<f64>), source: &mut impl LegSource) {
+    let mut kernel = Kernel::new(c, &first.0);
+    let mut waiting = Some(first);
+    let mut k: [State; 12] = [[[0.0; LANES]; 12]; 12];
+    loop {
+        kernel.refill(&mut waiting, source);
+        if !kernel.live.iter().any(|l| *l) {
+            return;
+        }
+        if kernel.fresh {
+            kernel.first_rates();
+        }
+        kernel.attempt(&mut k);
+    }
 }

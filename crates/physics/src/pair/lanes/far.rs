@@ -9,12 +9,12 @@
 
 use super::{Forces, L, LANES, State, drag_of, lane_of};
 use crate::Vec3;
-use crate::far::{FarTerms, FarWorld, MU_MOON_KM3_S2, MU_SUN_KM3_S2, srp_acceleration};
+use crate::far::{FarTerms, MU_MOON_KM3_S2, MU_SUN_KM3_S2, srp_acceleration};
 use crate::ode::Dynamics;
-use crate::pair::{Pair, PairState};
+use crate::pair::Pair;
 
-/// The constants of the lanes' forces, lane by lane, and each lane's pair and far world.
-pub(super) struct Consts<'a> {
+/// The constants of the lanes' forces, lane by lane, and each lane's pair.
+pub(super) struct Consts {
     mu: L,
     /// The zonal terms' degree (the same in every lane; 0 for none).
     degree: usize,
@@ -28,31 +28,28 @@ pub(super) struct Consts<'a> {
     t0_s: L,
     /// Cr·A/m of the target and the chaser.
     areas_m2_kg: [L; 2],
-    pairs: [&'a Pair; LANES],
-    worlds: [Option<&'a FarWorld>; LANES],
+    pairs: [Pair; LANES],
 }
 
-impl<'a> Consts<'a> {
-    /// The constants of `legs`' pairs (lanes past them repeat the first).
-    pub(super) fn of(legs: &[(&'a Pair, PairState, f64, Option<f64>)]) -> Consts<'a> {
-        let pair = |l: usize| legs[l.min(legs.len() - 1)].0;
-        let zonal = |l: usize| pair(l).forces.zonal;
-        Consts {
-            mu: std::array::from_fn(|l| pair(l).forces.point_mass.mu),
-            degree: zonal(0).map_or(0, |z| z.degree),
-            zonal_mu: std::array::from_fn(|l| zonal(l).map_or(0.0, |z| z.mu)),
-            radius_km: std::array::from_fn(|l| zonal(l).map_or(0.0, |z| z.radius_km)),
-            j: std::array::from_fn(|k| std::array::from_fn(|l| zonal(l).map_or(0.0, |z| z.j[k]))),
-            drag: legs.iter().any(|l| l.0.forces.drag.is_some()),
-            far: pair(0).forces.far.as_ref().map(|f| f.terms),
-            t0_s: std::array::from_fn(|l| pair(l).t0_s),
-            areas_m2_kg: [
-                std::array::from_fn(|l| pair(l).target.srp_m2_kg),
-                std::array::from_fn(|l| pair(l).chaser.srp_m2_kg),
-            ],
-            pairs: std::array::from_fn(pair),
-            worlds: std::array::from_fn(|l| pair(l).forces.far.as_ref()),
+impl Consts {
+    /// Every lane `pair`'s.
+    pub(super) fn new(pair: &Pair) -> Consts {
+        let mut c = Consts {
+            mu: [0.0; LANES],
+            degree: pair.forces.zonal.map_or(0, |z| z.degree),
+            zonal_mu: [0.0; LANES],
+            radius_km: [0.0; LANES],
+            j: [[0.0; LANES]; 7],
+            drag: false,
+            far: pair.forces.far.as_ref().map(|f| f.terms),
+            t0_s: [0.0; LANES],
+            areas_m2_kg: [[0.0; LANES]; 2],
+            pairs: std::array::from_fn(|_| pair.clone()),
+        };
+        for l in 0..LANES {
+            c.set_lane(l, pair);
         }
+        c
     }
 
     /// Every lane's zonal acceleration added to `a`, as [`crate::forces::Zonal::acceleration_at`]
@@ -113,8 +110,11 @@ impl<'a> Consts<'a> {
     fn add_far(&self, terms: FarTerms, t: &L, r: &[[L; 3]; 2], a: &mut [[L; 3]; 2]) {
         let (mut sun, mut moon) = ([[0.0; LANES]; 3], [[0.0; LANES]; 3]);
         for l in 0..LANES {
-            let world = self.worlds[l].expect("a far world in every lane");
-            let (s, m) = world.ephemeris.at(self.t0_s[l] + t[l]);
+            let world = self.pairs[l].forces.far.as_ref();
+            let (s, m) = world
+                .expect("a far world in every lane")
+                .ephemeris
+                .at(self.t0_s[l] + t[l]);
             (sun[0][l], sun[1][l], sun[2][l]) = (s.x, s.y, s.z);
             (moon[0][l], moon[1][l], moon[2][l]) = (m.x, m.y, m.z);
         }
@@ -170,7 +170,7 @@ fn pull(mu: f64, d: &[L; 3]) -> [L; 3] {
     std::array::from_fn(|i| std::array::from_fn(|l| d[i][l] * k[l]))
 }
 
-impl Forces for Consts<'_> {
+impl Forces for Consts {
     #[inline(always)]
     fn rate(&self, t: &L, y: &State) -> State {
         let mut out = [[0.0; LANES]; 12];
@@ -204,7 +204,7 @@ impl Forces for Consts<'_> {
         }
         if self.drag {
             for l in 0..LANES {
-                drag_of(self.pairs[l], &r, &v, &norms, &mut a, l);
+                drag_of(&self.pairs[l], &r, &v, &norms, &mut a, l);
             }
         }
         if let Some(terms) = self.far {
@@ -217,6 +217,32 @@ impl Forces for Consts<'_> {
             }
         }
         out
+    }
+
+    #[inline(always)]
+    fn pair(&self, l: usize) -> &Pair {
+        &self.pairs[l]
+    }
+
+    #[inline]
+    fn set_lane(&mut self, l: usize, pair: &Pair) {
+        debug_assert_eq!(
+            pair.lane_kind(),
+            self.pairs[0].lane_kind(),
+            "one kind of world"
+        );
+        let z = pair.forces.zonal;
+        self.mu[l] = pair.forces.point_mass.mu;
+        self.zonal_mu[l] = z.map_or(0.0, |z| z.mu);
+        self.radius_km[l] = z.map_or(0.0, |z| z.radius_km);
+        for k in 0..7 {
+            self.j[k][l] = z.map_or(0.0, |z| z.j[k]);
+        }
+        self.t0_s[l] = pair.t0_s;
+        self.areas_m2_kg[0][l] = pair.target.srp_m2_kg;
+        self.areas_m2_kg[1][l] = pair.chaser.srp_m2_kg;
+        self.pairs[l].clone_from(pair);
+        self.drag = self.pairs.iter().any(|p| p.forces.drag.is_some());
     }
 
     #[inline(always)]
