@@ -14,6 +14,7 @@ mod filtering;
 mod forces;
 mod guidance;
 mod input;
+mod lanes;
 mod maneuvers;
 mod nav;
 mod physics;
