@@ -208,3 +208,118 @@ fn a_watched_dataset_draws_its_safety_figures_and_replays_a_flight_with_its_drif
     let abort = ds.run_value(7, "abort_range_min_m").unwrap().unwrap();
     assert_eq!(row.safety.unwrap().aborts.unwrap().range_km * 1e3, abort);
 }
+
+#[test]
+fn watched_numerical_runs_flown_side_by_side_replay_alone_bit_for_bit() {
+    // A sweep flies watched, dispersed NMCs of 250 to 300 m under J2, and under J2 … J6 with drag,
+    // the Sun, the Moon and radiation pressure, four at a time (physics::pair::lanes: each coast kept
+    // step by step and watched, each burn's abort drift a leg of its own); a replay flies each alone
+    // through the world's own dense path; straight-line approaches under J2 and drag end inside
+    // their keep-out sphere (their last coast and drift not charged against it). Every safety
+    // figure of a row is its replay's.
+    let text = r#"name = "watched-lanes"
+seed = 78
+samples = 24
+[[scenario]]
+maneuver = "nmc"
+size_km = { dist = "uniform", low = 0.25, high = 0.3 }
+impulses = { choice = [4, 8] }
+altitude_km = { dist = "uniform", low = 400.0, high = 800.0 }
+inclination_deg = { dist = "uniform", low = 0.0, high = 98.0 }
+cross_track_km = 0.1
+truth = ["j2", "zonal+drag+sun+moon+srp"]
+epoch = "2031-03-20T12:00:00"
+ballistic_chaser_m2_kg = 0.02
+srp_chaser_m2_kg = 0.02
+srp_target_m2_kg = 0.01
+[scenario.safety]
+keep_out_m = 240.0
+keep_out_ellipsoid_m = [245.0, 480.0, 200.0]
+abort_revs = 0.5
+[scenario.dispersion]
+initial_position_m = 10.0
+initial_velocity_mps = 0.01
+burn_magnitude = 0.01
+[[scenario]]
+maneuver = "intercept-line"
+start_km = [0.0, -1.0, 0.0]
+goal_km = [0.0, -0.05, 0.0]
+span_s = 3000
+impulses = [4, 16]
+altitude_km = 500
+truth = "j2+drag"
+ballistic_chaser_m2_kg = 0.02
+[scenario.safety]
+keep_out_m = 100.0
+abort_revs = 0.5
+[scenario.dispersion]
+initial_position_m = 10.0
+burn_magnitude = 0.01
+"#;
+    let m = manifest(text);
+    let df = crate::truths::same_whatever_threads_or_shards(&m, "watched-lanes");
+    let f = |c: &str| -> Vec<Option<f64>> { df.column(c).unwrap().f64().unwrap().iter().collect() };
+    let (dv, range, range_t, abort) = (
+        f("dv_total_mps"),
+        f("range_min_m"),
+        f("range_min_time_s"),
+        f("abort_range_min_m"),
+    );
+    let (sphere, aborted) = (
+        bools(&df, "keep_out_violation"),
+        bools(&df, "abort_violation"),
+    );
+    let worst: Vec<Option<u32>> = df
+        .column("abort_worst_burn")
+        .unwrap()
+        .u32()
+        .unwrap()
+        .iter()
+        .collect();
+    let mut violated = 0;
+    for run in 0..df.height() as u64 {
+        let at = m.locate(run);
+        let sc = &m.scenarios[at.scenario];
+        let r = rpod_engine::sweep::run::replay(sc, &at, run, m.seed).unwrap();
+        let i = run as usize;
+        let s = r.safety.expect("a watched run's figures");
+        let a = s.aborts.expect("abort drifts");
+        assert_eq!(
+            Some(r.outcome.unwrap().dv_total_kmps * 1e3),
+            dv[i],
+            "run {run}'s Δv"
+        );
+        assert_eq!(
+            Some(s.flight.range_km * 1e3),
+            range[i],
+            "run {run}'s closest approach"
+        );
+        assert_eq!(
+            Some(s.flight.range_t_s),
+            range_t[i],
+            "run {run}'s time of it"
+        );
+        assert_eq!(
+            Some(s.flight.sphere),
+            sphere[i],
+            "run {run}'s keep-out flag"
+        );
+        assert_eq!(
+            Some(a.range_km * 1e3),
+            abort[i],
+            "run {run}'s abort approach"
+        );
+        assert_eq!(
+            a.worst_burn.map(|b| b as u32),
+            worst[i],
+            "run {run}'s worst abort"
+        );
+        assert_eq!(Some(a.violated), aborted[i], "run {run}'s abort flag");
+        violated += usize::from(a.violated);
+    }
+    assert!(
+        violated > 0 && violated < df.height(),
+        "{violated} of {} runs' aborts broke a zone",
+        df.height()
+    );
+}

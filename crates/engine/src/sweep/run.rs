@@ -282,13 +282,26 @@ fn fly_ready(w: &mut Worker, rec: &mut RunRecord, r: &Ready, record_burns: bool)
     let Some(s) = rec.safety.as_ref().map(|w| w.spec) else {
         return fly_ready_with(w, rec, r, record_burns, &mut Unobserved);
     };
+    let mut watch = safety_watch(s, r, record_burns);
+    fly_ready_with(w, rec, r, record_burns, &mut watch);
+    record_safety(rec, s, &watch);
+}
+
+/// The watch of a run whose scenario has the safety table `s` (its drifts kept where the row lists
+/// its burns).
+fn safety_watch(s: SafetySpec, r: &Ready, record_burns: bool) -> Safety {
     let period_s = std::f64::consts::TAU / r.n;
     let abort_s = (s.abort_revs > 0.0).then_some(s.abort_revs * period_s);
-    let mut watch = Safety::new(&r.plan, s.zones(r.n), period_s, abort_s);
+    let watch = Safety::new(&r.plan, s.zones(r.n), period_s, abort_s);
     if record_burns && abort_s.is_some() {
-        watch = watch.keeping_drifts();
+        watch.keeping_drifts()
+    } else {
+        watch
     }
-    fly_ready_with(w, rec, r, record_burns, &mut watch);
+}
+
+/// What `watch` found, in the row of a run flown to its end (one that failed has none).
+fn record_safety(rec: &mut RunRecord, s: SafetySpec, watch: &Safety) {
     if !rec.ok() {
         return;
     }
@@ -296,7 +309,7 @@ fn fly_ready(w: &mut Worker, rec: &mut RunRecord, r: &Ready, record_burns: bool)
         spec: s,
         found: Some(SafetyRow {
             flight: watch.flight.closest,
-            aborts: abort_s.map(|_| watch.aborts),
+            aborts: watch.abort_s.map(|_| watch.aborts),
         }),
     }));
     if let (Some(lists), Some(drifts)) = (rec.burn_lists.as_mut(), &watch.drifts) {
@@ -419,11 +432,11 @@ fn simulate_many_with(
         let i = rows.len() - 1;
         let rec = &mut rows[i];
         if let Some(r) = prepare(w, rec, job.scenario, job.local_cell) {
-            let plain = rec.safety.is_none() && rec.navigation.is_none();
-            let side_by_side = !record_burns && plain && r.spec.sigmas.any();
-            if side_by_side && r.spec.is_closed_form_two_body() {
+            let watched = rec.safety.is_some();
+            let side_by_side = !record_burns && rec.navigation.is_none() && r.spec.sigmas.any();
+            if side_by_side && !watched && r.spec.is_closed_form_two_body() {
                 waiting.push((i, r));
-            } else if let Some(world) = side_by_side.then(|| lane_world(w, &r)).flatten() {
+            } else if let Some(world) = side_by_side.then(|| lane_world(w, &r, watched)).flatten() {
                 waiting_pairs.push((i, r, world));
             } else {
                 fly_ready(w, rec, &r, record_burns);
@@ -451,15 +464,13 @@ fn simulate_many_with(
 
 /// The run's world where its flight can fly in the pairs' lanes ([`maneuver::lanes::fly_perturbed`]):
 /// a numerical truth built as [`super::worker::Worker::fly_observed`] builds it, whose forces the
-/// lanes fly ([`rpod_physics::pair::Pair::flies_in_lanes`]), guided by CW, with no shared target
-/// track. Not under radiation pressure: a leg that meets the Earth's shadow takes two or three more
-/// steps (the penumbra's edges), and the lanes of a leg wait for their slowest; four such runs took
-/// longer side by side than one by one.
-fn lane_world(w: &mut Worker, r: &Ready) -> Option<Perturbed> {
+/// lanes fly ([`rpod_physics::pair::Pair::flies_in_lanes`]), guided by CW, where that flight flies
+/// no shared target track (`watched`, or under radiation pressure, it never does).
+fn lane_world(w: &mut Worker, r: &Ready, watched: bool) -> Option<Perturbed> {
     let TruthModel::Numerical { far, .. } = r.spec.truth else {
         return None;
     };
-    if r.spec.guidance != GuidanceModel::Cw || (r.share_target && !far.srp) {
+    if r.spec.guidance != GuidanceModel::Cw || (r.share_target && !far.srp && !watched) {
         return None;
     }
     let pair = w.pair(&r.spec, &r.plan, r.n)?;
@@ -468,20 +479,31 @@ fn lane_world(w: &mut Worker, r: &Ready) -> Option<Perturbed> {
 }
 
 /// Flies ready runs in numerical worlds of one kind side by side ([`maneuver::lanes::fly_perturbed`])
-/// into their rows.
+/// into their rows, each watched where its scenario has a safety table.
 fn fly_pairs_side_by_side(rows: &mut [RunRecord], group: &mut [(usize, Ready, Perturbed)]) {
     let mut draws: Vec<Dispersed<RunRng>> = group
         .iter()
         .map(|(i, r, _)| dispersion(&r.spec, rows[*i].streams))
         .collect();
+    let specs: Vec<Option<SafetySpec>> = group
+        .iter()
+        .map(|(i, _, _)| rows[*i].safety.as_ref().map(|w| w.spec))
+        .collect();
+    let mut watches: Vec<Option<Safety>> = group
+        .iter()
+        .zip(&specs)
+        .map(|((_, r, _), s)| s.map(|s| safety_watch(s, r, false)))
+        .collect();
     let mut lanes: Vec<PairLane<'_, Dispersed<RunRng>>> = group
         .iter_mut()
         .zip(draws.iter_mut())
-        .map(|((_, r, world), d)| PairLane {
+        .zip(watches.iter_mut())
+        .map(|(((_, r, world), d), watch)| PairLane {
             plan: &r.plan,
             n_rad_s: r.n,
             truth: world,
             perturb: d,
+            safety: watch.as_mut(),
         })
         .collect();
     let outcomes = maneuver::lanes::fly_perturbed(&mut lanes);
@@ -490,6 +512,9 @@ fn fly_pairs_side_by_side(rows: &mut [RunRecord], group: &mut [(usize, Ready, Pe
         let rec = &mut rows[*i];
         record_dispersion(rec, &r.spec, &draws[l]);
         record_outcome(rec, outcomes[l]);
+        if let (Some(s), Some(watch)) = (specs[l], &watches[l]) {
+            record_safety(rec, s, watch);
+        }
     }
 }
 

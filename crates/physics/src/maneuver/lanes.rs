@@ -4,13 +4,15 @@
 //! (and drag) with the pairs' integrations computed together ([`crate::pair::lanes`]). Each lane
 //! gives the same bits as its run flown alone; a lane that fails stops, the others go on.
 
+use super::Safety;
 use super::truth::{LegClock, Perturbed, Truth};
+use super::watch::{Closest, Watch};
 use super::{Aim, CwGuidance, Failure, Flight, Perturb, Plan};
 use crate::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
 use crate::frames::{CircularFrame, CircularTarget};
 use crate::kepler::{self, AngleHint, LANES, StateLanes};
 use crate::pair::Pair;
-use crate::pair::lanes::{LANES as PAIR_LANES, Leg, LegEnd, LegSource};
+use crate::pair::lanes::{Ended, LANES as PAIR_LANES, Leg, LegSource};
 use crate::{HillState, Vec3};
 
 /// One run of a side-by-side flight: its plan, the mean motion its guidance uses, its target, and
@@ -158,7 +160,7 @@ pub fn fly_two_body<P: Perturb>(
 }
 
 /// One run of a side-by-side flight in a numerical world: its plan, the mean motion its guidance
-/// uses, its world (the point mass and J2, and drag; no shared track) and its errors.
+/// uses, its world (no shared track), its errors, and where it is watched, its watch.
 pub struct PairLane<'a, P: Perturb> {
     /// The lane's plan.
     pub plan: &'a Plan,
@@ -168,6 +170,9 @@ pub struct PairLane<'a, P: Perturb> {
     pub truth: &'a mut Perturbed,
     /// The lane's own errors.
     pub perturb: &'a mut P,
+    /// The flight's watch: its coasts kept step by step and watched, and its abort drifts flown
+    /// (as [`Safety`] watches a numerical world's flight alone).
+    pub safety: Option<&'a mut Safety>,
 }
 
 /// Flies the plans of `lanes`, as [`super::fly`] flies each over its [`Perturbed`] world with CW
@@ -190,8 +195,18 @@ pub fn fly_perturbed<P: Perturb>(lanes: &mut [PairLane<'_, P>]) -> Vec<Result<Fl
     flights.out.into_iter().map(|o| o.expect("flown")).collect()
 }
 
+/// What a lane flies for its flight: a coast to its next burn, or that burn's abort drift.
+#[derive(Clone, Copy, PartialEq)]
+enum Phase {
+    Coast,
+    Drift,
+}
+
 /// A flight under way in a lane: its guidance, schedule, totals, time and burn.
 struct Flying<'a> {
+    phase: Phase,
+    /// Whether the burn's abort drift has been flown.
+    drifted: bool,
     /// Which of the flights.
     run: usize,
     guidance: CwGuidance,
@@ -225,8 +240,15 @@ impl<P: Perturb> Flights<'_, '_, P> {
         let burns = run.plan.burn_count();
         let outcome = loop {
             if f.t_s > f.t_now {
+                f.phase = Phase::Coast;
                 return true;
             }
+            let drifts = run.safety.as_ref().is_some_and(|w| w.abort_s.is_some());
+            if drifts && !f.drifted {
+                f.phase = Phase::Drift;
+                return true;
+            }
+            f.drifted = false;
             let j = f.burn;
             let state = run.truth.hill();
             if j + 1 == burns {
@@ -280,6 +302,8 @@ impl<P: Perturb> Flights<'_, '_, P> {
         let mut schedule = l.plan.schedule();
         let (t_s, aim) = schedule.next().expect("one entry a burn");
         self.flying[lane] = Some(Flying {
+            phase: Phase::Coast,
+            drifted: false,
             run,
             guidance,
             schedule,
@@ -297,26 +321,78 @@ impl<P: Perturb> Flights<'_, '_, P> {
     }
 }
 
-impl<P: Perturb> LegSource for Flights<'_, '_, P> {
-    fn next_leg(&mut self, lane: usize, ended: Option<LegEnd>) -> Option<Leg<'_>> {
-        if let Some(end) = ended {
-            let f = self.flying[lane].as_mut().expect("a flight in the lane");
-            match self.lanes[f.run].truth.end_leg(f.t_s, f.burn, end) {
-                Ok(()) => {
-                    f.t_now = f.t_s;
-                    self.burn_on(lane);
-                }
-                Err(e) => {
-                    self.out[f.run] = Some(Err(e));
-                    self.flying[lane] = None;
-                }
+impl<P: Perturb> Flights<'_, '_, P> {
+    /// Lane `lane`'s leg ended with `end` (its steps `path` where kept): the flight watches it and
+    /// goes on to its next leg, or has failed.
+    fn ended(&mut self, lane: usize, (end, path): Ended) {
+        let f = self.flying[lane].as_mut().expect("a flight in the lane");
+        let run = &mut self.lanes[f.run];
+        let burns = run.plan.burn_count();
+        let (burn, t_s) = (f.burn, f.t_s);
+        let goal_inside = run.safety.as_ref().is_some_and(|w| w.goal_inside);
+        let charged = !(goal_inside && burn + 1 == burns);
+        let watched = match (f.phase, &end, run.safety.as_deref_mut(), path) {
+            (Phase::Coast, Ok(_), Some(w), Some(path)) => {
+                run.truth.watch_path(path, t_s, &mut w.flight, charged);
+                Ok(())
             }
+            (Phase::Drift, Ok(_), Some(w), Some(path)) => {
+                let span = w.abort_s.expect("a drift");
+                let mut d = Watch {
+                    closest: Closest::default(),
+                    ..w.flight.clone()
+                };
+                run.truth
+                    .watch_path(path, run.truth.now_s() + span, &mut d, charged);
+                w.aborts.add(burn, &d.closest);
+                if let Some(ds) = w.drifts.as_mut() {
+                    ds.push(d.closest);
+                }
+                f.drifted = true;
+                Ok(())
+            }
+            (Phase::Drift, Err(e), ..) => Err(super::truth::pair_failure(*e, usize::MAX)),
+            _ => Ok(()),
+        };
+        let moved = match (f.phase, watched) {
+            (_, Err(e)) => Err(e),
+            (Phase::Coast, Ok(())) => run.truth.end_leg(t_s, burn, end).map(|()| f.t_now = t_s),
+            (Phase::Drift, Ok(())) => Ok(()),
+        };
+        match moved {
+            Ok(()) => {
+                self.burn_on(lane);
+            }
+            Err(e) => {
+                self.out[f.run] = Some(Err(e));
+                self.flying[lane] = None;
+            }
+        }
+    }
+}
+
+impl<P: Perturb> LegSource for Flights<'_, '_, P> {
+    fn next_leg(&mut self, lane: usize, ended: Option<Ended>) -> Option<(Leg<'_>, bool)> {
+        if let Some(e) = ended {
+            self.ended(lane, e);
         }
         while self.flying[lane].is_none() {
             self.start_next(lane)?;
         }
         let f = self.flying[lane].as_ref().expect("a flight in the lane");
-        self.lanes[f.run].truth.lane_leg(f.t_s)
+        let run = &self.lanes[f.run];
+        let watched = run.safety.is_some();
+        match f.phase {
+            Phase::Coast => run.truth.lane_leg(f.t_s).map(|l| (l, watched)),
+            Phase::Drift => {
+                let span = run
+                    .safety
+                    .as_ref()
+                    .and_then(|w| w.abort_s)
+                    .expect("a drift");
+                Some((run.truth.lane_drift(span), true))
+            }
+        }
     }
 }
 

@@ -11,9 +11,10 @@
 
 pub mod far;
 
-use super::{Pair, PairError, PairState};
+use super::{DensePath, DenseStep, Pair, PairError, PairState};
 use crate::Vec3;
 use crate::far::FarTerms;
+use crate::ode::Dynamics;
 use crate::ode::{OdeError, Tableau, WEIGHT_TERMS, inv_eighth_root};
 
 /// The pairs flown side by side: the width of an AVX2 register of f64.
@@ -61,11 +62,15 @@ pub type LegEnd = Result<(PairState, f64), PairError>;
 /// first step (Hairer's estimate where `None`).
 pub type Leg<'a> = (&'a Pair, PairState, f64, Option<f64>);
 
+/// How a lane's leg ended, and where it was kept step by step, its steps.
+pub type Ended = (LegEnd, Option<DensePath>);
+
 /// Where the legs the lanes fly come from: a lane whose leg has ended asks for its next.
 pub trait LegSource {
-    /// Lane `lane`'s next leg, given how its last one ended (`None` the first time it asks);
-    /// `None` where it has no more to fly.
-    fn next_leg(&mut self, lane: usize, ended: Option<LegEnd>) -> Option<Leg<'_>>;
+    /// Lane `lane`'s next leg and whether to keep it step by step ([`Pair::propagate_dense`]),
+    /// given how its last one ended (`None` the first time it asks); `None` where it has no more
+    /// to fly.
+    fn next_leg(&mut self, lane: usize, ended: Option<Ended>) -> Option<(Leg<'_>, bool)>;
 }
 
 /// What pairs flying side by side share: the zonal degree (0 where there is none) and the far
@@ -125,7 +130,7 @@ impl Pair {
     /// the first leg's, every pair [`Pair::flies_in_lanes`] of that kind.
     #[inline]
     pub fn fly_lanes(source: &mut impl LegSource) {
-        let Some((pair, s, dt, first)) = source.next_leg(0, None) else {
+        let Some(((pair, s, dt, first), dense)) = source.next_leg(0, None) else {
             return;
         };
         let pair = pair.clone();
@@ -133,12 +138,12 @@ impl Pair {
         if kind == LaneKind::J2 {
             crate::simd::dispatch(
                 #[inline(always)]
-                || fly(Consts::new(&pair), (s, dt, first), source),
+                || fly(Consts::new(&pair), (s, dt, first, dense), source),
             )
         } else {
             crate::simd::dispatch(
                 #[inline(always)]
-                || fly(far::Consts::new(&pair), (s, dt, first), source),
+                || fly(far::Consts::new(&pair), (s, dt, first, dense), source),
             )
         }
     }
@@ -154,14 +159,14 @@ struct Given<'g, 'a> {
 }
 
 impl LegSource for Given<'_, '_> {
-    fn next_leg(&mut self, lane: usize, ended: Option<LegEnd>) -> Option<Leg<'_>> {
-        if let Some(e) = ended {
+    fn next_leg(&mut self, lane: usize, ended: Option<Ended>) -> Option<(Leg<'_>, bool)> {
+        if let Some((e, _)) = ended {
             self.out[self.flying[lane]] = Some(e);
         }
         let leg = *self.legs.get(self.next)?;
         self.flying[lane] = self.next;
         self.next += 1;
-        Some(leg)
+        Some((leg, false))
     }
 }
 
@@ -390,6 +395,9 @@ fn set_column(y: &mut State, l: usize, s: &PairState) {
     }
 }
 
+/// A leg's start: its state, span, first step, and whether it is kept step by step.
+type Start = (PairState, f64, Option<f64>, bool);
+
 /// The lanes between steps: each lane's forces, tolerances, state, first-stage rates and run.
 struct Kernel<F> {
     c: F,
@@ -402,7 +410,9 @@ struct Kernel<F> {
     /// The lanes with no more to fly.
     idle: [bool; LANES],
     /// How each lane's last leg ended, until it asks for its next.
-    ended: [Option<LegEnd>; LANES],
+    ended: [Option<Ended>; LANES],
+    /// The steps of the lanes' legs kept step by step.
+    paths: [Option<DensePath>; LANES],
     /// Whether the first-stage rates are to be computed again (a lane has moved or started).
     fresh: bool,
     /// The lanes whose first step is Hairer's estimate, to come.
@@ -429,21 +439,23 @@ impl<F: Forces> Kernel<F> {
             runs: [Run::default(); LANES],
             live: [false; LANES],
             idle: [false; LANES],
-            ended: [None; LANES],
+            ended: std::array::from_fn(|_| None),
+            paths: std::array::from_fn(|_| None),
             fresh: false,
             hairer: [false; LANES],
         }
     }
 
     /// Lane `l` starts the leg of `pair` (the one it has where `None`) from `s` over `dt` from a
-    /// step of `first`; a leg of no span ends at once.
+    /// step of `first`, kept step by step where `dense`; a leg of no span ends at once.
     #[inline(always)]
-    fn start(&mut self, l: usize, pair: Option<&Pair>, s: PairState, dt: f64, first: Option<f64>) {
+    fn start(&mut self, l: usize, pair: Option<&Pair>, (s, dt, first, dense): Start) {
         if let Some(p) = pair {
             self.c.set_lane(l, p);
         }
+        self.paths[l] = dense.then(DensePath::default);
         if dt == 0.0 {
-            self.ended[l] = Some(Ok((s, 0.0)));
+            self.ended[l] = Some((Ok((s, 0.0)), self.paths[l].take()));
             return;
         }
         debug_assert!(dt > 0.0, "lanes integrate forwards");
@@ -467,19 +479,17 @@ impl<F: Forces> Kernel<F> {
 
     /// Every lane not flying and not idle asks `source` for its next leg (the first one `waiting`).
     #[inline(always)]
-    fn refill(
-        &mut self,
-        waiting: &mut Option<(PairState, f64, Option<f64>)>,
-        source: &mut impl LegSource,
-    ) {
+    fn refill(&mut self, waiting: &mut Option<Start>, source: &mut impl LegSource) {
         for l in 0..LANES {
             while !self.live[l] && !self.idle[l] {
-                if let Some((s, dt, first)) = waiting.take() {
-                    self.start(l, None, s, dt, first);
+                if let Some(first) = waiting.take() {
+                    self.start(l, None, first);
                     continue;
                 }
                 match source.next_leg(l, self.ended[l].take()) {
-                    Some((p, s, dt, first)) => self.start(l, Some(p), s, dt, first),
+                    Some(((p, s, dt, first), dense)) => {
+                        self.start(l, Some(p), (s, dt, first, dense));
+                    }
                     None => self.idle[l] = true,
                 }
             }
@@ -512,7 +522,7 @@ impl<F: Forces> Kernel<F> {
     /// Lane `l`'s leg ends with `e`.
     #[inline(always)]
     fn end(&mut self, l: usize, e: LegEnd) {
-        self.ended[l] = Some(e);
+        self.ended[l] = Some((e, self.paths[l].take()));
         self.live[l] = false;
     }
 
@@ -588,6 +598,19 @@ impl<F: Forces> Kernel<F> {
             };
             r.t = if last[l] { r.t1 } else { r.t + hs[l] };
             r.accepted += 1;
+            if let Some(path) = self.paths[l].as_mut() {
+                // As Pair::propagate_dense keeps a step: from its end back by its length, the
+                // end's rates the pair's own.
+                let y1 = lane_of(&y_new, l);
+                path.steps.push(DenseStep {
+                    t0: r.t - hs[l],
+                    h: hs[l],
+                    y0: lane_of(&self.y, l),
+                    f0: lane_of(&k[0], l),
+                    y1,
+                    f1: self.c.pair(l).rate(r.t, &y1),
+                });
+            }
             let y = &mut self.y;
             for i in 0..12 {
                 y[i][l] = y_new[i][l];
@@ -614,7 +637,7 @@ impl<F: Forces> Kernel<F> {
 /// Flies `first` in lane 0 and every leg `source` gives after it, each lane asking for its next
 /// leg as its last ends, until no lane has one.
 #[inline(always)]
-fn fly<F: Forces>(c: F, first: (PairState, f64, Option<f64>), source: &mut impl LegSource) {
+fn fly<F: Forces>(c: F, first: Start, source: &mut impl LegSource) {
     let mut kernel = Kernel::new(c, &first.0);
     let mut waiting = Some(first);
     let mut k: [State; 12] = [[[0.0; LANES]; 12]; 12];

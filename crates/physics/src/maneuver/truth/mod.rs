@@ -404,6 +404,19 @@ impl Perturbed {
             .then_some((&self.pair, self.state, t_s - self.t_s, self.step_s))
     }
 
+    /// The lanes' leg for a free drift of `dt_s` from now, this world left where it is.
+    #[inline(always)]
+    pub(crate) fn lane_drift(&self, dt_s: f64) -> (&Pair, PairState, f64, Option<f64>) {
+        (&self.pair, self.state, dt_s, self.step_s)
+    }
+
+    /// `watch` shown the pair's motion from now to `t1` kept in `path` (`charged`: against the
+    /// keep-out zones too), as [`Truth::coast_watched`] and [`Truth::drift`] show it.
+    #[inline]
+    pub(crate) fn watch_path(&self, path: DensePath, t1: f64, watch: &mut Watch, charged: bool) {
+        watch.observe(&self.pair_motion(path, t1), charged);
+    }
+
     /// The end of a coast to `t_s` (leg `leg`), the pair integrated to `end`.
     #[inline(always)]
     pub(crate) fn end_leg(
@@ -564,7 +577,7 @@ impl Truth for Perturbed {
 
 /// A pair's failure on leg `leg` as a flight's.
 #[inline]
-fn pair_failure(e: PairError, leg: usize) -> Failure {
+pub(crate) fn pair_failure(e: PairError, leg: usize) -> Failure {
     match e {
         PairError::BelowFloor { radius_km } => Failure::BelowSurface {
             leg,
