@@ -188,3 +188,54 @@ fn pairs_side_by_side_in_the_far_world_equal_pairs_alone_bit_for_bit() {
     );
     assert!(shadowed > 20, "{shadowed} legs crossed the shadow's edge");
 }
+
+#[test]
+fn a_dense_path_read_in_order_is_the_path_searched_and_the_integration_at_each_instant() {
+    // A watch reads a pair's dense path in order from a hint (DensePath::at_near); read so, backwards
+    // and at random, it gives what the search gives bit for bit, and at each instant the chaser's
+    // offset near the pair integrated to that instant on its own (an independent integration):
+    // within 1e-4 of the offset in position and 1e-3 in velocity. The quintic between steps of
+    // minutes (a tenth to a half of a radian of the orbit) errs by the sixth power of the step:
+    // up to 5e-5 and 5e-4 were seen, millimetres at a closest approach of a hundred metres.
+    use rpod_physics::forces::{Body, ForceModel, GravityModel};
+    use rpod_physics::pair::Pair;
+    let mut rng = TestRng(29);
+    let body = Body {
+        ballistic_m2_kg: 0.01,
+        srp_m2_kg: 0.0,
+    };
+    let pair = Pair::earth(ForceModel::earth(GravityModel::J2, true), body, body);
+    let mut checked = 0;
+    for _ in 0..40 {
+        let (s, dt, first) = random_pair_leg(&mut rng);
+        let Ok((_, _, path)) = pair.propagate_dense(&s, dt, first) else {
+            continue;
+        };
+        if dt == 0.0 {
+            continue;
+        }
+        let k = 1 + (rng.next_u64() % 97) as usize;
+        let mut ts: Vec<f64> = (0..=k).map(|i| dt * i as f64 / k as f64).collect();
+        let forwards = ts.clone();
+        ts.extend(forwards.iter().rev());
+        ts.extend((0..50).map(|_| rng.uniform(0.0, dt)));
+        let hint = std::cell::Cell::new(0);
+        for &t in &ts {
+            let near = path.at_near(t, &hint).unwrap();
+            assert_eq!(near, path.at(t).unwrap(), "the step at {t} s of {dt} s");
+        }
+        for &t in &forwards[1..] {
+            let (at, _) = path.at(t).unwrap();
+            let (flown, _) = pair.propagate_from(&s, t, first).unwrap();
+            let dr = (at.offset_r_km - flown.offset_r_km).norm();
+            let dv = (at.offset_v_kmps - flown.offset_v_kmps).norm();
+            let (rr, rv) = (
+                dr / flown.offset_r_km.norm(),
+                dv / flown.offset_v_kmps.norm(),
+            );
+            assert!(rr < 1e-4 && rv < 1e-3, "{rr:e}, {rv:e} at {t} s of {dt} s");
+            checked += 1;
+        }
+    }
+    assert!(checked > 500, "{checked} instants checked");
+}

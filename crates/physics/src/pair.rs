@@ -223,7 +223,10 @@ impl Pair {
 
 /// One accepted step of a pair's integration with the state and rates at both its ends: for each
 /// body its position, velocity and acceleration at each end, which a quintic Hermite polynomial
-/// matches (error of the sixth order in the step, far inside the integration's own tolerance).
+/// matches (error of the sixth order in the step: over the integrator's steps of a tenth to half a
+/// radian, up to 5e-5 of the chaser's offset in position and 5e-4 in velocity, millimetres at a
+/// closest approach of a hundred metres; well above the integration's own error, well below what a
+/// watch resolves).
 #[derive(Clone, Copy, Debug)]
 pub struct DenseStep {
     /// Where the step starts (s, from the integration's start).
@@ -244,14 +247,14 @@ pub struct DensePath {
 }
 
 /// The quintic Hermite polynomial of position `p`, velocity `v` and acceleration `a` at both ends
-/// of a step of `h`, at `u` (0 to 1) of it: position, velocity and acceleration there.
-#[inline]
+/// of a step of `h`, at `u` (0 to 1) of it: position and velocity there.
+#[inline(always)]
 fn quintic(
     (p0, v0, a0): (Vec3, Vec3, Vec3),
     (p1, v1, a1): (Vec3, Vec3, Vec3),
     h: f64,
     u: f64,
-) -> (Vec3, Vec3, Vec3) {
+) -> (Vec3, Vec3) {
     let (u2, u3) = (u * u, u * u * u);
     let (u4, u5) = (u3 * u, u3 * u2);
     let p = p0 * (1.0 - 10.0 * u3 + 15.0 * u4 - 6.0 * u5)
@@ -265,12 +268,23 @@ fn quintic(
         + a0 * (h * 0.5 * (2.0 * u - 9.0 * u2 + 12.0 * u3 - 5.0 * u4))
         + v1 * (-12.0 * u2 + 28.0 * u3 - 15.0 * u4)
         + a1 * (h * 0.5 * (3.0 * u2 - 8.0 * u3 + 5.0 * u4));
-    let a = (p0 - p1) * ((-60.0 * u + 180.0 * u2 - 120.0 * u3) / (h * h))
+    (p, v)
+}
+
+/// The acceleration of [`quintic`]'s polynomial at `u` (a chaser's offset needs none).
+#[inline(always)]
+fn quintic_acceleration(
+    (p0, v0, a0): (Vec3, Vec3, Vec3),
+    (p1, v1, a1): (Vec3, Vec3, Vec3),
+    h: f64,
+    u: f64,
+) -> Vec3 {
+    let (u2, u3) = (u * u, u * u * u);
+    (p0 - p1) * ((-60.0 * u + 180.0 * u2 - 120.0 * u3) / (h * h))
         + v0 * ((-36.0 * u + 96.0 * u2 - 60.0 * u3) / h)
         + a0 * (0.5 * (2.0 - 18.0 * u + 36.0 * u2 - 20.0 * u3))
         + v1 * ((-24.0 * u + 84.0 * u2 - 60.0 * u3) / h)
-        + a1 * (0.5 * (6.0 * u - 24.0 * u2 + 20.0 * u3));
-    (p, v, a)
+        + a1 * (0.5 * (6.0 * u - 24.0 * u2 + 20.0 * u3))
 }
 
 impl DenseStep {
@@ -279,15 +293,18 @@ impl DenseStep {
     fn at(&self, t: f64) -> (PairState, Vec3) {
         let u = ((t - self.t0) / self.h).clamp(0.0, 1.0);
         let v3 = |y: &[f64; 12], k: usize| Vec3::new(y[k], y[k + 1], y[k + 2]);
-        let body = |k: usize| {
-            quintic(
+        let ends = |k: usize| {
+            (
                 (v3(&self.y0, k), v3(&self.y0, k + 3), v3(&self.f0, k + 3)),
                 (v3(&self.y1, k), v3(&self.y1, k + 3), v3(&self.f1, k + 3)),
-                self.h,
-                u,
             )
         };
-        let ((rt, vt, at), (dr, dv, _)) = (body(0), body(6));
+        let ((target0, target1), (offset0, offset1)) = (ends(0), ends(6));
+        let ((rt, vt), at) = (
+            quintic(target0, target1, self.h, u),
+            quintic_acceleration(target0, target1, self.h, u),
+        );
+        let (dr, dv) = quintic(offset0, offset1, self.h, u);
         let s = PairState {
             target: InertialState::new(rt, vt),
             offset_r_km: dr,
@@ -302,11 +319,35 @@ impl DensePath {
     /// ends of the path where `t` lies beyond them.
     #[inline]
     pub fn at(&self, t: f64) -> Option<(PairState, Vec3)> {
-        let i = self
-            .steps
-            .partition_point(|s| s.t0 + s.h < t)
-            .min(self.steps.len().checked_sub(1)?);
+        let i = self.step_at(t, None)?;
         Some(self.steps[i].at(t))
+    }
+
+    /// [`DensePath::at`], looking first at step `hint` and the one after it (a watch reads a path
+    /// in order): the same step, found without a search where one of them holds `t`.
+    #[inline]
+    pub fn at_near(&self, t: f64, hint: &std::cell::Cell<usize>) -> Option<(PairState, Vec3)> {
+        let i = self.step_at(t, Some(hint.get()))?;
+        hint.set(i);
+        Some(self.steps[i].at(t))
+    }
+
+    /// The step that holds `t`: the first whose end is not before it, the last where none is.
+    /// Step `i` is that step exactly where the one before it ends before `t` and it does not (the
+    /// ends rise step by step), so a hint that passes the test is the search's own answer.
+    #[inline]
+    fn step_at(&self, t: f64, hint: Option<usize>) -> Option<usize> {
+        let last = self.steps.len().checked_sub(1)?;
+        let before = |i: usize| self.steps[i].t0 + self.steps[i].h < t;
+        let holds = |i: usize| (i == 0 || before(i - 1)) && (i == last || !before(i));
+        if let Some(h) = hint {
+            for i in [h.min(last), (h + 1).min(last)] {
+                if holds(i) {
+                    return Some(i);
+                }
+            }
+        }
+        Some(self.steps.partition_point(|s| s.t0 + s.h < t).min(last))
     }
 }
 

@@ -592,6 +592,8 @@ struct PairMotion {
     t0: f64,
     t1: f64,
     path: DensePath,
+    /// The step last read.
+    hint: std::cell::Cell<usize>,
 }
 
 impl Motion for PairMotion {
@@ -603,7 +605,7 @@ impl Motion for PairMotion {
     fn at(&self, t_s: f64) -> HillState {
         let (s, a) = self
             .path
-            .at(t_s - self.t0)
+            .at_near(t_s - self.t0, &self.hint)
             .expect("a path of at least one step");
         HillFrame::of_accelerated_target(s.target, a).offset_to_hill(s.offset_r_km, s.offset_v_kmps)
     }
@@ -616,6 +618,7 @@ impl Perturbed {
             t0: self.t_s,
             t1,
             path,
+            hint: std::cell::Cell::new(0),
         }
     }
 }
