@@ -124,6 +124,9 @@ e2e() { # manifest threads|default [pin] -> "runs/s legs/s MiB"; pin: run on cor
   sed 's/truth = "j2"/truth = "zonal+drag+sun+moon+srp"/' bench/j2.toml > "$work/far.toml"
   read -r r l m < <(e2e "$work/far.toml" default)
   echo "| zonal+drag+sun+moon+srp (the far world's every term) | $r | $l | $m |"
+  sed 's/truth = "j2"/truth = "zonal+drag+sun+moon"/' bench/j2.toml > "$work/far-nosrp.toml"
+  read -r r l m < <(e2e "$work/far-nosrp.toml" default)
+  echo "| zonal+drag+sun+moon (every term but radiation pressure) | $r | $l | $m |"
   read -r r l m < <(e2e bench/j2-fixed.toml default)
   echo "| j2, one target shared by the runs (bench/j2-fixed.toml) | $r | $l | $m |"
   echo
@@ -136,6 +139,12 @@ e2e() { # manifest threads|default [pin] -> "runs/s legs/s MiB"; pin: run on cor
     read -r r2 _ m < <(e2e "bench/safety-$f.toml" 2)
     echo "| $f | $r1 | $r2 | $m |"
   done
+  # The same watched runs with their abort drifts under J2 (a tenth of the runs): numerical coasts
+  # and drifts, four side by side, each watched along its dense path.
+  sed -e 's/^samples = 5000/samples = 500/' -e 's/^altitude_km = .*/&\ntruth = "j2"/' bench/safety-abort.toml > "$work/abort-j2.toml"
+  read -r r1 _ _ < <(e2e "$work/abort-j2.toml" 1)
+  read -r r2 _ m < <(e2e "$work/abort-j2.toml" 2)
+  echo "| abort, under J2 (4 000 runs) | $r1 | $r2 | $m |"
   echo
   echo "## Navigation's cost: bench/navigation.toml (20 000 dispersed 16-burn NMCs, a filter with 762 updates a run)"
   echo
