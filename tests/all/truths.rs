@@ -464,6 +464,7 @@ burn_magnitude = 0.01
     let dv = f64s(&df, "dv_total_mps");
     let miss = f64s(&df, "miss_m");
     let status = crate::sweep::column_strings(&df, "status");
+    let detail = df.column("status_detail").unwrap().str().unwrap().clone();
     let mut failed = 0;
     for run in 0..df.height() as u64 {
         let at = m.locate(run);
@@ -478,6 +479,7 @@ burn_magnitude = 0.01
             Err(f) => {
                 failed += 1;
                 assert_eq!(rpod_engine::record::Status::of(&f).as_str(), status[i]);
+                assert_eq!(Some(f.to_string().as_str()), detail.get(i), "its leg");
                 assert_eq!(dv[i], None);
             }
         }

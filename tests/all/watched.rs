@@ -209,15 +209,10 @@ fn a_watched_dataset_draws_its_safety_figures_and_replays_a_flight_with_its_drif
     assert_eq!(row.safety.unwrap().aborts.unwrap().range_km * 1e3, abort);
 }
 
-#[test]
-fn watched_numerical_runs_flown_side_by_side_replay_alone_bit_for_bit() {
-    // A sweep flies watched, dispersed NMCs of 250 to 300 m under J2, and under J2 … J6 with drag,
-    // the Sun, the Moon and radiation pressure, four at a time (physics::pair::lanes: each coast kept
-    // step by step and watched, each burn's abort drift a leg of its own); a replay flies each alone
-    // through the world's own dense path; straight-line approaches under J2 and drag end inside
-    // their keep-out sphere (their last coast and drift not charged against it). Every safety
-    // figure of a row is its replay's.
-    let text = r#"name = "watched-lanes"
+/// Watched, dispersed runs in numerical worlds: NMCs of 250 to 300 m about targets 400 to 800 km up
+/// (J2, and every far term), straight-line approaches into a keep-out sphere (J2 and drag), and NMCs
+/// of up to 700 km about targets 200 to 500 km up, some of whose coasts and drifts meet the Earth.
+const WATCHED_LANES: &str = r#"name = "watched-lanes"
 seed = 78
 samples = 24
 [[scenario]]
@@ -255,20 +250,46 @@ abort_revs = 0.5
 [scenario.dispersion]
 initial_position_m = 10.0
 burn_magnitude = 0.01
+[[scenario]]
+maneuver = "nmc"
+size_km = { dist = "uniform", low = 1.0, high = 700.0 }
+impulses = 4
+altitude_km = { dist = "uniform", low = 200.0, high = 500.0 }
+truth = "j2"
+[scenario.safety]
+keep_out_m = 240.0
+abort_revs = 0.1
+[scenario.dispersion]
+initial_position_m = 10.0
 "#;
-    let m = manifest(text);
+
+#[test]
+fn watched_numerical_runs_flown_side_by_side_replay_alone_bit_for_bit() {
+    // A sweep flies watched, dispersed NMCs of 250 to 300 m under J2, and under J2 … J6 with drag,
+    // the Sun, the Moon and radiation pressure, four at a time (physics::pair::lanes: each coast kept
+    // step by step and watched, each burn's abort drift a leg of its own); a replay flies each alone
+    // through the world's own dense path; straight-line approaches under J2 and drag end inside
+    // their keep-out sphere (their last coast and drift not charged against it); NMCs of up to
+    // 700 km about low targets reach below the surface, some on a coast, some on a drift. Every
+    // safety figure of a row is its replay's, and every failure's words.
+    let m = manifest(WATCHED_LANES);
     let df = crate::truths::same_whatever_threads_or_shards(&m, "watched-lanes");
     let f = |c: &str| -> Vec<Option<f64>> { df.column(c).unwrap().f64().unwrap().iter().collect() };
-    let (dv, range, range_t, abort) = (
-        f("dv_total_mps"),
-        f("range_min_m"),
-        f("range_min_time_s"),
-        f("abort_range_min_m"),
-    );
-    let (sphere, aborted) = (
-        bools(&df, "keep_out_violation"),
-        bools(&df, "abort_violation"),
-    );
+    let figures = [
+        "dv_total_mps",
+        "range_min_m",
+        "range_min_time_s",
+        "rc_separation_min_m",
+        "abort_range_min_m",
+        "abort_rc_separation_min_m",
+    ]
+    .map(f);
+    let flags = [
+        "keep_out_violation",
+        "ellipsoid_violation",
+        "abort_violation",
+    ]
+    .map(|c| bools(&df, c));
     let worst: Vec<Option<u32>> = df
         .column("abort_worst_burn")
         .unwrap()
@@ -276,50 +297,72 @@ burn_magnitude = 0.01
         .unwrap()
         .iter()
         .collect();
-    let mut violated = 0;
+    let status = crate::sweep::column_strings(&df, "status");
+    let detail: Vec<Option<String>> = df
+        .column("status_detail")
+        .unwrap()
+        .str()
+        .unwrap()
+        .iter()
+        .map(|d| d.map(str::to_string))
+        .collect();
+    let (mut violated, mut coasts_failed, mut drifts_failed) = (0, 0, 0);
     for run in 0..df.height() as u64 {
         let at = m.locate(run);
         let sc = &m.scenarios[at.scenario];
         let r = rpod_engine::sweep::run::replay(sc, &at, run, m.seed).unwrap();
         let i = run as usize;
+        let flight = match r.outcome {
+            Ok(flight) => flight,
+            Err(e) => {
+                // A failure names its leg, or the abort drift it was, as the replay does.
+                assert_eq!(rpod_engine::record::Status::of(&e).as_str(), status[i]);
+                assert_eq!(Some(e.to_string()), detail[i], "run {run}'s failure");
+                let drift = e.to_string().starts_with("an abort drift");
+                (drifts_failed, coasts_failed) = (
+                    drifts_failed + usize::from(drift),
+                    coasts_failed + usize::from(!drift),
+                );
+                assert!(
+                    figures.iter().all(|c| c[i].is_none()),
+                    "run {run} has no figures"
+                );
+                continue;
+            }
+        };
         let s = r.safety.expect("a watched run's figures");
         let a = s.aborts.expect("abort drifts");
-        assert_eq!(
-            Some(r.outcome.unwrap().dv_total_kmps * 1e3),
-            dv[i],
-            "run {run}'s Δv"
-        );
-        assert_eq!(
-            Some(s.flight.range_km * 1e3),
-            range[i],
-            "run {run}'s closest approach"
-        );
-        assert_eq!(
-            Some(s.flight.range_t_s),
-            range_t[i],
-            "run {run}'s time of it"
-        );
-        assert_eq!(
-            Some(s.flight.sphere),
-            sphere[i],
-            "run {run}'s keep-out flag"
-        );
-        assert_eq!(
-            Some(a.range_km * 1e3),
-            abort[i],
-            "run {run}'s abort approach"
-        );
+        let want = [
+            flight.dv_total_kmps * 1e3,
+            s.flight.range_km * 1e3,
+            s.flight.range_t_s,
+            s.flight.rc_km * 1e3,
+            a.range_km * 1e3,
+            a.rc_km * 1e3,
+        ];
+        for (k, w) in want.iter().enumerate() {
+            assert_eq!(Some(*w), figures[k][i], "run {run}'s figure {k}");
+        }
+        // Only the first scenario has an ellipsoid.
+        let ellipsoid = (at.scenario == 0).then_some(s.flight.ellipsoid);
+        let want = [Some(s.flight.sphere), ellipsoid, Some(a.violated)];
+        for (k, w) in want.iter().enumerate() {
+            assert_eq!(*w, flags[k][i], "run {run}'s flag {k}");
+        }
         assert_eq!(
             a.worst_burn.map(|b| b as u32),
             worst[i],
             "run {run}'s worst abort"
         );
-        assert_eq!(Some(a.violated), aborted[i], "run {run}'s abort flag");
         violated += usize::from(a.violated);
     }
     assert!(
-        violated > 0 && violated < df.height(),
+        violated > 0 && violated < df.height() / 2,
         "{violated} of {} runs' aborts broke a zone",
         df.height()
+    );
+    assert!(
+        coasts_failed > 0 && drifts_failed > 0,
+        "{coasts_failed} coasts and {drifts_failed} drifts failed"
     );
 }

@@ -224,9 +224,9 @@ impl Pair {
 /// One accepted step of a pair's integration with the state and rates at both its ends: for each
 /// body its position, velocity and acceleration at each end, which a quintic Hermite polynomial
 /// matches (error of the sixth order in the step: over the integrator's steps of a tenth to half a
-/// radian, up to 5e-5 of the chaser's offset in position and 5e-4 in velocity, millimetres at a
-/// closest approach of a hundred metres; well above the integration's own error, well below what a
-/// watch resolves).
+/// radian, up to 5e-5 of the chaser's offset in position and 5e-4 in velocity in the random J2 and
+/// drag legs of the dense-path test, millimetres at a closest approach of a hundred metres; well
+/// above the integration's own error, well below what a watch resolves).
 #[derive(Clone, Copy, Debug)]
 pub struct DenseStep {
     /// Where the step starts (s, from the integration's start).

@@ -414,8 +414,9 @@ impl Worker {
     }
 }
 
-/// Runs that can fly side by side ([`maneuver::lanes`]) do, [`LANES`] at a time: dispersed two-body
-/// runs without burn lists, grouped by burn count.
+/// Runs that can fly side by side ([`maneuver::lanes`]) do: dispersed runs without burn lists or a
+/// filter, two-body ones in closed form [`LANES`] at a time grouped by burn count, numerical ones
+/// (watched or not) four at a time grouped by kind of world ([`lane_world`]).
 fn simulate_many_with(
     w: &mut Worker,
     runs: &[RunJob<'_>],

@@ -1,8 +1,10 @@
 //! Several dispersed runs flown side by side: [`fly`](super::fly) in two-body truth with the
 //! chasers' Kepler solves computed together ([`kepler::coast_lanes`]) and every later stage of a
-//! burn done for all runs before the next, one lane a run; and in a world of the point mass and J2
-//! (and drag) with the pairs' integrations computed together ([`crate::pair::lanes`]). Each lane
-//! gives the same bits as its run flown alone; a lane that fails stops, the others go on.
+//! burn done for all runs before the next, one lane a run; and in a numerical world (J2 … J6, drag,
+//! the Sun, the Moon, radiation pressure) with the pairs' integrations computed together
+//! ([`crate::pair::lanes`]), each lane taking its flight's next leg (a coast, or where the flight
+//! is watched, an abort drift) as its last ends. Each lane gives the same bits as its run flown
+//! alone; a lane that fails stops, the others go on.
 
 use super::Safety;
 use super::truth::{LegClock, Perturbed, Truth};
@@ -231,7 +233,8 @@ struct Flights<'l, 'a, P: Perturb> {
 impl<P: Perturb> Flights<'_, '_, P> {
     /// Lane `lane`'s flight from its burn on, burning where no coast comes first (each flight kept
     /// where it stands: a copy of its guidance a burn cost the J2 sweeps a tenth). True where a
-    /// coast is next; false where the flight has ended (its outcome given) or the lane has none.
+    /// leg is next (a coast, or a burn's abort drift: `phase` says which); false where the flight
+    /// has ended (its outcome given) or the lane has none.
     fn burn_on(&mut self, lane: usize) -> bool {
         let Some(f) = self.flying[lane].as_mut() else {
             return false;
@@ -351,7 +354,7 @@ impl<P: Perturb> Flights<'_, '_, P> {
                 f.drifted = true;
                 Ok(())
             }
-            (Phase::Drift, Err(e), ..) => Err(super::truth::pair_failure(*e, usize::MAX)),
+            (Phase::Drift, Err(e), ..) => Err(super::truth::pair_failure(*e, Failure::DRIFT)),
             _ => Ok(()),
         };
         let moved = match (f.phase, watched) {
@@ -383,7 +386,13 @@ impl<P: Perturb> LegSource for Flights<'_, '_, P> {
         let run = &self.lanes[f.run];
         let watched = run.safety.is_some();
         match f.phase {
-            Phase::Coast => run.truth.lane_leg(f.t_s).map(|l| (l, watched)),
+            Phase::Coast => {
+                let leg = run
+                    .truth
+                    .lane_leg(f.t_s)
+                    .expect("a world with no shared track");
+                Some((leg, watched))
+            }
             Phase::Drift => {
                 let span = run
                     .safety

@@ -333,7 +333,7 @@ fn fly_observed_legs<T: Truth, G: Guidance, P: Perturb, O: Observer>(
     for (j, (t_s, aim)) in plan.schedule().enumerate() {
         if t_s > t_now {
             if P::MEASURES {
-                perturb.coast(&*truth.motion(t_s - t_now)?);
+                perturb.coast(&*truth.motion(t_s - t_now).map_err(|e| e.on_leg(j))?);
             }
             if O::WATCHES {
                 observer.coast(truth, t_s, j, burns)?;

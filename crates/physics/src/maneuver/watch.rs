@@ -600,7 +600,9 @@ impl super::Observer for Trace {
         leg: usize,
         _legs: usize,
     ) -> Result<(), super::Failure> {
-        let m = truth.motion(t_s - truth.now_s())?;
+        let m = truth
+            .motion(t_s - truth.now_s())
+            .map_err(|e| e.on_leg(leg))?;
         let points = self.sample(&*m);
         self.flight.extend(points);
         truth.coast_to(t_s, leg)

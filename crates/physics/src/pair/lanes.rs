@@ -198,6 +198,7 @@ impl Forces for Consts {
 
     #[inline]
     fn set_lane(&mut self, l: usize, pair: &Pair) {
+        assert_eq!(pair.lane_kind(), LaneKind::J2, "one kind of world");
         let z = pair.forces.zonal.expect("J2");
         self.mu[l] = pair.forces.point_mass.mu;
         self.zonal_mu[l] = z.mu;

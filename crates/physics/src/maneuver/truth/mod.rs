@@ -69,6 +69,51 @@ impl Failure {
     }
 }
 
+impl Failure {
+    /// The leg a failure names where it failed in a free motion off the flight's legs: an abort
+    /// drift (the motion itself does not know which of the flight's legs it follows).
+    pub const DRIFT: usize = usize::MAX;
+
+    /// This failure, where it names [`Failure::DRIFT`], as leg `leg`'s: a motion read along a coast
+    /// (for a watch or a sensor) that failed is that coast's failure.
+    #[inline]
+    #[must_use]
+    pub fn on_leg(self, leg: usize) -> Failure {
+        let named = |l: usize| if l == Self::DRIFT { leg } else { l };
+        match self {
+            Failure::BelowSurface {
+                leg: l,
+                min_radius_km,
+            } => Failure::BelowSurface {
+                leg: named(l),
+                min_radius_km,
+            },
+            Failure::Propagation { leg: l, error } => Failure::Propagation {
+                leg: named(l),
+                error,
+            },
+            Failure::Integration { leg: l, error } => Failure::Integration {
+                leg: named(l),
+                error,
+            },
+            other => other,
+        }
+    }
+}
+
+/// How a failure names its leg: from 1, or as the abort drift it was.
+struct LegName(usize);
+
+impl std::fmt::Display for LegName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.0 == Failure::DRIFT {
+            write!(f, "an abort drift")
+        } else {
+            write!(f, "leg {}", self.0 + 1)
+        }
+    }
+}
+
 impl std::error::Error for Failure {}
 
 impl std::fmt::Display for Failure {
@@ -77,15 +122,15 @@ impl std::fmt::Display for Failure {
         match self {
             Failure::BelowSurface { leg, min_radius_km } => write!(
                 f,
-                "leg {} passes {:.1} km below the surface (radius {:.1} km)",
-                leg + 1,
+                "{} passes {:.1} km below the surface (radius {:.1} km)",
+                LegName(*leg),
                 R_EARTH_KM - min_radius_km,
                 min_radius_km
             ),
-            Failure::Propagation { leg, error } => write!(f, "leg {}: {error}", leg + 1),
+            Failure::Propagation { leg, error } => write!(f, "{}: {error}", LegName(*leg)),
             Failure::Guidance { burn, error } => write!(f, "burn {}: {error}", burn + 1),
             Failure::NonFinite { burn } => write!(f, "burn {}: non-finite state", burn + 1),
-            Failure::Integration { leg, error } => write!(f, "leg {}: {error}", leg + 1),
+            Failure::Integration { leg, error } => write!(f, "{}: {error}", LegName(*leg)),
         }
     }
 }
@@ -128,7 +173,8 @@ pub trait Truth {
         watch: &mut Watch,
         charged: bool,
     ) -> Result<(), Failure> {
-        watch.observe(&*self.motion(t_s - self.now_s())?, charged);
+        let m = self.motion(t_s - self.now_s()).map_err(|e| e.on_leg(leg))?;
+        watch.observe(&*m, charged);
         self.coast_to(t_s, leg)
     }
     /// A free drift of target and chaser from now over `dt_s`, this world left where it is:
@@ -565,7 +611,7 @@ impl Truth for Perturbed {
         let (_, _, path) = self
             .pair
             .propagate_dense(&self.state, dt_s, self.step_s)
-            .map_err(|e| pair_failure(e, usize::MAX))?;
+            .map_err(|e| pair_failure(e, Failure::DRIFT))?;
         Ok(Box::new(self.pair_motion(path, self.t_s + dt_s)))
     }
 

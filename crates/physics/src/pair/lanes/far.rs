@@ -226,7 +226,9 @@ impl Forces for Consts {
 
     #[inline]
     fn set_lane(&mut self, l: usize, pair: &Pair) {
-        debug_assert_eq!(
+        // The kernel's degree and terms are its first pair's: a pair of another kind would fly
+        // with the wrong forces.
+        assert_eq!(
             pair.lane_kind(),
             self.pairs[0].lane_kind(),
             "one kind of world"
