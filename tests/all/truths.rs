@@ -22,7 +22,7 @@ fn runs(text: &str, name: &str) -> DataFrame {
     df
 }
 
-fn f64s(df: &DataFrame, c: &str) -> Vec<Option<f64>> {
+pub(crate) fn f64s(df: &DataFrame, c: &str) -> Vec<Option<f64>> {
     df.column(c).unwrap().f64().unwrap().iter().collect()
 }
 

@@ -274,7 +274,6 @@ fn watched_numerical_runs_flown_side_by_side_replay_alone_bit_for_bit() {
     // safety figure of a row is its replay's, and every failure's words.
     let m = manifest(WATCHED_LANES);
     let df = crate::truths::same_whatever_threads_or_shards(&m, "watched-lanes");
-    let f = |c: &str| -> Vec<Option<f64>> { df.column(c).unwrap().f64().unwrap().iter().collect() };
     let figures = [
         "dv_total_mps",
         "range_min_m",
@@ -283,7 +282,7 @@ fn watched_numerical_runs_flown_side_by_side_replay_alone_bit_for_bit() {
         "abort_range_min_m",
         "abort_rc_separation_min_m",
     ]
-    .map(f);
+    .map(|c| crate::truths::f64s(&df, c));
     let flags = [
         "keep_out_violation",
         "ellipsoid_violation",
@@ -298,14 +297,7 @@ fn watched_numerical_runs_flown_side_by_side_replay_alone_bit_for_bit() {
         .iter()
         .collect();
     let status = crate::sweep::column_strings(&df, "status");
-    let detail: Vec<Option<String>> = df
-        .column("status_detail")
-        .unwrap()
-        .str()
-        .unwrap()
-        .iter()
-        .map(|d| d.map(str::to_string))
-        .collect();
+    let detail = df.column("status_detail").unwrap().str().unwrap().clone();
     let (mut violated, mut coasts_failed, mut drifts_failed) = (0, 0, 0);
     for run in 0..df.height() as u64 {
         let at = m.locate(run);
@@ -317,7 +309,11 @@ fn watched_numerical_runs_flown_side_by_side_replay_alone_bit_for_bit() {
             Err(e) => {
                 // A failure names its leg, or the abort drift it was, as the replay does.
                 assert_eq!(rpod_engine::record::Status::of(&e).as_str(), status[i]);
-                assert_eq!(Some(e.to_string()), detail[i], "run {run}'s failure");
+                assert_eq!(
+                    Some(e.to_string().as_str()),
+                    detail.get(i),
+                    "run {run}'s failure"
+                );
                 let drift = e.to_string().starts_with("an abort drift");
                 (drifts_failed, coasts_failed) = (
                     drifts_failed + usize::from(drift),

@@ -8,7 +8,6 @@
 
 use super::Safety;
 use super::truth::{LegClock, Perturbed, Truth};
-use super::watch::{Closest, Watch};
 use super::{Aim, CwGuidance, Failure, Flight, Perturb, Plan};
 use crate::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
 use crate::frames::{CircularFrame, CircularTarget};
@@ -335,25 +334,18 @@ impl<P: Perturb> Flights<'_, '_, P> {
         let run = &mut self.lanes[f.run];
         let burns = run.plan.burn_count();
         let (burn, t_s) = (f.burn, f.t_s);
-        let goal_inside = run.safety.as_ref().is_some_and(|w| w.goal_inside);
-        let charged = !(goal_inside && burn + 1 == burns);
         let watched = match (f.phase, &end, run.safety.as_deref_mut(), path) {
             (Phase::Coast, Ok(_), Some(w), Some(path)) => {
+                let charged = w.charged(burn, burns);
                 run.truth.watch_path(path, t_s, &mut w.flight, charged);
                 Ok(())
             }
             (Phase::Drift, Ok(_), Some(w), Some(path)) => {
-                let span = w.abort_s.expect("a drift");
-                let mut d = Watch {
-                    closest: Closest::default(),
-                    ..w.flight.clone()
-                };
+                let (span, charged) = (w.abort_s.expect("a drift"), w.charged(burn, burns));
+                let mut d = w.fresh_watch();
                 run.truth
                     .watch_path(path, run.truth.now_s() + span, &mut d, charged);
-                w.aborts.add(burn, &d.closest);
-                if let Some(ds) = w.drifts.as_mut() {
-                    ds.push(d.closest);
-                }
+                w.add_drift(burn, d.closest);
                 f.drifted = true;
                 Ok(())
             }

@@ -150,17 +150,38 @@ impl Safety {
         }
     }
 
+    /// A watch like the flight's that has seen nothing yet (for a drift, or a coast watched apart).
+    #[inline]
+    pub(crate) fn fresh_watch(&self) -> Watch {
+        Watch {
+            closest: Closest::default(),
+            ..self.flight.clone()
+        }
+    }
+
+    /// Whether leg `leg` of `legs` (a coast, or the drift from burn `leg` of `legs` burns) counts
+    /// against the keep-out zones: all but the final approach to a goal inside them.
+    #[inline]
+    pub(crate) fn charged(&self, leg: usize, legs: usize) -> bool {
+        !(self.goal_inside && leg + 1 == legs)
+    }
+
+    /// Burn `burn`'s abort drift found `found`.
+    #[inline]
+    pub(crate) fn add_drift(&mut self, burn: usize, found: Closest) {
+        self.aborts.add(burn, &found);
+        if let Some(d) = self.drifts.as_mut() {
+            d.push(found);
+        }
+    }
+
     /// [`BESIDE`] or fewer two-body motions, each watched by a fresh watch like the flight's,
     /// side by side: what each found, in order.
     fn watch_beside<'a>(
         &self,
         motions: impl Iterator<Item = (bool, &'a KeplerMotion)>,
     ) -> ([Closest; BESIDE], usize) {
-        let fresh = || Watch {
-            closest: Closest::default(),
-            ..self.flight.clone()
-        };
-        let mut watches: [Watch; BESIDE] = std::array::from_fn(|_| fresh());
+        let mut watches: [Watch; BESIDE] = std::array::from_fn(|_| self.fresh_watch());
         let (mut ms, mut charged) = ([None; BESIDE], [false; BESIDE]);
         let mut n = 0;
         for (c, m) in motions.take(BESIDE) {
@@ -195,10 +216,7 @@ impl Safety {
         }
         let (found, n) = self.watch_beside(self.pending.iter().map(|(_, c, m)| (*c, m)));
         for (l, c) in found[..n].iter().enumerate() {
-            self.aborts.add(self.pending[l].0, c);
-            if let Some(d) = self.drifts.as_mut() {
-                d.push(*c);
-            }
+            self.add_drift(self.pending[l].0, *c);
         }
         self.pending.clear();
     }
@@ -221,7 +239,7 @@ impl Observer for Safety {
         leg: usize,
         legs: usize,
     ) -> Result<(), Failure> {
-        let charged = !(self.goal_inside && leg + 1 == legs);
+        let charged = self.charged(leg, legs);
         if let Some(m) = truth.two_body_motion(t_s - truth.now_s()) {
             self.coasts.push((charged, m));
             if self.coasts.len() == BESIDE {
@@ -242,7 +260,7 @@ impl Observer for Safety {
         let Some(span) = self.abort_s else {
             return Ok(());
         };
-        let charged = !(self.goal_inside && burn + 1 == burns);
+        let charged = self.charged(burn, burns);
         if let Some(m) = truth.two_body_motion(span) {
             self.pending.push((burn, charged, m));
             if self.pending.len() == BESIDE {
@@ -250,15 +268,9 @@ impl Observer for Safety {
             }
             return Ok(());
         }
-        let mut w = Watch {
-            closest: Closest::default(),
-            ..self.flight.clone()
-        };
+        let mut w = self.fresh_watch();
         truth.drift(span, &mut w, charged)?;
-        self.aborts.add(burn, &w.closest);
-        if let Some(d) = self.drifts.as_mut() {
-            d.push(w.closest);
-        }
+        self.add_drift(burn, w.closest);
         Ok(())
     }
 
