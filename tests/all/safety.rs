@@ -199,6 +199,75 @@ fn the_closest_approach_equals_a_brute_force_search_of_the_same_coast_in_every_t
 }
 
 #[test]
+fn a_numerical_motion_sampled_four_at_a_time_is_its_instants_read_one_by_one() {
+    // A watch samples an integrated pair's motion on a grid, four instants side by side
+    // (PairMotion's sample); each must be bit for bit what Motion::at gives at that instant alone
+    // (itself tested against the integration), with grids of every length past and below four, in
+    // worlds whose steps are cut at the Earth's shadow and whose chasers sit metres to kilometres away.
+    use rpod_physics::far::{Ephemeris, FarTerms, FarWorld};
+    use rpod_physics::maneuver::watch::grid_time;
+    let mut rng = TestRng(4096);
+    let body = Body {
+        ballistic_m2_kg: 0.01,
+        srp_m2_kg: 0.02,
+    };
+    let far = ForceModel::earth(GravityModel::Zonal, true).with_far(FarWorld {
+        terms: FarTerms {
+            sun: true,
+            moon: true,
+            srp: true,
+        },
+        ephemeris: std::sync::Arc::new(Ephemeris::analytic(0.0, 5.0 * 86_400.0)),
+    });
+    let mut sampled = 0;
+    for (w, forces) in [ForceModel::earth(GravityModel::J2, true), far]
+        .into_iter()
+        .enumerate()
+    {
+        let pair = Pair::earth(forces, body, body);
+        for trial in 0..12 {
+            let alt = rng.uniform(400.0, 1500.0);
+            let n = n_at(alt);
+            let target = CircularTarget::new(orbit_radius_km(alt)).state_at(rng.uniform(0.0, 1e4));
+            let mut truth = Perturbed::new(pair.clone(), target);
+            let scale = 10f64.powf(rng.uniform(-2.0, 1.0));
+            truth.reset(HillState::new(
+                Vec3::new(
+                    rng.uniform(-1.0, 1.0),
+                    rng.uniform(-1.0, 1.0),
+                    rng.uniform(-1.0, 1.0),
+                ) * scale,
+                Vec3::new(
+                    rng.uniform(-1.0, 1.0),
+                    rng.uniform(-1.0, 1.0),
+                    rng.uniform(-1.0, 1.0),
+                ) * (scale * n),
+            ));
+            let m = truth.motion(rng.uniform(0.05, 2.5) * TAU / n).unwrap();
+            for k in (0..=9).chain([31, 64 + trial]) {
+                let mut i = 0;
+                m.sample(k, &mut |t, s| {
+                    assert_eq!(
+                        t,
+                        grid_time(m.span(), i, k),
+                        "world {w}, trial {trial}, {i} of {k}"
+                    );
+                    assert_eq!(*s, m.at(t), "world {w}, trial {trial}, {i} of {k} at {t} s");
+                    i += 1;
+                });
+                assert_eq!(
+                    i,
+                    k + 1,
+                    "world {w}, trial {trial}: every instant of {k} steps"
+                );
+                sampled += i;
+            }
+        }
+    }
+    assert!(sampled > 3000, "{sampled} instants");
+}
+
+#[test]
 fn watched_flights_agree_with_the_same_flights_integrated_at_1e_12() {
     let alt = 400.0;
     let r = orbit_radius_km(alt);

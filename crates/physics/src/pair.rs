@@ -289,7 +289,7 @@ fn quintic_acceleration(
 
 impl DenseStep {
     /// The pair at `t` (within the step), and the target's acceleration there.
-    #[inline]
+    #[inline(always)]
     fn at(&self, t: f64) -> (PairState, Vec3) {
         let u = ((t - self.t0) / self.h).clamp(0.0, 1.0);
         let v3 = |y: &[f64; 12], k: usize| Vec3::new(y[k], y[k + 1], y[k + 2]);
@@ -330,6 +330,52 @@ impl DensePath {
         let i = self.step_at(t, Some(hint.get()))?;
         hint.set(i);
         Some(self.steps[i].at(t))
+    }
+
+    /// [`DensePath::at_near`] at each of `ts` in turn, side by side: each instant's step found as
+    /// `at_near` finds it, then every instant's polynomials evaluated at once (each lane the same
+    /// operations as alone, which the compiler makes vector operations of).
+    #[inline(always)]
+    // Loops over a lane index are the form in which the compiler makes one vector operation of them.
+    #[allow(clippy::needless_range_loop)]
+    pub fn at_near_lanes<const N: usize>(
+        &self,
+        ts: [f64; N],
+        hint: &std::cell::Cell<usize>,
+    ) -> Option<[(PairState, Vec3); N]> {
+        let mut at = [0; N];
+        for l in 0..N {
+            at[l] = self.step_at(ts[l], Some(hint.get()))?;
+            hint.set(at[l]);
+        }
+        // Each component lane by lane, so that every lane's reads of it lie side by side.
+        let (mut t0, mut h) = ([0.0; N], [0.0; N]);
+        let mut ends = [[[0.0; N]; 12]; 4];
+        for l in 0..N {
+            let s = &self.steps[at[l]];
+            (t0[l], h[l]) = (s.t0, s.h);
+            for k in 0..12 {
+                (ends[0][k][l], ends[1][k][l]) = (s.y0[k], s.f0[k]);
+                (ends[2][k][l], ends[3][k][l]) = (s.y1[k], s.f1[k]);
+            }
+        }
+        let mut out = [(PairState::default(), Vec3::ZERO); N];
+        for l in 0..N {
+            let mut step = DenseStep {
+                t0: t0[l],
+                h: h[l],
+                y0: [0.0; 12],
+                f0: [0.0; 12],
+                y1: [0.0; 12],
+                f1: [0.0; 12],
+            };
+            for k in 0..12 {
+                (step.y0[k], step.f0[k]) = (ends[0][k][l], ends[1][k][l]);
+                (step.y1[k], step.f1[k]) = (ends[2][k][l], ends[3][k][l]);
+            }
+            out[l] = step.at(ts[l]);
+        }
+        Some(out)
     }
 
     /// The step that holds `t`: the first whose end is not before it, the last where none is.

@@ -454,7 +454,14 @@ impl<F: Forces> Kernel<F> {
         if let Some(p) = pair {
             self.c.set_lane(l, p);
         }
-        self.paths[l] = dense.then(DensePath::default);
+        // Room for the steps the first one foretells (the path's growth was 2 % of a watched sweep).
+        let foretold = match first {
+            Some(h) if h > 0.0 => (dt / h).min(4096.0) as usize + 2,
+            _ => 8,
+        };
+        self.paths[l] = dense.then(|| DensePath {
+            steps: Vec::with_capacity(foretold),
+        });
         if dt == 0.0 {
             self.ended[l] = Some((Ok((s, 0.0)), self.paths[l].take()));
             return;

@@ -3,7 +3,7 @@
 //! chaser integrated through a force model ([`Perturbed`]: J2, zonal harmonics, drag), or CW
 //! dynamics itself ([`Linear`], which gives the ideal cost of a plan, with no model mismatch).
 
-use super::watch::{Motion, Watch};
+use super::watch::{Motion, Watch, grid_time};
 use crate::consts::{MU_EARTH_KM3_S2, R_EARTH_KM};
 use crate::cw::{GuidanceError, HillStm};
 use crate::kepler::{self, CoastError, KeplerError};
@@ -653,8 +653,45 @@ impl Motion for PairMotion {
             .path
             .at_near(t_s - self.t0, &self.hint)
             .expect("a path of at least one step");
-        HillFrame::of_accelerated_target(s.target, a).offset_to_hill(s.offset_r_km, s.offset_v_kmps)
+        hill_of(&s, a)
     }
+
+    /// The grid's instants read four at a time ([`DensePath::at_near_lanes`]), each lane's Hill
+    /// state computed as [`Motion::at`] computes it, side by side.
+    fn sample(&self, k: usize, f: &mut dyn FnMut(f64, &HillState)) {
+        crate::simd::dispatch(
+            #[inline(always)]
+            || {
+                const N: usize = 4;
+                let span = self.span();
+                for i in (0..=k).step_by(N) {
+                    // Past the grid's end a lane reads its last instant again, unread.
+                    let (mut ts, mut dts) = ([0.0; N], [0.0; N]);
+                    for l in 0..N {
+                        ts[l] = grid_time(span, (i + l).min(k), k);
+                        dts[l] = ts[l] - self.t0;
+                    }
+                    let read = self
+                        .path
+                        .at_near_lanes(dts, &self.hint)
+                        .expect("a path of at least one step");
+                    let mut hill = [HillState::default(); N];
+                    for l in 0..N {
+                        hill[l] = hill_of(&read[l].0, read[l].1);
+                    }
+                    for l in 0..N.min(k + 1 - i) {
+                        f(ts[l], &hill[l]);
+                    }
+                }
+            },
+        )
+    }
+}
+
+/// The chaser's state in the Hill frame of the target of `s` accelerated by `a`.
+#[inline(always)]
+fn hill_of(s: &PairState, a: Vec3) -> HillState {
+    HillFrame::of_accelerated_target(s.target, a).offset_to_hill(s.offset_r_km, s.offset_v_kmps)
 }
 
 impl Perturbed {
