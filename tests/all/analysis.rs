@@ -389,6 +389,56 @@ nav_velocity_mps = 0.005
 }
 
 #[test]
+fn a_clear_legend_takes_a_corner_free_of_points_or_rises_above_them() {
+    use rpod_analysis::plot::{Corner, Line, Panel, TEXT_PX, legend_place};
+    let line = |label: &str, points: Vec<(f64, f64)>| Line {
+        label: Some(label.into()),
+        points,
+        ..Default::default()
+    };
+    // Shares against size as the abort figure draws them: one curve at 1 at the smallest size, the
+    // rest at 0 from the second size on, so that the upper left and both lower corners hold points.
+    let mut p = Panel {
+        log_x: true,
+        legend_clear: true,
+        ..Default::default()
+    };
+    p.lines.push(line(
+        "nmc, 8 burns, cross-track 500 m at 90°, dispersed, j2",
+        vec![(1.0, 1.0), (3.2, 0.0), (10.0, 0.0), (100.0, 0.0)],
+    ));
+    for k in 0..6 {
+        let label = format!("forced-circle, {k} burns, dispersed, two-body");
+        p.lines.push(line(
+            &label,
+            vec![(1.0, 0.05 * f64::from(k)), (3.2, 0.0), (100.0, 0.0)],
+        ));
+    }
+    let (corner, top) = legend_place(&p, (560, 420));
+    assert_eq!(corner, Corner::UpperRight);
+    assert!(top < 1.1, "the range raised to {top} with a corner free");
+    // Points in all four corners: the legend at the upper left, and the range raised so that its
+    // rows (at least a line of the legend's text each) lie above the highest point.
+    let mut q = Panel {
+        legend_clear: true,
+        ..Default::default()
+    };
+    q.lines.push(line(
+        "corners",
+        vec![(0.0, 0.0), (0.0, 1.0), (1.0, 0.0), (1.0, 1.0)],
+    ));
+    q.lines.push(line("middle", vec![(0.5, 0.5)]));
+    let (corner, top) = legend_place(&q, (560, 420));
+    assert_eq!(corner, Corner::UpperLeft);
+    let plot_px = 420.0 - 92.0;
+    let clear_px = (top - 1.0) / (top - (-0.04)) * plot_px;
+    assert!(
+        clear_px >= 2.0 * f64::from(TEXT_PX[2]),
+        "{clear_px} px above the highest point for two rows"
+    );
+}
+
+#[test]
 fn tick_labels_tell_a_narrow_axis_s_ticks_apart() {
     // A running mean converging on 168.3 m/s: ticks 0.05 apart must not all read "168".
     use rpod_analysis::plot::label_value;

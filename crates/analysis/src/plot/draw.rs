@@ -110,6 +110,9 @@ pub struct Panel {
     pub bars: Vec<(f64, f64, f64)>,
     /// Put the legend at the lower right instead of the upper left.
     pub legend_lower_right: bool,
+    /// Put the legend in the corner where it covers fewest of the curves' points (room made for it
+    /// above the data where every corner covers some), not at a fixed one.
+    pub legend_clear: bool,
     /// One unit the same length on both axes (a picture in the Hill frame).
     pub equal_aspect: bool,
 }
@@ -237,6 +240,21 @@ where
         (x0, x1) = (cx - 0.5 * scale * pw, cx + 0.5 * scale * pw);
         (y0, y1) = (cy - 0.5 * scale * ph, cy + 0.5 * scale * ph);
     }
+    let mut corner = if p.legend_lower_right {
+        SeriesLabelPosition::LowerRight
+    } else {
+        SeriesLabelPosition::UpperLeft
+    };
+    if p.legend_clear {
+        let (c, top) = legend_place(p, area.dim_in_pixel());
+        y1 = top;
+        corner = match c {
+            Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
+            Corner::UpperRight => SeriesLabelPosition::UpperRight,
+            Corner::LowerRight => SeriesLabelPosition::LowerRight,
+            Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
+        };
+    }
     let mut chart = ChartBuilder::on(area)
         .caption(
             &p.title,
@@ -264,11 +282,7 @@ where
     if draw_lines(&mut chart, p)? {
         chart
             .configure_series_labels()
-            .position(if p.legend_lower_right {
-                SeriesLabelPosition::LowerRight
-            } else {
-                SeriesLabelPosition::UpperLeft
-            })
+            .position(corner)
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(180, 180, 180))
             .label_font(("sans-serif", TEXT_PX[2]))
@@ -317,6 +331,72 @@ where
             .map_err(e)?;
     }
     Ok(())
+}
+
+/// A corner of a panel's plotting area.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Corner {
+    /// Top left.
+    UpperLeft,
+    /// Top right.
+    UpperRight,
+    /// Bottom right.
+    LowerRight,
+    /// Bottom left.
+    LowerLeft,
+}
+
+/// Where a [`Panel::legend_clear`] panel drawn `size_px` large puts its legend: the corner whose
+/// legend-sized box holds fewest of the curves' points, and the top of the y range (drawn
+/// coordinates, log10 on a log axis): the data's, or raised, with the legend at the upper left, so
+/// that the legend's rows lie above every point where each corner holds some.
+pub fn legend_place(p: &Panel, (w, h): (u32, u32)) -> (Corner, f64) {
+    let Some(((x0, x1), (y0, y1))) = extent(p) else {
+        return (Corner::UpperLeft, 1.0);
+    };
+    let (pw, ph) = (
+        (f64::from(w) - 82.0).max(1.0),
+        (f64::from(h) - 92.0).max(1.0),
+    );
+    let labels: Vec<&String> = p.lines.iter().filter_map(|l| l.label.as_ref()).collect();
+    if labels.is_empty() {
+        return (Corner::UpperLeft, y1);
+    }
+    // A row a label at the legend's font, its sample and frame (DejaVu Sans: about 0.55 em a
+    // character), and the frame's margin from the axes.
+    let chars = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0);
+    let legend_w = 56.0 + 0.55 * f64::from(TEXT_PX[2]) * chars as f64;
+    let legend_h = (16.0 + labels.len() as f64 * f64::from(TEXT_PX[2] + 9)).min(0.5 * ph);
+    let (wx, hy) = (legend_w / pw * (x1 - x0), legend_h / ph * (y1 - y0));
+    let points: Vec<(f64, f64)> = p
+        .lines
+        .iter()
+        .flat_map(|l| l.points.iter())
+        .filter_map(|&(x, y)| Some((tx(x, p.log_x)?, tx(y, p.log_y)?)))
+        .collect();
+    let held = |left: bool, upper: bool| {
+        let inx = |x: f64| if left { x <= x0 + wx } else { x >= x1 - wx };
+        let iny = |y: f64| if upper { y >= y1 - hy } else { y <= y0 + hy };
+        points.iter().filter(|(x, y)| inx(*x) && iny(*y)).count()
+    };
+    let corners = [
+        (Corner::UpperLeft, held(true, true)),
+        (Corner::UpperRight, held(false, true)),
+        (Corner::LowerRight, held(false, false)),
+        (Corner::LowerLeft, held(true, false)),
+    ];
+    let (best, n) = corners
+        .into_iter()
+        .min_by_key(|c| c.1)
+        .expect("four corners");
+    if n == 0 {
+        return (best, y1);
+    }
+    // The legend's rows taken off the top of the plotting area, above the data.
+    (
+        Corner::UpperLeft,
+        y1 + (y1 - y0) * legend_h / (ph - legend_h),
+    )
 }
 
 /// The panel's lines and markers; returns whether any has a legend entry.

@@ -330,6 +330,7 @@ pub(super) fn abort_violations(ds: &Dataset, summary_df: &DataFrame) -> Result<V
             .into(),
             y_label: summary_safety::P_ABORT_VIOLATION.label.into(),
             log_x: true,
+            legend_clear: true,
             ..Default::default()
         };
         let style = styles(by.keys().filter(|k| k.circle == circle));
