@@ -456,7 +456,7 @@ impl<F: Forces> Kernel<F> {
         }
         // Room for the steps the first one foretells (the path's growth was 2 % of a watched sweep).
         let foretold = match first {
-            Some(h) if h > 0.0 => (dt / h).min(4096.0) as usize + 2,
+            Some(h) if h > 0.0 => (dt / h).clamp(0.0, 4096.0) as usize + 2,
             _ => 8,
         };
         self.paths[l] = dense.then(|| DensePath {
