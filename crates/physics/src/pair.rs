@@ -348,32 +348,9 @@ impl DensePath {
             at[l] = self.step_at(ts[l], Some(hint.get()))?;
             hint.set(at[l]);
         }
-        // Each component lane by lane, so that every lane's reads of it lie side by side.
-        let (mut t0, mut h) = ([0.0; N], [0.0; N]);
-        let mut ends = [[[0.0; N]; 12]; 4];
-        for l in 0..N {
-            let s = &self.steps[at[l]];
-            (t0[l], h[l]) = (s.t0, s.h);
-            for k in 0..12 {
-                (ends[0][k][l], ends[1][k][l]) = (s.y0[k], s.f0[k]);
-                (ends[2][k][l], ends[3][k][l]) = (s.y1[k], s.f1[k]);
-            }
-        }
         let mut out = [(PairState::default(), Vec3::ZERO); N];
         for l in 0..N {
-            let mut step = DenseStep {
-                t0: t0[l],
-                h: h[l],
-                y0: [0.0; 12],
-                f0: [0.0; 12],
-                y1: [0.0; 12],
-                f1: [0.0; 12],
-            };
-            for k in 0..12 {
-                (step.y0[k], step.f0[k]) = (ends[0][k][l], ends[1][k][l]);
-                (step.y1[k], step.f1[k]) = (ends[2][k][l], ends[3][k][l]);
-            }
-            out[l] = step.at(ts[l]);
+            out[l] = self.steps[at[l]].at(ts[l]);
         }
         Some(out)
     }
