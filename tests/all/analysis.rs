@@ -390,7 +390,7 @@ nav_velocity_mps = 0.005
 
 #[test]
 fn a_clear_legend_takes_a_corner_free_of_points_or_rises_above_them() {
-    use rpod_analysis::plot::{Corner, Line, Panel, TEXT_PX, legend_place};
+    use rpod_analysis::plot::{Corner, Legend, Line, Panel, TEXT_PX, legend_place};
     let line = |label: &str, points: Vec<(f64, f64)>| Line {
         label: Some(label.into()),
         points,
@@ -400,7 +400,7 @@ fn a_clear_legend_takes_a_corner_free_of_points_or_rises_above_them() {
     // rest at 0 from the second size on, so that the upper left and both lower corners hold points.
     let mut p = Panel {
         log_x: true,
-        legend_clear: true,
+        legend: Legend::Clear,
         ..Default::default()
     };
     p.lines.push(line(
@@ -420,7 +420,7 @@ fn a_clear_legend_takes_a_corner_free_of_points_or_rises_above_them() {
     // Points in all four corners: the legend at the upper left, and the range raised so that its
     // rows (at least a line of the legend's text each) lie above the highest point.
     let mut q = Panel {
-        legend_clear: true,
+        legend: Legend::Clear,
         ..Default::default()
     };
     q.lines.push(line(

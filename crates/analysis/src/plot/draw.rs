@@ -89,6 +89,19 @@ pub struct Band {
     pub points: Vec<(f64, f64, f64)>,
 }
 
+/// Where a panel's legend goes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Legend {
+    /// At the upper left.
+    #[default]
+    UpperLeft,
+    /// At the lower right.
+    LowerRight,
+    /// In the corner where it covers fewest of the curves' points, room made for it above the data
+    /// where every corner covers some ([`legend_place`]).
+    Clear,
+}
+
 /// One chart of a figure.
 #[derive(Clone, Debug, Default)]
 pub struct Panel {
@@ -108,11 +121,8 @@ pub struct Panel {
     pub bands: Vec<Band>,
     /// Histogram bars: (left, right, count).
     pub bars: Vec<(f64, f64, f64)>,
-    /// Put the legend at the lower right instead of the upper left.
-    pub legend_lower_right: bool,
-    /// Put the legend in the corner where it covers fewest of the curves' points (room made for it
-    /// above the data where every corner covers some), not at a fixed one.
-    pub legend_clear: bool,
+    /// Where its legend goes.
+    pub legend: Legend,
     /// One unit the same length on both axes (a picture in the Hill frame).
     pub equal_aspect: bool,
 }
@@ -240,21 +250,15 @@ where
         (x0, x1) = (cx - 0.5 * scale * pw, cx + 0.5 * scale * pw);
         (y0, y1) = (cy - 0.5 * scale * ph, cy + 0.5 * scale * ph);
     }
-    let mut corner = if p.legend_lower_right {
-        SeriesLabelPosition::LowerRight
-    } else {
-        SeriesLabelPosition::UpperLeft
+    let corner = match p.legend {
+        Legend::UpperLeft => Corner::UpperLeft,
+        Legend::LowerRight => Corner::LowerRight,
+        Legend::Clear => {
+            let (c, top) = legend_place(p, area.dim_in_pixel());
+            y1 = top;
+            c
+        }
     };
-    if p.legend_clear {
-        let (c, top) = legend_place(p, area.dim_in_pixel());
-        y1 = top;
-        corner = match c {
-            Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
-            Corner::UpperRight => SeriesLabelPosition::UpperRight,
-            Corner::LowerRight => SeriesLabelPosition::LowerRight,
-            Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
-        };
-    }
     let mut chart = ChartBuilder::on(area)
         .caption(
             &p.title,
@@ -282,7 +286,12 @@ where
     if draw_lines(&mut chart, p)? {
         chart
             .configure_series_labels()
-            .position(corner)
+            .position(match corner {
+                Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
+                Corner::UpperRight => SeriesLabelPosition::UpperRight,
+                Corner::LowerRight => SeriesLabelPosition::LowerRight,
+                Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
+            })
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(180, 180, 180))
             .label_font(("sans-serif", TEXT_PX[2]))
@@ -346,7 +355,7 @@ pub enum Corner {
     LowerLeft,
 }
 
-/// Where a [`Panel::legend_clear`] panel drawn `size_px` large puts its legend: the corner whose
+/// Where a [`Legend::Clear`] panel drawn `size_px` large puts its legend: the corner whose
 /// legend-sized box holds fewest of the curves' points, and the top of the y range (drawn
 /// coordinates, log10 on a log axis): the data's, or raised, with the legend at the upper left, so
 /// that the legend's rows lie above every point where each corner holds some.

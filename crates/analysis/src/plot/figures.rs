@@ -1,7 +1,7 @@
 //! The figures drawn from a group's cells: Δv against size (the seed paper's Figures 2 and 3),
 //! intercepts by start distance (its Figure 4), and the mismatch cost with its fitted power laws.
 
-use super::{Cell, Figure, Line, Panel};
+use super::{Cell, Figure, Legend, Line, Panel};
 use crate::trends::Trend;
 use rpod_engine::schema::summary;
 use std::collections::BTreeMap;
@@ -69,7 +69,7 @@ pub(super) fn dv_against_size(cells: &[&Cell], label: &str) -> Vec<Figure> {
         y_label: "total Δv (m/s)".into(),
         log_x: true,
         log_y: true,
-        legend_lower_right: true,
+        legend: Legend::LowerRight,
         lines,
         ..Default::default()
     };
@@ -135,7 +135,7 @@ pub(super) fn intercepts(cells: &[&Cell], label: &str) -> Option<Figure> {
                 y_label: "total Δv (m/s)".into(),
                 log_x: true,
                 log_y: true,
-                legend_lower_right: true,
+                legend: Legend::LowerRight,
                 lines: series_lines(
                     mine,
                     |_: &str, k| format!("{k} burn{}", if k == 1 { "" } else { "s" }),
@@ -233,7 +233,7 @@ fn mismatch_panel(title: String, lines: Vec<Line>) -> Panel {
         y_label: "mismatch Δv − Δv(CW ideal) (m/s)".into(),
         log_x: true,
         log_y: true,
-        legend_lower_right: true,
+        legend: Legend::LowerRight,
         lines,
         ..Default::default()
     }

@@ -2,7 +2,7 @@
 //! circle's path and what each guidance model adds to it (`guidance-cost`); and the CW-guided cost
 //! split into the path's own cost, CW's linearization, J2's part and drag's part (`cw-cost-split`).
 
-use super::{Cell, Figure, Line, Panel};
+use super::{Cell, Figure, Legend, Line, Panel};
 
 /// The circle panels: (maneuver, its name in titles).
 const CIRCLES: [(&str, &str); 2] = [("nmc", "NMC"), ("forced-circle", "Forced circle")];
@@ -68,7 +68,7 @@ fn panel(title: String, y_label: &str, lines: Vec<Line>) -> Panel {
         y_label: y_label.into(),
         log_x: true,
         log_y: true,
-        legend_lower_right: true,
+        legend: Legend::LowerRight,
         lines,
         ..Default::default()
     }

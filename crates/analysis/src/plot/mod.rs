@@ -16,7 +16,9 @@ mod safety;
 pub use navigation::estimate_figure;
 pub use safety::flight_figure;
 
-pub use draw::{Band, Corner, Line, Panel, TEXT_PX, label_value, legend_place, save, text_bitmap};
+pub use draw::{
+    Band, Corner, Legend, Line, Panel, TEXT_PX, label_value, legend_place, save, text_bitmap,
+};
 
 use super::table::{f64s, strings};
 use super::trends::Trend;

@@ -2,7 +2,7 @@
 //! size, Δv histograms of a few cells, and the running mean of a few cells with its interval against
 //! the sample count.
 
-use super::{Band, Cell, Line, Panel, save};
+use super::{Band, Cell, Legend, Line, Panel, save};
 use crate::error::Result;
 use crate::table::{f64s, strings};
 use rpod_engine::dataset::Dataset;
@@ -281,7 +281,7 @@ fn histogram(v: &[f64], title: &str, budgets: &[f64]) -> Panel {
             .map(|(j, c)| (lo + j as f64 * w, lo + (j + 1) as f64 * w, *c))
             .collect(),
         lines,
-        legend_lower_right: false,
+        legend: Legend::UpperLeft,
         ..Default::default()
     }
 }

@@ -2,7 +2,7 @@
 //! flight's and the abort drifts'), the share of runs an abort drift of which broke a zone against
 //! size with its interval, and pictures of single flights in the Hill frame with their abort drifts.
 
-use super::{Band, Line, Panel, save};
+use super::{Band, Legend, Line, Panel, save};
 use crate::error::Result;
 use crate::table::{f64s, strings};
 use polars::prelude::*;
@@ -241,7 +241,11 @@ fn tail_panels(ds: &Dataset, column: &str, what: &str) -> Result<Vec<Panel>> {
             y_label: format!("{} (m)", safety::RANGE_MIN_M.label),
             log_x: true,
             log_y: true,
-            legend_lower_right: circle,
+            legend: if circle {
+                Legend::LowerRight
+            } else {
+                Legend::UpperLeft
+            },
             ..Default::default()
         };
         let style = styles(series.keys().filter(|k| k.circle == circle));
@@ -330,7 +334,7 @@ pub(super) fn abort_violations(ds: &Dataset, summary_df: &DataFrame) -> Result<V
             .into(),
             y_label: summary_safety::P_ABORT_VIOLATION.label.into(),
             log_x: true,
-            legend_clear: true,
+            legend: Legend::Clear,
             ..Default::default()
         };
         let style = styles(by.keys().filter(|k| k.circle == circle));
