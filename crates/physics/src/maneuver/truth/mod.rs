@@ -67,9 +67,7 @@ impl Failure {
             }
         }
     }
-}
 
-impl Failure {
     /// The leg a failure names where it failed in a free motion off the flight's legs: an abort
     /// drift (the motion itself does not know which of the flight's legs it follows).
     pub const DRIFT: usize = usize::MAX;
